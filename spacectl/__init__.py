@@ -1,0 +1,9 @@
+"""spacectl: decoupling control of multi-arm free-flying space robots (Zhang et al.).
+
+Public API: ``load_robot``, ``Robot``.
+"""
+
+from .robot import Kinematics, Robot, load_robot
+
+__all__ = ["Kinematics", "Robot", "__version__", "load_robot"]
+__version__ = "0.1.0"

@@ -1,0 +1,227 @@
+"""Composite-rigid-body dynamics of a base with N serial arms: H q'' + C = F (paper Section 2.3, Eq. 4).
+
+The kernels take the packed arrays of :mod:`spacectl.model` (kind, arms, body) and work in the inertial
+frame on the full velocity [v_0, omega_0, dtheta]; for a planar robot the rows and columns of v_x, v_y and
+omega_z are then taken (all its joint axes are normal to the plane, so the planar motion is exact).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import base_twist, body_coms, frames, full_index, velocities
+from .model import INERTIA, MASS
+from .spatial import add, cross, dot, jit, matvec, scale, sub
+
+__all__ = ["bias_forces", "forward_dynamics", "kinetic_energy", "mass_matrix", "momentum"]
+
+
+@jit
+def _world_inertia(body: np.ndarray, R: np.ndarray, b: int) -> np.ndarray:
+    """I_b in the inertial frame: R_b I R_b^T."""
+    Ib = body[b, INERTIA : INERTIA + 9].reshape((3, 3))
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            s = 0.0
+            for k in range(3):
+                for m in range(3):
+                    s += R[b, i, k] * Ib[k, m] * R[b, j, m]
+            out[i, j] = s
+    return out
+
+
+@jit
+def _select(M: np.ndarray, idx: np.ndarray) -> np.ndarray:
+    n = idx.shape[0]
+    out = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            out[i, j] = M[idx[i], idx[j]]
+    return out
+
+
+@jit
+def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The inertia matrix H(q) of Eqs. 6-9, built from each body's Jacobians J_Ti and J_Ri."""
+    R, o = frames(kind, arms, body, q)
+    r = body_coms(body, R, o)
+    nb = body.shape[0]
+    nfull = 5 + nb
+    H = np.zeros((nfull, nfull))
+    r0 = (o[0, 0], o[0, 1], o[0, 2])
+    M = body[0, MASS]
+    Hw = _world_inertia(body, R, 0)  # H_omega, Eq. 8c, starts from I_0
+    mr0S = (0.0, 0.0, 0.0)  # M r_0S = sum_i m_i r_0i (Eqs. 8b, 9a)
+    JT = np.empty((nb, 3))  # columns z_j x (r_i - P_j) of J_Ti (Eq. 9c)
+    for k in range(arms.shape[0]):
+        first, count = arms[k, 0], arms[k, 1]
+        for i in range(first, first + count):
+            m = body[i, MASS]
+            Ii = _world_inertia(body, R, i)
+            r0i = sub(r[i], r0)  # Eq. 9b
+            M += m
+            mr0S = add(mr0S, scale(m, r0i))
+            rr = dot(r0i, r0i)
+            for a in range(3):  # I_i + m r~0i^T r~0i, Eq. 8c
+                for c in range(3):
+                    Hw[a, c] += Ii[a, c] - m * r0i[a] * r0i[c]
+                Hw[a, a] += m * rr
+            for j in range(first, i + 1):
+                z = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
+                JT[j] = cross(z, sub(r[i], o[j]))
+            for j in range(first, i + 1):
+                zj = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
+                tj = (JT[j, 0], JT[j, 1], JT[j, 2])
+                col = 5 + j
+                Iz = matvec(Ii, zj)
+                rt = cross(r0i, tj)
+                for a in range(3):
+                    H[a, col] += m * tj[a]  # J_Tw, Eq. 8d
+                    H[3 + a, col] += Iz[a] + m * rt[a]  # H_wphi, Eq. 8e
+                for l in range(first, j + 1):  # H_M, Eq. 8f (lower triangle)
+                    zl = (R[l, 0, 2], R[l, 1, 2], R[l, 2, 2])
+                    H[col, 5 + l] += dot(zl, Iz) + m * (tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2])
+    for a in range(3):  # H_B, Eq. 7
+        H[a, a] = M
+        for c in range(3):
+            H[3 + a, 3 + c] = Hw[a, c]
+    H[0, 4], H[0, 5], H[1, 5] = mr0S[2], -mr0S[1], mr0S[0]  # -M r~0S
+    H[1, 3], H[2, 3], H[2, 4] = -mr0S[2], mr0S[1], -mr0S[0]
+    for a in range(nfull):  # H is symmetric: the base rows were built above the diagonal, H_M below it
+        for c in range(a + 1, nfull):
+            if a < 6:
+                H[c, a] = H[a, c]
+            else:
+                H[a, c] = H[c, a]
+    return _select(H, full_index(kind, nb - 1))
+
+
+@jit
+def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """C(q, v) = f_NE(q'' = 0), the Newton-Euler recursion of Eqs. 10-22.
+
+    The inward moment balance is taken about joint i: n_i = n_Ri + n_{i+1} + a_i x f_i + b_i x f_{i+1},
+    and the base collects the moments of the arm root forces, n_0 = n_R0 + sum_k (n_1 + b_0 x f_1).
+    (Eq. 19 as printed flips the sign of the b_i term and Eq. 21 omits b_0 x f_1; both checked here against
+    the Christoffel form of H and against Pinocchio.)
+    """
+    R, o = frames(kind, arms, body, q)
+    r = body_coms(body, R, o)
+    w, vc = velocities(kind, arms, R, o, r, v)
+    nb = body.shape[0]
+    nv0 = 3 if kind == 0 else 6
+    Cfull = np.zeros(5 + nb)
+    _, w0 = base_twist(kind, v)
+    I0 = _world_inertia(body, R, 0)
+    n0 = cross(w0, matvec(I0, w0))  # Eq. 15 with omega_0' = 0; f_R0 = 0 (Eq. 14)
+    f0 = (0.0, 0.0, 0.0)
+    dw = np.zeros((nb, 3))
+    dv = np.zeros((nb, 3))
+    fR = np.empty((nb, 3))
+    nR = np.empty((nb, 3))
+    for k in range(arms.shape[0]):
+        first, count = arms[k, 0], arms[k, 1]
+        for i in range(first, first + count):  # outward accelerations, Eqs. 12-13
+            p = 0 if i == first else i - 1
+            z = (R[i, 0, 2], R[i, 1, 2], R[i, 2, 2])
+            dth = v[nv0 + i - 1]
+            bp = sub(o[i], r[p])
+            ai = sub(r[i], o[i])
+            dw[i] = add(dw[p], scale(dth, cross(w[p], z)))
+            acc = add(dv[p], cross(dw[p], bp))
+            acc = add(acc, cross(w[p], cross(w[p], bp)))
+            acc = add(acc, cross(dw[i], ai))
+            dv[i] = add(acc, cross(w[i], cross(w[i], ai)))
+            Ii = _world_inertia(body, R, i)
+            fR[i] = scale(body[i, MASS], dv[i])  # Eq. 16
+            nR[i] = add(matvec(Ii, dw[i]), cross(w[i], matvec(Ii, w[i])))  # Eq. 17
+        f_next = (0.0, 0.0, 0.0)
+        n_next = (0.0, 0.0, 0.0)
+        for i in range(first + count - 1, first - 1, -1):  # inward forces, Eqs. 18-19, 22
+            fi = add(fR[i], f_next)
+            ai = sub(r[i], o[i])
+            bi = sub(o[i + 1], r[i]) if i < first + count - 1 else (0.0, 0.0, 0.0)
+            ni = add(add(nR[i], n_next), add(cross(ai, fi), cross(bi, f_next)))
+            Cfull[5 + i] = ni[0] * R[i, 0, 2] + ni[1] * R[i, 1, 2] + ni[2] * R[i, 2, 2]
+            f_next, n_next = fi, ni
+        b0 = sub(o[first], o[0])
+        f0 = add(f0, f_next)  # Eq. 20
+        n0 = add(n0, add(n_next, cross(b0, f_next)))  # Eq. 21
+    for a in range(3):
+        Cfull[a] = f0[a]
+        Cfull[3 + a] = n0[a]
+    idx = full_index(kind, nb - 1)
+    C = np.empty(idx.shape[0])
+    for c in range(idx.shape[0]):
+        C[c] = Cfull[idx[c]]
+    return C
+
+
+@jit
+def cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x = A^-1 b for a symmetric positive-definite A (in-place Cholesky of a copy)."""
+    n = b.shape[0]
+    L = A.copy()
+    for j in range(n):
+        s = L[j, j]
+        for k in range(j):
+            s -= L[j, k] * L[j, k]
+        if s <= 0.0:
+            return np.full(n, np.nan)
+        L[j, j] = np.sqrt(s)
+        for i in range(j + 1, n):
+            s = L[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            L[i, j] = s / L[j, j]
+    x = b.copy()
+    for i in range(n):
+        s = x[i]
+        for k in range(i):
+            s -= L[i, k] * x[k]
+        x[i] = s / L[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= L[k, i] * x[k]
+        x[i] = s / L[i, i]
+    return x
+
+
+@jit
+def forward_dynamics(
+    kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray
+) -> np.ndarray:
+    """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28)."""
+    H = mass_matrix(kind, arms, body, q)
+    return cholesky_solve(H, F - bias_forces(kind, arms, body, q, v))
+
+
+@jit
+def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """[P, L]: linear momentum and angular momentum about the inertial origin, summed over the bodies."""
+    R, o = frames(kind, arms, body, q)
+    r = body_coms(body, R, o)
+    w, vc = velocities(kind, arms, R, o, r, v)
+    out = np.zeros(6)
+    for b in range(body.shape[0]):
+        m = body[b, MASS]
+        p = scale(m, vc[b])
+        L = add(matvec(_world_inertia(body, R, b), w[b]), cross(r[b], p))
+        for a in range(3):
+            out[a] += p[a]
+            out[3 + a] += L[a]
+    return out
+
+
+@jit
+def kinetic_energy(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> float:
+    """T of Eq. 1, summed over the bodies from their velocities (Eqs. 2-3)."""
+    R, o = frames(kind, arms, body, q)
+    r = body_coms(body, R, o)
+    w, vc = velocities(kind, arms, R, o, r, v)
+    T = 0.0
+    for b in range(body.shape[0]):
+        T += 0.5 * (body[b, MASS] * dot(vc[b], vc[b]) + dot(w[b], matvec(_world_inertia(body, R, b), w[b])))
+    return T

@@ -1,0 +1,204 @@
+"""Kinematics of a base with N serial arms (paper Section 2, Table 1, Eqs. 2-3, 9).
+
+Everything is expressed in the inertial frame. For body b the kernels give its frame rotation R_b, its
+frame origin o_b (the base CoM r_0 for the base, the joint position P_i for a link), its CoM r_b and, for a
+link, the joint axis z_i = R_b e_z. Coordinates: q = [r_0, attitude, theta], the attitude being the yaw
+angle for a planar base and the unit quaternion [x, y, z, w] for a spatial one; the velocity is
+v = [v_0, omega_0, dtheta] with v_0 and omega_0 inertial (only v_x, v_y, omega_z for a planar base).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .model import COM, P_FIX, PLANAR, R_FIX, TIP_P, TIP_R
+from .spatial import add, cross, jit, matvec, quat_to_rot, sub
+
+__all__ = [
+    "base_pose",
+    "base_twist",
+    "body_coms",
+    "body_jacobians",
+    "frames",
+    "full_index",
+    "tip_poses",
+    "velocities",
+]
+
+
+@jit
+def n_base_q(kind: int) -> int:
+    return 3 if kind == PLANAR else 7
+
+
+@jit
+def n_base_v(kind: int) -> int:
+    return 3 if kind == PLANAR else 6
+
+
+@jit
+def full_index(kind: int, n_joints: int) -> np.ndarray:
+    """Positions of the robot's velocity coordinates inside the full [v_0 (3), omega_0 (3), dtheta] vector."""
+    nb = n_base_v(kind)
+    idx = np.empty(nb + n_joints, dtype=np.int64)
+    if kind == PLANAR:
+        idx[0], idx[1], idx[2] = 0, 1, 5
+    else:
+        for i in range(6):
+            idx[i] = i
+    for j in range(n_joints):
+        idx[nb + j] = 6 + j
+    return idx
+
+
+@jit
+def base_pose(kind: int, q: np.ndarray):
+    """(R_0, r_0) of the base from q."""
+    if kind == PLANAR:
+        c, s = math.cos(q[2]), math.sin(q[2])
+        R0 = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return R0, np.array([q[0], q[1], 0.0])
+    return quat_to_rot(q[3], q[4], q[5], q[6]), q[0:3].copy()
+
+
+@jit
+def base_twist(kind: int, v: np.ndarray):
+    """(v_0, omega_0) as 3-tuples from the velocity vector."""
+    if kind == PLANAR:
+        return (v[0], v[1], 0.0), (0.0, 0.0, v[2])
+    return (v[0], v[1], v[2]), (v[3], v[4], v[5])
+
+
+@jit
+def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
+    """Rotations R (nb, 3, 3) and origins o (nb, 3) of every body frame: forward kinematics along each arm."""
+    nb = body.shape[0]
+    R = np.empty((nb, 3, 3))
+    o = np.empty((nb, 3))
+    R[0], o[0] = base_pose(kind, q)
+    nq0 = n_base_q(kind)
+    for k in range(arms.shape[0]):
+        first, count = arms[k, 0], arms[k, 1]
+        for b in range(first, first + count):
+            p = 0 if b == first else b - 1
+            th = q[nq0 + b - 1]
+            c, s = math.cos(th), math.sin(th)
+            # R_b = R_p R_fix Rz(theta); o_b = o_p + R_p p_fix
+            for i in range(3):
+                a0 = R[p, i, 0] * body[b, R_FIX + 0] + R[p, i, 1] * body[b, R_FIX + 3] + R[p, i, 2] * body[b, R_FIX + 6]
+                a1 = R[p, i, 0] * body[b, R_FIX + 1] + R[p, i, 1] * body[b, R_FIX + 4] + R[p, i, 2] * body[b, R_FIX + 7]
+                a2 = R[p, i, 0] * body[b, R_FIX + 2] + R[p, i, 1] * body[b, R_FIX + 5] + R[p, i, 2] * body[b, R_FIX + 8]
+                R[b, i, 0] = a0 * c + a1 * s
+                R[b, i, 1] = -a0 * s + a1 * c
+                R[b, i, 2] = a2
+                o[b, i] = (
+                    o[p, i]
+                    + R[p, i, 0] * body[b, P_FIX]
+                    + R[p, i, 1] * body[b, P_FIX + 1]
+                    + R[p, i, 2] * body[b, P_FIX + 2]
+                )
+    return R, o
+
+
+@jit
+def body_coms(body: np.ndarray, R: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """CoM positions r_b = o_b + R_b c_b (r_0 and r_i of Table 1)."""
+    nb = body.shape[0]
+    r = np.empty((nb, 3))
+    for b in range(nb):
+        c = (body[b, COM], body[b, COM + 1], body[b, COM + 2])
+        r[b] = add(o[b], matvec(R[b], c))
+    return r
+
+
+@jit
+def velocities(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.ndarray, v: np.ndarray):
+    """Angular velocities w (nb, 3) and CoM velocities vc (nb, 3): the outward recursion, Eqs. 10-11."""
+    nb = R.shape[0]
+    w = np.empty((nb, 3))
+    vc = np.empty((nb, 3))
+    v0, w0 = base_twist(kind, v)
+    w[0] = w0
+    vc[0] = v0
+    nv0 = n_base_v(kind)
+    for k in range(arms.shape[0]):
+        first, count = arms[k, 0], arms[k, 1]
+        for b in range(first, first + count):
+            p = 0 if b == first else b - 1
+            dth = v[nv0 + b - 1]
+            z = (R[b, 0, 2], R[b, 1, 2], R[b, 2, 2])
+            b_prev = sub(o[b], r[p])  # b_{i-1}: CoM of the parent to joint i
+            a_i = sub(r[b], o[b])  # a_i: joint i to CoM i
+            wi = (w[p, 0] + z[0] * dth, w[p, 1] + z[1] * dth, w[p, 2] + z[2] * dth)
+            w[b] = wi
+            vc[b] = add(add(vc[p], cross(w[p], b_prev)), cross(wi, a_i))
+    return w, vc
+
+
+@jit
+def tip_poses(arms: np.ndarray, tips: np.ndarray, R: np.ndarray, o: np.ndarray):
+    """End-effector rotations (N, 3, 3) and positions P_E (N, 3)."""
+    n = arms.shape[0]
+    Rt = np.empty((n, 3, 3))
+    pt = np.empty((n, 3))
+    for k in range(n):
+        last = arms[k, 0] + arms[k, 1] - 1
+        Rf = tips[k, TIP_R : TIP_R + 9].reshape((3, 3))
+        for i in range(3):
+            for j in range(3):
+                Rt[k, i, j] = R[last, i, 0] * Rf[0, j] + R[last, i, 1] * Rf[1, j] + R[last, i, 2] * Rf[2, j]
+        pt[k] = add(o[last], matvec(R[last], (tips[k, TIP_P], tips[k, TIP_P + 1], tips[k, TIP_P + 2])))
+    return Rt, pt
+
+
+@jit
+def point_jacobian(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, b: int, point):
+    """Translational (3, 6 + n_A) and rotational (3, 6 + n_A) Jacobians of a point fixed on body b (Eq. 9c-d).
+
+    Columns follow the full velocity [v_0, omega_0, dtheta]: v_point = v_0 + omega_0 x (point - r_0)
+    + sum_j z_j x (point - P_j) dtheta_j, omega_b = omega_0 + sum_j z_j dtheta_j.
+    """
+    nfull = 6 + R.shape[0] - 1
+    JT = np.zeros((3, nfull))
+    JR = np.zeros((3, nfull))
+    d0 = sub(point, o[0])
+    for i in range(3):
+        JT[i, i] = 1.0
+        JR[i, 3 + i] = 1.0
+    # omega_0 x d0 = -skew(d0) omega_0
+    JT[0, 4], JT[0, 5] = d0[2], -d0[1]
+    JT[1, 3], JT[1, 5] = -d0[2], d0[0]
+    JT[2, 3], JT[2, 4] = d0[1], -d0[0]
+    if b == 0:
+        return JT, JR
+    first = b
+    for k in range(arms.shape[0]):
+        if arms[k, 0] <= b < arms[k, 0] + arms[k, 1]:
+            first = arms[k, 0]
+    for j in range(first, b + 1):
+        z = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
+        t = cross(z, sub(point, o[j]))
+        for i in range(3):
+            JT[i, 5 + j] = t[i]
+            JR[i, 5 + j] = z[i]
+    return JT, JR
+
+
+@jit
+def body_jacobians(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
+    """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body, in the robot's velocity coordinates."""
+    R, o = frames(kind, arms, body, q)
+    r = body_coms(body, R, o)
+    nb = body.shape[0]
+    idx = full_index(kind, nb - 1)
+    JT = np.empty((nb, 3, idx.shape[0]))
+    JR = np.empty((nb, 3, idx.shape[0]))
+    for b in range(nb):
+        T, W = point_jacobian(kind, arms, R, o, b, r[b])
+        for c in range(idx.shape[0]):
+            for i in range(3):
+                JT[b, i, c] = T[i, idx[c]]
+                JR[b, i, c] = W[i, idx[c]]
+    return JT, JR

@@ -1,0 +1,171 @@
+"""Robot: a base with N serial arms, its coordinates and its dynamics (the public face of the kernels).
+
+DOF names: ``base_x, base_y, base_yaw`` (planar) or ``base_x, base_y, base_z, base_rx, base_ry, base_rz``
+(spatial), then ``<arm>_j<i>``. Coordinates q = [r_0, yaw | quaternion [x, y, z, w], theta]; velocity
+dq = [v_0, omega_0, dtheta], inertial, at the base CoM; forces F = [F_B, tau]: the force at the base CoM
+and the moment about it, inertial, then the joint torques.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from . import dynamics, kinematics
+from .model import PLANAR, Model, pack
+from .robot_file import RobotFile
+
+__all__ = ["Kinematics", "Robot", "load_robot"]
+
+_PLANAR_BASE = ("base_x", "base_y", "base_yaw")
+_SPATIAL_BASE = ("base_x", "base_y", "base_z", "base_rx", "base_ry", "base_rz")
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Poses of every body and end effector at one configuration, inertial frame.
+
+    Body 0 is the base; body b >= 1 is link b of the arms in DOF order; ``joint_positions`` are the P_i and
+    ``joint_axes`` the z_i of Table 1, ``coms`` the r_i.
+    """
+
+    body_rotations: np.ndarray
+    body_origins: np.ndarray
+    coms: np.ndarray
+    tip_rotations: np.ndarray
+    tip_positions: np.ndarray
+    arm_names: tuple[str, ...]
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        return self.body_origins[1:]
+
+    @property
+    def joint_axes(self) -> np.ndarray:
+        return self.body_rotations[1:, :, 2]
+
+    def tip(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """(R_E, P_E) of an arm's end effector."""
+        k = self.arm_names.index(arm)
+        return self.tip_rotations[k], self.tip_positions[k]
+
+    def tip_attitude(self, arm: str) -> float:
+        """Planar end-effector attitude angle (rad, absolute), the theta_T of Section 4."""
+        R, _ = self.tip(arm)
+        return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+class Robot:
+    """A base with N serial arms. Immutable; ``with_links`` gives a modified copy (a payload, say)."""
+
+    def __init__(self, spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None):
+        self.spec = spec
+        self.overrides = dict(overrides or {})
+        self.model: Model = pack(spec, self.overrides)
+        m = self.model
+        self._args = (m.kind, m.arms, m.body)
+        self.name = spec.name
+        self.kind = spec.base.kind
+        self.arm_names: tuple[str, ...] = tuple(spec.arms)
+        self.n_base = m.n_base
+        self.n_joints = m.n_joints
+        self.nv = self.n_base + self.n_joints
+        self.nq = self.nv + (0 if m.kind == PLANAR else 1)
+
+    # -- coordinates ------------------------------------------------------------------------------------
+    @cached_property
+    def dof_names(self) -> tuple[str, ...]:
+        base = _PLANAR_BASE if self.model.kind == PLANAR else _SPATIAL_BASE
+        joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
+        return (*base, *joints)
+
+    def arm_dofs(self, arm: str) -> slice:
+        """Where an arm's joints sit in the velocity vector (add nq - nv for the configuration vector)."""
+        start = self.n_base
+        for name, spec in self.spec.arms.items():
+            if name == arm:
+                return slice(start, start + len(spec.links))
+            start += len(spec.links)
+        raise KeyError(f"robot {self.name!r} has no arm {arm!r} (arms: {', '.join(self.arm_names)})")
+
+    def configuration(self, base_position, base_attitude, joints: dict[str, np.ndarray]) -> np.ndarray:
+        """q from a base position, a yaw (planar, rad) or quaternion [x, y, z, w] (spatial) and joint angles."""
+        att = np.atleast_1d(np.asarray(base_attitude, dtype=float))
+        if self.model.kind == PLANAR:
+            base = [*np.asarray(base_position, float)[:2], float(att[0])]
+        else:
+            base = [*np.asarray(base_position, float)[:3], *(att / np.linalg.norm(att))]
+        theta = [np.asarray(joints[arm], dtype=float) for arm in self.arm_names]
+        return np.concatenate([np.asarray(base, float), *theta])
+
+    # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """H(q), Eqs. 6-9."""
+        return dynamics.mass_matrix(*self._args, np.asarray(q, dtype=np.float64))
+
+    def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """C(q, dq), Eqs. 10-23."""
+        return dynamics.bias_forces(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+
+    def forward_dynamics(
+        self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
+    ) -> np.ndarray:
+        """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D)."""
+        F = np.asarray(F, dtype=np.float64)
+        if f_ext is not None:
+            F = F - np.asarray(f_ext, dtype=np.float64)
+        return dynamics.forward_dynamics(
+            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64), F
+        )
+
+    def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """[P, L]: linear momentum and angular momentum about the inertial origin."""
+        return dynamics.momentum(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+
+    def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
+        """T of Eq. 1."""
+        return dynamics.kinetic_energy(*self._args, np.asarray(q, float), np.asarray(dq, float))
+
+    # -- kinematics -----------------------------------------------------------------------------------
+    def forward_kinematics(self, q: np.ndarray) -> Kinematics:
+        kind, arms, body = self._args
+        R, o = kinematics.frames(kind, arms, body, np.asarray(q, dtype=np.float64))
+        Rt, pt = kinematics.tip_poses(arms, self.model.tips, R, o)
+        return Kinematics(R, o, kinematics.body_coms(body, R, o), Rt, pt, self.arm_names)
+
+    def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
+        return kinematics.body_jacobians(*self._args, np.asarray(q, dtype=np.float64))
+
+    def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
+        """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
+        kind, arms, body = self._args
+        q = np.asarray(q, dtype=np.float64)
+        R, o = kinematics.frames(kind, arms, body, q)
+        _, pt = kinematics.tip_poses(arms, self.model.tips, R, o)
+        k = self.arm_names.index(arm)
+        last = int(arms[k, 0] + arms[k, 1] - 1)
+        JT, JR = kinematics.point_jacobian(kind, arms, R, o, last, pt[k])
+        idx = kinematics.full_index(kind, self.n_joints)
+        return np.vstack([JT[:, idx], JR[:, idx]])
+
+    # -- variants -------------------------------------------------------------------------------------
+    def with_links(self, overrides: dict[tuple[str, int], dict]) -> Robot:
+        """A copy whose links (arm, 1-based number) take new mass / com / inertia: the true plant."""
+        for arm, i in overrides:
+            if arm not in self.spec.arms or not 1 <= i <= len(self.spec.arms[arm].links):
+                raise KeyError(f"robot {self.name!r} has no link {arm}.{i}")
+        return Robot(self.spec, {**self.overrides, **overrides})
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, {self.kind}, arms={list(self.arm_names)}, nv={self.nv})"
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Load and validate a robot file (errors name file:line:column and the field)."""
+    from .errors import load_robot_file
+
+    return Robot(load_robot_file(path))

@@ -1,0 +1,138 @@
+"""The robot file: a validated description of a base carrying N serial arms (paper Section 2.2, Fig. 1).
+
+Lengths in metres, masses in kg, inertias in kg m^2 about the body's CoM in the body frame, angles in
+degrees in fields named ``*_deg``. Arms use modified (Craig) DH parameters, as in the paper's Table 2:
+frame i is frame i-1 rotated by alpha_{i-1} about x, shifted by a_{i-1} along x, then rotated by
+theta_i + offset about z and shifted by d_i along z.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+
+__all__ = ["ArmSpec", "BaseSpec", "InertiaSpec", "LinkSpec", "MountSpec", "RobotFile", "TipSpec"]
+
+
+def _finite(x: float) -> float:
+    if not math.isfinite(x):
+        raise ValueError("must be a finite number")
+    return x
+
+
+Finite = Annotated[float, AfterValidator(_finite)]
+PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
+Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class InertiaSpec(_Strict):
+    """Inertia tensor about the CoM, in the body frame.
+
+    A planar robot may give ``zz`` alone: the out-of-plane moments then default to ``zz / 2`` (a thin lamina
+    in the plane of motion), which never enter planar dynamics but make the tensor physical.
+    """
+
+    xx: Finite | None = None
+    yy: Finite | None = None
+    zz: Finite
+    xy: Finite = 0.0
+    xz: Finite = 0.0
+    yz: Finite = 0.0
+
+    def matrix(self) -> np.ndarray:
+        xx = self.zz / 2.0 if self.xx is None else self.xx
+        yy = self.zz / 2.0 if self.yy is None else self.yy
+        return np.array([[xx, self.xy, self.xz], [self.xy, yy, self.yz], [self.xz, self.yz, self.zz]])
+
+    @model_validator(mode="after")
+    def _physical(self) -> InertiaSpec:
+        eig = np.linalg.eigvalsh(self.matrix())
+        if eig[0] <= 0.0:
+            raise ValueError(f"inertia is not positive definite (principal moments {eig.round(6).tolist()})")
+        a, b, c = eig
+        if a + b < c * (1.0 - 1e-9):
+            raise ValueError(
+                f"principal moments {eig.round(6).tolist()} violate the triangle inequality (no rigid body has them)"
+            )
+        return self
+
+
+class BaseSpec(_Strict):
+    """Body 0, the satellite base; its frame sits at its CoM (r_0 of Eq. 3)."""
+
+    kind: Literal["planar", "spatial"]
+    mass: PositiveFinite
+    inertia: InertiaSpec
+
+
+class MountSpec(_Strict):
+    """Pose of an arm's DH frame 0 in the base frame (roll-pitch-yaw, fixed axes x then y then z)."""
+
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+
+
+class _DH(_Strict):
+    alpha_deg: Finite = 0.0
+    a: Finite = 0.0
+    d: Finite = 0.0
+    offset_deg: Finite = 0.0
+
+
+class LinkSpec(_DH):
+    """Link i of an arm: the DH step from frame i-1 to frame i (joint i) and the link's inertial data."""
+
+    mass: PositiveFinite
+    inertia: InertiaSpec
+    com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)")
+
+
+class TipSpec(_DH):
+    """The end-effector frame on the last link: one more fixed DH step (the 'EE' row of Table 2)."""
+
+
+class ArmSpec(_Strict):
+    mount: MountSpec = Field(default_factory=MountSpec)
+    links: list[LinkSpec] = Field(min_length=1)
+    tip: TipSpec = Field(default_factory=TipSpec)
+
+
+class RobotFile(_Strict):
+    """A robot: a base and any number of named serial arms."""
+
+    name: str = Field(min_length=1)
+    description: str = ""
+    base: BaseSpec
+    arms: dict[
+        Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")],
+        ArmSpec,
+    ] = Field(min_length=1)
+
+    def semantic_problems(self) -> list[tuple[tuple[str | int, ...], str]]:
+        """Cross-field checks, as (location, message): a planar robot's joint axes stay normal to its plane."""
+        if self.base.kind != "planar":
+            return []
+        problems: list[tuple[tuple[str | int, ...], str]] = []
+        for arm_name, arm in self.arms.items():
+            roll, pitch, _ = arm.mount.rpy_deg
+            if not (_is_multiple(roll, 180.0) and _is_multiple(pitch, 180.0)):
+                loc = ("arms", arm_name, "mount", "rpy_deg")
+                problems.append((loc, "a planar robot's arm mount may only rotate about z"))
+            dh_steps = [("links", i, link) for i, link in enumerate(arm.links)] + [("tip", None, arm.tip)]
+            for where, i, step in dh_steps:
+                if not _is_multiple(step.alpha_deg, 180.0):
+                    loc = ("arms", arm_name, where, *(() if i is None else (i,)), "alpha_deg")
+                    problems.append((loc, "a planar robot needs alpha in {0, 180} deg"))
+        return problems
+
+
+def _is_multiple(x: float, step: float) -> bool:
+    r = math.remainder(x, step)
+    return abs(r) < 1e-9

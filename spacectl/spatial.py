@@ -1,0 +1,131 @@
+"""Small compiled 3-vector and rotation helpers shared by the kinematics and dynamics kernels.
+
+Vectors are passed as 3-tuples or length-3 arrays and returned as 3-tuples, so the kernels run without
+heap allocation. Quaternions are unit, scalar last: [x, y, z, w].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+__all__ = [
+    "add",
+    "cross",
+    "dot",
+    "matvec",
+    "quat_to_rot",
+    "rot_rpy",
+    "rot_x",
+    "rot_z",
+    "rot_to_quat",
+    "scale",
+    "skew",
+    "sub",
+]
+
+jit = njit(cache=True, nogil=True)
+
+
+@jit
+def cross(a, b):
+    """a x b."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@jit
+def dot(a, b) -> float:
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@jit
+def add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+@jit
+def sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+@jit
+def scale(s, a):
+    return (s * a[0], s * a[1], s * a[2])
+
+
+@jit
+def matvec(M, a):
+    """M a for a 3x3 array M."""
+    return (
+        M[0, 0] * a[0] + M[0, 1] * a[1] + M[0, 2] * a[2],
+        M[1, 0] * a[0] + M[1, 1] * a[1] + M[1, 2] * a[2],
+        M[2, 0] * a[0] + M[2, 1] * a[1] + M[2, 2] * a[2],
+    )
+
+
+@jit
+def skew(a) -> np.ndarray:
+    """The cross-product matrix: skew(a) b = a x b (the tilde of the paper's Eq. 6)."""
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+@jit
+def rot_x(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+@jit
+def rot_z(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+@jit
+def quat_to_rot(x: float, y: float, z: float, w: float) -> np.ndarray:
+    """Rotation matrix of the quaternion [x, y, z, w] (normalised here)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array(
+        [
+            [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - z * w), 2.0 * (x * z + y * w)],
+            [2.0 * (x * y + z * w), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - x * w)],
+            [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
+        ]
+    )
+
+
+def rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), fixed-axis roll-pitch-yaw as in URDF."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rot_z(yaw) @ Ry @ Rx
+
+
+def rot_to_quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion [x, y, z, w] of a rotation matrix (w >= 0)."""
+    tr = np.trace(R)
+    if tr > 0.0:
+        s = 2.0 * math.sqrt(1.0 + tr)
+        q = [(R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s, 0.25 * s]
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * math.sqrt(1.0 + R[i, i] - R[j, j] - R[k, k])
+        q = [0.0, 0.0, 0.0, (R[k, j] - R[j, k]) / s]
+        q[i] = 0.25 * s
+        q[j] = (R[j, i] + R[i, j]) / s
+        q[k] = (R[k, i] + R[i, k]) / s
+    out = np.array(q)
+    return out if out[3] >= 0.0 else -out
+
+
+def rpy_of(R: np.ndarray) -> np.ndarray:
+    """Fixed-axis roll, pitch, yaw of R (inverse of rot_rpy away from pitch = +-90 deg)."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])
