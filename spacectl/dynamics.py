@@ -11,24 +11,29 @@ import numpy as np
 
 from .kinematics import base_twist, body_coms, frames, full_index, velocities
 from .model import INERTIA, MASS
-from .spatial import add, cross, dot, jit, matvec, scale, sub
+from .spatial import add, cross, dot, jit, matvec, row_times_flat, scale, sub
 
 __all__ = ["bias_forces", "forward_dynamics", "kinetic_energy", "mass_matrix", "momentum"]
 
 
 @jit
-def _world_inertia(body: np.ndarray, R: np.ndarray, b: int) -> np.ndarray:
-    """I_b in the inertial frame: R_b I R_b^T."""
-    Ib = body[b, INERTIA : INERTIA + 9].reshape((3, 3))
-    out = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            s = 0.0
-            for k in range(3):
-                for m in range(3):
-                    s += R[b, i, k] * Ib[k, m] * R[b, j, m]
-            out[i, j] = s
-    return out
+def world_inertias(body: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """I_b in the inertial frame for every body: R_b I_b R_b^T (nb, 3, 3)."""
+    nb = body.shape[0]
+    Iw = np.empty((nb, 3, 3))
+    for b in range(nb):
+        for i in range(3):
+            t0, t1, t2 = row_times_flat(R[b], i, body[b], INERTIA)  # row i of R_b I_b
+            for j in range(3):
+                Iw[b, i, j] = t0 * R[b, j, 0] + t1 * R[b, j, 1] + t2 * R[b, j, 2]
+    return Iw
+
+
+@jit
+def body_state(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
+    """(R, o, r, I_w): frames, origins, CoMs and inertial-frame inertias of every body at q."""
+    R, o = frames(kind, arms, body, q)
+    return R, o, body_coms(body, R, o), world_inertias(body, R)
 
 
 @jit
@@ -44,21 +49,25 @@ def _select(M: np.ndarray, idx: np.ndarray) -> np.ndarray:
 @jit
 def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The inertia matrix H(q) of Eqs. 6-9, built from each body's Jacobians J_Ti and J_Ri."""
-    R, o = frames(kind, arms, body, q)
-    r = body_coms(body, R, o)
+    R, o, r, Iw = body_state(kind, arms, body, q)
+    return _mass_matrix(kind, arms, body, R, o, r, Iw)
+
+
+@jit
+def _mass_matrix(kind, arms, body, R, o, r, Iw) -> np.ndarray:
     nb = body.shape[0]
     nfull = 5 + nb
     H = np.zeros((nfull, nfull))
     r0 = (o[0, 0], o[0, 1], o[0, 2])
     M = body[0, MASS]
-    Hw = _world_inertia(body, R, 0)  # H_omega, Eq. 8c, starts from I_0
+    Hw = Iw[0].copy()  # H_omega, Eq. 8c, starts from I_0
     mr0S = (0.0, 0.0, 0.0)  # M r_0S = sum_i m_i r_0i (Eqs. 8b, 9a)
     JT = np.empty((nb, 3))  # columns z_j x (r_i - P_j) of J_Ti (Eq. 9c)
     for k in range(arms.shape[0]):
         first, count = arms[k, 0], arms[k, 1]
         for i in range(first, first + count):
             m = body[i, MASS]
-            Ii = _world_inertia(body, R, i)
+            Ii = Iw[i]
             r0i = sub(r[i], r0)  # Eq. 9b
             M += m
             mr0S = add(mr0S, scale(m, r0i))
@@ -81,7 +90,9 @@ def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) ->
                     H[3 + a, col] += Iz[a] + m * rt[a]  # H_wphi, Eq. 8e
                 for l in range(first, j + 1):  # H_M, Eq. 8f (lower triangle)
                     zl = (R[l, 0, 2], R[l, 1, 2], R[l, 2, 2])
-                    H[col, 5 + l] += dot(zl, Iz) + m * (tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2])
+                    H[col, 5 + l] += dot(zl, Iz) + m * (
+                        tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2]
+                    )
     for a in range(3):  # H_B, Eq. 7
         H[a, a] = M
         for c in range(3):
@@ -106,15 +117,18 @@ def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v:
     (Eq. 19 as printed flips the sign of the b_i term and Eq. 21 omits b_0 x f_1; both checked here against
     the Christoffel form of H and against Pinocchio.)
     """
-    R, o = frames(kind, arms, body, q)
-    r = body_coms(body, R, o)
-    w, vc = velocities(kind, arms, R, o, r, v)
+    R, o, r, Iw = body_state(kind, arms, body, q)
+    return _bias_forces(kind, arms, body, R, o, r, Iw, v)
+
+
+@jit
+def _bias_forces(kind, arms, body, R, o, r, Iw, v) -> np.ndarray:
+    w, _ = velocities(kind, arms, R, o, r, v)
     nb = body.shape[0]
     nv0 = 3 if kind == 0 else 6
     Cfull = np.zeros(5 + nb)
     _, w0 = base_twist(kind, v)
-    I0 = _world_inertia(body, R, 0)
-    n0 = cross(w0, matvec(I0, w0))  # Eq. 15 with omega_0' = 0; f_R0 = 0 (Eq. 14)
+    n0 = cross(w0, matvec(Iw[0], w0))  # Eq. 15 with omega_0' = 0; f_R0 = 0 (Eq. 14)
     f0 = (0.0, 0.0, 0.0)
     dw = np.zeros((nb, 3))
     dv = np.zeros((nb, 3))
@@ -133,7 +147,7 @@ def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v:
             acc = add(acc, cross(w[p], cross(w[p], bp)))
             acc = add(acc, cross(dw[i], ai))
             dv[i] = add(acc, cross(w[i], cross(w[i], ai)))
-            Ii = _world_inertia(body, R, i)
+            Ii = Iw[i]
             fR[i] = scale(body[i, MASS], dv[i])  # Eq. 16
             nR[i] = add(matvec(Ii, dw[i]), cross(w[i], matvec(Ii, w[i])))  # Eq. 17
         f_next = (0.0, 0.0, 0.0)
@@ -194,21 +208,21 @@ def forward_dynamics(
     kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray
 ) -> np.ndarray:
     """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28)."""
-    H = mass_matrix(kind, arms, body, q)
-    return cholesky_solve(H, F - bias_forces(kind, arms, body, q, v))
+    R, o, r, Iw = body_state(kind, arms, body, q)
+    H = _mass_matrix(kind, arms, body, R, o, r, Iw)
+    return cholesky_solve(H, F - _bias_forces(kind, arms, body, R, o, r, Iw, v))
 
 
 @jit
 def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """[P, L]: linear momentum and angular momentum about the inertial origin, summed over the bodies."""
-    R, o = frames(kind, arms, body, q)
-    r = body_coms(body, R, o)
+    R, o, r, Iw = body_state(kind, arms, body, q)
     w, vc = velocities(kind, arms, R, o, r, v)
     out = np.zeros(6)
     for b in range(body.shape[0]):
         m = body[b, MASS]
         p = scale(m, vc[b])
-        L = add(matvec(_world_inertia(body, R, b), w[b]), cross(r[b], p))
+        L = add(matvec(Iw[b], w[b]), cross(r[b], p))
         for a in range(3):
             out[a] += p[a]
             out[3 + a] += L[a]
@@ -218,10 +232,9 @@ def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np
 @jit
 def kinetic_energy(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> float:
     """T of Eq. 1, summed over the bodies from their velocities (Eqs. 2-3)."""
-    R, o = frames(kind, arms, body, q)
-    r = body_coms(body, R, o)
+    R, o, r, Iw = body_state(kind, arms, body, q)
     w, vc = velocities(kind, arms, R, o, r, v)
     T = 0.0
     for b in range(body.shape[0]):
-        T += 0.5 * (body[b, MASS] * dot(vc[b], vc[b]) + dot(w[b], matvec(_world_inertia(body, R, b), w[b])))
+        T += 0.5 * (body[b, MASS] * dot(vc[b], vc[b]) + dot(w[b], matvec(Iw[b], w[b])))
     return T

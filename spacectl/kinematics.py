@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .model import COM, P_FIX, PLANAR, R_FIX, TIP_P, TIP_R
-from .spatial import add, cross, jit, matvec, quat_to_rot, sub
+from .spatial import add, cross, jit, matvec, quat_to_rot, row_times_flat, sub
 
 __all__ = [
     "base_pose",
@@ -54,13 +54,17 @@ def full_index(kind: int, n_joints: int) -> np.ndarray:
 
 
 @jit
-def base_pose(kind: int, q: np.ndarray):
-    """(R_0, r_0) of the base from q."""
+def base_pose(kind: int, q: np.ndarray, R0: np.ndarray, r0: np.ndarray) -> None:
+    """Write the base rotation R_0 and CoM position r_0 of configuration q into R0 and r0."""
     if kind == PLANAR:
         c, s = math.cos(q[2]), math.sin(q[2])
-        R0 = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        return R0, np.array([q[0], q[1], 0.0])
-    return quat_to_rot(q[3], q[4], q[5], q[6]), q[0:3].copy()
+        R0[0, 0], R0[0, 1], R0[0, 2] = c, -s, 0.0
+        R0[1, 0], R0[1, 1], R0[1, 2] = s, c, 0.0
+        R0[2, 0], R0[2, 1], R0[2, 2] = 0.0, 0.0, 1.0
+        r0[0], r0[1], r0[2] = q[0], q[1], 0.0
+    else:
+        R0[:, :] = quat_to_rot(q[3], q[4], q[5], q[6])
+        r0[0], r0[1], r0[2] = q[0], q[1], q[2]
 
 
 @jit
@@ -77,7 +81,7 @@ def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
     nb = body.shape[0]
     R = np.empty((nb, 3, 3))
     o = np.empty((nb, 3))
-    R[0], o[0] = base_pose(kind, q)
+    base_pose(kind, q, R[0], o[0])
     nq0 = n_base_q(kind)
     for k in range(arms.shape[0]):
         first, count = arms[k, 0], arms[k, 1]
@@ -87,9 +91,7 @@ def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
             c, s = math.cos(th), math.sin(th)
             # R_b = R_p R_fix Rz(theta); o_b = o_p + R_p p_fix
             for i in range(3):
-                a0 = R[p, i, 0] * body[b, R_FIX + 0] + R[p, i, 1] * body[b, R_FIX + 3] + R[p, i, 2] * body[b, R_FIX + 6]
-                a1 = R[p, i, 0] * body[b, R_FIX + 1] + R[p, i, 1] * body[b, R_FIX + 4] + R[p, i, 2] * body[b, R_FIX + 7]
-                a2 = R[p, i, 0] * body[b, R_FIX + 2] + R[p, i, 1] * body[b, R_FIX + 5] + R[p, i, 2] * body[b, R_FIX + 8]
+                a0, a1, a2 = row_times_flat(R[p], i, body[b], R_FIX)
                 R[b, i, 0] = a0 * c + a1 * s
                 R[b, i, 1] = -a0 * s + a1 * c
                 R[b, i, 2] = a2
@@ -202,3 +204,29 @@ def body_jacobians(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray)
                 JT[b, i, c] = T[i, idx[c]]
                 JR[b, i, c] = W[i, idx[c]]
     return JT, JR
+
+
+@jit
+def configuration_rate(kind: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """dq/dt of the configuration from the velocity: the identity for a planar base; for a spatial one
+    r_0' = v_0 and quat' = 1/2 [omega_0, 0] (x) quat, omega_0 in the inertial frame."""
+    if kind == PLANAR:
+        return v.copy()
+    qd = np.empty(q.shape[0])
+    qd[0:3] = v[0:3]
+    x, y, z, w = q[3], q[4], q[5], q[6]
+    wx, wy, wz = v[3], v[4], v[5]
+    qd[3] = 0.5 * (wx * w + wy * z - wz * y)
+    qd[4] = 0.5 * (-wx * z + wy * w + wz * x)
+    qd[5] = 0.5 * (wx * y - wy * x + wz * w)
+    qd[6] = 0.5 * (-wx * x - wy * y - wz * z)
+    qd[7:] = v[6:]
+    return qd
+
+
+@jit
+def normalize_configuration(kind: int, q: np.ndarray) -> None:
+    """Project a spatial base quaternion back to unit length (in place) after an integration step."""
+    if kind != PLANAR:
+        n = math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6])
+        q[3:7] /= n

@@ -79,7 +79,9 @@ class Robot:
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
         base = _PLANAR_BASE if self.model.kind == PLANAR else _SPATIAL_BASE
-        joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
+        joints = [
+            f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)
+        ]
         return (*base, *joints)
 
     def arm_dofs(self, arm: str) -> slice:
@@ -92,7 +94,7 @@ class Robot:
         raise KeyError(f"robot {self.name!r} has no arm {arm!r} (arms: {', '.join(self.arm_names)})")
 
     def configuration(self, base_position, base_attitude, joints: dict[str, np.ndarray]) -> np.ndarray:
-        """q from a base position, a yaw (planar, rad) or quaternion [x, y, z, w] (spatial) and joint angles."""
+        """q from a base position, a yaw (planar, rad) or quaternion [x, y, z, w] (spatial), joint angles."""
         att = np.atleast_1d(np.asarray(base_attitude, dtype=float))
         if self.model.kind == PLANAR:
             base = [*np.asarray(base_position, float)[:2], float(att[0])]
@@ -108,7 +110,9 @@ class Robot:
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq), Eqs. 10-23."""
-        return dynamics.bias_forces(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+        return dynamics.bias_forces(
+            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64)
+        )
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
@@ -123,7 +127,9 @@ class Robot:
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
-        return dynamics.momentum(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+        return dynamics.momentum(
+            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64)
+        )
 
     def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
         """T of Eq. 1."""

@@ -59,7 +59,8 @@ class InertiaSpec(_Strict):
         a, b, c = eig
         if a + b < c * (1.0 - 1e-9):
             raise ValueError(
-                f"principal moments {eig.round(6).tolist()} violate the triangle inequality (no rigid body has them)"
+                f"principal moments {eig.round(6).tolist()} violate the triangle inequality "
+                "(no rigid body has them)"
             )
         return self
 
@@ -91,7 +92,9 @@ class LinkSpec(_DH):
 
     mass: PositiveFinite
     inertia: InertiaSpec
-    com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)")
+    com: Vec3 = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)"
+    )
 
 
 class TipSpec(_DH):
@@ -116,7 +119,7 @@ class RobotFile(_Strict):
     ] = Field(min_length=1)
 
     def semantic_problems(self) -> list[tuple[tuple[str | int, ...], str]]:
-        """Cross-field checks, as (location, message): a planar robot's joint axes stay normal to its plane."""
+        """Cross-field checks as (location, message): a planar robot's joint axes stay normal to its plane."""
         if self.base.kind != "planar":
             return []
         problems: list[tuple[tuple[str | int, ...], str]] = []

@@ -18,9 +18,10 @@ __all__ = [
     "matvec",
     "quat_to_rot",
     "rot_rpy",
+    "rot_to_quat",
     "rot_x",
     "rot_z",
-    "rot_to_quat",
+    "row_times_flat",
     "scale",
     "skew",
     "sub",
@@ -62,6 +63,16 @@ def matvec(M, a):
         M[0, 0] * a[0] + M[0, 1] * a[1] + M[0, 2] * a[2],
         M[1, 0] * a[0] + M[1, 1] * a[1] + M[1, 2] * a[2],
         M[2, 0] * a[0] + M[2, 1] * a[1] + M[2, 2] * a[2],
+    )
+
+
+@jit
+def row_times_flat(A, i: int, flat, offset: int):
+    """Row i of A M, M the 3x3 matrix stored row-major in flat[offset : offset + 9]."""
+    return (
+        A[i, 0] * flat[offset] + A[i, 1] * flat[offset + 3] + A[i, 2] * flat[offset + 6],
+        A[i, 0] * flat[offset + 1] + A[i, 1] * flat[offset + 4] + A[i, 2] * flat[offset + 7],
+        A[i, 0] * flat[offset + 2] + A[i, 1] * flat[offset + 5] + A[i, 2] * flat[offset + 8],
     )
 
 

@@ -1,0 +1,232 @@
+"""Problems in input files, reported as ``file:line:column: field: message``, all of them at once."""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, TypeVar
+
+from pydantic import BaseModel, ValidationError
+
+from .robot_file import RobotFile
+
+if TYPE_CHECKING:
+    from pydantic_core import ErrorDetails
+
+    from .yamlio import Located
+
+__all__ = ["Problem", "SpacectlFileError", "load_robot_file", "validate_model"]
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
+
+_ROOT = "<root>"
+_KEY = "[key]"
+_MISSING = {
+    "missing",
+    "missing_argument",
+    "missing_keyword_only_argument",
+    "missing_positional_only_argument",
+}
+_TAG_ERRORS = {"union_tag_invalid", "union_tag_not_found"}
+_ON_KEY = {"extra_forbidden", "unexpected_keyword_argument"}  # errors about a key itself, not its value
+_COMPARISONS = {
+    "greater_than": ("gt", "greater than"),
+    "greater_than_equal": ("ge", "at least"),
+    "less_than": ("lt", "less than"),
+    "less_than_equal": ("le", "at most"),
+}
+_TYPES = {
+    "float_type": "must be a number",
+    "float_parsing": "must be a number",
+    "int_type": "must be an integer",
+    "int_parsing": "must be an integer",
+    "int_from_float": "must be a whole number",
+    "bool_type": "must be true or false",
+    "bool_parsing": "must be true or false",
+    "string_type": "must be a string",
+    "list_type": "must be a list",
+    "tuple_type": "must be a list",
+    "dict_type": "must be a mapping",
+    "model_type": "must be a mapping",
+    "model_attributes_type": "must be a mapping",
+    "finite_number": "must be a finite number",
+    "none_required": "must be empty (null)",
+}
+
+
+@dataclass
+class Problem:
+    """One problem, at a 1-based line and column of a file; ``field`` is the dotted location."""
+
+    path: str
+    line: int
+    column: int
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}:{self.column}: {self.field}: {self.message}"
+
+
+class SpacectlFileError(Exception):
+    """An input file has problems; holds every one of them, ``str()`` gives one line per problem."""
+
+    def __init__(self, problems: Sequence[Problem]) -> None:
+        self.problems = list(problems)
+        super().__init__(self.problems)
+
+    def __str__(self) -> str:
+        return "\n".join(str(p) for p in self.problems)
+
+
+def validate_model(model_cls: type[ModelT], located: Located, path: str | os.PathLike[str]) -> ModelT:
+    """Validate ``located.data`` as ``model_cls``, then run its ``semantic_problems()`` if it has one.
+
+    Raises :class:`SpacectlFileError` listing every problem, each at the line of the offending value.
+    """
+    shown = os.fspath(path)
+    try:
+        model = model_cls.model_validate(located.data)
+    except ValidationError as exc:
+        problems = [_from_pydantic(err, located, shown) for err in exc.errors(include_url=False)]
+        raise SpacectlFileError(_tidy(problems)) from None
+    semantic = getattr(model, "semantic_problems", None)
+    if callable(semantic):
+        problems = [_problem(shown, located, tuple(loc), message) for loc, message in semantic()]
+        if problems:
+            raise SpacectlFileError(_tidy(problems))
+    return model
+
+
+def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
+    """Load and validate a robot file (``scenarios/robots/*.yaml``)."""
+    from .yamlio import load_yaml  # yamlio imports this module
+
+    return validate_model(RobotFile, load_yaml(path), path)
+
+
+# -- pydantic errors -> problems ---------------------------------------------------------------------
+
+
+def _from_pydantic(err: ErrorDetails, located: Located, path: str) -> Problem:
+    loc, on_key = _user_loc(err["loc"], located.data, err["type"])
+    if err["type"] in _TAG_ERRORS:  # a tagged union's tag field is wrong or absent: point at that field
+        tag_field = str((err.get("ctx") or {}).get("discriminator", "")).strip("'")
+        if tag_field.isidentifier():
+            loc = (*loc, tag_field)
+    message = f"invalid key: {_message(err)}" if on_key else _message(err)
+    return _problem(path, located, loc, message, key=on_key or err["type"] in _ON_KEY)
+
+
+def _user_loc(loc: Sequence[int | str], data: Any, error_type: str) -> tuple[tuple[Hashable, ...], bool]:
+    """The user's path in ``loc``, whether the error is about a mapping key.
+
+    pydantic adds entries of its own (union members such as ``function-after[...]``, tagged-union tags,
+    ``[key]``); keep only entries that exist in the data, plus the name of a missing field at the end.
+    """
+    kept: list[Hashable] = []
+    for i, part in enumerate(loc):
+        if part == _KEY:
+            return tuple(kept), True
+        if _has(data, part):
+            data = data[part]
+            kept.append(part)
+        elif error_type in _MISSING and i == len(loc) - 1 and isinstance(data, dict):
+            kept.append(part)  # the missing field itself
+    return tuple(kept), False
+
+
+def _has(data: Any, part: int | str) -> bool:
+    if isinstance(data, dict):
+        return part in data
+    return isinstance(data, list) and isinstance(part, int) and 0 <= part < len(data)
+
+
+def _message(err: ErrorDetails) -> str:
+    kind, ctx, value = err["type"], err.get("ctx") or {}, err.get("input")
+    if kind in _MISSING or kind == "union_tag_not_found":
+        return "missing required field"
+    if kind == "union_tag_invalid":
+        return f"must be one of {ctx.get('expected_tags')} (got {_short(ctx.get('tag'))})"
+    if kind in _ON_KEY:
+        return "unknown field"
+    if kind in _COMPARISONS:
+        if isinstance(value, float) and not math.isfinite(value):
+            return "must be a finite number"
+        name, words = _COMPARISONS[kind]
+        return f"must be {words} {_number(ctx.get(name))} (got {_short(value)})"
+    if kind in {"too_short", "too_long"}:
+        return _length_message(kind, ctx)
+    if kind in {"string_too_short", "string_too_long"}:
+        bound = ctx.get("min_length" if kind == "string_too_short" else "max_length")
+        if kind == "string_too_short" and bound == 1:
+            return "must not be empty"
+        return f"must be {'at least' if kind == 'string_too_short' else 'at most'} {bound} characters long"
+    if kind == "literal_error":
+        return f"must be one of {ctx.get('expected')} (got {_short(value)})"
+    if kind == "enum":
+        return f"must be one of {ctx.get('expected')} (got {_short(value)})"
+    if kind == "string_pattern_mismatch":
+        return f"must match the pattern {ctx.get('pattern')!r} (got {_short(value)})"
+    if kind in _TYPES:
+        return f"{_TYPES[kind]} (got {_short(value)})"
+    return _strip_prefix(err["msg"])
+
+
+def _length_message(kind: str, ctx: dict[str, Any]) -> str:
+    things = "entry" if str(ctx.get("field_type", "")).lower() == "dictionary" else "item"
+    if kind == "too_short":
+        bound, words = ctx.get("min_length", 0), "at least"
+        if bound == 1:
+            return f"must have at least one {things}"
+    else:
+        bound, words = ctx.get("max_length", 0), "at most"
+    plural = "entries" if things == "entry" else "items"
+    count = ctx.get("actual_length")
+    got = "" if count is None else f" (got {count})"
+    return f"must have {words} {bound} {things if bound == 1 else plural}{got}"
+
+
+def _strip_prefix(msg: str) -> str:
+    for prefix in ("Value error, ", "Assertion failed, "):
+        msg = msg.removeprefix(prefix)
+    if msg.startswith("Input should be "):
+        return "must be " + msg.removeprefix("Input should be ")
+    return msg[:1].lower() + msg[1:] if msg[1:2].islower() else msg
+
+
+def _number(x: Any) -> str:
+    return f"{x:g}" if isinstance(x, float) else str(x)
+
+
+def _short(value: Any) -> str:
+    """A compact rendering of an offending input, never a whole sub-document."""
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    text = repr(value) if isinstance(value, str) else str(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+# -- common ------------------------------------------------------------------------------------------
+
+
+def _problem(
+    path: str, located: Located, loc: tuple[Hashable, ...], message: str, *, key: bool = False
+) -> Problem:
+    line, column = located.position(loc, key=key)
+    field = ".".join(str(part) for part in loc) if loc else _ROOT
+    return Problem(path, line, column, field, message)
+
+
+def _tidy(problems: list[Problem]) -> list[Problem]:
+    """Drop exact duplicates (union branches can repeat an error) and sort by position."""
+    unique = {(p.line, p.column, p.field, p.message): p for p in problems}
+    return sorted(unique.values(), key=lambda p: (p.line, p.column))

@@ -1,0 +1,45 @@
+"""Shared fixtures: the paper's dual-arm robot, the spatial three-arm robot, random states."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from spacectl.robot import Robot
+from spacectl.robot_file import RobotFile
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOTS = ROOT / "scenarios" / "robots"
+PAPER_Q0 = np.array([0.8, 1.5, *np.radians([-15.0, 30.0, -120.0, 45.0, 0.0, 120.0, -75.0])])
+
+
+def robot_from(path: Path) -> Robot:
+    return Robot(RobotFile.model_validate(yaml.safe_load(path.read_text())))
+
+
+@pytest.fixture(scope="session")
+def paper_robot() -> Robot:
+    return robot_from(ROBOTS / "paper_dual_arm.yaml")
+
+
+@pytest.fixture(scope="session")
+def spatial_robot() -> Robot:
+    return robot_from(ROBOTS / "spatial_three_arm.yaml")
+
+
+@pytest.fixture(scope="session", params=["paper_dual_arm", "spatial_three_arm"])
+def any_robot(request) -> Robot:
+    return robot_from(ROBOTS / f"{request.param}.yaml")
+
+
+def random_state(robot: Robot, rng: np.random.Generator, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """A random configuration (unit quaternion for a spatial base) and velocity of order ``speed``."""
+    q = rng.uniform(-np.pi, np.pi, robot.nq)
+    if robot.kind == "spatial":
+        quat = rng.normal(size=4)
+        q[3:7] = quat / np.linalg.norm(quat)
+    v = speed * rng.normal(size=robot.nv)
+    return q, v

@@ -1,0 +1,380 @@
+"""`spacectl validate` / `schema` / `urdf` and the error layer behind them (spacectl.errors)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+from typing import Annotated, Literal
+
+import pytest
+from pydantic import BaseModel, ConfigDict, Field
+from typer.testing import CliRunner, Result
+
+from spacectl import cli
+from spacectl.errors import SpacectlFileError, load_robot_file, validate_model
+from spacectl.robot_file import RobotFile
+from spacectl.yamlio import parse_yaml
+
+REPO = Path(__file__).resolve().parents[1]
+SHIPPED_ROBOTS = sorted((REPO / "scenarios" / "robots").glob("*.yaml"))
+
+# A valid planar robot; tests swap single lines for bad ones (line numbers are noted for the assertions).
+GOOD = """\
+name: tiny
+base:
+  kind: planar
+  mass: 100.0
+  inertia: {zz: 10.0}
+arms:
+  arm1:
+    links:
+      - {a: 0.5, mass: 5.0, inertia: {zz: 0.5}}
+      - {a: 0.5, mass: 4.0, inertia: {zz: 0.4}}
+"""
+
+
+def robot(tmp_path: Path, text: str, name: str = "robot.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def bad_robot(tmp_path: Path, old: str, new: str) -> Path:
+    assert old in GOOD
+    return robot(tmp_path, GOOD.replace(old, new, 1))
+
+
+def run(*args: str | Path, env: dict[str, str] | None = None) -> Result:
+    return CliRunner().invoke(cli.app, [str(a) for a in args], env=env)
+
+
+def assert_problems(result: Result, path: Path, *expected: str) -> None:
+    """Exit 2, nothing on stdout, and exactly these 'line:column: field: message' problems on stderr."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert result.stdout == ""
+    assert result.stderr.splitlines() == [f"{path}:{e}" for e in expected]
+
+
+# -- good files ---------------------------------------------------------------------------------------
+
+
+def test_good_robot_validates(tmp_path: Path) -> None:
+    path = robot(tmp_path, GOOD)
+    result = run("validate", path)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"{path}: ok\n"
+
+
+@pytest.mark.parametrize("path", SHIPPED_ROBOTS, ids=lambda p: p.name)
+def test_shipped_robots_validate(path: Path) -> None:
+    result = run("validate", path)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"{path}: ok\n"
+
+
+def test_shipped_robots_exist() -> None:
+    assert {p.name for p in SHIPPED_ROBOTS} >= {"paper_dual_arm.yaml", "spatial_three_arm.yaml"}
+
+
+def test_load_robot_file_returns_the_model() -> None:
+    spec = load_robot_file(REPO / "scenarios" / "robots" / "paper_dual_arm.yaml")
+    assert isinstance(spec, RobotFile)
+    assert set(spec.arms) == {"arm1", "arm2"}
+
+
+# -- bad robot files: the exact place and field of each problem ------------------------------------------
+
+
+def test_unknown_field(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "  mass: 100.0\n", "  mass: 100.0\n  colour: red\n")
+    assert_problems(run("validate", path), path, "5:3: base.colour: unknown field")
+
+
+def test_negative_mass(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
+    assert_problems(
+        run("validate", path), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
+    )
+
+
+@pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", ".NaN"])
+def test_non_finite_mass(tmp_path: Path, value: str) -> None:
+    path = bad_robot(tmp_path, "  mass: 100.0", f"  mass: {value}")
+    assert_problems(run("validate", path), path, "4:9: base.mass: must be a finite number")
+
+
+def test_inertia_not_positive_definite(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "inertia: {zz: 10.0}", "inertia: {xx: 1.0, yy: 1.0, zz: 1.0, xy: 5.0}")
+    assert_problems(
+        run("validate", path),
+        path,
+        "5:12: base.inertia: inertia is not positive definite (principal moments [-4.0, 1.0, 6.0])",
+    )
+
+
+def test_arm_with_no_links(tmp_path: Path) -> None:
+    path = robot(tmp_path, GOOD.split("    links:\n")[0] + "    links: []\n")
+    assert_problems(run("validate", path), path, "8:12: arms.arm1.links: must have at least one item")
+
+
+def test_yaml_that_does_not_parse(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "inertia: {zz: 10.0}", "inertia: {zz: 10.0")
+    assert_problems(
+        run("validate", path),
+        path,
+        "6:5: <root>: invalid YAML: expected ',' or '}', but got ':'"
+        " (while parsing a flow mapping at line 5)",
+    )
+
+
+def test_duplicate_key(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "  kind: planar\n", "  kind: planar\n  kind: spatial\n")
+    assert_problems(run("validate", path), path, "4:3: base.kind: duplicate key (first defined at line 3)")
+
+
+def test_python_object_tag(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "name: tiny", "name: !!python/object/apply:os.system ['touch pwned']")
+    assert_problems(
+        run("validate", path),
+        path,
+        "1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)",
+    )
+    assert not (Path.cwd() / "pwned").exists()
+
+
+def test_billion_laughs(tmp_path: Path) -> None:
+    levels = ["lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
+    for prev, name in zip("abcdefgh", "bcdefghi", strict=True):
+        levels.append(f"{name}: &{name} [{', '.join([f'*{prev}'] * 10)}]")
+    path = robot(tmp_path, GOOD + "\n".join(levels) + "\n")
+    # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes.
+    assert_problems(
+        run("validate", path), path, "15:4: e: alias expansion too large (more than 100000 nodes)"
+    )
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "nope.yaml"
+    assert_problems(run("validate", path), path, "1:1: <root>: file not found")
+
+
+def test_directory(tmp_path: Path) -> None:
+    assert_problems(run("validate", tmp_path), tmp_path, "1:1: <root>: file not found (it is a directory)")
+
+
+def test_planar_robot_with_alpha_90(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "{a: 0.5, mass: 4.0", "{a: 0.5, alpha_deg: 90, mass: 4.0")
+    assert_problems(
+        run("validate", path),
+        path,
+        "10:29: arms.arm1.links.1.alpha_deg: a planar robot needs alpha in {0, 180} deg",
+    )
+
+
+def test_semantic_problems_in_tip_and_mount(tmp_path: Path) -> None:
+    path = bad_robot(
+        tmp_path, "  arm1:\n", "  arm1:\n    tip: {alpha_deg: 90}\n    mount: {rpy_deg: [90, 0, 0]}\n"
+    )
+    assert_problems(
+        run("validate", path),
+        path,
+        "8:22: arms.arm1.tip.alpha_deg: a planar robot needs alpha in {0, 180} deg",
+        "9:22: arms.arm1.mount.rpy_deg: a planar robot's arm mount may only rotate about z",
+    )
+
+
+def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
+    path = robot(
+        tmp_path,
+        """\
+        name: ""
+        colour: red
+        base:
+          kind: circular
+          mass: 0
+          inertia: {zz: .nan}
+        arms:
+          bad-name:
+            links:
+              - {a: 0.5, inertia: {zz: 0.5}, com: [1, 2]}
+          arm2:
+            links: []
+        """,
+    )
+    assert_problems(
+        run("validate", path),
+        path,
+        "1:7: name: must not be empty",
+        "2:1: colour: unknown field",
+        "4:9: base.kind: must be one of 'planar' or 'spatial' (got 'circular')",
+        "5:9: base.mass: must be greater than 0 (got 0)",
+        "6:17: base.inertia.zz: must be a finite number",
+        "8:3: arms.bad-name: invalid key: must match the pattern '^[A-Za-z][A-Za-z0-9_]*$' (got 'bad-name')",
+        "10:9: arms.bad-name.links.0.mass: missing required field",
+        "10:43: arms.bad-name.links.0.com: must have at least 3 items (got 2)",
+        "12:12: arms.arm2.links: must have at least one item",
+    )
+
+
+def test_missing_top_level_field_points_at_the_document(tmp_path: Path) -> None:
+    path = robot(tmp_path, "# a robot\nname: x\nbase: {kind: planar, mass: 1, inertia: {zz: 1}}\n")
+    assert_problems(run("validate", path), path, "2:1: arms: missing required field")
+
+
+def test_unrecognised_file(tmp_path: Path) -> None:
+    path = robot(tmp_path, "foo: 1\n")
+    assert_problems(
+        run("validate", path), path, "1:1: <root>: unrecognised file (a robot file has arms, base)"
+    )
+
+
+def test_several_files_good_and_bad(tmp_path: Path) -> None:
+    good = robot(tmp_path, GOOD, "good.yaml")
+    bad = robot(tmp_path, GOOD.replace("mass: 4.0", "mass: -4.0"), "bad.yaml")
+    result = run("validate", bad, good, tmp_path / "gone.yaml")
+    assert result.exit_code == 2
+    assert result.stdout == f"{good}: ok\n"
+    assert result.stderr.splitlines() == [
+        f"{bad}:10:24: arms.arm1.links.1.mass: must be greater than 0 (got -4.0)",
+        f"{tmp_path / 'gone.yaml'}:1:1: <root>: file not found",
+    ]
+
+
+# -- unexpected errors ---------------------------------------------------------------------------------
+
+
+def _boom(path: Path) -> None:
+    raise RuntimeError("something\nbroke")
+
+
+def test_unexpected_error_is_one_line_and_exit_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "_validate_file", _boom)
+    result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": ""})
+    assert result.exit_code == 1
+    assert "Traceback" not in result.output
+    assert result.stderr == "error: RuntimeError: something broke (SPACECTL_DEBUG=1 shows a traceback)\n"
+
+
+def test_unexpected_error_propagates_with_debug(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(cli, "_validate_file", _boom)
+    result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": "1"})
+    assert isinstance(result.exception, RuntimeError)
+
+
+# -- schema, urdf, help ---------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("args", [("schema", "robot"), ("schema",)])
+def test_schema_prints_json_schema(args: tuple[str, ...]) -> None:
+    result = run(*args)
+    assert result.exit_code == 0, result.output
+    schema = json.loads(result.stdout)
+    assert schema == RobotFile.model_json_schema()
+    assert schema["additionalProperties"] is False
+    assert {"name", "base", "arms"} <= set(schema["properties"])
+
+
+def test_schema_rejects_unknown_kind() -> None:
+    result = run("schema", "spaceship")
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+
+
+def test_urdf_of_invalid_robot_exits_2(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
+    out = tmp_path / "out.urdf"
+    assert_problems(
+        run("urdf", path, "-o", out), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
+    )
+    assert not out.exists()
+
+
+def test_urdf_writes_the_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    urdf = pytest.importorskip("spacectl.urdf")
+    monkeypatch.setattr(urdf, "robot_to_urdf", lambda spec: f"<robot name='{spec.name}'/>\n")
+    out = tmp_path / "out.urdf"
+    out.write_text("old")
+    result = run("urdf", robot(tmp_path, GOOD), "-o", out)
+    assert result.exit_code == 0, result.output
+    assert out.read_text() == "<robot name='tiny'/>\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.urdf", "robot.yaml"]  # no temp file left
+
+
+@pytest.mark.parametrize("command", ["validate", "schema", "urdf"])
+def test_help_has_an_example(command: str) -> None:
+    result = run(command, "--help")
+    assert result.exit_code == 0
+    assert f"spacectl {command}" in result.output
+    assert "Example" in result.output
+
+
+def test_module_entry_point_never_shows_a_traceback(tmp_path: Path) -> None:
+    path = bad_robot(tmp_path, "name: tiny", "name: !!python/object/apply:os.system ['echo pwned']")
+    env = {**os.environ, "PYTHONPATH": str(REPO), "SPACECTL_DEBUG": ""}
+    proc = subprocess.run(
+        [sys.executable, "-m", "spacectl.cli", "validate", str(path)],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=tmp_path,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert "pwned" not in proc.stdout
+    assert proc.stderr.startswith(f"{path}:1:7: name: explicit YAML tags are not allowed")
+
+
+# -- validate_model: pydantic's own path entries are dropped ---------------------------------------------
+
+
+class _Circle(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["circle"]
+    radius: float = Field(gt=0)
+
+
+class _Square(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    kind: Literal["square"]
+    side: float = Field(gt=0)
+
+
+class _Drawing(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    shapes: list[_Circle | _Square] = Field(default_factory=list)
+    tagged: list[Annotated[_Circle | _Square, Field(discriminator="kind")]] = Field(default_factory=list)
+    size: int | float | None = None
+
+
+def test_union_and_tag_noise_is_dropped_from_the_field_path() -> None:
+    text = "shapes:\n  - {kind: circle, radius: -1}\ntagged:\n  - {kind: square, side: 0}\nsize: big\n"
+    with pytest.raises(SpacectlFileError) as info:
+        validate_model(_Drawing, parse_yaml(text, "d.yaml"), "d.yaml")
+    fields = {(p.line, p.column, p.field) for p in info.value.problems}
+    assert (2, 28, "shapes.0.radius") in fields
+    assert (4, 26, "tagged.0.side") in fields
+    assert {f for _, _, f in fields} <= {
+        "shapes.0.radius",
+        "shapes.0.side",
+        "shapes.0.kind",
+        "tagged.0.side",
+        "size",
+    }
+    assert all("[" not in p.field and "circle" not in p.field for p in info.value.problems)
+
+
+def test_bad_or_missing_union_tag_points_at_the_tag_field() -> None:
+    text = "tagged:\n  - {kind: hexagon}\n  - {side: 3}\n"
+    with pytest.raises(SpacectlFileError) as info:
+        validate_model(_Drawing, parse_yaml(text, "d.yaml"), "d.yaml")
+    assert str(info.value).splitlines() == [
+        "d.yaml:2:12: tagged.0.kind: must be one of 'circle', 'square' (got 'hexagon')",
+        "d.yaml:3:5: tagged.1.kind: missing required field",
+    ]

@@ -1,0 +1,168 @@
+"""spacectl's dynamics against Pinocchio on the exported URDF (H, C, forward dynamics, tip positions).
+
+Coordinates (spatial base). spacectl: v = [v0, w0, dtheta], v0 and w0 in the inertial frame, at the base
+origin (= base CoM); F = [f, n, tau], wrench at the base origin, inertial. Pinocchio's free flyer:
+v_p = [R^T v0, R^T w0, dtheta] = J v with J = blockdiag(R^T, R^T, I). Kinetic energy and power give
+H = J^T H_p J and F = J^T tau_p, so tau_p = blockdiag(R^T, R^T, I) F (the wrench in the base frame).
+Accelerations: a_p = d(J v)/dt = J a + Jdot v; d(R^T)/dt = -R^T [w0]x, so Jdot v = [-R^T (w0 x v0), 0, 0].
+Substituting in H_p a_p + C_p = tau_p and multiplying by J^T: C = J^T (C_p + H_p Jdot v).
+A planar base maps one to one: Pinocchio's [x, y, yaw] joints are spacectl's base coordinates.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from spacectl import Robot
+from spacectl.robot_file import RobotFile
+from spacectl.spatial import quat_to_rot
+from spacectl.urdf import robot_to_urdf
+
+ROBOTS = Path(__file__).resolve().parents[1] / "scenarios" / "robots"
+NAMES = ["paper_dual_arm", "spatial_three_arm"]
+N_STATES = 20
+RTOL = 1e-9
+
+
+def load(name: str) -> Robot:
+    """A robot of scenarios/robots, through ``load_robot`` when the loader is there."""
+    path = ROBOTS / f"{name}.yaml"
+    try:
+        from spacectl import load_robot
+
+        return load_robot(path)
+    except ImportError:
+        return Robot(RobotFile.model_validate(yaml.safe_load(path.read_text())))
+
+
+def pin_model(robot: Robot, tmp_path: Path) -> tuple[pin.Model, pin.Data]:
+    """Pinocchio's model of the exported URDF, without gravity."""
+    path = tmp_path / f"{robot.name}.urdf"
+    path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+    model = pin.buildModelFromUrdf(str(path))
+    model.gravity.setZero()
+    return model, model.createData()
+
+
+def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(q, dq, F): random base pose (unit quaternion), joint angles, velocities and forces of order 1."""
+    quat = rng.normal(size=4)
+    attitude = rng.uniform(-np.pi, np.pi) if robot.kind == "planar" else quat / np.linalg.norm(quat)
+    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.spec.arms[arm].links)) for arm in robot.arm_names}
+    q = robot.configuration(rng.normal(size=3), attitude, joints)
+    return q, rng.normal(size=robot.nv), 10.0 * rng.normal(size=robot.nv)
+
+
+def states(robot: Robot, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    return [random_state(robot, rng) for _ in range(N_STATES)]
+
+
+# -- coordinate maps -------------------------------------------------------------------------------------
+def velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """J with v_pinocchio = J v_spacectl: blockdiag(R^T, R^T, I) for a spatial base, I for a planar one."""
+    J = np.eye(robot.nv)
+    if robot.kind == "spatial":
+        Rt = quat_to_rot(*q[3:7]).T
+        J[0:3, 0:3] = Rt
+        J[3:6, 3:6] = Rt
+    return J
+
+
+def jdot_v(robot: Robot, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+    """(dJ/dt) v = [-R^T (w0 x v0), 0, 0] (zero for a planar base)."""
+    out = np.zeros(robot.nv)
+    if robot.kind == "spatial":
+        out[0:3] = -quat_to_rot(*q[3:7]).T @ np.cross(dq[3:6], dq[0:3])
+    return out
+
+
+def pin_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:
+    """pin.crba fills the upper triangle only."""
+    M = pin.crba(model, data, q)
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def pin_h_c(model, data, robot: Robot, q, dq) -> tuple[np.ndarray, np.ndarray]:
+    """Pinocchio's H and C in spacectl's coordinates: J^T H_p J and J^T (C_p + H_p Jdot v)."""
+    J = velocity_map(robot, q)
+    Hp = pin_mass_matrix(model, data, q)
+    Cp = pin.rnea(model, data, q, J @ dq, np.zeros(robot.nv))
+    return J.T @ Hp @ J, J.T @ (Cp + Hp @ jdot_v(robot, q, dq))
+
+
+def pin_forward_dynamics(model, data, robot: Robot, q, dq, F) -> np.ndarray:
+    """ddq from pin.aba: tau_p = J^-T F, a = J^-1 (a_p - Jdot v)."""
+    J = velocity_map(robot, q)
+    tau = np.linalg.solve(J.T, F)
+    a_p = pin.aba(model, data, q, J @ dq, tau)
+    return np.linalg.solve(J, a_p - jdot_v(robot, q, dq))
+
+
+def assert_close(actual: np.ndarray, expected: np.ndarray) -> None:
+    np.testing.assert_allclose(actual, expected, rtol=RTOL, atol=RTOL * np.linalg.norm(expected))
+
+
+@pytest.fixture(params=NAMES)
+def setup(request, tmp_path):
+    robot = load(request.param)
+    return robot, *pin_model(robot, tmp_path)
+
+
+# -- tests -----------------------------------------------------------------------------------------------
+def test_dof_order_matches(setup):
+    robot, model, _ = setup
+    base = ["base_x", "base_y", "base_yaw"] if robot.kind == "planar" else ["base_free"]
+    assert list(model.names)[1:] == base + list(robot.dof_names[robot.n_base :])
+    assert (model.nq, model.nv) == (robot.nq, robot.nv)
+
+
+def test_jdot_v_by_finite_differences(setup):
+    """Jdot v of the map, against a central difference of J(q(t)) along the motion."""
+    robot, model, _ = setup
+    for q, dq, _ in states(robot)[:5]:
+        v_p = velocity_map(robot, q) @ dq
+        h = 1e-6
+        Jp = velocity_map(robot, pin.integrate(model, q, h * v_p))
+        Jm = velocity_map(robot, pin.integrate(model, q, -h * v_p))
+        np.testing.assert_allclose((Jp - Jm) @ dq / (2 * h), jdot_v(robot, q, dq), rtol=1e-6, atol=1e-8)
+
+
+def test_mass_matrix(setup):
+    robot, model, data = setup
+    for q, dq, _ in states(robot):
+        H, _ = pin_h_c(model, data, robot, q, dq)
+        assert_close(robot.mass_matrix(q), H)
+
+
+def test_bias_forces(setup):
+    robot, model, data = setup
+    for q, dq, _ in states(robot):
+        _, C = pin_h_c(model, data, robot, q, dq)
+        assert_close(robot.bias_forces(q, dq), C)
+
+
+def test_forward_dynamics(setup):
+    robot, model, data = setup
+    for q, dq, F in states(robot):
+        expected = pin_forward_dynamics(model, data, robot, q, dq, F)
+        H, C = pin_h_c(model, data, robot, q, dq)
+        assert_close(np.linalg.solve(H, F - C), expected)  # the conversion agrees with itself
+        assert_close(robot.forward_dynamics(q, dq, F), expected)
+
+
+def test_tip_positions(setup):
+    """URDF frames <arm>_tip at the end effectors of forward_kinematics."""
+    robot, model, data = setup
+    for q, _, _ in states(robot):
+        kin = robot.forward_kinematics(q)
+        pin.framesForwardKinematics(model, data, q)
+        for k, arm in enumerate(robot.arm_names):
+            frame = data.oMf[model.getFrameId(f"{arm}_tip")]
+            np.testing.assert_allclose(frame.translation, kin.tip_positions[k], rtol=0, atol=1e-12)
+            np.testing.assert_allclose(frame.rotation, kin.tip_rotations[k], rtol=0, atol=1e-12)
