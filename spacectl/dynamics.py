@@ -3,66 +3,85 @@
 The kernels take the packed arrays of :mod:`spacectl.model` (kind, arms, body) and work in the inertial
 frame on the full velocity [v_0, omega_0, dtheta]; for a planar robot the rows and columns of v_x, v_y and
 omega_z are then taken (all its joint axes are normal to the plane, so the planar motion is exact).
+Each public kernel allocates its scratch arrays; the ``*_ws`` forms reuse a :func:`workspace` (in the
+manner of Pinocchio's Data), which is what the simulator's inner loop calls.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import base_twist, body_coms, frames, full_index, velocities
+from .kinematics import base_twist, body_coms_into, frames_into, full_index, velocities, velocities_into
 from .model import INERTIA, MASS
 from .spatial import add, cross, dot, jit, matvec, row_times_flat, scale, sub
 
-__all__ = ["bias_forces", "forward_dynamics", "kinetic_energy", "mass_matrix", "momentum"]
+__all__ = [
+    "base_wrench",
+    "bias_forces",
+    "forward_dynamics",
+    "forward_dynamics_ws",
+    "kinetic_energy",
+    "mass_matrix",
+    "momentum",
+    "workspace",
+]
 
 
 @jit
-def world_inertias(body: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """I_b in the inertial frame for every body: R_b I_b R_b^T (nb, 3, 3)."""
+def workspace(kind: int, body: np.ndarray):
+    """Scratch arrays for one robot: (R, o, r, I_w, w, vc, dw, dv, f_R, n_R, J_T, H_full, C_full, idx, H, C, L, x)."""
     nb = body.shape[0]
-    Iw = np.empty((nb, 3, 3))
-    for b in range(nb):
+    nfull = 5 + nb
+    idx = full_index(kind, nb - 1)
+    n = idx.shape[0]
+    v3 = np.zeros((nb, 3))
+    return (
+        np.zeros((nb, 3, 3)), v3.copy(), v3.copy(), np.zeros((nb, 3, 3)), v3.copy(), v3.copy(), v3.copy(),
+        v3.copy(), v3.copy(), v3.copy(), v3.copy(), np.zeros((nfull, nfull)), np.zeros(nfull), idx,
+        np.zeros((n, n)), np.zeros(n), np.zeros((n, n)), np.zeros(n),
+    )  # fmt: skip
+
+
+@jit
+def world_inertias_into(body: np.ndarray, R: np.ndarray, Iw: np.ndarray) -> None:
+    """I_b in the inertial frame for every body: R_b I_b R_b^T."""
+    for b in range(body.shape[0]):
         for i in range(3):
             t0, t1, t2 = row_times_flat(R[b], i, body[b], INERTIA)  # row i of R_b I_b
             for j in range(3):
                 Iw[b, i, j] = t0 * R[b, j, 0] + t1 * R[b, j, 1] + t2 * R[b, j, 2]
-    return Iw
 
 
 @jit
-def body_state(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
-    """(R, o, r, I_w): frames, origins, CoMs and inertial-frame inertias of every body at q."""
-    R, o = frames(kind, arms, body, q)
-    return R, o, body_coms(body, R, o), world_inertias(body, R)
-
-
-@jit
-def _select(M: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    n = idx.shape[0]
-    out = np.empty((n, n))
-    for i in range(n):
-        for j in range(n):
-            out[i, j] = M[idx[i], idx[j]]
-    return out
+def body_state_ws(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, ws) -> None:
+    """Fill ws with the frames R, origins o, CoMs r and inertial-frame inertias I_w of every body at q."""
+    R, o, r, Iw = ws[0], ws[1], ws[2], ws[3]
+    frames_into(kind, arms, body, q, R, o)
+    body_coms_into(body, R, o, r)
+    world_inertias_into(body, R, Iw)
 
 
 @jit
 def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The inertia matrix H(q) of Eqs. 6-9, built from each body's Jacobians J_Ti and J_Ri."""
-    R, o, r, Iw = body_state(kind, arms, body, q)
-    return _mass_matrix(kind, arms, body, R, o, r, Iw)
+    ws = workspace(kind, body)
+    body_state_ws(kind, arms, body, q, ws)
+    return mass_matrix_ws(kind, arms, body, ws)
 
 
 @jit
-def _mass_matrix(kind, arms, body, R, o, r, Iw) -> np.ndarray:
+def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
+    """H from a filled workspace (returned array is ws's H)."""
+    R, o, r, Iw, JT, H, idx, Hsel = ws[0], ws[1], ws[2], ws[3], ws[10], ws[11], ws[13], ws[14]
     nb = body.shape[0]
     nfull = 5 + nb
-    H = np.zeros((nfull, nfull))
+    H[:, :] = 0.0
+    Hw = np.empty((3, 3))
+    Hw[:, :] = Iw[0]  # H_omega, Eq. 8c, starts from I_0
     r0 = (o[0, 0], o[0, 1], o[0, 2])
     M = body[0, MASS]
-    Hw = Iw[0].copy()  # H_omega, Eq. 8c, starts from I_0
     mr0S = (0.0, 0.0, 0.0)  # M r_0S = sum_i m_i r_0i (Eqs. 8b, 9a)
-    JT = np.empty((nb, 3))  # columns z_j x (r_i - P_j) of J_Ti (Eq. 9c)
+    # JT holds the columns z_j x (r_i - P_j) of J_Ti (Eq. 9c)
     for k in range(arms.shape[0]):
         first, count = arms[k, 0], arms[k, 1]
         for i in range(first, first + count):
@@ -90,9 +109,7 @@ def _mass_matrix(kind, arms, body, R, o, r, Iw) -> np.ndarray:
                     H[3 + a, col] += Iz[a] + m * rt[a]  # H_wphi, Eq. 8e
                 for l in range(first, j + 1):  # H_M, Eq. 8f (lower triangle)
                     zl = (R[l, 0, 2], R[l, 1, 2], R[l, 2, 2])
-                    H[col, 5 + l] += dot(zl, Iz) + m * (
-                        tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2]
-                    )
+                    H[col, 5 + l] += dot(zl, Iz) + m * (tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2])
     for a in range(3):  # H_B, Eq. 7
         H[a, a] = M
         for c in range(3):
@@ -105,7 +122,11 @@ def _mass_matrix(kind, arms, body, R, o, r, Iw) -> np.ndarray:
                 H[c, a] = H[a, c]
             else:
                 H[a, c] = H[c, a]
-    return _select(H, full_index(kind, nb - 1))
+    n = idx.shape[0]
+    for a in range(n):
+        for c in range(n):
+            Hsel[a, c] = H[idx[a], idx[c]]
+    return Hsel
 
 
 @jit
@@ -117,23 +138,23 @@ def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v:
     (Eq. 19 as printed flips the sign of the b_i term and Eq. 21 omits b_0 x f_1; both checked here against
     the Christoffel form of H and against Pinocchio.)
     """
-    R, o, r, Iw = body_state(kind, arms, body, q)
-    return _bias_forces(kind, arms, body, R, o, r, Iw, v)
+    ws = workspace(kind, body)
+    body_state_ws(kind, arms, body, q, ws)
+    return bias_forces_ws(kind, arms, body, v, ws)
 
 
 @jit
-def _bias_forces(kind, arms, body, R, o, r, Iw, v) -> np.ndarray:
-    w, _ = velocities(kind, arms, R, o, r, v)
-    nb = body.shape[0]
+def bias_forces_ws(kind, arms, body, v, ws) -> np.ndarray:
+    """C from a filled workspace (returned array is ws's C)."""
+    R, o, r, Iw, w, vc, dw, dv, fR, nR = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
+    Cfull, idx, C = ws[12], ws[13], ws[15]
+    velocities_into(kind, arms, R, o, r, v, w, vc)
     nv0 = 3 if kind == 0 else 6
-    Cfull = np.zeros(5 + nb)
+    dw[0, :] = 0.0
+    dv[0, :] = 0.0
     _, w0 = base_twist(kind, v)
     n0 = cross(w0, matvec(Iw[0], w0))  # Eq. 15 with omega_0' = 0; f_R0 = 0 (Eq. 14)
     f0 = (0.0, 0.0, 0.0)
-    dw = np.zeros((nb, 3))
-    dv = np.zeros((nb, 3))
-    fR = np.empty((nb, 3))
-    nR = np.empty((nb, 3))
     for k in range(arms.shape[0]):
         first, count = arms[k, 0], arms[k, 1]
         for i in range(first, first + count):  # outward accelerations, Eqs. 12-13
@@ -165,8 +186,6 @@ def _bias_forces(kind, arms, body, R, o, r, Iw, v) -> np.ndarray:
     for a in range(3):
         Cfull[a] = f0[a]
         Cfull[3 + a] = n0[a]
-    idx = full_index(kind, nb - 1)
-    C = np.empty(idx.shape[0])
     for c in range(idx.shape[0]):
         C[c] = Cfull[idx[c]]
     return C
@@ -174,22 +193,30 @@ def _bias_forces(kind, arms, body, R, o, r, Iw, v) -> np.ndarray:
 
 @jit
 def cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x = A^-1 b for a symmetric positive-definite A (in-place Cholesky of a copy)."""
+    """x = A^-1 b for a symmetric positive-definite A (NaN if A is not)."""
     n = b.shape[0]
-    L = A.copy()
+    return cholesky_solve_into(A, b, np.empty((n, n)), np.empty(n))
+
+
+@jit
+def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """:func:`cholesky_solve` with the factor L and the solution x in given arrays (x is returned)."""
+    n = b.shape[0]
+    L[:, :] = A
     for j in range(n):
         s = L[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if s <= 0.0:
-            return np.full(n, np.nan)
+            x[:] = np.nan
+            return x
         L[j, j] = np.sqrt(s)
         for i in range(j + 1, n):
             s = L[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
             L[i, j] = s / L[j, j]
-    x = b.copy()
+    x[:] = b
     for i in range(n):
         s = x[i]
         for k in range(i):
@@ -208,16 +235,28 @@ def forward_dynamics(
     kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray
 ) -> np.ndarray:
     """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28)."""
-    R, o, r, Iw = body_state(kind, arms, body, q)
-    H = _mass_matrix(kind, arms, body, R, o, r, Iw)
-    return cholesky_solve(H, F - _bias_forces(kind, arms, body, R, o, r, Iw, v))
+    return forward_dynamics_ws(kind, arms, body, q, v, F, workspace(kind, body))
+
+
+@jit
+def forward_dynamics_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
+    """:func:`forward_dynamics` on a reused workspace; returns a new array."""
+    body_state_ws(kind, arms, body, q, ws)
+    H = mass_matrix_ws(kind, arms, body, ws)
+    C = bias_forces_ws(kind, arms, body, v, ws)
+    rhs = ws[15]
+    for i in range(rhs.shape[0]):
+        rhs[i] = F[i] - C[i]
+    return cholesky_solve_into(H, rhs, ws[16], ws[17]).copy()
 
 
 @jit
 def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """[P, L]: linear momentum and angular momentum about the inertial origin, summed over the bodies."""
-    R, o, r, Iw = body_state(kind, arms, body, q)
-    w, vc = velocities(kind, arms, R, o, r, v)
+    ws = workspace(kind, body)
+    body_state_ws(kind, arms, body, q, ws)
+    R, r, Iw = ws[0], ws[2], ws[3]
+    w, vc = velocities(kind, arms, R, ws[1], r, v)
     out = np.zeros(6)
     for b in range(body.shape[0]):
         m = body[b, MASS]
@@ -232,9 +271,33 @@ def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np
 @jit
 def kinetic_energy(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> float:
     """T of Eq. 1, summed over the bodies from their velocities (Eqs. 2-3)."""
-    R, o, r, Iw = body_state(kind, arms, body, q)
-    w, vc = velocities(kind, arms, R, o, r, v)
+    ws = workspace(kind, body)
+    body_state_ws(kind, arms, body, q, ws)
+    R, r, Iw = ws[0], ws[2], ws[3]
+    w, vc = velocities(kind, arms, R, ws[1], r, v)
     T = 0.0
     for b in range(body.shape[0]):
         T += 0.5 * (body[b, MASS] * dot(vc[b], vc[b]) + dot(w[b], matvec(Iw[b], w[b])))
     return T
+
+
+@jit
+def base_wrench(kind: int, q: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """The rate of [P, L] caused by the base part of a generalised force F: [f, r_0 x f + n].
+
+    Joint torques are internal to the robot and change no momentum.
+    """
+    out = np.zeros(6)
+    if kind == 0:
+        f = (F[0], F[1], 0.0)
+        n = (0.0, 0.0, F[2])
+        r0 = (q[0], q[1], 0.0)
+    else:
+        f = (F[0], F[1], F[2])
+        n = (F[3], F[4], F[5])
+        r0 = (q[0], q[1], q[2])
+    m = add(cross(r0, f), n)
+    for a in range(3):
+        out[a] = f[a]
+        out[3 + a] = m[a]
+    return out

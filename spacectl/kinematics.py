@@ -81,6 +81,13 @@ def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
     nb = body.shape[0]
     R = np.empty((nb, 3, 3))
     o = np.empty((nb, 3))
+    frames_into(kind, arms, body, q, R, o)
+    return R, o
+
+
+@jit
+def frames_into(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, R: np.ndarray, o: np.ndarray) -> None:
+    """:func:`frames` writing into R and o."""
     base_pose(kind, q, R[0], o[0])
     nq0 = n_base_q(kind)
     for k in range(arms.shape[0]):
@@ -101,26 +108,34 @@ def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
                     + R[p, i, 1] * body[b, P_FIX + 1]
                     + R[p, i, 2] * body[b, P_FIX + 2]
                 )
-    return R, o
 
 
 @jit
 def body_coms(body: np.ndarray, R: np.ndarray, o: np.ndarray) -> np.ndarray:
     """CoM positions r_b = o_b + R_b c_b (r_0 and r_i of Table 1)."""
-    nb = body.shape[0]
-    r = np.empty((nb, 3))
-    for b in range(nb):
+    r = np.empty((body.shape[0], 3))
+    body_coms_into(body, R, o, r)
+    return r
+
+
+@jit
+def body_coms_into(body: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.ndarray) -> None:
+    for b in range(body.shape[0]):
         c = (body[b, COM], body[b, COM + 1], body[b, COM + 2])
         r[b] = add(o[b], matvec(R[b], c))
-    return r
 
 
 @jit
 def velocities(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.ndarray, v: np.ndarray):
     """Angular velocities w (nb, 3) and CoM velocities vc (nb, 3): the outward recursion, Eqs. 10-11."""
-    nb = R.shape[0]
-    w = np.empty((nb, 3))
-    vc = np.empty((nb, 3))
+    w = np.empty((R.shape[0], 3))
+    vc = np.empty((R.shape[0], 3))
+    velocities_into(kind, arms, R, o, r, v, w, vc)
+    return w, vc
+
+
+@jit
+def velocities_into(kind, arms, R, o, r, v, w, vc) -> None:
     v0, w0 = base_twist(kind, v)
     w[0] = w0
     vc[0] = v0
@@ -136,7 +151,6 @@ def velocities(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.
             wi = (w[p, 0] + z[0] * dth, w[p, 1] + z[1] * dth, w[p, 2] + z[2] * dth)
             w[b] = wi
             vc[b] = add(add(vc[p], cross(w[p], b_prev)), cross(wi, a_i))
-    return w, vc
 
 
 @jit
@@ -230,3 +244,25 @@ def normalize_configuration(kind: int, q: np.ndarray) -> None:
     if kind != PLANAR:
         n = math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6])
         q[3:7] /= n
+
+
+@jit
+def configuration_error(kind: int, q_d: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """e = q_d - q in velocity coordinates; a spatial base's attitude error is the rotation vector of
+    R_d R^T (inertial frame), which is q_d - q to first order."""
+    if kind == PLANAR:
+        return q_d - q
+    nv = q.shape[0] - 1
+    e = np.empty(nv)
+    e[0:3] = q_d[0:3] - q[0:3]
+    Rd = quat_to_rot(q_d[3], q_d[4], q_d[5], q_d[6])
+    R = quat_to_rot(q[3], q[4], q[5], q[6])
+    E = Rd @ R.T
+    c = max(-1.0, min(1.0, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)))
+    angle = math.acos(c)
+    ax, ay, az = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
+    s = math.sqrt(ax * ax + ay * ay + az * az)
+    k = angle / s if s > 1e-12 else 0.5
+    e[3], e[4], e[5] = k * ax, k * ay, k * az
+    e[6:] = q_d[7:] - q[7:]
+    return e

@@ -7,6 +7,7 @@ import pytest
 from conftest import random_state
 
 from spacectl.disturbances import no_disturbance
+from spacectl.dynamics import workspace
 from spacectl.integrators import rk4_step
 from spacectl.kinematics import configuration_rate, normalize_configuration
 
@@ -104,6 +105,7 @@ def test_momentum_conserved_free_floating(any_robot):
     rng = np.random.default_rng(6)
     q, v = random_state(any_robot, rng, speed=0.3)
     kind, arms, body = any_robot._args
+    ws = workspace(kind, body)
     terms, noise = no_disturbance()
     F = np.zeros(any_robot.nv)
     p0 = any_robot.momentum(q, v)
@@ -111,7 +113,7 @@ def test_momentum_conserved_free_floating(any_robot):
     dt = 1e-3
     worst = 0.0
     for k in range(10_000):
-        q, v = rk4_step(kind, arms, body, terms, noise, k * dt, dt, q, v, F)
+        q, v, _ = rk4_step(kind, arms, body, terms, noise, k * dt, dt, q, v, F, ws)
         if k % 500 == 0:
             worst = max(worst, float(np.abs(any_robot.momentum(q, v) - p0).max()))
     p1 = any_robot.momentum(q, v)

@@ -1,0 +1,68 @@
+"""Performance indicators of a run: the RMS of Eq. 43 per DOF, and peak error, final error, momentum drift.
+
+All are pure functions of the sampled time series (one sample per control instant, N_S samples), so they
+can be recomputed from a stored run. A diverged run has no indicators: its numbers would mean nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .simulate import OK, RunResult
+
+__all__ = ["Metrics", "metrics", "rms"]
+
+
+def rms(x: np.ndarray) -> np.ndarray:
+    """sqrt(1/N_S sum_i x(i)^2) per column: Eq. 43a for the errors, 43b-c for the inputs."""
+    x = np.asarray(x, dtype=float)
+    return np.sqrt(np.mean(x * x, axis=0))
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The indicators of one run; per-DOF dicts keyed by DOF name, ``None`` where the run diverged."""
+
+    scenario: str
+    controller: str
+    status: str
+    diverged_at: float | None
+    rms_error: dict[str, float] | None
+    rms_input: dict[str, float] | None
+    peak_error: dict[str, float] | None
+    final_error: dict[str, float] | None
+    momentum_drift: dict[str, float] | None
+    samples: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def metrics(run: RunResult) -> Metrics:
+    """Eq. 43 and friends for a run. ``momentum_drift`` is the change of [P, L] not explained by the
+    impulse of the base wrench (F_B and f_D on the base), linear (kg m/s) and angular (kg m^2/s): zero up
+    to the integrator's error, since the joint torques are internal."""
+    names = run.dof_names
+
+    def per_dof(values: np.ndarray) -> dict[str, float]:
+        return {name: float(v) for name, v in zip(names, values, strict=True)}
+
+    if run.status != OK:
+        return Metrics(
+            run.scenario, run.controller, run.status, run.diverged_at, None, None, None, None, None, len(run.t)
+        )
+    residual = run.momentum_residual
+    return Metrics(
+        scenario=run.scenario,
+        controller=run.controller,
+        status=run.status,
+        diverged_at=None,
+        rms_error=per_dof(rms(run.e)),
+        rms_input=per_dof(rms(run.F)),
+        peak_error=per_dof(np.max(np.abs(run.e), axis=0)),
+        final_error=per_dof(np.abs(run.e[-1])),
+        momentum_drift={"linear": float(np.linalg.norm(residual[:3])), "angular": float(np.linalg.norm(residual[3:]))},
+        samples=len(run.t),
+    )

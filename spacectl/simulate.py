@@ -1,0 +1,169 @@
+"""The sampled-data closed loop: a controller sampling at its period delta, a zero-order hold, an RK4 plant.
+
+At each sampling instant t_k = k delta the controller reads the measured (q, dq), the reference and its
+memory and returns F_k; the plant (the true model, not the controllers' nominal one) is integrated over
+[t_k, t_k + delta] by ``substeps`` RK4 steps with F_k held and the disturbance f_D(t, q) evaluated at every
+stage. The run stops, with status ``diverged`` and the time, as soon as the state is not finite or the
+tracking error leaves the scenario's bound. The whole loop is one compiled function for the built-in
+controllers; a third-party law runs the same loop source, compiled with its law or as plain Python.
+"""
+
+from __future__ import annotations
+
+import time
+import types
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+from numba.extending import is_jitted
+
+from .controllers.base import Controller
+from .controllers.laws import builtin_law
+from .dynamics import momentum, workspace
+from .integrators import rk4_step
+from .kinematics import configuration_error
+from .robot import Robot
+from .spatial import jit
+from .trajectory import QuinticReference, quintic_sample
+
+__all__ = ["DIVERGED", "OK", "RunResult", "closed_loop"]
+
+OK = "ok"
+DIVERGED = "diverged"
+
+
+@jit
+def _all_finite(x: np.ndarray) -> bool:
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
+
+
+@jit
+def _run(
+    law_id, params, memory, period, substeps, n_samples, nominal_kind, nominal_arms, nominal_body,
+    arms, body, terms, noise, q_start, q_goal, duration, q0, v0, max_error,
+):  # fmt: skip
+    """The loop. Returns (samples recorded, diverged_at or -1, t, q, dq, q_d, dq_d, F, e, momentum residual)."""
+    kind = nominal_kind
+    nq, nv = q0.shape[0], v0.shape[0]
+    T = np.empty(n_samples)
+    Q = np.empty((n_samples, nq))
+    V = np.empty((n_samples, nv))
+    QD = np.empty((n_samples, nq))
+    DQD = np.empty((n_samples, nv))
+    FF = np.empty((n_samples, nv))
+    E = np.empty((n_samples, nv))
+    q, v = q0.copy(), v0.copy()
+    impulse = np.zeros(6)
+    M0 = momentum(kind, arms, body, q, v)
+    h = period / substeps
+    ws = workspace(kind, body)
+    diverged_at = -1.0
+    count = 0
+    for k in range(n_samples):
+        t = k * period
+        q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
+        e = configuration_error(kind, q_d, q)
+        if not (_all_finite(q) and _all_finite(v)) or np.max(np.abs(e)) > max_error:
+            diverged_at = t
+            break
+        F = builtin_law(law_id, params, memory, t, q, v, q_d, dq_d, ddq_d, kind, nominal_arms, nominal_body)
+        T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, q, v, q_d, dq_d, F, e
+        count = k + 1
+        if not _all_finite(F):
+            diverged_at = t
+            break
+        if k == n_samples - 1:
+            break
+        for j in range(substeps):
+            q, v, dp = rk4_step(kind, arms, body, terms, noise, t + j * h, h, q, v, F, ws)
+            impulse += dp
+    residual = momentum(kind, arms, body, q, v) - M0 - impulse
+    return count, diverged_at, T, Q, V, QD, DQD, FF, E, residual
+
+
+def _loop_for(law) -> object:
+    """The loop source bound to a third-party law: compiled with it when it is a numba function."""
+    source = _run.py_func
+    rebound = types.FunctionType(source.__code__, {**source.__globals__, "builtin_law": law}, "_run_custom")
+    return njit(rebound) if is_jitted(law) else rebound
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One closed-loop run: sampled time series (one row per sampling instant), status and bookkeeping."""
+
+    scenario: str
+    controller: str
+    dof_names: tuple[str, ...]
+    period: float
+    substeps: int
+    status: str
+    diverged_at: float | None
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_d: np.ndarray
+    dq_d: np.ndarray
+    F: np.ndarray
+    e: np.ndarray
+    momentum_residual: np.ndarray
+    wall_time: float
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def de(self) -> np.ndarray:
+        return self.dq_d - self.dq
+
+
+def closed_loop(
+    *,
+    scenario: str,
+    controller: Controller,
+    nominal: Robot,
+    plant: Robot,
+    reference: QuinticReference,
+    disturbance: tuple[np.ndarray, np.ndarray],
+    q0: np.ndarray,
+    dq0: np.ndarray,
+    duration: float,
+    substeps: int,
+    max_error: float,
+) -> RunResult:
+    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration)."""
+    if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
+        raise ValueError("the plant and the nominal model must have the same structure")
+    n_samples = round(duration / controller.period) + 1
+    loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
+    terms, noise = disturbance
+    start = time.perf_counter()
+    count, diverged_at, *series, residual = loop(
+        controller.law_id, controller.params, controller.new_memory(), controller.period, int(substeps),
+        n_samples, nominal.model.kind, nominal.model.arms, nominal.model.body, plant.model.arms,
+        plant.model.body, terms, noise, reference.q_start, reference.q_goal, reference.duration,
+        np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
+    )  # fmt: skip
+    wall = time.perf_counter() - start
+    t, q, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
+    diverged = diverged_at >= 0.0
+    return RunResult(
+        scenario=scenario,
+        controller=controller.name,
+        dof_names=nominal.dof_names,
+        period=controller.period,
+        substeps=int(substeps),
+        status=DIVERGED if diverged else OK,
+        diverged_at=float(diverged_at) if diverged else None,
+        t=t,
+        q=q,
+        dq=dq,
+        q_d=q_d,
+        dq_d=dq_d,
+        F=F,
+        e=e,
+        momentum_residual=residual,
+        wall_time=wall,
+    )
