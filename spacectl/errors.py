@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Hashable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -17,9 +17,23 @@ if TYPE_CHECKING:
 
     from .yamlio import Located
 
-__all__ = ["Problem", "SpacectlFileError", "load_robot_file", "validate_model"]
+__all__ = [
+    "Problem",
+    "SpacectlFileError",
+    "Where",
+    "error_locations",
+    "load_robot_file",
+    "located_where",
+    "problem_at",
+    "validate_data",
+    "validate_model",
+]
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
+
+Where = Callable[[tuple[Hashable, ...], bool], tuple[str, int, int]]
+"""Where a location of a document is written: ``where(loc, key) -> (file, line, column)`` of the value at
+``loc`` (of its key if ``key``). One file's :class:`Located`, or a chain of files merged by ``extends:``."""
 
 _ROOT = "<root>"
 _KEY = "[key]"
@@ -86,18 +100,32 @@ def validate_model(model_cls: type[ModelT], located: Located, path: str | os.Pat
 
     Raises :class:`SpacectlFileError` listing every problem, each at the line of the offending value.
     """
-    shown = os.fspath(path)
+    return validate_data(model_cls, located.data, located_where(located, path))
+
+
+def validate_data(model_cls: type[ModelT], data: Any, where: Where) -> ModelT:
+    """:func:`validate_model` for data whose locations ``where`` knows (possibly spread over several files)."""
     try:
-        model = model_cls.model_validate(located.data)
+        model = model_cls.model_validate(data)
     except ValidationError as exc:
-        problems = [_from_pydantic(err, located, shown) for err in exc.errors(include_url=False)]
+        problems = [_from_pydantic(err, data, where) for err in exc.errors(include_url=False)]
         raise SpacectlFileError(_tidy(problems)) from None
     semantic = getattr(model, "semantic_problems", None)
     if callable(semantic):
-        problems = [_problem(shown, located, tuple(loc), message) for loc, message in semantic()]
+        problems = [problem_at(where, tuple(loc), message) for loc, message in semantic()]
         if problems:
             raise SpacectlFileError(_tidy(problems))
     return model
+
+
+def located_where(located: Located, path: str | os.PathLike[str]) -> Where:
+    """The :data:`Where` of one loaded file."""
+    shown = os.fspath(path)
+
+    def where(loc: tuple[Hashable, ...], key: bool) -> tuple[str, int, int]:
+        return (shown, *located.position(loc, key=key))
+
+    return where
 
 
 def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
@@ -110,14 +138,23 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
 # -- pydantic errors -> problems ---------------------------------------------------------------------
 
 
-def _from_pydantic(err: ErrorDetails, located: Located, path: str) -> Problem:
-    loc, on_key = _user_loc(err["loc"], located.data, err["type"])
+def error_locations(exc: ValidationError, data: Any) -> list[tuple[tuple[Hashable, ...], str]]:
+    """(user location, short message) of every error in ``exc``, locations relative to ``data``."""
+    out = []
+    for err in exc.errors(include_url=False):
+        loc, on_key = _user_loc(err["loc"], data, err["type"])
+        out.append((loc, f"invalid key: {_message(err)}" if on_key else _message(err)))
+    return out
+
+
+def _from_pydantic(err: ErrorDetails, data: Any, where: Where) -> Problem:
+    loc, on_key = _user_loc(err["loc"], data, err["type"])
     if err["type"] in _TAG_ERRORS:  # a tagged union's tag field is wrong or absent: point at that field
         tag_field = str((err.get("ctx") or {}).get("discriminator", "")).strip("'")
         if tag_field.isidentifier():
             loc = (*loc, tag_field)
     message = f"invalid key: {_message(err)}" if on_key else _message(err)
-    return _problem(path, located, loc, message, key=on_key or err["type"] in _ON_KEY)
+    return problem_at(where, loc, message, key=on_key or err["type"] in _ON_KEY)
 
 
 def _user_loc(loc: Sequence[int | str], data: Any, error_type: str) -> tuple[tuple[Hashable, ...], bool]:
@@ -218,15 +255,15 @@ def _short(value: Any) -> str:
 # -- common ------------------------------------------------------------------------------------------
 
 
-def _problem(
-    path: str, located: Located, loc: tuple[Hashable, ...], message: str, *, key: bool = False
-) -> Problem:
-    line, column = located.position(loc, key=key)
+def problem_at(where: Where, loc: tuple[Hashable, ...], message: str, *, key: bool = False) -> Problem:
+    """A problem with the value at ``loc`` (with its key if ``key``), placed by ``where``."""
+    path, line, column = where(loc, key)
     field = ".".join(str(part) for part in loc) if loc else _ROOT
     return Problem(path, line, column, field, message)
 
 
 def _tidy(problems: list[Problem]) -> list[Problem]:
-    """Drop exact duplicates (union branches can repeat an error) and sort by position."""
-    unique = {(p.line, p.column, p.field, p.message): p for p in problems}
-    return sorted(unique.values(), key=lambda p: (p.line, p.column))
+    """Drop exact duplicates (union branches can repeat an error) and sort by position (files keep their order)."""
+    unique = {(p.path, p.line, p.column, p.field, p.message): p for p in problems}
+    files = {path: i for i, path in enumerate(dict.fromkeys(p.path for p in problems))}
+    return sorted(unique.values(), key=lambda p: (files[p.path], p.line, p.column))

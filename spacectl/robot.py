@@ -79,9 +79,7 @@ class Robot:
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
         base = _PLANAR_BASE if self.model.kind == PLANAR else _SPATIAL_BASE
-        joints = [
-            f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)
-        ]
+        joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
         return (*base, *joints)
 
     def arm_dofs(self, arm: str) -> slice:
@@ -110,9 +108,7 @@ class Robot:
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq), Eqs. 10-23."""
-        return dynamics.bias_forces(
-            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64)
-        )
+        return dynamics.bias_forces(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
@@ -127,9 +123,7 @@ class Robot:
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
-        return dynamics.momentum(
-            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64)
-        )
+        return dynamics.momentum(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
 
     def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
         """T of Eq. 1."""

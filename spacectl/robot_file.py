@@ -59,8 +59,7 @@ class InertiaSpec(_Strict):
         a, b, c = eig
         if a + b < c * (1.0 - 1e-9):
             raise ValueError(
-                f"principal moments {eig.round(6).tolist()} violate the triangle inequality "
-                "(no rigid body has them)"
+                f"principal moments {eig.round(6).tolist()} violate the triangle inequality (no rigid body has them)"
             )
         return self
 
@@ -92,9 +91,7 @@ class LinkSpec(_DH):
 
     mass: PositiveFinite
     inertia: InertiaSpec
-    com: Vec3 = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)"
-    )
+    com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)")
 
 
 class TipSpec(_DH):

@@ -135,9 +135,7 @@ def _arm(root: ET.Element, tag: str, name: str, arm: ArmSpec, overrides: dict[tu
         _joint(root, f"{name}_j{i}", "revolute", f"{name}_link{i - 1}", f"{name}_link{i}", T)
         o = overrides.get((name, i), {})
         inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
-        _link(
-            root, f"{name}_link{i}", (o.get("mass", link.mass), np.asarray(o.get("com", link.com)), inertia)
-        )
+        _link(root, f"{name}_link{i}", (o.get("mass", link.mass), np.asarray(o.get("com", link.com)), inertia))
     tip = arm.tip
     Tt = dh_transform(math.radians(tip.alpha_deg), tip.a, tip.d, math.radians(tip.offset_deg))
     _joint(root, f"{name}_tip_joint", "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", Tt)

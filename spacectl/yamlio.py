@@ -144,9 +144,7 @@ def _compose(text: str, path: str) -> tuple[Node | None, dict[int, str], tuple[i
     try:
         root = yaml.compose(text)
     except MaxDepthExceededError as exc:
-        raise _fail(
-            path, _mark_pos(exc.problem_mark), _ROOT, f"nested more than {MAX_DEPTH} levels deep"
-        ) from None
+        raise _fail(path, _mark_pos(exc.problem_mark), _ROOT, f"nested more than {MAX_DEPTH} levels deep") from None
     except MarkedYAMLError as exc:
         raise _fail(path, _error_pos(exc), _ROOT, f"invalid YAML: {_error_text(exc)}") from None
     except ReaderError as exc:
@@ -302,9 +300,7 @@ class _Builder:
             elif isinstance(node, SequenceNode):
                 tree = _Tree(_pos(node), items=tuple(self._tree(item) for item in node.value))
             else:
-                entries = {
-                    self.scalars[id(k)]: (_pos(k), self._tree(v)) for k, v in _entries(node, self.scalars)
-                }
+                entries = {self.scalars[id(k)]: (_pos(k), self._tree(v)) for k, v in _entries(node, self.scalars)}
                 tree = _Tree(_pos(node), entries=entries)
             self.trees[id(node)] = tree
         return tree

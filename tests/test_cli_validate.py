@@ -97,9 +97,7 @@ def test_unknown_field(tmp_path: Path) -> None:
 
 def test_negative_mass(tmp_path: Path) -> None:
     path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
-    assert_problems(
-        run("validate", path), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
-    )
+    assert_problems(run("validate", path), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)")
 
 
 @pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", ".NaN"])
@@ -127,8 +125,7 @@ def test_yaml_that_does_not_parse(tmp_path: Path) -> None:
     assert_problems(
         run("validate", path),
         path,
-        "6:5: <root>: invalid YAML: expected ',' or '}', but got ':'"
-        " (while parsing a flow mapping at line 5)",
+        "6:5: <root>: invalid YAML: expected ',' or '}', but got ':' (while parsing a flow mapping at line 5)",
     )
 
 
@@ -153,9 +150,7 @@ def test_billion_laughs(tmp_path: Path) -> None:
         levels.append(f"{name}: &{name} [{', '.join([f'*{prev}'] * 10)}]")
     path = robot(tmp_path, GOOD + "\n".join(levels) + "\n")
     # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes.
-    assert_problems(
-        run("validate", path), path, "15:4: e: alias expansion too large (more than 100000 nodes)"
-    )
+    assert_problems(run("validate", path), path, "15:4: e: alias expansion too large (more than 100000 nodes)")
 
 
 def test_missing_file(tmp_path: Path) -> None:
@@ -177,9 +172,7 @@ def test_planar_robot_with_alpha_90(tmp_path: Path) -> None:
 
 
 def test_semantic_problems_in_tip_and_mount(tmp_path: Path) -> None:
-    path = bad_robot(
-        tmp_path, "  arm1:\n", "  arm1:\n    tip: {alpha_deg: 90}\n    mount: {rpy_deg: [90, 0, 0]}\n"
-    )
+    path = bad_robot(tmp_path, "  arm1:\n", "  arm1:\n    tip: {alpha_deg: 90}\n    mount: {rpy_deg: [90, 0, 0]}\n")
     assert_problems(
         run("validate", path),
         path,
@@ -229,7 +222,10 @@ def test_missing_top_level_field_points_at_the_document(tmp_path: Path) -> None:
 def test_unrecognised_file(tmp_path: Path) -> None:
     path = robot(tmp_path, "foo: 1\n")
     assert_problems(
-        run("validate", path), path, "1:1: <root>: unrecognised file (a robot file has arms, base)"
+        run("validate", path),
+        path,
+        "1:1: <root>: unrecognised file (a scenario file has controllers, extends, trajectory; "
+        "a robot file has arms, base)",
     )
 
 

@@ -26,11 +26,7 @@ def load_spec(name: str) -> RobotFile:
 def build(text: str, tmp_path: Path, root_joint=None) -> pin.Model:
     path = tmp_path / "robot.urdf"
     path.write_text(text)
-    return (
-        pin.buildModelFromUrdf(str(path))
-        if root_joint is None
-        else pin.buildModelFromUrdf(str(path), root_joint)
-    )
+    return pin.buildModelFromUrdf(str(path)) if root_joint is None else pin.buildModelFromUrdf(str(path), root_joint)
 
 
 def movable_joints(root: ET.Element) -> list[str]:
@@ -67,9 +63,7 @@ def test_pinocchio_sizes(name, tmp_path):
 def test_dof_order_kept_for_unsorted_arm_names(tmp_path):
     """urdfdom sorts a link's children by joint name; the mount joints' indices keep the file's arm order."""
     raw = yaml.safe_load((ROBOTS / "spatial_three_arm.yaml").read_text())
-    raw["arms"] = {
-        new: raw["arms"][old] for new, old in [("zeta", "short"), ("beta", "left"), ("alpha", "right")]
-    }
+    raw["arms"] = {new: raw["arms"][old] for new, old in [("zeta", "short"), ("beta", "left"), ("alpha", "right")]}
     robot = Robot(RobotFile.model_validate(raw))
     model = build(robot_to_urdf(robot.spec), tmp_path)
     assert list(model.names)[2:] == list(robot.dof_names[6:])
@@ -87,9 +81,7 @@ def test_free_flyer_root_without_world(tmp_path):
 def test_overrides(tmp_path):
     spec = load_spec("paper_dual_arm")
     inertia = np.diag([0.2, 0.3, 0.4])
-    root = ET.fromstring(
-        robot_to_urdf(spec, {("arm2", 3): {"mass": 25.0, "com": [0.5, 0.1, 0.0], "inertia": inertia}})
-    )
+    root = ET.fromstring(robot_to_urdf(spec, {("arm2", 3): {"mass": 25.0, "com": [0.5, 0.1, 0.0], "inertia": inertia}}))
     inertial = next(link for link in root.iter("link") if link.get("name") == "arm2_link3").find("inertial")
     assert float(inertial.find("mass").get("value")) == 25.0
     assert inertial.find("origin").get("xyz") == "0.5 0.1 0.0"

@@ -47,10 +47,7 @@ def test_position_falls_back_to_deepest_existing_ancestor() -> None:
 
 
 def test_standard_implicit_scalars() -> None:
-    text = (
-        "v: [0o17, 0x1F, 017, 1_000, -3, 1.5e3, .5, .nan, -.inf, 1e400,\n"
-        "  true, False, ~, yes, '1', 2024-01-01]\n"
-    )
+    text = "v: [0o17, 0x1F, 017, 1_000, -3, 1.5e3, .5, .nan, -.inf, 1e400,\n  true, False, ~, yes, '1', 2024-01-01]\n"
     v = parse_yaml(text).data["v"]
     assert v[:7] == [15, 31, 17, 1000, -3, 1500.0, 0.5]
     assert math.isnan(v[7]) and v[8] == -math.inf and v[9] == math.inf
@@ -72,8 +69,7 @@ def test_small_anchors_aliases_and_merges_are_fine() -> None:
 
 def test_syntax_error() -> None:
     assert problems("a: [1, 2\nb: 3\n") == [
-        "2:2: <root>: invalid YAML: expected ',' or ']', but got ':'"
-        " (while parsing a flow sequence at line 1)"
+        "2:2: <root>: invalid YAML: expected ',' or ']', but got ':' (while parsing a flow sequence at line 1)"
     ]
     assert problems("a: b: c\n") == ["1:5: <root>: invalid YAML: mapping values are not allowed here"]
 

@@ -1,0 +1,261 @@
+"""A resolved scenario: nominal robot, true plant, initial state, reference, f_D and controllers, ready to run.
+
+:func:`resolve` turns a validated :class:`ScenarioFile` and its robot into a :class:`Scenario`, or into the
+list of problems (location in the scenario document, message) that prevent it: unknown DOFs, arms or links,
+gain vectors of the wrong length, unreachable grasp targets, unknown controller types.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Hashable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from . import disturbances as dist
+from .controllers import Controller, FieldError, get_type
+from .errors import error_locations
+from .ik import IKError, solve_ik
+from .robot import Robot
+from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
+from .simulate import RunResult, closed_loop
+from .spatial import rot_rpy, rot_to_quat
+from .trajectory import QuinticReference
+
+__all__ = ["Scenario", "resolve"]
+
+Loc = tuple[Hashable, ...]
+Problems = list[tuple[Loc, str]]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a run needs; ``spec`` is the resolved document (every ``extends:`` applied)."""
+
+    spec: ScenarioFile
+    robot: Robot
+    plant: Robot
+    q0: np.ndarray
+    dq0: np.ndarray
+    reference: QuinticReference
+    disturbance: tuple[np.ndarray, np.ndarray]
+    controllers: dict[str, Controller]
+    source: Path | None = None
+    documents: tuple[Path, ...] = field(default_factory=tuple)
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    def simulate(self, controller: str) -> RunResult:
+        """Run one of the scenario's controllers in closed loop on the true plant."""
+        if controller not in self.controllers:
+            known = ", ".join(self.controllers)
+            raise KeyError(f"scenario {self.name!r} has no controller {controller!r} (it has: {known})")
+        sim = self.spec.simulation
+        return closed_loop(
+            scenario=self.name,
+            controller=self.controllers[controller],
+            nominal=self.robot,
+            plant=self.plant,
+            reference=self.reference,
+            disturbance=self.disturbance,
+            q0=self.q0,
+            dq0=self.dq0,
+            duration=sim.duration,
+            substeps=sim.substeps_for(self.controllers[controller].period),
+            max_error=sim.max_error,
+        )
+
+
+def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
+    """Build the scenario against its robot, or report every problem found."""
+    problems: Problems = []
+    plant = _plant(spec, robot, problems)
+    q0, dq0 = _initial_state(spec, robot, problems)
+    reference = _reference(spec, robot, q0, problems) if q0 is not None else None
+    disturbance = _disturbance(spec, robot, problems)
+    controllers = _controllers(spec, robot, problems)
+    if problems:
+        return None, problems
+    scenario = Scenario(spec, robot, plant, q0, dq0, reference, disturbance, controllers)
+    return scenario, []
+
+
+def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
+    overrides = {}
+    for key, link in spec.plant.links.items():
+        arm, _, number = key.rpartition(".")
+        i = int(number)
+        if arm not in robot.spec.arms or i > len(robot.spec.arms[arm].links):
+            where = (
+                f"arm {arm!r} has {len(robot.spec.arms[arm].links)} links"
+                if arm in robot.spec.arms
+                else (f"no arm {arm!r} (arms: {', '.join(robot.arm_names)})")
+            )
+            problems.append((("plant", "links", key), f"robot {robot.name!r} has no link {key}: {where}"))
+            continue
+        o = {}
+        if link.mass is not None:
+            o["mass"] = link.mass
+        if link.com is not None:
+            o["com"] = link.com
+        if link.inertia is not None:
+            o["inertia"] = link.inertia.matrix()
+        overrides[(arm, i)] = o
+    return robot.with_links(overrides) if overrides else robot
+
+
+def _base_attitude(spec: ScenarioFile, robot: Robot, problems: Problems):
+    base = spec.initial.base
+    loc = ("initial", "base")
+    if robot.kind == "planar":
+        if base.rpy_deg is not None or base.quaternion is not None:
+            problems.append((loc, "a planar base takes yaw_deg, not rpy_deg or quaternion"))
+        if len(base.position) == 3 and base.position[2] != 0.0:
+            problems.append(((*loc, "position"), "a planar base moves in the x-y plane: z must be 0"))
+        return math.radians(base.yaw_deg or 0.0)
+    if len(base.position) != 3:
+        problems.append(((*loc, "position"), "a spatial base needs [x, y, z]"))
+    if base.quaternion is not None:
+        quat = np.asarray(base.quaternion, float)
+        return quat / np.linalg.norm(quat)
+    rpy = base.rpy_deg if base.rpy_deg is not None else [0.0, 0.0, base.yaw_deg or 0.0]
+    return rot_to_quat(rot_rpy(*np.radians(rpy)))
+
+
+def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
+    n0 = len(problems)
+    attitude = _base_attitude(spec, robot, problems)
+    joints = {}
+    given = spec.initial.joints_deg
+    for arm in given:
+        if arm not in robot.spec.arms:
+            problems.append((("initial", "joints_deg", arm), f"robot {robot.name!r} has no arm {arm!r}"))
+    for arm in robot.arm_names:
+        n = len(robot.spec.arms[arm].links)
+        if arm not in given:
+            problems.append((("initial", "joints_deg"), f"missing the joint angles of arm {arm!r}"))
+        elif len(given[arm]) != n:
+            problems.append((("initial", "joints_deg", arm), f"arm {arm!r} has {n} joints, got {len(given[arm])}"))
+        else:
+            joints[arm] = np.radians(given[arm])
+    dq0 = np.zeros(robot.nv)
+    if spec.initial.velocity is not None:
+        if len(spec.initial.velocity) != robot.nv:
+            msg = f"needs {robot.nv} values, one per DOF ({', '.join(robot.dof_names)})"
+            problems.append((("initial", "velocity"), msg))
+        else:
+            dq0 = np.asarray(spec.initial.velocity, float)
+    if len(problems) > n0:
+        return None, dq0
+    position = list(spec.initial.base.position) + [0.0] * (3 - len(spec.initial.base.position))
+    return robot.configuration(position, attitude, joints), dq0
+
+
+def _goal_angles(robot: Robot, q0: np.ndarray, arm: str, goal: GoalSpec) -> np.ndarray:
+    """An arm's goal joint angles: given, or by IK to the end-effector target with the base held."""
+    if goal.joints_deg is not None:
+        return np.radians(goal.joints_deg)
+    if robot.kind == "planar":
+        attitude = None if goal.attitude_deg is None else math.radians(goal.attitude_deg)
+    else:
+        attitude = None if goal.rpy_deg is None else rot_rpy(*np.radians(goal.rpy_deg))
+    return solve_ik(robot, q0, arm, np.asarray(goal.tip, float), attitude)
+
+
+def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Problems) -> QuinticReference | None:
+    q_goal = q0.copy()
+    shift = robot.nq - robot.nv
+    n0 = len(problems)
+    for arm, goal in spec.trajectory.goals.items():
+        loc = ("trajectory", "goals", arm)
+        if arm not in robot.spec.arms:
+            problems.append((loc, f"robot {robot.name!r} has no arm {arm!r}"))
+            continue
+        s = robot.arm_dofs(arm)
+        try:
+            theta = _goal_angles(robot, q0, arm, goal)
+        except IKError as exc:
+            problems.append((loc, str(exc).removeprefix(f"{arm}: ")))
+            continue
+        if theta.shape[0] != s.stop - s.start:
+            problems.append(((*loc, "joints_deg"), f"arm {arm!r} has {s.stop - s.start} joints"))
+            continue
+        q_goal[s.start + shift : s.stop + shift] = theta
+    if len(problems) > n0:
+        return None
+    return QuinticReference(q0.copy(), q_goal, spec.trajectory.duration)
+
+
+def _disturbance_rows(i: int, d: DisturbanceSpec, dof: int, j: int, duration: float, noise: list[np.ndarray]):
+    base_frame = 1.0 if d.frame == "base" else 0.0
+    row = np.zeros(dist.TERM_COLS)
+    row[dist.DOF], row[dist.FRAME] = dof, base_frame
+    rows = []
+    for sine in d.sines:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.OMEGA], r[dist.PHASE] = (
+            dist.SINE,
+            sine.amplitude,
+            sine.omega,
+            math.radians(sine.phase_deg),
+        )
+        rows.append(r)
+    if d.constant != 0.0:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP] = dist.CONSTANT, d.constant
+        rows.append(r)
+    for step in d.steps:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.T0] = dist.STEP, step.amplitude, step.time
+        rows.append(r)
+    if d.noise is not None:
+        n = math.ceil(duration / d.noise.dt) + 1
+        rng = np.random.default_rng(np.random.SeedSequence(d.noise.seed, spawn_key=(i, j)))
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.NOISE_DT] = dist.NOISE, d.noise.std, d.noise.dt
+        r[dist.NOISE_START], r[dist.NOISE_LEN] = sum(len(a) for a in noise), n
+        noise.append(rng.standard_normal(n))
+        rows.append(r)
+    return rows
+
+
+def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
+    rows, noise = [], []
+    index = {name: k for k, name in enumerate(robot.dof_names)}
+    for i, d in enumerate(spec.disturbances):
+        for j, name in enumerate(d.dofs):
+            loc = ("disturbances", i, "dofs", j)
+            if name not in index:
+                problems.append((loc, f"unknown DOF {name!r} (DOFs: {', '.join(robot.dof_names)})"))
+                continue
+            if d.frame == "base" and index[name] >= robot.n_base:
+                problems.append((loc, f"frame: base applies to base DOFs only, not {name!r}"))
+                continue
+            rows.extend(_disturbance_rows(i, d, index[name], j, spec.simulation.duration, noise))
+    terms = np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS)
+    return terms, (np.concatenate(noise) if noise else np.zeros(0))
+
+
+def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[str, Controller]:
+    built = {}
+    for name, raw in spec.controllers.items():
+        loc: Loc = ("controllers", name)
+        try:
+            ctype = get_type(str(raw.get("type")))
+        except KeyError as exc:
+            where = (*loc, "type") if "type" in raw else loc
+            problems.append((where, exc.args[0] if "type" in raw else "missing required field: type"))
+            continue
+        try:
+            config = ctype.config.model_validate(raw)
+            built[name] = ctype.build(name, config, robot)
+        except ValidationError as exc:
+            problems.extend(((*loc, *sub), msg) for sub, msg in error_locations(exc, raw))
+        except FieldError as exc:
+            problems.append(((*loc, exc.field), exc.message))
+    return built

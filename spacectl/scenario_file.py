@@ -1,0 +1,174 @@
+"""The scenario file: robot, true plant, initial state, trajectory, disturbances, simulation, controllers.
+
+Units SI; angles in degrees in fields named ``*_deg``. The schema is checked in two stages: the shape here
+(pydantic, unknown fields forbidden), then, once the robot is known, :meth:`ScenarioFile.robot_problems`
+(DOF names, arms, links, controller settings, reachability), each problem with its location in the file.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+
+from .robot_file import Finite, InertiaSpec, PositiveFinite
+
+__all__ = [
+    "BaseState",
+    "DisturbanceSpec",
+    "GoalSpec",
+    "InitialState",
+    "LinkOverride",
+    "NoiseSpec",
+    "PlantSpec",
+    "ScenarioFile",
+    "SimulationSpec",
+    "SineSpec",
+    "StepSpec",
+    "TrajectorySpec",
+]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _link_key(key: str) -> str:
+    arm, sep, number = key.rpartition(".")
+    if not sep or not arm or not number.isdigit() or int(number) < 1:
+        raise ValueError("link keys are <arm>.<link number from 1>, e.g. arm1.3")
+    return key
+
+
+LinkKey = Annotated[str, AfterValidator(_link_key)]
+
+
+class LinkOverride(_Strict):
+    """The true inertial data of one link where it differs from the robot file (a payload, say)."""
+
+    mass: PositiveFinite | None = None
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    inertia: InertiaSpec | None = None
+
+
+class PlantSpec(_Strict):
+    """The true model the simulator integrates; the controllers keep the robot file's nominal model."""
+
+    links: dict[LinkKey, LinkOverride] = Field(default_factory=dict)
+
+
+class BaseState(_Strict):
+    position: Annotated[list[Finite], Field(min_length=2, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0]
+    )
+    yaw_deg: Finite | None = Field(default=None, description="planar base attitude")
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    quaternion: Annotated[list[Finite], Field(min_length=4, max_length=4)] | None = Field(
+        default=None, description="spatial base attitude [x, y, z, w]"
+    )
+
+    @model_validator(mode="after")
+    def _one_attitude(self) -> BaseState:
+        given = [x is not None for x in (self.yaw_deg, self.rpy_deg, self.quaternion)]
+        if sum(given) > 1:
+            raise ValueError("give one of yaw_deg, rpy_deg, quaternion")
+        if self.quaternion is not None and math.hypot(*self.quaternion) < 1e-9:
+            raise ValueError("quaternion must not be zero")
+        return self
+
+
+class InitialState(_Strict):
+    """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
+
+    base: BaseState = Field(default_factory=BaseState)
+    joints_deg: dict[str, list[Finite]]
+    velocity: list[Finite] | None = Field(default=None, description="dq(0), one value per DOF; default 0")
+
+
+class GoalSpec(_Strict):
+    """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
+
+    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = None
+    attitude_deg: Finite | None = Field(default=None, description="planar EE attitude, absolute")
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    joints_deg: list[Finite] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> GoalSpec:
+        if (self.tip is None) == (self.joints_deg is None):
+            raise ValueError("give either tip (with attitude_deg or rpy_deg) or joints_deg")
+        if self.joints_deg is not None and (self.attitude_deg is not None or self.rpy_deg is not None):
+            raise ValueError("attitude_deg / rpy_deg go with tip, not with joints_deg")
+        return self
+
+
+class TrajectorySpec(_Strict):
+    kind: Literal["quintic"] = "quintic"
+    duration: PositiveFinite = Field(description="t_f: rest-to-rest time (s)")
+    base: Literal["hold"] = "hold"
+    goals: dict[str, GoalSpec] = Field(default_factory=dict)
+
+
+class SineSpec(_Strict):
+    amplitude: Finite
+    omega: Finite = Field(description="rad/s")
+    phase_deg: Finite = 0.0
+
+
+class StepSpec(_Strict):
+    amplitude: Finite
+    time: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+
+class NoiseSpec(_Strict):
+    std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+    dt: PositiveFinite = Field(description="hold time of each sample (s): band limit 1/(2 dt)")
+    seed: int = 0
+
+
+class DisturbanceSpec(_Strict):
+    """f_D on some DOFs: the sum of its sines, constant, steps and noise, the same on each listed DOF."""
+
+    dofs: list[str] = Field(min_length=1)
+    frame: Literal["inertial", "base"] = "inertial"
+    sines: list[SineSpec] = Field(default_factory=list)
+    constant: Finite = 0.0
+    steps: list[StepSpec] = Field(default_factory=list)
+    noise: NoiseSpec | None = None
+
+
+class SimulationSpec(_Strict):
+    """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
+    i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
+
+    duration: PositiveFinite
+    integrator: Literal["rk4"] = "rk4"
+    max_step: PositiveFinite = Field(default=1e-3, description="longest RK4 step (s)")
+    substeps: Annotated[int, Field(ge=1, le=10_000)] | None = None
+    max_error: PositiveFinite = Field(
+        default=1.0, description="divergence bound on |q_d - q| (m, rad): beyond it the run is 'diverged'"
+    )
+
+    def substeps_for(self, period: float) -> int:
+        """RK4 steps per control period of length ``period``."""
+        if self.substeps is not None:
+            return self.substeps
+        return max(1, math.ceil(period / self.max_step - 1e-9))
+
+
+class ScenarioFile(_Strict):
+    """A scenario document after every ``extends:`` has been applied."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
+    description: str = ""
+    extends: str | None = Field(default=None, description="a scenario file this one overrides")
+    robot: str = Field(description="robot file, relative to the scenario file that names it")
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    initial: InitialState
+    trajectory: TrajectorySpec
+    disturbances: list[DisturbanceSpec] = Field(default_factory=list)
+    simulation: SimulationSpec
+    controllers: dict[Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")], dict[str, Any]] = Field(
+        min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
+    )

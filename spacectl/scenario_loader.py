@@ -1,0 +1,255 @@
+"""Loading a scenario file: its ``extends:`` chain, the merged document, its robot, the resolved scenario.
+
+A scenario may extend another (``extends: case_a.yaml``, relative to the file that names it), recursively.
+The chain is merged from the root up, each extending file over what it extends: mappings merge key by key,
+``key: null`` removes the key, lists and scalars replace. ``robot:`` is relative to the file that defines
+it. Every problem is reported as ``file:line:column: field: message`` in the file that supplied the
+offending value (a missing field: in the file whose mapping lacks it, the top file for a top-level one),
+all of them at once, as one :class:`~spacectl.errors.SpacectlFileError`. Loading never writes anything.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import io
+import os
+from collections.abc import Hashable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ruamel.yaml import YAML
+
+from .errors import Problem, SpacectlFileError, load_robot_file, problem_at, validate_data
+from .robot import Robot
+from .robot_file import RobotFile
+from .scenario import Scenario, resolve
+from .scenario_file import ScenarioFile
+from .yamlio import Located, load_yaml
+
+__all__ = ["MAX_EXTENDS", "dump_yaml", "load_scenario", "resolved_document"]
+
+MAX_EXTENDS = 32  # files in one extends chain
+
+Loc = tuple[Hashable, ...]
+
+
+@dataclass(frozen=True)
+class _Document:
+    """One file of an extends chain: the path it is reported (and was opened) by, and its data."""
+
+    path: Path
+    located: Located
+
+
+@dataclass(frozen=True)
+class _Origin:
+    """Which document of the chain supplied a merged value; ``children`` for a merged mapping's entries."""
+
+    doc: int
+    children: dict[Hashable, _Origin] | None = None
+
+
+@dataclass(frozen=True)
+class _Merged:
+    """A scenario's extends chain (the named file first) merged into one document."""
+
+    docs: tuple[_Document, ...]
+    data: dict[str, Any]
+    origin: _Origin
+
+    def where(self, loc: Loc, key: bool = False) -> tuple[str, int, int]:
+        """(file, line, column) of the value at ``loc`` (of its key if ``key``), in the file that supplied it."""
+        node = self.origin
+        for part in loc:
+            if node.children is None or part not in node.children:
+                break
+            node = node.children[part]
+        doc = self.docs[node.doc]
+        return (str(doc.path), *doc.located.position(loc, key=key))
+
+    def problem(self, loc: Loc, message: str, *, key: bool = False) -> Problem:
+        return problem_at(self.where, loc, message, key=key)
+
+    def robot_path(self) -> Path | None:
+        """The robot file, relative to the file that defines ``robot:`` (None if it is not a string)."""
+        robot = self.data.get("robot")
+        if not isinstance(robot, str) or not robot:
+            return None
+        defined_in = self.docs[(self.origin.children or {})["robot"].doc]
+        return Path(os.path.normpath(defined_in.path.parent / robot))
+
+
+# -- public API ----------------------------------------------------------------------------------------
+
+
+def load_scenario(path: str | os.PathLike[str]) -> Scenario:
+    """Load a scenario file, apply its extends chain, load its robot and resolve it against the robot.
+
+    Raises :class:`~spacectl.errors.SpacectlFileError` with every problem found.
+    """
+    merged = _merge_chain(Path(path))
+    spec, robot_spec = _check(merged)
+    scenario, problems = resolve(spec, Robot(robot_spec))
+    if scenario is None:
+        raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
+    return dataclasses.replace(scenario, source=Path(path), documents=tuple(d.path for d in merged.docs))
+
+
+def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None) -> dict:
+    """The scenario with every extends applied, self-contained: no ``extends``, ``robot`` absolute or, with
+    ``relative_to`` (the directory the document will be written to), relative to that directory.
+
+    The document is checked as :func:`load_scenario` does, up to (not including) resolving it against
+    the robot: its shape and its robot file.
+    """
+    merged = _merge_chain(Path(path))
+    _check(merged)
+    order = {name: i for i, name in enumerate(ScenarioFile.model_fields)}
+    document = dict(sorted(merged.data.items(), key=lambda item: order.get(item[0], len(order))))
+    robot = os.path.abspath(merged.robot_path())
+    if relative_to is not None:
+        robot = _relative(robot, os.path.abspath(relative_to))
+    document["robot"] = Path(robot).as_posix()
+    return document
+
+
+def dump_yaml(document: dict) -> str:
+    """A document as YAML 1.2 that :func:`spacectl.yamlio.load_yaml` reads back to the same data."""
+    yaml = YAML(typ="safe", pure=True)
+    yaml.default_flow_style = None  # innermost lists and mappings in flow style: kp: [1.0, 2.0]
+    yaml.sort_base_mapping_type_on_output = False
+    yaml.width = 120
+    out = io.StringIO()
+    yaml.dump(document, out)
+    return out.getvalue()
+
+
+# -- the extends chain -----------------------------------------------------------------------------------
+
+
+def _merge_chain(path: Path) -> _Merged:
+    docs = _load_chain(path)
+    data: Any = _own(docs[-1].located.data)
+    origin = _origin_of(data, len(docs) - 1)
+    for i in range(len(docs) - 2, -1, -1):
+        data, origin = _merge(_own(docs[i].located.data), data, origin, i)
+    return _Merged(tuple(docs), data, origin)
+
+
+def _load_chain(path: Path) -> list[_Document]:
+    """The named file, then the file it extends, and so on; stops at the first problem (nothing to merge)."""
+    docs = [_Document(path, load_yaml(path))]
+    seen = {_identity(path): path}
+    while True:
+        child = docs[-1]
+        target = child.located.data.get("extends")
+        if target is None:
+            return docs
+        parent = _extends_target(child, target, seen, len(docs))
+        docs.append(_Document(parent, load_yaml(parent)))
+        seen[_identity(parent)] = parent
+
+
+def _extends_target(child: _Document, target: Any, seen: dict[Path, Path], depth: int) -> Path:
+    """The file ``child`` extends, or raise the problem with its ``extends:``."""
+
+    def fail(message: str) -> SpacectlFileError:
+        line, column = child.located.position(("extends",))
+        return SpacectlFileError([Problem(str(child.path), line, column, "extends", message)])
+
+    if not isinstance(target, str) or not target.strip():
+        raise fail("must be the path of a scenario file")
+    parent = Path(os.path.normpath(child.path.parent / target))
+    if not parent.is_file():
+        reason = "is a directory" if parent.is_dir() else "not found"
+        raise fail(f"scenario file {target!r} {reason} (looked for {parent})")
+    if _identity(parent) in seen:
+        cycle = [*list(seen.values())[list(seen).index(_identity(parent)) :], parent]
+        raise fail(f"circular extends: {' -> '.join(p.name for p in cycle)}")
+    if depth >= MAX_EXTENDS:
+        raise fail(f"extends chain longer than {MAX_EXTENDS} files")
+    return parent
+
+
+def _identity(path: Path) -> Path:
+    """The file itself, however it is named (symlinks, '..')."""
+    return path.resolve()
+
+
+def _own(data: dict[str, Any]) -> dict[str, Any]:
+    """A document's own entries: ``extends`` is the chain, not part of the merged document."""
+    return {k: v for k, v in data.items() if k != "extends"}
+
+
+def _origin_of(value: Any, doc: int) -> _Origin:
+    if isinstance(value, dict):
+        return _Origin(doc, {k: _origin_of(v, doc) for k, v in value.items()})
+    return _Origin(doc)
+
+
+def _merge(child: Any, parent: Any, parent_origin: _Origin, doc: int) -> tuple[Any, _Origin]:
+    """``child`` (document ``doc``) over ``parent``: mappings key by key, null removes, the rest replaces."""
+    if not (isinstance(child, dict) and isinstance(parent, dict)):
+        return child, _origin_of(child, doc)
+    data, children = dict(parent), dict(parent_origin.children or {})
+    for key, value in child.items():
+        if value is None:
+            data.pop(key, None)
+            children.pop(key, None)
+        elif key in data:
+            data[key], children[key] = _merge(value, data[key], children[key], doc)
+        else:
+            data[key], children[key] = value, _origin_of(value, doc)
+    return data, _Origin(doc, children)
+
+
+# -- checks ----------------------------------------------------------------------------------------------
+
+
+def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
+    """The merged document's shape and its robot file, every problem of both at once."""
+    problems: list[Problem] = []
+    spec = robot = None
+    try:
+        spec = validate_data(ScenarioFile, merged.data, merged.where)
+    except SpacectlFileError as exc:
+        problems.extend(exc.problems)
+    try:
+        robot = _robot_file(merged)
+    except SpacectlFileError as exc:
+        problems.extend(exc.problems)
+    if problems or spec is None or robot is None:
+        raise SpacectlFileError(_sorted(merged, problems))
+    return spec, robot
+
+
+def _robot_file(merged: _Merged) -> RobotFile | None:
+    """The robot file's model; None if ``robot:`` is not a path (the shape check reports that)."""
+    path = merged.robot_path()
+    if path is None:
+        return None
+    if not path.is_file():
+        reason = "is a directory" if path.is_dir() else "not found"
+        raise SpacectlFileError([merged.problem(("robot",), f"robot file {reason} (looked for {path})")])
+    return load_robot_file(path)
+
+
+def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:
+    """A problem from :func:`~spacectl.scenario.resolve`; a key's own problems point at the key."""
+    on_key = message == "unknown field" or message.startswith("invalid key:")
+    return merged.problem(loc, message, key=on_key)
+
+
+def _sorted(merged: _Merged, problems: list[Problem]) -> list[Problem]:
+    """Unique problems, file by file (the chain from the named file up, then the robot file), by position."""
+    rank = {str(d.path): i for i, d in enumerate(merged.docs)}
+    unique = {(p.path, p.line, p.column, p.field, p.message): p for p in problems}
+    return sorted(unique.values(), key=lambda p: (rank.get(p.path, len(rank)), p.line, p.column))
+
+
+def _relative(path: str, start: str) -> str:
+    try:
+        return os.path.relpath(path, start)
+    except ValueError:  # another drive (Windows): keep it absolute
+        return path

@@ -1,0 +1,298 @@
+"""`spacectl validate` / `show` / `schema scenario` / `list` on scenario files: exact problem locations."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import textwrap
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner, Result
+
+from spacectl import cli
+from spacectl.controllers import controller_types
+from spacectl.scenario_file import ScenarioFile
+from spacectl.yamlio import load_yaml
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = sorted((REPO / "scenarios" / "paper").glob("*.yaml"))
+
+# A valid scenario (base.yaml) and one extending it from a subdirectory (sub/child.yaml); tests swap
+# single lines for bad ones (line numbers are noted for the assertions).
+BASE = """\
+name: base
+robot: robots/robot.yaml
+initial:
+  base: {position: [0.8, 1.5], yaw_deg: -15.0}
+  joints_deg: {arm1: [30.0, -120.0, 45.0], arm2: [0.0, 120.0, -75.0]}
+trajectory:
+  duration: 10.0
+  goals:
+    arm1: {tip: [3.2, 1.4], attitude_deg: -60.0}
+    arm2: {tip: [3.04471, 0.82044], attitude_deg: 30.0}
+simulation: {duration: 10.0}
+controllers:
+  ctc:
+    type: ctc
+    period: 0.00025
+    kp: [1.5e6, 1.6e6, 8.0e6, 8.0e4, 4.0e4, 1.0e4, 8.0e4, 4.0e4, 1.0e4]
+    kd: 1000.0
+"""
+CHILD = """\
+name: child
+extends: ../base.yaml
+disturbances:
+  - dofs: [base_x, arm1_j1]
+    sines: [{amplitude: 0.2, omega: 1.0}]
+"""
+
+
+def write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def edit(text: str, old: str, new: str) -> str:
+    assert old in text
+    return text.replace(old, new, 1)
+
+
+@pytest.fixture
+def files(tmp_path: Path) -> dict[str, Path]:
+    """base.yaml, sub/child.yaml (extends ../base.yaml) and robots/robot.yaml, all valid."""
+    robot = tmp_path / "robots" / "robot.yaml"
+    robot.parent.mkdir()
+    shutil.copy(REPO / "scenarios" / "robots" / "paper_dual_arm.yaml", robot)
+    return {"base": write(tmp_path / "base.yaml", BASE), "child": write(tmp_path / "sub" / "child.yaml", CHILD)}
+
+
+def run(*args: str | Path) -> Result:
+    return CliRunner().invoke(cli.app, [str(a) for a in args])
+
+
+def assert_problems(result: Result, *expected: str) -> None:
+    """Exit 2, nothing on stdout, and exactly these 'file:line:column: field: message' lines on stderr."""
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    assert result.stdout == ""
+    assert result.stderr.splitlines() == list(expected)
+
+
+# -- good files -----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("path", PAPER, ids=lambda p: p.name)
+def test_paper_scenarios_validate(path: Path) -> None:
+    result = run("validate", path)
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"{path}: ok\n"
+
+
+def test_a_chain_validates(files: dict[str, Path]) -> None:
+    result = run("validate", files["child"], files["base"])
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"{files['child']}: ok\n{files['base']}: ok\n"
+
+
+@pytest.mark.parametrize("name", ["case_d.yaml", "case_a_ctc_1ms.yaml"])
+def test_show_output_validates_on_its_own(name: str, tmp_path: Path) -> None:
+    shown = run("show", REPO / "scenarios" / "paper" / name)
+    assert shown.exit_code == 0, shown.output
+    saved = write(tmp_path / "elsewhere" / name, shown.stdout)
+    assert "extends" not in load_yaml(saved).data
+    result = run("validate", saved)
+    assert result.exit_code == 0, result.output
+
+
+def test_show_to_a_file_uses_a_relative_robot_path(files: dict[str, Path]) -> None:
+    out = files["base"].parent / "out" / "resolved.yaml"
+    out.parent.mkdir()
+    result = run("show", files["child"], "-o", out)
+    assert result.exit_code == 0, result.output
+    data = load_yaml(out).data
+    assert data["robot"] == "../robots/robot.yaml"
+    assert data["name"] == "child" and len(data["disturbances"]) == 1 and "ctc" in data["controllers"]
+    assert run("validate", out).exit_code == 0
+
+
+def test_schema_scenario() -> None:
+    result = run("schema", "scenario")
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.stdout) == ScenarioFile.model_json_schema()
+
+
+def test_list_names_every_controller_type_and_disturbance_kind() -> None:
+    result = run("list")
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    for name, ctype in controller_types().items():
+        assert any(line.startswith(f"{name}: ") for line in lines)
+        for field, info in ctype.config.model_fields.items():
+            assert any(line.split()[:1] == [info.alias or field] for line in lines)
+    for kind in ("sines:", "constant:", "steps:", "noise:"):
+        assert any(line.startswith(kind) for line in lines)
+    assert any(line.split()[:3] == ["period", "float", "(>"] and "sampling period" in line for line in lines)
+    assert any(line.split()[:3] == ["omega", "float", "required"] for line in lines)
+
+
+@pytest.mark.parametrize("command", ["show", "list"])
+def test_help_has_an_example(command: str) -> None:
+    result = run(command, "--help")
+    assert result.exit_code == 0
+    assert f"spacectl {command}" in result.output
+    assert "Example" in result.output
+
+
+# -- bad files: the exact file, line, column and field of each problem ----------------------------------
+
+
+def test_yaml_syntax_error_in_the_parent(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "yaw_deg: -15.0}", "yaw_deg: -15.0"))
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['base']}:5:13: <root>: invalid YAML: expected ',' or '}}', but got ':' "
+        "(while parsing a flow mapping at line 4)",
+    )
+
+
+def test_duplicate_key(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "name: again\n")
+    assert_problems(
+        run("validate", files["child"]), f"{files['child']}:6:1: name: duplicate key (first defined at line 1)"
+    )
+
+
+def test_python_object_tag_in_the_parent(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "name: base", "name: !!python/object/apply:os.system ['touch pwned']"))
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['base']}:1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)",
+    )
+    assert not (Path.cwd() / "pwned").exists()
+
+
+def test_alias_bomb(files: dict[str, Path]) -> None:
+    levels = ["lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
+    levels += [f"{n}: &{n} [{', '.join([f'*{p}'] * 10)}]" for p, n in zip("abcdefgh", "bcdefghi", strict=True)]
+    write(files["child"], CHILD + "\n".join(levels) + "\n")
+    # `e` (line 10) is the smallest node that alone expands past the limit.
+    assert_problems(
+        run("validate", files["child"]), f"{files['child']}:10:4: e: alias expansion too large (more than 100000 nodes)"
+    )
+
+
+def test_missing_extends_target(files: dict[str, Path]) -> None:
+    write(files["child"], edit(CHILD, "../base.yaml", "../nope.yaml"))
+    missing = files["base"].parent / "nope.yaml"
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:2:10: extends: scenario file '../nope.yaml' not found (looked for {missing})",
+    )
+
+
+def test_circular_extends(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "name: base\n", "name: base\nextends: sub/child.yaml\n"))
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['base']}:2:10: extends: circular extends: child.yaml -> base.yaml -> child.yaml",
+    )
+
+
+def test_unknown_controller_type(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "controllers:\n  ctc: {type: pid}\n")
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:7:15: controllers.ctc.type: unknown controller type 'pid' (known: ctc, ctc_smc, tde_smc)",
+    )
+
+
+def test_gain_vector_of_the_wrong_length(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "controllers:\n  ctc:\n    kp: [1, 2, 3, 4, 5, 6, 7, 8]\n")
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:8:9: controllers.ctc.kp: needs 1 or 9 values (one per DOF of the robot), got 8",
+    )
+
+
+def test_non_positive_period_in_the_parent(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "period: 0.00025", "period: 0"))
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['base']}:15:13: controllers.ctc.period: must be greater than 0 (got 0)",
+    )
+
+
+def test_non_finite_number(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "simulation: {duration: .inf}\n")
+    assert_problems(
+        run("validate", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number"
+    )
+
+
+def test_unknown_dof_in_disturbances(files: dict[str, Path]) -> None:
+    write(files["child"], edit(CHILD, "arm1_j1]", "arm9_j1]"))
+    dofs = "base_x, base_y, base_yaw, arm1_j1, arm1_j2, arm1_j3, arm2_j1, arm2_j2, arm2_j3"
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {dofs})",
+    )
+
+
+def test_unreachable_grasp_target(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "trajectory:\n  goals:\n    arm1: {tip: [30.0, 1.4]}\n")
+    result = run("validate", files["child"])
+    assert result.exit_code == 2
+    [line] = result.stderr.splitlines()  # the message goes on with distances
+    assert line.startswith(f"{files['child']}:8:11: trajectory.goals.arm1: target out of reach: wrist 28.")
+
+
+def test_missing_robot_file(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "robots/robot.yaml", "robots/nope.yaml"))
+    missing = files["base"].parent / "robots" / "nope.yaml"
+    assert_problems(
+        run("validate", files["child"]), f"{files['base']}:2:8: robot: robot file not found (looked for {missing})"
+    )
+
+
+def test_problem_inside_the_robot_file(files: dict[str, Path]) -> None:
+    robot = files["base"].parent / "robots" / "robot.yaml"
+    robot.write_text(edit(robot.read_text(), "mass: 400.0", "mass: -400.0"))
+    assert_problems(run("validate", files["child"]), f"{robot}:10:9: base.mass: must be greater than 0 (got -400.0)")
+
+
+def test_missing_scenario_file(tmp_path: Path) -> None:
+    path = tmp_path / "nope.yaml"
+    assert_problems(run("validate", path), f"{path}:1:1: <root>: file not found")
+    assert_problems(run("show", path), f"{path}:1:1: <root>: file not found")
+
+
+def test_missing_field_is_reported_in_the_top_file(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "simulation: {duration: 10.0}\n", ""))
+    write(files["child"], CHILD + "initial: null\n")
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:1:1: simulation: missing required field",
+        f"{files['child']}:6:10: initial: missing required field",
+    )
+
+
+def test_every_problem_at_once_in_both_files(files: dict[str, Path]) -> None:
+    write(files["base"], edit(BASE, "period: 0.00025", "period: 0"))
+    more = "controllers:\n  ctc2: {type: ctc, period: 0.001, kp: [1, 2, 3, 4, 5, 6, 7, 8], kd: 1}\n"
+    write(files["child"], edit(CHILD, "arm1_j1]", "arm9_j1]") + more)
+    assert_problems(
+        run("validate", files["child"]),
+        f"{files['child']}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {', '.join(_DOFS)})",
+        f"{files['child']}:7:40: controllers.ctc2.kp: needs 1 or 9 values (one per DOF of the robot), got 8",
+        f"{files['base']}:15:13: controllers.ctc.period: must be greater than 0 (got 0)",
+    )
+
+
+def test_show_reports_problems_like_validate(files: dict[str, Path]) -> None:
+    write(files["child"], CHILD + "simulation: {duration: .inf}\n")
+    assert_problems(run("show", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number")
+
+
+_DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3")

@@ -1,0 +1,124 @@
+"""spacectl.scenario_loader: extends chains, merging, the paper scenarios, the resolved document."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import spacectl
+from spacectl.model import MASS
+from spacectl.scenario import Scenario
+from spacectl.scenario_loader import dump_yaml, load_scenario, resolved_document
+from spacectl.yamlio import parse_yaml
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper"
+ROBOT = REPO / "scenarios" / "robots" / "paper_dual_arm.yaml"
+
+
+@pytest.fixture(scope="module")
+def paper() -> dict[str, Scenario]:
+    return {p.stem: load_scenario(p) for p in sorted(PAPER.glob("*.yaml"))}
+
+
+def test_every_paper_scenario_loads(paper: dict[str, Scenario]) -> None:
+    assert set(paper) >= {"case_a", "case_a_ctc_1ms", "case_b", "case_c", "case_d"}
+    for name, scenario in paper.items():
+        assert scenario.name == name
+        assert scenario.source == PAPER / f"{name}.yaml"
+        assert scenario.documents[0] == scenario.source
+
+
+def test_case_b_has_the_disturbances_and_case_a_controllers(paper: dict[str, Scenario]) -> None:
+    a, b = paper["case_a"], paper["case_b"]
+    assert [d.dofs for d in b.spec.disturbances] == [
+        ["base_x", "base_y", "base_yaw"],
+        ["arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3"],
+    ]
+    assert b.disturbance[0].shape[0] == 3 * 2 + 6 * 2  # one row per sine per DOF
+    assert b.spec.controllers == a.spec.controllers
+    assert b.documents == (PAPER / "case_b.yaml", PAPER / "case_a.yaml")
+
+
+def test_case_c_plant_differs_from_its_nominal_robot(paper: dict[str, Scenario]) -> None:
+    c = paper["case_c"]
+    nominal, plant = c.robot.model.body[:, MASS], c.plant.model.body[:, MASS]
+    assert nominal[[3, 6]].tolist() == [10.0, 10.0]
+    assert plant[[3, 6]].tolist() == [13.0, 13.0]
+    np.testing.assert_array_equal(np.delete(plant, [3, 6]), np.delete(nominal, [3, 6]))
+    assert c.robot.spec.arms["arm1"].links[2].mass == 10.0
+    assert c.controllers["ctc"].params.tolist() == paper["case_a"].controllers["ctc"].params.tolist()
+
+
+def test_case_d_has_exactly_the_four_tde_controllers(paper: dict[str, Scenario]) -> None:
+    d = paper["case_d"]
+    assert list(d.controllers) == ["tde_smc_0p5ms", "tde_smc_1ms", "tde_smc_2ms", "tde_smc_4ms"]
+    assert [c.period for c in d.controllers.values()] == [0.0005, 0.001, 0.002, 0.004]
+    assert {c.type for c in d.controllers.values()} == {"tde_smc"}
+    assert len(d.documents) == 4
+
+
+def test_ctc_1ms_keeps_the_parent_gains(paper: dict[str, Scenario]) -> None:
+    s = paper["case_a_ctc_1ms"]
+    assert list(s.controllers) == ["ctc"]
+    assert s.controllers["ctc"].period == 0.001
+    assert s.spec.controllers["ctc"]["kp"] == paper["case_a"].spec.controllers["ctc"]["kp"]
+
+
+@pytest.mark.parametrize("name", ["case_a", "case_d"])
+def test_resolved_document_is_self_contained(name: str, tmp_path: Path) -> None:
+    doc = resolved_document(PAPER / f"{name}.yaml")
+    assert "extends" not in doc
+    assert doc["robot"] == ROBOT.as_posix()
+    out = tmp_path / f"{name}.yaml"
+    out.write_text(dump_yaml(doc), encoding="utf-8")
+    assert parse_yaml(out.read_text()).data == doc
+    again, original = load_scenario(out), load_scenario(PAPER / f"{name}.yaml")
+    assert again.spec.model_dump(exclude={"robot", "extends"}) == original.spec.model_dump(exclude={"robot", "extends"})
+    assert again.documents == (out,)
+
+
+def test_resolved_document_robot_relative_to_a_directory(tmp_path: Path) -> None:
+    doc = resolved_document(PAPER / "case_b.yaml", relative_to=REPO / "scenarios")
+    assert doc["robot"] == "robots/paper_dual_arm.yaml"
+
+
+def _write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+def test_merge_rules_and_robot_relative_to_its_defining_file(tmp_path: Path) -> None:
+    base = (PAPER / "case_a.yaml").read_text().replace("../robots/paper_dual_arm.yaml", str(ROBOT))
+    _write(tmp_path / "base.yaml", base)
+    child = _write(
+        tmp_path / "deeper" / "child.yaml",
+        """\
+        name: child
+        extends: ../base.yaml
+        description: null
+        initial: {joints_deg: {arm2: [0.0, 110.0, -75.0]}}
+        trajectory: {goals: {arm2: {tip: [3.0, 0.8]}}}
+        controllers: {ctc: {kp: 2.0e6}, ctc_smc: null, tde_smc: null}
+        """,
+    )
+    doc = resolved_document(child)
+    assert "description" not in doc  # null removes
+    assert doc["initial"]["joints_deg"] == {"arm1": [30.0, -120.0, 45.0], "arm2": [0.0, 110.0, -75.0]}
+    assert doc["initial"]["base"] == {"position": [0.8, 1.5], "yaw_deg": -15.0}
+    assert doc["trajectory"]["goals"]["arm2"] == {"tip": [3.0, 0.8], "attitude_deg": 30.0}
+    assert doc["controllers"]["ctc"]["kp"] == 2.0e6  # a scalar replaces a list
+    assert list(doc["controllers"]) == ["ctc"]
+
+
+def test_simulate_calls_the_scenario() -> None:
+    class Fake:
+        def simulate(self, name: str) -> str:
+            return f"ran {name}"
+
+    assert spacectl.simulate(Fake(), "ctc") == "ran ctc"  # type: ignore[arg-type]
+    assert spacectl.load_scenario is load_scenario

@@ -1,0 +1,107 @@
+"""The sampled-data closed loop on the paper's scenarios (Sections 3-4): what must hold, and divergence."""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spacectl.metrics import metrics
+from spacectl.scenario_loader import load_scenario
+
+PAPER = Path(__file__).parents[1] / "scenarios" / "paper"
+
+
+@pytest.fixture(scope="module")
+def cases():
+    return {c: load_scenario(PAPER / f"case_{c}.yaml") for c in ("a", "b", "c", "d")}
+
+
+@pytest.fixture(scope="module")
+def runs(cases):
+    """Every controller of Cases A-D, run once for the module."""
+    return {(c, name): s.simulate(name) for c, s in cases.items() for name in s.controllers}
+
+
+def _max_rms(run) -> float:
+    return max(metrics(run).rms_error.values())
+
+
+def test_perfect_model_ctc_tracks_to_numerical_precision(runs):
+    run = runs[("a", "ctc")]
+    assert run.status == "ok"
+    assert _max_rms(run) < 1e-8
+
+
+def test_every_paper_run_is_ok_and_momentum_balances(runs):
+    for key, run in runs.items():
+        assert run.status == "ok", key
+        drift = metrics(run).momentum_drift
+        assert drift["linear"] < 1e-9 and drift["angular"] < 1e-9, key
+
+
+def test_tde_smc_approaches_ideal_tracking_as_delta_shrinks(runs):
+    """Case D: the TDE error falls with delta (its TDE error is O(delta)) on every DOF."""
+    rms = [
+        np.array(list(metrics(runs[("d", f"tde_smc_{d}")]).rms_error.values())) for d in ("4ms", "2ms", "1ms", "0p5ms")
+    ]
+    for coarse, fine in itertools.pairwise(rms):
+        assert np.all(fine < coarse)
+    assert np.all(rms[-1] < 0.25 * rms[0])
+
+
+def test_tde_smc_almost_immune_to_disturbance_and_payload(runs):
+    """The paper's claim 2 for the TDE-based SMC: Cases B and C stay within a factor 2 of Case A."""
+    a = _max_rms(runs[("a", "tde_smc")])
+    assert _max_rms(runs[("b", "tde_smc")]) < 2 * a
+    assert _max_rms(runs[("c", "tde_smc")]) < 2 * a
+
+
+@pytest.mark.parametrize("controller", ["ctc_smc", "tde_smc"])
+def test_sliding_variable_stays_in_the_boundary_layer(cases, runs, controller):
+    """After reaching (t > 0.1 s), |s_i| = |de_i + Lambda e_i| <= psi_i (Eqs. 29, 35)."""
+    run = runs[("c", controller)]
+    cfg = cases["c"].spec.controllers[controller]
+    s = run.de + cfg["lambda"] * run.e
+    after = run.t > 0.1
+    assert np.abs(s[after]).max() <= cfg["boundary_layer"]
+
+
+def test_payload_changes_the_plant_not_the_controllers_model(cases, runs):
+    b, c = cases["b"], cases["c"]
+    np.testing.assert_array_equal(c.robot.model.body, b.robot.model.body)  # nominal: what controllers know
+    assert c.plant.model.body[3, 12] == 13.0 and c.robot.model.body[3, 12] == 10.0
+    for name in c.controllers:
+        np.testing.assert_array_equal(c.controllers[name].params, b.controllers[name].params)
+    assert _max_rms(runs[("c", "ctc")]) > 1.05 * _max_rms(runs[("b", "ctc")])  # the model error shows
+
+
+def test_ctc_at_one_millisecond_diverges():
+    scenario = load_scenario(PAPER / "case_a_ctc_1ms.yaml")
+    run = scenario.simulate("ctc")
+    assert run.status == "diverged"
+    assert 0.0 < run.diverged_at < 1.0
+    assert np.all(np.isfinite(run.e)) and np.all(np.isfinite(run.F))  # nothing recorded past the divergence
+    m = metrics(run)
+    assert m.rms_error is None and m.rms_input is None and m.diverged_at == run.diverged_at
+
+
+def test_same_scenario_gives_bit_identical_results(cases, runs):
+    again = cases["c"].simulate("tde_smc")
+    first = runs[("c", "tde_smc")]
+    assert metrics(again) == metrics(first)
+    np.testing.assert_array_equal(again.q, first.q)
+
+
+def test_integration_step_does_not_change_the_results(cases, runs):
+    """RK4 at 1 ms vs 62.5 us within each period (F held): RMS errors agree to 1e-8 relative."""
+    scenario = cases["c"]
+    fine_sim = scenario.spec.simulation.model_copy(update={"max_step": 6.25e-5})
+    fine = dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": fine_sim}))
+    coarse = metrics(runs[("c", "tde_smc")]).rms_error
+    refined = metrics(fine.simulate("tde_smc")).rms_error
+    for dof, value in coarse.items():
+        assert refined[dof] == pytest.approx(value, rel=1e-8)
