@@ -27,6 +27,16 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
+	$(BIN)/python bench/bench_closed_loop.py
+
+report: $(STAMP)
+	$(BIN)/spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml \
+	  scenarios/paper/case_d.yaml --out runs/paper --force --jobs 2
+	@# the paper's CTC at 1 ms must diverge: spacectl run exits 1 for it, anything else is an error
+	$(BIN)/spacectl run scenarios/paper/case_a_ctc_1ms.yaml --out runs/paper --force; test $$? -eq 1
+	$(BIN)/spacectl compare runs/paper --metric rms_error --format markdown > reports/rms_error.md
+	$(BIN)/spacectl compare runs/paper --metric rms_input --format markdown > reports/rms_input.md
+	$(BIN)/spacectl report runs/paper -o reports/paper.md
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

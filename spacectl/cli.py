@@ -13,13 +13,18 @@ import tempfile
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import Annotated, Any, TypeVar
+from types import UnionType
+from typing import Annotated, Any, Literal, TypeVar, Union, get_args, get_origin
 
 import typer
 from pydantic import BaseModel
+from pydantic.fields import FieldInfo
 
+from .controllers import controller_types
 from .errors import Problem, SpacectlFileError, validate_model
 from .robot_file import RobotFile
+from .scenario_file import DisturbanceSpec, ScenarioFile
+from .scenario_loader import dump_yaml, load_scenario, resolved_document
 from .yamlio import Located, load_yaml
 
 __all__ = ["app", "main"]
@@ -65,9 +70,7 @@ def _guarded(func: F) -> F:
             if _debug():
                 raise
             reason = " ".join(str(exc).split()) or "no details"
-            typer.echo(
-                f"error: {type(exc).__name__}: {reason} (SPACECTL_DEBUG=1 shows a traceback)", err=True
-            )
+            typer.echo(f"error: {type(exc).__name__}: {reason} (SPACECTL_DEBUG=1 shows a traceback)", err=True)
             raise typer.Exit(1) from None
 
     return wrapper  # type: ignore[return-value]
@@ -75,41 +78,54 @@ def _guarded(func: F) -> F:
 
 # -- validate -----------------------------------------------------------------------------------------
 
-# File kinds `validate` knows, in detection order: (name, model, top-level keys that identify it).
-_FILE_KINDS: list[tuple[str, type[BaseModel], frozenset[str]]] = [
-    ("robot", RobotFile, frozenset({"base", "arms"})),
+# File kinds `validate` knows, in detection order: (name, top-level keys that identify it, checker).
+
+
+def _check_scenario(path: Path, located: Located) -> object:
+    return load_scenario(path)
+
+
+def _check_robot(path: Path, located: Located) -> object:
+    return validate_model(RobotFile, located, path)
+
+
+_FILE_KINDS: list[tuple[str, frozenset[str], Callable[[Path, Located], object]]] = [
+    ("scenario", frozenset({"controllers", "trajectory", "extends"}), _check_scenario),
+    ("robot", frozenset({"base", "arms"}), _check_robot),
 ]
 
 
-def _detect_kind(located: Located, path: Path) -> type[BaseModel]:
-    """The model for a loaded file, chosen by its top-level keys (any identifying key is enough)."""
+def _detect_kind(located: Located, path: Path) -> Callable[[Path, Located], object]:
+    """The checker for a loaded file, chosen by its top-level keys (any identifying key is enough)."""
     keys = set(located.data)
-    for _name, model, markers in _FILE_KINDS:
+    for _name, markers, check in _FILE_KINDS:
         if keys & markers:
-            return model
-    known = "; ".join(f"a {name} file has {', '.join(sorted(m))}" for name, _, m in _FILE_KINDS)
+            return check
+    known = "; ".join(f"a {name} file has {', '.join(sorted(m))}" for name, m, _ in _FILE_KINDS)
     line, column = located.position(())
     raise SpacectlFileError([Problem(str(path), line, column, "<root>", f"unrecognised file ({known})")])
 
 
-def _validate_file(path: Path) -> BaseModel:
-    """Load ``path``, recognise what kind of file it is and validate it."""
+def _validate_file(path: Path) -> object:
+    """Load ``path``, recognise what kind of file it is and validate it (a scenario: with its robot)."""
     located = load_yaml(path)
-    return validate_model(_detect_kind(located, path), located, path)
+    return _detect_kind(located, path)(path, located)
 
 
 @app.command()
 @_guarded
 def validate(
     files: Annotated[
-        list[Path], typer.Argument(metavar="FILE", help="Robot files to check.", show_default=False)
+        list[Path], typer.Argument(metavar="FILE", help="Scenario or robot files to check.", show_default=False)
     ],
 ) -> None:
-    """Check robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
+    """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
 
-    Prints "FILE: ok" for each valid file; exits 2 if any file has problems.
+    A scenario is checked with everything it extends and its robot, down to the controller settings and
+    the reachability of its grasp targets. Prints "FILE: ok" for each valid file; exits 2 if any file has
+    problems.
 
-    Example:  spacectl validate scenarios/robots/*.yaml
+    Example:  spacectl validate scenarios/paper/*.yaml scenarios/robots/*.yaml
     """
     failed = False
     for path in files:
@@ -124,6 +140,132 @@ def validate(
         raise typer.Exit(2)
 
 
+# -- show ---------------------------------------------------------------------------------------------
+
+
+@app.command()
+@_guarded
+def show(
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)],
+    output: Annotated[
+        Path | None,
+        typer.Option("--output", "-o", metavar="OUT", help="Write to OUT instead of printing.", show_default=False),
+    ] = None,
+) -> None:
+    """Print a scenario with every extends applied: one self-contained document that validates on its own.
+
+    Its robot path is absolute, or relative to OUT's directory with --output (OUT is written atomically).
+
+    Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
+    """
+    relative_to = None if output is None else (output.parent if str(output.parent) else Path("."))
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
+        resolved_document(scenario, relative_to)
+    )
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        _write_atomic(output, text)
+        typer.echo(f"wrote {output}")
+
+
+# -- list ---------------------------------------------------------------------------------------------
+
+
+@app.command(name="list")
+@_guarded
+def list_() -> None:
+    """List the controller types and disturbance kinds a scenario can use, with their fields.
+
+    Each field: name, type, default (or "required") and description. Controller types come from the
+    registry: the built-ins and any installed through the "spacectl.controllers" entry points.
+
+    Example:  spacectl list
+    """
+    typer.echo("\n".join(_catalog_lines()))
+
+
+# The disturbance terms a `disturbances:` entry sums; its other fields (dofs, frame) are common to all.
+_DISTURBANCE_KINDS = ("sines", "constant", "steps", "noise")
+
+
+def _catalog_lines() -> list[str]:
+    lines = ["Controller types (controllers.<name>.type):"]
+    for name, ctype in controller_types().items():
+        lines += ["", f"{name}: {ctype.summary}" if ctype.summary else name]
+        lines += _table([_field_row(field, info) for field, info in ctype.config.model_fields.items()])
+    lines += ["", "(float | list[float]: one value for every DOF, or one value per DOF of the robot)"]
+    lines += ["", "Disturbances (each entry of disturbances: applies the sum of its terms to each of its DOFs):"]
+    fields = DisturbanceSpec.model_fields
+    common = [_field_row(f, info) for f, info in fields.items() if f not in _DISTURBANCE_KINDS]
+    lines += _table(common)
+    for kind in _DISTURBANCE_KINDS:
+        info = fields[kind]
+        lines += ["", f"{kind}: {_type_text(info.annotation)}, default {_default_text(info)}"]
+        nested = _model_in(info.annotation)
+        if nested is not None:
+            lines += _table([_field_row(f, sub) for f, sub in nested.model_fields.items()])
+    return lines
+
+
+def _table(rows: list[list[str]]) -> list[str]:
+    """Rows of (name, type, default, description) as aligned, indented columns."""
+    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    return ["  " + "  ".join(cell.ljust(w) for cell, w in zip(row, [*widths, 0], strict=True)).rstrip() for row in rows]
+
+
+def _field_row(name: str, info: FieldInfo) -> list[str]:
+    """(YAML name, type with bounds, default or "required", description) of one pydantic field."""
+    bounds = [f"{_BOUNDS[type(m).__name__]} {_number_text(v)}" for m in info.metadata for v in _bound_values(m)]
+    kind = _type_text(info.annotation) + (f" ({', '.join(bounds)})" if bounds else "")
+    return [info.alias or name, kind, _default_text(info), info.description or ""]
+
+
+_BOUNDS = {"Gt": ">", "Ge": ">=", "Lt": "<", "Le": "<=", "MinLen": "length >=", "MaxLen": "length <="}
+
+
+def _bound_values(meta: object) -> list[object]:
+    attr = {"Gt": "gt", "Ge": "ge", "Lt": "lt", "Le": "le", "MinLen": "min_length", "MaxLen": "max_length"}
+    name = attr.get(type(meta).__name__)
+    return [] if name is None else [getattr(meta, name)]
+
+
+def _number_text(value: object) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
+
+
+def _default_text(info: FieldInfo) -> str:
+    if info.is_required():
+        return "required"
+    value = info.get_default(call_default_factory=True)
+    if isinstance(value, BaseModel):
+        value = value.model_dump(by_alias=True)
+    return repr(value) if isinstance(value, str) else json.dumps(value, default=str)
+
+
+def _type_text(annotation: Any) -> str:
+    """A field's type as a user reads it: float | list[float], 'sat' | 'sgn', NoiseSpec | null."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if annotation is type(None):
+        return "null"
+    if origin is Literal:
+        return " | ".join(repr(a) for a in args)
+    if origin is Annotated:
+        return _type_text(args[0])
+    if origin in (Union, UnionType):
+        return " | ".join(_type_text(a) for a in args)
+    if origin is not None:
+        return f"{getattr(origin, '__name__', str(origin))}[{', '.join(_type_text(a) for a in args)}]"
+    return getattr(annotation, "__name__", str(annotation))
+
+
+def _model_in(annotation: Any) -> type[BaseModel] | None:
+    """The pydantic model inside a field's type (list[SineSpec] -> SineSpec), if any."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    return next((m for m in map(_model_in, get_args(annotation)) if m is not None), None)
+
+
 # -- schema -------------------------------------------------------------------------------------------
 
 
@@ -131,9 +273,10 @@ class SchemaKind(str, Enum):
     """Files whose JSON Schema `spacectl schema` can print."""
 
     robot = "robot"
+    scenario = "scenario"
 
 
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile}
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.scenario: ScenarioFile}
 
 
 @app.command()
@@ -143,7 +286,9 @@ def schema(
 ) -> None:
     """Print the JSON Schema of a file kind (for editors and other tools).
 
-    Example:  spacectl schema robot > robot.schema.json
+    A scenario's schema is that of the document after every extends is applied (spacectl show).
+
+    Example:  spacectl schema scenario > scenario.schema.json
     """
     typer.echo(json.dumps(_SCHEMA_MODELS[kind].model_json_schema(), indent=2))
 
@@ -197,5 +342,15 @@ def _new_file_mode(path: Path) -> int:
         return 0o666 & ~umask
 
 
+# -- commands defined in other modules ---------------------------------------------------------------
+# `run` and `compare` live in spacectl/cli_runs.py, which registers them on `app` when imported. Its one
+# import line goes HERE, below every command of this module:  from . import cli_runs
+# (with a "noqa" comment for ruff's F401 and E402).
+from . import cli_runs  # noqa: E402,F401  (registers run, compare, report)
+
 if __name__ == "__main__":
-    main()
+    # Run the app of the importable module `spacectl.cli` (not this `__main__` copy of it), so that
+    # commands other modules register on `spacectl.cli.app` are there too.
+    from spacectl.cli import main as _main
+
+    _main()

@@ -1,0 +1,128 @@
+"""Wall time of the closed loop: ``spacectl run`` of Case C (three controllers, 10 s simulated) in a fresh
+process with its on-disk compile caches warm, and the same loop written plainly in Python on Pinocchio.
+
+Run by ``make bench``. The fresh-process figure is what a user waits for; the per-run figures are the
+simulator alone. The Pinocchio baseline integrates the same plant (the exported URDF, payload included)
+with the same RK4, ZOH and control laws, from a Python loop calling crba / rnea / aba.
+"""
+
+from __future__ import annotations
+
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
+SPACECTL = Path(sys.executable).with_name("spacectl")
+
+
+def fresh_process_seconds(repeats: int = 3) -> list[float]:
+    """Wall seconds of ``spacectl run case_c.yaml`` in new processes (first run warms the caches)."""
+    times = []
+    with tempfile.TemporaryDirectory() as out:
+        for i in range(repeats + 1):
+            start = time.perf_counter()
+            cmd = [str(SPACECTL), "run", str(CASE_C), "--out", out, "--force", "--quiet"]
+            subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+            if i:
+                times.append(time.perf_counter() - start)
+    return times
+
+
+def pinocchio_baseline(controller: str) -> float:
+    """Seconds of a plain-Python closed loop on Pinocchio for one Case C controller."""
+    import pinocchio as pin
+
+    from spacectl.disturbances import evaluate
+    from spacectl.scenario_loader import load_scenario
+    from spacectl.urdf import robot_to_urdf
+
+    scenario = load_scenario(CASE_C)
+    with tempfile.TemporaryDirectory() as tmp:
+        models = []
+        for robot in (scenario.robot, scenario.plant):
+            path = Path(tmp) / f"{len(models)}.urdf"
+            path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+            model = pin.buildModelFromUrdf(str(path))
+            model.gravity.setZero()
+            models.append((model, model.createData()))
+    (nominal, nd), (plant, pd) = models
+    ctrl = scenario.controllers[controller]
+    cfg = scenario.spec.controllers[controller]
+    terms, noise = scenario.disturbance
+    ref, n, delta = scenario.reference, scenario.robot.nv, ctrl.period
+    lam, G, psi = (np.broadcast_to(np.asarray(cfg.get(k, 1.0), float), n) for k in ("lambda", "gain", "boundary_layer"))
+    q, v = scenario.q0.copy(), np.zeros(n)
+    F_prev, v_prev = np.zeros(n), None
+
+    def accel(t, q, v, F):
+        return pin.aba(plant, pd, q, v, F - evaluate(0, terms, noise, t, q, n))
+
+    start = time.perf_counter()
+    steps = round(scenario.spec.simulation.duration / delta)
+    for k in range(steps):
+        t = k * delta
+        q_d, dq_d, ddq_d = ref.sample(0, t)
+        e, de = q_d - q, dq_d - v
+        s = de + lam * e
+        sat = np.where(np.abs(s) > psi, np.sign(s), s / psi)
+        if ctrl.type == "tde_smc":
+            h_bar = np.asarray(cfg["h_bar"], float)
+            N_hat = np.zeros(n) if v_prev is None else F_prev - h_bar * (v - v_prev) / delta
+            F = h_bar * (ddq_d + lam * de) + N_hat + G * sat
+            F_prev, v_prev = F, v.copy()
+        else:
+            H = pin.crba(nominal, nd, q)
+            H = np.triu(H) + np.triu(H, 1).T
+            C = pin.rnea(nominal, nd, q, v, np.zeros(n))
+            if ctrl.type == "ctc":
+                F = H @ ddq_d + C + np.asarray(cfg["kp"]) * e + np.asarray(cfg["kd"]) * de
+            else:
+                F = H @ (ddq_d + lam * de) + C + G * sat
+        substeps = scenario.spec.simulation.substeps_for(delta)
+        h = delta / substeps
+        for j in range(substeps):
+            tj = t + j * h
+            k1v = accel(tj, q, v, F)
+            k2v = accel(tj + h / 2, q + h / 2 * v, v + h / 2 * k1v, F)
+            k3v = accel(tj + h / 2, q + h / 2 * (v + h / 2 * k1v), v + h / 2 * k2v, F)
+            k4v = accel(tj + h, q + h * (v + h / 2 * k2v), v + h * k3v, F)
+            q = q + h / 6 * (v + 2 * (v + h / 2 * k1v) + 2 * (v + h / 2 * k2v) + (v + h * k3v))
+            v = v + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return time.perf_counter() - start
+
+
+def in_process_seconds() -> dict[str, float]:
+    from spacectl.scenario_loader import load_scenario
+
+    scenario = load_scenario(CASE_C)
+    return {name: scenario.simulate(name).wall_time for name in scenario.controllers}
+
+
+def main() -> int:
+    fresh = fresh_process_seconds()
+    print("closed loop, Case C (ctc, ctc_smc at 0.25 ms; tde_smc at 1 ms; 10 s simulated)")
+    print(
+        f"  spacectl run, fresh process, caches warm: median {statistics.median(fresh):.2f} s  (runs: "
+        + ", ".join(f"{t:.2f}" for t in fresh)
+        + ")"
+    )
+    for name, seconds in in_process_seconds().items():
+        print(f"  simulator alone, {name:8s} {seconds:6.2f} s")
+    total = 0.0
+    for name in ("ctc", "ctc_smc", "tde_smc"):
+        seconds = pinocchio_baseline(name)
+        total += seconds
+        print(f"  plain Python on Pinocchio, {name:8s} {seconds:6.2f} s")
+    print(f"  plain Python on Pinocchio, total    {total:6.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

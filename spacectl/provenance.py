@@ -1,0 +1,137 @@
+"""Provenance of a run: what code, on what machine, from what command, with what scenario, and when.
+
+:func:`provenance` returns a JSON-ready dict (the store writes it as ``provenance.json``). The git commit
+and dirty flag are those of the checkout spacectl itself runs from, if it runs from one (an installed copy
+has neither); dirty means a tracked or untracked change under the package directory.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import functools
+import hashlib
+import json
+import os
+import platform
+import subprocess
+import sys
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+
+__all__ = ["LIBRARIES", "canonical_json", "git_state", "provenance", "scenario_digest", "utc_now"]
+
+LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "pydantic", "pyarrow", "pandas")
+_PACKAGE_DIR = Path(__file__).resolve().parent
+_GIT_TIMEOUT = 10.0
+
+
+def utc_now() -> str:
+    """The current time, UTC, ISO 8601 with microseconds and a ``Z``."""
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def canonical_json(doc: Any) -> str:
+    """``doc`` as canonical JSON: sorted keys, no whitespace, UTF-8 text, no NaN/Infinity."""
+    return json.dumps(doc, sort_keys=True, separators=(",", ":"), ensure_ascii=False, allow_nan=False, default=_plain)
+
+
+def scenario_digest(doc: Any) -> str:
+    """sha256 (hex) of the canonical JSON of a resolved scenario document."""
+    return hashlib.sha256(canonical_json(doc).encode("utf-8")).hexdigest()
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    if isinstance(value, _dt.date | _dt.datetime):
+        return value.isoformat()
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+def _git(*args: str) -> str | None:
+    """stdout of ``git -C <package dir> ARGS``, or None if git is missing, fails or hangs."""
+    env = {**os.environ, "GIT_OPTIONAL_LOCKS": "0", "LC_ALL": "C"}  # never take the index lock
+    try:
+        done = subprocess.run(
+            ["git", "-C", str(_PACKAGE_DIR), *args],
+            capture_output=True,
+            text=True,
+            timeout=_GIT_TIMEOUT,
+            env=env,
+            check=False,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return done.stdout if done.returncode == 0 else None
+
+
+@functools.lru_cache(maxsize=1)
+def git_state() -> dict[str, Any] | None:
+    """``{"commit", "dirty"}`` of the git checkout spacectl runs from, None when it is not in one.
+
+    The package must be tracked by that checkout (a copy installed into a virtualenv that happens to sit
+    inside some repository is not "run from a checkout").
+    """
+    if _git("ls-files", "--error-unmatch", "__init__.py") is None:
+        return None
+    commit = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--", ".")
+    if commit is None:
+        return None
+    return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
+
+
+def _library_versions() -> dict[str, str | None]:
+    versions: dict[str, str | None] = {}
+    for name in LIBRARIES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def _platform() -> dict[str, Any]:
+    return {
+        "platform": platform.platform(),
+        "system": platform.system(),
+        "release": platform.release(),
+        "machine": platform.machine(),
+        "processor": platform.processor(),
+        "cpu_count": os.cpu_count(),
+    }
+
+
+def provenance(
+    resolved_doc: dict,
+    *,
+    wall_time: float,
+    started_at: str,
+    command: Sequence[str] | None = None,
+) -> dict[str, Any]:
+    """The provenance record of one run.
+
+    ``wall_time``: seconds the simulation took; ``started_at``: when the run started (:func:`utc_now`);
+    ``command``: the command line (default ``sys.argv``).
+    """
+    git = git_state()
+    return {
+        "spacectl_version": __version__,
+        "git_commit": git["commit"] if git else None,
+        "git_dirty": git["dirty"] if git else None,
+        "python": {
+            "version": platform.python_version(),
+            "implementation": platform.python_implementation(),
+            "executable": sys.executable,
+        },
+        "libraries": _library_versions(),
+        "platform": _platform(),
+        "command": list(sys.argv if command is None else command),
+        "started_at": started_at,
+        "wall_time": float(wall_time),
+        "scenario_sha256": scenario_digest(resolved_doc),
+    }

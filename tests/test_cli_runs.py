@@ -1,0 +1,227 @@
+"""`spacectl run` and `spacectl compare` through the real CLI (CliRunner and the installed script)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner, Result
+
+from spacectl import cli
+from spacectl.store import RUN_FILES, iter_runs, read_metrics, read_run
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper"
+CASE_A, CASE_B, CASE_A_1MS = PAPER / "case_a.yaml", PAPER / "case_b.yaml", PAPER / "case_a_ctc_1ms.yaml"
+SPACECTL = Path(sys.executable).parent / "spacectl"
+PER_DOF = ("rms_error", "rms_input", "peak_error", "final_error")
+
+
+def spacectl(*args: str | Path) -> Result:
+    return CliRunner().invoke(cli.app, [str(a) for a in args])
+
+
+def snapshot(root: Path) -> dict[str, tuple[int, bytes]]:
+    return {str(p.relative_to(root)): (p.stat().st_mtime_ns, p.read_bytes()) for p in root.rglob("*") if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def paper_store(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Result, Result]:
+    """case_a and case_b with tde_smc (exit 0), then the diverging case_a_ctc_1ms (exit 1), in one store."""
+    root = tmp_path_factory.mktemp("store") / "runs"
+    ok = spacectl("run", CASE_A, CASE_B, "-c", "tde_smc", "--out", root)
+    diverged = spacectl("run", CASE_A_1MS, "--out", root)
+    return root, ok, diverged
+
+
+def test_run_writes_the_four_files(paper_store: tuple[Path, Result, Result]) -> None:
+    root, ok, _ = paper_store
+    assert ok.exit_code == 0, ok.output
+    assert ok.stderr == ""
+    for scenario in ("case_a", "case_b"):
+        path = root / scenario / "tde_smc"
+        assert sorted(p.name for p in path.iterdir()) == sorted(RUN_FILES)
+        m = read_metrics(path)
+        assert list(m) == [
+            "scenario",
+            "controller",
+            "status",
+            "diverged_at",
+            *PER_DOF,
+            "momentum_drift",
+            "samples",
+            "period",
+            "substeps",
+        ]
+        assert (m["scenario"], m["controller"], m["status"], m["diverged_at"]) == (scenario, "tde_smc", "ok", None)
+        assert m["samples"] == 10001 and m["period"] == 0.001
+        for key in PER_DOF:
+            assert list(m[key])[:3] == ["base_x", "base_y", "base_yaw"] and len(m[key]) == 9
+        prov = read_run(path).provenance
+        assert all(isinstance(a, str) for a in prov["command"]) and len(prov["scenario_sha256"]) == 64
+        assert "tde_smc" in ok.stdout and str(path) in ok.stdout  # the summary table
+    assert sorted(p.name for p in root.iterdir()) == ["case_a", "case_a_ctc_1ms", "case_b"]
+
+
+def test_diverged_run(paper_store: tuple[Path, Result, Result]) -> None:
+    root, _, diverged = paper_store
+    assert diverged.exit_code == 1, diverged.output
+    assert "Traceback" not in diverged.output and "diverged" in diverged.stdout
+    m = read_metrics(root / "case_a_ctc_1ms" / "ctc")
+    assert m["status"] == "diverged" and 0.0 < m["diverged_at"] < 1.0
+    assert all(m[k] is None for k in (*PER_DOF, "momentum_drift"))
+
+
+def test_existing_run_is_an_error_and_untouched(paper_store: tuple[Path, Result, Result]) -> None:
+    root, _, _ = paper_store
+    before = snapshot(root)
+    again = spacectl("run", CASE_A, "-c", "tde_smc", "--out", root)
+    assert again.exit_code == 1
+    assert again.stderr.strip() == f"error: case_a/tde_smc: {root / 'case_a' / 'tde_smc'} exists, use --force"
+    assert "Traceback" not in again.output
+    assert snapshot(root) == before
+
+
+def test_force_replaces(paper_store: tuple[Path, Result, Result], tmp_path: Path) -> None:
+    root = tmp_path / "runs"
+    shutil.copytree(paper_store[0] / "case_a", root / "case_a")
+    path = root / "case_a" / "tde_smc"
+    before = read_run(path)
+    inode = path.stat().st_ino
+    forced = spacectl("run", CASE_A, "-c", "tde_smc", "--out", root, "--force", "--quiet")
+    assert forced.exit_code == 0, forced.output
+    assert forced.output == ""
+    after = read_run(path)
+    assert path.stat().st_ino != inode and after.provenance["started_at"] != before.provenance["started_at"]
+    assert after.metrics == before.metrics  # deterministic
+    assert sorted(p.name for p in path.parent.iterdir()) == ["tde_smc"]
+
+
+def test_jobs_give_bit_identical_metrics(paper_store: tuple[Path, Result, Result], tmp_path: Path) -> None:
+    root = tmp_path / "runs"
+    parallel = spacectl("run", CASE_A, CASE_B, "-c", "tde_smc", "--out", root, "--jobs", "2")
+    assert parallel.exit_code == 0, parallel.output
+    for scenario in ("case_a", "case_b"):
+        one = (paper_store[0] / scenario / "tde_smc" / "metrics.json").read_bytes()
+        two = (root / scenario / "tde_smc" / "metrics.json").read_bytes()
+        assert one == two
+
+
+def test_compare_json_and_csv_equal_the_metrics_files(paper_store: tuple[Path, Result, Result]) -> None:
+    root, _, _ = paper_store
+    files = {(r.scenario, r.controller): r.metrics for r in iter_runs(root)}
+    assert len(files) == 3
+    for metric in PER_DOF:
+        result = spacectl("compare", root, "--metric", metric, "--format", "json")
+        assert result.exit_code == 0, result.output
+        doc = json.loads(result.stdout)
+        assert doc["metric"] == metric and doc["dofs"][0] == "base_x"
+        rows = {(r["scenario"], r["controller"]): r for r in doc["runs"]}
+        assert rows.keys() == files.keys()
+        for key, row in rows.items():
+            assert row["values"] == files[key][metric] and row["status"] == files[key]["status"]
+            assert row["diverged_at"] == files[key]["diverged_at"]
+
+        result = spacectl("compare", root, "--metric", metric, "--format", "csv")
+        assert result.exit_code == 0, result.output
+        table = list(csv.DictReader(io.StringIO(result.stdout)))
+        assert len(table) == 3
+        for row in table:
+            values = files[(row["scenario"], row["controller"])][metric]
+            if values is None:
+                assert row["status"] == "diverged" and float(row["diverged_at"]) > 0.0
+                assert all(row[d] == "" for d in doc["dofs"])
+            else:
+                assert {d: float(row[d]) for d in values} == values
+
+
+def test_compare_table_markdown_and_reference(paper_store: tuple[Path, Result, Result]) -> None:
+    root, _, _ = paper_store
+    a = read_metrics(root / "case_a" / "tde_smc")["rms_error"]
+    b = read_metrics(root / "case_b" / "tde_smc")["rms_error"]
+    t_div = read_metrics(root / "case_a_ctc_1ms" / "ctc")["diverged_at"]
+
+    table = spacectl("compare", root)
+    assert table.exit_code == 0, table.output
+    assert f"{a['base_x']:.2e}" in table.stdout and f"diverged at t={t_div:g} s" in table.stdout
+    best_x = min(a["base_x"], b["base_x"])
+    assert f"{best_x:.2e}*" in table.stdout
+
+    md = spacectl("compare", root / "case_a" / "tde_smc", root / "case_b", "--format", "markdown")
+    assert md.exit_code == 0, md.output
+    lines = [line for line in md.stdout.splitlines() if line.startswith("| case_")]
+    assert [line.split(" | ")[:2] for line in lines] == [["| case_a", "tde_smc"], ["| case_b", "tde_smc"]]
+    cells = {line.split(" | ")[0][2:]: line.split(" | ")[3] for line in lines}  # base_x
+    winner = "case_a" if a["base_x"] < b["base_x"] else "case_b"
+    assert cells[winner] == f"**{best_x:.2e}**"
+
+    ref = spacectl("compare", root, "--reference", root / "case_a" / "tde_smc", "--format", "json")
+    assert ref.exit_code == 0, ref.output
+    rows = {r["scenario"]: r for r in json.loads(ref.stdout)["runs"]}
+    assert rows["case_b"]["ratio"] == {d: b[d] / a[d] for d in a}
+    assert set(rows["case_a"]["ratio"].values()) == {1.0} and rows["case_a_ctc_1ms"]["ratio"] is None
+    bad_ref = spacectl("compare", root, "--reference", root / "case_a_ctc_1ms" / "ctc")
+    assert bad_ref.exit_code == 2 and "diverged" in bad_ref.stderr
+    missing = spacectl("compare", root / "nope")
+    assert missing.exit_code == 2 and missing.stderr.startswith("error: ") and "Traceback" not in missing.output
+
+
+def test_invalid_input_writes_nothing(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    text = CASE_A.read_text().replace("robot: ../robots/", f"robot: {REPO}/scenarios/robots/")
+    bad.write_text(text.replace("max_error: 1.0", "max_error: -1.0").replace("name: case_a", "name: bad"))
+    out = tmp_path / "runs"
+    result = spacectl("run", CASE_A, bad, "--out", out)
+    assert result.exit_code == 2, result.output
+    assert result.stderr.startswith(f"{bad}:") and "max_error" in result.stderr and "Traceback" not in result.output
+    assert not out.exists()
+
+    unknown = spacectl("run", CASE_A, "-c", "tde_smc", "-c", "nope", "--out", out)
+    assert unknown.exit_code == 2
+    assert len(unknown.stderr.splitlines()) == 1 and "unknown controller 'nope'" in unknown.stderr
+    assert not out.exists()
+
+
+def test_help_has_examples() -> None:
+    for command in ("run", "compare"):
+        result = spacectl(command, "--help")
+        assert result.exit_code == 0 and f"spacectl {command} " in result.stdout and "Example" in result.stdout
+
+
+def test_installed_script_and_sigkill(tmp_path: Path) -> None:
+    """The console script end to end; then killed at random moments, it never leaves a partial run."""
+    env = {**os.environ, "COLUMNS": "200"}
+    root = tmp_path / "runs"
+    done = subprocess.run(
+        [SPACECTL, "run", CASE_A_1MS, "--out", root], capture_output=True, text=True, env=env, timeout=600
+    )
+    assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
+    assert "diverged" in done.stdout and read_metrics(root / "case_a_ctc_1ms" / "ctc")["status"] == "diverged"
+    command = read_run(root / "case_a_ctc_1ms" / "ctc").provenance["command"]
+    assert command == [str(SPACECTL), "run", str(CASE_A_1MS), "--out", str(root)]
+    started = time.perf_counter()
+    subprocess.run([SPACECTL, "run", CASE_A, "-c", "tde_smc", "--out", root], check=True, env=env, timeout=600)
+    whole = time.perf_counter() - started
+    for attempt in range(3):
+        child = subprocess.Popen(
+            [SPACECTL, "run", CASE_A, "-c", "tde_smc", "--out", root, "--force", "--quiet"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        time.sleep(whole * (0.6 + 0.15 * attempt))  # the last part of the run: simulating, writing
+        child.send_signal(signal.SIGKILL)
+        child.wait()
+        for scenario in root.iterdir():
+            for entry in scenario.iterdir():
+                if not entry.name.startswith(".tmp-"):
+                    assert sorted(p.name for p in entry.iterdir()) == sorted(RUN_FILES), entry
+        assert {r.scenario for r in iter_runs(root)} <= {"case_a", "case_a_ctc_1ms"}

@@ -1,0 +1,294 @@
+"""The run store (spacectl.store) and provenance records (spacectl.provenance), on synthetic runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from spacectl import store
+from spacectl.metrics import rms
+from spacectl.provenance import LIBRARIES, canonical_json, provenance, scenario_digest, utc_now
+from spacectl.simulate import RunResult
+from spacectl.store import (
+    RUN_FILES,
+    NotARunError,
+    RunExists,
+    configuration_names,
+    find_runs,
+    iter_runs,
+    read_metrics,
+    read_run,
+    read_timeseries,
+    write_run,
+)
+
+METRICS_KEYS = [
+    "scenario",
+    "controller",
+    "status",
+    "diverged_at",
+    "rms_error",
+    "rms_input",
+    "peak_error",
+    "final_error",
+    "momentum_drift",
+    "samples",
+    "period",
+    "substeps",
+]
+PLANAR_DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2")
+SPATIAL_DOFS = ("base_x", "base_y", "base_z", "base_rx", "base_ry", "base_rz", "arm1_j1")
+DOC = {"name": "synthetic", "robot": "/robots/r.yaml", "simulation": {"duration": 1.0}}
+
+
+def fake_run(dofs=PLANAR_DOFS, nq: int | None = None, n: int = 40, diverged_at: float | None = None) -> RunResult:
+    """A RunResult with random series (seeded), as closed_loop returns it."""
+    rng = np.random.default_rng(7)
+    nv = len(dofs)
+    nq = nv if nq is None else nq
+
+    def series(width: int) -> np.ndarray:
+        return rng.normal(size=(n, width))
+
+    return RunResult(
+        scenario="synthetic",
+        controller="ctl",
+        dof_names=tuple(dofs),
+        period=1e-3,
+        substeps=4,
+        status="ok" if diverged_at is None else "diverged",
+        diverged_at=diverged_at,
+        t=np.arange(n) * 1e-3,
+        q=series(nq),
+        dq=series(nv),
+        q_d=series(nq),
+        dq_d=series(nv),
+        F=series(nv),
+        e=series(nv) * 1e-4,
+        momentum_residual=rng.normal(size=6) * 1e-14,
+        wall_time=0.5,
+    )
+
+
+def prov() -> dict:
+    return provenance(DOC, wall_time=0.5, started_at=utc_now(), command=["spacectl", "run"])
+
+
+def snapshot(path: Path) -> dict[str, tuple[int, bytes]]:
+    return {f: ((path / f).stat().st_mtime_ns, (path / f).read_bytes()) for f in RUN_FILES}
+
+
+def test_layout_and_metrics_schema(tmp_path: Path) -> None:
+    run = fake_run()
+    path = write_run(tmp_path, "synthetic", "ctl", run, DOC, prov())
+    assert path == tmp_path / "synthetic" / "ctl"
+    assert sorted(p.name for p in path.iterdir()) == sorted(RUN_FILES)
+    assert sorted(p.name for p in path.parent.iterdir()) == ["ctl"]  # no temporary left behind
+    m = json.loads((path / "metrics.json").read_text())
+    assert list(m) == METRICS_KEYS
+    assert m["status"] == "ok" and m["diverged_at"] is None and m["samples"] == 40
+    assert (m["period"], m["substeps"]) == (1e-3, 4)
+    assert list(m["rms_error"]) == list(PLANAR_DOFS)
+    assert set(m["momentum_drift"]) == {"linear", "angular"}
+    assert read_metrics(path) == m
+
+
+def test_timeseries_columns_values_and_units(tmp_path: Path) -> None:
+    run = fake_run()
+    path = write_run(tmp_path, "synthetic", "ctl", run, DOC, prov())
+    df = read_timeseries(path)
+    groups = ["q_d", "q", "dq_d", "dq", "F", "e"]
+    assert list(df.columns) == ["t", *(f"{g}.{d}" for g in groups for d in PLANAR_DOFS)]
+    np.testing.assert_array_equal(df["t"], run.t)
+    for g, values in zip(groups, (run.q_d, run.q, run.dq_d, run.dq, run.F, run.e), strict=True):
+        np.testing.assert_array_equal(df[[f"{g}.{d}" for d in PLANAR_DOFS]].to_numpy(), values)
+    rms_e = rms(np.ascontiguousarray(df[[f"e.{d}" for d in PLANAR_DOFS]].to_numpy()))  # metrics follow from the series
+    assert dict(zip(PLANAR_DOFS, rms_e.tolist(), strict=True)) == read_metrics(path)["rms_error"]
+    meta = df.attrs["spacectl"]
+    assert meta["dof_names"] == list(PLANAR_DOFS) and meta["configuration_names"] == list(PLANAR_DOFS)
+    units = meta["units"]
+    assert (units["t"], units["q.base_x"], units["q.base_yaw"], units["dq.base_y"]) == ("s", "m", "rad", "m/s")
+    assert (units["F.base_x"], units["F.arm1_j1"], units["e.arm1_j2"]) == ("N", "N m", "rad")
+    schema = pq.read_schema(path / "timeseries.parquet")
+    assert schema.field("dq.arm1_j1").metadata == {b"unit": b"rad/s"}
+    assert json.loads(schema.metadata[b"spacectl"])["units"] == units
+
+
+def test_spatial_base_quaternion_columns(tmp_path: Path) -> None:
+    run = fake_run(SPATIAL_DOFS, nq=len(SPATIAL_DOFS) + 1)
+    df = read_timeseries(write_run(tmp_path, "synthetic", "ctl", run, DOC, prov()))
+    coords = ["base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw", "arm1_j1"]
+    assert [c for c in df.columns if c.startswith("q.")] == [f"q.{c}" for c in coords]
+    assert [c for c in df.columns if c.startswith("dq.")] == [f"dq.{d}" for d in SPATIAL_DOFS]
+    np.testing.assert_array_equal(df["q.base_qw"], run.q[:, 6])
+    units = df.attrs["spacectl"]["units"]
+    assert (units["q.base_qw"], units["q.base_z"], units["dq.base_rz"], units["F.base_rx"]) == (
+        "1",
+        "m",
+        "rad/s",
+        "N m",
+    )
+
+
+def test_configuration_names() -> None:
+    assert configuration_names(PLANAR_DOFS, 5) == list(PLANAR_DOFS)
+    with pytest.raises(ValueError, match="cannot name"):
+        configuration_names(PLANAR_DOFS, 6)
+
+
+def test_diverged_run_has_null_metrics(tmp_path: Path) -> None:
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(n=12, diverged_at=0.011), DOC, prov())
+    m = read_metrics(path)
+    assert list(m) == METRICS_KEYS
+    assert m["status"] == "diverged" and m["diverged_at"] == 0.011 and m["samples"] == 12
+    assert all(m[k] is None for k in ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"))
+    assert len(read_timeseries(path)) == 12
+
+
+def test_existing_run_is_kept_unless_force(tmp_path: Path) -> None:
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    before = snapshot(path)
+    with pytest.raises(RunExists, match="already exists"):
+        write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov())
+    assert snapshot(path) == before
+    inode = path.stat().st_ino
+    assert write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov(), force=True) == path
+    assert read_metrics(path)["samples"] == 5 and path.stat().st_ino != inode
+    assert sorted(p.name for p in path.parent.iterdir()) == ["ctl"]  # the old run was deleted
+
+
+def test_failed_write_leaves_no_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def crash(*_args: object) -> None:
+        raise OSError("disk full")
+
+    monkeypatch.setattr(store, "_write_parquet", crash)
+    with pytest.raises(OSError, match="disk full"):
+        write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    assert list((tmp_path / "synthetic").iterdir()) == []
+    monkeypatch.undo()
+
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    before = snapshot(path)
+    monkeypatch.setattr(store, "_write_parquet", crash)
+    with pytest.raises(OSError, match="disk full"):
+        write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov(), force=True)
+    assert snapshot(path) == before
+    assert sorted(p.name for p in path.parent.iterdir()) == ["ctl"]
+
+
+def test_failed_swap_restores_the_old_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    before = snapshot(path)
+    real_rename = os.rename
+
+    def rename(src: os.PathLike[str], dst: os.PathLike[str]) -> None:
+        if Path(src).name.startswith(".tmp-ctl-"):  # the new run moving in
+            raise OSError("rename failed")
+        real_rename(src, dst)
+
+    monkeypatch.setattr(store.os, "rename", rename)
+    with pytest.raises(OSError, match="rename failed"):
+        write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov(), force=True)
+    assert snapshot(path) == before
+
+
+def test_readers_accept_only_complete_runs(tmp_path: Path) -> None:
+    write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    write_run(tmp_path, "synthetic", "other", fake_run(), DOC, prov())
+    partial = tmp_path / "synthetic" / "partial"
+    partial.mkdir()
+    for name in RUN_FILES[:3]:
+        (partial / name).write_text("{}")
+    hidden = tmp_path / "synthetic" / ".tmp-ctl-abc"
+    hidden.mkdir()
+    for name in RUN_FILES:
+        (hidden / name).write_text("{}")
+    assert [(r.scenario, r.controller) for r in iter_runs(tmp_path)] == [("synthetic", "ctl"), ("synthetic", "other")]
+    assert [r.controller for r in find_runs(tmp_path / "synthetic")] == ["ctl", "other"]
+    assert [r.controller for r in find_runs(tmp_path / "synthetic" / "ctl")] == ["ctl"]
+    for bad in (partial, hidden, tmp_path / "nothing"):
+        with pytest.raises(NotARunError):
+            read_run(bad)
+    with pytest.raises(NotARunError, match=r"missing provenance\.json"):
+        read_metrics(partial)
+    stored = read_run(tmp_path / "synthetic" / "ctl")
+    assert stored.status == "ok" and stored.scenario_document() == DOC
+    assert stored.provenance["scenario_sha256"] == scenario_digest(DOC)
+
+
+@pytest.mark.parametrize("name", ["", "..", ".hidden", "a/b", "a b"])
+def test_unsafe_names_are_refused(tmp_path: Path, name: str) -> None:
+    with pytest.raises(ValueError, match="invalid"):
+        write_run(tmp_path, name, "ctl", fake_run(), DOC, prov())
+    with pytest.raises(ValueError, match="invalid"):
+        write_run(tmp_path, "synthetic", name, fake_run(), DOC, prov())
+
+
+# A child that stores the same run over and over (force) until it is killed.
+_WRITER = """
+import sys
+sys.path.insert(0, {tests!r})
+from test_store import DOC, fake_run, prov
+from spacectl.store import write_run
+root = sys.argv[1]
+for i in range(10_000):
+    write_run(root, "synthetic", "ctl", fake_run(n=2000), DOC, prov(), force=True)
+    write_run(root, "synthetic", f"c{{i}}", fake_run(n=2000), DOC, prov())
+    if i == 0:
+        print("ready", flush=True)
+"""
+
+
+def assert_no_partial_run(root: Path) -> None:
+    """Every visible directory under the store is a complete run; the rest is .tmp-* only."""
+    for scenario in root.iterdir():
+        for entry in scenario.iterdir():
+            if entry.name.startswith(".tmp-"):
+                continue
+            assert sorted(p.name for p in entry.iterdir()) == sorted(RUN_FILES), entry
+            read_metrics(entry)
+            read_timeseries(entry)
+
+
+def test_sigkill_mid_write_never_leaves_a_partial_run(tmp_path: Path) -> None:
+    script = textwrap.dedent(_WRITER.format(tests=str(Path(__file__).parent)))
+    for attempt in range(5):
+        root = tmp_path / f"store{attempt}"
+        child = subprocess.Popen([sys.executable, "-c", script, str(root)], stdout=subprocess.PIPE, text=True)
+        try:
+            assert child.stdout is not None and child.stdout.readline() == "ready\n"
+            time.sleep(0.05 + 0.07 * attempt)
+        finally:
+            child.send_signal(signal.SIGKILL)
+            child.wait()
+        assert child.returncode == -signal.SIGKILL
+        assert_no_partial_run(root)
+        visible = [r.controller for r in iter_runs(root)]
+        assert "c0" in visible and len(visible) >= 1
+
+
+def test_provenance_record() -> None:
+    record = provenance(DOC, wall_time=1.25, started_at="2024-01-02T03:04:05.000000Z", command=["spacectl", "x"])
+    assert record["scenario_sha256"] == scenario_digest(DOC) and re.fullmatch(r"[0-9a-f]{64}", scenario_digest(DOC))
+    assert canonical_json({"b": 1, "a": [1.5, "é"]}) == '{"a":[1.5,"é"],"b":1}'
+    assert scenario_digest({"a": 1, "b": 2}) == scenario_digest({"b": 2, "a": 1})
+    assert record["wall_time"] == 1.25 and record["command"] == ["spacectl", "x"]
+    assert record["started_at"] == "2024-01-02T03:04:05.000000Z"
+    assert set(record["libraries"]) == set(LIBRARIES) and record["libraries"]["numpy"] == np.__version__
+    assert record["python"]["version"] == ".".join(map(str, sys.version_info[:3]))
+    assert record["spacectl_version"]
+    if record["git_commit"] is not None:
+        assert re.fullmatch(r"[0-9a-f]{40}", record["git_commit"]) and isinstance(record["git_dirty"], bool)
+    assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{6}Z", utc_now())
+    json.dumps(record, allow_nan=False)
