@@ -107,7 +107,7 @@ def in_process_seconds() -> dict[str, float]:
 
 def main() -> int:
     fresh = fresh_process_seconds()
-    print("closed loop, Case C (ctc, ctc_smc at 0.25 ms; tde_smc at 1 ms; 10 s simulated)")
+    print("closed loop, Case C (ctc at 0.25 ms; ctc_smc, tde_smc at 1 ms; 10 s simulated)")
     print(
         f"  spacectl run, fresh process, caches warm: median {statistics.median(fresh):.2f} s  (runs: "
         + ", ".join(f"{t:.2f}" for t in fresh)

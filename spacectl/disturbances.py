@@ -22,14 +22,26 @@ __all__ = ["CONSTANT", "NOISE", "SINE", "STEP", "TERM_COLS", "evaluate", "no_dis
 CONSTANT, SINE, STEP, NOISE = 0, 1, 2, 3
 INERTIAL, BASE = 0, 1
 
-# columns of a term row
-DOF, FRAME, KIND, AMP, OMEGA, PHASE, T0, NOISE_START, NOISE_LEN, NOISE_DT = range(10)
-TERM_COLS = 10
+# columns of a term row; SAME_AS is the index of an earlier row with the same signal, or -1
+DOF, FRAME, KIND, AMP, OMEGA, PHASE, T0, NOISE_START, NOISE_LEN, NOISE_DT, SAME_AS = range(11)
+TERM_COLS = 11
+_SIGNAL = [KIND, AMP, OMEGA, PHASE, T0, NOISE_START, NOISE_LEN, NOISE_DT]
 
 
 def no_disturbance() -> tuple[np.ndarray, np.ndarray]:
     """The empty term table and noise buffer."""
     return np.zeros((0, TERM_COLS)), np.zeros(0)
+
+
+def link_shared_signals(terms: np.ndarray) -> np.ndarray:
+    """Set SAME_AS so that a signal applied to several DOFs (Eq. 42's sines) is evaluated once."""
+    out = terms.copy()
+    first: dict[tuple[float, ...], int] = {}
+    for i, row in enumerate(out):
+        key = tuple(row[_SIGNAL])
+        out[i, SAME_AS] = first.get(key, -1)
+        first.setdefault(key, i)
+    return out
 
 
 @jit
@@ -55,10 +67,13 @@ def evaluate(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.nd
     # base-frame wrench [force, moment] on the base, rotated below
     wb = np.zeros(6)
     any_base = False
+    values = np.empty(terms.shape[0])
     for i in range(terms.shape[0]):
         row = terms[i]
         dof = int(row[DOF])
-        value = _signal(row, noise, t)
+        same = int(row[SAME_AS])
+        value = values[same] if same >= 0 else _signal(row, noise, t)
+        values[i] = value
         if int(row[FRAME]) == BASE and dof < nb:
             if kind == PLANAR:
                 wb[dof if dof < 2 else 5] += value

@@ -22,23 +22,36 @@ __all__ = [
     "forward_dynamics_ws",
     "kinetic_energy",
     "mass_matrix",
+    "mass_matrix_and_bias",
     "momentum",
     "workspace",
 ]
 
 
+FOR_H, FOR_C, FOR_SOLVE = 1, 2, 4
+FOR_ALL = FOR_H | FOR_C | FOR_SOLVE
+
+
 @jit
-def workspace(kind: int, body: np.ndarray):
-    """Scratch arrays for one robot: (R, o, r, I_w, w, vc, dw, dv, f_R, n_R, J_T, H_full, C_full, idx, H, C, L, x)."""
+def workspace(kind: int, body: np.ndarray, parts: int = FOR_ALL):
+    """Scratch arrays for one robot: (R, o, r, I_w, w, vc, dw, dv, f_R, n_R, J_T, H_full, C_full, idx, H, C, L, x).
+
+    ``parts`` (FOR_H | FOR_C | FOR_SOLVE) says which algorithms will use it; the arrays the others need are
+    left empty, so that a one-off call allocates no more than it uses.
+    """
     nb = body.shape[0]
     nfull = 5 + nb
     idx = full_index(kind, nb - 1)
     n = idx.shape[0]
-    v3 = np.zeros((nb, 3))
+    h, c, x = parts & FOR_H != 0, parts & FOR_C != 0, parts & FOR_SOLVE != 0
+    e2 = np.empty((0, 0))
+    nc = nb if c else 0
     return (
-        np.zeros((nb, 3, 3)), v3.copy(), v3.copy(), np.zeros((nb, 3, 3)), v3.copy(), v3.copy(), v3.copy(),
-        v3.copy(), v3.copy(), v3.copy(), v3.copy(), np.zeros((nfull, nfull)), np.zeros(nfull), idx,
-        np.zeros((n, n)), np.zeros(n), np.zeros((n, n)), np.zeros(n),
+        np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3, 3)),
+        np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)),
+        np.empty((nc, 3)), np.empty((nb if h else 0, 3)), np.empty((nfull, nfull)) if h else e2,
+        np.empty(nfull if c else 0), idx, np.empty((n, n)) if h else e2, np.empty(n if c else 0),
+        np.empty((n, n)) if x else e2, np.empty(n if x else 0),
     )  # fmt: skip
 
 
@@ -64,7 +77,7 @@ def body_state_ws(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, 
 @jit
 def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) -> np.ndarray:
     """The inertia matrix H(q) of Eqs. 6-9, built from each body's Jacobians J_Ti and J_Ri."""
-    ws = workspace(kind, body)
+    ws = workspace(kind, body, FOR_H)
     body_state_ws(kind, arms, body, q, ws)
     return mass_matrix_ws(kind, arms, body, ws)
 
@@ -130,6 +143,14 @@ def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
 
 
 @jit
+def mass_matrix_and_bias(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray):
+    """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample."""
+    ws = workspace(kind, body, FOR_H | FOR_C)
+    body_state_ws(kind, arms, body, q, ws)
+    return mass_matrix_ws(kind, arms, body, ws), bias_forces_ws(kind, arms, body, v, ws)
+
+
+@jit
 def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """C(q, v) = f_NE(q'' = 0), the Newton-Euler recursion of Eqs. 10-22.
 
@@ -138,7 +159,7 @@ def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v:
     (Eq. 19 as printed flips the sign of the b_i term and Eq. 21 omits b_0 x f_1; both checked here against
     the Christoffel form of H and against Pinocchio.)
     """
-    ws = workspace(kind, body)
+    ws = workspace(kind, body, FOR_C)
     body_state_ws(kind, arms, body, q, ws)
     return bias_forces_ws(kind, arms, body, v, ws)
 
@@ -253,7 +274,7 @@ def forward_dynamics_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
 @jit
 def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """[P, L]: linear momentum and angular momentum about the inertial origin, summed over the bodies."""
-    ws = workspace(kind, body)
+    ws = workspace(kind, body, 0)
     body_state_ws(kind, arms, body, q, ws)
     R, r, Iw = ws[0], ws[2], ws[3]
     w, vc = velocities(kind, arms, R, ws[1], r, v)
@@ -271,7 +292,7 @@ def momentum(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np
 @jit
 def kinetic_energy(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray) -> float:
     """T of Eq. 1, summed over the bodies from their velocities (Eqs. 2-3)."""
-    ws = workspace(kind, body)
+    ws = workspace(kind, body, 0)
     body_state_ws(kind, arms, body, q, ws)
     R, r, Iw = ws[0], ws[2], ws[3]
     w, vc = velocities(kind, arms, R, ws[1], r, v)

@@ -157,7 +157,8 @@ def render_markdown(store: str | Path) -> str:
         "- Lambda, psi and Case A's G are not given by the paper; we use Lambda = 5, psi = 0.05 and Case B's G.",
         "- TDE-SMC: q''(t - delta) is estimated as (dq_k - dq_{k-1}) / delta, the mean acceleration over the held"
         " period; the paper does not say how it obtains it.",
-        "- CTC and CTC-SMC run at 0.25 ms: at the paper's 1 ms the zero-order-held CTC diverges (see above).",
+        "- The CTC runs at 0.25 ms: at the paper's 1 ms controller rate the zero-order-held CTC diverges (see"
+        " above). The SMCs run at 1 ms.",
         "",
     ]
     return "\n".join(p for p in parts if p is not None) + "\n"

@@ -194,7 +194,7 @@ def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Probl
 def _disturbance_rows(i: int, d: DisturbanceSpec, dof: int, j: int, duration: float, noise: list[np.ndarray]):
     base_frame = 1.0 if d.frame == "base" else 0.0
     row = np.zeros(dist.TERM_COLS)
-    row[dist.DOF], row[dist.FRAME] = dof, base_frame
+    row[dist.DOF], row[dist.FRAME], row[dist.SAME_AS] = dof, base_frame, -1.0
     rows = []
     for sine in d.sines:
         r = row.copy()
@@ -237,7 +237,7 @@ def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
                 problems.append((loc, f"frame: base applies to base DOFs only, not {name!r}"))
                 continue
             rows.extend(_disturbance_rows(i, d, index[name], j, spec.simulation.duration, noise))
-    terms = np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS)
+    terms = dist.link_shared_signals(np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS))
     return terms, (np.concatenate(noise) if noise else np.zeros(0))
 
 

@@ -199,7 +199,7 @@ def _write_json(path: Path, doc: Any) -> None:
 def _write_parquet(path: Path, table) -> None:
     import pyarrow.parquet as pq
 
-    pq.write_table(table, path)
+    pq.write_table(table, path, compression="zstd", use_dictionary=False)  # dictionaries do not help floats
     _fsync(path)
 
 

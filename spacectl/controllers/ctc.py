@@ -10,7 +10,7 @@ from typing import Literal
 
 import numpy as np
 
-from ..dynamics import bias_forces, mass_matrix
+from ..dynamics import mass_matrix_and_bias
 from ..kinematics import configuration_error
 from ..robot import Robot
 from ..spatial import jit
@@ -31,8 +31,8 @@ def ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body
     kp, kd = params[0:n], params[n : 2 * n]
     e = configuration_error(kind, q_d, q)
     de = dq_d - dq
-    H = mass_matrix(kind, arms, body, q)
-    return H @ ddq_d + bias_forces(kind, arms, body, q, dq) + kp * e + kd * de
+    H, C = mass_matrix_and_bias(kind, arms, body, q, dq)
+    return H @ ddq_d + C + kp * e + kd * de
 
 
 def build(name: str, config: CTCConfig, robot: Robot) -> Controller:

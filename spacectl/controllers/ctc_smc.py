@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
-from ..dynamics import bias_forces, mass_matrix
+from ..dynamics import mass_matrix_and_bias
 from ..kinematics import configuration_error
 from ..robot import Robot
 from ..spatial import jit
@@ -50,8 +50,8 @@ def sliding_terms(n, params, kind, q, dq, q_d, dq_d, ddq_d):
 @jit
 def ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
     u, robust, _ = sliding_terms(dq.shape[0], params, kind, q, dq, q_d, dq_d, ddq_d)
-    H = mass_matrix(kind, arms, body, q)
-    return H @ u + bias_forces(kind, arms, body, q, dq) + robust  # Eqs. 31-32
+    H, C = mass_matrix_and_bias(kind, arms, body, q, dq)
+    return H @ u + C + robust  # Eqs. 31-32
 
 
 def build(name: str, config: CTCSMCConfig, robot: Robot) -> Controller:
