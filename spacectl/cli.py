@@ -290,7 +290,13 @@ def schema(
 
     Example:  spacectl schema scenario > scenario.schema.json
     """
-    typer.echo(json.dumps(_SCHEMA_MODELS[kind].model_json_schema(), indent=2))
+    if kind is SchemaKind.scenario:
+        from .scenario import scenario_json_schema
+
+        document = scenario_json_schema()
+    else:
+        document = _SCHEMA_MODELS[kind].model_json_schema()
+    typer.echo(json.dumps(document, indent=2))
 
 
 # -- urdf ---------------------------------------------------------------------------------------------

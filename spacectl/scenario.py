@@ -25,7 +25,7 @@ from .simulate import RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
 
-__all__ = ["Scenario", "resolve"]
+__all__ = ["Scenario", "resolve", "scenario_json_schema"]
 
 Loc = tuple[Hashable, ...]
 Problems = list[tuple[Loc, str]]
@@ -259,3 +259,23 @@ def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[s
         except FieldError as exc:
             problems.append(((*loc, exc.field), exc.message))
     return built
+
+
+def scenario_json_schema() -> dict:
+    """JSON Schema of a resolved scenario document, each controller entry described by the config models of
+    the registered controller types (one of them, chosen by ``type``)."""
+    from .controllers import controller_types
+
+    schema = ScenarioFile.model_json_schema()
+    defs = schema.setdefault("$defs", {})
+    choices = []
+    for name, ctype in controller_types().items():
+        sub = ctype.config.model_json_schema(by_alias=True, ref_template="#/$defs/{model}")
+        defs.update(sub.pop("$defs", {}))
+        defs[f"controller_{name}"] = sub
+        choices.append({"$ref": f"#/$defs/controller_{name}"})
+    controllers = schema["properties"]["controllers"]
+    for pattern in controllers.get("patternProperties", {}):
+        controllers["patternProperties"][pattern] = {"oneOf": choices}
+    controllers["additionalProperties"] = False  # controller names must match the pattern
+    return schema

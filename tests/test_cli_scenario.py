@@ -296,3 +296,27 @@ def test_show_reports_problems_like_validate(files: dict[str, Path]) -> None:
 
 
 _DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3")
+
+
+@pytest.mark.parametrize("name", ["case_a", "case_b", "case_c", "case_d", "case_a_ctc_1ms"])
+def test_json_schema_validates_the_resolved_paper_scenarios(name: str) -> None:
+    """`spacectl schema scenario` accepts every paper scenario after extends, controllers included."""
+    import jsonschema
+
+    from spacectl.scenario_loader import resolved_document
+
+    result = CliRunner().invoke(cli.app, ["schema", "scenario"])
+    schema = json.loads(result.stdout)
+    document = resolved_document(REPO / "scenarios" / "paper" / f"{name}.yaml")
+    jsonschema.validate(document, schema)
+    broken = {**document, "controllers": {"ctc": {**document["controllers"].get("ctc", {}), "type": "lqr"}}}
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(broken, schema)
+
+
+def test_json_schema_validates_the_robot_files() -> None:
+    import jsonschema
+
+    schema = json.loads(CliRunner().invoke(cli.app, ["schema", "robot"]).stdout)
+    for path in (REPO / "scenarios" / "robots").glob("*.yaml"):
+        jsonschema.validate(load_yaml(path).data, schema)
