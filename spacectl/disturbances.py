@@ -60,9 +60,17 @@ def _signal(row: np.ndarray, noise: np.ndarray, t: float) -> float:
 @jit
 def evaluate(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, nv: int) -> np.ndarray:
     """f_D(t, q) as a generalised force of length nv."""
-    f = np.zeros(nv)
+    f = np.empty(nv)
+    evaluate_into(kind, terms, noise, t, q, f)
+    return f
+
+
+@jit
+def evaluate_into(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, f: np.ndarray) -> None:
+    """:func:`evaluate` writing f_D(t, q) into f."""
+    f[:] = 0.0
     if terms.shape[0] == 0:
-        return f
+        return
     nb = 3 if kind == PLANAR else 6
     # base-frame wrench [force, moment] on the base, rotated below
     wb = np.zeros(6)
@@ -97,4 +105,3 @@ def evaluate(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.nd
             else:
                 f[a] += fa
                 f[3 + a] += na
-    return f

@@ -44,14 +44,14 @@ def workspace(kind: int, body: np.ndarray, parts: int = FOR_ALL):
     idx = full_index(kind, nb - 1)
     n = idx.shape[0]
     h, c, x = parts & FOR_H != 0, parts & FOR_C != 0, parts & FOR_SOLVE != 0
-    e2 = np.empty((0, 0))
-    nc = nb if c else 0
+    e1, e2, e3 = np.empty(0), np.empty((0, 0)), np.empty((0, 3))  # one empty array shared by each unused slot
     return (
         np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3, 3)),
-        np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)), np.empty((nc, 3)),
-        np.empty((nc, 3)), np.empty((nb if h else 0, 3)), np.empty((nfull, nfull)) if h else e2,
-        np.empty(nfull if c else 0), idx, np.empty((n, n)) if h else e2, np.empty(n if c else 0),
-        np.empty((n, n)) if x else e2, np.empty(n if x else 0),
+        np.empty((nb, 3)) if c else e3, np.empty((nb, 3)) if c else e3, np.empty((nb, 3)) if c else e3,
+        np.empty((nb, 3)) if c else e3, np.empty((nb, 3)) if c else e3, np.empty((nb, 3)) if c else e3,
+        np.empty((nb, 3)) if h else e3, np.empty((nfull, nfull)) if h else e2, np.empty(nfull) if c else e1, idx,
+        np.empty((n, n)) if h else e2, np.empty(n) if c else e1, np.empty((n, n)) if x else e2,
+        np.empty(n) if x else e1,
     )  # fmt: skip
 
 
@@ -89,8 +89,9 @@ def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
     nb = body.shape[0]
     nfull = 5 + nb
     H[:, :] = 0.0
-    Hw = np.empty((3, 3))
-    Hw[:, :] = Iw[0]  # H_omega, Eq. 8c, starts from I_0
+    for a in range(3):  # H_omega, Eq. 8c, starts from I_0
+        for c in range(3):
+            H[3 + a, 3 + c] = Iw[0, a, c]
     r0 = (o[0, 0], o[0, 1], o[0, 2])
     M = body[0, MASS]
     mr0S = (0.0, 0.0, 0.0)  # M r_0S = sum_i m_i r_0i (Eqs. 8b, 9a)
@@ -106,11 +107,11 @@ def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
             rr = dot(r0i, r0i)
             for a in range(3):  # I_i + m r~0i^T r~0i, Eq. 8c
                 for c in range(3):
-                    Hw[a, c] += Ii[a, c] - m * r0i[a] * r0i[c]
-                Hw[a, a] += m * rr
+                    H[3 + a, 3 + c] += Ii[a, c] - m * r0i[a] * r0i[c]
+                H[3 + a, 3 + a] += m * rr
             for j in range(first, i + 1):
                 z = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
-                JT[j] = cross(z, sub(r[i], o[j]))
+                JT[j, 0], JT[j, 1], JT[j, 2] = cross(z, sub(r[i], o[j]))
             for j in range(first, i + 1):
                 zj = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
                 tj = (JT[j, 0], JT[j, 1], JT[j, 2])
@@ -125,8 +126,6 @@ def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
                     H[col, 5 + l] += dot(zl, Iz) + m * (tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2])
     for a in range(3):  # H_B, Eq. 7
         H[a, a] = M
-        for c in range(3):
-            H[3 + a, 3 + c] = Hw[a, c]
     H[0, 4], H[0, 5], H[1, 5] = mr0S[2], -mr0S[1], mr0S[0]  # -M r~0S
     H[1, 3], H[2, 3], H[2, 4] = -mr0S[2], mr0S[1], -mr0S[0]
     for a in range(nfull):  # H is symmetric: the base rows were built above the diagonal, H_M below it
@@ -223,23 +222,23 @@ def cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.ndarray:
     """:func:`cholesky_solve` with the factor L and the solution x in given arrays (x is returned)."""
     n = b.shape[0]
-    L[:, :] = A
-    for j in range(n):
-        s = L[j, j]
+    for j in range(n):  # A = L L^T, column by column (only the lower triangle of A is read)
+        s = A[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
         if s <= 0.0:
             x[:] = np.nan
             return x
-        L[j, j] = np.sqrt(s)
+        d = np.sqrt(s)
+        L[j, j] = d
+        inv = 1.0 / d
         for i in range(j + 1, n):
-            s = L[i, j]
+            s = A[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
-    x[:] = b
-    for i in range(n):
-        s = x[i]
+            L[i, j] = s * inv
+    for i in range(n):  # L y = b, then L^T x = y
+        s = b[i]
         for k in range(i):
             s -= L[i, k] * x[k]
         x[i] = s / L[i, i]
@@ -262,13 +261,19 @@ def forward_dynamics(
 @jit
 def forward_dynamics_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
     """:func:`forward_dynamics` on a reused workspace; returns a new array."""
+    return accelerations_ws(kind, arms, body, q, v, F, ws).copy()
+
+
+@jit
+def accelerations_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
+    """:func:`forward_dynamics_ws` returning ws's solution array itself (overwritten by the next call)."""
     body_state_ws(kind, arms, body, q, ws)
     H = mass_matrix_ws(kind, arms, body, ws)
     C = bias_forces_ws(kind, arms, body, v, ws)
     rhs = ws[15]
     for i in range(rhs.shape[0]):
         rhs[i] = F[i] - C[i]
-    return cholesky_solve_into(H, rhs, ws[16], ws[17]).copy()
+    return cholesky_solve_into(H, rhs, ws[16], ws[17])
 
 
 @jit
@@ -308,7 +313,14 @@ def base_wrench(kind: int, q: np.ndarray, F: np.ndarray) -> np.ndarray:
 
     Joint torques are internal to the robot and change no momentum.
     """
-    out = np.zeros(6)
+    out = np.empty(6)
+    base_wrench_into(kind, q, F, out)
+    return out
+
+
+@jit
+def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
+    """:func:`base_wrench` writing into out (length 6)."""
     if kind == 0:
         f = (F[0], F[1], 0.0)
         n = (0.0, 0.0, F[2])
@@ -321,4 +333,3 @@ def base_wrench(kind: int, q: np.ndarray, F: np.ndarray) -> np.ndarray:
     for a in range(3):
         out[a] = f[a]
         out[3 + a] = m[a]
-    return out

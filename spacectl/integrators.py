@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import disturbances
-from .dynamics import base_wrench, forward_dynamics_ws, workspace
-from .kinematics import configuration_rate, normalize_configuration
+from .dynamics import accelerations_ws, base_wrench_into, workspace
+from .kinematics import configuration_rate_into, normalize_configuration
 from .spatial import jit
 
 __all__ = ["reference_solution", "rk4_step", "state_rate"]
@@ -21,12 +21,23 @@ __all__ = ["reference_solution", "rk4_step", "state_rate"]
 def state_rate(kind, arms, body, terms, noise, t, q, v, F, ws):
     """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench;
     ws is the plant's :func:`~spacectl.dynamics.workspace`."""
-    F_net = F - disturbances.evaluate(kind, terms, noise, t, q, v.shape[0])
-    return (
-        configuration_rate(kind, q, v),
-        forward_dynamics_ws(kind, arms, body, q, v, F_net, ws),
-        base_wrench(kind, q, F_net),
-    )
+    nv = v.shape[0]
+    dq, dv, dp = np.empty(q.shape[0]), np.empty(nv), np.empty(6)
+    state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, np.empty(nv), dq, dv, dp)
+    return dq, dv, dp
+
+
+@jit
+def state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, F_net, dq, dv, dp) -> None:
+    """:func:`state_rate` writing into dq, dv and dp; F_net (length nv) receives F - f_D(t, q)."""
+    disturbances.evaluate_into(kind, terms, noise, t, q, F_net)
+    for i in range(F_net.shape[0]):
+        F_net[i] = F[i] - F_net[i]
+    configuration_rate_into(kind, q, v, dq)
+    ddq = accelerations_ws(kind, arms, body, q, v, F_net, ws)
+    for i in range(dv.shape[0]):
+        dv[i] = ddq[i]
+    base_wrench_into(kind, q, F_net, dp)
 
 
 @jit
@@ -36,16 +47,27 @@ def rk4_step(kind, arms, body, terms, noise, t, dt, q, v, F, ws):
     Returns (q, v) at t + dt and the momentum impulse of the external base wrench over the step, taken with
     the same stage weights, so that the momentum balance can be checked to the integrator's accuracy.
     """
-    k1q, k1v, k1p = state_rate(kind, arms, body, terms, noise, t, q, v, F, ws)
-    h = 0.5 * dt
-    k2q, k2v, k2p = state_rate(kind, arms, body, terms, noise, t + h, q + h * k1q, v + h * k1v, F, ws)
-    k3q, k3v, k3p = state_rate(kind, arms, body, terms, noise, t + h, q + h * k2q, v + h * k2v, F, ws)
-    k4q, k4v, k4p = state_rate(kind, arms, body, terms, noise, t + dt, q + dt * k3q, v + dt * k3v, F, ws)
-    s = dt / 6.0
-    qn = q + s * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-    vn = v + s * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+    nq, nv = q.shape[0], v.shape[0]
+    kq, kv, kp = np.empty((4, nq)), np.empty((4, nv)), np.empty((4, 6))  # the stage rates k1 .. k4
+    qs, vs, F_net = np.empty(nq), np.empty(nv), np.empty(nv)
+    state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, F_net, kq[0], kv[0], kp[0])
+    for s in range(1, 4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
+        c = 0.5 * dt if s < 3 else dt
+        for i in range(nq):
+            qs[i] = q[i] + c * kq[s - 1, i]
+        for i in range(nv):
+            vs[i] = v[i] + c * kv[s - 1, i]
+        state_rate_into(kind, arms, body, terms, noise, t + c, qs, vs, F, ws, F_net, kq[s], kv[s], kp[s])
+    w = dt / 6.0
+    qn, vn, impulse = np.empty(nq), np.empty(nv), np.empty(6)
+    for i in range(nq):
+        qn[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+    for i in range(nv):
+        vn[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+    for i in range(6):
+        impulse[i] = w * (kp[0, i] + 2.0 * kp[1, i] + 2.0 * kp[2, i] + kp[3, i])
     normalize_configuration(kind, qn)
-    return qn, vn, s * (k1p + 2.0 * k2p + 2.0 * k3p + k4p)
+    return qn, vn, impulse
 
 
 def reference_solution(

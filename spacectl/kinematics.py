@@ -224,18 +224,28 @@ def body_jacobians(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray)
 def configuration_rate(kind: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """dq/dt of the configuration from the velocity: the identity for a planar base; for a spatial one
     r_0' = v_0 and quat' = 1/2 [omega_0, 0] (x) quat, omega_0 in the inertial frame."""
-    if kind == PLANAR:
-        return v.copy()
     qd = np.empty(q.shape[0])
-    qd[0:3] = v[0:3]
+    configuration_rate_into(kind, q, v, qd)
+    return qd
+
+
+@jit
+def configuration_rate_into(kind: int, q: np.ndarray, v: np.ndarray, qd: np.ndarray) -> None:
+    """:func:`configuration_rate` writing into qd."""
+    if kind == PLANAR:
+        for i in range(v.shape[0]):
+            qd[i] = v[i]
+        return
+    for i in range(3):
+        qd[i] = v[i]
     x, y, z, w = q[3], q[4], q[5], q[6]
     wx, wy, wz = v[3], v[4], v[5]
     qd[3] = 0.5 * (wx * w + wy * z - wz * y)
     qd[4] = 0.5 * (-wx * z + wy * w + wz * x)
     qd[5] = 0.5 * (wx * y - wy * x + wz * w)
     qd[6] = 0.5 * (-wx * x - wy * y - wz * z)
-    qd[7:] = v[6:]
-    return qd
+    for i in range(6, v.shape[0]):
+        qd[i + 1] = v[i]
 
 
 @jit

@@ -12,6 +12,7 @@ from typer.testing import CliRunner, Result
 
 from spacectl import cli
 from spacectl.controllers import controller_types
+from spacectl.scenario import scenario_json_schema
 from spacectl.scenario_file import ScenarioFile
 from spacectl.yamlio import load_yaml
 
@@ -120,7 +121,9 @@ def test_show_to_a_file_uses_a_relative_robot_path(files: dict[str, Path]) -> No
 def test_schema_scenario() -> None:
     result = run("schema", "scenario")
     assert result.exit_code == 0, result.output
-    assert json.loads(result.stdout) == ScenarioFile.model_json_schema()
+    document = json.loads(result.stdout)
+    assert document == scenario_json_schema()
+    assert document["properties"].keys() == ScenarioFile.model_json_schema()["properties"].keys()
 
 
 def test_list_names_every_controller_type_and_disturbance_kind() -> None:
