@@ -23,7 +23,7 @@ from pydantic.fields import FieldInfo
 from .controllers import controller_types
 from .errors import Problem, SpacectlFileError, validate_model
 from .robot_file import RobotFile
-from .scenario_file import DisturbanceSpec, ScenarioFile
+from .scenario_file import DisturbanceSpec
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
 from .yamlio import Located, load_yaml
 
@@ -158,6 +158,7 @@ def show(
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
+    load_scenario(scenario)  # every check of validate, so that what is shown runs
     relative_to = None if output is None else (output.parent if str(output.parent) else Path("."))
     text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
         resolved_document(scenario, relative_to)
@@ -276,7 +277,7 @@ class SchemaKind(str, Enum):
     scenario = "scenario"
 
 
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.scenario: ScenarioFile}
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile}  # scenario: built below
 
 
 @app.command()
@@ -300,8 +301,7 @@ def schema(
 
 
 # -- urdf ---------------------------------------------------------------------------------------------
-# The URDF exporter lives in spacectl/urdf.py (robot_to_urdf(spec: RobotFile) -> str), maintained
-# separately; it is imported lazily so the rest of the CLI works without it.
+# The URDF exporter (spacectl/urdf.py) is imported lazily: only this command needs it.
 
 
 @app.command()
@@ -324,7 +324,8 @@ def urdf(
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, then rename it over ``path``."""
+    """Write ``text`` to a temporary file beside ``path``, then rename it over ``path`` (parents created)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
@@ -348,10 +349,7 @@ def _new_file_mode(path: Path) -> int:
         return 0o666 & ~umask
 
 
-# -- commands defined in other modules ---------------------------------------------------------------
-# `run` and `compare` live in spacectl/cli_runs.py, which registers them on `app` when imported. Its one
-# import line goes HERE, below every command of this module:  from . import cli_runs
-# (with a "noqa" comment for ruff's F401 and E402).
+# -- commands defined in other modules: run, compare and report (spacectl/cli_runs.py) -----------------
 from . import cli_runs  # noqa: E402,F401  (registers run, compare, report)
 
 if __name__ == "__main__":

@@ -1,6 +1,7 @@
-"""``spacectl run`` (scenarios -> the run store) and ``spacectl compare`` (stored runs -> a table).
+"""``spacectl run`` (scenarios -> the run store), ``spacectl compare`` (stored runs -> a table) and
+``spacectl report`` (stored paper runs -> the Markdown report).
 
-Importing this module registers both commands on :data:`spacectl.cli.app`.
+Importing this module registers these commands on :data:`spacectl.cli.app`.
 
 ``compare`` marks the best (smallest) value of each DOF column: bold in markdown, bold with a trailing
 ``*`` in the table; csv and json carry the raw numbers (full precision, so they equal ``metrics.json``)
@@ -28,7 +29,9 @@ import typer
 
 from .cli import _guarded, app
 from .errors import SpacectlFileError
+from .metrics import sci
 from .provenance import provenance, utc_now
+from .simulate import OK
 from .store import NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, write_run
 
 if TYPE_CHECKING:
@@ -36,9 +39,9 @@ if TYPE_CHECKING:
 
     from .scenario import Scenario
 
-__all__ = ["compare", "run"]
+__all__ = ["compare", "report", "run"]
 
-OK, ERROR = "ok", "error"
+ERROR = "error"  # a run that failed to run or to be stored (OK and DIVERGED: spacectl.simulate)
 
 
 def _usage_error(message: str) -> typer.Exit:
@@ -57,11 +60,6 @@ def _console() -> Console:
 
     tty = sys.stdout.isatty()
     return Console(file=sys.stdout, width=None if tty else 250, highlight=False, soft_wrap=not tty)
-
-
-def _sci(value: float) -> str:
-    """Three significant digits, scientific notation, as in the paper's Table 4: ``4.09e-04``."""
-    return f"{value:.2e}"
 
 
 def _diverged_text(t: float | None) -> str:
@@ -235,7 +233,7 @@ def _summary(outcomes: list[_Outcome], console: Console) -> None:
             o.task.controller,
             o.status,
             "" if o.diverged_at is None else f"{o.diverged_at:g} s",
-            "" if o.max_rms_error is None else _sci(o.max_rms_error),
+            "" if o.max_rms_error is None else sci(o.max_rms_error),
             "" if o.wall_time is None else f"{o.wall_time:.2f} s",
             escape(o.path or ""),
         )
@@ -276,6 +274,8 @@ def run(
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar and no summary table.")] = False,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
+    if out.exists() and not out.is_dir():
+        raise _usage_error(f"--out {out} is not a directory")
     loaded = _load_all(scenarios)
     tasks = _plan(loaded, controller or [], out, force)
     pending: list[_Task] = []
@@ -422,7 +422,7 @@ def _value_cells(c: _Comparison, i: int, row: _Row, mark: Callable[[str], str]) 
         if dof not in row.values:
             cells.append("")
             continue
-        text = _sci(row.values[dof])
+        text = sci(row.values[dof])
         cells.append(mark(text) if c.is_best(i, dof) else text)
     return cells
 
@@ -567,10 +567,15 @@ def report(
     from .cli import _write_atomic
     from .report import render_markdown
 
-    text = render_markdown(store)
+    try:
+        runs = find_runs(store)
+    except NotARunError as exc:
+        raise _usage_error(str(exc)) from None
+    if not runs:
+        raise _usage_error(f"no runs found under {store}")
+    text = render_markdown(runs)
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.parent.mkdir(parents=True, exist_ok=True)
         _write_atomic(out, text)
         typer.echo(f"wrote {out}")

@@ -22,7 +22,7 @@ __all__ = ["CONSTANT", "NOISE", "SINE", "STEP", "TERM_COLS", "evaluate", "no_dis
 CONSTANT, SINE, STEP, NOISE = 0, 1, 2, 3
 INERTIAL, BASE = 0, 1
 
-# columns of a term row; SAME_AS is the index of an earlier row with the same signal, or -1
+# columns of a term row; SAME_AS is 1 + the index of an earlier row with the same signal, 0 for none
 DOF, FRAME, KIND, AMP, OMEGA, PHASE, T0, NOISE_START, NOISE_LEN, NOISE_DT, SAME_AS = range(11)
 TERM_COLS = 11
 _SIGNAL = [KIND, AMP, OMEGA, PHASE, T0, NOISE_START, NOISE_LEN, NOISE_DT]
@@ -39,7 +39,7 @@ def link_shared_signals(terms: np.ndarray) -> np.ndarray:
     first: dict[tuple[float, ...], int] = {}
     for i, row in enumerate(out):
         key = tuple(row[_SIGNAL])
-        out[i, SAME_AS] = first.get(key, -1)
+        out[i, SAME_AS] = first.get(key, -1) + 1
         first.setdefault(key, i)
     return out
 
@@ -79,8 +79,8 @@ def evaluate_into(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: 
     for i in range(terms.shape[0]):
         row = terms[i]
         dof = int(row[DOF])
-        same = int(row[SAME_AS])
-        value = values[same] if same >= 0 else _signal(row, noise, t)
+        same = int(row[SAME_AS]) - 1
+        value = values[same] if 0 <= same < i else _signal(row, noise, t)
         values[i] = value
         if int(row[FRAME]) == BASE and dof < nb:
             if kind == PLANAR:

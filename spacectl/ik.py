@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from .robot import Robot
+from .spatial import rotation_vector
 
 __all__ = ["IKError", "solve_ik"]
 
@@ -106,11 +107,7 @@ def _pose_error(robot: Robot, q: np.ndarray, arm: str, tip: np.ndarray, attitude
         return dp
     if robot.kind == "planar":
         return np.array([dp[0], dp[1], _wrap(float(attitude) - _angle(R[:2, 0]))])
-    E = np.asarray(attitude) @ R.T  # rotation still to go, inertial frame
-    angle = math.acos(max(-1.0, min(1.0, (np.trace(E) - 1.0) / 2.0)))
-    axis = np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-    n = np.linalg.norm(axis)
-    rot = axis * (angle / n) if n > 1e-12 else 0.5 * axis
+    rot = rotation_vector(np.ascontiguousarray(np.asarray(attitude) @ R.T))  # rotation still to go, inertial
     return np.concatenate([dp, rot])
 
 

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .model import COM, P_FIX, PLANAR, R_FIX, TIP_P, TIP_R
-from .spatial import add, cross, jit, matvec, quat_to_rot, row_times_flat, sub
+from .spatial import add, cross, jit, matvec, quat_to_rot, rotation_vector, row_times_flat, sub
 
 __all__ = [
     "base_pose",
@@ -267,12 +267,6 @@ def configuration_error(kind: int, q_d: np.ndarray, q: np.ndarray) -> np.ndarray
     e[0:3] = q_d[0:3] - q[0:3]
     Rd = quat_to_rot(q_d[3], q_d[4], q_d[5], q_d[6])
     R = quat_to_rot(q[3], q[4], q[5], q[6])
-    E = Rd @ R.T
-    c = max(-1.0, min(1.0, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)))
-    angle = math.acos(c)
-    ax, ay, az = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
-    s = math.sqrt(ax * ax + ay * ay + az * az)
-    k = angle / s if s > 1e-12 else 0.5
-    e[3], e[4], e[5] = k * ax, k * ay, k * az
+    e[3], e[4], e[5] = rotation_vector(Rd @ R.T)
     e[6:] = q_d[7:] - q[7:]
     return e

@@ -12,7 +12,12 @@ import numpy as np
 
 from .simulate import OK, RunResult
 
-__all__ = ["Metrics", "metrics", "rms"]
+__all__ = ["Metrics", "metrics", "rms", "sci"]
+
+
+def sci(value: float | None) -> str:
+    """Three significant digits in scientific notation, as in the paper's Table 4 (``4.09e-04``); ``-`` for none."""
+    return "-" if value is None else f"{value:.2e}"
 
 
 def rms(x: np.ndarray) -> np.ndarray:

@@ -134,4 +134,16 @@ def provenance(
         "started_at": started_at,
         "wall_time": float(wall_time),
         "scenario_sha256": scenario_digest(resolved_doc),
+        **_robot_record(resolved_doc),
     }
+
+
+def _robot_record(resolved_doc: dict) -> dict[str, Any]:
+    """The robot file the scenario names and the sha256 of its content: the resolved scenario refers to the
+    robot by path, so its content must be recorded for the run to be traceable."""
+    path = Path(str(resolved_doc.get("robot", "")))
+    try:
+        digest = hashlib.sha256(path.read_bytes()).hexdigest()
+    except OSError:
+        digest = None
+    return {"robot_file": str(path), "robot_sha256": digest}

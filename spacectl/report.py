@@ -10,6 +10,7 @@ import math
 from collections.abc import Iterable
 from pathlib import Path
 
+from .metrics import sci
 from .paper import CASE_OF_SCENARIO, TABLE4_RMS_ERROR, TABLE5_RMS_INPUT
 from .store import StoredRun, find_runs
 
@@ -17,10 +18,6 @@ __all__ = ["render_markdown"]
 
 CONTROLLERS = ("ctc", "ctc_smc", "tde_smc")
 LABEL = {"ctc": "CTC", "ctc_smc": "CTC-SMC", "tde_smc": "TDE-SMC"}
-
-
-def _sci(x: float | None) -> str:
-    return "-" if x is None else f"{x:.2e}"
 
 
 def _index(runs: Iterable[StoredRun]) -> dict[tuple[str, str], dict]:
@@ -47,10 +44,11 @@ def _beside_paper(index: dict, key: str, paper: dict, title: str, unit: str) -> 
                 continue
             dofs = dofs or list((m.get(key) or m.get("rms_error") or {}).keys())
             ours = _values(m, key)
-            ours_cells = [_sci(v) for v in ours] if ours else [f"diverged at t={m.get('diverged_at')}"] + [""] * 8
+            blank = [""] * (len(dofs) - 1)
+            ours_cells = [sci(v) for v in ours] if ours else [f"diverged at t={m.get('diverged_at')}", *blank]
             rows.append([case, LABEL[ctrl], "spacectl", *ours_cells])
             if (case, ctrl) in paper:
-                rows.append([case, LABEL[ctrl], "paper", *(_sci(v) for v in paper[(case, ctrl)])])
+                rows.append([case, LABEL[ctrl], "paper", *(sci(v) for v in paper[(case, ctrl)])])
     if not rows:
         return []
     return [f"## {title}", "", f"Units: {unit}.", "", *_table(["case", "controller", "source", *dofs], rows), ""]
@@ -60,8 +58,11 @@ def _case_d(index: dict) -> list[str]:
     rows = [(c, m) for (s, c), m in sorted(index.items()) if s == "case_d"]
     if not rows:
         return []
-    dofs = list(next(m["rms_error"] for _, m in rows if m.get("rms_error")).keys())
-    body = [[c, *(_sci(v) for v in (_values(m, "rms_error") or [None] * len(dofs)))] for c, m in rows]
+    ok = [m["rms_error"] for _, m in rows if m.get("rms_error")]
+    if not ok:
+        return []  # every Case D run diverged: they are listed with the diverged runs
+    dofs = list(ok[0])
+    body = [[c, *(sci(v) for v in (_values(m, "rms_error") or [None] * len(dofs)))] for c, m in rows]
     return ["## Case D: TDE-SMC against the time delay (RMS error, m and rad)", "",
             *_table(["controller", *dofs], body), ""]  # fmt: skip
 
@@ -126,15 +127,15 @@ def _claims(index: dict) -> list[str]:
     return [*out, ""] if len(out) > 2 else []
 
 
-def render_markdown(store: str | Path) -> str:
-    """The report of every paper run found under ``store``."""
-    index = _index(find_runs(store))
+def render_markdown(store: str | Path | list[StoredRun]) -> str:
+    """The report of every paper run found under ``store`` (a path, or runs already found)."""
+    index = _index(store if isinstance(store, list) else find_runs(store))
     parts = [
         "# spacectl: the paper's scenarios",
         "",
         "Zhang et al., adaptive robust decoupling control of multi-arm space robots using time-delay estimation."
         " Our numbers come from `spacectl run scenarios/paper/*.yaml`; the paper's from its Tables 4-5 as decoded"
-        " in `shared/paper/parameters.md`. Every choice the paper leaves open is commented in the scenario files."
+        " in `../shared/paper/parameters.md`. Every choice the paper leaves open is commented in the scenario files."
         " We never tune to match the paper.",
         "",
         *_beside_paper(index, "rms_error", TABLE4_RMS_ERROR, "RMS tracking error beside Table 4", "m and rad"),

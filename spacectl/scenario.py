@@ -20,6 +20,7 @@ from .controllers import Controller, FieldError, get_type
 from .errors import error_locations
 from .ik import IKError, solve_ik
 from .robot import Robot
+from .robot_file import InertiaSpec
 from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
 from .simulate import RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
@@ -103,8 +104,16 @@ def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
             o["mass"] = link.mass
         if link.com is not None:
             o["com"] = link.com
-        if link.inertia is not None:
-            o["inertia"] = link.inertia.matrix()
+        if link.inertia is not None:  # the fields given replace the nominal ones, the others are kept
+            nominal = robot.spec.arms[arm].links[i - 1].inertia.model_dump(exclude_none=True)
+            given = {f: getattr(link.inertia, f) for f in link.inertia.model_fields_set}
+            try:
+                o["inertia"] = InertiaSpec.model_validate({**nominal, **given}).matrix()
+            except ValidationError as exc:
+                problems.extend(
+                    (("plant", "links", key, "inertia", *sub), msg) for sub, msg in error_locations(exc, {})
+                )
+                continue
         overrides[(arm, i)] = o
     return robot.with_links(overrides) if overrides else robot
 
@@ -194,7 +203,7 @@ def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Probl
 def _disturbance_rows(i: int, d: DisturbanceSpec, dof: int, j: int, duration: float, noise: list[np.ndarray]):
     base_frame = 1.0 if d.frame == "base" else 0.0
     row = np.zeros(dist.TERM_COLS)
-    row[dist.DOF], row[dist.FRAME], row[dist.SAME_AS] = dof, base_frame, -1.0
+    row[dist.DOF], row[dist.FRAME] = dof, base_frame
     rows = []
     for sine in d.sines:
         r = row.copy()

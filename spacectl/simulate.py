@@ -10,9 +10,10 @@ controllers; a third-party law runs the same loop source, compiled with its law 
 
 from __future__ import annotations
 
+import math
 import time
 import types
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
@@ -112,7 +113,6 @@ class RunResult:
     e: np.ndarray
     momentum_residual: np.ndarray
     wall_time: float
-    extra: dict = field(default_factory=dict)
 
     @property
     def de(self) -> np.ndarray:
@@ -136,7 +136,7 @@ def closed_loop(
     """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration)."""
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
-    n_samples = round(duration / controller.period) + 1
+    n_samples = math.floor(duration / controller.period + 1e-9) + 1  # t_k = k delta <= duration
     loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
     terms, noise = disturbance
     start = time.perf_counter()

@@ -21,6 +21,7 @@ __all__ = [
     "rot_to_quat",
     "rot_x",
     "rot_z",
+    "rotation_vector",
     "row_times_flat",
     "scale",
     "skew",
@@ -106,6 +107,31 @@ def quat_to_rot(x: float, y: float, z: float, w: float) -> np.ndarray:
             [2.0 * (x * z - y * w), 2.0 * (y * z + x * w), 1.0 - 2.0 * (x * x + y * y)],
         ]
     )
+
+
+@jit
+def rotation_vector(E: np.ndarray):
+    """The rotation vector (axis times angle, angle in [0, pi]) of a rotation matrix E: the log map, with the
+    axis taken from the diagonal of (E + I) / 2 near pi, where the skew part vanishes."""
+    c = max(-1.0, min(1.0, 0.5 * (E[0, 0] + E[1, 1] + E[2, 2] - 1.0)))
+    angle = math.acos(c)
+    ax, ay, az = E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]
+    s = math.sqrt(ax * ax + ay * ay + az * az)  # 2 sin(angle)
+    if angle < 1e-6:
+        return (0.5 * ax, 0.5 * ay, 0.5 * az)
+    if math.pi - angle > 1e-4:
+        k = angle / s
+        return (k * ax, k * ay, k * az)
+    # near pi: B = (E + I) / 2 = u u^T; take the largest column, its sign from the skew part
+    d = (0.5 * (E[0, 0] + 1.0), 0.5 * (E[1, 1] + 1.0), 0.5 * (E[2, 2] + 1.0))
+    i = 0 if d[0] >= d[1] and d[0] >= d[2] else (1 if d[1] >= d[2] else 2)
+    ui = math.sqrt(max(d[i], 0.0))
+    u = [0.0, 0.0, 0.0]
+    for j in range(3):
+        u[j] = ui if j == i else 0.25 * (E[i, j] + E[j, i]) / ui
+    skew = (ax, ay, az)
+    sign = 1.0 if u[0] * skew[0] + u[1] * skew[1] + u[2] * skew[2] >= 0.0 else -1.0
+    return (sign * angle * u[0], sign * angle * u[1], sign * angle * u[2])
 
 
 def rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:

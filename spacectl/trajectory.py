@@ -1,7 +1,7 @@
 """Reference trajectories: fifth-order polynomials, rest to rest, in joint space (Section 4, Fig. 8).
 
 The goals come from task-space grasp targets through inverse kinematics with the base held (station
-keeping), or are given as joint angles. The base reference stays at its initial pose.
+keeping, :mod:`spacectl.scenario`), or are given as joint angles. The base reference stays at its initial pose.
 """
 
 from __future__ import annotations
@@ -10,9 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ik import solve_ik
 from .model import PLANAR
-from .robot import Robot
 from .spatial import jit
 
 __all__ = ["QuinticReference", "quintic", "quintic_sample"]
@@ -69,15 +67,3 @@ class QuinticReference:
 
     def sample(self, kind: int, t: float):
         return quintic_sample(kind, self.q_start, self.q_goal, self.duration, t)
-
-    @classmethod
-    def to_targets(
-        cls, robot: Robot, q0: np.ndarray, duration: float, targets: dict[str, tuple[np.ndarray, object]]
-    ) -> QuinticReference:
-        """Joint goals from end-effector targets {arm: (tip, attitude)} by IK with the base held."""
-        q_goal = np.array(q0, dtype=float)
-        shift = robot.nq - robot.nv
-        for arm, (tip, attitude) in targets.items():
-            s = robot.arm_dofs(arm)
-            q_goal[s.start + shift : s.stop + shift] = solve_ik(robot, q0, arm, np.asarray(tip, float), attitude)
-        return cls(np.array(q0, dtype=float), q_goal, float(duration))

@@ -225,3 +225,27 @@ def test_installed_script_and_sigkill(tmp_path: Path) -> None:
                 if not entry.name.startswith(".tmp-"):
                     assert sorted(p.name for p in entry.iterdir()) == sorted(RUN_FILES), entry
         assert {r.scenario for r in iter_runs(root)} <= {"case_a", "case_a_ctc_1ms"}
+
+
+def test_report_of_a_missing_or_empty_store_is_bad_input(tmp_path: Path) -> None:
+    for target, message in ((tmp_path / "nope", "nope"), (tmp_path, "no runs found")):
+        result = spacectl("report", target)
+        assert result.exit_code == 2, result.output
+        assert message in result.output and "Traceback" not in result.output
+
+
+def test_run_into_a_file_is_bad_input(tmp_path: Path) -> None:
+    out = tmp_path / "a_file"
+    out.write_text("")
+    result = spacectl("run", CASE_A, "-c", "tde_smc", "--out", out)
+    assert result.exit_code == 2 and "is not a directory" in result.output
+    assert out.read_text() == ""
+
+
+def test_show_refuses_a_scenario_that_would_not_run(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(f"name: bad\nextends: {CASE_A}\ncontrollers: {{ctc: {{kp: [1.0, 2.0]}}}}\n")
+    out = tmp_path / "shown.yaml"
+    result = spacectl("show", bad, "-o", out)
+    assert result.exit_code == 2 and "controllers.ctc.kp" in result.output
+    assert not out.exists()

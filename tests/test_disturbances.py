@@ -64,3 +64,14 @@ def test_constant_step_and_noise(tmp_path):
     np.testing.assert_array_equal(_scenario_with(tmp_path, MIXED).disturbance[1], noise)  # seeded: reproducible
     other = _scenario_with(tmp_path, MIXED.replace("seed: 7", "seed: 8")).disturbance[1]
     assert not np.array_equal(other, noise)
+
+
+def test_hand_built_term_tables_evaluate_each_row():
+    """A table built without link_shared_signals (SAME_AS = 0: none) evaluates every row itself."""
+    from spacectl import disturbances as dist
+
+    terms = np.zeros((2, dist.TERM_COLS))
+    terms[:, dist.KIND] = dist.CONSTANT
+    terms[0, dist.DOF], terms[0, dist.AMP] = 0, 1.0
+    terms[1, dist.DOF], terms[1, dist.AMP] = 1, 2.0
+    np.testing.assert_array_equal(evaluate(0, terms, np.zeros(0), 0.3, np.zeros(9), 9)[:3], [1.0, 2.0, 0.0])

@@ -90,3 +90,19 @@ def test_spatial_ik_unreachable(spatial_robot):
     q, _ = random_state(spatial_robot, np.random.default_rng(13))
     with pytest.raises(IKError, match="short: target out of reach"):
         solve_ik(spatial_robot, q, "short", q[:3] + 50.0, None)
+
+
+def test_rotation_vector_is_the_log_map_also_near_pi():
+    from scipy.spatial.transform import Rotation
+
+    from spacectl.spatial import rotation_vector
+
+    rng = np.random.default_rng(14)
+    axes = rng.normal(size=(40, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.concatenate([rng.uniform(0, np.pi, 20), np.pi - np.logspace(-9, -2, 10), [0.0, 1e-9, np.pi] * 3, [2.0]])
+    for axis, angle in zip(axes, angles, strict=True):
+        R = Rotation.from_rotvec(axis * angle).as_matrix()
+        got = np.array(rotation_vector(R))
+        assert np.linalg.norm(got) == pytest.approx(angle, abs=1e-7)
+        np.testing.assert_allclose(Rotation.from_rotvec(got).as_matrix(), R, atol=1e-7)

@@ -105,3 +105,14 @@ def test_integration_step_does_not_change_the_results(cases, runs):
     refined = metrics(fine.simulate("tde_smc")).rms_error
     for dof, value in coarse.items():
         assert refined[dof] == pytest.approx(value, rel=1e-8)
+
+
+def test_no_sample_after_the_end(cases):
+    """Samples at t_k = k delta <= duration, also when duration is not a multiple of delta."""
+    scenario = cases["a"]
+    sim = scenario.spec.simulation.model_copy(update={"duration": 0.05})
+    short = dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": sim}))
+    ctrl = dataclasses.replace(scenario.controllers["tde_smc"], period=0.003)
+    run = dataclasses.replace(short, controllers={"tde_3ms": ctrl}).simulate("tde_3ms")
+    np.testing.assert_allclose(run.t, np.arange(17) * 0.003)
+    assert run.t[-1] <= 0.05

@@ -1,5 +1,5 @@
 # Case A (Zhang et al., Section 4.1): the nominal model, no disturbance, no uncertainty.
-# Numbers decoded in ../../shared/paper/parameters.md; every choice the paper leaves open is marked CHOICE.
+# Numbers decoded in ../shared/paper/parameters.md (beside the repository); every choice the paper leaves open is marked CHOICE.
 name: case_a
 description: "Case A: nominal model (Section 4.1)"
 robot: ../robots/paper_dual_arm.yaml

@@ -3,8 +3,8 @@
 N_hat = F(t - delta) - Hbar q''(t - delta) (Eqs. 37b, 38). The delayed acceleration is estimated from the
 measurements as (dq_k - dq_{k-1}) / delta, the mean acceleration over the last period, during which
 F_{k-1} was held: the form used by practical time-delay controllers, and the one consistent with a
-zero-order hold (it needs no differentiation of a noisy signal twice). Before the first two samples there
-is no history and N_hat = 0. Eq. 39 writes H where Eq. 44 writes Hbar; Hbar is used.
+zero-order hold (it needs no differentiation of a noisy signal twice). At the first sample there is no
+history and N_hat = 0. Eq. 39 writes H where Eq. 44 writes Hbar; Hbar is used.
 """
 
 from __future__ import annotations
