@@ -567,13 +567,7 @@ def report(
     from .cli import _write_atomic
     from .report import render_markdown
 
-    try:
-        runs = find_runs(store)
-    except NotARunError as exc:
-        raise _usage_error(str(exc)) from None
-    if not runs:
-        raise _usage_error(f"no runs found under {store}")
-    text = render_markdown(runs)
+    text = render_markdown(_collect([store]))
     if out is None:
         typer.echo(text, nl=False)
     else:
