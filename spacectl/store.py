@@ -15,24 +15,29 @@ A run directory holds exactly four files:
     unit of every column, the period, substeps, status and diverged_at; every field also carries its
     ``unit`` in its own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
 ``scenario.yaml``
-    The resolved, self-contained scenario document the run was made from.
+    The resolved scenario document the run was made from (every ``extends:`` applied); it names its robot
+    file by absolute path, whose sha256 the provenance records.
 ``provenance.json``
     See :mod:`spacectl.provenance`.
 
 Atomicity: everything is written and fsynced into ``.tmp-*`` beside the target, then renamed into place,
-so a reader sees either no run or a complete one. Readers ignore names starting with ``.`` and
-directories lacking any of the four files (what a crash can leave behind is only ``.tmp-*``).
+so a reader sees either no run or a complete one. With ``force`` the new run and the old one are swapped
+in one step (Linux renameat2 RENAME_EXCHANGE); where that call is missing the old run is renamed aside
+first, leaving a moment with no run. Readers ignore names starting with ``.`` and directories lacking any
+of the four files (what a crash can leave behind is only ``.tmp-*``).
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import errno
 import json
 import os
 import re
+import secrets
 import shutil
-import tempfile
+import sys
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -212,10 +217,17 @@ def _write_files(tmp: Path, scenario_name: str, controller_name: str, run: RunRe
     _fsync(tmp)
 
 
-def _dir_mode() -> int:
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o777 & ~umask
+def _new_dir(parent: Path, prefix: str) -> Path:
+    """A new uniquely named directory with the usual 0o777-minus-umask permissions (mkdtemp gives 0o700),
+    without touching the process umask."""
+    for _ in range(100):
+        path = parent / f"{prefix}{secrets.token_hex(6)}"
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"cannot create a temporary directory in {parent}")
 
 
 def write_run(
@@ -236,10 +248,9 @@ def write_run(
     if not force and os.path.lexists(target):
         raise RunExists(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{TMP_PREFIX}{controller_name}-"))
+    tmp = _new_dir(target.parent, f"{TMP_PREFIX}{controller_name}-")
     try:
         _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance)
-        os.chmod(tmp, _dir_mode())
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -264,7 +275,10 @@ def _move_into_place(tmp: Path, target: Path, force: bool) -> None:
                 raise RunExists(target) from None
     if not force:
         raise RunExists(target)
-    aside = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{TMP_PREFIX}old-{target.name}-"))
+    if _exchange(tmp, target):  # one atomic step: readers see the old run or the new one, never neither
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
+    aside = _new_dir(target.parent, f"{TMP_PREFIX}old-{target.name}-")
     os.rename(target, aside / target.name)
     try:
         os.rename(tmp, target)
@@ -274,6 +288,21 @@ def _move_into_place(tmp: Path, target: Path, force: bool) -> None:
             aside.rmdir()
         raise
     shutil.rmtree(aside, ignore_errors=True)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically with Linux's renameat2(RENAME_EXCHANGE); False where it is not available."""
+    if sys.platform != "linux":
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    ok = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+    return ok
 
 
 # -- reading --------------------------------------------------------------------------------------------

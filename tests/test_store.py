@@ -198,9 +198,24 @@ def test_failed_swap_restores_the_old_run(tmp_path: Path, monkeypatch: pytest.Mo
         real_rename(src, dst)
 
     monkeypatch.setattr(store.os, "rename", rename)
+    monkeypatch.setattr(store, "_exchange", lambda a, b: False)  # the fallback where renameat2 is missing
     with pytest.raises(OSError, match="rename failed"):
         write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov(), force=True)
     assert snapshot(path) == before
+
+
+def test_force_swaps_in_one_step(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On Linux the old and new run are exchanged atomically: os.rename is never needed for a replace."""
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    before = snapshot(path)
+
+    def no_rename(src: os.PathLike[str], dst: os.PathLike[str]) -> None:
+        raise AssertionError("a two-step replace was used")
+
+    monkeypatch.setattr(store.os, "rename", no_rename)
+    write_run(tmp_path, "synthetic", "ctl", fake_run(n=5), DOC, prov(), force=True)
+    assert snapshot(path) != before
+    assert [p.name for p in path.parent.iterdir()] == ["ctl"]  # nothing left beside it
 
 
 def test_readers_accept_only_complete_runs(tmp_path: Path) -> None:
