@@ -117,7 +117,9 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict] | None = None) -> _Outco
         scenario, doc = loaded
         started = utc_now()
         result = scenario.simulate(task.controller)
-        prov = provenance(doc, wall_time=result.wall_time, started_at=started, command=task.command)
+        prov = provenance(
+            doc, wall_time=result.wall_time, compile_time=result.compile_time, started_at=started, command=task.command
+        )
         path = write_run(task.out, task.scenario, task.controller, result, doc, prov, force=task.force)
         stored = read_metrics(path)
     except RunExists as exc:

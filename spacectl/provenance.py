@@ -111,12 +111,14 @@ def provenance(
     *,
     wall_time: float,
     started_at: str,
+    compile_time: float | None = None,
     command: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """The provenance record of one run.
 
-    ``wall_time``: seconds the simulation took; ``started_at``: when the run started (:func:`utc_now`);
-    ``command``: the command line (default ``sys.argv``).
+    ``wall_time``: seconds the simulation took; ``compile_time``: seconds spent compiling or loading it
+    first; ``started_at``: when the run started (:func:`utc_now`); ``command``: the command line (default
+    ``sys.argv``).
     """
     git = git_state()
     return {
@@ -133,6 +135,7 @@ def provenance(
         "command": list(sys.argv if command is None else command),
         "started_at": started_at,
         "wall_time": float(wall_time),
+        "compile_time": None if compile_time is None else float(compile_time),
         "scenario_sha256": scenario_digest(resolved_doc),
         **_robot_record(resolved_doc),
     }

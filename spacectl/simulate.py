@@ -112,7 +112,8 @@ class RunResult:
     F: np.ndarray
     e: np.ndarray
     momentum_residual: np.ndarray
-    wall_time: float
+    wall_time: float  # the simulation itself
+    compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
 
     @property
     def de(self) -> np.ndarray:
@@ -139,14 +140,21 @@ def closed_loop(
     n_samples = math.floor(duration / controller.period + 1e-9) + 1  # t_k = k delta <= duration
     loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
     terms, noise = disturbance
+
+    def run(samples: int):
+        return loop(
+            controller.law_id, controller.params, controller.new_memory(), controller.period, int(substeps),
+            samples, nominal.model.kind, nominal.model.arms, nominal.model.body, plant.model.arms,
+            plant.model.body, terms, noise, reference.q_start, reference.q_goal, reference.duration,
+            np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
+        )  # fmt: skip
+
     start = time.perf_counter()
-    count, diverged_at, *series, residual = loop(
-        controller.law_id, controller.params, controller.new_memory(), controller.period, int(substeps),
-        n_samples, nominal.model.kind, nominal.model.arms, nominal.model.body, plant.model.arms,
-        plant.model.body, terms, noise, reference.q_start, reference.q_goal, reference.duration,
-        np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
-    )  # fmt: skip
-    wall = time.perf_counter() - start
+    if is_jitted(loop):
+        run(1)  # one sample: compiles, or loads from the cache, the loop for these argument types
+    compiled = time.perf_counter()
+    count, diverged_at, *series, residual = run(n_samples)
+    wall = time.perf_counter() - compiled
     t, q, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
     diverged = diverged_at >= 0.0
     return RunResult(
@@ -166,4 +174,5 @@ def closed_loop(
         e=e,
         momentum_residual=residual,
         wall_time=wall,
+        compile_time=compiled - start,
     )
