@@ -127,6 +127,15 @@ def _claims(index: dict) -> list[str]:
     return [*out, ""] if len(out) > 2 else []
 
 
+def _periods(index: dict) -> str:
+    """The sampling period of each controller in Cases A-C, read from the stored runs."""
+    periods = {}
+    for (scenario, ctrl), m in index.items():
+        if scenario in CASE_OF_SCENARIO and ctrl in LABEL and m.get("period") is not None:
+            periods.setdefault(LABEL[ctrl], set()).add(m["period"] * 1e3)
+    return ", ".join(f"{c} {'/'.join(f'{p:g}' for p in sorted(v))} ms" for c, v in periods.items()) or "unknown"
+
+
 def render_markdown(store: str | Path | list[StoredRun]) -> str:
     """The report of every paper run found under ``store`` (a path, or runs already found)."""
     index = _index(store if isinstance(store, list) else find_runs(store))
@@ -158,8 +167,8 @@ def render_markdown(store: str | Path | list[StoredRun]) -> str:
         "- Lambda, psi and Case A's G are not given by the paper; we use Lambda = 5, psi = 0.05 and Case B's G.",
         "- TDE-SMC: q''(t - delta) is estimated as (dq_k - dq_{k-1}) / delta, the mean acceleration over the held"
         " period; the paper does not say how it obtains it.",
-        "- The CTC runs at 0.25 ms: at the paper's 1 ms controller rate the zero-order-held CTC diverges (see"
-        " above). The SMCs run at 1 ms.",
+        "- Sampling periods in these runs: " + _periods(index) + ". At the paper's 1 ms controller rate the"
+        " zero-order-held CTC diverges (see above), so the claims compare a CTC sampled faster than the SMCs.",
         "",
     ]
     return "\n".join(p for p in parts if p is not None) + "\n"

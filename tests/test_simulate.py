@@ -116,3 +116,19 @@ def test_no_sample_after_the_end(cases):
     run = dataclasses.replace(short, controllers={"tde_3ms": ctrl}).simulate("tde_3ms")
     np.testing.assert_allclose(run.t, np.arange(17) * 0.003)
     assert run.t[-1] <= 0.05
+
+
+def test_spatial_three_arm_capture_runs_every_controller():
+    """Beyond the paper: the spatial robot (quaternion base, 7-, 6- and 4-link arms) tracks its grasp targets."""
+    scenario = load_scenario(Path(__file__).parents[1] / "scenarios" / "spatial" / "three_arm_capture.yaml")
+    results = {name: metrics(scenario.simulate(name)) for name in scenario.controllers}
+    for name, m in results.items():
+        assert m.status == "ok", name
+        assert m.momentum_drift["linear"] < 1e-9 and m.momentum_drift["angular"] < 1e-9, name
+    worst = {name: max(m.rms_error.values()) for name, m in results.items()}
+    # the 0.05 N m joint disturbances are large for the light wrists (H_ii ~ 0.004 kg m^2): the CTC's
+    # modest gains leave centiradians there, the TDE-SMC estimates and cancels them
+    assert worst["tde_smc"] < 1e-4 < worst["ctc_smc"] < worst["ctc"] < 0.1
+    final_goal = scenario.reference.q_goal
+    run = scenario.simulate("tde_smc")
+    np.testing.assert_allclose(run.q[-1, 7:], final_goal[7:], atol=1e-3)  # the arms reached their goals
