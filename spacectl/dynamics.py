@@ -28,12 +28,13 @@ __all__ = [
 ]
 
 
+Workspace = tuple  # of numpy arrays, see workspace()
 FOR_H, FOR_C, FOR_SOLVE = 1, 2, 4
 FOR_ALL = FOR_H | FOR_C | FOR_SOLVE
 
 
 @jit
-def workspace(kind: int, body: np.ndarray, parts: int = FOR_ALL):
+def workspace(kind: int, body: np.ndarray, parts: int = FOR_ALL) -> Workspace:
     """Scratch arrays for one robot: (R, o, r, I_w, w, vc, dw, dv, f_R, n_R, J_T, H_full, C_full, idx, H, C, L, x).
 
     ``parts`` (FOR_H | FOR_C | FOR_SOLVE) says which algorithms will use it; the arrays the others need are
@@ -83,7 +84,7 @@ def mass_matrix(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray) ->
 
 
 @jit
-def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
+def mass_matrix_ws(kind: int, arms: np.ndarray, body: np.ndarray, ws: Workspace) -> np.ndarray:
     """H from a filled workspace (returned array is ws's H)."""
     R, o, r, Iw, JT, H, idx, Hsel = ws[0], ws[1], ws[2], ws[3], ws[10], ws[11], ws[13], ws[14]
     nb = body.shape[0]
@@ -142,7 +143,9 @@ def mass_matrix_ws(kind, arms, body, ws) -> np.ndarray:
 
 
 @jit
-def mass_matrix_and_bias(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray):
+def mass_matrix_and_bias(
+    kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample."""
     ws = workspace(kind, body, FOR_H | FOR_C)
     body_state_ws(kind, arms, body, q, ws)
@@ -164,7 +167,7 @@ def bias_forces(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v:
 
 
 @jit
-def bias_forces_ws(kind, arms, body, v, ws) -> np.ndarray:
+def bias_forces_ws(kind: int, arms: np.ndarray, body: np.ndarray, v: np.ndarray, ws: Workspace) -> np.ndarray:
     """C from a filled workspace (returned array is ws's C)."""
     R, o, r, Iw, w, vc, dw, dv, fR, nR = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
     Cfull, idx, C = ws[12], ws[13], ws[15]
@@ -259,13 +262,17 @@ def forward_dynamics(
 
 
 @jit
-def forward_dynamics_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
+def forward_dynamics_ws(
+    kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: Workspace
+) -> np.ndarray:
     """:func:`forward_dynamics` on a reused workspace; returns a new array."""
     return accelerations_ws(kind, arms, body, q, v, F, ws).copy()
 
 
 @jit
-def accelerations_ws(kind, arms, body, q, v, F, ws) -> np.ndarray:
+def accelerations_ws(
+    kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: Workspace
+) -> np.ndarray:
     """:func:`forward_dynamics_ws` returning ws's solution array itself (overwritten by the next call)."""
     body_state_ws(kind, arms, body, q, ws)
     H = mass_matrix_ws(kind, arms, body, ws)

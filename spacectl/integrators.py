@@ -7,6 +7,8 @@ yardstick for convergence checks.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from . import disturbances
@@ -14,11 +16,17 @@ from .dynamics import accelerations_ws, base_wrench_into, workspace
 from .kinematics import configuration_rate_into, normalize_configuration
 from .spatial import jit
 
+if TYPE_CHECKING:
+    from .robot import Robot
+
 __all__ = ["reference_solution", "rk4_step", "state_rate"]
 
 
 @jit
-def state_rate(kind, arms, body, terms, noise, t, q, v, F, ws):
+def state_rate(
+    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray,
+    t: float, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench;
     ws is the plant's :func:`~spacectl.dynamics.workspace`."""
     nv = v.shape[0]
@@ -28,7 +36,11 @@ def state_rate(kind, arms, body, terms, noise, t, q, v, F, ws):
 
 
 @jit
-def state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, F_net, dq, dv, dp) -> None:
+def state_rate_into(
+    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray,
+    t: float, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
+    F_net: np.ndarray, dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
+) -> None:  # fmt: skip
     """:func:`state_rate` writing into dq, dv and dp; F_net (length nv) receives F - f_D(t, q)."""
     disturbances.evaluate_into(kind, terms, noise, t, q, F_net)
     for i in range(F_net.shape[0]):
@@ -41,7 +53,10 @@ def state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, F_net, dq, d
 
 
 @jit
-def rk4_step(kind, arms, body, terms, noise, t, dt, q, v, F, ws):
+def rk4_step(
+    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray, t: float, dt: float,
+    q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """One classical RK4 step of length dt from (q, v) at time t with the input F held.
 
     Returns (q, v) at t + dt and the momentum impulse of the external base wrench over the step, taken with
@@ -71,7 +86,7 @@ def rk4_step(kind, arms, body, terms, noise, t, dt, q, v, F, ws):
 
 
 def reference_solution(
-    robot,
+    robot: Robot,
     q0: np.ndarray,
     v0: np.ndarray,
     F,

@@ -135,7 +135,16 @@ def velocities(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.
 
 
 @jit
-def velocities_into(kind, arms, R, o, r, v, w, vc) -> None:
+def velocities_into(
+    kind: int,
+    arms: np.ndarray,
+    R: np.ndarray,
+    o: np.ndarray,
+    r: np.ndarray,
+    v: np.ndarray,
+    w: np.ndarray,
+    vc: np.ndarray,
+) -> None:
     v0, w0 = base_twist(kind, v)
     w[0] = w0
     vc[0] = v0
