@@ -99,9 +99,10 @@ class _Outcome:
 
 
 def _load(path: str) -> tuple[Scenario, dict]:
-    from .scenario_loader import load_scenario, resolved_document
+    from .scenario_loader import load_scenario
 
-    return load_scenario(path), resolved_document(path)
+    scenario = load_scenario(path)
+    return scenario, scenario.document
 
 
 _WORKER_CACHE: dict[str, tuple[Scenario, dict]] = {}

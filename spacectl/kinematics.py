@@ -21,8 +21,10 @@ __all__ = [
     "base_twist",
     "body_coms",
     "body_jacobians",
+    "forward_kinematics",
     "frames",
     "full_index",
+    "tip_jacobian",
     "tip_poses",
     "velocities",
 ]
@@ -176,6 +178,31 @@ def tip_poses(arms: np.ndarray, tips: np.ndarray, R: np.ndarray, o: np.ndarray):
                 Rt[k, i, j] = R[last, i, 0] * Rf[0, j] + R[last, i, 1] * Rf[1, j] + R[last, i, 2] * Rf[2, j]
         pt[k] = add(o[last], matvec(R[last], (tips[k, TIP_P], tips[k, TIP_P + 1], tips[k, TIP_P + 2])))
     return Rt, pt
+
+
+@jit
+def forward_kinematics(kind: int, arms: np.ndarray, body: np.ndarray, tips: np.ndarray, q: np.ndarray):
+    """(R, o, r, R_E, P_E): body frames, origins, CoMs and end-effector poses, in one compiled call (one
+    entry point to load from the cache, not three)."""
+    R, o = frames(kind, arms, body, q)
+    Rt, pt = tip_poses(arms, tips, R, o)
+    return R, o, body_coms(body, R, o), Rt, pt
+
+
+@jit
+def tip_jacobian(kind: int, arms: np.ndarray, body: np.ndarray, tips: np.ndarray, q: np.ndarray, k: int):
+    """The 6 x nv Jacobian [J_T; J_R] of arm k's end-effector point in the robot's velocity coordinates."""
+    R, o = frames(kind, arms, body, q)
+    _, pt = tip_poses(arms, tips, R, o)
+    last = arms[k, 0] + arms[k, 1] - 1
+    JT, JR = point_jacobian(kind, arms, R, o, last, pt[k])
+    idx = full_index(kind, body.shape[0] - 1)
+    J = np.empty((6, idx.shape[0]))
+    for c in range(idx.shape[0]):
+        for i in range(3):
+            J[i, c] = JT[i, idx[c]]
+            J[3 + i, c] = JR[i, idx[c]]
+    return J
 
 
 @jit

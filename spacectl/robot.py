@@ -131,10 +131,8 @@ class Robot:
 
     # -- kinematics -----------------------------------------------------------------------------------
     def forward_kinematics(self, q: np.ndarray) -> Kinematics:
-        kind, arms, body = self._args
-        R, o = kinematics.frames(kind, arms, body, np.asarray(q, dtype=np.float64))
-        Rt, pt = kinematics.tip_poses(arms, self.model.tips, R, o)
-        return Kinematics(R, o, kinematics.body_coms(body, R, o), Rt, pt, self.arm_names)
+        R, o, r, Rt, pt = kinematics.forward_kinematics(*self._args, self.model.tips, np.asarray(q, dtype=np.float64))
+        return Kinematics(R, o, r, Rt, pt, self.arm_names)
 
     def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
@@ -142,15 +140,8 @@ class Robot:
 
     def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
         """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
-        kind, arms, body = self._args
-        q = np.asarray(q, dtype=np.float64)
-        R, o = kinematics.frames(kind, arms, body, q)
-        _, pt = kinematics.tip_poses(arms, self.model.tips, R, o)
         k = self.arm_names.index(arm)
-        last = int(arms[k, 0] + arms[k, 1] - 1)
-        JT, JR = kinematics.point_jacobian(kind, arms, R, o, last, pt[k])
-        idx = kinematics.full_index(kind, self.n_joints)
-        return np.vstack([JT[:, idx], JR[:, idx]])
+        return kinematics.tip_jacobian(*self._args, self.model.tips, np.asarray(q, dtype=np.float64), k)
 
     # -- variants -------------------------------------------------------------------------------------
     def with_links(self, overrides: dict[tuple[str, int], dict]) -> Robot:

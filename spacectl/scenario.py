@@ -46,6 +46,7 @@ class Scenario:
     controllers: dict[str, Controller]
     source: Path | None = None
     documents: tuple[Path, ...] = field(default_factory=tuple)
+    document: dict | None = None  # the resolved document (extends applied, robot path absolute)
 
     @property
     def name(self) -> str:

@@ -93,7 +93,9 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     scenario, problems = resolve(spec, Robot(robot_spec))
     if scenario is None:
         raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
-    return dataclasses.replace(scenario, source=Path(path), documents=tuple(d.path for d in merged.docs))
+    return dataclasses.replace(
+        scenario, source=Path(path), documents=tuple(d.path for d in merged.docs), document=_document(merged, None)
+    )
 
 
 def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None) -> dict:
@@ -105,6 +107,10 @@ def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLi
     """
     merged = _merge_chain(Path(path))
     _check(merged)
+    return _document(merged, relative_to)
+
+
+def _document(merged: _Merged, relative_to: str | os.PathLike[str] | None) -> dict:
     order = {name: i for i, name in enumerate(ScenarioFile.model_fields)}
     document = dict(sorted(merged.data.items(), key=lambda item: order.get(item[0], len(order))))
     robot = os.path.abspath(merged.robot_path())

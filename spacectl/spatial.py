@@ -1,7 +1,9 @@
 """Small compiled 3-vector and rotation helpers shared by the kinematics and dynamics kernels.
 
 Vectors are passed as 3-tuples or length-3 arrays and returned as 3-tuples, so the kernels run without
-heap allocation. Quaternions are unit, scalar last: [x, y, z, w].
+heap allocation. Helpers called only from Python (rot_rpy, rot_to_quat, rpy_of) are plain numpy: loading
+a compiled function from numba's cache costs more at start-up than they ever take. Quaternions are unit,
+scalar last: [x, y, z, w].
 """
 
 from __future__ import annotations
@@ -19,8 +21,6 @@ __all__ = [
     "quat_to_rot",
     "rot_rpy",
     "rot_to_quat",
-    "rot_x",
-    "rot_z",
     "rotation_vector",
     "row_times_flat",
     "scale",
@@ -84,18 +84,6 @@ def skew(a) -> np.ndarray:
 
 
 @jit
-def rot_x(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-@jit
-def rot_z(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-@jit
 def quat_to_rot(x: float, y: float, z: float, w: float) -> np.ndarray:
     """Rotation matrix of the quaternion [x, y, z, w] (normalised here)."""
     n = math.sqrt(x * x + y * y + z * z + w * w)
@@ -137,9 +125,11 @@ def rotation_vector(E: np.ndarray):
 def rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """R = Rz(yaw) Ry(pitch) Rx(roll), fixed-axis roll-pitch-yaw as in URDF."""
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
     Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
     Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rot_z(yaw) @ Ry @ Rx
+    return Rz @ Ry @ Rx
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:

@@ -178,8 +178,14 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult):
         "diverged_at": run.diverged_at,
     }
     schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta).encode()})
-    arrays = [pa.array(np.ascontiguousarray(v, dtype=np.float64)) for v in columns.values()]
+    arrays = [_float64_array(pa, v) for v in columns.values()]
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def _float64_array(pa, values: np.ndarray):
+    """A pyarrow float64 array over the numpy buffer (pa.array would import pandas to inspect its input)."""
+    data = np.ascontiguousarray(values, dtype=np.float64)
+    return pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)])
 
 
 def _fsync(path: Path) -> None:
