@@ -22,13 +22,13 @@ CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
 SPACECTL = Path(sys.executable).with_name("spacectl")
 
 
-def fresh_process_seconds(repeats: int = 3) -> list[float]:
-    """Wall seconds of ``spacectl run case_c.yaml`` in new processes (first run warms the caches)."""
+def fresh_process_seconds(jobs: int, repeats: int = 3) -> list[float]:
+    """Wall seconds of ``spacectl run case_c.yaml --jobs N`` in new processes (first run warms the caches)."""
     times = []
     with tempfile.TemporaryDirectory() as out:
         for i in range(repeats + 1):
             start = time.perf_counter()
-            cmd = [str(SPACECTL), "run", str(CASE_C), "--out", out, "--force", "--quiet"]
+            cmd = [str(SPACECTL), "run", str(CASE_C), "--out", out, "--force", "--quiet", "--jobs", str(jobs)]
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
             if i:
                 times.append(time.perf_counter() - start)
@@ -106,13 +106,11 @@ def in_process_seconds() -> dict[str, float]:
 
 
 def main() -> int:
-    fresh = fresh_process_seconds()
     print("closed loop, Case C (ctc at 0.25 ms; ctc_smc, tde_smc at 1 ms; 10 s simulated)")
-    print(
-        f"  spacectl run, fresh process, caches warm: median {statistics.median(fresh):.2f} s  (runs: "
-        + ", ".join(f"{t:.2f}" for t in fresh)
-        + ")"
-    )
+    for jobs, label in ((0, "default: a thread per CPU"), (1, "--jobs 1")):
+        fresh = fresh_process_seconds(jobs)
+        runs = ", ".join(f"{t:.2f}" for t in fresh)
+        print(f"  spacectl run ({label}), fresh process, caches warm: median {statistics.median(fresh):.2f} s ({runs})")
     for name, seconds in in_process_seconds().items():
         print(f"  simulator alone, {name:8s} {seconds:6.2f} s")
     total = 0.0

@@ -15,11 +15,10 @@ import contextlib
 import csv
 import io
 import json
-import multiprocessing
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -71,7 +70,7 @@ def _diverged_text(t: float | None) -> str:
 
 @dataclass(frozen=True)
 class _Task:
-    """One run to make; picklable, so a worker process can load the scenario and run it by itself."""
+    """One run to make: which scenario file and controller, where to store it, and how it was asked for."""
 
     path: str
     scenario: str
@@ -105,16 +104,9 @@ def _load(path: str) -> tuple[Scenario, dict]:
     return scenario, scenario.document
 
 
-_WORKER_CACHE: dict[str, tuple[Scenario, dict]] = {}
-
-
-def _execute(task: _Task, loaded: tuple[Scenario, dict] | None = None) -> _Outcome:
+def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
     """Simulate one controller of one scenario and store the run; never raises for a failed run."""
     try:
-        if loaded is None:  # in a worker process: load each scenario once per process
-            if task.path not in _WORKER_CACHE:
-                _WORKER_CACHE[task.path] = _load(task.path)
-            loaded = _WORKER_CACHE[task.path]
         scenario, doc = loaded
         started = utc_now()
         result = scenario.simulate(task.controller)
@@ -194,28 +186,21 @@ def _progress(total: int, show: bool) -> Iterator[Callable[[str], None]]:
 def _execute_all(
     tasks: list[_Task], loaded: dict[str, tuple[Scenario, dict]], jobs: int, done: Callable[[_Outcome], None]
 ) -> list[_Outcome]:
-    """Run the tasks, in this process or in a pool of ``jobs`` spawned workers; outcomes in task order."""
+    """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
+
+    Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
+    without starting and importing new processes.
+    """
+    workers = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
     outcomes: dict[int, _Outcome] = {}
-    if jobs <= 1 or len(tasks) <= 1:
-        for i, task in enumerate(tasks):
-            outcomes[i] = _execute(task, loaded[task.path])
-            done(outcomes[i])
-        return [outcomes[i] for i in range(len(tasks))]
-    context = multiprocessing.get_context("spawn")
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(tasks)), mp_context=context)
-    try:
-        futures: dict[Future[_Outcome], int] = {pool.submit(_execute, task): i for i, task in enumerate(tasks)}
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures: dict[Future[_Outcome], int] = {
+            pool.submit(_execute, task, loaded[task.path]): i for i, task in enumerate(tasks)
+        }
         for future in as_completed(futures):
             i = futures[future]
-            try:
-                outcomes[i] = future.result()
-            except Exception as exc:  # the worker died (BrokenProcessPool) or could not start
-                outcomes[i] = _Outcome(tasks[i], ERROR, error=f"worker failed: {_one_line(exc)}")
+            outcomes[i] = future.result()  # _execute never raises for a failed run
             done(outcomes[i])
-    except BaseException:
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
     return [outcomes[i] for i in range(len(tasks))]
 
 
@@ -273,7 +258,9 @@ def run(
     ] = None,
     out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Run store to write.")] = Path("runs"),
     force: Annotated[bool, typer.Option("--force", help="Replace runs that are already stored.")] = False,
-    jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, metavar="N", help="Runs in parallel (processes).")] = 1,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
+    ] = 0,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar and no summary table.")] = False,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
