@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .kinematics import base_pose
+from .kinematics import base_pose, n_base_v
 from .model import PLANAR
 from .spatial import jit
 
@@ -71,7 +71,7 @@ def evaluate_into(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: 
     f[:] = 0.0
     if terms.shape[0] == 0:
         return
-    nb = 3 if kind == PLANAR else 6
+    nb = n_base_v(kind)
     # base-frame wrench [force, moment] on the base, rotated below
     wb = np.zeros(6)
     any_base = False

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import base_twist, body_coms_into, frames_into, full_index, velocities, velocities_into
+from .kinematics import base_twist, body_coms_into, frames_into, full_index, n_base_v, velocities, velocities_into
 from .model import INERTIA, MASS
 from .spatial import add, cross, dot, jit, matvec, row_times_flat, scale, sub
 
@@ -172,7 +172,7 @@ def bias_forces_ws(kind: int, arms: np.ndarray, body: np.ndarray, v: np.ndarray,
     R, o, r, Iw, w, vc, dw, dv, fR, nR = ws[0], ws[1], ws[2], ws[3], ws[4], ws[5], ws[6], ws[7], ws[8], ws[9]
     Cfull, idx, C = ws[12], ws[13], ws[15]
     velocities_into(kind, arms, R, o, r, v, w, vc)
-    nv0 = 3 if kind == 0 else 6
+    nv0 = n_base_v(kind)
     dw[0, :] = 0.0
     dv[0, :] = 0.0
     _, w0 = base_twist(kind, v)

@@ -14,7 +14,17 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["ArmSpec", "BaseSpec", "InertiaSpec", "LinkSpec", "MountSpec", "RobotFile", "TipSpec"]
+__all__ = [
+    "NAME_PATTERN",
+    "ArmSpec",
+    "BaseSpec",
+    "InertiaSpec",
+    "LinkSpec",
+    "MountSpec",
+    "RobotFile",
+    "Strict",
+    "TipSpec",
+]
 
 
 def _finite(x: float) -> float:
@@ -26,13 +36,16 @@ def _finite(x: float) -> float:
 Finite = Annotated[float, AfterValidator(_finite)]
 PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
 Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario and controller names: also folder names in the run store
 
 
-class _Strict(BaseModel):
+class Strict(BaseModel):
+    """A file section: unknown fields are errors, values are immutable."""
+
     model_config = ConfigDict(extra="forbid", frozen=True)
 
 
-class InertiaSpec(_Strict):
+class InertiaSpec(Strict):
     """Inertia tensor about the CoM, in the body frame.
 
     A planar robot may give ``zz`` alone: the out-of-plane moments then default to ``zz / 2`` (a thin lamina
@@ -64,7 +77,7 @@ class InertiaSpec(_Strict):
         return self
 
 
-class BaseSpec(_Strict):
+class BaseSpec(Strict):
     """Body 0, the satellite base; its frame sits at its CoM (r_0 of Eq. 3)."""
 
     kind: Literal["planar", "spatial"]
@@ -72,14 +85,14 @@ class BaseSpec(_Strict):
     inertia: InertiaSpec
 
 
-class MountSpec(_Strict):
+class MountSpec(Strict):
     """Pose of an arm's DH frame 0 in the base frame (roll-pitch-yaw, fixed axes x then y then z)."""
 
     position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
     rpy_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
 
 
-class _DH(_Strict):
+class _DH(Strict):
     alpha_deg: Finite = 0.0
     a: Finite = 0.0
     d: Finite = 0.0
@@ -98,13 +111,13 @@ class TipSpec(_DH):
     """The end-effector frame on the last link: one more fixed DH step (the 'EE' row of Table 2)."""
 
 
-class ArmSpec(_Strict):
+class ArmSpec(Strict):
     mount: MountSpec = Field(default_factory=MountSpec)
     links: list[LinkSpec] = Field(min_length=1)
     tip: TipSpec = Field(default_factory=TipSpec)
 
 
-class RobotFile(_Strict):
+class RobotFile(Strict):
     """A robot: a base and any number of named serial arms."""
 
     name: str = Field(min_length=1)

@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, Field, model_validator
 
-from .robot_file import Finite, InertiaSpec, PositiveFinite
+from .robot_file import NAME_PATTERN, Finite, InertiaSpec, PositiveFinite, Strict
 
 __all__ = [
     "BaseState",
@@ -30,10 +30,6 @@ __all__ = [
 ]
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-
 def _link_key(key: str) -> str:
     arm, sep, number = key.rpartition(".")
     if not sep or not arm or not number.isdigit() or int(number) < 1:
@@ -44,7 +40,7 @@ def _link_key(key: str) -> str:
 LinkKey = Annotated[str, AfterValidator(_link_key)]
 
 
-class LinkOverride(_Strict):
+class LinkOverride(Strict):
     """The true inertial data of one link where it differs from the robot file (a payload, say)."""
 
     mass: PositiveFinite | None = None
@@ -52,13 +48,13 @@ class LinkOverride(_Strict):
     inertia: InertiaSpec | None = None
 
 
-class PlantSpec(_Strict):
+class PlantSpec(Strict):
     """The true model the simulator integrates; the controllers keep the robot file's nominal model."""
 
     links: dict[LinkKey, LinkOverride] = Field(default_factory=dict)
 
 
-class BaseState(_Strict):
+class BaseState(Strict):
     position: Annotated[list[Finite], Field(min_length=2, max_length=3)] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0]
     )
@@ -78,7 +74,7 @@ class BaseState(_Strict):
         return self
 
 
-class InitialState(_Strict):
+class InitialState(Strict):
     """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
 
     base: BaseState = Field(default_factory=BaseState)
@@ -86,7 +82,7 @@ class InitialState(_Strict):
     velocity: list[Finite] | None = Field(default=None, description="dq(0), one value per DOF; default 0")
 
 
-class GoalSpec(_Strict):
+class GoalSpec(Strict):
     """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
 
     tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = None
@@ -103,31 +99,31 @@ class GoalSpec(_Strict):
         return self
 
 
-class TrajectorySpec(_Strict):
+class TrajectorySpec(Strict):
     kind: Literal["quintic"] = "quintic"
     duration: PositiveFinite = Field(description="t_f: rest-to-rest time (s)")
     base: Literal["hold"] = "hold"
     goals: dict[str, GoalSpec] = Field(default_factory=dict)
 
 
-class SineSpec(_Strict):
+class SineSpec(Strict):
     amplitude: Finite
     omega: Finite = Field(description="rad/s")
     phase_deg: Finite = 0.0
 
 
-class StepSpec(_Strict):
+class StepSpec(Strict):
     amplitude: Finite
     time: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 
 
-class NoiseSpec(_Strict):
+class NoiseSpec(Strict):
     std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
     dt: PositiveFinite = Field(description="hold time of each sample (s): band limit 1/(2 dt)")
     seed: int = 0
 
 
-class DisturbanceSpec(_Strict):
+class DisturbanceSpec(Strict):
     """f_D on some DOFs: the sum of its sines, constant, steps and noise, the same on each listed DOF."""
 
     dofs: list[str] = Field(min_length=1)
@@ -138,7 +134,7 @@ class DisturbanceSpec(_Strict):
     noise: NoiseSpec | None = None
 
 
-class SimulationSpec(_Strict):
+class SimulationSpec(Strict):
     """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
     i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
 
@@ -157,10 +153,10 @@ class SimulationSpec(_Strict):
         return max(1, math.ceil(period / self.max_step - 1e-9))
 
 
-class ScenarioFile(_Strict):
+class ScenarioFile(Strict):
     """A scenario document after every ``extends:`` has been applied."""
 
-    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")]
+    name: Annotated[str, Field(pattern=NAME_PATTERN)]
     description: str = ""
     extends: str | None = Field(default=None, description="a scenario file this one overrides")
     robot: str = Field(description="robot file, relative to the scenario file that names it")
@@ -169,6 +165,6 @@ class ScenarioFile(_Strict):
     trajectory: TrajectorySpec
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     simulation: SimulationSpec
-    controllers: dict[Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")], dict[str, Any]] = Field(
+    controllers: dict[Annotated[str, Field(pattern=NAME_PATTERN)], dict[str, Any]] = Field(
         min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
     )

@@ -46,6 +46,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .metrics import metrics
+from .robot_file import NAME_PATTERN
 from .scenario_loader import dump_yaml
 from .yamlio import load_yaml
 
@@ -83,7 +84,7 @@ TMP_PREFIX = ".tmp-"
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
-_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+_NAME = re.compile(NAME_PATTERN)
 _LINEAR = ("base_x", "base_y", "base_z")  # every other DOF is a rotation (base attitude, revolute joints)
 _ROTATION = ("rx", "ry", "rz")
 _QUATERNION = ("qx", "qy", "qz", "qw")
