@@ -16,7 +16,7 @@ from .model import INERTIA, MASS
 from .spatial import add, cross, dot, jit, matvec, row_times_flat, scale, sub
 
 __all__ = [
-    "base_wrench",
+    "base_wrench_into",
     "bias_forces",
     "forward_dynamics",
     "forward_dynamics_ws",
@@ -215,15 +215,9 @@ def bias_forces_ws(kind: int, arms: np.ndarray, body: np.ndarray, v: np.ndarray,
 
 
 @jit
-def cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """x = A^-1 b for a symmetric positive-definite A (NaN if A is not)."""
-    n = b.shape[0]
-    return cholesky_solve_into(A, b, np.empty((n, n)), np.empty(n))
-
-
-@jit
 def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """:func:`cholesky_solve` with the factor L and the solution x in given arrays (x is returned)."""
+    """x = A^-1 b for a symmetric positive-definite A (NaN if it is not), the Cholesky factor L and the
+    solution x in given arrays (x is returned)."""
     n = b.shape[0]
     for j in range(n):  # A = L L^T, column by column (only the lower triangle of A is read)
         s = A[j, j]
@@ -315,19 +309,11 @@ def kinetic_energy(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray,
 
 
 @jit
-def base_wrench(kind: int, q: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """The rate of [P, L] caused by the base part of a generalised force F: [f, r_0 x f + n].
+def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
+    """The rate of [P, L] caused by the base part of a generalised force F, [f, r_0 x f + n], into out.
 
     Joint torques are internal to the robot and change no momentum.
     """
-    out = np.empty(6)
-    base_wrench_into(kind, q, F, out)
-    return out
-
-
-@jit
-def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
-    """:func:`base_wrench` writing into out (length 6)."""
     if kind == 0:
         f = (F[0], F[1], 0.0)
         n = (0.0, 0.0, F[2])

@@ -1,7 +1,7 @@
 """Small compiled 3-vector and rotation helpers shared by the kinematics and dynamics kernels.
 
 Vectors are passed as 3-tuples or length-3 arrays and returned as 3-tuples, so the kernels run without
-heap allocation. Helpers called only from Python (rot_rpy, rot_to_quat, rpy_of) are plain numpy: loading
+heap allocation. Helpers called only from Python (rot_rpy, rot_to_quat) are plain numpy: loading
 a compiled function from numba's cache costs more at start-up than they ever take. Quaternions are unit,
 scalar last: [x, y, z, w].
 """
@@ -24,7 +24,6 @@ __all__ = [
     "rotation_vector",
     "row_times_flat",
     "scale",
-    "skew",
     "sub",
 ]
 
@@ -75,12 +74,6 @@ def row_times_flat(A, i: int, flat, offset: int):
         A[i, 0] * flat[offset + 1] + A[i, 1] * flat[offset + 4] + A[i, 2] * flat[offset + 7],
         A[i, 0] * flat[offset + 2] + A[i, 1] * flat[offset + 5] + A[i, 2] * flat[offset + 8],
     )
-
-
-@jit
-def skew(a) -> np.ndarray:
-    """The cross-product matrix: skew(a) b = a x b (the tilde of the paper's Eq. 6)."""
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
 
 
 @jit
@@ -148,11 +141,3 @@ def rot_to_quat(R: np.ndarray) -> np.ndarray:
         q[k] = (R[k, i] + R[i, k]) / s
     out = np.array(q)
     return out if out[3] >= 0.0 else -out
-
-
-def rpy_of(R: np.ndarray) -> np.ndarray:
-    """Fixed-axis roll, pitch, yaw of R (inverse of rot_rpy away from pitch = +-90 deg)."""
-    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
-    roll = math.atan2(R[2, 1], R[2, 2])
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    return np.array([roll, pitch, yaw])
