@@ -26,8 +26,8 @@ from .errors import Problem, SpacectlFileError
 
 __all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "Located", "load_yaml", "parse_yaml"]
 
-MAX_FILE_BYTES = 10 * 1024 * 1024
-MAX_NODES = 100_000  # expanded nodes (aliases counted each time they are used)
+MAX_FILE_BYTES = 1024 * 1024  # a scenario is a few kB; the pure-Python scanner reads about 1 MB/s
+MAX_NODES = 20_000  # nodes composed, and nodes after alias expansion (an alias counted each time it is used)
 MAX_DEPTH = 100  # nesting levels
 
 Loc = tuple[Hashable, ...]
@@ -118,6 +118,14 @@ def _read_text(path: Path, shown: str) -> str:
     return text.removeprefix("\ufeff")
 
 
+class _TooManyNodesError(Exception):
+    """Raised by the composer at the first node past :data:`MAX_NODES`."""
+
+    def __init__(self, mark: Any) -> None:
+        super().__init__(mark)
+        self.mark = mark
+
+
 class _Composer(Composer):
     """ruamel's composer, also noting which nodes carried an explicit tag (their tag alone cannot tell)."""
 
@@ -125,10 +133,15 @@ class _Composer(Composer):
         super().__init__(loader)
         self.warn_double_anchors = False  # redefining an anchor is legal YAML
         self.explicit_tags: dict[int, str] = {}
+        self.count = 0
         self.version: tuple[int, int] = (1, 2)
 
     def compose_node(self, parent: Any, index: Any) -> Any:
-        tag = getattr(self.parser.peek_event(), "ctag", None)
+        event = self.parser.peek_event()
+        self.count += 1
+        if self.count > MAX_NODES:  # stop composing at once: the cost of a file is bounded by the limit
+            raise _TooManyNodesError(event.start_mark)
+        tag = getattr(event, "ctag", None)
         node = super().compose_node(parent, index)
         if tag is not None:
             self.explicit_tags[id(node)] = str(tag)
@@ -143,6 +156,8 @@ def _compose(text: str, path: str) -> tuple[Node | None, dict[int, str], tuple[i
     yaml.max_depth = MAX_DEPTH
     try:
         root = yaml.compose(text)
+    except _TooManyNodesError as exc:
+        raise _fail(path, _mark_pos(exc.mark), _ROOT, f"too many values (more than {MAX_NODES} nodes)") from None
     except MaxDepthExceededError as exc:
         raise _fail(path, _mark_pos(exc.problem_mark), _ROOT, f"nested more than {MAX_DEPTH} levels deep") from None
     except MarkedYAMLError as exc:
@@ -255,7 +270,7 @@ class _Builder:
     # Pass 2: the expanded size, counting every use of an alias (and catching recursive ones).
 
     def _check_size(self, root: Node) -> None:
-        limit = max(MAX_NODES, len(self.seen))
+        limit = MAX_NODES
         if self._size(root, (), limit, set()) <= limit:
             return
         node, loc = root, ()

@@ -14,7 +14,7 @@ from spacectl import cli
 from spacectl.controllers import controller_types
 from spacectl.scenario import scenario_json_schema
 from spacectl.scenario_file import ScenarioFile
-from spacectl.yamlio import load_yaml
+from spacectl.yamlio import MAX_NODES, load_yaml
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = sorted((REPO / "scenarios" / "paper").glob("*.yaml"))
@@ -182,7 +182,8 @@ def test_alias_bomb(files: dict[str, Path]) -> None:
     write(files["child"], CHILD + "\n".join(levels) + "\n")
     # `e` (line 10) is the smallest node that alone expands past the limit.
     assert_problems(
-        run("validate", files["child"]), f"{files['child']}:10:4: e: alias expansion too large (more than 100000 nodes)"
+        run("validate", files["child"]),
+        f"{files['child']}:10:4: e: alias expansion too large (more than {MAX_NODES} nodes)",
     )
 
 

@@ -17,7 +17,7 @@ from typer.testing import CliRunner, Result
 from spacectl import cli
 from spacectl.errors import SpacectlFileError, load_robot_file, validate_model
 from spacectl.robot_file import RobotFile
-from spacectl.yamlio import parse_yaml
+from spacectl.yamlio import MAX_NODES, parse_yaml
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED_ROBOTS = sorted((REPO / "scenarios" / "robots").glob("*.yaml"))
@@ -149,8 +149,8 @@ def test_billion_laughs(tmp_path: Path) -> None:
     for prev, name in zip("abcdefgh", "bcdefghi", strict=True):
         levels.append(f"{name}: &{name} [{', '.join([f'*{prev}'] * 10)}]")
     path = robot(tmp_path, GOOD + "\n".join(levels) + "\n")
-    # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes.
-    assert_problems(run("validate", path), path, "15:4: e: alias expansion too large (more than 100000 nodes)")
+    # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes (d has 11,111).
+    assert_problems(run("validate", path), path, f"15:4: e: alias expansion too large (more than {MAX_NODES} nodes)")
 
 
 def test_missing_file(tmp_path: Path) -> None:

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from spacectl.errors import Problem, SpacectlFileError
-from spacectl.yamlio import Located, load_yaml, parse_yaml
+from spacectl.yamlio import MAX_FILE_BYTES, MAX_NODES, Located, load_yaml, parse_yaml
 
 BOMB = "\n".join(
     [
@@ -103,7 +103,24 @@ def test_explicit_tags_are_rejected(text: str, expected: str) -> None:
 
 
 def test_alias_bomb_is_rejected_without_expanding() -> None:
-    assert problems(BOMB) == ["5:4: e: alias expansion too large (more than 100000 nodes)"]
+    assert problems(BOMB) == [f"5:4: e: alias expansion too large (more than {MAX_NODES} nodes)"]
+
+
+def test_composing_stops_at_the_first_node_past_the_limit() -> None:
+    """A long list is refused where it crosses the limit, without reading the rest of the file."""
+    text = "items:\n" + "".join(f"  - {i}\n" for i in range(MAX_NODES + 10))
+    # nodes: the root mapping, the key, the list, then its items: item k is node k + 4, on line k + 2
+    first_past = MAX_NODES + 1 - 4
+    assert problems(text) == [f"{first_past + 2}:5: <root>: too many values (more than {MAX_NODES} nodes)"]
+    parse_yaml("items:\n" + "".join(f"  - {i}\n" for i in range(MAX_NODES - 3)))  # exactly at the limit
+
+
+def test_file_over_the_size_limit_is_refused_unread(tmp_path: Path) -> None:
+    path = tmp_path / "big.yaml"
+    path.write_text("name: x\n" + "#" * MAX_FILE_BYTES + "\n")
+    with pytest.raises(SpacectlFileError) as info:
+        load_yaml(path)
+    assert str(info.value) == f"{path}:1:1: <root>: file too large (limit {MAX_FILE_BYTES // 2**20} MiB)"
 
 
 def test_recursive_alias_is_rejected() -> None:
