@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 __all__ = [
+    "MAX_NAME_LENGTH",
     "NAME_PATTERN",
     "ArmSpec",
     "BaseSpec",
@@ -22,6 +23,7 @@ __all__ = [
     "LinkSpec",
     "MountSpec",
     "RobotFile",
+    "RunName",
     "Strict",
     "TipSpec",
 ]
@@ -37,6 +39,9 @@ Finite = Annotated[float, AfterValidator(_finite)]
 PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
 Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
 NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario and controller names: also folder names in the run store
+MAX_NAME_LENGTH = 128  # a folder name is at most 255 bytes, and the store adds prefixes and suffixes to it
+RunName = Annotated[str, Field(pattern=NAME_PATTERN, max_length=MAX_NAME_LENGTH)]
+"""A scenario or controller name: a plain folder name in the run store."""
 
 
 class Strict(BaseModel):

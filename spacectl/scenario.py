@@ -19,6 +19,7 @@ from . import disturbances as dist
 from .controllers import Controller, FieldError, get_type
 from .errors import error_locations
 from .ik import IKError, solve_ik
+from .limits import input_problems, run_problems
 from .robot import Robot
 from .robot_file import InertiaSpec
 from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
@@ -75,12 +76,15 @@ class Scenario:
 
 def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
     """Build the scenario against its robot, or report every problem found."""
-    problems: Problems = []
+    problems: Problems = input_problems(spec)
+    if problems:  # positions that overflow the IK, noise tables too large to draw
+        return None, problems
     plant = _plant(spec, robot, problems)
     q0, dq0 = _initial_state(spec, robot, problems)
     reference = _reference(spec, robot, q0, problems) if q0 is not None else None
     disturbance = _disturbance(spec, robot, problems)
     controllers = _controllers(spec, robot, problems)
+    problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
     if problems:
         return None, problems
     scenario = Scenario(spec, robot, plant, q0, dq0, reference, disturbance, controllers)

@@ -12,13 +12,14 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
 
-from .robot_file import NAME_PATTERN, Finite, InertiaSpec, PositiveFinite, Strict
+from .robot_file import Finite, InertiaSpec, PositiveFinite, RunName, Strict
 
 __all__ = [
     "BaseState",
     "DisturbanceSpec",
     "GoalSpec",
     "InitialState",
+    "LimitsSpec",
     "LinkOverride",
     "NoiseSpec",
     "PlantSpec",
@@ -134,6 +135,16 @@ class DisturbanceSpec(Strict):
     noise: NoiseSpec | None = None
 
 
+class LimitsSpec(Strict):
+    """What one run may need at most (spacectl.limits checks them before anything runs); raise a limit
+    here when a scenario means it."""
+
+    floats: Annotated[int, Field(ge=1)] = Field(default=100_000_000, description="time-series values one run records")
+    steps: Annotated[int, Field(ge=1)] = Field(default=10_000_000, description="RK4 steps of one run")
+    substeps: Annotated[int, Field(ge=1)] = Field(default=10_000, description="RK4 steps per control period")
+    noise_values: Annotated[int, Field(ge=1)] = Field(default=10_000_000, description="tabulated noise values")
+
+
 class SimulationSpec(Strict):
     """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
     i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
@@ -145,6 +156,7 @@ class SimulationSpec(Strict):
     max_error: PositiveFinite = Field(
         default=1.0, description="divergence bound on |q_d - q| (m, rad): beyond it the run is 'diverged'"
     )
+    limits: LimitsSpec = Field(default_factory=LimitsSpec)
 
     def substeps_for(self, period: float) -> int:
         """RK4 steps per control period of length ``period``."""
@@ -156,7 +168,7 @@ class SimulationSpec(Strict):
 class ScenarioFile(Strict):
     """A scenario document after every ``extends:`` has been applied."""
 
-    name: Annotated[str, Field(pattern=NAME_PATTERN)]
+    name: RunName
     description: str = ""
     extends: str | None = Field(default=None, description="a scenario file this one overrides")
     robot: str = Field(description="robot file, relative to the scenario file that names it")
@@ -165,6 +177,6 @@ class ScenarioFile(Strict):
     trajectory: TrajectorySpec
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     simulation: SimulationSpec
-    controllers: dict[Annotated[str, Field(pattern=NAME_PATTERN)], dict[str, Any]] = Field(
+    controllers: dict[RunName, dict[str, Any]] = Field(
         min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
     )

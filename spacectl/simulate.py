@@ -28,7 +28,7 @@ from .robot import Robot
 from .spatial import jit
 from .trajectory import QuinticReference, quintic_sample
 
-__all__ = ["DIVERGED", "OK", "RunResult", "closed_loop"]
+__all__ = ["DIVERGED", "OK", "RunResult", "closed_loop", "sample_count"]
 
 OK = "ok"
 DIVERGED = "diverged"
@@ -86,6 +86,11 @@ def _run(
     return count, diverged_at, T, Q, V, QD, DQD, FF, E, residual
 
 
+def sample_count(duration: float, period: float) -> int:
+    """Sampling instants t_k = k delta <= duration, k = 0, 1, ..."""
+    return math.floor(duration / period + 1e-9) + 1
+
+
 def _loop_for(law) -> object:
     """The loop source bound to a third-party law: compiled with it when it is a numba function."""
     source = _run.py_func
@@ -137,7 +142,7 @@ def closed_loop(
     """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration)."""
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
-    n_samples = math.floor(duration / controller.period + 1e-9) + 1  # t_k = k delta <= duration
+    n_samples = sample_count(duration, controller.period)
     loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
     terms, noise = disturbance
 

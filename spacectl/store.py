@@ -46,7 +46,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .metrics import metrics
-from .robot_file import NAME_PATTERN
+from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
 from .scenario_loader import dump_yaml
 from .yamlio import load_yaml
 
@@ -111,7 +111,7 @@ class NotARunError(ValueError):
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
     """Where a run lives in a store; both names must be plain file names (letters, digits, ``_.-``)."""
     for what, name in (("scenario", scenario_name), ("controller", controller_name)):
-        if not _NAME.match(name):
+        if not _NAME.match(name) or len(name) > MAX_NAME_LENGTH:
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
 
