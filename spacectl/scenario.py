@@ -8,7 +8,7 @@ gain vectors of the wrong length, unreachable grasp targets, unknown controller 
 from __future__ import annotations
 
 import math
-from collections.abc import Hashable
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +23,7 @@ from .limits import input_problems, run_problems
 from .robot import Robot
 from .robot_file import InertiaSpec
 from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
-from .simulate import RunResult, closed_loop
+from .simulate import Progress, RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
 
@@ -53,8 +53,11 @@ class Scenario:
     def name(self) -> str:
         return self.spec.name
 
-    def simulate(self, controller: str) -> RunResult:
-        """Run one of the scenario's controllers in closed loop on the true plant."""
+    def simulate(
+        self, controller: str, *, progress: Progress | None = None, stop: Callable[[], bool] | None = None
+    ) -> RunResult:
+        """Run one of the scenario's controllers in closed loop on the true plant (``progress`` and ``stop``:
+        see :func:`~spacectl.simulate.closed_loop`)."""
         if controller not in self.controllers:
             known = ", ".join(self.controllers)
             raise KeyError(f"scenario {self.name!r} has no controller {controller!r} (it has: {known})")
@@ -71,6 +74,8 @@ class Scenario:
             duration=sim.duration,
             substeps=sim.substeps_for(self.controllers[controller].period),
             max_error=sim.max_error,
+            progress=progress,
+            stop=stop,
         )
 
 

@@ -10,11 +10,15 @@ controllers; a third-party law runs the same loop source, compiled with its law 
 
 from __future__ import annotations
 
+import logging
 import math
+import os
 import time
 import types
+from collections.abc import Callable
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 from numba import njit
 from numba.extending import is_jitted
@@ -28,7 +32,7 @@ from .robot import Robot
 from .spatial import jit
 from .trajectory import QuinticReference, quintic_sample
 
-__all__ = ["DIVERGED", "OK", "RunResult", "closed_loop", "sample_count"]
+__all__ = ["DIVERGED", "OK", "Interrupted", "Progress", "RunResult", "closed_loop", "sample_count"]
 
 OK = "ok"
 DIVERGED = "diverged"
@@ -44,46 +48,40 @@ def _all_finite(x: np.ndarray) -> bool:
 
 @jit
 def _run(
-    law_id, params, memory, period, substeps, n_samples, nominal_kind, nominal_arms, nominal_body,
-    arms, body, terms, noise, q_start, q_goal, duration, q0, v0, max_error,
+    law_id, params, memory, period, substeps, k_begin, k_end, n_samples, nominal_kind, nominal_arms, nominal_body,
+    arms, body, terms, noise, q_start, q_goal, duration, latency, q, v, impulse, ws, max_error, T, Q, V, QD, DQD, FF, E,
 ):  # fmt: skip
-    """The loop. Returns (samples recorded, diverged_at or -1, t, q, dq, q_d, dq_d, F, e, momentum residual)."""
+    """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
+    impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
+    far, diverged_at or -1).
+
+    The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
+    before t = latency); e and the recorded q_d, dq_d stay against q_d(t) (Eq. 43).
+    """
     kind = nominal_kind
-    nq, nv = q0.shape[0], v0.shape[0]
-    T = np.empty(n_samples)
-    Q = np.empty((n_samples, nq))
-    V = np.empty((n_samples, nv))
-    QD = np.empty((n_samples, nq))
-    DQD = np.empty((n_samples, nv))
-    FF = np.empty((n_samples, nv))
-    E = np.empty((n_samples, nv))
-    q, v = q0.copy(), v0.copy()
-    impulse = np.zeros(6)
-    M0 = momentum(kind, arms, body, q, v)
     h = period / substeps
-    ws = workspace(kind, body)
-    diverged_at = -1.0
-    count = 0
-    for k in range(n_samples):
+    qk, vk = q.copy(), v.copy()
+    for k in range(k_begin, k_end):
         t = k * period
         q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
-        e = configuration_error(kind, q_d, q)
-        if not (_all_finite(q) and _all_finite(v)) or np.max(np.abs(e)) > max_error:
-            diverged_at = t
-            break
-        F = builtin_law(law_id, params, memory, t, q, v, q_d, dq_d, ddq_d, kind, nominal_arms, nominal_body)
-        T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, q, v, q_d, dq_d, F, e
-        count = k + 1
+        e = configuration_error(kind, q_d, qk)
+        if not (_all_finite(qk) and _all_finite(vk)) or np.max(np.abs(e)) > max_error:
+            return k, t
+        r_d, dr_d, ddr_d = q_d, dq_d, ddq_d  # what the controller receives
+        if latency > 0.0:
+            r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
+        F = builtin_law(law_id, params, memory, t, qk, vk, r_d, dr_d, ddr_d, kind, nominal_arms, nominal_body)
+        T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, qk, vk, q_d, dq_d, F, e
         if not _all_finite(F):
-            diverged_at = t
-            break
+            return k + 1, t
         if k == n_samples - 1:
             break
         for j in range(substeps):
-            q, v, dp = rk4_step(kind, arms, body, terms, noise, t + j * h, h, q, v, F, ws)
+            qk, vk, dp = rk4_step(kind, arms, body, terms, noise, t + j * h, h, qk, vk, F, ws)
             impulse += dp
-    residual = momentum(kind, arms, body, q, v) - M0 - impulse
-    return count, diverged_at, T, Q, V, QD, DQD, FF, E, residual
+    q[:] = qk
+    v[:] = vk
+    return k_end, -1.0
 
 
 def sample_count(duration: float, period: float) -> int:
@@ -125,6 +123,36 @@ class RunResult:
         return self.dq_d - self.dq
 
 
+class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the run)
+    """The run was stopped between two chunks of samples, at the caller's request; nothing of it is kept."""
+
+
+Progress = Callable[[str, float], None]
+"""``progress(phase, t)``: phase ``"compiling"`` (t = 0) before the loop is compiled or loaded from the
+cache, then ``"running"`` with the simulated time reached, after every chunk of samples."""
+
+STEPS_PER_CHUNK = 2000
+"""RK4 steps between two returns of the compiled loop to Python (progress, stop requests): tens of ms."""
+
+_log = logging.getLogger("spacectl")
+
+
+def _announce_compile(loop) -> None:
+    """Log, once per process, that the loop is about to be compiled (or loaded from numba's cache)."""
+    if not is_jitted(loop) or loop.signatures:
+        return
+    cache = getattr(loop, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    if index is not None and not os.path.exists(index):
+        _log.warning(
+            "compiling spacectl's simulation kernels for this environment (once, about a minute; "
+            "later processes load them from %s)",
+            numba.config.CACHE_DIR,
+        )
+    else:
+        _log.info("loading spacectl's compiled kernels from %s", numba.config.CACHE_DIR)
+
+
 def closed_loop(
     *,
     scenario: str,
@@ -138,29 +166,54 @@ def closed_loop(
     duration: float,
     substeps: int,
     max_error: float,
+    reference_latency: float = 0.0,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
 ) -> RunResult:
-    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration)."""
+    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration).
+
+    ``reference_latency`` (s) delays the reference the controller receives, not the one e is measured
+    against. The compiled loop returns every :data:`STEPS_PER_CHUNK` RK4 steps: then ``progress`` is told
+    the simulated time and, if ``stop()`` is true, the run ends with :class:`Interrupted`.
+    """
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
     n_samples = sample_count(duration, controller.period)
     loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
     terms, noise = disturbance
+    kind, arms, body = plant.model.kind, plant.model.arms, plant.model.body
+    q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
+    memory, impulse, ws = controller.new_memory(), np.zeros(6), workspace(kind, body)
+    series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
+    series.append(np.empty((n_samples, v.size)))
+    M0 = momentum(kind, arms, body, q, v)
 
-    def run(samples: int):
+    def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
         return loop(
-            controller.law_id, controller.params, controller.new_memory(), controller.period, int(substeps),
-            samples, nominal.model.kind, nominal.model.arms, nominal.model.body, plant.model.arms,
-            plant.model.body, terms, noise, reference.q_start, reference.q_goal, reference.duration,
-            np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
+            controller.law_id, controller.params, state[0], controller.period, int(substeps), k_begin, k_end,
+            n_samples, nominal.model.kind, nominal.model.arms, nominal.model.body, arms, body, terms, noise,
+            reference.q_start, reference.q_goal, reference.duration, float(reference_latency), state[1],
+            state[2], state[3], ws, float(max_error), *series,
         )  # fmt: skip
 
     start = time.perf_counter()
     if is_jitted(loop):
-        run(1)  # one sample: compiles, or loads from the cache, the loop for these argument types
+        _announce_compile(loop)
+        if progress is not None:
+            progress("compiling", 0.0)
+        run(0, 1, (memory.copy(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads, for these types
     compiled = time.perf_counter()
-    count, diverged_at, *series, residual = run(n_samples)
+    chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
+    count, diverged_at = 0, -1.0
+    while count < n_samples and diverged_at < 0.0:
+        count, diverged_at = run(count, min(n_samples, count + chunk), (memory, q, v, impulse))
+        if progress is not None:
+            progress("running", min(count, n_samples - 1) * controller.period)
+        if stop is not None and count < n_samples and stop():
+            raise Interrupted(f"{scenario}/{controller.name} stopped at t = {count * controller.period:g} s")
     wall = time.perf_counter() - compiled
-    t, q, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
+    residual = momentum(kind, arms, body, q, v) - M0 - impulse
+    t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
     diverged = diverged_at >= 0.0
     return RunResult(
         scenario=scenario,
@@ -171,7 +224,7 @@ def closed_loop(
         status=DIVERGED if diverged else OK,
         diverged_at=float(diverged_at) if diverged else None,
         t=t,
-        q=q,
+        q=q_,
         dq=dq,
         q_d=q_d,
         dq_d=dq_d,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import itertools
 from pathlib import Path
 
@@ -13,6 +14,7 @@ from spacectl.metrics import metrics
 from spacectl.scenario_loader import load_scenario
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper"
+simulate = importlib.import_module("spacectl.simulate")  # the module (spacectl.simulate is also a function)
 
 
 @pytest.fixture(scope="module")
@@ -132,3 +134,38 @@ def test_spatial_three_arm_capture_runs_every_controller():
     final_goal = scenario.reference.q_goal
     run = scenario.simulate("tde_smc")
     np.testing.assert_allclose(run.q[-1, 7:], final_goal[7:], atol=1e-3)  # the arms reached their goals
+
+
+@pytest.fixture(scope="module")
+def short_case_c(cases):
+    """Case C's TDE-SMC over 0.3 s: enough samples for several chunks."""
+    spec = cases["c"].spec
+    return dataclasses.replace(
+        cases["c"], spec=spec.model_copy(update={"simulation": spec.simulation.model_copy(update={"duration": 0.3})})
+    )
+
+
+def test_chunks_do_not_change_the_run(short_case_c, monkeypatch):
+    """The compiled loop returns to Python every STEPS_PER_CHUNK steps; where it does cannot matter."""
+    whole = short_case_c.simulate("tde_smc")
+    monkeypatch.setattr(simulate, "STEPS_PER_CHUNK", 7)
+    chunked = short_case_c.simulate("tde_smc")
+    for name in ("t", "q", "dq", "q_d", "dq_d", "F", "e", "momentum_residual"):
+        np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name), err_msg=name)
+
+
+def test_progress_reports_the_simulated_time_and_stop_interrupts(short_case_c, monkeypatch):
+    monkeypatch.setattr(simulate, "STEPS_PER_CHUNK", 50)
+    seen: list[tuple[str, float]] = []
+    sc, ctrl = short_case_c, short_case_c.controllers["tde_smc"]
+    kwargs = dict(
+        scenario=sc.name, controller=ctrl, nominal=sc.robot, plant=sc.plant, reference=sc.reference,
+        disturbance=sc.disturbance, q0=sc.q0, dq0=sc.dq0, duration=0.3, substeps=1, max_error=1.0,
+    )  # fmt: skip
+    simulate.closed_loop(**kwargs, progress=lambda phase, t: seen.append((phase, t)))
+    times = [t for phase, t in seen if phase == "running"]
+    assert seen[0] == ("compiling", 0.0)
+    assert len(times) == 7 and times == sorted(times) and times[-1] == pytest.approx(0.3)  # 301 samples, 50 a chunk
+    calls = []
+    with pytest.raises(simulate.Interrupted, match=r"stopped at t = 0\.1 s"):
+        simulate.closed_loop(**kwargs, stop=lambda: calls.append(1) or len(calls) == 2)
