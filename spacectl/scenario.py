@@ -70,6 +70,7 @@ class Scenario:
             duration=sim.duration,
             substeps=sim.substeps_for(self.controllers[controller].period),
             max_error=sim.max_error,
+            reference_latency=self.spec.trajectory.reference_latency,
         )
 
 

@@ -104,6 +104,11 @@ class TrajectorySpec(Strict):
     duration: PositiveFinite = Field(description="t_f: rest-to-rest time (s)")
     base: Literal["hold"] = "hold"
     goals: dict[str, GoalSpec] = Field(default_factory=dict)
+    reference_latency: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(
+        default=0.0,
+        description="tau (s): the controllers receive q_d(t - tau) (the reference at 0 before t = tau), a "
+        "planner-to-controller delay; the error e stays measured against q_d(t)",
+    )
 
 
 class SineSpec(Strict):

@@ -45,9 +45,13 @@ def _all_finite(x: np.ndarray) -> bool:
 @jit
 def _run(
     law_id, params, memory, period, substeps, n_samples, nominal_kind, nominal_arms, nominal_body,
-    arms, body, terms, noise, q_start, q_goal, duration, q0, v0, max_error,
+    arms, body, terms, noise, q_start, q_goal, duration, latency, q0, v0, max_error,
 ):  # fmt: skip
-    """The loop. Returns (samples recorded, diverged_at or -1, t, q, dq, q_d, dq_d, F, e, momentum residual)."""
+    """The loop. Returns (samples recorded, diverged_at or -1, t, q, dq, q_d, dq_d, F, e, momentum residual).
+
+    The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
+    before t = latency); e and the recorded q_d, dq_d stay against q_d(t) (Eq. 43).
+    """
     kind = nominal_kind
     nq, nv = q0.shape[0], v0.shape[0]
     T = np.empty(n_samples)
@@ -71,7 +75,10 @@ def _run(
         if not (_all_finite(q) and _all_finite(v)) or np.max(np.abs(e)) > max_error:
             diverged_at = t
             break
-        F = builtin_law(law_id, params, memory, t, q, v, q_d, dq_d, ddq_d, kind, nominal_arms, nominal_body)
+        r_d, dr_d, ddr_d = q_d, dq_d, ddq_d  # what the controller receives
+        if latency > 0.0:
+            r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
+        F = builtin_law(law_id, params, memory, t, q, v, r_d, dr_d, ddr_d, kind, nominal_arms, nominal_body)
         T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, q, v, q_d, dq_d, F, e
         count = k + 1
         if not _all_finite(F):
@@ -133,8 +140,12 @@ def closed_loop(
     duration: float,
     substeps: int,
     max_error: float,
+    reference_latency: float = 0.0,
 ) -> RunResult:
-    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration)."""
+    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration).
+
+    ``reference_latency`` (s) delays the reference the controller receives, not the one e is measured against.
+    """
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
     n_samples = math.floor(duration / controller.period + 1e-9) + 1  # t_k = k delta <= duration
@@ -146,7 +157,7 @@ def closed_loop(
             controller.law_id, controller.params, controller.new_memory(), controller.period, int(substeps),
             samples, nominal.model.kind, nominal.model.arms, nominal.model.body, plant.model.arms,
             plant.model.body, terms, noise, reference.q_start, reference.q_goal, reference.duration,
-            np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
+            float(reference_latency), np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float), float(max_error),
         )  # fmt: skip
 
     start = time.perf_counter()

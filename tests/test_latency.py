@@ -1,0 +1,110 @@
+"""trajectory.reference_latency: the controllers receive q_d(t - tau), the error stays against q_d(t).
+
+Also the default path: with tau = 0 (or the field absent) the paper cases give, bit for bit, the metrics
+the code gave before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit
+it names, by running every controller of Cases A-C).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from spacectl import cli
+from spacectl.controllers import Controller
+from spacectl.metrics import metrics
+from spacectl.paper import TABLE4_RMS_ERROR
+from spacectl.scenario_loader import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper"
+DIAGNOSTICS = REPO / "scenarios" / "diagnostics"
+MAIN = json.loads((Path(__file__).parent / "data" / "paper_metrics_main.json").read_text())["runs"]
+
+
+def with_latency(scenario, tau: float):
+    trajectory = scenario.spec.trajectory.model_copy(update={"reference_latency": tau})
+    return dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"trajectory": trajectory}))
+
+
+@pytest.mark.parametrize("case", ["a", "b"])
+def test_zero_latency_is_bit_identical_to_the_code_before_it(case: str) -> None:
+    """Case C is checked the same way through its link-override form in tests/test_payload.py."""
+    scenario = load_scenario(PAPER / f"case_{case}.yaml")
+    assert scenario.spec.trajectory.reference_latency == 0.0
+    for name in scenario.controllers:
+        for s in (scenario, with_latency(scenario, 0.0)):
+            m = metrics(s.simulate(name))
+            assert m.rms_error == MAIN[f"case_{case}/{name}"]["rms_error"], name
+            assert m.rms_input == MAIN[f"case_{case}/{name}"]["rms_input"], name
+
+
+def test_controller_receives_the_delayed_reference_and_the_error_stays_against_the_current_one() -> None:
+    """A probe law records what it is given: q_d(t - tau) (the reference at 0 before tau); run.q_d, run.e
+    are against q_d(t)."""
+    tau, period = 0.0095, 0.001
+    scenario = load_scenario(PAPER / "case_a.yaml")
+    sim = scenario.spec.simulation.model_copy(update={"duration": 0.03, "max_error": 1e3})
+    scenario = with_latency(
+        dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": sim})), tau
+    )
+    received = []
+
+    def probe(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+        received.append((t, q_d.copy(), dq_d.copy(), ddq_d.copy()))
+        return np.zeros(dq.shape[0])
+
+    ctrl = Controller("probe", "probe", period, -1, np.zeros(0), 0, law=probe)
+    # a reference that moves from t = 0: a 0.05 s quintic
+    ref = dataclasses.replace(scenario.reference, duration=0.05)
+    run = dataclasses.replace(scenario, controllers={"probe": ctrl}, reference=ref).simulate("probe")
+    kind = scenario.robot.model.kind
+    assert len(received) == len(run.t) == 31
+    for k, (t, q_d, dq_d, ddq_d) in enumerate(received):
+        assert t == run.t[k]
+        expected = ref.sample(kind, t - tau)
+        np.testing.assert_array_equal(q_d, expected[0])
+        np.testing.assert_array_equal(dq_d, expected[1])
+        np.testing.assert_array_equal(ddq_d, expected[2])
+        if t < tau:
+            np.testing.assert_array_equal(q_d, ref.q_start)
+            assert not dq_d.any() and not ddq_d.any()
+        np.testing.assert_array_equal(run.q_d[k], ref.sample(kind, t)[0])
+    assert np.abs(run.q_d[-1] - received[-1][1]).max() > 1e-3  # the two references differ
+    np.testing.assert_allclose(run.e, run.q_d - run.q, atol=1e-15)
+
+
+@pytest.mark.parametrize("value", ["-0.001", ".inf", "fast"])
+def test_reference_latency_is_validated_with_its_location(tmp_path: Path, value: str) -> None:
+    path = tmp_path / "lat.yaml"
+    path.write_text(f"extends: {PAPER / 'case_a.yaml'}\nname: lat\ntrajectory:\n  reference_latency: {value}\n")
+    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+    assert result.exit_code == 2, result.output
+    line = result.stderr.strip()
+    assert line.startswith(f"{path}:4:22: trajectory.reference_latency: "), line
+    assert len(result.stderr.splitlines()) == 1
+
+
+ARMS = slice(3, 9)  # the arm joints of the paper robot
+
+
+def test_latency_diagnostic_reaches_the_paper_floor_and_keeps_the_inputs() -> None:
+    """scenarios/diagnostics/latency_case_a.yaml: ours/paper on the arm joints within the band measured
+    (0.90-1.05 at tau = 9 ms, both SMCs), the inputs within 1% of the tau = 0 run's."""
+    diagnostic = load_scenario(DIAGNOSTICS / "latency_case_a.yaml")
+    assert diagnostic.spec.trajectory.reference_latency == pytest.approx(0.009)
+    assert list(diagnostic.controllers) == ["ctc_smc", "tde_smc"]
+    for name in diagnostic.controllers:
+        m = metrics(diagnostic.simulate(name))
+        ours = np.array(list(m.rms_error.values()))[ARMS]
+        ratio = ours / np.array(TABLE4_RMS_ERROR[("A", name)])[ARMS]
+        assert np.all((ratio > 0.8) & (ratio < 1.2)), (name, ratio)
+        undelayed = MAIN[f"case_a/{name}"]["rms_input"]
+        for dof, value in m.rms_input.items():
+            assert value == pytest.approx(undelayed[dof], rel=0.01), (name, dof)
+        assert max(MAIN[f"case_a/{name}"]["rms_error"].values()) < 0.05 * ours.min()  # without it: ~100x below
