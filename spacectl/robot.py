@@ -15,7 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from . import dynamics, kinematics
-from .model import PLANAR, Model, pack
+from .model import COM, INERTIA, MASS, PLANAR, TIP_P, TIP_R, Model, pack
+from .payload import RigidBody, combine
 from .robot_file import RobotFile
 
 __all__ = ["Kinematics", "Robot", "load_robot"]
@@ -150,6 +151,20 @@ class Robot:
             if arm not in self.spec.arms or not 1 <= i <= len(self.spec.arms[arm].links):
                 raise KeyError(f"robot {self.name!r} has no link {arm}.{i}")
         return Robot(self.spec, {**self.overrides, **overrides})
+
+    def with_payloads(self, payloads: dict[str, RigidBody]) -> Robot:
+        """A copy with a rigid body fixed to each named arm's end-effector frame (CoM and inertia given in
+        that frame), folded exactly into the arm's last link (:func:`spacectl.payload.combine`)."""
+        links = {}
+        for arm, payload in payloads.items():
+            k = self.arm_names.index(arm)
+            n = len(self.spec.arms[arm].links)
+            row, tip = self.model.body[self.model.arms[k][0] + n - 1], self.model.tips[k]
+            link = RigidBody(row[MASS], row[COM : COM + 3], row[INERTIA : INERTIA + 9].reshape(3, 3))
+            held = payload.moved(tip[TIP_R : TIP_R + 9].reshape(3, 3), tip[TIP_P : TIP_P + 3])
+            both = combine(link, held)
+            links[(arm, n)] = {"mass": both.mass, "com": both.com.tolist(), "inertia": both.inertia}
+        return self.with_links(links) if links else self
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, {self.kind}, arms={list(self.arm_names)}, nv={self.nv})"

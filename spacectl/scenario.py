@@ -19,9 +19,10 @@ from . import disturbances as dist
 from .controllers import Controller, FieldError, get_type
 from .errors import error_locations
 from .ik import IKError, solve_ik
+from .payload import RigidBody
 from .robot import Robot
 from .robot_file import InertiaSpec
-from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
+from .scenario_file import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from .simulate import RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
@@ -77,15 +78,35 @@ class Scenario:
 def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
     """Build the scenario against its robot, or report every problem found."""
     problems: Problems = []
-    plant = _plant(spec, robot, problems)
+    plant = _with_payloads(spec, _plant(spec, robot, problems), "plant", problems)
+    nominal = _with_payloads(spec, robot, "model", problems)
     q0, dq0 = _initial_state(spec, robot, problems)
     reference = _reference(spec, robot, q0, problems) if q0 is not None else None
     disturbance = _disturbance(spec, robot, problems)
-    controllers = _controllers(spec, robot, problems)
+    controllers = _controllers(spec, nominal, problems)
     if problems:
         return None, problems
-    scenario = Scenario(spec, robot, plant, q0, dq0, reference, disturbance, controllers)
+    scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)
     return scenario, []
+
+
+def _payload_body(body: PayloadBody) -> RigidBody:
+    inertia = np.zeros((3, 3)) if body.inertia is None else body.inertia.matrix()
+    return RigidBody(body.mass, np.asarray(body.com, float), inertia)
+
+
+def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Problems) -> Robot:
+    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario; unknown arms are
+    reported once, with the plant."""
+    bodies = {}
+    for arm, entry in spec.payload.items():
+        if arm not in robot.spec.arms:
+            if which == "plant":
+                msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
+                problems.append((("payload", arm), msg))
+        elif getattr(entry, which) is not None:
+            bodies[arm] = _payload_body(getattr(entry, which))
+    return robot.with_payloads(bodies)
 
 
 def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:

@@ -1,4 +1,10 @@
-"""The scenario file: robot, true plant, initial state, trajectory, disturbances, simulation, controllers.
+"""The scenario file: robot, true plant, payloads, initial state, trajectory, disturbances, simulation,
+controllers.
+
+``payload: {<arm>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the arm's
+end-effector frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an arm's
+end effector in the true plant, in the controllers' model, or in both with different values; each is folded
+exactly into the arm's last link (:mod:`spacectl.payload`), after any ``plant.links`` override of it.
 
 Units SI; angles in degrees in fields named ``*_deg``. The schema is checked in two stages: the shape here
 (pydantic, unknown fields forbidden), then, once the robot is known, :meth:`ScenarioFile.robot_problems`
@@ -21,6 +27,8 @@ __all__ = [
     "InitialState",
     "LinkOverride",
     "NoiseSpec",
+    "PayloadBody",
+    "PayloadSpec",
     "PlantSpec",
     "ScenarioFile",
     "SimulationSpec",
@@ -52,6 +60,32 @@ class PlantSpec(Strict):
     """The true model the simulator integrates; the controllers keep the robot file's nominal model."""
 
     links: dict[LinkKey, LinkOverride] = Field(default_factory=dict)
+
+
+class PayloadBody(Strict):
+    """A rigid body held in an arm's end-effector frame; folded exactly into the arm's last link."""
+
+    mass: PositiveFinite = Field(description="kg")
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in the end-effector frame (m)"
+    )
+    inertia: InertiaSpec | None = Field(
+        default=None, description="about the payload's CoM, end-effector axes (kg m^2); omitted: a point mass"
+    )
+
+
+class PayloadSpec(Strict):
+    """An arm's payload as the true plant has it and as the controllers' model believes it (either may be
+    absent: a payload unknown to the controllers, or one they expect that is not there)."""
+
+    plant: PayloadBody | None = None
+    model: PayloadBody | None = None
+
+    @model_validator(mode="after")
+    def _some(self) -> PayloadSpec:
+        if self.plant is None and self.model is None:
+            raise ValueError("give plant, model or both")
+        return self
 
 
 class BaseState(Strict):
@@ -166,6 +200,9 @@ class ScenarioFile(Strict):
     extends: str | None = Field(default=None, description="a scenario file this one overrides")
     robot: str = Field(description="robot file, relative to the scenario file that names it")
     plant: PlantSpec = Field(default_factory=PlantSpec)
+    payload: dict[str, PayloadSpec] = Field(
+        default_factory=dict, description="arm -> the body fixed to its end-effector frame (plant and/or model)"
+    )
     initial: InitialState
     trajectory: TrajectorySpec
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
