@@ -3,7 +3,9 @@
 A scenario may extend another (``extends: case_a.yaml``, relative to the file that names it), recursively.
 The chain is merged from the root up, each extending file over what it extends: mappings merge key by key,
 ``key: null`` removes the key, lists and scalars replace. ``robot:`` is relative to the file that defines
-it. Every problem is reported as ``file:line:column: field: message`` in the file that supplied the
+it; a file may scale the disturbances it inherits (``disturbances: {scale: 2.0}``), and controllers'
+``from:`` and entries' ``scale:`` are expanded in the merged document (:mod:`spacectl.scenario_reuse`).
+Every problem is reported as ``file:line:column: field: message`` in the file that supplied the
 offending value (a missing field: in the file whose mapping lacks it, the top file for a top-level one),
 all of them at once, as one :class:`~spacectl.errors.SpacectlFileError`. Loading never writes anything.
 """
@@ -20,6 +22,7 @@ from typing import Any
 
 from ruamel.yaml import YAML
 
+from . import scenario_reuse as reuse
 from .errors import Problem, SpacectlFileError, load_robot_file, problem_at, validate_data
 from .robot import Robot
 from .robot_file import RobotFile
@@ -138,9 +141,35 @@ def _merge_chain(path: Path) -> _Merged:
     docs = _load_chain(path)
     data: Any = _own(docs[-1].located.data)
     origin = _origin_of(data, len(docs) - 1)
+    removed: dict[str, tuple[Any, _Origin]] = {}  # controllers set to null on the way: still from: sources
+    scaled = reuse.scaled_inherited(data, {}, origin, _reporter(docs[-1]))  # the root has nothing to scale
+    problems = list(scaled[2]) if scaled else []
     for i in range(len(docs) - 2, -1, -1):
-        data, origin = _merge(_own(docs[i].located.data), data, origin, i)
+        child = _own(docs[i].located.data)
+        removed.update(reuse.removed_controllers(child, data, origin))
+        scaled = reuse.scaled_inherited(child, data, origin, _reporter(docs[i]))
+        if scaled is None:
+            data, origin = _merge(child, data, origin, i)
+            continue
+        entries, where, found = scaled  # disturbances: {scale: k}, the inherited list scaled
+        data, origin = _merge({k: v for k, v in child.items() if k != "disturbances"}, data, origin, i)
+        if not found:
+            data["disturbances"], (origin.children or {})["disturbances"] = entries, where
+        problems.extend(found)
+    merged = _Merged(tuple(docs), data, origin)
+    data, origin, found = reuse.expand(data, origin, removed, merged.problem)
+    if problems or found:
+        raise SpacectlFileError(_sorted(merged, [*problems, *found]))
     return _Merged(tuple(docs), data, origin)
+
+
+def _reporter(doc: _Document) -> reuse.Report:
+    """(loc, message) -> the problem at ``loc`` in ``doc`` (at the key for an unknown field)."""
+
+    def where(loc: Loc, key: bool) -> tuple[str, int, int]:
+        return (str(doc.path), *doc.located.position(loc, key=key))
+
+    return lambda loc, message: problem_at(where, loc, message, key=message.startswith("unknown field"))
 
 
 def _load_chain(path: Path) -> list[_Document]:

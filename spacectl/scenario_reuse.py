@@ -1,0 +1,193 @@
+"""Reuse without copying: controllers that start from another's settings, disturbance lists scaled.
+
+Both are expanded in the merged document (after every ``extends:``), so the resolved document that
+``spacectl show`` prints and the run store keeps has neither ``from:`` nor ``scale:``.
+
+* ``controllers: {fast: {from: tde_smc, period: 0.0005}}``: ``fast`` is ``tde_smc``'s settings (as the
+  whole chain resolves them) with the fields given over them, merged as ``extends:`` merges (mappings key
+  by key, ``null`` removes a field, lists and scalars replace). The source is any controller of the file or
+  of the files it extends, itself possibly a ``from:``; one removed with ``null`` in an extending file can
+  still be a source, with its settings as they stood before the removal. Unknown sources and cycles are
+  problems located at the ``from:``.
+* ``disturbances: [{..., scale: 2.0}]``: the entry's amplitudes (sine and step amplitudes, the constant,
+  the noise std) multiplied by the factor (>= 0).
+* ``disturbances: {scale: 2.0}`` in an extending file: the inherited list, every entry scaled (a factor the
+  entry already had is multiplied).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Hashable
+from typing import Any
+
+__all__ = ["expand", "removed_controllers", "scaled_inherited"]
+
+Loc = tuple[Hashable, ...]
+Report = Callable[[Loc, str], Any]  # (location, message) -> a problem
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _factor(value: Any) -> str | None:
+    """Why ``value`` is not a scale factor, or None."""
+    if not _number(value) or value != value or value in (float("inf"), float("-inf")):
+        return "must be a finite number"
+    return "must be >= 0" if value < 0 else None
+
+
+# -- disturbances -----------------------------------------------------------------------------------------
+
+
+def scaled_inherited(child: dict, parent: dict, parent_origin: Any, report: Report) -> tuple[list, Any, list] | None:
+    """For a child's ``disturbances: {scale: k}``: (the parent's list with every entry's scale multiplied by
+    k, its origin, the problems found); None when the child gives no such mapping."""
+    given = child.get("disturbances")
+    if not isinstance(given, dict):
+        return None
+    where = ("disturbances", "scale")
+    problems = [
+        report(("disturbances", key), "unknown field (this form takes scale only)") for key in given if key != "scale"
+    ]
+    inherited = parent.get("disturbances")
+    if "scale" not in given:
+        problems.append(report(("disturbances",), "give a list, or scale: a factor for the inherited list"))
+    elif _factor(given["scale"]):
+        problems.append(report(where, _factor(given["scale"])))
+    elif not isinstance(inherited, list) or not inherited:
+        problems.append(report(where, "no inherited disturbances to scale"))
+    if problems:
+        return [], None, problems
+    k = given["scale"]
+    entries = [{**e, "scale": e.get("scale", 1.0) * k} if isinstance(e, dict) else e for e in inherited]
+    return entries, (parent_origin.children or {}).get("disturbances"), []
+
+
+def _scale_entry(entry: dict, k: float) -> dict:
+    """An entry's amplitudes times k (values that are not numbers are left for the schema to report)."""
+
+    def times(value: Any) -> Any:
+        return value * k if _number(value) else value
+
+    out = {key: value for key, value in entry.items() if key != "scale"}
+    if "constant" in out:
+        out["constant"] = times(out["constant"])
+    for key in ("sines", "steps"):
+        if isinstance(out.get(key), list):
+            out[key] = [{**s, "amplitude": times(s["amplitude"])} if isinstance(s, dict) and "amplitude" in s else s
+                        for s in out[key]]  # fmt: skip
+    if isinstance(out.get("noise"), dict) and "std" in out["noise"]:
+        out["noise"] = {**out["noise"], "std": times(out["noise"]["std"])}
+    return out
+
+
+def _expand_disturbances(data: dict, report: Report, problems: list) -> dict:
+    entries = data.get("disturbances")
+    if not isinstance(entries, list):
+        return data
+    out = []
+    for i, entry in enumerate(entries):
+        if isinstance(entry, dict) and "scale" in entry:
+            why = _factor(entry["scale"])
+            if why:
+                problems.append(report(("disturbances", i, "scale"), why))
+                continue
+            entry = _scale_entry(entry, entry["scale"])
+        out.append(entry)
+    return {**data, "disturbances": out}
+
+
+# -- controllers ------------------------------------------------------------------------------------------
+
+
+def removed_controllers(child: dict, parent: dict, parent_origin: Any) -> dict[str, tuple[Any, Any]]:
+    """The parent's controllers that ``child`` removes (``name: null``), with their origins."""
+    controllers, given = parent.get("controllers"), child.get("controllers")
+    if not (isinstance(controllers, dict) and isinstance(given, dict)):
+        return {}
+    c_origin = (parent_origin.children or {}).get("controllers")
+    origins = (c_origin.children if c_origin else None) or {}
+    return {
+        name: (controllers[name], origins.get(name))
+        for name, value in given.items()
+        if value is None and name in controllers
+    }
+
+
+def _overlay(own: Any, own_origin: Any, base: Any, base_origin: Any) -> tuple[Any, Any]:
+    """``own`` over ``base`` as extends merges (mappings key by key, None removes), origins kept per value."""
+    if not (isinstance(own, dict) and isinstance(base, dict)):
+        return own, own_origin
+    data, children = dict(base), dict((base_origin.children if base_origin else None) or {})
+    own_children = own_origin.children or {}
+    for key, value in own.items():
+        if value is None:
+            data.pop(key, None)
+            children.pop(key, None)
+        elif key in data:
+            data[key], children[key] = _overlay(value, own_children.get(key), data[key], children.get(key))
+        else:
+            data[key], children[key] = value, own_children.get(key)
+    return data, dataclasses.replace(own_origin, children=children)
+
+
+def _expand_controllers(
+    data: dict, origin: Any, removed: dict[str, tuple[Any, Any]], report: Report, problems: list
+) -> tuple[dict, Any]:
+    controllers = data.get("controllers")
+    if not isinstance(controllers, dict):
+        return data, origin
+    top = origin.children or {}
+    c_origin = top.get("controllers")
+    origins = dict(c_origin.children or {}) if c_origin else {}
+    done: dict[str, tuple[Any, Any]] = {}
+
+    def entry(name: str) -> tuple[Any, Any] | None:
+        return (controllers[name], origins.get(name)) if name in controllers else removed.get(name)
+
+    def resolve(name: str, chain: tuple[str, ...]) -> tuple[Any, Any] | None:
+        """The expanded settings of ``name``; None (reported) if its from: cannot be followed."""
+        if name in done:
+            return done[name]
+        value, where = entry(name)
+        if not (isinstance(value, dict) and "from" in value):
+            done[name] = (value, where)
+            return done[name]
+        loc = ("controllers", name, "from")
+        source = value["from"]
+        if not isinstance(source, str) or not source:
+            problems.append(report(loc, "must be the name of a controller"))
+        elif source in (*chain, name):
+            cycle = [*chain[chain.index(source) :], name, source] if source in chain else [name, source]
+            problems.append(report(loc, f"circular from: {' -> '.join(cycle)}"))
+        elif entry(source) is None:
+            known = ", ".join(sorted({*controllers, *removed} - {name}))
+            problems.append(report(loc, f"unknown controller {source!r} (controllers: {known})"))
+        else:
+            base = resolve(source, (*chain, name))
+            if base is not None:
+                own = {k: v for k, v in value.items() if k != "from"}
+                done[name] = _overlay(own, where, *base)
+                return done[name]
+        done[name] = None
+        return None
+
+    expanded = {}
+    for name in controllers:
+        result = resolve(name, ())
+        if result is not None:
+            expanded[name], origins[name] = result
+    if not c_origin:
+        return {**data, "controllers": expanded}, origin
+    c_origin = dataclasses.replace(c_origin, children=origins)
+    return {**data, "controllers": expanded}, dataclasses.replace(origin, children={**top, "controllers": c_origin})
+
+
+def expand(data: dict, origin: Any, removed: dict[str, tuple[Any, Any]], report: Report) -> tuple[dict, Any, list]:
+    """The merged document with ``from:`` and ``scale:`` applied, its origins, and the problems found."""
+    problems: list = []
+    data = _expand_disturbances(data, report, problems)
+    data, origin = _expand_controllers(data, origin, removed, report, problems)
+    return data, origin, problems

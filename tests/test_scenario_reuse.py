@@ -1,0 +1,162 @@
+"""Controllers' ``from:`` and disturbances' ``scale:``: the same resolved scenario as the copied-out file,
+late binding over the extends chain, and located problems."""
+
+from __future__ import annotations
+
+import textwrap
+from pathlib import Path
+
+from typer.testing import CliRunner
+
+from spacectl import cli
+from spacectl.scenario_loader import load_scenario, resolved_document
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper"
+
+TDE = "type: tde_smc, h_bar: [10.0, 10.0, 20.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0], lambda: 5.0, boundary_layer: 0.05, \
+switching: sat, gain: [0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]"
+
+
+def write(path: Path, text: str) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(textwrap.dedent(text).replace("CASE_C", str(PAPER / "case_c.yaml")), encoding="utf-8")
+    return path
+
+
+def problems(path: Path) -> list[str]:
+    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+    assert result.exit_code == 2, result.output
+    assert "Traceback" not in result.output
+    return [line.removeprefix(f"{path}:") for line in result.stderr.splitlines()]
+
+
+def test_from_and_scale_give_the_copied_out_scenario(tmp_path: Path) -> None:
+    reused = write(
+        tmp_path / "reused.yaml",
+        """\
+        name: study
+        extends: CASE_C
+        disturbances: {scale: 2.0}
+        controllers:
+          ctc: null
+          tde_smc_2ms: {from: tde_smc, period: 0.002}
+          smc_soft: {from: ctc_smc, boundary_layer: 0.1, gain: 0.4}
+        """,
+    )
+    copied = write(
+        tmp_path / "copied.yaml",
+        f"""\
+        name: study
+        extends: CASE_C
+        disturbances:
+          - dofs: [base_x, base_y, base_yaw]
+            frame: base
+            sines:
+              - {{amplitude: 0.4, omega: 1.5707963267948966}}
+              - {{amplitude: 0.4, omega: 6.283185307179586}}
+          - dofs: [arm1_j1, arm1_j2, arm1_j3, arm2_j1, arm2_j2, arm2_j3]
+            sines:
+              - {{amplitude: 0.1, omega: 7.853981633974483}}
+              - {{amplitude: 0.1, omega: 1.2566370614359172}}
+        controllers:
+          ctc: null
+          tde_smc_2ms: {{{TDE}, period: 0.002}}
+          smc_soft:
+            type: ctc_smc
+            period: 0.001
+            lambda: 5.0
+            gain: 0.4
+            boundary_layer: 0.1
+            switching: sat
+        """,
+    )
+    a, b = resolved_document(reused), resolved_document(copied)
+    assert a == b
+    assert "from" not in str(a) and "scale" not in str(a)
+    sa, sb = load_scenario(reused), load_scenario(copied)
+    assert sa.spec == sb.spec
+    assert (sa.disturbance[0] == sb.disturbance[0]).all()
+    assert list(sa.controllers) == ["ctc_smc", "tde_smc", "tde_smc_2ms", "smc_soft"]
+    show = CliRunner().invoke(cli.app, ["show", str(reused)])
+    assert show.exit_code == 0 and "from:" not in show.stdout and "scale:" not in show.stdout
+
+
+def test_from_binds_late_chains_and_reaches_removed_controllers(tmp_path: Path) -> None:
+    """A source overridden further down the chain is seen with the override; a removed one with its
+    settings before the removal (Case D, scenarios/paper/case_d.yaml)."""
+    parent = write(
+        tmp_path / "parent.yaml",
+        """\
+        name: parent
+        extends: CASE_C
+        controllers: {slow: {from: tde_smc, period: 0.004}, slower: {from: slow, period: 0.008}}
+        """,
+    )
+    child = write(
+        tmp_path / "child.yaml", f"name: child\nextends: {parent}\ncontrollers: {{tde_smc: {{lambda: 6.0}}}}\n"
+    )
+    doc = resolved_document(child)["controllers"]
+    assert doc["slow"]["lambda"] == doc["slower"]["lambda"] == 6.0
+    assert (doc["slow"]["period"], doc["slower"]["period"]) == (0.004, 0.008)
+    copied = Path(__file__).parent / "data" / "case_d_copied.yaml"  # Case D before from: existed
+    assert resolved_document(PAPER / "case_d.yaml") == resolved_document(copied)
+    assert load_scenario(PAPER / "case_d.yaml").spec == load_scenario(copied).spec
+
+
+def test_entry_scale_and_inherited_scale_multiply(tmp_path: Path) -> None:
+    parent = write(
+        tmp_path / "parent.yaml",
+        """\
+        name: parent
+        extends: CASE_C
+        disturbances:
+          - {dofs: [arm1_j1], scale: 2.0, constant: 0.5, sines: [{amplitude: 1.0, omega: 1.0}],
+             steps: [{amplitude: -1.0, time: 1.0}], noise: {std: 0.25, dt: 0.01}}
+        """,
+    )
+    entry = resolved_document(parent)["disturbances"][0]
+    assert "scale" not in entry
+    assert (entry["constant"], entry["sines"][0]["amplitude"], entry["steps"][0]["amplitude"]) == (1.0, 2.0, -2.0)
+    assert entry["noise"] == {"std": 0.5, "dt": 0.01}
+    child = write(tmp_path / "child.yaml", f"name: child\nextends: {parent}\ndisturbances: {{scale: 3.0}}\n")
+    entry = resolved_document(child)["disturbances"][0]
+    assert (entry["constant"], entry["sines"][0]["amplitude"], entry["noise"]["std"]) == (3.0, 6.0, 1.5)
+
+
+def test_from_problems_are_located(tmp_path: Path) -> None:
+    path = write(
+        tmp_path / "bad.yaml",
+        """\
+        name: bad
+        extends: CASE_C
+        controllers:
+          a: {from: b, period: 0.002}
+          b: {from: a}
+          c: {from: nowhere}
+          d: {from: d}
+          e: {from: 3}
+        """,
+    )
+    assert problems(path) == [
+        "5:13: controllers.b.from: circular from: a -> b -> a",
+        "6:13: controllers.c.from: unknown controller 'nowhere' (controllers: a, b, ctc, ctc_smc, d, e, tde_smc)",
+        "7:13: controllers.d.from: circular from: d -> d",
+        "8:13: controllers.e.from: must be the name of a controller",
+    ]
+
+
+def test_scale_problems_are_located(tmp_path: Path) -> None:
+    entry = write(
+        tmp_path / "entry.yaml",
+        "name: entry\nextends: CASE_C\ndisturbances:\n  - {dofs: [arm1_j1], constant: 1.0, scale: -2.0}\n",
+    )
+    assert problems(entry) == ["4:45: disturbances.0.scale: must be >= 0"]
+    mapping = write(tmp_path / "mapping.yaml", "name: m\nextends: CASE_C\ndisturbances: {scale: .inf, by: 2}\n")
+    assert problems(mapping) == [
+        "3:23: disturbances.scale: must be a finite number",
+        "3:29: disturbances.by: unknown field (this form takes scale only)",
+    ]
+    root = write(tmp_path / "root.yaml", (PAPER / "case_a.yaml").read_text().replace(
+        "../robots", str(REPO / "scenarios" / "robots")) + "disturbances: {scale: 2.0}\n")  # fmt: skip
+    assert [p.split(": ", 1)[1] for p in problems(root)] == ["disturbances.scale: no inherited disturbances to scale"]
