@@ -5,6 +5,11 @@ controllers.
 end-effector frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an arm's
 end effector in the true plant, in the controllers' model, or in both with different values; each is folded
 exactly into the arm's last link (:mod:`spacectl.payload`), after any ``plant.links`` override of it.
+``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e stays against q_d(t).
+Before this schema sees a document, the loader has applied ``extends:`` and expanded the reuse forms
+(:mod:`spacectl.scenario_reuse`): ``controllers: {<name>: {from: <other>, <fields that differ>}}``, and
+``scale: k`` on a disturbance entry or, in an extending file, ``disturbances: {scale: k}`` for the inherited
+list (every amplitude, constant and noise std times k).
 
 Units SI; angles in degrees in fields named ``*_deg``. The schema is checked in two stages: the shape here
 (pydantic, unknown fields forbidden), then, once the robot is known, :meth:`ScenarioFile.robot_problems`

@@ -160,3 +160,13 @@ def test_scale_problems_are_located(tmp_path: Path) -> None:
     root = write(tmp_path / "root.yaml", (PAPER / "case_a.yaml").read_text().replace(
         "../robots", str(REPO / "scenarios" / "robots")) + "disturbances: {scale: 2.0}\n")  # fmt: skip
     assert [p.split(": ", 1)[1] for p in problems(root)] == ["disturbances.scale: no inherited disturbances to scale"]
+
+
+def test_the_readme_example_validates(tmp_path: Path) -> None:
+    readme = (REPO / "README.md").read_text()
+    example = readme.split("## Scenario files", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    path = write(tmp_path / "example.yaml", "name: example\n" + example.replace("../paper/case_c.yaml", "CASE_C"))
+    s = load_scenario(path)
+    assert s.controllers["tde_smc_2ms"].period == 0.002
+    assert s.plant.model.body[3, 12] == 16.0 and s.robot.model.body[3, 12] == 13.0
+    assert s.spec.disturbances[0].sines[0].amplitude == 0.4
