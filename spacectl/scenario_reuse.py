@@ -61,8 +61,13 @@ def scaled_inherited(child: dict, parent: dict, parent_origin: Any, report: Repo
     if problems:
         return [], None, problems
     k = given["scale"]
-    entries = [{**e, "scale": e.get("scale", 1.0) * k} if isinstance(e, dict) else e for e in inherited]
+    entries = [{**e, "scale": e.get("scale", 1.0) * k} if _scalable(e) else e for e in inherited]
     return entries, (parent_origin.children or {}).get("disturbances"), []
+
+
+def _scalable(entry: Any) -> bool:
+    """An entry whose own scale (if any) is a number; others keep it for their own problem to be reported."""
+    return isinstance(entry, dict) and _number(entry.get("scale", 1.0))
 
 
 def _scale_entry(entry: dict, k: float) -> dict:
@@ -121,7 +126,7 @@ def _overlay(own: Any, own_origin: Any, base: Any, base_origin: Any) -> tuple[An
     if not (isinstance(own, dict) and isinstance(base, dict)):
         return own, own_origin
     data, children = dict(base), dict((base_origin.children if base_origin else None) or {})
-    own_children = own_origin.children or {}
+    own_children = (own_origin.children if own_origin else None) or {}
     for key, value in own.items():
         if value is None:
             data.pop(key, None)
@@ -130,7 +135,7 @@ def _overlay(own: Any, own_origin: Any, base: Any, base_origin: Any) -> tuple[An
             data[key], children[key] = _overlay(value, own_children.get(key), data[key], children.get(key))
         else:
             data[key], children[key] = value, own_children.get(key)
-    return data, dataclasses.replace(own_origin, children=children)
+    return data, (dataclasses.replace(own_origin, children=children) if own_origin else base_origin)
 
 
 def _expand_controllers(
@@ -142,7 +147,7 @@ def _expand_controllers(
     top = origin.children or {}
     c_origin = top.get("controllers")
     origins = dict(c_origin.children or {}) if c_origin else {}
-    done: dict[str, tuple[Any, Any]] = {}
+    done: dict[str, tuple[Any, Any] | None] = {}  # None: its from: could not be followed (reported)
 
     def entry(name: str) -> tuple[Any, Any] | None:
         return (controllers[name], origins.get(name)) if name in controllers else removed.get(name)
