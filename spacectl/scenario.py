@@ -20,9 +20,10 @@ from .controllers import Controller, FieldError, get_type
 from .errors import error_locations
 from .ik import IKError, solve_ik
 from .limits import input_problems, run_problems
+from .payload import RigidBody
 from .robot import Robot
 from .robot_file import InertiaSpec
-from .scenario_file import DisturbanceSpec, GoalSpec, ScenarioFile
+from .scenario_file import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from .simulate import Progress, RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
@@ -74,6 +75,7 @@ class Scenario:
             duration=sim.duration,
             substeps=sim.substeps_for(self.controllers[controller].period),
             max_error=sim.max_error,
+            reference_latency=self.spec.trajectory.reference_latency,
             progress=progress,
             stop=stop,
         )
@@ -84,16 +86,36 @@ def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems
     problems: Problems = input_problems(spec)
     if problems:  # positions that overflow the IK, noise tables too large to draw
         return None, problems
-    plant = _plant(spec, robot, problems)
+    plant = _with_payloads(spec, _plant(spec, robot, problems), "plant", problems)
+    nominal = _with_payloads(spec, robot, "model", problems)
     q0, dq0 = _initial_state(spec, robot, problems)
     reference = _reference(spec, robot, q0, problems) if q0 is not None else None
     disturbance = _disturbance(spec, robot, problems)
-    controllers = _controllers(spec, robot, problems)
+    controllers = _controllers(spec, nominal, problems)
     problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
     if problems:
         return None, problems
-    scenario = Scenario(spec, robot, plant, q0, dq0, reference, disturbance, controllers)
+    scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)
     return scenario, []
+
+
+def _payload_body(body: PayloadBody) -> RigidBody:
+    inertia = np.zeros((3, 3)) if body.inertia is None else body.inertia.matrix()
+    return RigidBody(body.mass, np.asarray(body.com, float), inertia)
+
+
+def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Problems) -> Robot:
+    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario; unknown arms are
+    reported once, with the plant."""
+    bodies = {}
+    for arm, entry in spec.payload.items():
+        if arm not in robot.spec.arms:
+            if which == "plant":
+                msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
+                problems.append((("payload", arm), msg))
+        elif getattr(entry, which) is not None:
+            bodies[arm] = _payload_body(getattr(entry, which))
+    return robot.with_payloads(bodies)
 
 
 def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
