@@ -300,26 +300,48 @@ def schema(
     typer.echo(json.dumps(document, indent=2))
 
 
-# -- urdf ---------------------------------------------------------------------------------------------
-# The URDF exporter (spacectl/urdf.py) is imported lazily: only this command needs it.
+# -- urdf, mjcf ---------------------------------------------------------------------------------------
+# The exporters (spacectl/urdf.py, spacectl/mjcf.py) are imported lazily: only these commands need them.
+
+_RobotArg = Annotated[Path, typer.Argument(metavar="ROBOT.yaml", help="Robot file.", show_default=False)]
+_ExportOut = Annotated[Path, typer.Option("--output", "-o", metavar="OUT", help="File to write.", show_default=False)]
 
 
 @app.command()
 @_guarded
-def urdf(
-    robot: Annotated[Path, typer.Argument(metavar="ROBOT.yaml", help="Robot file.", show_default=False)],
-    output: Annotated[
-        Path, typer.Option("--output", "-o", metavar="OUT", help="URDF file to write.", show_default=False)
-    ],
-) -> None:
+def urdf(robot: _RobotArg, output: _ExportOut) -> None:
     """Export a robot file as URDF; OUT is replaced atomically, never left half-written.
 
     Example:  spacectl urdf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.urdf
     """
-    spec = validate_model(RobotFile, load_yaml(robot), robot)
     from .urdf import robot_to_urdf
 
-    _write_atomic(output, robot_to_urdf(spec))
+    _export(robot, output, robot_to_urdf)
+
+
+@app.command()
+@_guarded
+def mjcf(
+    robot: _RobotArg,
+    output: _ExportOut,
+    timestep: Annotated[float, typer.Option(min=1e-9, help="MuJoCo's RK4 step (s).")] = 0.001,
+) -> None:
+    """Export a robot file as MJCF for MuJoCo: zero gravity, no contacts, RK4, the dynamics spacectl computes.
+
+    OUT is replaced atomically. A planar base moves on slide x, slide y and hinge z joints of its one body, a
+    spatial base on a free joint; each slide and hinge joint has a motor.
+
+    Example:  spacectl mjcf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.xml
+    """
+    from .mjcf import robot_to_mjcf
+
+    _export(robot, output, functools.partial(robot_to_mjcf, timestep=timestep))
+
+
+def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:
+    """Validate a robot file, render it and write OUT atomically."""
+    spec = validate_model(RobotFile, load_yaml(robot), robot)
+    _write_atomic(output, render(spec))
     typer.echo(f"wrote {output}")
 
 

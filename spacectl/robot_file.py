@@ -36,7 +36,7 @@ def _finite(x: float) -> float:
 Finite = Annotated[float, AfterValidator(_finite)]
 PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
 Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario and controller names: also folder names in the run store
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario, controller, robot names: folder names, XML names
 
 
 class Strict(BaseModel):
@@ -120,7 +120,7 @@ class ArmSpec(Strict):
 class RobotFile(Strict):
     """A robot: a base and any number of named serial arms."""
 
-    name: str = Field(min_length=1)
+    name: Annotated[str, Field(pattern=NAME_PATTERN, description="also the URDF robot and MJCF model name")]
     description: str = ""
     base: BaseSpec
     arms: dict[

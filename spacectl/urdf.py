@@ -32,10 +32,10 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from .model import dh_transform
-from .robot_file import ArmSpec, RobotFile
+from .robot_file import ArmSpec, LinkSpec, RobotFile, TipSpec
 from .spatial import rot_rpy
 
-__all__ = ["robot_to_urdf", "urdf_rpy"]
+__all__ = ["dh_step", "link_inertial", "mount_transform", "robot_to_urdf", "urdf_rpy", "xml_number", "xml_vector"]
 
 _POSITION_LIMIT = 1e4
 _EFFORT_LIMIT = 1e9
@@ -55,17 +55,18 @@ def urdf_rpy(R: np.ndarray) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
-def _num(x: float) -> str:
+def xml_number(x: float) -> str:
     """Shortest text that reads back as the same double (no negative zero)."""
     return repr(float(x) + 0.0)
 
 
-def _vec(v) -> str:
-    return " ".join(_num(x) for x in v)
+def xml_vector(v) -> str:
+    """Numbers separated by spaces, each as :func:`xml_number`."""
+    return " ".join(xml_number(x) for x in v)
 
 
 def _origin(parent: ET.Element, T: np.ndarray) -> None:
-    ET.SubElement(parent, "origin", xyz=_vec(T[:3, 3]), rpy=_vec(urdf_rpy(T[:3, :3])))
+    ET.SubElement(parent, "origin", xyz=xml_vector(T[:3, 3]), rpy=xml_vector(urdf_rpy(T[:3, :3])))
 
 
 def _link(root: ET.Element, name: str, inertial: tuple[float, np.ndarray, np.ndarray] | None = None) -> None:
@@ -75,10 +76,10 @@ def _link(root: ET.Element, name: str, inertial: tuple[float, np.ndarray, np.nda
         return
     mass, com, I = inertial
     el = ET.SubElement(link, "inertial")
-    ET.SubElement(el, "origin", xyz=_vec(com), rpy="0.0 0.0 0.0")
-    ET.SubElement(el, "mass", value=_num(mass))
+    ET.SubElement(el, "origin", xyz=xml_vector(com), rpy="0.0 0.0 0.0")
+    ET.SubElement(el, "mass", value=xml_number(mass))
     names = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2), "izz": (2, 2)}
-    ET.SubElement(el, "inertia", {k: _num(I[i, j]) for k, (i, j) in names.items()})
+    ET.SubElement(el, "inertia", {k: xml_number(I[i, j]) for k, (i, j) in names.items()})
 
 
 def _joint(
@@ -97,9 +98,9 @@ def _joint(
     ET.SubElement(joint, "parent", link=parent)
     ET.SubElement(joint, "child", link=child)
     if kind in ("revolute", "prismatic"):
-        ET.SubElement(joint, "axis", xyz=_vec(axis))
+        ET.SubElement(joint, "axis", xyz=xml_vector(axis))
         lim = {"lower": -_POSITION_LIMIT, "upper": _POSITION_LIMIT, "effort": _EFFORT_LIMIT}
-        ET.SubElement(joint, "limit", {k: _num(v) for k, v in lim.items()}, velocity=_num(_VELOCITY_LIMIT))
+        ET.SubElement(joint, "limit", {k: xml_number(v) for k, v in lim.items()}, velocity=xml_number(_VELOCITY_LIMIT))
 
 
 def _base(root: ET.Element, spec: RobotFile, floating_joint: bool) -> None:
@@ -118,7 +119,7 @@ def _base(root: ET.Element, spec: RobotFile, floating_joint: bool) -> None:
     _link(root, "base", inertial)
 
 
-def _mount(arm: ArmSpec) -> np.ndarray:
+def mount_transform(arm: ArmSpec) -> np.ndarray:
     """Pose of DH frame 0 in the base frame, R = Rz(y) Ry(p) Rx(r)."""
     T = np.eye(4)
     T[:3, :3] = rot_rpy(*np.radians(arm.mount.rpy_deg))
@@ -126,19 +127,30 @@ def _mount(arm: ArmSpec) -> np.ndarray:
     return T
 
 
+def dh_step(step: LinkSpec | TipSpec) -> np.ndarray:
+    """The fixed part of a modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (joint angle zero)."""
+    return dh_transform(math.radians(step.alpha_deg), step.a, step.d, math.radians(step.offset_deg))
+
+
+def link_inertial(
+    arm: str, i: int, link: LinkSpec, overrides: dict[tuple[str, int], dict]
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, CoM in the link frame, inertia about the CoM in the link frame) of link ``i`` (1-based) of
+    ``arm``, with ``overrides`` as in :func:`spacectl.model.pack`."""
+    o = overrides.get((arm, i), {})
+    inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
+    return float(o.get("mass", link.mass)), np.asarray(o.get("com", link.com), dtype=float), inertia
+
+
 def _arm(root: ET.Element, tag: str, name: str, arm: ArmSpec, overrides: dict[tuple[str, int], dict]) -> None:
     """An arm: mount, one revolute joint and link per DH row, and the fixed tip."""
-    _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", _mount(arm))
+    _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", mount_transform(arm))
     _link(root, f"{name}_link0")
     for i, link in enumerate(arm.links, start=1):
-        T = dh_transform(math.radians(link.alpha_deg), link.a, link.d, math.radians(link.offset_deg))
-        _joint(root, f"{name}_j{i}", "revolute", f"{name}_link{i - 1}", f"{name}_link{i}", T)
-        o = overrides.get((name, i), {})
-        inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
-        _link(root, f"{name}_link{i}", (o.get("mass", link.mass), np.asarray(o.get("com", link.com)), inertia))
-    tip = arm.tip
-    Tt = dh_transform(math.radians(tip.alpha_deg), tip.a, tip.d, math.radians(tip.offset_deg))
-    _joint(root, f"{name}_tip_joint", "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", Tt)
+        _joint(root, f"{name}_j{i}", "revolute", f"{name}_link{i - 1}", f"{name}_link{i}", dh_step(link))
+        _link(root, f"{name}_link{i}", link_inertial(name, i, link, overrides))
+    tip_joint = f"{name}_tip_joint"
+    _joint(root, tip_joint, "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", dh_step(arm.tip))
     _link(root, f"{name}_tip")
 
 

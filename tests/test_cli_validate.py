@@ -202,7 +202,7 @@ def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
     assert_problems(
         run("validate", path),
         path,
-        "1:7: name: must not be empty",
+        "1:7: name: must match the pattern '^[A-Za-z0-9][A-Za-z0-9_.-]*$' (got '')",
         "2:1: colour: unknown field",
         "4:9: base.kind: must be one of 'planar' or 'spatial' (got 'circular')",
         "5:9: base.mass: must be greater than 0 (got 0)",
@@ -301,7 +301,7 @@ def test_urdf_writes_the_file_atomically(tmp_path: Path, monkeypatch: pytest.Mon
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.urdf", "robot.yaml"]  # no temp file left
 
 
-@pytest.mark.parametrize("command", ["validate", "schema", "urdf"])
+@pytest.mark.parametrize("command", ["validate", "schema", "urdf", "mjcf"])
 def test_help_has_an_example(command: str) -> None:
     result = run(command, "--help")
     assert result.exit_code == 0

@@ -1,0 +1,163 @@
+"""The MJCF export, loaded by MuJoCo: the same mass matrix, bias forces and frames as spacectl's.
+
+MuJoCo's velocity coordinates differ from spacectl's for a spatial base: its free joint takes
+v_mj = T v with T = blockdiag(I, R^T, I) (linear velocity of the base origin, which is the base CoM, and
+the angular velocity in the base frame), where spacectl's v = [v0, w0, dtheta] is inertial. Power is
+invariant (F = T^T f_mj) and dv_mj = T dv + dT v, so H = T^T H_mj T and C = T^T (c_mj + H_mj dT v), with
+dT v = [0, d(R^T)/dt w0, 0] = [0, -R^T (w0 x w0), 0] = 0: the term is computed below and vanishes.
+A planar base has T = I.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+from conftest import ROBOTS, random_state
+from typer.testing import CliRunner
+
+from spacectl import Robot, cli
+from spacectl.mjcf import robot_to_mjcf
+from spacectl.spatial import quat_to_rot
+
+
+def load(robot: Robot) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(robot.spec))
+    return model, mujoco.MjData(model)
+
+
+def to_mujoco(robot: Robot, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """MuJoCo's (qpos, qvel) of spacectl's (q, v), and T with qvel = T v."""
+    T = np.eye(robot.nv)
+    if robot.kind == "planar":
+        return q.copy(), v.copy(), T
+    R = quat_to_rot(*q[3:7])
+    T[3:6, 3:6] = R.T
+    qpos = np.concatenate([q[:3], [q[6]], q[3:6], q[7:]])
+    return qpos, T @ v, T
+
+
+def dT_times_v(robot: Robot, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(dT/dt) v: d(R^T)/dt = -R^T [w0]x acting on w0."""
+    out = np.zeros(robot.nv)
+    if robot.kind == "spatial":
+        w0 = v[3:6]
+        out[3:6] = -quat_to_rot(*q[3:7]).T @ np.cross(w0, w0)
+    return out
+
+
+def mujoco_dynamics(model, data, qpos, qvel) -> tuple[np.ndarray, np.ndarray]:
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_forward(model, data)
+    H = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, H)
+    return H, data.qfrc_bias.copy()
+
+
+def test_loads_with_spacectl_dof_order(any_robot):
+    model, _ = load(any_robot)
+    assert (model.nq, model.nv) == (any_robot.nq, any_robot.nv)
+    joints = [model.joint(i).name for i in range(model.njnt)]
+    base = list(any_robot.dof_names[:3]) if any_robot.kind == "planar" else ["base_free"]
+    assert joints == base + list(any_robot.dof_names[any_robot.n_base :])
+    masses = [model.body(i).mass[0] for i in range(1, model.nbody)]
+    assert min(masses) > 0.0  # no massless moving body (MuJoCo refuses those)
+    spec = any_robot.spec
+    assert sum(masses) == pytest.approx(spec.base.mass + sum(lk.mass for a in spec.arms.values() for lk in a.links))
+
+
+def test_settings_keep_the_dynamics_exact(any_robot):
+    model, _ = load(any_robot)
+    assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    assert np.all(model.opt.gravity == 0.0)
+    assert model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONTACT
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    for field in ("dof_armature", "dof_damping", "dof_frictionloss", "jnt_stiffness"):
+        assert np.all(getattr(model, field) == 0.0), field
+    assert not np.any(model.jnt_limited)
+
+
+@pytest.mark.parametrize("speed", [0.0, 1.0])
+def test_mass_matrix_and_bias_forces_equal_spacectl(any_robot, speed):
+    model, data = load(any_robot)
+    rng = np.random.default_rng(7)
+    worst_H = worst_C = 0.0
+    for _ in range(20):
+        q, v = random_state(any_robot, rng, speed)
+        qpos, qvel, T = to_mujoco(any_robot, q, v)
+        H_mj, c_mj = mujoco_dynamics(model, data, qpos, qvel)
+        H = T.T @ H_mj @ T
+        C = T.T @ (c_mj + H_mj @ dT_times_v(any_robot, q, v))
+        H_ours, C_ours = any_robot.mass_matrix(q), any_robot.bias_forces(q, v)
+        worst_H = max(worst_H, np.max(np.abs(H - H_ours)))
+        worst_C = max(worst_C, np.max(np.abs(C - C_ours)))
+        assert np.max(np.abs(C_ours)) > 0.1 or speed == 0.0  # a real test of the velocity terms
+    assert worst_H < 1e-9
+    assert worst_C < 1e-9
+
+
+def test_sites_are_spacectl_frames(any_robot):
+    model, data = load(any_robot)
+    q, v = random_state(any_robot, np.random.default_rng(3))
+    qpos, qvel, _ = to_mujoco(any_robot, q, v)
+    data.qpos[:], data.qvel[:] = qpos, qvel
+    mujoco.mj_kinematics(model, data)
+    kin = any_robot.forward_kinematics(q)
+    for arm in any_robot.arm_names:
+        R, p = kin.tip(arm)
+        site = data.site(f"{arm}_tip")
+        np.testing.assert_allclose(site.xpos, p, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(site.xmat.reshape(3, 3), R, rtol=0, atol=1e-12)
+
+
+def test_motors_drive_every_slide_and_hinge(any_robot):
+    model, data = load(any_robot)
+    n_free = 0 if any_robot.kind == "planar" else 6
+    assert model.nu == any_robot.nv - n_free
+    q, v = random_state(any_robot, np.random.default_rng(5))
+    data.qpos[:], data.qvel[:] = to_mujoco(any_robot, q, v)[:2]
+    data.ctrl[:] = np.arange(1, model.nu + 1)
+    mujoco.mj_forward(model, data)
+    np.testing.assert_allclose(data.qfrc_actuator[n_free:], np.arange(1, model.nu + 1), rtol=0, atol=1e-12)
+
+
+def test_well_formed_xml(any_robot):
+    root = ET.fromstring(robot_to_mjcf(any_robot.spec))
+    assert root.tag == "mujoco" and root.get("model") == any_robot.name
+
+
+# -- the command line ------------------------------------------------------------------------------------
+
+
+def test_cli_writes_mjcf_that_mujoco_loads(tmp_path: Path) -> None:
+    out = tmp_path / "robot.xml"
+    result = CliRunner().invoke(
+        cli.app, ["mjcf", str(ROBOTS / "paper_dual_arm.yaml"), "-o", str(out), "--timestep", "0.002"]
+    )
+    assert result.exit_code == 0, result.output
+    assert result.stdout == f"wrote {out}\n"
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert (model.nv, model.opt.timestep) == (9, 0.002)
+
+
+# (the name line of the robot file, how the message shows the name)
+BAD_NAMES = [('name: "a\\x01b"', "'a\\x01b'"), ("name: a<b>", "'a<b>'"), ("name: '&amp'", "'&amp'")]
+
+
+@pytest.mark.parametrize("command", ["urdf", "mjcf"])
+@pytest.mark.parametrize(("line", "shown"), BAD_NAMES)
+def test_names_that_xml_cannot_hold_are_refused(tmp_path: Path, command: str, line: str, shown: str) -> None:
+    """Robot names become XML names (issue 11: a control character made the URDF ill-formed)."""
+    text = (ROBOTS / "paper_dual_arm.yaml").read_text().replace("name: paper_dual_arm", line, 1)
+    path = tmp_path / "robot.yaml"
+    path.write_text(text)
+    row = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("name:"))
+    out = tmp_path / "out.xml"
+    result = CliRunner().invoke(cli.app, [command, str(path), "-o", str(out)])
+    assert result.exit_code == 2, result.output
+    pattern = "'^[A-Za-z0-9][A-Za-z0-9_.-]*$'"
+    assert result.stderr.splitlines() == [f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"]
+    assert not out.exists()
