@@ -21,7 +21,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from .controllers import controller_types
-from .errors import Problem, SpacectlFileError, validate_model
+from .errors import FILE_MARKERS, Problem, SpacectlFileError, load_robot_file, validate_model
 from .robot_file import RobotFile
 from .scenario_file import DisturbanceSpec
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
@@ -90,8 +90,8 @@ def _check_robot(path: Path, located: Located) -> object:
 
 
 _FILE_KINDS: list[tuple[str, frozenset[str], Callable[[Path, Located], object]]] = [
-    ("scenario", frozenset({"controllers", "trajectory", "extends"}), _check_scenario),
-    ("robot", frozenset({"base", "arms"}), _check_robot),
+    ("scenario", FILE_MARKERS["scenario"], _check_scenario),
+    ("robot", FILE_MARKERS["robot"], _check_robot),
 ]
 
 
@@ -340,8 +340,7 @@ def mjcf(
 
 def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:
     """Validate a robot file, render it and write OUT atomically."""
-    spec = validate_model(RobotFile, load_yaml(robot), robot)
-    _write_atomic(output, render(spec))
+    _write_atomic(output, render(load_robot_file(robot)))
     typer.echo(f"wrote {output}")
 
 

@@ -6,9 +6,9 @@ import math
 import os
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, TypeAdapter, ValidationError
 
 from .robot_file import RobotFile
 
@@ -18,10 +18,14 @@ if TYPE_CHECKING:
     from .yamlio import Located
 
 __all__ = [
+    "FILE_MARKERS",
     "Problem",
     "SpacectlFileError",
     "Where",
+    "check_data",
     "error_locations",
+    "expect_kind",
+    "file_kind",
     "load_robot_file",
     "located_where",
     "problem_at",
@@ -105,17 +109,75 @@ def validate_model(model_cls: type[ModelT], located: Located, path: str | os.Pat
 
 def validate_data(model_cls: type[ModelT], data: Any, where: Where) -> ModelT:
     """:func:`validate_model` for data whose locations ``where`` knows (possibly spread over several files)."""
+    model, problems = check_data(model_cls, data, where)
+    if problems or model is None:
+        raise SpacectlFileError(problems)
+    return model
+
+
+def check_data(model_cls: type[ModelT], data: Any, where: Where) -> tuple[ModelT | None, list[Problem]]:
+    """Every problem of ``data`` as ``model_cls`` in one pass, and the model of what is sound in it.
+
+    An unknown field stops no other check: it is reported and left out, and the rest is validated again,
+    down to ``semantic_problems()``. Where other problems remain, the model holds the top-level fields
+    that are sound and None for the others (:func:`_partial`), so that the checks of a later stage can run
+    on those; it is None if nothing is sound.
+    """
+    problems: list[Problem] = []
     try:
         model = model_cls.model_validate(data)
     except ValidationError as exc:
-        problems = [_from_pydantic(err, data, where) for err in exc.errors(include_url=False)]
-        raise SpacectlFileError(_tidy(problems)) from None
+        problems = _from_pydantic(exc, data, where)
+        sound = _without_unknown_fields(exc, data)
+        try:
+            model = model_cls.model_validate(sound)
+        except ValidationError as again:
+            return _partial(model_cls, sound, again), _tidy(problems)
     semantic = getattr(model, "semantic_problems", None)
     if callable(semantic):
-        problems = [problem_at(where, tuple(loc), message) for loc, message in semantic()]
-        if problems:
-            raise SpacectlFileError(_tidy(problems))
-    return model
+        problems += [problem_at(where, tuple(loc), message) for loc, message in semantic()]
+    return model, _tidy(problems)
+
+
+def _without_unknown_fields(exc: ValidationError, data: Any) -> Any:
+    """A copy of ``data`` without the unknown fields ``exc`` reports."""
+    data = _copy(data)
+    for err in exc.errors(include_url=False):
+        if err["type"] in _ON_KEY:
+            loc, _ = _user_loc(err["loc"], data, err["type"])
+            parent = data
+            for part in loc[:-1]:
+                parent = parent[part]
+            if loc and isinstance(parent, dict):
+                parent.pop(loc[-1], None)
+    return data
+
+
+def _copy(data: Any) -> Any:
+    if isinstance(data, dict):
+        return {k: _copy(v) for k, v in data.items()}
+    return [_copy(v) for v in data] if isinstance(data, list) else data
+
+
+def _partial(model_cls: type[ModelT], data: Any, exc: ValidationError) -> ModelT | None:
+    """``model_cls`` built (unvalidated) from the top-level fields of ``data`` that validate, the others None."""
+    if not isinstance(data, dict):
+        return None
+    broken = {err["loc"][0] if err["loc"] else None for err in exc.errors(include_url=False)}
+    if None in broken:  # the document as a whole failed (a model validator)
+        return None
+    strict = model_cls.model_config.get("strict")
+    values: dict[str, Any] = {}
+    for name, info in model_cls.model_fields.items():
+        key = info.alias or name
+        if key in broken:
+            values[name] = None
+        elif key in data:
+            annotation = Annotated[(info.annotation, *info.metadata)] if info.metadata else info.annotation
+            values[name] = TypeAdapter(annotation).validate_python(data[key], strict=strict)
+        else:
+            values[name] = info.get_default(call_default_factory=True)
+    return model_cls.model_construct(**values)
 
 
 def located_where(located: Located, path: str | os.PathLike[str]) -> Where:
@@ -132,7 +194,40 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
     """Load and validate a robot file (``scenarios/robots/*.yaml``)."""
     from .yamlio import load_yaml  # yamlio imports this module
 
-    return validate_model(RobotFile, load_yaml(path), path)
+    located = load_yaml(path)
+    expect_kind(located, path, "robot")
+    return validate_model(RobotFile, located, path)
+
+
+# -- file kinds --------------------------------------------------------------------------------------
+
+FILE_MARKERS: dict[str, frozenset[str]] = {
+    "scenario": frozenset({"controllers", "trajectory", "extends"}),
+    "robot": frozenset({"base", "arms"}),
+}
+"""Top-level keys that identify a file's kind, in detection order (any one of them is enough)."""
+
+
+def file_kind(data: Any) -> str | None:
+    """The kind of a loaded document by its top-level keys (see :data:`FILE_MARKERS`), None if unknown."""
+    keys = set(data) if isinstance(data, dict) else set()
+    return next((kind for kind, markers in FILE_MARKERS.items() if keys & markers), None)
+
+
+def expect_kind(located: Located, path: str | os.PathLike[str], expected: str) -> None:
+    """Raise one problem if ``located`` is a file of another known kind (a robot file given as a scenario,
+    say), rather than the list of what the expected kind misses."""
+    kind = file_kind(located.data)
+    if kind is None or kind == expected:
+        return
+    markers = ", ".join(sorted(FILE_MARKERS[kind] & set(located.data)))
+    message = f"this is a {kind} file (it has {markers}), not a {expected} file"
+    robot = located.data.get("robot")
+    if kind == "scenario" and isinstance(robot, str):
+        message += f": its robot file is {robot!r}"
+    elif kind == "robot":
+        message += ": a scenario names its robot file in 'robot:'"
+    raise SpacectlFileError([Problem(os.fspath(path), *located.position(()), _ROOT, message)])
 
 
 # -- pydantic errors -> problems ---------------------------------------------------------------------
@@ -140,21 +235,39 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
 
 def error_locations(exc: ValidationError, data: Any) -> list[tuple[tuple[Hashable, ...], str]]:
     """(user location, short message) of every error in ``exc``, locations relative to ``data``."""
-    out = []
+    return [(loc, message) for loc, message, _ in _user_errors(exc, data)]
+
+
+def _from_pydantic(exc: ValidationError, data: Any, where: Where) -> list[Problem]:
+    return [problem_at(where, loc, message, key=key) for loc, message, key in _user_errors(exc, data)]
+
+
+def _user_errors(exc: ValidationError, data: Any) -> list[tuple[tuple[Hashable, ...], str, bool]]:
+    """(user location, message, whether it is about the key) of each error, union noise merged.
+
+    A value that fits no member of a union (``float | list[float]``) gives one type error per member:
+    they become one message ("must be a number or a list (got true)"), or none where the value had a
+    member's shape and failed inside it (then the errors inside say what is wrong).
+    """
+    out: list[tuple[tuple[Hashable, ...], str, bool]] = []
+    mismatches: dict[tuple[Hashable, ...], list[ErrorDetails]] = {}
     for err in exc.errors(include_url=False):
         loc, on_key = _user_loc(err["loc"], data, err["type"])
-        out.append((loc, f"invalid key: {_message(err)}" if on_key else _message(err)))
+        if err["type"] in _TYPES and not on_key and len(err["loc"]) > len(loc):
+            mismatches.setdefault(loc, []).append(err)
+            continue
+        if err["type"] in _TAG_ERRORS:  # a tagged union's tag field is wrong or absent: point at that field
+            tag_field = str((err.get("ctx") or {}).get("discriminator", "")).strip("'")
+            if tag_field.isidentifier():
+                loc = (*loc, tag_field)
+        message = f"invalid key: {_message(err)}" if on_key else _message(err)
+        out.append((loc, message, on_key or err["type"] in _ON_KEY))
+    reported = {loc for loc, _, _ in out}
+    for loc, errs in mismatches.items():
+        inside = [other for other in (*reported, *mismatches) if other[: len(loc)] == loc and other != loc]
+        if loc not in reported and not inside:
+            out.append((loc, _type_message([e["type"] for e in errs], errs[0].get("input")), False))
     return out
-
-
-def _from_pydantic(err: ErrorDetails, data: Any, where: Where) -> Problem:
-    loc, on_key = _user_loc(err["loc"], data, err["type"])
-    if err["type"] in _TAG_ERRORS:  # a tagged union's tag field is wrong or absent: point at that field
-        tag_field = str((err.get("ctx") or {}).get("discriminator", "")).strip("'")
-        if tag_field.isidentifier():
-            loc = (*loc, tag_field)
-    message = f"invalid key: {_message(err)}" if on_key else _message(err)
-    return problem_at(where, loc, message, key=on_key or err["type"] in _ON_KEY)
 
 
 def _user_loc(loc: Sequence[int | str], data: Any, error_type: str) -> tuple[tuple[Hashable, ...], bool]:
@@ -208,8 +321,22 @@ def _message(err: ErrorDetails) -> str:
     if kind == "string_pattern_mismatch":
         return f"must match the pattern {ctx.get('pattern')!r} (got {_short(value)})"
     if kind in _TYPES:
-        return f"{_TYPES[kind]} (got {_short(value)})"
+        return _type_message([kind], value)
     return _strip_prefix(err["msg"])
+
+
+_NUMERIC = {"float_type", "float_parsing", "int_type", "int_parsing", "finite_number"}
+
+
+def _type_message(kinds: list[str], value: Any) -> str:
+    """ "must be X or Y (got v)" for a value of the wrong type; strict numbers say why text or true is refused."""
+    words = " or ".join(dict.fromkeys(_TYPES[k].removeprefix("must be ") for k in kinds))
+    if any(k in _NUMERIC for k in kinds):
+        if isinstance(value, bool):
+            return f"must be {words}, not true or false (got {_short(value)})"
+        if isinstance(value, str):
+            return f"must be {words}, not text (got {_short(value)}: write numbers without quotes)"
+    return f"must be {words} (got {_short(value)})"
 
 
 def _length_message(kind: str, ctx: dict[str, Any]) -> str:

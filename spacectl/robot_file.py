@@ -40,9 +40,10 @@ NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario, controller, robot na
 
 
 class Strict(BaseModel):
-    """A file section: unknown fields are errors, values are immutable."""
+    """A file section: unknown fields are errors, values are immutable, types strict (a number is a number:
+    true or "400" is refused where one is expected, an integer is accepted for a float)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class InertiaSpec(Strict):

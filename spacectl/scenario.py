@@ -74,17 +74,32 @@ class Scenario:
 
 
 def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
-    """Build the scenario against its robot, or report every problem found."""
+    """Build the scenario against its robot, or report every problem found.
+
+    A section that failed the shape check is None (:func:`spacectl.errors.check_data`): the others are
+    still checked against the robot, so that one pass reports every problem, and no scenario is built.
+    """
     problems: Problems = []
-    plant = _plant(spec, robot, problems)
-    q0, dq0 = _initial_state(spec, robot, problems)
-    reference = _reference(spec, robot, q0, problems) if q0 is not None else None
-    disturbance = _disturbance(spec, robot, problems)
-    controllers = _controllers(spec, robot, problems)
-    if problems:
+    plant = robot if spec.plant is None else _plant(spec, robot, problems)
+    q0, dq0 = (None, None) if spec.initial is None else _initial_state(spec, robot, problems)
+    reference = _reference(spec, robot, q0, problems) if q0 is not None and spec.trajectory is not None else None
+    disturbance = None if spec.disturbances is None else _disturbance(spec, robot, problems)
+    controllers = {} if spec.controllers is None else _controllers(spec, robot, problems)
+    if problems or _broken_sections(spec):
         return None, problems
     scenario = Scenario(spec, robot, plant, q0, dq0, reference, disturbance, controllers)
     return scenario, []
+
+
+def _broken_sections(spec: ScenarioFile) -> list[str]:
+    """The fields of a partial spec that failed validation (None where the schema allows no None)."""
+    fields = type(spec).model_fields.items()
+    return [
+        name
+        for name, info in fields
+        if getattr(spec, name) is None
+        and (info.is_required() or info.get_default(call_default_factory=True) is not None)
+    ]
 
 
 def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
@@ -246,7 +261,8 @@ def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
             if d.frame == "base" and index[name] >= robot.n_base:
                 problems.append((loc, f"frame: base applies to base DOFs only, not {name!r}"))
                 continue
-            rows.extend(_disturbance_rows(i, d, index[name], j, spec.simulation.duration, noise))
+            duration = 0.0 if spec.simulation is None else spec.simulation.duration  # None: only checked
+            rows.extend(_disturbance_rows(i, d, index[name], j, duration, noise))
     terms = dist.link_shared_signals(np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS))
     return terms, (np.concatenate(noise) if noise else np.zeros(0))
 

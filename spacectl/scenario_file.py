@@ -120,7 +120,7 @@ class StepSpec(Strict):
 class NoiseSpec(Strict):
     std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
     dt: PositiveFinite = Field(description="hold time of each sample (s): band limit 1/(2 dt)")
-    seed: int = 0
+    seed: Annotated[int, Field(ge=0)] = 0
 
 
 class DisturbanceSpec(Strict):

@@ -20,7 +20,7 @@ from typing import Any
 
 from ruamel.yaml import YAML
 
-from .errors import Problem, SpacectlFileError, load_robot_file, problem_at, validate_data
+from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, load_robot_file, problem_at
 from .robot import Robot
 from .robot_file import RobotFile
 from .scenario import Scenario, resolve
@@ -89,10 +89,13 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     Raises :class:`~spacectl.errors.SpacectlFileError` with every problem found.
     """
     merged = _merge_chain(Path(path))
-    spec, robot_spec = _check(merged)
-    scenario, problems = resolve(spec, Robot(robot_spec))
-    if scenario is None:
-        raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
+    spec, robot_spec, problems = _checked(merged)
+    scenario = None
+    if spec is not None and robot_spec is not None:  # the checks against the robot, even beside other problems
+        scenario, more = resolve(spec, Robot(robot_spec))
+        problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
+    if problems or scenario is None:
+        raise SpacectlFileError(_sorted(merged, problems))
     return dataclasses.replace(
         scenario, source=Path(path), documents=tuple(d.path for d in merged.docs), document=_document(merged, None)
     )
@@ -146,6 +149,7 @@ def _merge_chain(path: Path) -> _Merged:
 def _load_chain(path: Path) -> list[_Document]:
     """The named file, then the file it extends, and so on; stops at the first problem (nothing to merge)."""
     docs = [_Document(path, load_yaml(path))]
+    expect_kind(docs[0].located, path, "scenario")
     seen = {_identity(path): path}
     while True:
         child = docs[-1]
@@ -154,6 +158,10 @@ def _load_chain(path: Path) -> list[_Document]:
             return docs
         parent = _extends_target(child, target, seen, len(docs))
         docs.append(_Document(parent, load_yaml(parent)))
+        if file_kind(docs[-1].located.data) == "robot":
+            line, column = child.located.position(("extends",))
+            message = f"{target!r} is a robot file, not a scenario: a scenario names its robot file in 'robot:'"
+            raise SpacectlFileError([Problem(str(child.path), line, column, "extends", message)])
         seen[_identity(parent)] = parent
 
 
@@ -215,19 +223,22 @@ def _merge(child: Any, parent: Any, parent_origin: _Origin, doc: int) -> tuple[A
 
 def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
     """The merged document's shape and its robot file, every problem of both at once."""
-    problems: list[Problem] = []
-    spec = robot = None
-    try:
-        spec = validate_data(ScenarioFile, merged.data, merged.where)
-    except SpacectlFileError as exc:
-        problems.extend(exc.problems)
+    spec, robot, problems = _checked(merged)
+    if problems or spec is None or robot is None:
+        raise SpacectlFileError(_sorted(merged, problems))
+    return spec, robot
+
+
+def _checked(merged: _Merged) -> tuple[ScenarioFile | None, RobotFile | None, list[Problem]]:
+    """The problems of the merged document's shape and of its robot file, the document's sound sections
+    (:func:`~spacectl.errors.check_data`: unknown fields left out, invalid sections None) and the robot."""
+    spec, problems = check_data(ScenarioFile, merged.data, merged.where)
+    robot = None
     try:
         robot = _robot_file(merged)
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
-    if problems or spec is None or robot is None:
-        raise SpacectlFileError(_sorted(merged, problems))
-    return spec, robot
+    return spec, robot, problems
 
 
 def _robot_file(merged: _Merged) -> RobotFile | None:

@@ -21,7 +21,16 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from ..robot import Robot
 
-__all__ = ["Controller", "ControllerConfig", "ControllerType", "FieldError", "PerDof", "per_dof"]
+__all__ = [
+    "Controller",
+    "ControllerConfig",
+    "ControllerType",
+    "FieldError",
+    "NonNegativePerDof",
+    "PerDof",
+    "PositivePerDof",
+    "per_dof",
+]
 
 
 def _finite_list(v: float | list[float]) -> float | list[float]:
@@ -35,10 +44,31 @@ PerDof = Annotated[float | list[float], AfterValidator(_finite_list)]
 """A gain given once for every DOF or as one value per DOF."""
 
 
+def _bounded(bound: str) -> Callable[[float | list[float]], float | list[float]]:
+    """A check that every value of a per-DOF gain is ``> 0`` (bound "gt") or ``>= 0`` (bound "ge")."""
+
+    def check(v: float | list[float]) -> float | list[float]:
+        values = v if isinstance(v, list) else [v]
+        bad = [(i, x) for i, x in enumerate(values) if (x <= 0.0 if bound == "gt" else x < 0.0)]
+        if bad:
+            i, x = bad[0]
+            where = f" (entry {i} is {x:g})" if isinstance(v, list) else f" (got {x:g})"
+            raise ValueError(f"must be {'greater than 0' if bound == 'gt' else 'at least 0'}{where}")
+        return v
+
+    return check
+
+
+PositivePerDof = Annotated[PerDof, AfterValidator(_bounded("gt"))]
+"""A per-DOF gain whose every value is > 0."""
+NonNegativePerDof = Annotated[PerDof, AfterValidator(_bounded("ge"))]
+"""A per-DOF gain whose every value is >= 0."""
+
+
 class ControllerConfig(BaseModel):
     """Fields every controller has: its type and its sampling period delta (s)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True)  # as robot_file.Strict
 
     type: str
     period: float = Field(gt=0.0, allow_inf_nan=False, description="sampling period delta (s)")

@@ -11,7 +11,7 @@ from ..dynamics import mass_matrix_and_bias
 from ..kinematics import configuration_error
 from ..robot import Robot
 from ..spatial import jit
-from .base import Controller, ControllerConfig, ControllerType, FieldError, PerDof, per_dof
+from .base import Controller, ControllerConfig, ControllerType, FieldError, NonNegativePerDof, per_dof
 from .switching import SAT, SGN, switch
 
 LAW_ID = 1
@@ -20,9 +20,9 @@ LAW_ID = 1
 class SlidingConfig(ControllerConfig):
     """The sliding surface (Eq. 29) and the switching term (Eqs. 32, 35) shared by both SMCs."""
 
-    lambda_: PerDof = Field(alias="lambda", description="sliding surface Lambda (1/s)")
-    gain: PerDof = Field(description="switching gain G (N, N m)")
-    boundary_layer: PerDof = Field(default=0.05, description="boundary layer width psi")
+    lambda_: NonNegativePerDof = Field(alias="lambda", description="sliding surface Lambda (1/s)")
+    gain: NonNegativePerDof = Field(description="switching gain G (N, N m)")
+    boundary_layer: NonNegativePerDof = Field(default=0.05, description="boundary layer width psi")
     switching: Literal["sat", "sgn"] = "sat"
 
     def sliding_params(self, n: int) -> list[np.ndarray]:

@@ -16,7 +16,7 @@ from pydantic import Field
 
 from ..robot import Robot
 from ..spatial import jit
-from .base import Controller, ControllerType, PerDof, per_dof
+from .base import Controller, ControllerType, PositivePerDof, per_dof
 from .ctc_smc import SlidingConfig, sliding_terms
 
 LAW_ID = 2
@@ -24,7 +24,7 @@ LAW_ID = 2
 
 class TDESMCConfig(SlidingConfig):
     type: Literal["tde_smc"] = "tde_smc"
-    h_bar: PerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2)")
+    h_bar: PositivePerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2)")
 
 
 @jit
