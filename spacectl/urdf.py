@@ -1,4 +1,6 @@
-"""Export a robot file as URDF, for Pinocchio, MuJoCo and RViz (cross-checks and visualisation).
+"""Export a robot file as URDF, for Pinocchio and RViz (cross-checks and visualisation).
+
+MuJoCo refuses the planar base's massless slider links: :mod:`spacectl.mjcf` is the export for MuJoCo.
 
 Tree (link names; joint names in parentheses):
 

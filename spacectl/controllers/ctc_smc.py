@@ -20,9 +20,9 @@ LAW_ID = 1
 class SlidingConfig(ControllerConfig):
     """The sliding surface (Eq. 29) and the switching term (Eqs. 32, 35) shared by both SMCs."""
 
-    lambda_: NonNegativePerDof = Field(alias="lambda", description="sliding surface Lambda (1/s)")
-    gain: NonNegativePerDof = Field(description="switching gain G (N, N m)")
-    boundary_layer: NonNegativePerDof = Field(default=0.05, description="boundary layer width psi")
+    lambda_: NonNegativePerDof = Field(alias="lambda", description="sliding surface Lambda (1/s), each >= 0")
+    gain: NonNegativePerDof = Field(description="switching gain G (N, N m), each >= 0")
+    boundary_layer: NonNegativePerDof = Field(default=0.05, description="boundary layer width psi, each >= 0")
     switching: Literal["sat", "sgn"] = "sat"
 
     def sliding_params(self, n: int) -> list[np.ndarray]:

@@ -24,7 +24,7 @@ LAW_ID = 2
 
 class TDESMCConfig(SlidingConfig):
     type: Literal["tde_smc"] = "tde_smc"
-    h_bar: PositivePerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2)")
+    h_bar: PositivePerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2), each > 0")
 
 
 @jit
