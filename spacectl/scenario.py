@@ -26,7 +26,7 @@ from .simulate import RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
 
-__all__ = ["Scenario", "resolve", "scenario_json_schema"]
+__all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
 
 Loc = tuple[Hashable, ...]
 Problems = list[tuple[Loc, str]]
@@ -267,7 +267,16 @@ def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
     return terms, (np.concatenate(noise) if noise else np.zeros(0))
 
 
-def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[str, Controller]:
+def controller_problems(spec: ScenarioFile) -> Problems:
+    """The problems of the controller settings that need no robot (types, fields, values): what can still be
+    checked when the robot file itself is invalid."""
+    problems: Problems = []
+    _controllers(spec, None, problems)
+    return problems
+
+
+def _controllers(spec: ScenarioFile, robot: Robot | None, problems: Problems) -> dict[str, Controller]:
+    """The controllers built for ``robot``; with ``robot`` None, their settings only checked."""
     built = {}
     for name, raw in spec.controllers.items():
         loc: Loc = ("controllers", name)
@@ -279,7 +288,8 @@ def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[s
             continue
         try:
             config = ctype.config.model_validate(raw)
-            built[name] = ctype.build(name, config, robot)
+            if robot is not None:
+                built[name] = ctype.build(name, config, robot)
         except ValidationError as exc:
             problems.extend(((*loc, *sub), msg) for sub, msg in error_locations(exc, raw))
         except FieldError as exc:

@@ -23,7 +23,7 @@ from ruamel.yaml import YAML
 from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, load_robot_file, problem_at
 from .robot import Robot
 from .robot_file import RobotFile
-from .scenario import Scenario, resolve
+from .scenario import Scenario, controller_problems, resolve
 from .scenario_file import ScenarioFile
 from .yamlio import Located, load_yaml
 
@@ -94,6 +94,8 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     if spec is not None and robot_spec is not None:  # the checks against the robot, even beside other problems
         scenario, more = resolve(spec, Robot(robot_spec))
         problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
+    elif spec is not None and spec.controllers is not None:  # an invalid robot: the settings still checked
+        problems += [_resolve_problem(merged, loc, msg) for loc, msg in controller_problems(spec)]
     if problems or scenario is None:
         raise SpacectlFileError(_sorted(merged, problems))
     return dataclasses.replace(

@@ -62,12 +62,17 @@ def robot(tmp_path: Path) -> Path:
 
 def assert_refused(path: Path, expected: list[str], out: Path) -> None:
     """validate and run: exit 2, exactly ``expected`` ('line:column: field: message' in ``path``), nothing written."""
+    assert_refused_lines(path, [f"{path}:{line}" for line in expected], out)
+
+
+def assert_refused_lines(path: Path, expected: list[str], out: Path) -> None:
+    """validate and run: exit 2, exactly the ``expected`` lines on stderr, nothing written."""
     for args in (["validate", path], ["run", path, "--out", out]):
         result = run(*args)
         assert result.exit_code == 2, result.output
         assert "Traceback" not in result.output
         assert result.stdout == ""
-        assert result.stderr.splitlines() == [f"{path}:{line}" for line in expected]
+        assert result.stderr.splitlines() == expected
         assert not out.exists()
 
 
@@ -127,6 +132,24 @@ def test_a_broken_section_does_not_hide_the_others(tmp_path: Path, robot: Path) 
             "9:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no arm 'arm9'",
             "15:13: simulation.duration: must be greater than 0 (got -1.0)",
             "21:12: controllers.tde_smc.h_bar: needs 1 or 9 values (one per DOF of the robot), got 2",
+        ],
+        tmp_path / "runs",
+    )
+
+
+def test_an_invalid_robot_does_not_hide_the_controller_settings(tmp_path: Path, robot: Path) -> None:
+    """Without a valid robot, the checks against it cannot run; the settings that need no robot still do."""
+    robot.write_text(edit(robot.read_text(), ("mass: 400.0", "mass: -400.0")))
+    path = tmp_path / "probe.yaml"
+    path.write_text(
+        edit(SCENARIO, ("    lambda: 5.0", "    lambda: -5.0"), ("name: probe\n", "name: probe\ncolour: red\n"))
+    )
+    assert_refused_lines(
+        path,
+        [
+            f"{path}:2:1: colour: unknown field",
+            f"{path}:23:13: controllers.tde_smc.lambda: must be at least 0 (got -5.0)",
+            f"{robot}:10:9: base.mass: must be greater than 0 (got -400.0)",
         ],
         tmp_path / "runs",
     )
@@ -236,14 +259,14 @@ SCENARIO_CASES = [
     (
         "    h_bar: [10.0, 10.0, 20.0, 1.0,",
         "    h_bar: [10.0, 10.0, 20.0, 0.0,",
-        "21:12: controllers.tde_smc.h_bar: must be greater than 0 (entry 3 is 0)",
+        "21:12: controllers.tde_smc.h_bar: must be greater than 0 (entry 3 is 0.0)",
     ),
     (
         "    h_bar: [10.0, 10.0, 20.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]",
         "    h_bar: -1",
-        "21:12: controllers.tde_smc.h_bar: must be greater than 0 (got -1)",
+        "21:12: controllers.tde_smc.h_bar: must be greater than 0 (got -1.0)",
     ),
-    ("    lambda: 5.0", "    lambda: -5", "22:13: controllers.tde_smc.lambda: must be at least 0 (got -5)"),
+    ("    lambda: 5.0", "    lambda: -5", "22:13: controllers.tde_smc.lambda: must be at least 0 (got -5.0)"),
     ("    gain: 0.3", "    gain: [0.3, -0.3]", "23:11: controllers.tde_smc.gain: must be at least 0 (entry 1 is -0.3)"),
     ("seed: 3}", "seed: -3}", "13:39: disturbances.0.noise.seed: must be at least 0 (got -3)"),
 ]

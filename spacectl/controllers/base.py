@@ -52,7 +52,7 @@ def _bounded(bound: str) -> Callable[[float | list[float]], float | list[float]]
         bad = [(i, x) for i, x in enumerate(values) if (x <= 0.0 if bound == "gt" else x < 0.0)]
         if bad:
             i, x = bad[0]
-            where = f" (entry {i} is {x:g})" if isinstance(v, list) else f" (got {x:g})"
+            where = f" (entry {i} is {x})" if isinstance(v, list) else f" (got {x})"
             raise ValueError(f"must be {'greater than 0' if bound == 'gt' else 'at least 0'}{where}")
         return v
 
