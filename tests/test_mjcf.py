@@ -99,6 +99,26 @@ def test_mass_matrix_and_bias_forces_equal_spacectl(any_robot, speed):
     assert worst_C < 1e-9
 
 
+def test_forward_dynamics_driven_as_the_docstring_says(any_robot):
+    """F drives MuJoCo through the motors (ctrl) and, for a spatial base, xfrc_applied of body base (force at
+    the CoM and moment about it, inertial); dv_mj = T dv + dT v gives spacectl's accelerations."""
+    model, data = load(any_robot)
+    rng = np.random.default_rng(11)
+    n_free = 0 if any_robot.kind == "planar" else 6
+    for _ in range(5):
+        q, v = random_state(any_robot, rng)
+        F = rng.normal(scale=10.0, size=any_robot.nv)
+        qpos, qvel, T = to_mujoco(any_robot, q, v)
+        data.qpos[:], data.qvel[:] = qpos, qvel
+        data.ctrl[:] = F[n_free:]
+        data.xfrc_applied[:] = 0.0
+        if n_free:
+            data.xfrc_applied[model.body("base").id] = F[:6]
+        mujoco.mj_forward(model, data)
+        ddq = np.linalg.solve(T, data.qacc - dT_times_v(any_robot, q, v))
+        np.testing.assert_allclose(ddq, any_robot.forward_dynamics(q, v, F), rtol=0, atol=1e-9)
+
+
 def test_sites_are_spacectl_frames(any_robot):
     model, data = load(any_robot)
     q, v = random_state(any_robot, np.random.default_rng(3))
