@@ -174,7 +174,10 @@ def _partial(model_cls: type[ModelT], data: Any, exc: ValidationError) -> ModelT
             values[name] = None
         elif key in data:
             annotation = Annotated[(info.annotation, *info.metadata)] if info.metadata else info.annotation
-            values[name] = TypeAdapter(annotation).validate_python(data[key], strict=strict)
+            try:
+                values[name] = TypeAdapter(annotation).validate_python(data[key], strict=strict)
+            except ValidationError:  # not sound on its own after all: leave it out too
+                values[name] = None
         else:
             values[name] = info.get_default(call_default_factory=True)
     return model_cls.model_construct(**values)
@@ -329,7 +332,8 @@ _NUMERIC = {"float_type", "float_parsing", "int_type", "int_parsing", "finite_nu
 
 
 def _type_message(kinds: list[str], value: Any) -> str:
-    """ "must be X or Y (got v)" for a value of the wrong type; strict numbers say why text or true is refused."""
+    """The message for a value of the wrong type, "must be X or Y (got v)"; strict numbers say why text or
+    true is refused."""
     words = " or ".join(dict.fromkeys(_TYPES[k].removeprefix("must be ") for k in kinds))
     if any(k in _NUMERIC for k in kinds):
         if isinstance(value, bool):
