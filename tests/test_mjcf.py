@@ -20,6 +20,7 @@ from conftest import ROBOTS, random_state
 from typer.testing import CliRunner
 
 from spacectl import Robot, cli
+from spacectl.integrators import reference_solution
 from spacectl.mjcf import robot_to_mjcf
 from spacectl.spatial import quat_to_rot
 
@@ -104,19 +105,47 @@ def test_forward_dynamics_driven_as_the_docstring_says(any_robot):
     the CoM and moment about it, inertial); dv_mj = T dv + dT v gives spacectl's accelerations."""
     model, data = load(any_robot)
     rng = np.random.default_rng(11)
-    n_free = 0 if any_robot.kind == "planar" else 6
     for _ in range(5):
         q, v = random_state(any_robot, rng)
         F = rng.normal(scale=10.0, size=any_robot.nv)
         qpos, qvel, T = to_mujoco(any_robot, q, v)
         data.qpos[:], data.qvel[:] = qpos, qvel
-        data.ctrl[:] = F[n_free:]
-        data.xfrc_applied[:] = 0.0
-        if n_free:
-            data.xfrc_applied[model.body("base").id] = F[:6]
+        drive(any_robot, model, data, F)
         mujoco.mj_forward(model, data)
         ddq = np.linalg.solve(T, data.qacc - dT_times_v(any_robot, q, v))
         np.testing.assert_allclose(ddq, any_robot.forward_dynamics(q, v, F), rtol=0, atol=1e-9)
+
+
+def drive(any_robot, model, data, F: np.ndarray) -> None:
+    """F on the MuJoCo model: motors for slides and hinges, xfrc_applied of body base for a free base."""
+    n_free = 0 if any_robot.kind == "planar" else 6
+    data.ctrl[:] = F[n_free:]
+    data.xfrc_applied[:] = 0.0
+    if n_free:
+        data.xfrc_applied[model.body("base").id] = F[:6]
+
+
+def test_mujoco_rk4_converges_to_spacectl_dynamics(any_robot):
+    """MuJoCo's own RK4 over 0.5 s, F held, against a DOP853 solution of spacectl's equations: the error is
+    at round-off (planar) or falls 16x per halved step (RK4's order; the spatial robot's light links are too
+    fast for 1e-9 at these steps): a difference in the dynamics would not vanish."""
+    model, data = load(any_robot)
+    rng = np.random.default_rng(2)
+    q, v = random_state(any_robot, rng, 0.5)
+    F = rng.normal(scale=5.0, size=any_robot.nv)
+    qpos_ref, qvel_ref, _ = to_mujoco(any_robot, *reference_solution(any_robot, q, v, F, (0.0, 0.5)))
+    errors = []
+    for dt in (2.5e-4, 1.25e-4):
+        model.opt.timestep = dt
+        mujoco.mj_resetData(model, data)
+        data.qpos[:], data.qvel[:] = to_mujoco(any_robot, q, v)[:2]
+        drive(any_robot, model, data, F)
+        for _ in range(round(0.5 / dt)):
+            mujoco.mj_step(model, data)
+        errors.append([np.max(np.abs(data.qpos - qpos_ref)), np.max(np.abs(data.qvel - qvel_ref))])
+    coarse, fine = np.array(errors)  # rows: dt, dt / 2; columns: qpos, qvel
+    assert np.all((fine < 1e-10) | (fine < coarse / 10)), errors
+    assert np.all(fine < 1e-5), errors
 
 
 def test_sites_are_spacectl_frames(any_robot):
