@@ -22,7 +22,7 @@ from collections.abc import Hashable, Iterator, Mapping
 from .scenario_file import ScenarioFile
 from .simulate import sample_count
 
-__all__ = ["MAX_POSITION", "MIN_PERIODS", "input_problems", "run_problems"]
+__all__ = ["MAX_POSITION", "MIN_PERIODS", "noise_problems", "position_problems", "run_problems"]
 
 MIN_PERIODS = 10
 """Fewest control periods in a simulation and in the trajectory's rest-to-rest time."""
@@ -34,13 +34,19 @@ Loc = tuple[Hashable, ...]
 Problems = list[tuple[Loc, str]]
 
 
-def input_problems(spec: ScenarioFile) -> Problems:
-    """What must hold before the scenario is built: finite-sized positions and noise tables."""
-    problems: Problems = [
+def position_problems(spec: ScenarioFile) -> Problems:
+    """Base-position and grasp-target coordinates too far out for the IK to stay finite."""
+    return [
         (loc, f"{x:.3g} m is more than {MAX_POSITION:.0e} m from the origin")
         for loc, x in _positions(spec)
         if abs(x) > MAX_POSITION
     ]
+
+
+def noise_problems(spec: ScenarioFile) -> Problems:
+    """Noise tables over ``simulation.limits.noise_values`` in total, found before they are drawn."""
+    if spec.disturbances is None or spec.simulation is None:
+        return []
     limit, total = spec.simulation.limits.noise_values, 0
     for i, d in enumerate(spec.disturbances):
         if d.noise is None:
@@ -48,9 +54,8 @@ def input_problems(spec: ScenarioFile) -> Problems:
         total += (math.ceil(spec.simulation.duration / d.noise.dt) + 1) * len(d.dofs)
         if total > limit:
             message = f"noise tables would hold {total:.3g} values, over the limit {limit:.3g}"
-            problems.append((("disturbances", i, "noise", "dt"), _raise(message, "noise_values")))
-            break
-    return problems
+            return [(("disturbances", i, "noise", "dt"), _raise(message, "noise_values"))]
+    return []
 
 
 def run_problems(spec: ScenarioFile, periods: Mapping[str, float], nq: int, nv: int) -> Problems:
@@ -97,8 +102,9 @@ def _raise(message: str, limit: str) -> str:
 
 def _positions(spec: ScenarioFile) -> Iterator[tuple[Loc, float]]:
     """(location, value) of every base-position and grasp-target coordinate."""
-    for j, x in enumerate(spec.initial.base.position):
-        yield ("initial", "base", "position", j), x
-    for arm, goal in spec.trajectory.goals.items():
+    if spec.initial is not None:
+        for j, x in enumerate(spec.initial.base.position):
+            yield ("initial", "base", "position", j), x
+    for arm, goal in (spec.trajectory.goals if spec.trajectory is not None else {}).items():
         for j, x in enumerate(goal.tip or []):
             yield ("trajectory", "goals", arm, "tip", j), x

@@ -38,16 +38,17 @@ def _finite(x: float) -> float:
 Finite = Annotated[float, AfterValidator(_finite)]
 PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
 Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario and controller names: also folder names in the run store
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario, controller, robot names: folder names, XML names
 MAX_NAME_LENGTH = 128  # a folder name is at most 255 bytes, and the store adds prefixes and suffixes to it
 RunName = Annotated[str, Field(pattern=NAME_PATTERN, max_length=MAX_NAME_LENGTH)]
 """A scenario or controller name: a plain folder name in the run store."""
 
 
 class Strict(BaseModel):
-    """A file section: unknown fields are errors, values are immutable."""
+    """A file section: unknown fields are errors, values are immutable, types strict (a number is a number:
+    true or "400" is refused where one is expected, an integer is accepted for a float)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class InertiaSpec(Strict):
@@ -125,7 +126,7 @@ class ArmSpec(Strict):
 class RobotFile(Strict):
     """A robot: a base and any number of named serial arms."""
 
-    name: str = Field(min_length=1)
+    name: Annotated[str, Field(pattern=NAME_PATTERN, description="also the URDF robot and MJCF model name")]
     description: str = ""
     base: BaseSpec
     arms: dict[

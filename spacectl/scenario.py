@@ -19,7 +19,7 @@ from . import disturbances as dist
 from .controllers import Controller, FieldError, get_type
 from .errors import error_locations
 from .ik import IKError, solve_ik
-from .limits import input_problems, run_problems
+from .limits import noise_problems, position_problems, run_problems
 from .payload import RigidBody
 from .robot import Robot
 from .robot_file import InertiaSpec
@@ -28,7 +28,7 @@ from .simulate import Progress, RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
 
-__all__ = ["Scenario", "resolve", "scenario_json_schema"]
+__all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
 
 Loc = tuple[Hashable, ...]
 Problems = list[tuple[Loc, str]]
@@ -82,18 +82,26 @@ class Scenario:
 
 
 def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
-    """Build the scenario against its robot, or report every problem found."""
-    problems: Problems = input_problems(spec)
-    if problems:  # positions that overflow the IK, noise tables too large to draw
-        return None, problems
-    plant = _with_payloads(spec, _plant(spec, robot, problems), "plant", problems)
-    nominal = _with_payloads(spec, robot, "model", problems)
-    q0, dq0 = _initial_state(spec, robot, problems)
-    reference = _reference(spec, robot, q0, problems) if q0 is not None else None
-    disturbance = _disturbance(spec, robot, problems)
-    controllers = _controllers(spec, nominal, problems)
-    problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
-    if problems:
+    """Build the scenario against its robot, or report every problem found.
+
+    A section that failed the shape check is None (:func:`spacectl.errors.check_data`): the others are
+    still checked against the robot, so that one pass reports every problem, and no scenario is built.
+    Positions that would overflow the IK and noise tables too large to draw skip what would use them.
+    """
+    too_far, too_much_noise = position_problems(spec), noise_problems(spec)
+    problems: Problems = [*too_far, *too_much_noise]
+    plant = robot if spec.plant is None else _plant(spec, robot, problems)
+    nominal = robot
+    if spec.payload is not None:
+        plant = _with_payloads(spec, plant, "plant", problems)
+        nominal = _with_payloads(spec, robot, "model", problems)
+    q0, dq0 = (None, None) if spec.initial is None or too_far else _initial_state(spec, robot, problems)
+    reference = _reference(spec, robot, q0, problems) if q0 is not None and spec.trajectory is not None else None
+    disturbance = None if spec.disturbances is None or too_much_noise else _disturbance(spec, robot, problems)
+    controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems)
+    if spec.simulation is not None and spec.trajectory is not None:
+        problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
+    if problems or _broken_sections(spec):
         return None, problems
     scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)
     return scenario, []
@@ -116,6 +124,17 @@ def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Probl
         elif getattr(entry, which) is not None:
             bodies[arm] = _payload_body(getattr(entry, which))
     return robot.with_payloads(bodies)
+
+
+def _broken_sections(spec: ScenarioFile) -> list[str]:
+    """The fields of a partial spec that failed validation (None where the schema allows no None)."""
+    fields = type(spec).model_fields.items()
+    return [
+        name
+        for name, info in fields
+        if getattr(spec, name) is None
+        and (info.is_required() or info.get_default(call_default_factory=True) is not None)
+    ]
 
 
 def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
@@ -277,12 +296,22 @@ def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
             if d.frame == "base" and index[name] >= robot.n_base:
                 problems.append((loc, f"frame: base applies to base DOFs only, not {name!r}"))
                 continue
-            rows.extend(_disturbance_rows(i, d, index[name], j, spec.simulation.duration, noise))
+            duration = 0.0 if spec.simulation is None else spec.simulation.duration  # None: only checked
+            rows.extend(_disturbance_rows(i, d, index[name], j, duration, noise))
     terms = dist.link_shared_signals(np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS))
     return terms, (np.concatenate(noise) if noise else np.zeros(0))
 
 
-def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[str, Controller]:
+def controller_problems(spec: ScenarioFile) -> Problems:
+    """The problems of the controller settings that need no robot (types, fields, values): what can still be
+    checked when the robot file itself is invalid."""
+    problems: Problems = []
+    _controllers(spec, None, problems)
+    return problems
+
+
+def _controllers(spec: ScenarioFile, robot: Robot | None, problems: Problems) -> dict[str, Controller]:
+    """The controllers built for ``robot``; with ``robot`` None, their settings only checked."""
     built = {}
     for name, raw in spec.controllers.items():
         loc: Loc = ("controllers", name)
@@ -294,7 +323,8 @@ def _controllers(spec: ScenarioFile, robot: Robot, problems: Problems) -> dict[s
             continue
         try:
             config = ctype.config.model_validate(raw)
-            built[name] = ctype.build(name, config, robot)
+            if robot is not None:
+                built[name] = ctype.build(name, config, robot)
         except ValidationError as exc:
             problems.extend(((*loc, *sub), msg) for sub, msg in error_locations(exc, raw))
         except FieldError as exc:

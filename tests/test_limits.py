@@ -63,7 +63,7 @@ def test_raised_limit_is_honoured(tmp_path: Path) -> None:
     """A user who means it raises the limit in the scenario; the check then passes."""
     scenario = tmp_path / "s.yaml"
     scenario.write_text(
-        f"extends: {CASE_A}\nsimulation: {{max_step: 1.0e-8, limits: {{substeps: 100000, steps: 1.0e+12}}}}\n"
+        f"extends: {CASE_A}\nsimulation: {{max_step: 1.0e-8, limits: {{substeps: 100000, steps: 1000000000000}}}}\n"
     )
     done = subprocess.run(
         [SPACECTL, "validate", scenario], capture_output=True, text=True, timeout=TIMEOUT, check=False
