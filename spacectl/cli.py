@@ -154,15 +154,12 @@ def show(
 ) -> None:
     """Print a scenario with every extends applied: one self-contained document that validates on its own.
 
-    Its robot path is absolute, or relative to OUT's directory with --output (OUT is written atomically).
+    Its robot is inline, so the document runs wherever it is put (OUT is written atomically).
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
     load_scenario(scenario)  # every check of validate, so that what is shown runs
-    relative_to = None if output is None else (output.parent if str(output.parent) else Path("."))
-    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
-        resolved_document(scenario, relative_to)
-    )
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(resolved_document(scenario))
     if output is None:
         typer.echo(text, nl=False)
     else:

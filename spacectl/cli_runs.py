@@ -111,7 +111,12 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
         started = utc_now()
         result = scenario.simulate(task.controller)
         prov = provenance(
-            doc, wall_time=result.wall_time, compile_time=result.compile_time, started_at=started, command=task.command
+            doc,
+            wall_time=result.wall_time,
+            compile_time=result.compile_time,
+            started_at=started,
+            command=task.command,
+            robot_file=scenario.robot_file,
         )
         path = write_run(task.out, task.scenario, task.controller, result, doc, prov, force=task.force)
         stored = read_metrics(path)

@@ -2,7 +2,9 @@
 
 :func:`provenance` returns a JSON-ready dict (the store writes it as ``provenance.json``). The git commit
 and dirty flag are those of the checkout spacectl itself runs from, if it runs from one (an installed copy
-has neither); dirty means a tracked or untracked change under the package directory.
+has neither); dirty means a tracked or untracked change under the package directory. ``scenario_sha256``
+hashes the resolved scenario, robot inline, so it depends on the scenario's content only; ``robot_sha256``
+hashes that inline robot and ``robot_file`` names the file it was read from, if any.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ def canonical_json(doc: Any) -> str:
 
 
 def scenario_digest(doc: Any) -> str:
-    """sha256 (hex) of the canonical JSON of a resolved scenario document."""
+    """sha256 (hex) of the canonical JSON of a resolved scenario document (or of a part of one: its robot)."""
     return hashlib.sha256(canonical_json(doc).encode("utf-8")).hexdigest()
 
 
@@ -113,12 +115,13 @@ def provenance(
     started_at: str,
     compile_time: float | None = None,
     command: Sequence[str] | None = None,
+    robot_file: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
     """The provenance record of one run.
 
     ``wall_time``: seconds the simulation took; ``compile_time``: seconds spent compiling or loading it
     first; ``started_at``: when the run started (:func:`utc_now`); ``command``: the command line (default
-    ``sys.argv``).
+    ``sys.argv``); ``robot_file``: the file the scenario's robot was read from (None: given inline).
     """
     git = git_state()
     return {
@@ -137,16 +140,6 @@ def provenance(
         "wall_time": float(wall_time),
         "compile_time": None if compile_time is None else float(compile_time),
         "scenario_sha256": scenario_digest(resolved_doc),
-        **_robot_record(resolved_doc),
+        "robot_file": None if robot_file is None else os.fspath(robot_file),
+        "robot_sha256": scenario_digest(resolved_doc.get("robot")),
     }
-
-
-def _robot_record(resolved_doc: dict) -> dict[str, Any]:
-    """The robot file the scenario names and the sha256 of its content: the resolved scenario refers to the
-    robot by path, so its content must be recorded for the run to be traceable."""
-    path = Path(str(resolved_doc.get("robot", "")))
-    try:
-        digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        digest = None
-    return {"robot_file": str(path), "robot_sha256": digest}

@@ -46,7 +46,8 @@ class Scenario:
     controllers: dict[str, Controller]
     source: Path | None = None
     documents: tuple[Path, ...] = field(default_factory=tuple)
-    document: dict | None = None  # the resolved document (extends applied, robot path absolute)
+    document: dict | None = None  # the resolved document (extends applied, robot inline)
+    robot_file: Path | None = None  # the robot file the robot was read from (None: given inline)
 
     @property
     def name(self) -> str:

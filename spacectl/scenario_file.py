@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, Field, model_validator
+from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
 
-from .robot_file import NAME_PATTERN, Finite, InertiaSpec, PositiveFinite, Strict
+from .robot_file import NAME_PATTERN, Finite, InertiaSpec, PositiveFinite, RobotFile, Strict
 
 __all__ = [
     "BaseState",
@@ -153,13 +153,27 @@ class SimulationSpec(Strict):
         return max(1, math.ceil(period / self.max_step - 1e-9))
 
 
+def _robot_kind(value: Any) -> str:
+    return "inline" if isinstance(value, dict | RobotFile) else "path"
+
+
+# ``robot:`` is a robot file's path or the robot itself (the robot file's schema, inline); the callable
+# discriminator validates only the branch the value is, so an inline robot's problems are its own.
+RobotRef = Annotated[
+    Annotated[str, Tag("path")] | Annotated[RobotFile, Tag("inline")],
+    Discriminator(_robot_kind),
+]
+
+
 class ScenarioFile(Strict):
     """A scenario document after every ``extends:`` has been applied."""
 
     name: Annotated[str, Field(pattern=NAME_PATTERN)]
     description: str = ""
     extends: str | None = Field(default=None, description="a scenario file this one overrides")
-    robot: str = Field(description="robot file, relative to the scenario file that names it")
+    robot: RobotRef = Field(
+        description="robot file, relative to the scenario file that names it, or the robot inline (robot file schema)"
+    )
     plant: PlantSpec = Field(default_factory=PlantSpec)
     initial: InitialState
     trajectory: TrajectorySpec

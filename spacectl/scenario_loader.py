@@ -6,6 +6,10 @@ The chain is merged from the root up, each extending file over what it extends: 
 it. Every problem is reported as ``file:line:column: field: message`` in the file that supplied the
 offending value (a missing field: in the file whose mapping lacks it, the top file for a top-level one),
 all of them at once, as one :class:`~spacectl.errors.SpacectlFileError`. Loading never writes anything.
+
+``robot:`` may also be the robot itself, inline (the robot file's schema; its problems are located in the
+scenario file at ``robot.<field>``). The resolved document always carries the robot inline, so it is
+self-contained and its hash does not depend on where the files sit.
 """
 
 from __future__ import annotations
@@ -72,7 +76,7 @@ class _Merged:
         return problem_at(self.where, loc, message, key=key)
 
     def robot_path(self) -> Path | None:
-        """The robot file, relative to the file that defines ``robot:`` (None if it is not a string)."""
+        """The robot file, relative to the file that defines ``robot:`` (None if it is not a path)."""
         robot = self.data.get("robot")
         if not isinstance(robot, str) or not robot:
             return None
@@ -93,30 +97,34 @@ def load_scenario(path: str | os.PathLike[str]) -> Scenario:
     scenario, problems = resolve(spec, Robot(robot_spec))
     if scenario is None:
         raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
+    robot_file = merged.robot_path()
     return dataclasses.replace(
-        scenario, source=Path(path), documents=tuple(d.path for d in merged.docs), document=_document(merged, None)
+        scenario,
+        source=Path(path),
+        documents=tuple(d.path for d in merged.docs),
+        document=_document(merged),
+        robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
     )
 
 
-def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None) -> dict:
-    """The scenario with every extends applied, self-contained: no ``extends``, ``robot`` absolute or, with
-    ``relative_to`` (the directory the document will be written to), relative to that directory.
+def resolved_document(path: str | os.PathLike[str]) -> dict:
+    """The scenario with every extends applied, self-contained: no ``extends``, the robot inline.
 
-    The document is checked as :func:`load_scenario` does, up to (not including) resolving it against
-    the robot: its shape and its robot file.
+    It depends only on the files' content, never on where they are. The document is checked as
+    :func:`load_scenario` does, up to (not including) resolving it against the robot: its shape and its
+    robot.
     """
     merged = _merge_chain(Path(path))
     _check(merged)
-    return _document(merged, relative_to)
+    return _document(merged)
 
 
-def _document(merged: _Merged, relative_to: str | os.PathLike[str] | None) -> dict:
+def _document(merged: _Merged) -> dict:
     order = {name: i for i, name in enumerate(ScenarioFile.model_fields)}
     document = dict(sorted(merged.data.items(), key=lambda item: order.get(item[0], len(order))))
-    robot = os.path.abspath(merged.robot_path())
-    if relative_to is not None:
-        robot = _relative(robot, os.path.abspath(relative_to))
-    document["robot"] = Path(robot).as_posix()
+    path = merged.robot_path()
+    if path is not None:
+        document["robot"] = load_yaml(path).data
     return document
 
 
@@ -222,7 +230,7 @@ def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
     try:
-        robot = _robot_file(merged)
+        robot = _robot_file(merged, spec)
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
     if problems or spec is None or robot is None:
@@ -230,8 +238,14 @@ def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
     return spec, robot
 
 
-def _robot_file(merged: _Merged) -> RobotFile | None:
-    """The robot file's model; None if ``robot:`` is not a path (the shape check reports that)."""
+def _robot_file(merged: _Merged, spec: ScenarioFile | None) -> RobotFile | None:
+    """The robot's model: an inline robot's (checked with the scenario's shape, its cross-field checks
+    here), or the robot file's; None if the shape check failed or ``robot:`` is neither."""
+    if spec is not None and isinstance(spec.robot, RobotFile):
+        problems = [merged.problem(("robot", *loc), message) for loc, message in spec.robot.semantic_problems()]
+        if problems:
+            raise SpacectlFileError(problems)
+        return spec.robot
     path = merged.robot_path()
     if path is None:
         return None
@@ -252,10 +266,3 @@ def _sorted(merged: _Merged, problems: list[Problem]) -> list[Problem]:
     rank = {str(d.path): i for i, d in enumerate(merged.docs)}
     unique = {(p.path, p.line, p.column, p.field, p.message): p for p in problems}
     return sorted(unique.values(), key=lambda p: (rank.get(p.path, len(rank)), p.line, p.column))
-
-
-def _relative(path: str, start: str) -> str:
-    try:
-        return os.path.relpath(path, start)
-    except ValueError:  # another drive (Windows): keep it absolute
-        return path

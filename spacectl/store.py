@@ -15,8 +15,8 @@ A run directory holds exactly four files:
     unit of every column, the period, substeps, status and diverged_at; every field also carries its
     ``unit`` in its own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
 ``scenario.yaml``
-    The resolved scenario document the run was made from (every ``extends:`` applied); it names its robot
-    file by absolute path, whose sha256 the provenance records.
+    The resolved scenario document the run was made from (every ``extends:`` applied, the robot inline):
+    ``spacectl run RUN_DIR/scenario.yaml`` redoes the run from this file alone, anywhere.
 ``provenance.json``
     See :mod:`spacectl.provenance`.
 

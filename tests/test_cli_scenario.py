@@ -107,13 +107,13 @@ def test_show_output_validates_on_its_own(name: str, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
 
 
-def test_show_to_a_file_uses_a_relative_robot_path(files: dict[str, Path]) -> None:
+def test_show_to_a_file_carries_the_robot_inline(files: dict[str, Path]) -> None:
     out = files["base"].parent / "out" / "resolved.yaml"
     out.parent.mkdir()
     result = run("show", files["child"], "-o", out)
     assert result.exit_code == 0, result.output
     data = load_yaml(out).data
-    assert data["robot"] == "../robots/robot.yaml"
+    assert data["robot"] == load_yaml(files["base"].parent / "robots" / "robot.yaml").data
     assert data["name"] == "child" and len(data["disturbances"]) == 1 and "ctc" in data["controllers"]
     assert run("validate", out).exit_code == 0
 

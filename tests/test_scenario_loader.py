@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import textwrap
 from pathlib import Path
 
@@ -9,10 +10,12 @@ import numpy as np
 import pytest
 
 import spacectl
+from spacectl.errors import SpacectlFileError
 from spacectl.model import MASS
+from spacectl.provenance import scenario_digest
 from spacectl.scenario import Scenario
 from spacectl.scenario_loader import dump_yaml, load_scenario, resolved_document
-from spacectl.yamlio import parse_yaml
+from spacectl.yamlio import load_yaml, parse_yaml
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -72,18 +75,38 @@ def test_ctc_1ms_keeps_the_parent_gains(paper: dict[str, Scenario]) -> None:
 def test_resolved_document_is_self_contained(name: str, tmp_path: Path) -> None:
     doc = resolved_document(PAPER / f"{name}.yaml")
     assert "extends" not in doc
-    assert doc["robot"] == ROBOT.as_posix()
+    assert doc["robot"] == load_yaml(ROBOT).data  # the robot inline, not a path
     out = tmp_path / f"{name}.yaml"
     out.write_text(dump_yaml(doc), encoding="utf-8")
     assert parse_yaml(out.read_text()).data == doc
     again, original = load_scenario(out), load_scenario(PAPER / f"{name}.yaml")
     assert again.spec.model_dump(exclude={"robot", "extends"}) == original.spec.model_dump(exclude={"robot", "extends"})
+    assert again.spec.robot == again.robot.spec == original.robot.spec
     assert again.documents == (out,)
+    assert again.robot_file is None and original.robot_file == ROBOT
+    assert resolved_document(out) == doc  # resolving a resolved document changes nothing
 
 
-def test_resolved_document_robot_relative_to_a_directory(tmp_path: Path) -> None:
-    doc = resolved_document(PAPER / "case_b.yaml", relative_to=REPO / "scenarios")
-    assert doc["robot"] == "robots/paper_dual_arm.yaml"
+def test_resolved_document_and_its_hash_do_not_depend_on_where_the_files_are(tmp_path: Path) -> None:
+    shutil.copytree(REPO / "scenarios", tmp_path / "elsewhere")
+    moved = resolved_document(tmp_path / "elsewhere" / "paper" / "case_b.yaml")
+    here = resolved_document(PAPER / "case_b.yaml")
+    assert moved == here
+    assert scenario_digest(moved) == scenario_digest(here)
+
+
+def test_an_inline_robot_is_validated_in_the_scenario_file(tmp_path: Path) -> None:
+    robot = textwrap.indent((REPO / "scenarios" / "robots" / "paper_dual_arm.yaml").read_text(), "  ")
+    text = (PAPER / "case_a.yaml").read_text().replace("robot: ../robots/paper_dual_arm.yaml", "robot:\n" + robot)
+    good = _write(tmp_path / "inline.yaml", text)
+    assert load_scenario(good).robot.spec == load_scenario(PAPER / "case_a.yaml").robot.spec
+    bad = _write(tmp_path / "bad.yaml", text.replace("mass: 400.0", "mass: -400.0", 1))
+    line = next(i for i, ln in enumerate(bad.read_text().splitlines(), 1) if "mass: -400.0" in ln)
+    with pytest.raises(SpacectlFileError) as caught:
+        load_scenario(bad)
+    assert [str(p) for p in caught.value.problems] == [
+        f"{bad}:{line}:11: robot.base.mass: must be greater than 0 (got -400.0)"
+    ]
 
 
 def _write(path: Path, text: str) -> Path:
