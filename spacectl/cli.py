@@ -344,6 +344,7 @@ def _write_atomic(path: Path, text: str) -> None:
 
 
 # -- commands defined in other modules: run, compare and report (spacectl/cli_runs.py) -----------------
+from . import cli_check as _cli_check  # noqa: E402,F401  (registers baseline, check: spacectl/cli_check.py)
 from . import cli_runs  # noqa: E402,F401  (registers run, compare, report)
 
 if __name__ == "__main__":

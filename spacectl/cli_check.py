@@ -1,0 +1,165 @@
+"""``spacectl baseline`` (stored runs -> a baseline file) and ``spacectl check`` (stored runs against it).
+
+Importing this module registers both commands on :data:`spacectl.cli.app`. The library is
+:mod:`spacectl.check`; a bad baseline or tolerances file is an input error (``file:line:column: field:
+message``, exit 2), like every other input file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .check import (
+    DEFAULT_WHY,
+    DRIFT_COLUMNS,
+    Baseline,
+    CheckResult,
+    Tolerances,
+    TolerancesFile,
+    check,
+    drift_cells,
+    make_baseline,
+    render_json,
+    render_junit,
+    render_markdown,
+)
+from .cli import _guarded, _write_atomic, app
+from .cli_runs import _collect, _console, _usage_error
+from .errors import validate_model
+from .yamlio import load_yaml
+
+__all__ = ["baseline", "check_runs"]
+
+
+RunPaths = Annotated[
+    list[Path],
+    typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+]
+
+
+class CheckFormat(str, Enum):
+    """Output formats of check."""
+
+    table = "table"
+    markdown = "markdown"
+    junit = "junit"
+    json = "json"
+
+
+def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tuple[Tolerances, str]:
+    """The tolerances and their why: from ``path`` (a tolerances file), else the defaults; rtol/atol over them."""
+    if path is None:
+        tolerances, why = Tolerances(), DEFAULT_WHY
+    else:
+        spec = validate_model(TolerancesFile, load_yaml(path), path)
+        tolerances, why = Tolerances.model_validate(spec.model_dump(exclude={"why"})), spec.why
+    updates = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
+    return tolerances.model_copy(update=updates), why
+
+
+_BASELINE_HELP = "\n\n".join(
+    [
+        "Write the metrics of stored runs (every indicator per DOF, each run's status, divergence time and "
+        "samples) and their provenance (version, commit, scenario hashes) as a baseline file for spacectl check. "
+        "RUN is a run directory or a run store.",
+        "Tolerances: --tolerances FILE (YAML or JSON: why, rtol, atol, time_atol, and metrics / dofs / runs "
+        "overrides, as in baselines/paper.tolerances.yaml), else spacectl's measured defaults; --rtol and --atol "
+        "replace the defaults. Written deliberately, never by CI. OUT is replaced atomically.",
+        "Example:  spacectl baseline runs/paper --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json",
+    ]
+)
+
+
+@app.command(help=_BASELINE_HELP)
+@_guarded
+def baseline(
+    runs: RunPaths,
+    output: Annotated[
+        Path, typer.Option("--output", "-o", metavar="OUT", help="Baseline file to write.", show_default=False)
+    ],
+    tolerances: Annotated[
+        Path | None,
+        typer.Option("--tolerances", metavar="FILE", help="Tolerances and their why.", show_default=False),
+    ] = None,
+    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Default relative tolerance.")] = None,
+    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Default absolute tolerance.")] = None,
+) -> None:
+    """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
+    chosen, why = _tolerances(tolerances, rtol, atol)
+    stored = _collect(runs)
+    try:
+        document = make_baseline(stored, chosen, why)
+    except ValueError as exc:
+        raise _usage_error(str(exc)) from None
+    _write_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
+    typer.echo(f"wrote {output} ({len(document['runs'])} runs)")
+
+
+_CHECK_HELP = "\n\n".join(
+    [
+        "Check stored runs against a baseline file: every indicator per DOF within |now - baseline| <= atol + "
+        "rtol |baseline|, the same status (ok / diverged, the divergence time within time_atol) and samples, no "
+        "missing and no extra run. RUN is a run directory or a run store.",
+        "Exits 0 with a one-line summary when everything is within tolerance; 1 with the table of what moved "
+        "(run, metric, DOF, baseline, now, relative change, tolerance) and, per run, the likely cause (its "
+        "scenario hash changed, or the code did); 2 for a bad or unreadable baseline. --rtol/--atol replace the "
+        "baseline's defaults (its per-metric, per-DOF and per-run tolerances still apply). --format junit gives "
+        "JUnit XML (one test case per run), markdown a summary for a CI job to post.",
+        "Example:  spacectl check runs/paper --baseline baselines/paper.json --format junit > check.xml",
+    ]
+)
+
+
+@app.command(name="check", help=_CHECK_HELP)
+@_guarded
+def check_runs(
+    runs: RunPaths,
+    baseline_file: Annotated[
+        Path, typer.Option("--baseline", metavar="FILE", help="Baseline file (spacectl baseline).", show_default=False)
+    ],
+    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Replace the default rtol.")] = None,
+    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Replace the default atol.")] = None,
+    output: Annotated[CheckFormat, typer.Option("--format", help="Output format.")] = CheckFormat.table,
+) -> None:
+    """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
+    spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
+    try:
+        result = check(spec, _collect(runs), name=os.fspath(baseline_file), rtol=rtol, atol=atol)
+    except ValueError as exc:
+        raise _usage_error(str(exc)) from None
+    if output is CheckFormat.markdown:
+        typer.echo(render_markdown(result), nl=False)
+    elif output is CheckFormat.junit:
+        typer.echo(render_junit(result), nl=False)
+    elif output is CheckFormat.json:
+        typer.echo(render_json(result), nl=False)
+    else:
+        _print_table(result)
+    if not result.passed:
+        raise typer.Exit(1)
+
+
+def _print_table(result: CheckResult) -> None:
+    """The summary line; on failure, the drift table and the likely causes."""
+    typer.echo(result.summary())
+    if result.passed:
+        return
+    from rich.table import Table
+
+    table = Table()
+    for header in DRIFT_COLUMNS:
+        justify = "right" if header in ("baseline", "now", "relative change") else "left"
+        table.add_column(header, justify=justify, overflow="fold")
+    for drift in result.drifts:
+        table.add_row(*drift_cells(drift))
+    _console().print(table)
+    for run in result.runs:
+        cause = run.cause()
+        if cause:
+            typer.echo(cause)
