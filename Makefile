@@ -1,10 +1,11 @@
-# spacectl: make report (install + run the paper's scenarios + write the report), make test, make bench.
+# spacectl: make report (install + run the paper's scenarios + write the report), make test, make bench,
+# make check (the paper's scenarios against baselines/paper.json), make baseline (regenerate it, deliberately).
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format bench report clean
+.PHONY: install test lint format bench report check baseline clean
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -37,6 +38,24 @@ report: $(STAMP)
 	$(BIN)/spacectl compare runs/paper --metric rms_error --format markdown > reports/rms_error.md
 	$(BIN)/spacectl compare runs/paper --metric rms_input --format markdown > reports/rms_input.md
 	$(BIN)/spacectl report runs/paper -o reports/paper.md
+
+# The paper's scenarios for the regression check; the 1 ms CTC case must diverge (its status is in the baseline).
+CHECK_OK := scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml scenarios/paper/case_d.yaml
+CHECK_DIVERGES := scenarios/paper/case_a_ctc_1ms.yaml
+CHECK_STORE := runs/check
+
+check: $(STAMP)
+	rm -rf $(CHECK_STORE)
+	@# a run that diverges or fails exits 1: the check below says which and how (2, bad input, stops here)
+	$(BIN)/spacectl run $(CHECK_OK) $(CHECK_DIVERGES) --out $(CHECK_STORE) --quiet; test $$? -le 1
+	$(BIN)/spacectl check $(CHECK_STORE) --baseline baselines/paper.json
+
+baseline: $(STAMP)
+	rm -rf $(CHECK_STORE)
+	$(BIN)/spacectl run $(CHECK_OK) --out $(CHECK_STORE) --quiet
+	$(BIN)/spacectl run $(CHECK_DIVERGES) --out $(CHECK_STORE) --quiet; test $$? -eq 1
+	$(BIN)/spacectl baseline $(CHECK_STORE) --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json
+	$(BIN)/spacectl check $(CHECK_STORE) --baseline baselines/paper.json
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

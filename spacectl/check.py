@@ -103,6 +103,11 @@ class Tolerances(Strict):
     dofs: dict[str, Tolerance] = Field(default_factory=dict)
     runs: dict[RunLabel, RunTolerance] = Field(default_factory=dict)
 
+    def with_defaults(self, rtol: float | None = None, atol: float | None = None) -> Tolerances:
+        """These tolerances with other defaults (None keeps one); the overrides stay."""
+        updates = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
+        return self.model_copy(update=updates)
+
     def value(self, run: str, metric: str, dof: str) -> tuple[float, float]:
         """(rtol, atol) of one value: the most specific setting of each."""
         layers: list[Tolerance | None] = [self.metrics.get(metric), self.dofs.get(dof)]  # type: ignore[call-overload]
@@ -198,7 +203,7 @@ def make_baseline(runs: Sequence[StoredRun], tolerances: Tolerances, why: str) -
     document = {
         "format": FORMAT,
         "why": why,
-        "tolerances": tolerances.model_dump(exclude_none=True, exclude={"why"}),
+        "tolerances": tolerances.model_dump(exclude_none=True, exclude={"why"}),  # a TolerancesFile keeps it apart
         "runs": {label: _baseline_run(by_label[label]) for label in sorted(by_label)},
     }
     Baseline.model_validate(document)  # what is written reads back
@@ -381,8 +386,7 @@ def check(
 
     Raises ValueError if two runs have the same scenario and controller.
     """
-    updates = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
-    t = baseline.tolerances.model_copy(update=updates)
+    t = baseline.tolerances.with_defaults(rtol, atol)
     now: dict[str, StoredRun] = {}
     for run in runs:
         if _label(run) in now:

@@ -59,8 +59,10 @@ def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tu
     else:
         spec = validate_model(TolerancesFile, load_yaml(path), path)
         tolerances, why = Tolerances.model_validate(spec.model_dump(exclude={"why"})), spec.why
-    updates = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
-    return tolerances.model_copy(update=updates), why
+    given = [f"{name} {value:g}" for name, value in (("rtol", rtol), ("atol", atol)) if value is not None]
+    if given:
+        why += f" Default {' and '.join(given)} given on the command line of spacectl baseline."
+    return tolerances.with_defaults(rtol, atol), why
 
 
 _BASELINE_HELP = "\n\n".join(
