@@ -264,7 +264,7 @@ class RunCheck:
             )
         return (
             f"{self.run}: same scenario as the baseline: the code or the environment moved the numbers "
-            f"(baseline commit {_short(self.baseline_commit)}, now {_short(self.now_commit)})"
+            f"(baseline commit {self.baseline_commit or 'unknown'}, now {self.now_commit or 'unknown'})"
         )
 
 
@@ -368,9 +368,13 @@ def _check_run(label: str, base: BaselineRun, now: StoredRun, t: Tolerances) -> 
         compared,
         baseline_sha256=base.provenance.scenario_sha256,
         now_sha256=now.provenance.get("scenario_sha256"),
-        baseline_commit=base.provenance.git_commit,
-        now_commit=now.provenance.get("git_commit"),
+        baseline_commit=_commit_text(base.provenance.git_commit, base.provenance.git_dirty),
+        now_commit=_commit_text(now.provenance.get("git_commit"), now.provenance.get("git_dirty")),
     )
+
+
+def _commit_text(commit: str | None, dirty: bool | None) -> str | None:
+    return None if commit is None else commit[:12] + (" with uncommitted changes" if dirty else "")
 
 
 def check(
