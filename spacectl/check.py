@@ -20,7 +20,7 @@ import xml.etree.ElementTree as ET
 from collections import Counter
 from collections.abc import Hashable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import Field
 
@@ -50,7 +50,8 @@ __all__ = [
 ]
 
 FORMAT = 1
-METRICS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
+MetricName = Literal["rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"]
+METRICS: tuple[str, ...] = get_args(MetricName)
 """The per-DOF indicators of ``metrics.json`` a baseline holds (momentum_drift: ``linear``, ``angular``)."""
 
 DEFAULT_RTOL = 1e-6
@@ -62,13 +63,12 @@ DEFAULT_WHY = (
     "The paper runs were bit-identical over reruns, -j 1 and -j 2, a fresh clone with a fresh venv and numba "
     "cache, and generic-CPU machine code. Round-off-level perturbations (a 1-ulp initial state, 1-ulp masses "
     "and inertias) moved well-resolved values by at most 1.8e-9 relative (rms_input 2e-13) and values at "
-    "round-off level (the exact-model CTC's errors, ~1e-11) by at most 7e-17 absolute; the momentum drift, "
+    "round-off level (the exact-model CTC's errors, 5e-12 to 6e-10) by at most 7e-17 absolute; the momentum drift, "
     "itself round-off (1e-14 to 6e-13), by up to 1.2e-13. rtol 1e-6 leaves a factor 500 over the worst "
     "relative change and is 1000 times finer than the paper's three significant digits; atol 1e-12 sits "
     "10^4 above that noise and 5 below the smallest CTC error (4.8e-12); no divergence time moved."
 )
 
-MetricName = Literal["rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"]
 NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 RunLabel = Annotated[str, Field(pattern=r"^[A-Za-z0-9][A-Za-z0-9_.-]*/[A-Za-z0-9][A-Za-z0-9_.-]*$")]
 

@@ -107,6 +107,13 @@ def test_an_inline_robot_is_validated_in_the_scenario_file(tmp_path: Path) -> No
     assert [str(p) for p in caught.value.problems] == [
         f"{bad}:{line}:11: robot.base.mass: must be greater than 0 (got -400.0)"
     ]
+    tilted = _write(tmp_path / "tilted.yaml", text.replace("rpy_deg: [0.0, 0.0, 45.0]", "rpy_deg: [30.0, 0.0, 45.0]"))
+    line = next(i for i, ln in enumerate(tilted.read_text().splitlines(), 1) if "[30.0, 0.0, 45.0]" in ln)
+    with pytest.raises(SpacectlFileError) as caught:
+        load_scenario(tilted)
+    assert [str(p) for p in caught.value.problems] == [
+        f"{tilted}:{line}:24: robot.arms.arm1.mount.rpy_deg: a planar robot's arm mount may only rotate about z"
+    ]
 
 
 def _write(path: Path, text: str) -> Path:
