@@ -331,6 +331,14 @@ def _message(err: ErrorDetails) -> str:
 _NUMERIC = {"float_type", "float_parsing", "int_type", "int_parsing", "finite_number"}
 
 
+def _is_number_text(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def _type_message(kinds: list[str], value: Any) -> str:
     """The message for a value of the wrong type, "must be X or Y (got v)"; strict numbers say why text or
     true is refused."""
@@ -339,7 +347,8 @@ def _type_message(kinds: list[str], value: Any) -> str:
         if isinstance(value, bool):
             return f"must be {words}, not true or false (got {_short(value)})"
         if isinstance(value, str):
-            return f"must be {words}, not text (got {_short(value)}: write numbers without quotes)"
+            hint = ": write numbers without quotes" if _is_number_text(value) else ""
+            return f"must be {words}, not text (got {_short(value)}{hint})"
     return f"must be {words} (got {_short(value)})"
 
 

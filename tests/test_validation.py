@@ -109,8 +109,7 @@ def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(tmp_pa
             "arm1_j3, arm2_j1, arm2_j2, arm2_j3)",
             "18:3: simulation.substep: unknown field",
             "25:5: controllers.tde_smc.wibble: unknown field",
-            "26:11: controllers.tde_smc.gain: must be a number or a list, not text (got 'nope': write numbers "
-            "without quotes)",
+            "26:11: controllers.tde_smc.gain: must be a number or a list, not text (got 'nope')",
         ],
         tmp_path / "runs",
     )
