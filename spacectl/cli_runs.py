@@ -18,7 +18,6 @@ import json
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -30,12 +29,14 @@ from .cli import _guarded, app
 from .errors import SpacectlFileError
 from .metrics import sci
 from .provenance import provenance, utc_now
+from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK
 from .store import NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, write_run
 
 if TYPE_CHECKING:
     from rich.console import Console
 
+    from .overrides import Override
     from .scenario import Scenario
 
 __all__ = ["compare", "report", "run"]
@@ -97,10 +98,25 @@ class _Outcome:
     error: str | None = None
 
 
-def _load(path: str) -> tuple[Scenario, dict]:
+def parse_assignments(assignments: Sequence[str]) -> list[Override]:
+    """``--set PATH=VALUE`` options as overrides, every malformed one reported at once."""
+    from .overrides import parse_assignment
+
+    overrides, problems = [], []
+    for text in assignments:
+        try:
+            overrides.append(parse_assignment(text))
+        except SpacectlFileError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise SpacectlFileError(problems)
+    return overrides
+
+
+def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict]:
     from .scenario_loader import load_scenario
 
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, overrides)
     return scenario, scenario.document
 
 
@@ -132,8 +148,9 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
     )
 
 
-def _load_all(paths: Sequence[Path]) -> dict[str, tuple[Scenario, dict]]:
-    """Every scenario, keyed by path; all problems of all files in one :class:`SpacectlFileError`."""
+def _load_all(paths: Sequence[Path], overrides: Sequence[Override] = ()) -> dict[str, tuple[Scenario, dict]]:
+    """Every scenario (each with ``overrides``), keyed by path; all problems of all files in one
+    :class:`SpacectlFileError`."""
     loaded: dict[str, tuple[Scenario, dict]] = {}
     problems = []
     for path in paths:
@@ -141,7 +158,7 @@ def _load_all(paths: Sequence[Path]) -> dict[str, tuple[Scenario, dict]]:
         if key in loaded:
             continue
         try:
-            loaded[key] = _load(key)
+            loaded[key] = _load(key, overrides)
         except SpacectlFileError as exc:
             problems.extend(exc.problems)
     if problems:
@@ -189,19 +206,10 @@ def _execute_all(
     """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
 
     Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
-    without starting and importing new processes.
+    without starting and importing new processes (:class:`spacectl.runner.ThreadExecutor`).
     """
-    workers = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
-    outcomes: dict[int, _Outcome] = {}
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures: dict[Future[_Outcome], int] = {
-            pool.submit(_execute, task, loaded[task.path]): i for i, task in enumerate(tasks)
-        }
-        for future in as_completed(futures):
-            i = futures[future]
-            outcomes[i] = future.result()  # _execute never raises for a failed run
-            done(outcomes[i])
-    return [outcomes[i] for i in range(len(tasks))]
+    with ThreadExecutor(max(1, min(cpu_workers(jobs), len(tasks)))) as executor:
+        return run_all(executor, lambda task: _execute(task, loaded[task.path]), tasks, lambda _t, o: done(o))
 
 
 _SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall time", "path")
@@ -262,11 +270,21 @@ def run(
         int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
     ] = 0,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar and no summary table.")] = False,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="PATH=VALUE",
+            help="Override a field of every scenario (repeatable), e.g. --set controllers.tde_smc.period=0.002; "
+            "VALUE is YAML.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if out.exists() and not out.is_dir():
         raise _usage_error(f"--out {out} is not a directory")
-    loaded = _load_all(scenarios)
+    loaded = _load_all(scenarios, parse_assignments(assignments or []))
     tasks = _plan(loaded, controller or [], out, force)
     pending: list[_Task] = []
     outcomes: dict[_Task, _Outcome] = {}

@@ -6,6 +6,10 @@ The chain is merged from the root up, each extending file over what it extends: 
 it. Every problem is reported as ``file:line:column: field: message`` in the file that supplied the
 offending value (a missing field: in the file whose mapping lacks it, the top file for a top-level one),
 all of them at once, as one :class:`~spacectl.errors.SpacectlFileError`. Loading never writes anything.
+
+Overrides (:mod:`spacectl.overrides`) apply to the merged document, before it is checked; a problem with an
+overridden value is reported at the override. :class:`ScenarioSource` reads and merges a chain once and
+loads it with different overrides as often as needed (a sweep).
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import os
-from collections.abc import Hashable
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -21,13 +25,14 @@ from typing import Any
 from ruamel.yaml import YAML
 
 from .errors import Problem, SpacectlFileError, load_robot_file, problem_at, validate_data
+from .overrides import Override, apply_overrides, as_overrides
 from .robot import Robot
 from .robot_file import RobotFile
 from .scenario import Scenario, resolve
 from .scenario_file import ScenarioFile
 from .yamlio import Located, load_yaml
 
-__all__ = ["MAX_EXTENDS", "dump_yaml", "load_scenario", "resolved_document"]
+__all__ = ["MAX_EXTENDS", "ScenarioSource", "dump_yaml", "load_scenario", "resolved_document"]
 
 MAX_EXTENDS = 32  # files in one extends chain
 
@@ -57,9 +62,22 @@ class _Merged:
     docs: tuple[_Document, ...]
     data: dict[str, Any]
     origin: _Origin
+    overrides: tuple[tuple[Loc, Override], ...] = ()  # applied to ``data``, each at its location
+
+    def _override_at(self, loc: Loc) -> Override | None:
+        """The last override that set ``loc`` or a field containing it."""
+        found = None
+        for at, override in self.overrides:
+            if loc[: len(at)] == at:
+                found = override
+        return found
 
     def where(self, loc: Loc, key: bool = False) -> tuple[str, int, int]:
-        """(file, line, column) of the value at ``loc`` (of its key if ``key``), in the file that supplied it."""
+        """(file, line, column) of the value at ``loc`` (of its key if ``key``), in the file that supplied it
+        (an override: its origin, line 0 when it was not given in a file)."""
+        override = self._override_at(loc)
+        if override is not None:
+            return (override.origin, override.line, override.column)
         node = self.origin
         for part in loc:
             if node.children is None or part not in node.children:
@@ -76,6 +94,9 @@ class _Merged:
         robot = self.data.get("robot")
         if not isinstance(robot, str) or not robot:
             return None
+        override = self._override_at(("robot",))
+        if override is not None:
+            return Path(os.path.normpath((override.base_dir or Path.cwd()) / robot))
         defined_in = self.docs[(self.origin.children or {})["robot"].doc]
         return Path(os.path.normpath(defined_in.path.parent / robot))
 
@@ -83,19 +104,48 @@ class _Merged:
 # -- public API ----------------------------------------------------------------------------------------
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
-    """Load a scenario file, apply its extends chain, load its robot and resolve it against the robot.
+Overrides = Mapping[str, Any] | Sequence[Override] | None
+
+
+def load_scenario(path: str | os.PathLike[str], overrides: Overrides = None) -> Scenario:
+    """Load a scenario file, apply its extends chain, then ``overrides`` (``{"controllers.tde_smc.period":
+    0.002}``, see :mod:`spacectl.overrides`), load its robot and resolve it against the robot.
 
     Raises :class:`~spacectl.errors.SpacectlFileError` with every problem found.
     """
-    merged = _merge_chain(Path(path))
-    spec, robot_spec = _check(merged)
-    scenario, problems = resolve(spec, Robot(robot_spec))
-    if scenario is None:
-        raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
-    return dataclasses.replace(
-        scenario, source=Path(path), documents=tuple(d.path for d in merged.docs), document=_document(merged, None)
-    )
+    return ScenarioSource(path).load(overrides)
+
+
+class ScenarioSource:
+    """A scenario file's extends chain, read and merged once; :meth:`load` it with any overrides."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self._merged = _merge_chain(self.path)
+        self._robots: dict[Path, RobotFile] = {}
+
+    def _overridden(self, overrides: Overrides) -> _Merged:
+        given = as_overrides(overrides)
+        if not given:
+            return self._merged
+        data, applied = apply_overrides(self._merged.data, given, ScenarioFile)
+        return dataclasses.replace(self._merged, data=data, overrides=tuple(applied))
+
+    def document(self, overrides: Overrides = None) -> dict:
+        """The merged, overridden document, its shape and robot file checked (not resolved: cheap)."""
+        merged = self._overridden(overrides)
+        _check(merged, self._robots)
+        return _document(merged, None)
+
+    def load(self, overrides: Overrides = None) -> Scenario:
+        """The resolved scenario with ``overrides`` applied; raises :class:`SpacectlFileError`."""
+        merged = self._overridden(overrides)
+        spec, robot_spec = _check(merged, self._robots)
+        scenario, problems = resolve(spec, Robot(robot_spec))
+        if scenario is None:
+            raise SpacectlFileError(_sorted(merged, [_resolve_problem(merged, loc, msg) for loc, msg in problems]))
+        documents = tuple(d.path for d in merged.docs)
+        return dataclasses.replace(scenario, source=self.path, documents=documents, document=_document(merged, None))
 
 
 def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None) -> dict:
@@ -213,8 +263,8 @@ def _merge(child: Any, parent: Any, parent_origin: _Origin, doc: int) -> tuple[A
 # -- checks ----------------------------------------------------------------------------------------------
 
 
-def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
-    """The merged document's shape and its robot file, every problem of both at once."""
+def _check(merged: _Merged, robots: dict[Path, RobotFile] | None = None) -> tuple[ScenarioFile, RobotFile]:
+    """The merged document's shape and its robot file, every problem of both at once (``robots``: a cache)."""
     problems: list[Problem] = []
     spec = robot = None
     try:
@@ -222,7 +272,7 @@ def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
     try:
-        robot = _robot_file(merged)
+        robot = _robot_file(merged, {} if robots is None else robots)
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
     if problems or spec is None or robot is None:
@@ -230,15 +280,18 @@ def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
     return spec, robot
 
 
-def _robot_file(merged: _Merged) -> RobotFile | None:
+def _robot_file(merged: _Merged, cache: dict[Path, RobotFile]) -> RobotFile | None:
     """The robot file's model; None if ``robot:`` is not a path (the shape check reports that)."""
     path = merged.robot_path()
     if path is None:
         return None
+    if path in cache:
+        return cache[path]
     if not path.is_file():
         reason = "is a directory" if path.is_dir() else "not found"
         raise SpacectlFileError([merged.problem(("robot",), f"robot file {reason} (looked for {path})")])
-    return load_robot_file(path)
+    cache[path] = load_robot_file(path)
+    return cache[path]
 
 
 def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:
@@ -250,8 +303,19 @@ def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:
 def _sorted(merged: _Merged, problems: list[Problem]) -> list[Problem]:
     """Unique problems, file by file (the chain from the named file up, then the robot file), by position."""
     rank = {str(d.path): i for i, d in enumerate(merged.docs)}
+    problems = [_as_override_problem(merged, p) for p in problems]
     unique = {(p.path, p.line, p.column, p.field, p.message): p for p in problems}
     return sorted(unique.values(), key=lambda p: (rank.get(p.path, len(rank)), p.line, p.column))
+
+
+def _as_override_problem(merged: _Merged, problem: Problem) -> Problem:
+    """A problem placed at an override given outside a file (line 0), written as that override's."""
+    if problem.line or not merged.overrides:
+        return problem
+    for _, override in merged.overrides:
+        if override.origin == problem.path:
+            return override.problem(problem.field, problem.message)
+    return problem
 
 
 def _relative(path: str, start: str) -> str:

@@ -20,6 +20,10 @@ A run directory holds exactly four files:
 ``provenance.json``
     See :mod:`spacectl.provenance`.
 
+A run written with ``timeseries_every=None`` (a sweep's ``store: metrics``) has no ``timeseries.parquet``:
+it is a complete run of the three other files. With ``timeseries_every=k`` the time series keeps every
+k-th sampling instant (the metrics are always those of the full run); its metadata says ``every: k``.
+
 Atomicity: everything is written and fsynced into ``.tmp-*`` beside the target, then renamed into place,
 so a reader sees either no run or a complete one. With ``force`` the new run and the old one are swapped
 in one step (Linux renameat2 RENAME_EXCHANGE); where that call is missing the old run is renamed aside
@@ -58,6 +62,7 @@ if TYPE_CHECKING:
 __all__ = [
     "METRICS_FILE",
     "PROVENANCE_FILE",
+    "REQUIRED_FILES",
     "RUN_FILES",
     "SCENARIO_FILE",
     "TIMESERIES_FILE",
@@ -80,6 +85,7 @@ TIMESERIES_FILE = "timeseries.parquet"
 SCENARIO_FILE = "scenario.yaml"
 PROVENANCE_FILE = "provenance.json"
 RUN_FILES = (METRICS_FILE, TIMESERIES_FILE, SCENARIO_FILE, PROVENANCE_FILE)
+REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-only run has no time series
 TMP_PREFIX = ".tmp-"
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
@@ -151,20 +157,20 @@ def _metrics_document(scenario_name: str, controller_name: str, run: RunResult) 
     return {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
 
 
-def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult):
+def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, every: int = 1):
     import pyarrow as pa
 
     dofs = list(run.dof_names)
     coords = configuration_names(dofs, run.q.shape[1])
-    columns: dict[str, np.ndarray] = {"t": run.t}
+    columns: dict[str, np.ndarray] = {"t": run.t[::every]}
     units: dict[str, str] = {"t": "s"}
     for prefix, values in (("q_d", run.q_d), ("q", run.q)):
         for j, c in enumerate(coords):
-            columns[f"{prefix}.{c}"], units[f"{prefix}.{c}"] = values[:, j], _coordinate_unit(c)
+            columns[f"{prefix}.{c}"], units[f"{prefix}.{c}"] = values[::every, j], _coordinate_unit(c)
     per_dof = (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0))
     for prefix, values, unit in per_dof:
         for j, d in enumerate(dofs):
-            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[:, j], _dof_units(d)[unit]
+            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[::every, j], _dof_units(d)[unit]
     fields = [pa.field(name, pa.float64(), nullable=False, metadata={"unit": units[name]}) for name in columns]
     meta = {
         "format": FORMAT_VERSION,
@@ -177,6 +183,7 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult):
         "substeps": int(run.substeps),
         "status": run.status,
         "diverged_at": run.diverged_at,
+        **({"every": every} if every != 1 else {}),
     }
     schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta).encode()})
     arrays = [_float64_array(pa, v) for v in columns.values()]
@@ -215,9 +222,12 @@ def _write_parquet(path: Path, table) -> None:
     _fsync(path)
 
 
-def _write_files(tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc: dict, prov: dict) -> None:
+def _write_files(
+    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc: dict, prov: dict, every: int | None
+) -> None:
     _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run))
-    _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run))
+    if every is not None:
+        _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
     _write_text(tmp / SCENARIO_FILE, header + dump_yaml(doc))
     _write_json(tmp / PROVENANCE_FILE, prov)
@@ -245,8 +255,10 @@ def write_run(
     resolved_doc: dict,
     provenance: dict,
     force: bool = False,
+    timeseries_every: int | None = 1,
 ) -> Path:
-    """Store a run as ``root/<scenario>/<controller>/`` and return that directory.
+    """Store a run as ``root/<scenario>/<controller>/`` and return that directory; the time series keeps
+    every ``timeseries_every``-th sample (None: no time series, a metrics-only run).
 
     Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
     aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
@@ -257,7 +269,7 @@ def write_run(
     target.parent.mkdir(parents=True, exist_ok=True)
     tmp = _new_dir(target.parent, f"{TMP_PREFIX}{controller_name}-")
     try:
-        _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance)
+        _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -316,15 +328,16 @@ def _exchange(a: Path, b: Path) -> bool:
 
 
 def is_run_dir(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a complete run directory (not hidden, all four files present)."""
+    """Whether ``path`` is a complete run directory (not hidden, all four files present, or the three of a
+    metrics-only run)."""
     path = Path(path)
-    return not path.name.startswith(".") and path.is_dir() and all((path / f).is_file() for f in RUN_FILES)
+    return not path.name.startswith(".") and path.is_dir() and all((path / f).is_file() for f in REQUIRED_FILES)
 
 
 def _require_run(path: str | os.PathLike[str]) -> Path:
     path = Path(path)
     if not is_run_dir(path):
-        missing = [f for f in RUN_FILES if not (path / f).is_file()] if path.is_dir() else []
+        missing = [f for f in REQUIRED_FILES if not (path / f).is_file()] if path.is_dir() else []
         why = f"missing {', '.join(missing)}" if missing else "no such directory" if not path.exists() else "hidden"
         raise NotARunError(f"{path}: not a run directory ({why})")
     return path
@@ -366,7 +379,10 @@ def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
     """The time series of a run directory; ``df.attrs["spacectl"]`` holds the schema metadata (names, units)."""
     import pyarrow.parquet as pq
 
-    table = pq.read_table(_require_run(path) / TIMESERIES_FILE)
+    path = _require_run(path)
+    if not (path / TIMESERIES_FILE).is_file():
+        raise NotARunError(f"{path}: a metrics-only run (stored without {TIMESERIES_FILE})")
+    table = pq.read_table(path / TIMESERIES_FILE)
     frame = table.to_pandas()
     frame.attrs["spacectl"] = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
     return frame
