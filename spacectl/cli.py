@@ -347,7 +347,8 @@ def _write_atomic(path: Path, text: str) -> None:
 
 
 # -- commands defined in other modules: run, compare and report (spacectl/cli_runs.py) -----------------
-from . import cli_runs  # noqa: E402,F401  (registers run, compare, report)
+from . import cli_runs  # noqa: E402,F401,I001  (registers run, compare, report)
+from . import cli_sweep  # noqa: E402,F401  (registers sweep)
 
 if __name__ == "__main__":
     # Run the app of the importable module `spacectl.cli` (not this `__main__` copy of it), so that

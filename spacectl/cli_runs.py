@@ -568,10 +568,17 @@ def compare(
 )
 @_guarded
 def report(
-    store: Annotated[Path, typer.Argument(help="A run store holding the paper's runs.", show_default=False)],
+    store: Annotated[
+        Path, typer.Argument(help="A run store holding the paper's runs, or a sweep's.", show_default=False)
+    ],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write here (atomically) instead of stdout.")] = None,
 ) -> None:
-    """`spacectl report`: render :func:`spacectl.report.render_markdown`."""
+    """`spacectl report`: render :func:`spacectl.report.render_markdown` (a sweep: spacectl.sweep.report)."""
+    from .sweep.store import is_sweep_store
+
+    if is_sweep_store(store):
+        _sweep_report(store, out)
+        return
     from .cli import _write_atomic
     from .report import render_markdown
 
@@ -581,3 +588,14 @@ def report(
     else:
         _write_atomic(out, text)
         typer.echo(f"wrote {out}")
+
+
+def _sweep_report(store: Path, out: Path | None) -> None:
+    """A sweep store's report: Markdown on stdout, or ``-o`` report.html (self-contained) / report.md (+ SVGs)."""
+    from .sweep.report import render, write_report
+
+    if out is None:
+        typer.echo(render(store), nl=False)
+        return
+    for path in write_report(store, out):
+        typer.echo(f"wrote {path}")

@@ -15,6 +15,7 @@ picklable arguments and results.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import logging
 import multiprocessing
 import os
 import sys
@@ -34,6 +35,7 @@ __all__ = [
 T = TypeVar("T")
 R = TypeVar("R")
 
+LOCAL = "local"  # DaskExecutor's address for a LocalCluster of its own, one process per worker
 PRELOAD = ("spacectl.sweep.worker",)  # imported once by the forkserver, so each worker starts warm
 
 
@@ -112,15 +114,26 @@ class ProcessExecutor(_PoolExecutor):
 
 
 class DaskExecutor(Executor):
-    """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``), or a cluster object (a
-    ``distributed.LocalCluster``, say) that this executor uses but does not close."""
+    """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``), a cluster object (a
+    ``distributed.LocalCluster``, say) that this executor uses but does not close, or ``"local"``: a
+    LocalCluster of ``workers`` single-threaded processes (0: one per CPU) that it starts and closes."""
 
-    def __init__(self, address: str | Any) -> None:
+    def __init__(self, address: str | Any, workers: int = 0) -> None:
         try:
-            from distributed import Client
+            from distributed import Client, LocalCluster
         except ImportError:
             needs = "the Dask executor needs the distributed package: pip install 'spacectl[dask]'"
             raise RuntimeError(needs) from None
+        self.cluster = None
+        if address == LOCAL:
+            self.cluster = LocalCluster(
+                n_workers=cpu_workers(workers),
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR,
+            )
+            address = self.cluster
         self.client = Client(address)
         self.workers = max(1, sum(self.client.nthreads().values()))
 
@@ -137,6 +150,8 @@ class DaskExecutor(Executor):
 
     def close(self) -> None:
         self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
 
 
 def run_all(

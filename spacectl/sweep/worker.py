@@ -1,0 +1,90 @@
+"""One sweep run on a worker (a thread, a pool process or a Dask worker): load, simulate, store, return metrics.
+
+The worker writes the run directory itself and returns only an :class:`Outcome` (status and metrics), so
+nothing bigger than a metrics record crosses between processes or machines. A Dask worker on another
+machine needs the scenario files and the output directory at the same paths (a shared file system).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from typing import Any
+
+from .. import _jitcache  # noqa: F401  (numba's cache location, before any kernel module)
+from ..errors import SpacectlFileError
+from ..overrides import Override
+from ..provenance import provenance, utc_now
+from ..scenario_loader import ScenarioSource
+from ..store import METRICS_FILE, write_run
+
+__all__ = ["ERROR", "Job", "Outcome", "run_job"]
+
+ERROR = "error"  # a run that could not be made or stored (ok and diverged: spacectl.simulate)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One (sample, controller) run of a sweep, with everything a worker needs to make and store it."""
+
+    root: str  # the sweep's directory
+    scenario: str  # the base scenario file
+    fingerprint: str  # the sweep's (a worker's cache key, and the provenance record)
+    sweep: str  # the sweep's name
+    sample: str
+    values: dict[str, Any]
+    controller: str
+    overrides: tuple[Override, ...]
+    timeseries_every: int | None
+    command: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What became of a job: the stored run's metrics (``metrics.json``), or the error that stopped it."""
+
+    sample: str
+    controller: str
+    status: str
+    metrics: dict[str, Any] | None = None
+    wall_time: float = 0.0  # the simulation alone
+    compile_time: float = 0.0
+    elapsed: float = 0.0  # the whole job on the worker: load, simulate, store
+    error: str | None = None
+
+
+_SOURCES: dict[tuple[str, str], ScenarioSource] = {}  # per worker process: each chain read once per sweep
+
+
+def run_job(job: Job) -> Outcome:
+    """Make and store one run; never raises for a run that fails (the outcome says why)."""
+    start = time.perf_counter()
+    try:
+        key = (job.scenario, job.fingerprint)
+        if key not in _SOURCES:
+            _SOURCES[key] = ScenarioSource(job.scenario)
+        scenario = _SOURCES[key].load(job.overrides)
+        doc = scenario.document
+        started = utc_now()
+        result = scenario.simulate(job.controller)
+        prov = provenance(
+            doc, wall_time=result.wall_time, compile_time=result.compile_time, started_at=started, command=job.command
+        )
+        prov["sweep"] = {"name": job.sweep, "sample": job.sample, "values": job.values, "fingerprint": job.fingerprint}
+        path = write_run(job.root, job.sample, job.controller, result, doc, prov, timeseries_every=job.timeseries_every)
+        metrics = json.loads((path / METRICS_FILE).read_text(encoding="utf-8"))
+    except SpacectlFileError as exc:
+        return Outcome(job.sample, job.controller, ERROR, error=str(exc).splitlines()[0] if exc.problems else "invalid")
+    except Exception as exc:
+        reason = " ".join(str(exc).split()) or "no details"
+        return Outcome(job.sample, job.controller, ERROR, error=f"{type(exc).__name__}: {reason}")
+    return Outcome(
+        job.sample,
+        job.controller,
+        metrics["status"],
+        metrics=metrics,
+        wall_time=result.wall_time,
+        compile_time=result.compile_time,
+        elapsed=time.perf_counter() - start,
+    )
