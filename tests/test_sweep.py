@@ -1,0 +1,264 @@
+"""Sweeps: expansion, located errors, seeding, the store and its summary, resume after a kill, Dask = local pool."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from typer.testing import CliRunner, Result
+
+from spacectl import cli
+from spacectl.errors import SpacectlFileError
+from spacectl.provenance import utc_now
+from spacectl.runner import DaskExecutor, ProcessExecutor, ThreadExecutor
+from spacectl.store import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries
+from spacectl.sweep import load_sweep, run_sweep
+from spacectl.sweep.store import MANIFEST, read_manifest
+
+REPO = Path(__file__).resolve().parents[1]
+PAPER = REPO / "scenarios" / "paper"
+SPACECTL = Path(sys.executable).parent / "spacectl"
+
+
+def spacectl(*args: str | Path) -> Result:
+    return CliRunner().invoke(cli.app, [str(a) for a in args])
+
+
+def base(tmp_path: Path, duration: float = 0.2, case: str = "case_c") -> Path:
+    """The paper's case, shortened: a few hundred control steps per run."""
+    path = tmp_path / "base.yaml"
+    path.write_text(
+        f"name: short\nextends: {PAPER / (case + '.yaml')}\n"
+        f"simulation: {{duration: {duration}}}\ntrajectory: {{duration: {duration}}}\n"
+    )
+    return path
+
+
+def sweep_file(tmp_path: Path, body: str, name: str = "tiny", duration: float = 0.2, case: str = "case_c") -> Path:
+    base(tmp_path, duration, case)
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(f"name: {name}\nscenario: base.yaml\n{body}")
+    return path
+
+
+MASS = "plant.links.arm1.3.mass"
+GRID_AND_DRAWS = f"""controllers: [ctc_smc, tde_smc]
+grid:
+  controllers.tde_smc.period: [0.001, 0.002]
+  controllers.tde_smc.lambda: [4.0, 5.0, 6.0]
+samples: 4
+seed: 11
+draws:
+  {MASS}: {{uniform: [10.0, 16.0]}}
+  plant.links.arm2.3.mass: {{normal: [13.0, 0.5]}}
+"""
+
+
+# -- expansion and checks -------------------------------------------------------------------------------
+
+
+def test_grid_axes_form_their_product_each_with_the_draws(tmp_path: Path) -> None:
+    sweep, _ = load_sweep(sweep_file(tmp_path, GRID_AND_DRAWS))
+    assert len(sweep.samples) == 2 * 3 * 4
+    assert [s.id for s in sweep.samples[:3]] == ["s0000", "s0001", "s0002"]
+    grid = [(s.values["controllers.tde_smc.period"], s.values["controllers.tde_smc.lambda"]) for s in sweep.samples]
+    assert grid[::4] == [(0.001, 4.0), (0.001, 5.0), (0.001, 6.0), (0.002, 4.0), (0.002, 5.0), (0.002, 6.0)]
+    draws = [s.values[MASS] for s in sweep.samples]
+    assert all(10.0 <= m <= 16.0 for m in draws)
+    assert len(set(draws[:4])) == 4
+    assert draws[:4] * 6 == draws  # every grid point gets the same draws (common random numbers)
+    assert sweep.controllers == ("ctc_smc", "tde_smc")
+    assert sweep.dropped == ("ctc",)
+
+
+def test_the_same_sweep_gives_the_same_draws_and_another_seed_others(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, GRID_AND_DRAWS)
+    first, _ = load_sweep(path)
+    again, _ = load_sweep(path)
+    assert [s.values for s in first.samples] == [s.values for s in again.samples]
+    assert first.fingerprint() == again.fingerprint()
+    path.write_text(path.read_text().replace("seed: 11", "seed: 12"))
+    other, _ = load_sweep(path)
+    assert [s.values[MASS] for s in other.samples] != [s.values[MASS] for s in first.samples]
+    assert other.fingerprint() != first.fingerprint()
+    path.write_text(path.read_text().replace("seed: 12", "seed: 11").replace("  plant.links.arm2.3.mass", "  # x"))
+    fewer, _ = load_sweep(path)  # removing an axis leaves the other axes' draws as they were
+    assert [s.values[MASS] for s in fewer.samples] == [s.values[MASS] for s in first.samples]
+
+
+@pytest.mark.parametrize(
+    ("body", "expected"),
+    [
+        ("grid:\n  controllers.tde_smc.perod: [0.001]\n", "tiny.yaml:4:31: controllers.tde_smc.perod: unknown field"),
+        (
+            "grid:\n  plant.lnks.arm1.3.mass: [12.0]\n",
+            "tiny.yaml:4:3: grid.plant.lnks.arm1.3.mass: unknown field 'lnks'",
+        ),
+        ("grid:\n  controllers.tde_smc.period: [0.001, abc]\n", "tiny.yaml:4:39: controllers.tde_smc.period: must be"),
+        (
+            f"samples: 3\ndraws:\n  {MASS}: {{uniform: [16.0, 10.0]}}\n",
+            "tiny.yaml:5:28: draws.plant.links.arm1.3.mass: uniform: [a, b] needs a <= b",
+        ),
+        (
+            f"samples: 3\ndraws:\n  {MASS}: {{beta: [1, 2]}}\n",
+            "tiny.yaml:5:29: draws.plant.links.arm1.3.mass.beta: unknown field",
+        ),
+        (f"samples: 3\ndraws:\n  {MASS}: {{normal: [-10.0, 1.0]}}\n", f"tiny.yaml:5:3: {MASS}: must be greater than 0"),
+        (f"draws:\n  {MASS}: {{uniform: [10.0, 16.0]}}\n", "tiny.yaml:4:3: draws: random draws need samples: N"),
+        (
+            "controllers: [ctc, pid]\ngrid:\n  seed: [1]\n",
+            "tiny.yaml:3:20: controllers.1: the scenario has no controller",
+        ),
+        (
+            "controllers: [ctc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n",
+            "tiny.yaml:5:3: grid.controllers.tde_smc.period: controller 'tde_smc' is not among the sweep's controllers",
+        ),
+    ],
+)
+def test_bad_axes_are_located_in_the_sweep_file_before_anything_runs(tmp_path: Path, body: str, expected: str) -> None:
+    path = sweep_file(tmp_path, body)
+    result = spacectl("sweep", path, "--out", tmp_path / "out")
+    assert result.exit_code == 2, result.output
+    assert expected in result.stderr.splitlines()[0], result.stderr
+    assert result.stderr.splitlines()[0].startswith(str(path))
+    assert not (tmp_path / "out").exists()
+
+
+# -- running, the store, the summary and the report ----------------------------------------------------
+
+
+def test_sweep_store_summary_and_report(tmp_path: Path) -> None:
+    body = "controllers: [ctc, tde_smc]\ngrid:\n  controllers.ctc.period: [0.00025, 0.001]\n"
+    path = sweep_file(tmp_path, body, case="case_a")  # the paper's CTC diverges when held for 1 ms
+    out = tmp_path / "out"
+    result = spacectl("sweep", path, "--out", out, "--workers", "2")
+    assert result.exit_code == 1, result.output  # a run diverged
+    root = out / "tiny"
+    man = read_manifest(root)
+    assert [s["id"] for s in man["samples"]] == ["s0000", "s0001"]
+    for sample in ("s0000", "s0001"):
+        for controller in ("ctc", "tde_smc"):
+            run = root / sample / controller
+            assert is_run_dir(run)
+            assert not (run / TIMESERIES_FILE).exists()  # store: metrics (the default)
+    frame = pd.read_parquet(root / "summary.parquet")
+    assert len(frame) == 4
+    status = dict(zip(zip(frame["sample"], frame["controller"], strict=True), frame["status"], strict=True))
+    assert status == {("s0000", "ctc"): "ok", ("s0000", "tde_smc"): "ok", ("s0001", "ctc"): "diverged",
+                      ("s0001", "tde_smc"): "ok"}  # fmt: skip
+    diverged = frame[frame["status"] == "diverged"].iloc[0]
+    assert 0.0 < diverged["diverged_at"] < 0.2
+    assert pd.isna(diverged["max_rms_error"]) and pd.isna(diverged["rms_error.base_x"])
+    assert "diverged at t=" in (root / "summary.md").read_text()
+    report = tmp_path / "report.html"
+    assert spacectl("report", root, "-o", report).exit_code == 0
+    page = report.read_text()
+    assert page.count("<svg") == 3  # box plots, RMS vs the period, failure rates, inline: nothing external
+    assert "diverged" in page and "src=" not in page and 'href="http' not in page
+    md = tmp_path / "report.md"
+    assert spacectl("report", root, "-o", md).exit_code == 0
+    assert {p.name for p in (tmp_path / "report_figures").iterdir()} == {
+        "rms_box.svg",
+        "rms_vs_0.svg",
+        "failure_rate.svg",
+    }
+    assert "](report_figures/rms_box.svg)" in md.read_text()
+
+
+def test_store_full_keeps_every_nth_sample(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, "controllers: [tde_smc]\nstore: full\ntimeseries_every: 10\ngrid:\n  seed: [0]\n")
+    path.write_text(path.read_text().replace("  seed: [0]", "  controllers.tde_smc.period: [0.001]"))
+    sweep, _ = load_sweep(path)
+    with ThreadExecutor(1) as executor:
+        result = run_sweep(sweep, tmp_path / "out", executor, command=["test"])
+    series = read_timeseries(result.root / "s0000" / "tde_smc")
+    samples = json.loads((result.root / "s0000" / "tde_smc" / METRICS_FILE).read_text())["samples"]
+    assert len(series) == -(-samples // 10)
+    assert series["t"].iloc[1] == pytest.approx(10 * 0.001)
+
+
+def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
+    out = tmp_path / "out"
+    assert spacectl("sweep", path, "--out", out, "-q").exit_code == 0
+    again = spacectl("sweep", path, "--out", out, "-q")
+    assert again.exit_code == 2 and "already holds the sweep 'tiny' (1 of 1 runs stored): --resume" in again.stderr
+    assert spacectl("sweep", path, "--out", out, "-q", "--resume").exit_code == 0  # nothing left to do
+    path.write_text(path.read_text().replace("[0.001]", "[0.001, 0.002]"))
+    changed = spacectl("sweep", path, "--out", out, "-q", "--resume")
+    assert changed.exit_code == 2
+    assert "cannot resume, the sweep file changed since the sweep was started" in changed.stderr
+
+
+def test_resume_after_a_kill_runs_exactly_the_missing_runs(tmp_path: Path) -> None:
+    body = "controllers: [tde_smc]\nsamples: 40\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
+    path = sweep_file(tmp_path, body, duration=2.0)
+    out = tmp_path / "out"
+    root = out / "tiny"
+    command = [str(SPACECTL), "sweep", str(path), "--out", str(out), "--workers", "1", "-q"]
+    proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if root.is_dir() and len([p for p in root.glob("s*/tde_smc") if is_run_dir(p)]) >= 3:
+                break
+            time.sleep(0.01)
+        assert proc.poll() is None, "the sweep finished before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)  # the whole process group: the CLI, the forkserver, the workers
+    finally:
+        proc.wait(timeout=30)
+        proc.stdout.close()
+        proc.stderr.close()
+    before = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
+    assert 3 <= len(before) < 40
+    for sample in root.glob("s0*"):  # a kill leaves complete runs or hidden .tmp-* directories, nothing else
+        for entry in sample.iterdir():
+            assert entry.name.startswith(".tmp-") or is_run_dir(entry), entry
+    resumed_at = utc_now()
+    resumed = spacectl("sweep", path, "--out", out, "--resume", "-q")
+    assert resumed.exit_code == 0, resumed.output
+    after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
+    assert len(after) == 40
+    assert {s: after[s] for s in before} == before  # the stored runs were not run again
+    started = [json.loads(p.read_text())["started_at"] for p in root.glob("s*/tde_smc/provenance.json")]
+    assert sum(t >= resumed_at for t in started) == 40 - len(before)
+    assert json.loads((root / MANIFEST).read_text())["samples"][0]["id"] == "s0000"
+
+
+def test_dask_gives_the_same_metrics_as_the_local_pool(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    body = "controllers: [ctc, tde_smc]\nsamples: 3\nseed: 5\ndraws:\n  plant.links.arm2.3.mass: {uniform: [10, 16]}\n"
+    sweep, _ = load_sweep(sweep_file(tmp_path, body))
+    with ProcessExecutor(2) as executor:
+        local = run_sweep(sweep, tmp_path / "local", executor)
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        DaskExecutor(cluster) as executor,
+    ):
+        assert executor.workers == 2
+        dask = run_sweep(sweep, tmp_path / "dask", executor)
+    assert len(local.outcomes) == len(dask.outcomes) == 6
+    for sample in sweep.samples:
+        for controller in sweep.controllers:
+            a = json.loads((local.root / sample.id / controller / METRICS_FILE).read_text())
+            b = json.loads((dask.root / sample.id / controller / METRICS_FILE).read_text())
+            assert a == b
+            assert a["status"] == "ok"
+    columns = [c for c in local.frame.columns if c.startswith("rms_")]
+    pd.testing.assert_frame_equal(local.frame[columns], dask.frame[columns])
+
+
+def test_a_sweep_file_is_validated_like_the_other_files(tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, "grid:\n  seed: [1]\nstore: everything\ncolour: blue\n")
+    with pytest.raises(SpacectlFileError) as info:
+        load_sweep(path)
+    lines = [str(p) for p in info.value.problems]
+    assert any(line.startswith(f"{path}:5:8: store: must be one of") for line in lines), lines
+    assert any(line.startswith(f"{path}:6:1: colour: unknown field") for line in lines), lines
