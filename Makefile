@@ -28,6 +28,7 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
 	$(BIN)/python bench/bench_closed_loop.py
+	$(BIN)/python bench/bench_sweep.py   # --samples N: payload_mc's first N draws (default 20 of 200)
 
 report: $(STAMP)
 	$(BIN)/spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml \

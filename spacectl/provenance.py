@@ -85,6 +85,7 @@ def git_state() -> dict[str, Any] | None:
     return {"commit": commit.strip(), "dirty": None if status is None else bool(status.strip())}
 
 
+@functools.lru_cache(maxsize=1)  # fixed for the life of a process; a sweep worker records it for every run
 def _library_versions() -> dict[str, str | None]:
     versions: dict[str, str | None] = {}
     for name in LIBRARIES:
@@ -130,7 +131,7 @@ def provenance(
             "implementation": platform.python_implementation(),
             "executable": sys.executable,
         },
-        "libraries": _library_versions(),
+        "libraries": dict(_library_versions()),
         "platform": _platform(),
         "command": list(sys.argv if command is None else command),
         "started_at": started_at,

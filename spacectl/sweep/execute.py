@@ -9,6 +9,9 @@
     with ProcessExecutor(2) as executor:
         result = run_sweep(sweep, "sweeps", executor)
     result.frame          # the summary (spacectl.sweep.summary)
+
+A script that starts a process pool (or a LocalCluster) runs it under ``if __name__ == "__main__":``:
+workers are started by forkserver or spawn, which import the main module again.
 """
 
 from __future__ import annotations
