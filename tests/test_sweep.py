@@ -16,8 +16,10 @@ from typer.testing import CliRunner, Result
 
 from spacectl import cli
 from spacectl.errors import SpacectlFileError
+from spacectl.metrics import metrics
 from spacectl.provenance import utc_now
 from spacectl.runner import DaskExecutor, ProcessExecutor, ThreadExecutor
+from spacectl.scenario_loader import load_scenario
 from spacectl.store import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries
 from spacectl.sweep import load_sweep, run_sweep
 from spacectl.sweep.store import MANIFEST, read_manifest
@@ -262,3 +264,23 @@ def test_a_sweep_file_is_validated_like_the_other_files(tmp_path: Path) -> None:
     lines = [str(p) for p in info.value.problems]
     assert any(line.startswith(f"{path}:5:8: store: must be one of") for line in lines), lines
     assert any(line.startswith(f"{path}:6:1: colour: unknown field") for line in lines), lines
+
+
+def test_case_d_as_a_sweep_equals_the_runs_written_out_by_hand(tmp_path: Path) -> None:
+    sweep_text = (REPO / "scenarios" / "sweeps" / "case_d_delta.yaml").read_text()
+    path = sweep_file(tmp_path, "", name="case_d_delta")  # the shortened Case C as base.yaml
+    path.write_text(sweep_text.replace("scenario: ../paper/case_c.yaml", "scenario: base.yaml"))
+    sweep, _ = load_sweep(path)
+    with ThreadExecutor(2) as executor:
+        result = run_sweep(sweep, tmp_path / "out", executor)
+    short = {"simulation.duration": 0.2, "trajectory.duration": 0.2}
+    case_d = load_scenario(PAPER / "case_d.yaml", overrides=short)
+    by_period = {case_d.controllers[c].period: c for c in case_d.controllers}
+    assert len(result.outcomes) == 4
+    for sample in sweep.samples:
+        stored = json.loads((result.root / sample.id / "tde_smc" / METRICS_FILE).read_text())
+        by_hand = metrics(case_d.simulate(by_period[sample.values["controllers.tde_smc.period"]])).to_dict()
+        assert stored["rms_error"] == by_hand["rms_error"]
+        assert stored["rms_input"] == by_hand["rms_input"]
+        assert is_run_dir(result.root / sample.id / "tde_smc")
+        assert (result.root / sample.id / "tde_smc" / TIMESERIES_FILE).is_file()  # store: full

@@ -145,7 +145,12 @@ def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> _Figure:
     failed = [float((runs.get_group(c) == "error").mean()) for c in controllers]
     ax.bar(controllers, diverged, label="diverged")
     ax.bar(controllers, failed, bottom=diverged, label="failed (not stored)")
-    ax.set_ylim(0, max(0.05, max(d + f for d, f in zip(diverged, failed, strict=True)) * 1.2))
+    top = max(0.05, max(d + f for d, f in zip(diverged, failed, strict=True)) * 1.2)
+    ax.set_ylim(0, top)
+    for i, c in enumerate(controllers):  # the counts, so that an empty chart reads as "none" at a glance
+        n = len(runs.get_group(c))
+        text = f"{round(diverged[i] * n)} diverged, {round(failed[i] * n)} failed\nof {n}"
+        ax.text(i, diverged[i] + failed[i] + 0.02 * top, text, ha="center", va="bottom", fontsize=7)
     ax.set_ylabel("fraction of runs")
     ax.legend(fontsize=8)
     fig.tight_layout()
