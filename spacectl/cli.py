@@ -151,6 +151,10 @@ def show(
         Path | None,
         typer.Option("--output", "-o", metavar="OUT", help="Write to OUT instead of printing.", show_default=False),
     ] = None,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option("--set", metavar="PATH=VALUE", help="Override a field (repeatable).", show_default=False),
+    ] = None,
 ) -> None:
     """Print a scenario with every extends applied: one self-contained document that validates on its own.
 
@@ -158,10 +162,13 @@ def show(
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
-    load_scenario(scenario)  # every check of validate, so that what is shown runs
+    from .overrides import parse_assignments
+
+    overrides = parse_assignments(assignments or [])
+    load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
     relative_to = None if output is None else (output.parent if str(output.parent) else Path("."))
     text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
-        resolved_document(scenario, relative_to)
+        resolved_document(scenario, relative_to, overrides)
     )
     if output is None:
         typer.echo(text, nl=False)

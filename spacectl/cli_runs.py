@@ -98,21 +98,6 @@ class _Outcome:
     error: str | None = None
 
 
-def parse_assignments(assignments: Sequence[str]) -> list[Override]:
-    """``--set PATH=VALUE`` options as overrides, every malformed one reported at once."""
-    from .overrides import parse_assignment
-
-    overrides, problems = [], []
-    for text in assignments:
-        try:
-            overrides.append(parse_assignment(text))
-        except SpacectlFileError as exc:
-            problems.extend(exc.problems)
-    if problems:
-        raise SpacectlFileError(problems)
-    return overrides
-
-
 def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict]:
     from .scenario_loader import load_scenario
 
@@ -284,6 +269,8 @@ def run(
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if out.exists() and not out.is_dir():
         raise _usage_error(f"--out {out} is not a directory")
+    from .overrides import parse_assignments
+
     loaded = _load_all(scenarios, parse_assignments(assignments or []))
     tasks = _plan(loaded, controller or [], out, force)
     pending: list[_Task] = []

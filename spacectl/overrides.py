@@ -24,7 +24,15 @@ from pydantic import BaseModel
 
 from .errors import Problem, SpacectlFileError
 
-__all__ = ["Override", "OverrideProblem", "apply_overrides", "as_overrides", "parse_assignment"]
+__all__ = [
+    "Override",
+    "OverrideProblem",
+    "apply_overrides",
+    "as_overrides",
+    "parse_assignment",
+    "parse_assignments",
+    "resolve_path",
+]
 
 Loc = tuple[Hashable, ...]
 
@@ -72,6 +80,19 @@ def parse_assignment(text: str) -> Override:
         reason = exc.problems[0].message if exc.problems else "invalid YAML"
         raise SpacectlFileError([OverrideProblem(origin, 0, 0, path, f"value: {reason}")]) from None
     return Override(path, value.data.get("value"), origin, base_dir=Path.cwd())
+
+
+def parse_assignments(assignments: Sequence[str]) -> list[Override]:
+    """``--set PATH=VALUE`` options as overrides, every malformed one reported at once."""
+    overrides, problems = [], []
+    for text in assignments:
+        try:
+            overrides.append(parse_assignment(text))
+        except SpacectlFileError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise SpacectlFileError(problems)
+    return overrides
 
 
 def as_overrides(overrides: Mapping[str, Any] | Sequence[Override] | None) -> list[Override]:
@@ -188,7 +209,7 @@ def _set(data: dict, loc: Loc, value: Any) -> None:
     if value is None and isinstance(node, dict):
         node.pop(last, None)
     else:
-        node[last] = value
+        node[last] = copy.deepcopy(value)  # a later override may set a field inside it: never the caller's
 
 
 # -- the schema's types ---------------------------------------------------------------------------------

@@ -148,14 +148,16 @@ class ScenarioSource:
         return dataclasses.replace(scenario, source=self.path, documents=documents, document=_document(merged, None))
 
 
-def resolved_document(path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None) -> dict:
-    """The scenario with every extends applied, self-contained: no ``extends``, ``robot`` absolute or, with
-    ``relative_to`` (the directory the document will be written to), relative to that directory.
+def resolved_document(
+    path: str | os.PathLike[str], relative_to: str | os.PathLike[str] | None = None, overrides: Overrides = None
+) -> dict:
+    """The scenario with every extends (then ``overrides``) applied, self-contained: no ``extends``, ``robot``
+    absolute or, with ``relative_to`` (the directory the document will be written to), relative to it.
 
     The document is checked as :func:`load_scenario` does, up to (not including) resolving it against
     the robot: its shape and its robot file.
     """
-    merged = _merge_chain(Path(path))
+    merged = ScenarioSource(path)._overridden(overrides)
     _check(merged)
     return _document(merged, relative_to)
 

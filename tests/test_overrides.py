@@ -119,3 +119,18 @@ def test_run_set_with_a_bad_value_exits_2_and_writes_nothing(tmp_path: Path) -> 
 def test_the_overridden_document_round_trips() -> None:
     scenario = spacectl.load_scenario(CASE_C, overrides={"controllers.tde_smc.gain": [0.4] * 9})
     assert "gain: [0.4, 0.4" in dump_yaml(scenario.document)
+
+
+def test_show_set_prints_the_overridden_document(tmp_path: Path) -> None:
+    result = CliRunner().invoke(cli.app, ["show", str(CASE_C), "--set", "plant.links.arm1.2.mass=8"])
+    assert result.exit_code == 0, result.output
+    shown = tmp_path / "shown.yaml"
+    shown.write_text(result.stdout)
+    assert spacectl.load_scenario(shown).document["plant"]["links"]["arm1.2"] == {"mass": 8}
+
+
+def test_a_later_override_never_changes_the_callers_value() -> None:
+    extra = {**spacectl.load_scenario(CASE_C).document["controllers"]["tde_smc"], "period": 0.001}
+    scenario = spacectl.load_scenario(CASE_C, overrides={"controllers.extra": extra, "controllers.extra.period": 0.002})
+    assert scenario.controllers["extra"].period == 0.002
+    assert extra["period"] == 0.001
