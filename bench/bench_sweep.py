@@ -6,7 +6,9 @@ Run by ``make bench``. payload_mc is 200 draws x 3 controllers (about 6 minutes 
 ``--samples N`` (default 20, i.e. 60 runs) draws N instead, with the same seed (the first N draws are
 payload_mc's own). Overhead = 1 - (sum of the runs' simulation wall times) / (workers x elapsed): start-up,
 loading and checking the sweep, starting the workers (and loading the compiled loops in each), scheduling,
-writing the runs and the summary, and workers idle at the end. ``--dask-in-process`` also times a sweep on a
+writing the runs and the summary, and workers idle at the end. The simulation time a run takes is printed
+too: when it grows with the workers, the cores were busy with other work (a shared machine), and the
+speedup measures that rather than the sweep. ``--dask-in-process`` also times a sweep on a
 LocalCluster started beforehand (the cost of starting a cluster set apart).
 """
 
@@ -45,12 +47,13 @@ def simulated_seconds(root: Path) -> tuple[int, float, float]:
 
 
 def time_cli(path: Path, args: list[str], workers: int) -> dict[str, float]:
+    load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         subprocess.run([str(SPACECTL), "sweep", str(path), "--out", out, "-q", *args], check=False)
         elapsed = time.perf_counter() - start
         runs, sim, compile_time = simulated_seconds(Path(out) / "payload_mc")
-    return {"runs": runs, "elapsed": elapsed, "sim": sim, "compile": compile_time, "workers": workers}
+    return {"runs": runs, "elapsed": elapsed, "sim": sim, "compile": compile_time, "workers": workers, "load": load}
 
 
 def time_dask_in_process(path: Path, workers: int) -> dict[str, float]:
@@ -59,6 +62,7 @@ def time_dask_in_process(path: Path, workers: int) -> dict[str, float]:
     from spacectl.runner import DaskExecutor
     from spacectl.sweep import load_sweep, run_sweep
 
+    load = os.getloadavg()[0]
     with (
         LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
         tempfile.TemporaryDirectory() as out,
@@ -69,14 +73,15 @@ def time_dask_in_process(path: Path, workers: int) -> dict[str, float]:
             run_sweep(sweep, out, executor)
         elapsed = time.perf_counter() - start
         runs, sim, compile_time = simulated_seconds(Path(out) / "payload_mc")
-    return {"runs": runs, "elapsed": elapsed, "sim": sim, "compile": compile_time, "workers": workers}
+    return {"runs": runs, "elapsed": elapsed, "sim": sim, "compile": compile_time, "workers": workers, "load": load}
 
 
 def line(label: str, r: dict[str, float]) -> str:
     overhead = 1.0 - r["sim"] / (r["workers"] * r["elapsed"])
     return (
         f"  {label:34s} {r['runs']:4.0f} runs in {r['elapsed']:6.1f} s = {r['runs'] / r['elapsed']:5.2f} runs/s;"
-        f" simulation {r['sim']:6.1f} s, compile/cache load {r['compile']:5.1f} s, overhead {100 * overhead:4.1f} %"
+        f" simulation {r['sim']:6.1f} s ({r['sim'] / r['runs']:.3f} s a run), compile/cache load {r['compile']:4.1f} s,"
+        f" overhead {100 * overhead:4.1f} %; load average before {r['load']:.1f}"
     )
 
 

@@ -26,7 +26,7 @@ _SWEEP_HELP = "\n\n".join(
         "DIR/NAME/<sample>/<controller>/ with a manifest (sweep.json) and a summary (summary.parquet, summary.md).",
         "Everything is checked before anything runs (exit 2, nothing written). Runs go to a local process pool "
         "(--workers, one per CPU by default) or, with --scheduler tcp://host:8786, to a Dask cluster "
-        "(pip install 'spacectl[dask]'; --scheduler local starts a LocalCluster of --workers processes). "
+        "(pip install 'spacectl\\[dask]'; --scheduler local starts a LocalCluster of --workers processes). "
         "An interrupted sweep keeps every finished run: --resume runs exactly the missing ones, and refuses a "
         "sweep file or scenario changed since. Exits 0 when every run is ok, 1 when any diverged or failed, "
         "130 when interrupted. spacectl report DIR/NAME draws its figures.",
