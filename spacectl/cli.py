@@ -25,6 +25,7 @@ from .errors import Problem, SpacectlFileError, validate_model
 from .robot_file import RobotFile
 from .scenario_file import DisturbanceSpec
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
+from .sweep.spec import SweepFile
 from .yamlio import Located, load_yaml
 
 __all__ = ["app", "main"]
@@ -89,7 +90,14 @@ def _check_robot(path: Path, located: Located) -> object:
     return validate_model(RobotFile, located, path)
 
 
+def _check_sweep(path: Path, located: Located) -> object:
+    from .sweep.expand import load_sweep
+
+    return load_sweep(path)
+
+
 _FILE_KINDS: list[tuple[str, frozenset[str], Callable[[Path, Located], object]]] = [
+    ("sweep", frozenset({"grid", "draws", "scenario"}), _check_sweep),  # before scenario: it has controllers too
     ("scenario", frozenset({"controllers", "trajectory", "extends"}), _check_scenario),
     ("robot", frozenset({"base", "arms"}), _check_robot),
 ]
@@ -116,7 +124,8 @@ def _validate_file(path: Path) -> object:
 @_guarded
 def validate(
     files: Annotated[
-        list[Path], typer.Argument(metavar="FILE", help="Scenario or robot files to check.", show_default=False)
+        list[Path],
+        typer.Argument(metavar="FILE", help="Scenario, robot or sweep files to check.", show_default=False),
     ],
 ) -> None:
     """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
@@ -282,9 +291,10 @@ class SchemaKind(str, Enum):
 
     robot = "robot"
     scenario = "scenario"
+    sweep = "sweep"
 
 
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile}  # scenario: built below
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
 
 
 @app.command()

@@ -224,7 +224,8 @@ def test_unrecognised_file(tmp_path: Path) -> None:
     assert_problems(
         run("validate", path),
         path,
-        "1:1: <root>: unrecognised file (a scenario file has controllers, extends, trajectory; "
+        "1:1: <root>: unrecognised file (a sweep file has draws, grid, scenario; "
+        "a scenario file has controllers, extends, trajectory; "
         "a robot file has arms, base)",
     )
 

@@ -284,3 +284,16 @@ def test_case_d_as_a_sweep_equals_the_runs_written_out_by_hand(tmp_path: Path) -
         assert stored["rms_input"] == by_hand["rms_input"]
         assert is_run_dir(result.root / sample.id / "tde_smc")
         assert (result.root / sample.id / "tde_smc" / TIMESERIES_FILE).is_file()  # store: full
+
+
+def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
+    good = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
+    result = spacectl("validate", good, *sorted((REPO / "scenarios" / "sweeps").glob("*.yaml")))
+    assert result.exit_code == 0, result.output
+    assert result.stdout.count(": ok") == 3
+    bad = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [-1.0]\n", name="bad")
+    result = spacectl("validate", bad)
+    assert result.exit_code == 2
+    assert result.stderr.startswith(f"{bad}:5:32: controllers.tde_smc.period: must be greater than 0")
+    schema = json.loads(spacectl("schema", "sweep").stdout)
+    assert set(schema["properties"]) >= {"scenario", "grid", "draws", "samples", "seed", "store"}
