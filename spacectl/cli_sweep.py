@@ -82,7 +82,10 @@ class _Progress:
         self.diverged += outcome.status == "diverged"
         if outcome.error:
             line = f"error: {outcome.sample}/{outcome.controller}: {outcome.error}"
-            (self.bar.console.print if self.bar is not None else lambda t: typer.echo(t, err=True))(line)
+            if self.bar is not None:  # above the bar, which stays at the bottom
+                self.bar.console.print(line, markup=False, highlight=False)
+            else:
+                typer.echo(line, err=True)
         if self.bar is not None and self.job is not None:
             self.bar.update(self.job, advance=1, failed=self.failed, diverged=self.diverged)
 

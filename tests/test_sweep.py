@@ -297,3 +297,31 @@ def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
     assert result.stderr.startswith(f"{bad}:5:32: controllers.tde_smc.period: must be greater than 0")
     schema = json.loads(spacectl("schema", "sweep").stdout)
     assert set(schema["properties"]) >= {"scenario", "grid", "draws", "samples", "seed", "store"}
+
+
+def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Path, monkeypatch) -> None:
+    from spacectl.scenario import Scenario
+
+    path = sweep_file(tmp_path, "controllers: [ctc_smc, tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
+    sweep, _ = load_sweep(path)
+    original = Scenario.simulate
+
+    def flaky(self, controller):
+        if controller == "ctc_smc":
+            raise FloatingPointError("solver blew up")
+        return original(self, controller)
+
+    monkeypatch.setattr(Scenario, "simulate", flaky)
+    with ThreadExecutor(2) as executor:
+        first = run_sweep(sweep, tmp_path / "out", executor)
+    failed = [o for o in first.outcomes if o.status == "error"]
+    assert [(o.controller, o.error) for o in failed] == [("ctc_smc", "FloatingPointError: solver blew up")]
+    assert not (first.root / "s0000" / "ctc_smc").exists()
+    row = first.frame[first.frame["controller"] == "ctc_smc"].iloc[0]
+    assert (row["status"], row["error"]) == ("error", "FloatingPointError: solver blew up")
+    monkeypatch.setattr(Scenario, "simulate", original)
+    with ThreadExecutor(2) as executor:
+        second = run_sweep(sweep, tmp_path / "out", executor, resume=True)
+    assert [(o.sample, o.controller, o.status) for o in second.outcomes] == [("s0000", "ctc_smc", "ok")]
+    assert second.skipped == 1
+    assert set(second.frame["status"]) == {"ok"}
