@@ -25,6 +25,7 @@ from .errors import FILE_MARKERS, Problem, SpacectlFileError, load_robot_file, v
 from .robot_file import RobotFile
 from .scenario_file import DisturbanceSpec
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
+from .sweep.spec import SweepFile
 from .yamlio import Located, load_yaml
 
 __all__ = ["app", "main"]
@@ -89,7 +90,14 @@ def _check_robot(path: Path, located: Located) -> object:
     return validate_model(RobotFile, located, path)
 
 
+def _check_sweep(path: Path, located: Located) -> object:
+    from .sweep.expand import load_sweep
+
+    return load_sweep(path)
+
+
 _FILE_KINDS: list[tuple[str, frozenset[str], Callable[[Path, Located], object]]] = [
+    ("sweep", FILE_MARKERS["sweep"], _check_sweep),
     ("scenario", FILE_MARKERS["scenario"], _check_scenario),
     ("robot", FILE_MARKERS["robot"], _check_robot),
 ]
@@ -116,7 +124,8 @@ def _validate_file(path: Path) -> object:
 @_guarded
 def validate(
     files: Annotated[
-        list[Path], typer.Argument(metavar="FILE", help="Scenario or robot files to check.", show_default=False)
+        list[Path],
+        typer.Argument(metavar="FILE", help="Scenario, robot or sweep files to check.", show_default=False),
     ],
 ) -> None:
     """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
@@ -151,6 +160,10 @@ def show(
         Path | None,
         typer.Option("--output", "-o", metavar="OUT", help="Write to OUT instead of printing.", show_default=False),
     ] = None,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option("--set", metavar="PATH=VALUE", help="Override a field (repeatable).", show_default=False),
+    ] = None,
 ) -> None:
     """Print a scenario with every extends applied: one self-contained document that validates on its own.
 
@@ -158,8 +171,13 @@ def show(
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
-    load_scenario(scenario)  # every check of validate, so that what is shown runs
-    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(resolved_document(scenario))
+    from .overrides import parse_assignments
+
+    overrides = parse_assignments(assignments or [])
+    load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
+        resolved_document(scenario, overrides)
+    )
     if output is None:
         typer.echo(text, nl=False)
     else:
@@ -272,9 +290,10 @@ class SchemaKind(str, Enum):
 
     robot = "robot"
     scenario = "scenario"
+    sweep = "sweep"
 
 
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile}  # scenario: built below
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
 
 
 @app.command()
@@ -364,9 +383,8 @@ def _write_atomic(path: Path, text: str) -> None:
         raise
 
 
-# -- commands defined in other modules: run, compare and report (spacectl/cli_runs.py) -----------------
-from . import cli_check as _cli_check  # noqa: E402,F401  (registers baseline, check: spacectl/cli_check.py)
-from . import cli_runs  # noqa: E402,F401  (registers run, compare, report)
+# -- commands defined in other modules: run, compare, report, baseline, check, sweep -----------------------
+from . import cli_check, cli_runs, cli_sweep  # noqa: E402,F401  (each registers its commands on app)
 
 if __name__ == "__main__":
     # Run the app of the importable module `spacectl.cli` (not this `__main__` copy of it), so that

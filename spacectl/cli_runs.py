@@ -18,7 +18,6 @@ import json
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -30,12 +29,14 @@ from .cli import _guarded, app
 from .errors import SpacectlFileError
 from .metrics import sci
 from .provenance import provenance, utc_now
+from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK
 from .store import NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, write_run
 
 if TYPE_CHECKING:
     from rich.console import Console
 
+    from .overrides import Override
     from .scenario import Scenario
 
 __all__ = ["compare", "report", "run"]
@@ -97,10 +98,10 @@ class _Outcome:
     error: str | None = None
 
 
-def _load(path: str) -> tuple[Scenario, dict]:
+def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict]:
     from .scenario_loader import load_scenario
 
-    scenario = load_scenario(path)
+    scenario = load_scenario(path, overrides)
     return scenario, scenario.document
 
 
@@ -137,8 +138,9 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
     )
 
 
-def _load_all(paths: Sequence[Path]) -> dict[str, tuple[Scenario, dict]]:
-    """Every scenario, keyed by path; all problems of all files in one :class:`SpacectlFileError`."""
+def _load_all(paths: Sequence[Path], overrides: Sequence[Override] = ()) -> dict[str, tuple[Scenario, dict]]:
+    """Every scenario (each with ``overrides``), keyed by path; all problems of all files in one
+    :class:`SpacectlFileError`."""
     loaded: dict[str, tuple[Scenario, dict]] = {}
     problems = []
     for path in paths:
@@ -146,7 +148,7 @@ def _load_all(paths: Sequence[Path]) -> dict[str, tuple[Scenario, dict]]:
         if key in loaded:
             continue
         try:
-            loaded[key] = _load(key)
+            loaded[key] = _load(key, overrides)
         except SpacectlFileError as exc:
             problems.extend(exc.problems)
     if problems:
@@ -194,19 +196,10 @@ def _execute_all(
     """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
 
     Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
-    without starting and importing new processes.
+    without starting and importing new processes (:class:`spacectl.runner.ThreadExecutor`).
     """
-    workers = max(1, min(jobs or os.cpu_count() or 1, len(tasks)))
-    outcomes: dict[int, _Outcome] = {}
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        futures: dict[Future[_Outcome], int] = {
-            pool.submit(_execute, task, loaded[task.path]): i for i, task in enumerate(tasks)
-        }
-        for future in as_completed(futures):
-            i = futures[future]
-            outcomes[i] = future.result()  # _execute never raises for a failed run
-            done(outcomes[i])
-    return [outcomes[i] for i in range(len(tasks))]
+    with ThreadExecutor(max(1, min(cpu_workers(jobs), len(tasks)))) as executor:
+        return run_all(executor, lambda task: _execute(task, loaded[task.path]), tasks, lambda _t, o: done(o))
 
 
 _SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall time", "path")
@@ -267,11 +260,23 @@ def run(
         int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
     ] = 0,
     quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar and no summary table.")] = False,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="PATH=VALUE",
+            help="Override a field of every scenario (repeatable), e.g. --set controllers.tde_smc.period=0.002; "
+            "VALUE is YAML.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if out.exists() and not out.is_dir():
         raise _usage_error(f"--out {out} is not a directory")
-    loaded = _load_all(scenarios)
+    from .overrides import parse_assignments
+
+    loaded = _load_all(scenarios, parse_assignments(assignments or []))
     tasks = _plan(loaded, controller or [], out, force)
     pending: list[_Task] = []
     outcomes: dict[_Task, _Outcome] = {}
@@ -555,10 +560,17 @@ def compare(
 )
 @_guarded
 def report(
-    store: Annotated[Path, typer.Argument(help="A run store holding the paper's runs.", show_default=False)],
+    store: Annotated[
+        Path, typer.Argument(help="A run store holding the paper's runs, or a sweep's.", show_default=False)
+    ],
     out: Annotated[Path | None, typer.Option("--out", "-o", help="Write here (atomically) instead of stdout.")] = None,
 ) -> None:
-    """`spacectl report`: render :func:`spacectl.report.render_markdown`."""
+    """`spacectl report`: render :func:`spacectl.report.render_markdown` (a sweep: spacectl.sweep.report)."""
+    from .sweep.store import is_sweep_store
+
+    if is_sweep_store(store):
+        _sweep_report(store, out)
+        return
     from .cli import _write_atomic
     from .report import render_markdown
 
@@ -568,3 +580,14 @@ def report(
     else:
         _write_atomic(out, text)
         typer.echo(f"wrote {out}")
+
+
+def _sweep_report(store: Path, out: Path | None) -> None:
+    """A sweep store's report: Markdown on stdout, or ``-o`` report.html (self-contained) / report.md (+ SVGs)."""
+    from .sweep.report import render, write_report
+
+    if out is None:
+        typer.echo(render(store), nl=False)
+        return
+    for path in write_report(store, out):
+        typer.echo(f"wrote {path}")

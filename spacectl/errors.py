@@ -205,6 +205,7 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
 # -- file kinds --------------------------------------------------------------------------------------
 
 FILE_MARKERS: dict[str, frozenset[str]] = {
+    "sweep": frozenset({"grid", "draws", "scenario"}),  # before scenario: a sweep names controllers too
     "scenario": frozenset({"controllers", "trajectory", "extends"}),
     "robot": frozenset({"base", "arms"}),
 }

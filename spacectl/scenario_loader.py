@@ -12,6 +12,10 @@ all of them at once, as one :class:`~spacectl.errors.SpacectlFileError`. Loading
 ``robot:`` may also be the robot itself, inline (the robot file's schema; its problems are located in the
 scenario file at ``robot.<field>``). The resolved document always carries the robot inline, so it is
 self-contained and its hash does not depend on where the files sit.
+
+Overrides (:mod:`spacectl.overrides`) apply to the merged document, before it is checked; a problem with an
+overridden value is reported at the override. :class:`ScenarioSource` reads and merges a chain once and
+loads it with different overrides as often as needed (a sweep).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import os
-from collections.abc import Hashable
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,13 +32,14 @@ from ruamel.yaml import YAML
 
 from . import scenario_reuse as reuse
 from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, load_robot_file, problem_at
+from .overrides import Override, apply_overrides, as_overrides
 from .robot import Robot
 from .robot_file import RobotFile
 from .scenario import Scenario, controller_problems, resolve
 from .scenario_file import ScenarioFile
 from .yamlio import Located, load_yaml
 
-__all__ = ["MAX_EXTENDS", "dump_yaml", "load_scenario", "resolved_document"]
+__all__ = ["MAX_EXTENDS", "ScenarioSource", "dump_yaml", "load_scenario", "resolved_document"]
 
 MAX_EXTENDS = 32  # files in one extends chain
 
@@ -64,9 +69,22 @@ class _Merged:
     docs: tuple[_Document, ...]
     data: dict[str, Any]
     origin: _Origin
+    overrides: tuple[tuple[Loc, Override], ...] = ()  # applied to ``data``, each at its location
+
+    def _override_at(self, loc: Loc) -> Override | None:
+        """The last override that set ``loc`` or a field containing it."""
+        found = None
+        for at, override in self.overrides:
+            if loc[: len(at)] == at:
+                found = override
+        return found
 
     def where(self, loc: Loc, key: bool = False) -> tuple[str, int, int]:
-        """(file, line, column) of the value at ``loc`` (of its key if ``key``), in the file that supplied it."""
+        """(file, line, column) of the value at ``loc`` (of its key if ``key``), in the file that supplied it
+        (an override: its origin, line 0 when it was not given in a file)."""
+        override = self._override_at(loc)
+        if override is not None:
+            return (override.origin, override.line, override.column)
         node = self.origin
         for part in loc:
             if node.children is None or part not in node.children:
@@ -83,6 +101,9 @@ class _Merged:
         robot = self.data.get("robot")
         if not isinstance(robot, str) or not robot:
             return None
+        override = self._override_at(("robot",))
+        if override is not None:
+            return Path(os.path.normpath((override.base_dir or Path.cwd()) / robot))
         defined_in = self.docs[(self.origin.children or {})["robot"].doc]
         return Path(os.path.normpath(defined_in.path.parent / robot))
 
@@ -90,41 +111,71 @@ class _Merged:
 # -- public API ----------------------------------------------------------------------------------------
 
 
-def load_scenario(path: str | os.PathLike[str]) -> Scenario:
-    """Load a scenario file, apply its extends chain, load its robot and resolve it against the robot.
+Overrides = Mapping[str, Any] | Sequence[Override] | None
+
+
+def load_scenario(path: str | os.PathLike[str], overrides: Overrides = None) -> Scenario:
+    """Load a scenario file, apply its extends chain, then ``overrides`` (``{"controllers.tde_smc.period":
+    0.002}``, see :mod:`spacectl.overrides`), load its robot and resolve it against the robot.
 
     Raises :class:`~spacectl.errors.SpacectlFileError` with every problem found.
     """
-    merged = _merge_chain(Path(path))
-    spec, robot_spec, problems = _checked(merged)
-    scenario = None
-    if spec is not None and robot_spec is not None:  # the checks against the robot, even beside other problems
-        scenario, more = resolve(spec, Robot(robot_spec))
-        problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
-    elif spec is not None and spec.controllers is not None:  # an invalid robot: the settings still checked
-        problems += [_resolve_problem(merged, loc, msg) for loc, msg in controller_problems(spec)]
-    if problems or scenario is None:
-        raise SpacectlFileError(_sorted(merged, problems))
-    robot_file = merged.robot_path()
-    return dataclasses.replace(
-        scenario,
-        source=Path(path),
-        documents=tuple(d.path for d in merged.docs),
-        document=_document(merged),
-        robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
-    )
+    return ScenarioSource(path).load(overrides)
 
 
-def resolved_document(path: str | os.PathLike[str]) -> dict:
-    """The scenario with every extends applied, self-contained: no ``extends``, the robot inline.
+class ScenarioSource:
+    """A scenario file's extends chain, read and merged once; :meth:`load` it with any overrides."""
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self._merged = _merge_chain(self.path)
+        self._robots: dict[Path, RobotFile] = {}
+
+    def _overridden(self, overrides: Overrides) -> _Merged:
+        given = as_overrides(overrides)
+        if not given:
+            return self._merged
+        data, applied = apply_overrides(self._merged.data, given, ScenarioFile)
+        return dataclasses.replace(self._merged, data=data, overrides=tuple(applied))
+
+    def document(self, overrides: Overrides = None) -> dict:
+        """The merged, overridden document, its shape and robot file checked (not resolved: cheap)."""
+        merged = self._overridden(overrides)
+        _check(merged, self._robots)
+        return _document(merged)
+
+    def load(self, overrides: Overrides = None) -> Scenario:
+        """The resolved scenario with ``overrides`` applied; raises :class:`SpacectlFileError` with every
+        problem: of the shape, of the robot, and those against the robot even beside the others."""
+        merged = self._overridden(overrides)
+        spec, robot_spec, problems = _checked(merged, self._robots)
+        scenario = None
+        if spec is not None and robot_spec is not None:
+            scenario, more = resolve(spec, Robot(robot_spec))
+            problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
+        elif spec is not None and spec.controllers is not None:  # an invalid robot: the settings still checked
+            problems += [_resolve_problem(merged, loc, msg) for loc, msg in controller_problems(spec)]
+        if problems or scenario is None:
+            raise SpacectlFileError(_sorted(merged, problems))
+        robot_file = merged.robot_path()
+        return dataclasses.replace(
+            scenario,
+            source=self.path,
+            documents=tuple(d.path for d in merged.docs),
+            document=_document(merged),
+            robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
+        )
+
+
+def resolved_document(path: str | os.PathLike[str], overrides: Overrides = None) -> dict:
+    """The scenario with every extends (then ``overrides``) applied, self-contained: no ``extends``, the robot
+    inline.
 
     It depends only on the files' content, never on where they are. The document is checked as
     :func:`load_scenario` does, up to (not including) resolving it against the robot: its shape and its
     robot.
     """
-    merged = _merge_chain(Path(path))
-    _check(merged)
-    return _document(merged)
+    return ScenarioSource(path).document(overrides)
 
 
 def _document(merged: _Merged) -> dict:
@@ -260,29 +311,31 @@ def _merge(child: Any, parent: Any, parent_origin: _Origin, doc: int) -> tuple[A
 # -- checks ----------------------------------------------------------------------------------------------
 
 
-def _check(merged: _Merged) -> tuple[ScenarioFile, RobotFile]:
-    """The merged document's shape and its robot file, every problem of both at once."""
-    spec, robot, problems = _checked(merged)
+def _check(merged: _Merged, robots: dict[Path, RobotFile] | None = None) -> tuple[ScenarioFile, RobotFile]:
+    """The merged document's shape and its robot file, every problem of both at once (``robots``: a cache)."""
+    spec, robot, problems = _checked(merged, robots)
     if problems or spec is None or robot is None:
         raise SpacectlFileError(_sorted(merged, problems))
     return spec, robot
 
 
-def _checked(merged: _Merged) -> tuple[ScenarioFile | None, RobotFile | None, list[Problem]]:
+def _checked(
+    merged: _Merged, robots: dict[Path, RobotFile] | None = None
+) -> tuple[ScenarioFile | None, RobotFile | None, list[Problem]]:
     """The problems of the merged document's shape and of its robot file, the document's sound sections
     (:func:`~spacectl.errors.check_data`: unknown fields left out, invalid sections None) and the robot."""
     spec, problems = check_data(ScenarioFile, merged.data, merged.where)
     robot = None
     try:
-        robot = _robot_file(merged, spec)
+        robot = _robot_file(merged, spec, {} if robots is None else robots)
     except SpacectlFileError as exc:
         problems.extend(exc.problems)
     return spec, robot, problems
 
 
-def _robot_file(merged: _Merged, spec: ScenarioFile | None) -> RobotFile | None:
+def _robot_file(merged: _Merged, spec: ScenarioFile | None, cache: dict[Path, RobotFile]) -> RobotFile | None:
     """The robot's model: an inline robot's (checked with the scenario's shape, its cross-field checks
-    here), or the robot file's; None if the shape check failed or ``robot:`` is neither."""
+    here), or the robot file's (``cache``: by path); None if the shape check failed or ``robot:`` is neither."""
     if spec is not None and isinstance(spec.robot, RobotFile):
         problems = [merged.problem(("robot", *loc), message) for loc, message in spec.robot.semantic_problems()]
         if problems:
@@ -291,10 +344,13 @@ def _robot_file(merged: _Merged, spec: ScenarioFile | None) -> RobotFile | None:
     path = merged.robot_path()
     if path is None:
         return None
+    if path in cache:
+        return cache[path]
     if not path.is_file():
         reason = "is a directory" if path.is_dir() else "not found"
         raise SpacectlFileError([merged.problem(("robot",), f"robot file {reason} (looked for {path})")])
-    return load_robot_file(path)
+    cache[path] = load_robot_file(path)
+    return cache[path]
 
 
 def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:
@@ -306,5 +362,16 @@ def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:
 def _sorted(merged: _Merged, problems: list[Problem]) -> list[Problem]:
     """Unique problems, file by file (the chain from the named file up, then the robot file), by position."""
     rank = {str(d.path): i for i, d in enumerate(merged.docs)}
+    problems = [_as_override_problem(merged, p) for p in problems]
     unique = {(p.path, p.line, p.column, p.field, p.message): p for p in problems}
     return sorted(unique.values(), key=lambda p: (rank.get(p.path, len(rank)), p.line, p.column))
+
+
+def _as_override_problem(merged: _Merged, problem: Problem) -> Problem:
+    """A problem placed at an override given outside a file (line 0), written as that override's."""
+    if problem.line or not merged.overrides:
+        return problem
+    for _, override in merged.overrides:
+        if override.origin == problem.path:
+            return override.problem(problem.field, problem.message)
+    return problem
