@@ -1,20 +1,13 @@
 """``spacectl run`` (scenarios -> the run store), ``spacectl compare`` (stored runs -> a table) and
-``spacectl report`` (stored paper runs -> the Markdown report).
+``spacectl report`` (stored runs -> an HTML or Markdown report): the command-line surface only.
 
-Importing this module registers these commands on :data:`spacectl.cli.app`.
-
-``compare`` marks the best (smallest) value of each DOF column: bold in markdown, bold with a trailing
-``*`` in the table; csv and json carry the raw numbers (full precision, so they equal ``metrics.json``)
-and json lists the best runs per DOF under ``"best"``. A column is marked only when two or more runs have
-a value in it.
+Importing this module registers these commands on :data:`spacectl.cli.app`. The tables are computed by
+:mod:`spacectl.comparison` (printed by :mod:`spacectl.comparison_text`), the report by :mod:`spacectl.report`.
 """
 
 from __future__ import annotations
 
 import contextlib
-import csv
-import io
-import json
 import os
 import sys
 from collections.abc import Callable, Iterator, Sequence
@@ -22,7 +15,7 @@ from concurrent.futures import Future, ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated, Any
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
@@ -58,11 +51,8 @@ def _console() -> Console:
     from rich.console import Console
 
     tty = sys.stdout.isatty()
-    return Console(file=sys.stdout, width=None if tty else 250, highlight=False, soft_wrap=not tty)
-
-
-def _diverged_text(t: float | None) -> str:
-    return f"diverged at t={t:g} s" if t is not None else "diverged"
+    sized = tty or os.environ.get("COLUMNS", "").isdigit()  # rich reads COLUMNS itself
+    return Console(file=sys.stdout, width=None if sized else 250, highlight=False, soft_wrap=not tty)
 
 
 # == run ==================================================================================================
@@ -319,58 +309,6 @@ class Format(str, Enum):
     json = "json"
 
 
-@dataclass(frozen=True)
-class _Row:
-    run: StoredRun
-    values: dict[str, float] | None  # None: the run diverged
-    ratios: dict[str, float | None] | None  # run / reference per DOF, with --reference
-
-    @property
-    def label(self) -> str:
-        return f"{self.run.scenario}/{self.run.controller}"
-
-    def status_text(self) -> str:
-        return OK if self.values is not None else _diverged_text(self.run.metrics["diverged_at"])
-
-
-@dataclass(frozen=True)
-class _Comparison:
-    metric: str
-    dofs: list[str]
-    rows: list[_Row]
-    reference: StoredRun | None
-    best: dict[str, set[int]]  # DOF -> indices of the rows holding the smallest value
-
-    def is_best(self, i: int, dof: str) -> bool:
-        return i in self.best.get(dof, set())
-
-
-def _ratio(value: float | None, ref: float | None) -> float | None:
-    if value is None or ref is None or ref == 0.0:
-        return None
-    return value / ref
-
-
-def _compare(runs: list[StoredRun], metric: str, reference: StoredRun | None) -> _Comparison:
-    ref_values = reference.metrics[metric] if reference is not None else None
-    dofs: dict[str, None] = {}
-    rows = []
-    for stored in runs:
-        values = stored.metrics[metric]
-        dofs.update(dict.fromkeys(values or {}))
-        ratios = None
-        if ref_values is not None and values is not None:
-            ratios = {d: _ratio(values.get(d), ref_values.get(d)) for d in values}
-        rows.append(_Row(stored, values, ratios))
-    best: dict[str, set[int]] = {}
-    for dof in dofs:
-        column = {i: row.values[dof] for i, row in enumerate(rows) if row.values and dof in row.values}
-        if len(column) >= 2:
-            smallest = min(column.values())
-            best[dof] = {i for i, v in column.items() if v == smallest}
-    return _Comparison(metric, list(dofs), rows, reference, best)
-
-
 def _collect(paths: Sequence[Path]) -> list[StoredRun]:
     """The runs named on the command line, each once, in the order given (a store's sorted)."""
     seen: dict[Path, StoredRun] = {}
@@ -398,110 +336,6 @@ def _reference_run(path: Path | None) -> StoredRun | None:
     if found[0].status != OK:
         raise _usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
     return found[0]
-
-
-def _ratio_text(r: float | None) -> str:
-    return "n/a" if r is None else f"{r:.3g}"
-
-
-def _value_cells(c: _Comparison, i: int, row: _Row, mark: Callable[[str], str]) -> list[str]:
-    if row.values is None:
-        return ["—"] * len(c.dofs)
-    cells = []
-    for dof in c.dofs:
-        if dof not in row.values:
-            cells.append("")
-            continue
-        text = sci(row.values[dof])
-        cells.append(mark(text) if c.is_best(i, dof) else text)
-    return cells
-
-
-def _ratio_cells(c: _Comparison, row: _Row) -> list[str]:
-    if row.ratios is None:
-        return ["—"] * len(c.dofs)
-    return [_ratio_text(row.ratios[d]) if d in row.ratios else "" for d in c.dofs]
-
-
-def _render_table(c: _Comparison, console: Console) -> None:
-    from rich.table import Table
-
-    def grid(title: str) -> Table:
-        table = Table(title=title, title_justify="left")
-        for header in ("scenario", "controller", "status"):
-            table.add_column(header, overflow="fold")
-        for dof in c.dofs:
-            table.add_column(dof, justify="right", overflow="fold")
-        return table
-
-    values = grid(f"{c.metric}  (* best per DOF)")
-    for i, row in enumerate(c.rows):
-        cells = _value_cells(c, i, row, lambda s: f"[bold]{s}*[/bold]")
-        values.add_row(row.run.scenario, row.run.controller, row.status_text(), *cells)
-    console.print(values)
-    if c.reference is not None:
-        ratios = grid(f"{c.metric} / {c.reference.scenario}/{c.reference.controller}")
-        for row in c.rows:
-            ratios.add_row(row.run.scenario, row.run.controller, row.status_text(), *_ratio_cells(c, row))
-        console.print(ratios)
-
-
-def _markdown_grid(c: _Comparison, lines: list[list[str]]) -> str:
-    head = ["scenario", "controller", "status", *c.dofs]
-    rule = ["---", "---", "---", *(["---:"] * len(c.dofs))]
-    return "\n".join("| " + " | ".join(cells) + " |" for cells in [head, rule, *lines])
-
-
-def _render_markdown(c: _Comparison) -> str:
-    rows = [
-        [r.run.scenario, r.run.controller, r.status_text(), *_value_cells(c, i, r, lambda s: f"**{s}**")]
-        for i, r in enumerate(c.rows)
-    ]
-    text = f"{c.metric} (best per DOF in bold)\n\n{_markdown_grid(c, rows)}\n"
-    if c.reference is not None:
-        ratios = [[r.run.scenario, r.run.controller, r.status_text(), *_ratio_cells(c, r)] for r in c.rows]
-        text += f"\n{c.metric} / {c.reference.scenario}/{c.reference.controller}\n\n{_markdown_grid(c, ratios)}\n"
-    return text
-
-
-def _render_csv(c: _Comparison) -> str:
-    out = io.StringIO()
-    writer = csv.writer(out, lineterminator="\n")
-    ratio_head = [f"ratio.{d}" for d in c.dofs] if c.reference is not None else []
-    writer.writerow(["scenario", "controller", "status", "diverged_at", *c.dofs, *ratio_head])
-    for row in c.rows:
-        values = row.values or {}
-        diverged_at = row.run.metrics["diverged_at"]
-        diverged_at = "" if diverged_at is None else repr(diverged_at)
-        cells = [repr(values[d]) if d in values else "" for d in c.dofs]
-        if c.reference is not None:
-            ratios = row.ratios or {}
-            cells += ["" if ratios.get(d) is None else repr(ratios[d]) for d in c.dofs]
-        writer.writerow([row.run.scenario, row.run.controller, row.run.status, diverged_at, *cells])
-    return out.getvalue()
-
-
-def _render_json(c: _Comparison) -> str:
-    def ident(stored: StoredRun) -> dict[str, Any]:
-        return {"scenario": stored.scenario, "controller": stored.controller, "path": str(stored.path)}
-
-    doc = {
-        "metric": c.metric,
-        "dofs": c.dofs,
-        "reference": ident(c.reference) if c.reference is not None else None,
-        "runs": [
-            {
-                **ident(row.run),
-                "status": row.run.status,
-                "diverged_at": row.run.metrics["diverged_at"],
-                "values": row.values,
-                **({"ratio": row.ratios} if c.reference is not None else {}),
-            }
-            for row in c.rows
-        ],
-        "best": {dof: [c.rows[i].label for i in sorted(rows)] for dof, rows in c.best.items()},
-    }
-    return json.dumps(doc, indent=2)
 
 
 _COMPARE_HELP = "\n\n".join(
@@ -532,34 +366,55 @@ def compare(
     output: Annotated[Format, typer.Option("--format", help="Output format.")] = Format.table,
 ) -> None:
     """`spacectl compare`: a per-DOF indicator of stored runs (help text: _COMPARE_HELP)."""
-    comparison = _compare(_collect(runs), metric.value, _reference_run(reference))
+    from .comparison import compare as tabulate
+    from .comparison_text import render_csv, render_json, render_markdown, render_terminal
+
+    comparison = tabulate(_collect(runs), metric.value, _reference_run(reference))
     if output is Format.table:
-        _render_table(comparison, _console())
+        render_terminal(comparison, _console())
     elif output is Format.markdown:
-        typer.echo(_render_markdown(comparison), nl=False)
+        typer.echo(render_markdown(comparison), nl=False)
     elif output is Format.csv:
-        typer.echo(_render_csv(comparison), nl=False)
+        typer.echo(render_csv(comparison), nl=False)
     else:
-        typer.echo(_render_json(comparison))
+        typer.echo(render_json(comparison))
 
 
-@app.command(
-    help="Write the Markdown report of the paper's scenarios from a run store: our RMS indicators beside the "
-    "paper's Tables 4-5, the Case D sweep, diverged runs and the paper's claims checked on our numbers.\n\n"
-    "Example:  spacectl report runs -o reports/paper.md"
+_REPORT_HELP = "\n\n".join(
+    [
+        "Write the report of stored runs: RUN is any mix of run stores and run directories; the format follows "
+        "the suffix of FILE (.html: one self-contained page; .md: Markdown with its figures as SVG files in "
+        "FILE's folder, in <stem>_figures/). The store is only read, never re-simulated.",
+        "Per scenario: RMS error and input tables (Tables 4-5 style), peak and final error, figures of the "
+        "error, the inputs, the reference and the robot, the settings and the provenance of every run. When "
+        "runs of the shipped paper scenarios are present (identified by their scenario hash, not their name), "
+        "a section puts them beside the paper's Tables 4-5 and judges the paper's claims on them.",
+        "Example:  spacectl report runs/paper -o reports/paper.html --title 'The paper cases'",
+    ]
 )
+
+
+@app.command(help=_REPORT_HELP)
 @_guarded
 def report(
-    store: Annotated[Path, typer.Argument(help="A run store holding the paper's runs.", show_default=False)],
-    out: Annotated[Path | None, typer.Option("--out", "-o", help="Write here (atomically) instead of stdout.")] = None,
+    runs: Annotated[
+        list[Path],
+        typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="FILE.html or FILE.md to write.", show_default=False)
+    ],
+    title: Annotated[str | None, typer.Option("--title", help="The report's title.", show_default=False)] = None,
 ) -> None:
-    """`spacectl report`: render :func:`spacectl.report.render_markdown`."""
-    from .cli import _write_atomic
-    from .report import render_markdown
+    """`spacectl report`: :func:`spacectl.report.write_report` (help text: _REPORT_HELP)."""
+    from .report import ReportError, report_format, write_report
 
-    text = render_markdown(_collect([store]))
-    if out is None:
-        typer.echo(text, nl=False)
-    else:
-        _write_atomic(out, text)
-        typer.echo(f"wrote {out}")
+    try:
+        kind = report_format(out)
+        for path in runs:
+            if not path.exists():
+                raise ReportError(f"{path}: no such run or store")
+        written = write_report(runs, out, kind, title=title)
+    except ReportError as exc:
+        raise _usage_error(str(exc)) from None
+    typer.echo(f"wrote {', '.join(map(str, written))}")

@@ -1,5 +1,5 @@
 """The paper's published numbers, for putting beside ours: Table 4 (RMS errors, m and rad) and the legible
-row of Table 5 (RMS inputs, N and N m), as decoded in ``../shared/paper/parameters.md`` (beside the repository).
+row of Table 5 (RMS inputs, N and N m), as decoded in ``docs/paper.md``.
 
 Keys are (case, spacectl controller name); values follow the paper robot's DOF order. Nothing in spacectl
 reads these to compute a result: they are only printed next to ours.

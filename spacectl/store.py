@@ -65,6 +65,7 @@ __all__ = [
     "RunExists",
     "StoredRun",
     "configuration_names",
+    "dof_units",
     "find_runs",
     "is_run_dir",
     "iter_runs",
@@ -129,7 +130,7 @@ def configuration_names(dof_names: Sequence[str], nq: int) -> list[str]:
     raise ValueError(f"cannot name {nq} configuration coordinates for the DOFs {', '.join(names)}")
 
 
-def _dof_units(name: str) -> tuple[str, str, str]:
+def dof_units(name: str) -> tuple[str, str, str]:
     """(position, velocity, force) units of a DOF."""
     return ("m", "m/s", "N") if name in _LINEAR else ("rad", "rad/s", "N m")
 
@@ -137,7 +138,7 @@ def _dof_units(name: str) -> tuple[str, str, str]:
 def _coordinate_unit(name: str) -> str:
     if name.rsplit("_", 1)[-1] in _QUATERNION and name not in _LINEAR:
         return "1"
-    return _dof_units(name)[0]
+    return dof_units(name)[0]
 
 
 # -- writing --------------------------------------------------------------------------------------------
@@ -164,7 +165,7 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult):
     per_dof = (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0))
     for prefix, values, unit in per_dof:
         for j, d in enumerate(dofs):
-            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[:, j], _dof_units(d)[unit]
+            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[:, j], dof_units(d)[unit]
     fields = [pa.field(name, pa.float64(), nullable=False, metadata={"unit": units[name]}) for name in columns]
     meta = {
         "format": FORMAT_VERSION,

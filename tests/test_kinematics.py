@@ -11,7 +11,7 @@ from spacectl.kinematics import configuration_rate
 
 
 def test_paper_initial_tips(paper_robot):
-    """parameters.md: both EEs at -15 deg, tips (2.79193, 1.69826) and (2.53311, 0.73234), 1.0 m apart."""
+    """docs/paper.md: both EEs at -15 deg, tips (2.79193, 1.69826) and (2.53311, 0.73234), 1.0 m apart."""
     kin = paper_robot.forward_kinematics(PAPER_Q0)
     np.testing.assert_allclose(kin.tip("arm1")[1][:2], [2.79193, 1.69826], atol=1e-5)
     np.testing.assert_allclose(kin.tip("arm2")[1][:2], [2.53311, 0.73234], atol=1e-5)

@@ -1,36 +1,264 @@
-"""The Markdown report: ours beside the paper's Table 4, diverged runs listed, claims evaluated."""
+"""The report (spacectl/report/): tables equal to the metrics files, diverged runs, verdicts that follow the
+numbers, escaping, no nan/inf, the paper section only for runs whose scenario hash is the shipped one, the
+latency diagnostic, the Markdown's figure files, and errors through the CLI."""
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 
-from spacectl.metrics import metrics
-from spacectl.provenance import provenance, utc_now
-from spacectl.report import render_markdown
-from spacectl.scenario_loader import load_scenario, resolved_document
-from spacectl.store import write_run
+import pytest
+from report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
+from typer.testing import CliRunner
 
-PAPER = Path(__file__).parents[1] / "scenarios" / "paper"
+from spacectl import cli
+from spacectl.metrics import sci
+from spacectl.paper import TABLE4_RMS_ERROR
+from spacectl.provenance import scenario_digest
+from spacectl.report import collect, write_report
+from spacectl.report.claims import claims
+from spacectl.report.collect import SCENARIOS_DIR
+from spacectl.report.figures import decimate
+from spacectl.report.tables import beside_paper, indicator_tables
+from spacectl.scenario_loader import resolved_document
+from spacectl.store import TIMESERIES_FILE, find_runs, iter_runs
+
+NOT_A_NUMBER = re.compile(r"\b(nan|inf|infinity)\b", re.IGNORECASE)
 
 
-def _store(root: Path, scenario_file: Path) -> dict:
-    scenario = load_scenario(scenario_file)
-    doc = resolved_document(scenario_file)
-    out = {}
-    for name in scenario.controllers:
-        run = scenario.simulate(name)
-        write_run(root, scenario.name, name, run, doc, provenance(doc, wall_time=run.wall_time, started_at=utc_now()))
-        out[name] = metrics(run)
-    return out
+@pytest.fixture(scope="session")
+def store(tmp_path_factory: pytest.TempPathFactory) -> ReportStore:
+    return make_report_store(tmp_path_factory.mktemp("report"))
 
 
-def test_report_puts_paper_values_beside_ours(tmp_path):
-    ours = _store(tmp_path, PAPER / "case_a.yaml")
-    _store(tmp_path, PAPER / "case_a_ctc_1ms.yaml")
-    text = render_markdown(tmp_path)
-    assert "| A | TDE-SMC | paper | 8.42e-06 | 2.13e-06 | 1.50e-04 |" in text
-    ours_tde = " | ".join(f"{v:.2e}" for v in ours["tde_smc"].rms_error.values())
-    assert f"| A | TDE-SMC | spacectl | {ours_tde} |" in text
-    assert "| case_a_ctc_1ms | ctc | 0.033 |" in text
-    assert "1. *Case A: both SMCs 1-2 orders of magnitude more accurate than CTC.*" in text
-    assert "**does not hold**" in text  # the exact-model CTC beats both SMCs
+@pytest.fixture(scope="session")
+def reports(store: ReportStore, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    out = tmp_path_factory.mktemp("out")
+    paths = [store.paper, store.study, store.impostor]
+    html, md = out / "all.html", out / "all.md"
+    write_report(paths, html, title="Title <b>bold</b>", scenarios_dir=store.scenarios)
+    write_report(paths, md, scenarios_dir=store.scenarios)
+    return {"html": html, "md": md}
+
+
+def spacectl(*args: str | Path):
+    return CliRunner().invoke(cli.app, [str(a) for a in args])
+
+
+def test_tables_hold_exactly_the_metrics_numbers(store: ReportStore, reports: dict[str, Path]) -> None:
+    collection = collect([store.paper, store.study], store.scenarios)
+    tables = {t.anchor: t for t in indicator_tables(collection)}
+    runs = [r for g in collection.groups for r in g.runs]
+    for metric in ("rms_error", "rms_input", "peak_error", "final_error"):
+        table = tables[f"table-{metric}-0"]
+        assert table.headers[0] == "base_x [N]" if metric == "rms_input" else table.headers[0] == "base_x [m]"
+        assert len(table.rows) == len(runs)
+        for row, run in zip(table.rows, runs, strict=True):
+            values = run.metrics[metric]
+            if values is None:
+                assert row.cells == []
+            else:
+                assert [c.text for c in row.cells] == [sci(v) for v in values.values()]
+    html = reports["html"].read_text()
+    md = reports["md"].read_text()
+    for run in iter_runs(store.paper):
+        for value in (run.metrics["rms_error"] or {}).values():
+            assert sci(value) in html and sci(value) in md
+
+
+def test_best_marked_only_within_a_scenario(store: ReportStore) -> None:
+    collection = collect([store.paper, store.study], store.scenarios)
+    table = next(t for t in indicator_tables(collection) if t.anchor == "table-rms_error-0")
+    by_scenario: dict[str, list] = {}
+    for row in table.rows:
+        by_scenario.setdefault(row.labels[0], []).append(row)
+    for rows in by_scenario.values():
+        valued = [r for r in rows if r.cells]
+        for k in range(len(table.headers)):
+            marked = [r for r in valued if r.cells[k].best]
+            if len(valued) < 2:
+                assert not marked
+            else:
+                smallest = min(float(r.cells[k].text) for r in valued)
+                assert marked and all(float(r.cells[k].text) == smallest for r in marked)
+
+
+def test_diverged_run_shows_its_time_and_no_numbers(store: ReportStore, reports: dict[str, Path]) -> None:
+    (run,) = find_runs(store.paper / "case_a_ctc_1ms")
+    assert run.status == "diverged"
+    text = f"diverged at t = {run.metrics['diverged_at']:.4g} s"
+    collection = collect([store.paper], store.scenarios)
+    for table in indicator_tables(collection):
+        (row,) = [r for r in table.rows if r.labels[0].startswith("case_a_ctc_1ms")]
+        assert row.note == text and row.cells == []
+    html = reports["html"].read_text()
+    assert html.count(text) >= 4
+    line = next(x for x in reports["md"].read_text().splitlines() if x.startswith("| case_a_ctc_1ms"))
+    assert re.fullmatch(rf"\| case_a_ctc_1ms \(shipped\) \| ctc \| \*{re.escape(text)}\* \|[ |]*", line)
+
+
+def _verdict(store_path: Path, scenarios: Path, number: int) -> list[bool]:
+    claim = next(c for c in claims(collect([store_path], scenarios)) if c.number == number)
+    return [holds for _, holds in claim.verdicts]
+
+
+def test_verdicts_follow_the_numbers(store: ReportStore, tmp_path: Path) -> None:
+    copy = copy_store(store.paper, tmp_path / "runs")
+    before = _verdict(copy, store.scenarios, 1)
+    path = copy / "case_a" / "ctc" / "metrics.json"
+    doc = json.loads(path.read_text())
+    smc = max(json.loads((copy / "case_a" / f"{c}" / "metrics.json").read_text())["rms_error"]["arm1_j1"] for c in
+              ("ctc_smc", "tde_smc"))  # fmt: skip
+    scale = 1e3 if before == [False] else 1e-3
+    # make the CTC 1000x worse (or better) than both SMCs: the verdict must flip
+    target = smc * scale * 10 if scale > 1 else 0.0
+    doc["rms_error"] = {k: max(v, target) if scale > 1 else v * 1e-9 for k, v in doc["rms_error"].items()}
+    path.write_text(json.dumps(doc))
+    assert _verdict(copy, store.scenarios, 1) == [not before[0]]
+
+
+def test_html_in_names_titles_and_descriptions_is_escaped(store: ReportStore, tmp_path: Path) -> None:
+    copy = copy_store(store.study, tmp_path / "runs")
+    for path in (copy / "my_study").glob("*/metrics.json"):
+        doc = json.loads(path.read_text())
+        doc["scenario"] = "<img src=x onerror=alert(1)>"
+        doc["controller"] = f"<i>{doc['controller']}</i>"
+        path.write_text(json.dumps(doc))
+    html, md = tmp_path / "r.html", tmp_path / "r.md"
+    write_report([copy], html, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)
+    write_report([copy], md, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)
+    text = html.read_text()
+    assert "<script" not in text and "<img" not in text and "<i>" not in text
+    assert "&lt;img src=x onerror=alert(1)&gt;" in text and "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    assert "&lt;i&gt;tde_smc&lt;/i&gt;" in text
+    mdtext = md.read_text()
+    assert "<script" not in mdtext and "<img" not in mdtext and "<i>" not in mdtext
+    assert "&lt;img src=x onerror=alert(1)>" in mdtext
+
+
+def test_no_nan_or_inf_anywhere(reports: dict[str, Path]) -> None:
+    texts = [reports["html"].read_text(), reports["md"].read_text()]
+    texts += [p.read_text() for p in (reports["md"].parent / "all_figures").glob("*.svg")]
+    for text in texts:
+        assert not NOT_A_NUMBER.search(text), NOT_A_NUMBER.search(text)
+
+
+def test_non_paper_store_gives_a_full_report_without_paper_section(store: ReportStore, tmp_path: Path) -> None:
+    out = tmp_path / "study.html"
+    result = spacectl("report", store.study, "-o", out)
+    assert result.exit_code == 0, result.output
+    text = out.read_text()
+    assert 'id="paper"' not in text and "Table 4" not in text
+    run = next(iter_runs(store.study))
+    assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
+    assert text.count("<svg") == 4  # error, input, reference, snapshots
+    assert "tde_smc_fast" in text and "period [ms]" in text and "Plant overrides" in text
+    assert "A heavier payload &lt;script&gt;" in text
+
+
+def test_paper_named_run_with_another_hash_is_not_the_paper_case(store: ReportStore, reports: dict[str, Path]) -> None:
+    collection = collect([store.impostor], store.scenarios)
+    (group,) = collection.groups
+    assert group.name == "case_c" and group.paper_case is None
+    assert "differs from scenarios/paper/case_c.yaml" in (group.warning or "")
+    text = reports["html"].read_text()
+    assert "carry the name of a shipped paper scenario" in text
+    paper = text[text.index('id="paper"') : text.index('id="indicators"')]
+    for impostor in iter_runs(store.impostor):
+        assert impostor.provenance["scenario_sha256"][:12] not in paper
+    # Table 4's Case C rows hold the shipped case's numbers, not the impostor's
+    both = collect([store.paper, store.impostor], store.scenarios)
+    table = beside_paper(both, "rms_error")
+    real = {r.controller: r.metrics["rms_error"] for r in find_runs(store.paper / "case_c")}
+    rows = [r for r in table.rows if r.labels[0] == "C" and r.labels[2] == "spacectl"]
+    assert {r.labels[1] for r in rows} == set(real)
+    for row in rows:
+        assert [c.text for c in row.cells] == [sci(v) for v in real[row.labels[1]].values()]
+    alone = collect([store.impostor], store.scenarios)
+    assert not [g for g in alone.groups if g.paper_case]
+
+
+def test_paper_cases_are_identified_by_the_shipped_files_hash(tmp_path: Path) -> None:
+    case_a = SCENARIOS_DIR / "paper" / "case_a.yaml"
+    store_runs(tmp_path / "runs", case_a, ("tde_smc",))
+    (group,) = collect([tmp_path / "runs"]).groups
+    expected = scenario_digest(resolved_document(case_a))
+    assert group.digest == expected and group.paper_case == "case_a" and group.warning is None
+    missing = collect([tmp_path / "runs"], tmp_path / "nowhere")
+    assert missing.groups[0].paper_case is None and "not found" in (missing.paper.missing or "")
+
+
+def test_latency_diagnostic(store: ReportStore, reports: dict[str, Path], tmp_path: Path) -> None:
+    text = reports["html"].read_text()
+    assert "Hypothesis that fits, not the paper&#39;s stated set-up" in text
+    assert "It does not explain the paper&#39;s CTC rows" in text
+    collection = collect([store.paper], store.scenarios)
+    (group,) = collection.diagnostic_groups()
+    run = next(r for r in group.runs if r.controller == "tde_smc")
+    ratio = run.metrics["rms_error"]["arm1_j1"] / TABLE4_RMS_ERROR[("A", "tde_smc")][3]
+    table = text[text.index('id="paper-latency"') :]
+    assert f"{ratio:.3g}" in table[: table.index("</section>")]
+    # without the runs, or without the shipped files, the report says the diagnostic was not run
+    without_runs = tmp_path / "runs"
+    copy_store(store.paper / "case_a_ctc_1ms", without_runs / "case_a_ctc_1ms")
+    out = tmp_path / "r.md"
+    write_report([without_runs], out, scenarios_dir=store.scenarios)
+    assert "diagnostic was not run: no run in these stores" in out.read_text()
+    write_report([without_runs], out, scenarios_dir=REPO / "tests" / "no-such-dir")
+    assert "paper section" in out.read_text()  # shipped files missing: said so, no paper section
+
+
+def test_markdown_figures_are_sibling_files(reports: dict[str, Path]) -> None:
+    md = reports["md"]
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md.read_text())
+    assert links and all(link.startswith("all_figures/") for link in links)
+    for link in links:
+        svg = (md.parent / link).read_text()
+        assert svg.startswith("<?xml") and "<svg" in svg and "Date" not in svg
+    assert len(links) == len(list((md.parent / "all_figures").glob("*.svg")))
+
+
+def test_report_is_deterministic(store: ReportStore, tmp_path: Path) -> None:
+    a, b = tmp_path / "a.html", tmp_path / "b.html"
+    write_report([store.study], a, scenarios_dir=store.scenarios)
+    write_report([store.study], b, scenarios_dir=store.scenarios)
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_missing_timeseries_is_a_clear_error(store: ReportStore, tmp_path: Path) -> None:
+    copy = copy_store(store.study, tmp_path / "runs")
+    victim = copy / "my_study" / "ctc" / TIMESERIES_FILE
+    victim.unlink()
+    out = tmp_path / "r.html"
+    result = spacectl("report", copy, "-o", out)
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert result.stderr.strip() == f"error: {victim}: missing (the run in {victim.parent} is incomplete)"
+    assert not out.exists()
+    damaged = copy_store(store.study, tmp_path / "runs2")
+    (damaged / "my_study" / "ctc" / TIMESERIES_FILE).write_bytes(b"not parquet")
+    result = spacectl("report", damaged, "-o", out)
+    assert result.exit_code == 2 and f"{damaged / 'my_study' / 'ctc' / TIMESERIES_FILE}:" in result.stderr
+    assert not out.exists()
+
+
+def test_cli_format_from_the_suffix(store: ReportStore, tmp_path: Path) -> None:
+    bad = spacectl("report", store.study, "-o", tmp_path / "r.pdf")
+    assert bad.exit_code == 2 and "must end in .html or .md" in bad.stderr
+    nothing = spacectl("report", tmp_path / "none", "-o", tmp_path / "r.md")
+    assert nothing.exit_code == 2 and "no such run or store" in nothing.stderr
+    run_dir = store.study / "my_study" / "ctc"
+    ok = spacectl("report", run_dir, store.impostor, "-o", tmp_path / "r.md", "--title", "Mine")
+    assert ok.exit_code == 0, ok.output
+    text = (tmp_path / "r.md").read_text()
+    assert text.startswith("# Mine\n") and (tmp_path / "r_figures").is_dir()
+
+
+def test_decimate_keeps_the_extremes() -> None:
+    import numpy as np
+
+    t = np.linspace(0.0, 1.0, 40001)
+    y = np.sin(40 * t)
+    y[12345] = 7.0
+    tt, yy = decimate(t, y, buckets=100)
+    assert len(tt) <= 200 and yy.max() == 7.0 and yy.min() == y.min() and np.all(np.diff(tt) > 0)

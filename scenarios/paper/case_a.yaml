@@ -1,5 +1,5 @@
 # Case A (Zhang et al., Section 4.1): the nominal model, no disturbance, no uncertainty.
-# Numbers decoded in ../shared/paper/parameters.md (beside the repository); every choice the paper leaves open is marked CHOICE.
+# Numbers decoded in docs/paper.md; every choice the paper leaves open is marked CHOICE.
 name: case_a
 description: "Case A: nominal model (Section 4.1)"
 robot: ../robots/paper_dual_arm.yaml
@@ -30,10 +30,10 @@ controllers:
     kd: [5.0e5, 5.0e5, 1.5e5, 2500.0, 1000.0, 550.0, 2500.0, 1000.0, 550.0]
   ctc_smc:
     type: ctc_smc
-    period: 0.001          # CHOICE: the paper's controller rate (Section 4.1). parameters.md proposes 0.25 ms
+    period: 0.001          # CHOICE: the paper's controller rate (Section 4.1). 0.25 ms was considered
                            # as for the CTC, but only the CTC's K_D destabilises a 1 ms hold; at 0.25 ms the
                            # Case B and C errors agree to 3 digits and Case A's are 4x smaller (measured).
-    lambda: 5.0            # CHOICE: Lambda never given; 5 I (parameters.md)
+    lambda: 5.0            # CHOICE: Lambda never given; 5 I (docs/paper.md)
     gain: [0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]   # CHOICE: Case B's G, Case A's is not given
     boundary_layer: 0.05   # CHOICE: psi never given; 0.05 on every DOF
     switching: sat         # Eq. 35

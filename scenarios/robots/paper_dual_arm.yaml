@@ -1,5 +1,5 @@
 # The dual-arm planar space robot of Zhang et al., Fig. 7, Tables 2-3.
-# Convention (../shared/paper/parameters.md beside the repository, "Robot"): each arm's DH frame 0 sits at the base CoM,
+# Convention (docs/paper.md, "The robot"): each arm's DH frame 0 sits at the base CoM,
 # rotated by the mount direction (+45 deg arm1, -45 deg arm2), so a0 = |b0| = 0.7071 m ends exactly at the
 # mount point b0 = (0.5, +-0.5) of Table 3. Only Iz is given by the paper; xx = yy default to Iz/2 and do
 # not enter planar dynamics.

@@ -1,0 +1,13 @@
+"""Reports of stored runs: ``collect`` (runs from the store, grouped by scenario, the shipped paper cases
+identified by hash), ``tables`` and ``figures`` (what is shown), ``claims`` and ``paper_section`` (the paper's
+Tables 4-5, Fig. 13 and Section 4.5 beside ours), ``render`` (jinja2 templates -> HTML or Markdown).
+
+The report reads the run store only; it never re-simulates.
+"""
+
+from __future__ import annotations
+
+from .collect import Collection, ReportError, collect
+from .render import build_context, render, report_format, write_report
+
+__all__ = ["Collection", "ReportError", "build_context", "collect", "render", "report_format", "write_report"]
