@@ -1,4 +1,5 @@
-# spacectl: make report (install + run the paper's scenarios + write the report), make test, make bench.
+# spacectl: make report (install + run the paper's scenarios + write reports/paper.html and .md), make test,
+# make bench.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -28,15 +29,23 @@ format: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
 	$(BIN)/python bench/bench_closed_loop.py
+	$(BIN)/python bench/bench_report.py
+
+# The scenarios the paper report is made from; a run of each goes to runs/paper. Scenarios that must
+# diverge (spacectl run exits 1 for them, anything else is an error) are listed apart.
+PAPER_SCENARIOS := scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml \
+  scenarios/paper/case_d.yaml
+PAPER_DIVERGING := scenarios/paper/case_a_ctc_1ms.yaml
+REPORT_SCENARIOS := $(PAPER_SCENARIOS)
 
 report: $(STAMP)
-	$(BIN)/spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml \
-	  scenarios/paper/case_d.yaml --out runs/paper --force --jobs 2
+	$(BIN)/spacectl run $(REPORT_SCENARIOS) --out runs/paper --force --jobs 2
 	@# the paper's CTC at 1 ms must diverge: spacectl run exits 1 for it, anything else is an error
-	$(BIN)/spacectl run scenarios/paper/case_a_ctc_1ms.yaml --out runs/paper --force; test $$? -eq 1
+	$(BIN)/spacectl run $(PAPER_DIVERGING) --out runs/paper --force; test $$? -eq 1
 	$(BIN)/spacectl compare runs/paper --metric rms_error --format markdown > reports/rms_error.md
 	$(BIN)/spacectl compare runs/paper --metric rms_input --format markdown > reports/rms_input.md
-	$(BIN)/spacectl report runs/paper -o reports/paper.md
+	$(BIN)/spacectl report runs/paper -o reports/paper.html --title "spacectl: the paper's cases"
+	$(BIN)/spacectl report runs/paper -o reports/paper.md --title "spacectl: the paper's cases"
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

@@ -26,6 +26,7 @@ __all__ = ["render_csv", "render_json", "render_markdown", "render_terminal"]
 
 _FIXED = ("scenario", "controller", "status")
 _NO_VALUES = "—"
+_MARK = "*"
 
 
 def _ratio_text(r: float | None) -> str:
@@ -90,35 +91,30 @@ def _grids(c: Comparison, title: str, cells: list[list[str]], width: int) -> lis
 
 
 def _print_grids(grids: list[tuple[str, list[str], list]], console: Console) -> None:
+    """Print the tables; text is never read as rich markup (``[m]`` is a unit), marked values are bold."""
     from rich.table import Table
+    from rich.text import Text
+
+    def text(cell: str) -> Text:
+        return Text(cell, style="bold" if cell.endswith(_MARK) else "")
 
     for title, headers, rows in grids:
-        table = Table(title=title, title_justify="left")
+        table = Table(title=Text(title), title_justify="left")
         for k, header in enumerate(headers):
-            table.add_column(header, justify="left" if k == 0 else "right", no_wrap=True)
+            table.add_column(Text(header), justify="left" if k == 0 else "right", no_wrap=True)
         for row in rows:
-            table.add_row(*row)
+            table.add_row(*map(text, row))
         console.print(table)
 
 
 def render_terminal(c: Comparison, console: Console) -> None:
     """Print the comparison as rich tables no wider than the console."""
-    cells = [_value_cells(c, i, r, lambda s: f"[bold]{s}*[/bold]") for i, r in enumerate(c.rows)]
-    plain = [_value_cells(c, i, r, lambda s: f"{s}*") for i, r in enumerate(c.rows)]
-    title = f"{c.title}  ({_legend(c, '*')})"
-    grids = _grids(c, title, plain, console.width)
-    _print_grids(_restyle(grids, plain, cells), console)
+    cells = [_value_cells(c, i, r, lambda s: f"{s}{_MARK}") for i, r in enumerate(c.rows)]
+    _print_grids(_grids(c, f"{c.title}  ({_legend(c, _MARK)})", cells, console.width), console)
     if c.reference is not None:
         ratios = [_ratio_cells(c, r) for r in c.rows]
-        _print_grids(
-            _grids(c, f"{c.metric} / {c.reference.scenario}/{c.reference.controller}", ratios, console.width), console
-        )
-
-
-def _restyle(grids: list[tuple[str, list[str], list]], plain: list[list[str]], styled: list[list[str]]):
-    """The grids laid out on plain text (widths), with the marked cells put back in bold."""
-    style = {p: s for prow, srow in zip(plain, styled, strict=True) for p, s in zip(prow, srow, strict=True)}
-    return [(t, h, [[style.get(cell, cell) for cell in row] for row in rows]) for t, h, rows in grids]
+        title = f"{c.metric} / {c.reference.scenario}/{c.reference.controller}"
+        _print_grids(_grids(c, title, ratios, console.width), console)
 
 
 # -- markdown, csv, json --------------------------------------------------------------------------------

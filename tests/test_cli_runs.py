@@ -152,17 +152,17 @@ def test_compare_table_markdown_and_reference(paper_store: tuple[Path, Result, R
 
     table = spacectl("compare", root)
     assert table.exit_code == 0, table.output
-    assert f"{a['base_x']:.2e}" in table.stdout and f"diverged at t={t_div:g} s" in table.stdout
+    assert f"{a['base_x']:.2e}" in table.stdout and f"diverged at t = {t_div:.4g} s" in table.stdout
+    assert "*" not in table.stdout.split("\n", 1)[1]  # one run per scenario: nothing to mark
     best_x = min(a["base_x"], b["base_x"])
-    assert f"{best_x:.2e}*" in table.stdout
 
     md = spacectl("compare", root / "case_a" / "tde_smc", root / "case_b", "--format", "markdown")
     assert md.exit_code == 0, md.output
     lines = [line for line in md.stdout.splitlines() if line.startswith("| case_")]
     assert [line.split(" | ")[:2] for line in lines] == [["| case_a", "tde_smc"], ["| case_b", "tde_smc"]]
     cells = {line.split(" | ")[0][2:]: line.split(" | ")[3] for line in lines}  # base_x
-    winner = "case_a" if a["base_x"] < b["base_x"] else "case_b"
-    assert cells[winner] == f"**{best_x:.2e}**"
+    assert cells == {"case_a": f"{a['base_x']:.2e}", "case_b": f"{b['base_x']:.2e}"}  # other scenarios: unmarked
+    assert f"{best_x:.2e}" in cells.values()
 
     ref = spacectl("compare", root, "--reference", root / "case_a" / "tde_smc", "--format", "json")
     assert ref.exit_code == 0, ref.output
@@ -173,6 +173,41 @@ def test_compare_table_markdown_and_reference(paper_store: tuple[Path, Result, R
     assert bad_ref.exit_code == 2 and "diverged" in bad_ref.stderr
     missing = spacectl("compare", root / "nope")
     assert missing.exit_code == 2 and missing.stderr.startswith("error: ") and "Traceback" not in missing.output
+
+
+def test_compare_marks_the_best_within_a_scenario_and_fits_100_columns(
+    paper_store: tuple[Path, Result, Result], tmp_path: Path
+) -> None:
+    root = tmp_path / "runs"
+    shutil.copytree(paper_store[0], root)
+    assert spacectl("run", CASE_A, "-c", "ctc_smc", "--out", root, "--quiet").exit_code == 0
+    tde, smc = (read_metrics(root / "case_a" / c) for c in ("tde_smc", "ctc_smc"))
+    md = spacectl("compare", root, "--format", "markdown")
+    cells = [x.strip("| ").split(" | ") for x in md.stdout.splitlines() if x.startswith("| case_")]
+    lines = {(c[0], c[1]): c for c in cells}
+    for k, dof in enumerate(tde["rms_error"]):
+        best = min(tde["rms_error"][dof], smc["rms_error"][dof])
+        for ctrl, m in (("tde_smc", tde), ("ctc_smc", smc)):
+            cell = lines[("case_a", ctrl)][3 + k]
+            value = m["rms_error"][dof]
+            assert cell == (f"**{value:.2e}**" if value == best else f"{value:.2e}")
+        assert (
+            lines[("case_b", "tde_smc")][3 + k] == f"{read_metrics(root / 'case_b' / 'tde_smc')['rms_error'][dof]:.2e}"
+        )
+    assert "best per DOF among the runs of one scenario" in md.stdout and "base_x [m]" in md.stdout
+    inputs = spacectl("compare", root, "--metric", "rms_input", "--format", "markdown")
+    assert "smallest per DOF" in inputs.stdout and "best" not in inputs.stdout and "base_yaw [N m]" in inputs.stdout
+    assert "smallest" in json.loads(spacectl("compare", root, "--metric", "rms_input", "--format", "json").stdout)
+
+    narrow = CliRunner().invoke(cli.app, ["compare", str(root)], env={"COLUMNS": "100"})
+    assert narrow.exit_code == 0, narrow.output
+    assert max(len(line) for line in narrow.stdout.splitlines()) <= 100
+    tokens = set(narrow.stdout.replace("│", " ").split())
+    for m in (tde, smc):
+        for dof, value in m["rms_error"].items():
+            assert f"{value:.2e}" in tokens or f"{value:.2e}*" in tokens  # never split mid-number
+            assert f"{dof} [{'m' if dof in ('base_x', 'base_y') else 'rad'}]" in narrow.stdout
+    assert "diverged" in narrow.stdout
 
 
 def test_invalid_input_writes_nothing(tmp_path: Path) -> None:

@@ -262,3 +262,48 @@ def test_decimate_keeps_the_extremes() -> None:
     y[12345] = 7.0
     tt, yy = decimate(t, y, buckets=100)
     assert len(tt) <= 200 and yy.max() == 7.0 and yy.min() == y.min() and np.all(np.diff(tt) > 0)
+
+
+CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory: pytest.TempPathFactory):
+    if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
+        pytest.skip(
+            "Debian's chromium and chromium-driver are not installed (apt-get install chromium chromium-driver)"
+        )
+    webdriver = pytest.importorskip("selenium.webdriver")
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = str(CHROMIUM)
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+    flags += ["--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1280,900"]
+    flags.append(f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}")
+    for flag in flags:
+        options.add_argument(flag)
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    yield driver
+    driver.quit()
+
+
+def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> None:
+    """The page loads offline with no console errors, every figure is drawn with a non-zero size, and at a
+    phone's width the page itself does not scroll sideways (wide tables scroll in their own box)."""
+    browser.get(reports["html"].as_uri())
+    assert browser.title == "Title <b>bold</b>"
+    errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
+    assert errors == []
+    sizes = browser.execute_script(
+        "return [...document.querySelectorAll('figure svg')].map(s => {const r = s.getBoundingClientRect();"
+        " return [r.width, r.height];});"
+    )
+    assert len(sizes) == reports["html"].read_text().count("<figure") and len(sizes) > 10
+    assert all(w > 100 and h > 50 for w, h in sizes), sizes
+    resources = browser.execute_script("return performance.getEntriesByType('resource').map(e => e.name);")
+    assert resources == []  # nothing fetched
+    browser.set_window_size(390, 844)
+    overflow = browser.execute_script("return document.documentElement.scrollWidth - window.innerWidth;")
+    assert overflow <= 0

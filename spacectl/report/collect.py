@@ -51,11 +51,19 @@ class Shipped:
         return next((stem for stem, d in self.digests.items() if d == digest), None)
 
 
+def _shown(directory: Path) -> str:
+    """A shipped folder as the report names it: relative to the checkout when inside it."""
+    try:
+        return Path(directory).resolve().relative_to(SCENARIOS_DIR.parent).as_posix()
+    except ValueError:
+        return str(directory)
+
+
 def shipped_digests(directory: Path) -> Shipped:
     """The scenario digest of every ``*.yaml`` in ``directory`` (a shipped file that does not load is skipped
     and named in ``missing``)."""
     if not directory.is_dir():
-        return Shipped(directory, {}, f"{directory}: not found")
+        return Shipped(directory, {}, f"{_shown(directory)}: not found")
     from ..provenance import scenario_digest
     from ..scenario_loader import resolved_document
 
@@ -79,12 +87,8 @@ class ScenarioGroup:
     paper_case: str | None = None  # the stem of the shipped paper file it is, e.g. "case_a"
     diagnostic: str | None = None  # the stem of the shipped diagnostic file it is
     warning: str | None = None
+    anchor: str = ""  # an id for links and file names: the name, with the start of the hash if names repeat
     _series: dict[Path, pd.DataFrame] = field(default_factory=dict, repr=False)
-
-    @property
-    def anchor(self) -> str:
-        """An id for links: the name and the start of the hash (two groups may share a name)."""
-        return f"{self.name}-{self.digest[:8]}"
 
     @cached_property
     def document(self) -> dict[str, Any]:
@@ -203,8 +207,10 @@ def collect(paths: Sequence[str | os.PathLike[str]], scenarios_dir: Path | None 
     for run in runs:
         by_key.setdefault(scenario_key(run), []).append(run)
     groups = []
+    names = [name for name, _ in by_key]
     for (name, digest), members in sorted(by_key.items()):
-        group = ScenarioGroup(name, digest, sorted(members, key=lambda r: (r.controller, str(r.path))))
+        anchor = name if names.count(name) == 1 else f"{name}-{digest[:8]}"
+        group = ScenarioGroup(name, digest, sorted(members, key=lambda r: (r.controller, str(r.path))), anchor=anchor)
         _identify(group, paper, diagnostics)
         groups.append(group)
     return Collection(groups, paper, diagnostics)

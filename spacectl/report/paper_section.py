@@ -61,7 +61,8 @@ def _departures(collection: Collection) -> list[str]:
         " and to the payload (Cases B, C). KP e at the paper's CTC errors would need kN m, while its Table 5 reports"
         " 0.3 N m: its CTC rows cannot be reproduced from the stated law and gains.",
         "Lambda, psi and Case A's G are not given by the paper; the shipped cases use Lambda = 5, psi = 0.05 and"
-        " Case B's G. Hbar and the TDE-SMC's G are listed with the wrong number of entries; see the table of gaps.",
+        " Case B's G. Hbar and the TDE-SMC's G are listed with the wrong number of entries (docs/paper.md, gaps"
+        " and choices).",
         "TDE-SMC: q''(t - delta) is estimated as (dq_k - dq_{k-1}) / delta, the mean acceleration over the held"
         " period; the paper does not say how it obtains it.",
         f"Sampling periods of the Case A-C runs: {_periods(collection)}. At the paper's 1 ms the zero-order-held"
