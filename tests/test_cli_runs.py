@@ -264,9 +264,10 @@ def test_installed_script_and_sigkill(tmp_path: Path) -> None:
 
 def test_report_of_a_missing_or_empty_store_is_bad_input(tmp_path: Path) -> None:
     for target, message in ((tmp_path / "nope", "nope"), (tmp_path, "no runs found")):
-        result = spacectl("report", target)
+        result = spacectl("report", target, "-o", tmp_path / "r.html")
         assert result.exit_code == 2, result.output
         assert message in result.output and "Traceback" not in result.output
+        assert not (tmp_path / "r.html").exists()
 
 
 def test_run_into_a_file_is_bad_input(tmp_path: Path) -> None:
