@@ -171,7 +171,7 @@ def test_paper_named_run_with_another_hash_is_not_the_paper_case(store: ReportSt
     both = collect([store.paper, store.impostor], store.scenarios)
     table = beside_paper(both, "rms_error")
     real = {r.controller: r.metrics["rms_error"] for r in find_runs(store.paper / "case_c")}
-    rows = [r for r in table.rows if r.labels[0] == "C" and r.labels[2] == "spacectl"]
+    rows = [r for r in table.rows if r.labels[0] == "C" and r.labels[2] == "ours"]
     assert {r.labels[1] for r in rows} == set(real)
     for row in rows:
         assert [c.text for c in row.cells] == [sci(v) for v in real[row.labels[1]].values()]
@@ -307,3 +307,15 @@ def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> 
     browser.set_window_size(390, 844)
     overflow = browser.execute_script("return document.documentElement.scrollWidth - window.innerWidth;")
     assert overflow <= 0
+
+
+def test_spatial_robot_snapshots_in_3d(tmp_path: Path) -> None:
+    source = REPO / "scenarios" / "spatial" / "three_arm_capture.yaml"
+    text = source.read_text().replace("robot: ../robots/", f"robot: {REPO}/scenarios/robots/")
+    (tmp_path / "sp.yaml").write_text(text.replace("duration: 10.0", "duration: 0.05"))
+    store_runs(tmp_path / "runs", tmp_path / "sp.yaml", ("tde_smc",))
+    out = tmp_path / "sp.md"
+    write_report([tmp_path / "runs"], out)
+    snapshot = (tmp_path / "sp_figures" / "three_arm_capture_snapshots.svg").read_text()
+    assert "z [m]" in snapshot and "grasp targets" in snapshot  # a 3-D projection, targets marked
+    assert "base_rz \\[rad\\]" in out.read_text()  # Markdown-escaped brackets

@@ -108,13 +108,13 @@ def beside_paper(collection: Collection, metric: str) -> Table | None:
             label = [f"{case}", run.controller]
             ours = run.metrics.get(metric)
             if ours is None:
-                rows.append(Row([*label, "spacectl"], note=diverged_text(run.metrics.get("diverged_at"))))
+                rows.append(Row([*label, "ours"], note=diverged_text(run.metrics.get("diverged_at"))))
             else:
-                rows.append(Row([*label, "spacectl"], [Cell(sci(ours[d])) for d in dofs]))
+                rows.append(Row([*label, "ours"], [Cell(sci(ours[d])) for d in dofs]))
             rows.append(Row([*label, "paper"], [Cell(sci(v)) for v in theirs], kind="paper"))
             if ours is not None:
                 ratios = [Cell(ratio_text(ours[d] / v)) if v else Cell("") for d, v in zip(dofs, theirs, strict=True)]
-                rows.append(Row([*label, "spacectl / paper"], ratios, kind="ratio"))
+                rows.append(Row([*label, "ours / paper"], ratios, kind="ratio"))
     if not rows or dofs is None:
         return None
     which = "Table 4 (RMS tracking error)" if metric == "rms_error" else "Table 5 (RMS input, its legible row)"
