@@ -36,7 +36,9 @@ bench: $(STAMP)
 PAPER_SCENARIOS := scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml \
   scenarios/paper/case_d.yaml
 PAPER_DIVERGING := scenarios/paper/case_a_ctc_1ms.yaml
-REPORT_SCENARIOS := $(PAPER_SCENARIOS)
+# the reference-latency diagnostics, when the checkout has them (the report explains the gap with them)
+DIAGNOSTIC_SCENARIOS := $(sort $(wildcard scenarios/diagnostics/latency_case_*.yaml))
+REPORT_SCENARIOS := $(PAPER_SCENARIOS) $(DIAGNOSTIC_SCENARIOS)
 
 report: $(STAMP)
 	$(BIN)/spacectl run $(REPORT_SCENARIOS) --out runs/paper --force --jobs 2

@@ -340,12 +340,14 @@ def _reference_run(path: Path | None) -> StoredRun | None:
 
 _COMPARE_HELP = "\n\n".join(
     [
-        "Tabulate a per-DOF indicator of stored runs: one row per run, one column per DOF. "
-        "RUN is a run directory or a run store (every run under it).",
+        "Tabulate a per-DOF indicator of stored runs: one row per run, one column per DOF, units in the headers. "
+        "RUN is a run directory or a run store (every run under it). A table wider than the terminal turns to one "
+        "row per DOF and one column per run, split into as many tables as it takes to fit.",
         "Values have three significant digits (4.09e-04) in table and markdown, where the smallest value of each "
-        "DOF is marked (table: bold and a trailing *, markdown: bold). csv and json give the exact numbers of "
-        "metrics.json; json also lists the best runs per DOF. A diverged run shows 'diverged at t=...'. With "
-        "--reference, a second table gives run / reference per DOF.",
+        "DOF among the runs of one scenario is marked (table: bold and a trailing *, markdown: bold): the best "
+        "for an error, only the smallest for an input. csv and json give the exact numbers of metrics.json; json "
+        "also lists the marked runs per DOF (under best, or smallest for rms_input). A diverged run shows "
+        "'diverged at t = ...'. With --reference, a second table gives run / reference per DOF.",
         "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
     ]
 )

@@ -227,7 +227,7 @@ def test_invalid_input_writes_nothing(tmp_path: Path) -> None:
 
 
 def test_help_has_examples() -> None:
-    for command in ("run", "compare"):
+    for command in ("run", "compare", "report"):
         result = spacectl(command, "--help")
         assert result.exit_code == 0 and f"spacectl {command} " in result.stdout and "Example" in result.stdout
 
