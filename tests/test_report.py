@@ -260,8 +260,10 @@ def test_decimate_keeps_the_extremes() -> None:
     t = np.linspace(0.0, 1.0, 40001)
     y = np.sin(40 * t)
     y[12345] = 7.0
+    y[:5000] = np.nan  # the log plot's zeros: skipped, never drawn
     tt, yy = decimate(t, y, buckets=100)
-    assert len(tt) <= 200 and yy.max() == 7.0 and yy.min() == y.min() and np.all(np.diff(tt) > 0)
+    assert len(tt) <= 200 and yy.max() == 7.0 and yy.min() == np.nanmin(y) and np.all(np.diff(tt) > 0)
+    assert np.isfinite(yy).all() and tt[0] >= t[5000]
 
 
 CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")

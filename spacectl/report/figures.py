@@ -96,21 +96,22 @@ def _adjust(fig: MplFigure, rows: int = 1) -> None:
 
 
 def decimate(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.ndarray, np.ndarray]:
-    """At most 2 * ``buckets`` points of y(t): the minimum and the maximum of each bucket, in time order."""
+    """At most 2 * ``buckets`` points of y(t): the minimum and the maximum of each bucket of equal length,
+    in time order (non-finite samples are skipped)."""
     n = len(t)
     if n <= 2 * buckets:
         return t, y
-    edges = np.linspace(0, n, buckets + 1).astype(int)
-    keep = []
-    for a, b in itertools.pairwise(edges):
-        chunk = y[a:b]
-        finite = np.isfinite(chunk)
-        if not finite.any():
-            continue
-        lo = a + int(np.nanargmin(np.where(finite, chunk, np.nan)))
-        hi = a + int(np.nanargmax(np.where(finite, chunk, np.nan)))
-        keep.extend(sorted({lo, hi}))
-    idx = np.array(keep, dtype=int)
+    size = -(-n // buckets)
+    rows = -(-n // size)
+    padded = np.full(rows * size, np.nan)
+    padded[:n] = y
+    block = padded.reshape(rows, size)
+    finite = np.isfinite(block)
+    present = finite.any(axis=1)
+    lo = np.where(finite, block, np.inf).argmin(axis=1)
+    hi = np.where(finite, block, -np.inf).argmax(axis=1)
+    start = np.arange(rows) * size
+    idx = np.unique(np.concatenate([(start + lo)[present], (start + hi)[present]]))
     return t[idx], y[idx]
 
 
