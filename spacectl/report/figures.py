@@ -11,7 +11,6 @@ The SVG is deterministic: fixed hash salt, no date, text kept as text.
 from __future__ import annotations
 
 import io
-import itertools
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
