@@ -551,6 +551,9 @@ def compare(
 @app.command(
     help="Write the Markdown report of the paper's scenarios from a run store: our RMS indicators beside the "
     "paper's Tables 4-5, the Case D sweep, diverged runs and the paper's claims checked on our numbers.\n\n"
+    "Given a sweep store (spacectl sweep), its report: box plots of the RMS errors per controller, the RMS error "
+    "against each swept field, divergence and failure rates; -o x.html: one self-contained page, -o x.md: "
+    "Markdown with its SVGs in x_figures/.\n\n"
     "Example:  spacectl report runs -o reports/paper.md"
 )
 @_guarded
