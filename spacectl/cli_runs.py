@@ -401,6 +401,8 @@ _REPORT_HELP = "\n\n".join(
         "error, the inputs, the reference and the robot, the settings and the provenance of every run. When "
         "runs of the shipped paper scenarios are present (identified by their scenario hash, not their name), "
         "a section puts them beside the paper's Tables 4-5 and judges the paper's claims on them.",
+        "A sweep store (spacectl sweep) is reported on its own: box plots of RMS per controller, RMS against "
+        "each swept field, and the divergence and failure rates.",
         "Example:  spacectl report runs/paper -o reports/paper.html --title 'The paper cases'",
     ]
 )
