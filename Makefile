@@ -51,8 +51,8 @@ report: $(STAMP)
 	$(BIN)/spacectl report runs/paper -o reports/paper.md --title "spacectl: the paper's cases"
 
 # The paper's scenarios for the regression check; the 1 ms CTC case must diverge (its status is in the baseline).
-CHECK_OK := scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml scenarios/paper/case_c.yaml scenarios/paper/case_d.yaml
-CHECK_DIVERGES := scenarios/paper/case_a_ctc_1ms.yaml
+CHECK_OK := $(PAPER_SCENARIOS)
+CHECK_DIVERGES := $(PAPER_DIVERGING)
 CHECK_STORE := runs/check
 
 check: $(STAMP)

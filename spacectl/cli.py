@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 import os
 import secrets
 from collections.abc import Callable
@@ -42,7 +43,9 @@ app = typer.Typer(
 
 
 def main() -> None:
-    """Console-script entry point (``spacectl = "spacectl.cli:main"``)."""
+    """Console-script entry point (``spacectl = "spacectl.cli:main"``). The library's log records (the
+    compile notice) are the API's; the commands say the same on stderr in their own words."""
+    logging.getLogger("spacectl").addHandler(logging.NullHandler())
     app(prog_name="spacectl")
 
 
@@ -56,7 +59,8 @@ def _print_problems(problems: list[Problem]) -> None:
 
 
 def _guarded(func: F) -> F:
-    """Turn input problems into exit 2 and unexpected errors into one ``error:`` line and exit 1."""
+    """Turn input problems into exit 2, an interrupt outside the runs into exit 130 and unexpected errors into
+    one ``error:`` line and exit 1."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -67,6 +71,9 @@ def _guarded(func: F) -> F:
             raise typer.Exit(2) from None
         except (typer.Exit, typer.Abort, typer.TyperException):
             raise
+        except KeyboardInterrupt:  # before any run started (runs trap the signal: spacectl.interrupts)
+            typer.echo("interrupted: nothing was written", err=True)
+            raise typer.Exit(130) from None
         except Exception as exc:
             if _debug():
                 raise

@@ -7,10 +7,9 @@ Importing this module registers these commands on :data:`spacectl.cli.app`. The 
 
 from __future__ import annotations
 
-import contextlib
 import os
 import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
@@ -19,11 +18,13 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from .cli import _guarded, app
+from .cli_progress import RunProgress
 from .errors import SpacectlFileError
+from .interrupts import StopRequest, trapped
 from .metrics import sci
 from .provenance import provenance, utc_now
 from .runner import ThreadExecutor, cpu_workers, run_all
-from .simulate import OK
+from .simulate import OK, Interrupted
 from .store import NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, write_run
 
 if TYPE_CHECKING:
@@ -35,6 +36,10 @@ if TYPE_CHECKING:
 __all__ = ["compare", "report", "run"]
 
 ERROR = "error"  # a run that failed to run or to be stored (OK and DIVERGED: spacectl.simulate)
+EXISTS = "exists"  # already in the store, and no --force
+NOT_RUN = "not run"  # an interrupt came before it started
+ABANDONED = "abandoned"  # an interrupt stopped it: nothing of it is stored
+EXIT_FAILED, EXIT_EXISTS = 1, 3  # and 0 ok, 2 invalid input (spacectl.cli), 128 + signal interrupted
 
 
 def _usage_error(message: str) -> typer.Exit:
@@ -84,6 +89,7 @@ class _Outcome:
     diverged_at: float | None = None
     max_rms_error: float | None = None
     wall_time: float | None = None
+    compile_time: float | None = None
     path: str | None = None
     error: str | None = None
 
@@ -95,12 +101,23 @@ def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict
     return scenario, scenario.document
 
 
-def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
-    """Simulate one controller of one scenario and store the run; never raises for a failed run."""
+def _execute(task: _Task, loaded: tuple[Scenario, dict], stop: StopRequest, display: RunProgress) -> _Outcome:
+    """Simulate one controller of one scenario and store the run; never raises for a failed run. A run
+    asked to stop before it starts is not started; one abandoned while it runs is not stored."""
+    if stop.no_new_runs():
+        return _Outcome(task, NOT_RUN)
+    scenario, doc = loaded
+    tracker = display.tracker(task.label, scenario.spec.simulation.duration)
+    outcome = _simulate_and_store(task, scenario, doc, stop, tracker)
+    shown = outcome.status if outcome.wall_time is None else f"{outcome.status} in {outcome.wall_time:.2f} s"
+    display.finished(tracker, f"{task.label}: {shown}")
+    return outcome
+
+
+def _simulate_and_store(task: _Task, scenario: Scenario, doc: dict, stop: StopRequest, tracker) -> _Outcome:
     try:
-        scenario, doc = loaded
         started = utc_now()
-        result = scenario.simulate(task.controller)
+        result = scenario.simulate(task.controller, progress=tracker, stop=stop.abandon)
         prov = provenance(
             doc,
             wall_time=result.wall_time,
@@ -111,8 +128,10 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
         )
         path = write_run(task.out, task.scenario, task.controller, result, doc, prov, force=task.force)
         stored = read_metrics(path)
+    except Interrupted:
+        return _Outcome(task, ABANDONED)
     except RunExists as exc:
-        return _Outcome(task, ERROR, path=str(exc.path), error=f"{exc.path} exists, use --force")
+        return _Outcome(task, EXISTS, path=str(exc.path), error=f"{exc.path} exists, use --force")
     except SpacectlFileError as exc:
         return _Outcome(task, ERROR, error=str(exc.problems[0]) if exc.problems else "invalid scenario")
     except Exception as exc:
@@ -124,6 +143,7 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict]) -> _Outcome:
         diverged_at=stored["diverged_at"],
         max_rms_error=max(errors.values()) if errors else None,
         wall_time=result.wall_time,
+        compile_time=result.compile_time,
         path=str(path),
     )
 
@@ -166,34 +186,29 @@ def _plan(loaded: dict[str, tuple[Scenario, dict]], wanted: Sequence[str], out: 
     return tasks
 
 
-@contextlib.contextmanager
-def _progress(total: int, show: bool) -> Iterator[Callable[[str], None]]:
-    """A rich progress bar on stdout when ``show``; yields ``advance(label)``."""
-    if not show:
-        yield lambda _label: None
-        return
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=_console(), transient=True) as bar:
-        job = bar.add_task("running", total=total)
-        yield lambda label: bar.update(job, advance=1, description=f"{label} done")
-
-
 def _execute_all(
-    tasks: list[_Task], loaded: dict[str, tuple[Scenario, dict]], jobs: int, done: Callable[[_Outcome], None]
+    tasks: list[_Task],
+    loaded: dict[str, tuple[Scenario, dict]],
+    jobs: int,
+    stop: StopRequest,
+    display: RunProgress,
+    done: Callable[[_Outcome], None],
 ) -> list[_Outcome]:
     """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
 
     Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
     without starting and importing new processes (:class:`spacectl.runner.ThreadExecutor`).
     """
+    if not tasks:
+        return []
     with ThreadExecutor(max(1, min(cpu_workers(jobs), len(tasks)))) as executor:
-        return run_all(executor, lambda task: _execute(task, loaded[task.path]), tasks, lambda _t, o: done(o))
+        return run_all(
+            executor, lambda task: _execute(task, loaded[task.path], stop, display), tasks, lambda _t, o: done(o)
+        )
 
 
-_SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall time", "path")
-_NUMERIC = {"diverged_at", "max RMS error", "wall time"}
+_SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall", "compile", "path")
+_NUMERIC = {"diverged_at", "max RMS error", "wall", "compile"}
 
 
 def _summary(outcomes: list[_Outcome], console: Console) -> None:
@@ -211,6 +226,7 @@ def _summary(outcomes: list[_Outcome], console: Console) -> None:
             "" if o.diverged_at is None else f"{o.diverged_at:g} s",
             "" if o.max_rms_error is None else sci(o.max_rms_error),
             "" if o.wall_time is None else f"{o.wall_time:.2f} s",
+            "" if o.compile_time is None else f"{o.compile_time:.2f} s",
             escape(o.path or ""),
         )
     console.print(table)
@@ -222,7 +238,11 @@ _RUN_HELP = "\n\n".join(
         "All scenarios are checked before anything runs: any problem exits 2 and writes nothing. A run already in "
         "the store is an error for that run unless --force (the other runs still run). Each run directory holds "
         "metrics.json, timeseries.parquet, scenario.yaml and provenance.json and appears atomically, complete. "
-        "Exits 0 when every run is ok, 1 when any diverged or failed.",
+        "Progress goes to stderr (a live display on a terminal, a line per run otherwise; none with --quiet), the "
+        "summary to stdout. Ctrl-C (or SIGTERM) stops new runs from starting and lets the ones in progress "
+        "finish; a second one abandons them; only complete runs are ever stored. Exits 0 when every run is ok, 1 "
+        "when any diverged or failed, 2 on invalid input, 3 when runs were already stored (and nothing else went "
+        "wrong), 130 (143 for SIGTERM) when interrupted.",
         "Example:  spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml -c tde_smc --out runs -j 2",
     ]
 )
@@ -273,29 +293,41 @@ def run(
     for task in tasks:
         target = run_dir(task.out, task.scenario, task.controller)
         if not force and os.path.lexists(target):
-            outcomes[task] = _Outcome(task, ERROR, path=str(target), error=f"{target} exists, use --force")
+            outcomes[task] = _Outcome(task, EXISTS, path=str(target), error=f"{target} exists, use --force")
         else:
             pending.append(task)
+    with RunProgress(len(pending), show=not quiet) as display, trapped() as stop:
 
-    def report(outcome: _Outcome) -> None:
-        if outcome.error:
-            typer.echo(f"error: {outcome.task.label}: {outcome.error}", err=True)
+        def report(outcome: _Outcome) -> None:
+            if outcome.error:
+                display.note(f"error: {outcome.task.label}: {outcome.error}")
 
-    for outcome in outcomes.values():
-        report(outcome)
-    with _progress(len(pending), show=not quiet and sys.stdout.isatty()) as advance:
-
-        def done(outcome: _Outcome) -> None:
+        for outcome in outcomes.values():
             report(outcome)
-            advance(outcome.task.label)
-
-        for outcome in _execute_all(pending, loaded, jobs, done):
+        for outcome in _execute_all(pending, loaded, jobs, stop, display, report):
             outcomes[outcome.task] = outcome
     ordered = [outcomes[task] for task in tasks]
     if not quiet:
         _summary(ordered, _console())
-    if any(o.status != OK for o in ordered):
-        raise typer.Exit(1)
+    if stop.signum is not None:
+        _interrupted(ordered, stop)
+    if any(o.status not in (OK, EXISTS) for o in ordered):
+        raise typer.Exit(EXIT_FAILED)
+    if any(o.status == EXISTS for o in ordered):
+        raise typer.Exit(EXIT_EXISTS)
+
+
+def _interrupted(outcomes: list[_Outcome], stop: StopRequest) -> None:
+    """Say what an interrupt left stored and what not, then exit 128 + the signal."""
+    import signal
+
+    stored = [o for o in outcomes if o.path and o.status in (OK, "diverged")]
+    missing = [o for o in outcomes if o.status in (NOT_RUN, ABANDONED)]
+    name = signal.Signals(stop.signum).name
+    typer.echo(f"interrupted ({name}): {len(stored)} runs stored, {len(missing)} not stored", err=True)
+    for o in missing:
+        typer.echo(f"  {o.task.label}: {o.status}", err=True)
+    raise typer.Exit(stop.exit_code)
 
 
 # == compare ==============================================================================================

@@ -128,8 +128,9 @@ class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the
 
 
 Progress = Callable[[str, float], None]
-"""``progress(phase, t)``: phase ``"compiling"`` (t = 0) before the loop is compiled or loaded from the
-cache, then ``"running"`` with the simulated time reached, after every chunk of samples."""
+"""``progress(phase, t)``: phase ``"compiling"`` or ``"loading"`` (t = 0) before the process's first run
+compiles the loop or loads it from numba's cache, then ``"running"`` with the simulated time reached,
+after every chunk of samples."""
 
 STEPS_PER_CHUNK = 2000
 """RK4 steps between two returns of the compiled loop to Python (progress, stop requests): tens of ms."""
@@ -137,10 +138,11 @@ STEPS_PER_CHUNK = 2000
 _log = logging.getLogger("spacectl")
 
 
-def _announce_compile(loop) -> None:
-    """Log, once per process, that the loop is about to be compiled (or loaded from numba's cache)."""
+def _announce_compile(loop) -> str | None:
+    """Before the first call of ``loop`` in this process: log, and return, whether it is about to be compiled
+    (``"compiling"``: no machine code on disk yet) or loaded from numba's cache (``"loading"``); None after."""
     if not is_jitted(loop) or loop.signatures:
-        return
+        return None
     cache = getattr(loop, "_cache", None)
     index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
     if index is not None and not os.path.exists(index):
@@ -149,8 +151,9 @@ def _announce_compile(loop) -> None:
             "later processes load them from %s)",
             numba.config.CACHE_DIR,
         )
-    else:
-        _log.info("loading spacectl's compiled kernels from %s", numba.config.CACHE_DIR)
+        return "compiling"
+    _log.info("loading spacectl's compiled kernels from %s", numba.config.CACHE_DIR)
+    return "loading"
 
 
 def closed_loop(
@@ -198,9 +201,9 @@ def closed_loop(
 
     start = time.perf_counter()
     if is_jitted(loop):
-        _announce_compile(loop)
-        if progress is not None:
-            progress("compiling", 0.0)
+        phase = _announce_compile(loop)
+        if progress is not None and phase is not None:
+            progress(phase, 0.0)
         run(0, 1, (memory.copy(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads, for these types
     compiled = time.perf_counter()
     chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))

@@ -17,6 +17,7 @@ import pytest
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
+from spacectl.cli_progress import COMPILE_NOTE
 from spacectl.store import RUN_FILES, iter_runs, read_metrics, read_run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,7 +47,8 @@ def paper_store(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Result,
 def test_run_writes_the_four_files(paper_store: tuple[Path, Result, Result]) -> None:
     root, ok, _ = paper_store
     assert ok.exit_code == 0, ok.output
-    assert ok.stderr == ""
+    progress = [line for line in ok.stderr.splitlines() if "kernels" not in line]  # piped: a line per run
+    assert sorted(line.split(": ok in ")[0] for line in progress) == ["case_a/tde_smc", "case_b/tde_smc"], ok.stderr
     for scenario in ("case_a", "case_b"):
         path = root / scenario / "tde_smc"
         assert sorted(p.name for p in path.iterdir()) == sorted(RUN_FILES)
@@ -85,7 +87,7 @@ def test_existing_run_is_an_error_and_untouched(paper_store: tuple[Path, Result,
     root, _, _ = paper_store
     before = snapshot(root)
     again = spacectl("run", CASE_A, "-c", "tde_smc", "--out", root)
-    assert again.exit_code == 1
+    assert again.exit_code == 3  # a run already stored, nothing else wrong
     assert again.stderr.strip() == f"error: case_a/tde_smc: {root / 'case_a' / 'tde_smc'} exists, use --force"
     assert "Traceback" not in again.output
     assert snapshot(root) == before
@@ -285,3 +287,19 @@ def test_show_refuses_a_scenario_that_would_not_run(tmp_path: Path) -> None:
     result = spacectl("show", bad, "-o", out)
     assert result.exit_code == 2 and "controllers.ctc.kp" in result.output
     assert not out.exists()
+
+
+def test_progress_names_the_kernel_phase_and_quiet_is_silent(tmp_path: Path) -> None:
+    """In a new process the first run says it loads (or compiles) the kernels, on stderr even when piped."""
+    short = tmp_path / "short.yaml"
+    short.write_text(f"extends: {CASE_A}\nsimulation: {{duration: 0.05}}\ntrajectory: {{duration: 0.05}}\n")
+    shown = subprocess.run(
+        [SPACECTL, "run", short, "-c", "tde_smc", "--out", tmp_path / "a"], capture_output=True, text=True, check=True
+    )
+    lines = shown.stderr.splitlines()
+    assert lines[0] in ("spacectl: loading the compiled kernels", "spacectl: " + COMPILE_NOTE["compiling"]), lines
+    assert lines[1].startswith("case_a/tde_smc: ok in "), lines
+    quiet = subprocess.run(
+        [SPACECTL, "run", short, "-c", "tde_smc", "--out", tmp_path / "b", "--quiet"], capture_output=True, text=True
+    )
+    assert (quiet.returncode, quiet.stdout, quiet.stderr) == (0, "", "")

@@ -164,8 +164,26 @@ def test_progress_reports_the_simulated_time_and_stop_interrupts(short_case_c, m
     )  # fmt: skip
     simulate.closed_loop(**kwargs, progress=lambda phase, t: seen.append((phase, t)))
     times = [t for phase, t in seen if phase == "running"]
-    assert seen[0] == ("compiling", 0.0)
+    assert [phase for phase, _ in seen] == ["running"] * 7  # compiled already: no compile phase
     assert len(times) == 7 and times == sorted(times) and times[-1] == pytest.approx(0.3)  # 301 samples, 50 a chunk
     calls = []
     with pytest.raises(simulate.Interrupted, match=r"stopped at t = 0\.1 s"):
         simulate.closed_loop(**kwargs, stop=lambda: calls.append(1) or len(calls) == 2)
+
+
+def test_the_api_logs_the_kernel_load_once_per_process(tmp_path):
+    """A notebook user learns why the first call waits: one log record, the first time only."""
+    import subprocess
+    import sys
+
+    code = (
+        "import logging, spacectl\n"
+        "logging.basicConfig(level=logging.INFO, format='%(name)s %(levelname)s %(message)s')\n"
+        f"s = spacectl.load_scenario({str(PAPER / 'case_a.yaml')!r}, overrides={{'simulation.duration': 0.05, "
+        "'trajectory.duration': 0.05})\n"
+        "s.simulate('tde_smc'); s.simulate('tde_smc')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    records = [line for line in done.stderr.splitlines() if line.startswith("spacectl ")]
+    assert len(records) == 1, done.stderr
+    assert "kernels" in records[0] and ("INFO loading" in records[0] or "WARNING compiling" in records[0])
