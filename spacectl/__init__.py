@@ -5,6 +5,7 @@ Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``.
 
 from __future__ import annotations
 
+from importlib import metadata
 from typing import TYPE_CHECKING
 
 from . import _jitcache  # noqa: F401  (before any kernel module)
@@ -16,7 +17,10 @@ if TYPE_CHECKING:
     from .simulate import RunResult
 
 __all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "simulate"]
-__version__ = "0.1.0"
+try:
+    __version__ = metadata.version("spacectl")
+except metadata.PackageNotFoundError:  # the sources without an install
+    __version__ = "0+unknown"
 
 
 def simulate(scenario: Scenario, controller_name: str) -> RunResult:

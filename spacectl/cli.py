@@ -24,7 +24,7 @@ from pydantic.fields import FieldInfo
 from .controllers import controller_types
 from .errors import FILE_MARKERS, Problem, SpacectlFileError, load_robot_file, validate_model
 from .robot_file import RobotFile
-from .scenario_file import DisturbanceSpec
+from .scenario_file import DisturbanceSpec, ScenarioFile
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
 from .sweep.spec import SweepFile
 from .yamlio import Located, load_yaml
@@ -35,11 +35,44 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 app = typer.Typer(
     name="spacectl",
-    help="Simulate and control multi-arm free-flying space robots.",
+    help="Simulate and control multi-arm free-flying space robots.\n\n"
+    "Exit status: 0 ok; 1 a run diverged or failed (or, for check, a value drifted); 2 invalid input; 3 a run "
+    "already stored (run, without --force); 130 (143) interrupted by Ctrl-C (SIGTERM).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
 )
+
+
+def _flags_as_flags() -> None:
+    """Show a boolean flag as a flag and an argument by its metavar, not as ``<bool>`` or ``<list[Path]>``
+    (typer's rich help prints the Python type in its type column)."""
+    from typer.core import TyperArgument, TyperOption
+
+    option_type = TyperOption.display_type_rich
+    TyperOption.display_type_rich = lambda self, ctx: None if self.is_flag else option_type(self, ctx)
+    TyperArgument.display_type_rich = lambda self, ctx: None
+
+
+_flags_as_flags()
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"spacectl {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version and exit.")
+    ] = False,
+) -> None:
+    """Simulate and control multi-arm free-flying space robots."""
 
 
 def main() -> None:
@@ -165,16 +198,20 @@ def show(
     scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)],
     output: Annotated[
         Path | None,
-        typer.Option("--output", "-o", metavar="OUT", help="Write to OUT instead of printing.", show_default=False),
+        typer.Option("--out", "-o", metavar="FILE", help="Write to FILE instead of printing.", show_default=False),
     ] = None,
     assignments: Annotated[
         list[str] | None,
         typer.Option("--set", metavar="PATH=VALUE", help="Override a field (repeatable).", show_default=False),
     ] = None,
+    defaults: Annotated[
+        bool, typer.Option("--defaults", help="Write out every field, the defaults too (controllers' included).")
+    ] = False,
 ) -> None:
     """Print a scenario with every extends applied: one self-contained document that validates on its own.
 
-    Its robot is inline, so the document runs wherever it is put (OUT is written atomically).
+    Its robot is inline, so the document runs wherever it is put (FILE is written atomically). With
+    --defaults, every field the document leaves to its default is written out with that default.
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
@@ -182,14 +219,27 @@ def show(
 
     overrides = parse_assignments(assignments or [])
     load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
-    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(
-        resolved_document(scenario, overrides)
-    )
+    document = resolved_document(scenario, overrides)
+    if defaults:
+        document = _with_defaults(document)
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(document)
     if output is None:
         typer.echo(text, nl=False)
     else:
         _write_atomic(output, text)
         typer.echo(f"wrote {output}")
+
+
+def _with_defaults(document: dict) -> dict:
+    """A resolved document with every default written out: the scenario's sections, its inline robot and
+    each controller's settings (by its type's config)."""
+    spec = ScenarioFile.model_validate(document)
+    full = spec.model_dump(mode="json", by_alias=True, exclude={"extends"})
+    full["controllers"] = {
+        name: controller_types()[raw["type"]].config.model_validate(raw).model_dump(mode="json", by_alias=True)
+        for name, raw in spec.controllers.items()
+    }
+    return full
 
 
 # -- list ---------------------------------------------------------------------------------------------
@@ -198,10 +248,12 @@ def show(
 @app.command(name="list")
 @_guarded
 def list_() -> None:
-    """List the controller types and disturbance kinds a scenario can use, with their fields.
+    """List every section of a scenario file with its fields, then the controller types and disturbance
+    kinds it can use with theirs.
 
-    Each field: name, type, default (or "required") and description. Controller types come from the
-    registry: the built-ins and any installed through the "spacectl.controllers" entry points.
+    Each field: name, type (with its bounds), default (or "required") and description (units in
+    parentheses). Controller types come from the registry: the built-ins and any installed through the
+    "spacectl.controllers" entry points.
 
     Example:  spacectl list
     """
@@ -213,7 +265,9 @@ _DISTURBANCE_KINDS = ("sines", "constant", "steps", "noise")
 
 
 def _catalog_lines() -> list[str]:
-    lines = ["Controller types (controllers.<name>.type):"]
+    lines = ["Scenario file sections (spacectl schema scenario gives the same as JSON Schema):"]
+    lines += _section_lines(ScenarioFile, "", skip=frozenset({"robot", "controllers", "disturbances"}))
+    lines += ["", "Controller types (controllers.<name>.type):"]
     for name, ctype in controller_types().items():
         lines += ["", f"{name}: {ctype.summary}" if ctype.summary else name]
         lines += _table([_field_row(field, info) for field, info in ctype.config.model_fields.items()])
@@ -228,6 +282,32 @@ def _catalog_lines() -> list[str]:
         nested = _model_in(info.annotation)
         if nested is not None:
             lines += _table([_field_row(f, sub) for f, sub in nested.model_fields.items()])
+    return lines
+
+
+_KEY_NAMES = {"links": "<arm>.<link>", "payload": "<arm>", "goals": "<arm>"}  # what a mapping's keys are
+
+
+def _section_lines(
+    model: type[BaseModel], prefix: str, skip: frozenset[str] = frozenset(), seen: dict | None = None
+) -> list[str]:
+    """The fields of ``model`` as a table, then each nested section's (``initial.base``, ``payload.<arm>``);
+    a section met before is named, not repeated."""
+    seen = {} if seen is None else seen
+    seen[model] = prefix
+    fields = {name: info for name, info in model.model_fields.items() if name not in skip}
+    rows = _table([_field_row(n, i) for n, i in fields.items()])
+    lines = [f"  {prefix or '(top level)'}", *("  " + row for row in rows)]
+    for name, info in fields.items():
+        nested = _model_in(info.annotation)
+        if nested is None or nested is model:
+            continue
+        key = _KEY_NAMES.get(name, "<name>") if get_origin(info.annotation) is dict else ""
+        path = ".".join(p for p in (prefix, name, key) if p)
+        if nested in seen:
+            lines += ["", f"  {path}: the fields of {seen[nested]}"]
+        else:
+            lines += ["", *_section_lines(nested, path, seen=seen)]
     return lines
 
 
@@ -327,7 +407,7 @@ def schema(
 # The exporters (spacectl/urdf.py, spacectl/mjcf.py) are imported lazily: only these commands need them.
 
 _RobotArg = Annotated[Path, typer.Argument(metavar="ROBOT.yaml", help="Robot file.", show_default=False)]
-_ExportOut = Annotated[Path, typer.Option("--output", "-o", metavar="OUT", help="File to write.", show_default=False)]
+_ExportOut = Annotated[Path, typer.Option("--out", "-o", metavar="FILE", help="File to write.", show_default=False)]
 
 
 @app.command()

@@ -83,7 +83,7 @@ _BASELINE_HELP = "\n\n".join(
 def baseline(
     runs: RunPaths,
     output: Annotated[
-        Path, typer.Option("--output", "-o", metavar="OUT", help="Baseline file to write.", show_default=False)
+        Path, typer.Option("--out", "-o", metavar="FILE", help="Baseline file to write.", show_default=False)
     ],
     tolerances: Annotated[
         Path | None,

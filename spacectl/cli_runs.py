@@ -264,12 +264,12 @@ def run(
             show_default=False,
         ),
     ] = None,
-    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Run store to write.")] = Path("runs"),
+    out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Run store to write.")] = Path("runs"),
     force: Annotated[bool, typer.Option("--force", help="Replace runs that are already stored.")] = False,
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
     ] = 0,
-    quiet: Annotated[bool, typer.Option("--quiet", help="No progress bar and no summary table.")] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress and no summary table.")] = False,
     assignments: Annotated[
         list[str] | None,
         typer.Option(

@@ -118,7 +118,7 @@ def _print_summary(frame, root: Path) -> None:
 @_guarded
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP", help="The sweep file.", show_default=False)],
-    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="Where the sweep's directory goes.")] = Path(
+    out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Where the sweep's directory goes.")] = Path(
         "sweeps"
     ),
     workers: Annotated[
