@@ -2,7 +2,7 @@
 
 Also the default path: with tau = 0 (or the field absent) the paper cases give, bit for bit, the metrics
 the code gave before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit
-it names, by running every controller of Cases A-C).
+it names, by running every controller of Cases A-D).
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ def with_latency(scenario, tau: float):
     return dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"trajectory": trajectory}))
 
 
-@pytest.mark.parametrize("case", ["a", "b"])
+@pytest.mark.parametrize("case", ["a", "b", "c", "d"])
 def test_zero_latency_is_bit_identical_to_the_code_before_it(case: str) -> None:
-    """Case C is checked the same way through its link-override form in tests/test_payload.py."""
+    """Case C is also checked through its link-override form in tests/test_payload.py."""
     scenario = load_scenario(PAPER / f"case_{case}.yaml")
     assert scenario.spec.trajectory.reference_latency == 0.0
     for name in scenario.controllers:
