@@ -12,8 +12,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from . import disturbances
-from .dynamics import accelerations_ws, base_wrench_into, workspace
+from .dynamics import base_wrench_into, forward_dynamics
 from .kinematics import configuration_rate_into, normalize_configuration
+from .model import Data, Model, make_data
 from .spatial import jit
 
 if TYPE_CHECKING:
@@ -24,29 +25,28 @@ __all__ = ["reference_solution", "rk4_step", "state_rate"]
 
 @jit
 def state_rate(
-    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray,
-    t: float, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
+    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, v: np.ndarray,
+    F: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
-    """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench;
-    ws is the plant's :func:`~spacectl.dynamics.workspace`."""
+    """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench."""
     nv = v.shape[0]
     dq, dv, dp = np.empty(q.shape[0]), np.empty(nv), np.empty(6)
-    state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, np.empty(nv), dq, dv, dp)
+    state_rate_into(model, data, terms, noise, t, q, v, F, np.empty(nv), dq, dv, dp)
     return dq, dv, dp
 
 
 @jit
 def state_rate_into(
-    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray,
-    t: float, q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
-    F_net: np.ndarray, dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
+    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, v: np.ndarray,
+    F: np.ndarray, F_net: np.ndarray, dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
 ) -> None:  # fmt: skip
     """:func:`state_rate` writing into dq, dv and dp; F_net (length nv) receives F - f_D(t, q)."""
+    kind = model.kind
     disturbances.evaluate_into(kind, terms, noise, t, q, F_net)
     for i in range(F_net.shape[0]):
         F_net[i] = F[i] - F_net[i]
     configuration_rate_into(kind, q, v, dq)
-    ddq = accelerations_ws(kind, arms, body, q, v, F_net, ws)
+    ddq = forward_dynamics(model, data, q, v, F_net)
     for i in range(dv.shape[0]):
         dv[i] = ddq[i]
     base_wrench_into(kind, q, F_net, dp)
@@ -54,8 +54,8 @@ def state_rate_into(
 
 @jit
 def rk4_step(
-    kind: int, arms: np.ndarray, body: np.ndarray, terms: np.ndarray, noise: np.ndarray, t: float, dt: float,
-    q: np.ndarray, v: np.ndarray, F: np.ndarray, ws: tuple,
+    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, dt: float, q: np.ndarray,
+    v: np.ndarray, F: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """One classical RK4 step of length dt from (q, v) at time t with the input F held.
 
@@ -65,14 +65,14 @@ def rk4_step(
     nq, nv = q.shape[0], v.shape[0]
     kq, kv, kp = np.empty((4, nq)), np.empty((4, nv)), np.empty((4, 6))  # the stage rates k1 .. k4
     qs, vs, F_net = np.empty(nq), np.empty(nv), np.empty(nv)
-    state_rate_into(kind, arms, body, terms, noise, t, q, v, F, ws, F_net, kq[0], kv[0], kp[0])
+    state_rate_into(model, data, terms, noise, t, q, v, F, F_net, kq[0], kv[0], kp[0])
     for s in range(1, 4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
         c = 0.5 * dt if s < 3 else dt
         for i in range(nq):
             qs[i] = q[i] + c * kq[s - 1, i]
         for i in range(nv):
             vs[i] = v[i] + c * kv[s - 1, i]
-        state_rate_into(kind, arms, body, terms, noise, t + c, qs, vs, F, ws, F_net, kq[s], kv[s], kp[s])
+        state_rate_into(model, data, terms, noise, t + c, qs, vs, F, F_net, kq[s], kv[s], kp[s])
     w = dt / 6.0
     qn, vn, impulse = np.empty(nq), np.empty(nv), np.empty(6)
     for i in range(nq):
@@ -81,7 +81,7 @@ def rk4_step(
         vn[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
     for i in range(6):
         impulse[i] = w * (kp[0, i] + 2.0 * kp[1, i] + 2.0 * kp[2, i] + kp[3, i])
-    normalize_configuration(kind, qn)
+    normalize_configuration(model.kind, qn)
     return qn, vn, impulse
 
 
@@ -99,19 +99,19 @@ def reference_solution(
     """(q, v) at t_span[1] by adaptive DOP853 from (q0, v0), F constant or a function F(t)."""
     from scipy.integrate import solve_ivp  # only here: keeps scipy out of the run path
 
-    kind, arms, body = robot._args
+    model = robot.model
     if terms is None:
         terms, noise = disturbances.no_disturbance()
     nq = q0.shape[0]
-    ws = workspace(kind, body)
+    data = make_data(model)
 
     def rhs(t, x):
         Ft = np.asarray(F(t) if callable(F) else F, dtype=float)
-        qd, vd, _ = state_rate(kind, arms, body, terms, noise, t, x[:nq].copy(), x[nq:].copy(), Ft, ws)
+        qd, vd, _ = state_rate(model, data, terms, noise, t, x[:nq].copy(), x[nq:].copy(), Ft)
         return np.concatenate([qd, vd])
 
     sol = solve_ivp(rhs, t_span, np.concatenate([q0, v0]), method="DOP853", rtol=rtol, atol=rtol * 1e-3)
     x = sol.y[:, -1]
     q = x[:nq].copy()
-    normalize_configuration(kind, q)
+    normalize_configuration(model.kind, q)
     return q, x[nq:].copy()

@@ -13,17 +13,19 @@ import math
 
 import numpy as np
 
-from .model import COM, P_FIX, PLANAR, R_FIX, TIP_P, TIP_R
-from .spatial import add, cross, jit, matvec, quat_to_rot, rotation_vector, row_times_flat, sub
+from .model import PLANAR, Data, Model
+from .spatial import add, at, cross, jit, matvec, matvec_at, put, quat_to_rot, rotation_vector, sub, z_axis
 
 __all__ = [
     "base_pose",
     "base_twist",
     "body_coms",
     "body_jacobians",
+    "configuration_error",
+    "configuration_rate",
     "forward_kinematics",
     "frames",
-    "full_index",
+    "normalize_configuration",
     "tip_jacobian",
     "tip_poses",
     "velocities",
@@ -38,21 +40,6 @@ def n_base_q(kind: int) -> int:
 @jit
 def n_base_v(kind: int) -> int:
     return 3 if kind == PLANAR else 6
-
-
-@jit
-def full_index(kind: int, n_joints: int) -> np.ndarray:
-    """Positions of the robot's velocity coordinates inside the full [v_0 (3), omega_0 (3), dtheta] vector."""
-    nb = n_base_v(kind)
-    idx = np.empty(nb + n_joints, dtype=np.int64)
-    if kind == PLANAR:
-        idx[0], idx[1], idx[2] = 0, 1, 5
-    else:
-        for i in range(6):
-            idx[i] = i
-    for j in range(n_joints):
-        idx[nb + j] = 6 + j
-    return idx
 
 
 @jit
@@ -78,125 +65,87 @@ def base_twist(kind: int, v: np.ndarray):
 
 
 @jit
-def frames(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
-    """Rotations R (nb, 3, 3) and origins o (nb, 3) of every body frame: forward kinematics along each arm."""
-    nb = body.shape[0]
-    R = np.empty((nb, 3, 3))
-    o = np.empty((nb, 3))
-    frames_into(kind, arms, body, q, R, o)
-    return R, o
+def frames(model: Model, data: Data, q: np.ndarray) -> None:
+    """Rotations R_b and origins o_b of every body frame into data, outward over the tree:
+    R_b = R_p R_fix Rz(theta_b), o_b = o_p + R_p p_fix (p = parent[b])."""
+    R, o, R_fix, p_fix = data.R, data.o, model.R_fix, model.p_fix
+    base_pose(model.kind, q, R[0], o[0])
+    nq0 = n_base_q(model.kind)
+    for b in range(1, model.parent.shape[0]):
+        p = model.parent[b]
+        th = q[nq0 + b - 1]
+        c, s = math.cos(th), math.sin(th)
+        for i in range(3):
+            a0 = R[p, i, 0] * R_fix[b, 0, 0] + R[p, i, 1] * R_fix[b, 1, 0] + R[p, i, 2] * R_fix[b, 2, 0]
+            a1 = R[p, i, 0] * R_fix[b, 0, 1] + R[p, i, 1] * R_fix[b, 1, 1] + R[p, i, 2] * R_fix[b, 2, 1]
+            a2 = R[p, i, 0] * R_fix[b, 0, 2] + R[p, i, 1] * R_fix[b, 1, 2] + R[p, i, 2] * R_fix[b, 2, 2]
+            R[b, i, 0] = a0 * c + a1 * s
+            R[b, i, 1] = -a0 * s + a1 * c
+            R[b, i, 2] = a2
+            o[b, i] = o[p, i] + R[p, i, 0] * p_fix[b, 0] + R[p, i, 1] * p_fix[b, 1] + R[p, i, 2] * p_fix[b, 2]
 
 
 @jit
-def frames_into(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray, R: np.ndarray, o: np.ndarray) -> None:
-    """:func:`frames` writing into R and o."""
-    base_pose(kind, q, R[0], o[0])
-    nq0 = n_base_q(kind)
-    for k in range(arms.shape[0]):
-        first, count = arms[k, 0], arms[k, 1]
-        for b in range(first, first + count):
-            p = 0 if b == first else b - 1
-            th = q[nq0 + b - 1]
-            c, s = math.cos(th), math.sin(th)
-            # R_b = R_p R_fix Rz(theta); o_b = o_p + R_p p_fix
-            for i in range(3):
-                a0, a1, a2 = row_times_flat(R[p], i, body[b], R_FIX)
-                R[b, i, 0] = a0 * c + a1 * s
-                R[b, i, 1] = -a0 * s + a1 * c
-                R[b, i, 2] = a2
-                o[b, i] = (
-                    o[p, i]
-                    + R[p, i, 0] * body[b, P_FIX]
-                    + R[p, i, 1] * body[b, P_FIX + 1]
-                    + R[p, i, 2] * body[b, P_FIX + 2]
-                )
+def body_coms(model: Model, data: Data) -> None:
+    """CoM positions r_b = o_b + R_b c_b (r_0 and r_i of Table 1) into data.r, from data.R and data.o."""
+    for b in range(model.parent.shape[0]):
+        put(data.r, b, add(at(data.o, b), matvec_at(data.R, b, at(model.com, b))))
 
 
 @jit
-def body_coms(body: np.ndarray, R: np.ndarray, o: np.ndarray) -> np.ndarray:
-    """CoM positions r_b = o_b + R_b c_b (r_0 and r_i of Table 1)."""
-    r = np.empty((body.shape[0], 3))
-    body_coms_into(body, R, o, r)
-    return r
+def velocities(model: Model, data: Data, v: np.ndarray) -> None:
+    """Angular velocities omega_b and CoM velocities v_c,b into data: the outward recursion, Eqs. 10-11."""
+    R, o, r, w, vc = data.R, data.o, data.r, data.omega, data.v_c
+    v0, w0 = base_twist(model.kind, v)
+    put(w, 0, w0)
+    put(vc, 0, v0)
+    nv0 = n_base_v(model.kind)
+    for b in range(1, model.parent.shape[0]):
+        p = model.parent[b]
+        dth = v[nv0 + b - 1]
+        z = z_axis(R, b)
+        b_prev = sub(at(o, b), at(r, p))  # b_{i-1}: CoM of the parent to joint i
+        a_i = sub(at(r, b), at(o, b))  # a_i: joint i to CoM i
+        wp = at(w, p)
+        wi = (wp[0] + z[0] * dth, wp[1] + z[1] * dth, wp[2] + z[2] * dth)
+        put(w, b, wi)
+        put(vc, b, add(add(at(vc, p), cross(wp, b_prev)), cross(wi, a_i)))
 
 
 @jit
-def body_coms_into(body: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.ndarray) -> None:
-    for b in range(body.shape[0]):
-        c = (body[b, COM], body[b, COM + 1], body[b, COM + 2])
-        r[b] = add(o[b], matvec(R[b], c))
-
-
-@jit
-def velocities(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, r: np.ndarray, v: np.ndarray):
-    """Angular velocities w (nb, 3) and CoM velocities vc (nb, 3): the outward recursion, Eqs. 10-11."""
-    w = np.empty((R.shape[0], 3))
-    vc = np.empty((R.shape[0], 3))
-    velocities_into(kind, arms, R, o, r, v, w, vc)
-    return w, vc
-
-
-@jit
-def velocities_into(
-    kind: int,
-    arms: np.ndarray,
-    R: np.ndarray,
-    o: np.ndarray,
-    r: np.ndarray,
-    v: np.ndarray,
-    w: np.ndarray,
-    vc: np.ndarray,
-) -> None:
-    v0, w0 = base_twist(kind, v)
-    w[0] = w0
-    vc[0] = v0
-    nv0 = n_base_v(kind)
-    for k in range(arms.shape[0]):
-        first, count = arms[k, 0], arms[k, 1]
-        for b in range(first, first + count):
-            p = 0 if b == first else b - 1
-            dth = v[nv0 + b - 1]
-            z = (R[b, 0, 2], R[b, 1, 2], R[b, 2, 2])
-            b_prev = sub(o[b], r[p])  # b_{i-1}: CoM of the parent to joint i
-            a_i = sub(r[b], o[b])  # a_i: joint i to CoM i
-            wi = (w[p, 0] + z[0] * dth, w[p, 1] + z[1] * dth, w[p, 2] + z[2] * dth)
-            w[b] = wi
-            vc[b] = add(add(vc[p], cross(w[p], b_prev)), cross(wi, a_i))
-
-
-@jit
-def tip_poses(arms: np.ndarray, tips: np.ndarray, R: np.ndarray, o: np.ndarray):
-    """End-effector rotations (N, 3, 3) and positions P_E (N, 3)."""
-    n = arms.shape[0]
+def tip_poses(model: Model, data: Data):
+    """End-effector rotations (N, 3, 3) and positions P_E (N, 3) from data.R and data.o."""
+    R, o = data.R, data.o
+    n = model.tip_body.shape[0]
     Rt = np.empty((n, 3, 3))
     pt = np.empty((n, 3))
     for k in range(n):
-        last = arms[k, 0] + arms[k, 1] - 1
-        Rf = tips[k, TIP_R : TIP_R + 9].reshape((3, 3))
+        last = model.tip_body[k]
+        Rf = model.tip_R[k]
         for i in range(3):
             for j in range(3):
                 Rt[k, i, j] = R[last, i, 0] * Rf[0, j] + R[last, i, 1] * Rf[1, j] + R[last, i, 2] * Rf[2, j]
-        pt[k] = add(o[last], matvec(R[last], (tips[k, TIP_P], tips[k, TIP_P + 1], tips[k, TIP_P + 2])))
+        pt[k] = add(o[last], matvec(R[last], (model.tip_p[k, 0], model.tip_p[k, 1], model.tip_p[k, 2])))
     return Rt, pt
 
 
 @jit
-def forward_kinematics(kind: int, arms: np.ndarray, body: np.ndarray, tips: np.ndarray, q: np.ndarray):
-    """(R, o, r, R_E, P_E): body frames, origins, CoMs and end-effector poses, in one compiled call (one
-    entry point to load from the cache, not three)."""
-    R, o = frames(kind, arms, body, q)
-    Rt, pt = tip_poses(arms, tips, R, o)
-    return R, o, body_coms(body, R, o), Rt, pt
+def forward_kinematics(model: Model, data: Data, q: np.ndarray):
+    """(R, o, r, R_E, P_E): body frames, origins, CoMs (data's arrays) and end-effector poses (new arrays),
+    in one compiled call (one entry point to load from the cache, not three)."""
+    frames(model, data, q)
+    body_coms(model, data)
+    Rt, pt = tip_poses(model, data)
+    return data.R, data.o, data.r, Rt, pt
 
 
 @jit
-def tip_jacobian(kind: int, arms: np.ndarray, body: np.ndarray, tips: np.ndarray, q: np.ndarray, k: int):
-    """The 6 x nv Jacobian [J_T; J_R] of arm k's end-effector point in the robot's velocity coordinates."""
-    R, o = frames(kind, arms, body, q)
-    _, pt = tip_poses(arms, tips, R, o)
-    last = arms[k, 0] + arms[k, 1] - 1
-    JT, JR = point_jacobian(kind, arms, R, o, last, pt[k])
-    idx = full_index(kind, body.shape[0] - 1)
+def tip_jacobian(model: Model, data: Data, q: np.ndarray, k: int):
+    """The 6 x nv Jacobian [J_T; J_R] of end effector k's point in the robot's velocity coordinates."""
+    frames(model, data, q)
+    _, pt = tip_poses(model, data)
+    JT, JR = point_jacobian(model, data, model.tip_body[k], pt[k])
+    idx = model.v_index
     J = np.empty((6, idx.shape[0]))
     for c in range(idx.shape[0]):
         for i in range(3):
@@ -206,13 +155,14 @@ def tip_jacobian(kind: int, arms: np.ndarray, body: np.ndarray, tips: np.ndarray
 
 
 @jit
-def point_jacobian(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, b: int, point):
+def point_jacobian(model: Model, data: Data, b: int, point):
     """Translational (3, 6 + n_A) and rotational (3, 6 + n_A) Jacobians of a point fixed on body b (Eq. 9c-d).
 
     Columns follow the full velocity [v_0, omega_0, dtheta]: v_point = v_0 + omega_0 x (point - r_0)
-    + sum_j z_j x (point - P_j) dtheta_j, omega_b = omega_0 + sum_j z_j dtheta_j.
+    + sum_j z_j x (point - P_j) dtheta_j, omega_b = omega_0 + sum_j z_j dtheta_j, j over b's ancestors.
     """
-    nfull = 6 + R.shape[0] - 1
+    R, o = data.R, data.o
+    nfull = 5 + model.parent.shape[0]
     JT = np.zeros((3, nfull))
     JR = np.zeros((3, nfull))
     d0 = sub(point, o[0])
@@ -223,32 +173,28 @@ def point_jacobian(kind: int, arms: np.ndarray, R: np.ndarray, o: np.ndarray, b:
     JT[0, 4], JT[0, 5] = d0[2], -d0[1]
     JT[1, 3], JT[1, 5] = -d0[2], d0[0]
     JT[2, 3], JT[2, 4] = d0[1], -d0[0]
-    if b == 0:
-        return JT, JR
-    first = b
-    for k in range(arms.shape[0]):
-        if arms[k, 0] <= b < arms[k, 0] + arms[k, 1]:
-            first = arms[k, 0]
-    for j in range(first, b + 1):
+    j = b
+    while j > 0:
         z = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
         t = cross(z, sub(point, o[j]))
         for i in range(3):
             JT[i, 5 + j] = t[i]
             JR[i, 5 + j] = z[i]
+        j = model.parent[j]
     return JT, JR
 
 
 @jit
-def body_jacobians(kind: int, arms: np.ndarray, body: np.ndarray, q: np.ndarray):
+def body_jacobians(model: Model, data: Data, q: np.ndarray):
     """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body, in the robot's velocity coordinates."""
-    R, o = frames(kind, arms, body, q)
-    r = body_coms(body, R, o)
-    nb = body.shape[0]
-    idx = full_index(kind, nb - 1)
+    frames(model, data, q)
+    body_coms(model, data)
+    nb = model.parent.shape[0]
+    idx = model.v_index
     JT = np.empty((nb, 3, idx.shape[0]))
     JR = np.empty((nb, 3, idx.shape[0]))
     for b in range(nb):
-        T, W = point_jacobian(kind, arms, R, o, b, r[b])
+        T, W = point_jacobian(model, data, b, data.r[b])
         for c in range(idx.shape[0]):
             for i in range(3):
                 JT[b, i, c] = T[i, idx[c]]

@@ -1,61 +1,115 @@
-"""The multibody tree packed into a few flat arrays, the form the compiled kernels read.
+"""The multibody tree as the compiled kernels read it: a named Model (the robot, constant) and Data (the
+workspace the kernels write), in the manner of Pinocchio's ``Model``/``Data`` and spatial_v2's ``model``.
 
-Body 0 is the base; bodies 1..n_A are the arm links, arm after arm, so that link body b carries joint b-1
-of the joint vector theta. Each row of ``body`` holds, for body b:
-
-    R_fix (9, row major), p_fix (3)  the fixed transform from the parent frame to body b's frame before
-                                      its joint turns (identity for the base); for an arm's first link the
-                                      parent frame is the base frame and the mount is folded in
-    m (1), c (3), I (9)               mass, CoM in the body frame, inertia about the CoM in the body frame
-
-``arms[k] = (first body, link count)``; ``tips[k]`` is the fixed transform (R 9, p 3) from arm k's last link
-frame to its end-effector frame.
+Body 0 is the base; body b >= 1 is a link, turned by joint b - 1 of the joint vector theta about the z
+axis of its own frame (a revolute DH joint, so the joint axis z_b of Table 1 is R_b e_z). ``parent[b] < b``
+names the body it hangs from (``parent[0] = -1``): the kernels are one loop over the bodies in this order,
+outward for positions and velocities and inward for forces, so a branched or longer tree needs no new
+code. The arms of a robot file are packed arm after arm, each link's parent the one before it and an
+arm's first link hanging from the base.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .robot_file import RobotFile
 from .spatial import rot_rpy
 
-__all__ = ["BODY_COLS", "PLANAR", "SPATIAL", "Model", "dh_transform", "pack"]
+__all__ = ["PLANAR", "SPATIAL", "Data", "Model", "dh_transform", "make_data", "pack"]
 
 PLANAR = 0
 SPATIAL = 1
 
-R_FIX = 0  # 9 entries
-P_FIX = 9  # 3 entries
-MASS = 12
-COM = 13  # 3 entries
-INERTIA = 16  # 9 entries
-BODY_COLS = 25
 
-TIP_R = 0
-TIP_P = 9
-TIP_COLS = 12
-
-
-@dataclass(frozen=True)
-class Model:
-    """Immutable arrays of a robot; ``kind`` is PLANAR or SPATIAL."""
+class Model(NamedTuple):
+    """The robot, immutable: ``kind`` (PLANAR or SPATIAL) and per-body and per-end-effector arrays."""
 
     kind: int
-    arms: np.ndarray  # (N, 2) int64
-    body: np.ndarray  # (1 + n_A, BODY_COLS) float64
-    tips: np.ndarray  # (N, TIP_COLS) float64
+    parent: np.ndarray  # (nb,) int64: the parent body of body b, -1 for the base
+    R_fix: np.ndarray  # (nb, 3, 3): rotation from the parent frame to body b's frame before its joint turns
+    p_fix: np.ndarray  # (nb, 3): origin of body b's frame in the parent frame (an arm's mount folded in)
+    mass: np.ndarray  # (nb,): m_b
+    com: np.ndarray  # (nb, 3): CoM c_b in the body frame
+    inertia: np.ndarray  # (nb, 3, 3): I_b about the CoM, in the body frame
+    tip_body: np.ndarray  # (N,) int64: the body each end effector is fixed to
+    tip_R: np.ndarray  # noqa: N815  (N, 3, 3): end-effector frame in that body's frame
+    tip_p: np.ndarray  # (N, 3)
+    v_index: np.ndarray  # (nv,) int64: the robot's velocity coordinates in [v_0 (3), omega_0 (3), dtheta]
+
+    @property
+    def n_bodies(self) -> int:
+        return self.parent.shape[0]
 
     @property
     def n_joints(self) -> int:
-        return self.body.shape[0] - 1
+        return self.parent.shape[0] - 1
 
     @property
     def n_base(self) -> int:
         """Number of base velocity coordinates: 3 (x, y, yaw) planar, 6 spatial."""
         return 3 if self.kind == PLANAR else 6
+
+
+class Data(NamedTuple):
+    """The kernels' workspace for one Model (:func:`make_data`); every array is overwritten by each call,
+    every array a view of ``buffer``.
+
+    Per body (inertial frame): R, o (frame origin: r_0 for the base, joint position P_i for a link),
+    r (CoM), I_w = R I R^T, omega and v_c (Eqs. 10-11), domega and dv_c (Eqs. 12-13 with q'' = 0), f_R and
+    n_R (Eqs. 16-17), f and n (the joint force and moment, Eqs. 18-19; while the inward pass runs, the sums
+    over the children), bxf (sum over the children c of b_b x f_c), J_T (one Jacobian column per ancestor).
+    H_full, C_full on the full velocity [v_0, omega_0, dtheta]; H, C on the robot's own (``v_index``);
+    L (Cholesky factor) and ddq (the solution) for the forward dynamics.
+    """
+
+    R: np.ndarray
+    o: np.ndarray
+    r: np.ndarray
+    I_w: np.ndarray
+    omega: np.ndarray
+    v_c: np.ndarray
+    domega: np.ndarray
+    dv_c: np.ndarray
+    f_R: np.ndarray  # noqa: N815  (paper symbols)
+    n_R: np.ndarray  # noqa: N815
+    f: np.ndarray
+    n: np.ndarray
+    bxf: np.ndarray
+    J_T: np.ndarray
+    H_full: np.ndarray
+    C_full: np.ndarray
+    H: np.ndarray
+    C: np.ndarray
+    L: np.ndarray
+    ddq: np.ndarray
+
+
+def make_data(model: Model) -> Data:
+    """A fresh workspace for ``model`` (allocate once, reuse for every call)."""
+    nb, n = model.n_bodies, model.v_index.shape[0]
+    nfull = 5 + nb
+    vectors = ("o", "r", "omega", "v_c", "domega", "dv_c", "f_R", "n_R", "f", "n", "bxf", "J_T")
+    return Data(
+        R=np.zeros((nb, 3, 3)),
+        I_w=np.zeros((nb, 3, 3)),
+        **{name: np.zeros((nb, 3)) for name in vectors},
+        H_full=np.zeros((nfull, nfull)),
+        C_full=np.zeros(nfull),
+        H=np.zeros((n, n)),
+        C=np.zeros(n),
+        L=np.zeros((n, n)),
+        ddq=np.zeros(n),
+    )
+
+
+def velocity_index(kind: int, n_joints: int) -> np.ndarray:
+    """Positions of the robot's velocity coordinates inside the full [v_0 (3), omega_0 (3), dtheta] vector."""
+    base = [0, 1, 5] if kind == PLANAR else [0, 1, 2, 3, 4, 5]
+    return np.array(base + [6 + j for j in range(n_joints)], dtype=np.int64)
 
 
 def dh_transform(alpha: float, a: float, d: float, theta: float) -> np.ndarray:
@@ -71,16 +125,6 @@ def dh_transform(alpha: float, a: float, d: float, theta: float) -> np.ndarray:
     )
 
 
-def _row(T: np.ndarray, mass: float, com, inertia: np.ndarray) -> np.ndarray:
-    row = np.zeros(BODY_COLS)
-    row[R_FIX : R_FIX + 9] = T[:3, :3].ravel()
-    row[P_FIX : P_FIX + 3] = T[:3, 3]
-    row[MASS] = mass
-    row[COM : COM + 3] = com
-    row[INERTIA : INERTIA + 9] = inertia.ravel()
-    return row
-
-
 def pack(spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None) -> Model:
     """Pack a robot file into a Model.
 
@@ -88,29 +132,36 @@ def pack(spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None) 
     ``inertia`` (3x3 matrix): the true plant of a scenario with an unknown payload.
     """
     overrides = overrides or {}
-    rows = [_row(np.eye(4), spec.base.mass, [0.0, 0.0, 0.0], spec.base.inertia.matrix())]
-    arms, tips = [], []
+    parent, T_fix = [-1], [np.eye(4)]
+    mass, com, inertia = [spec.base.mass], [np.zeros(3)], [spec.base.inertia.matrix()]
+    tip_body, tip_T = [], []
     for arm_name, arm in spec.arms.items():
         mount = np.eye(4)
         mount[:3, :3] = rot_rpy(*np.radians(arm.mount.rpy_deg))
         mount[:3, 3] = arm.mount.position
-        arms.append((len(rows), len(arm.links)))
         for i, link in enumerate(arm.links, start=1):
             T = dh_transform(math.radians(link.alpha_deg), link.a, link.d, math.radians(link.offset_deg))
-            if i == 1:
-                T = mount @ T
+            parent.append(0 if i == 1 else len(parent) - 1)
+            T_fix.append(mount @ T if i == 1 else T)
             o = overrides.get((arm_name, i), {})
-            mass = o.get("mass", link.mass)
-            com = o.get("com", link.com)
-            inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
-            rows.append(_row(T, mass, com, inertia))
+            mass.append(o.get("mass", link.mass))
+            com.append(np.asarray(o.get("com", link.com), dtype=float))
+            inertia.append(np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float))
         tip = arm.tip
-        Tt = dh_transform(math.radians(tip.alpha_deg), tip.a, tip.d, math.radians(tip.offset_deg))
-        tips.append(np.concatenate([Tt[:3, :3].ravel(), Tt[:3, 3]]))
+        tip_body.append(len(parent) - 1)
+        tip_T.append(dh_transform(math.radians(tip.alpha_deg), tip.a, tip.d, math.radians(tip.offset_deg)))
+    T_fix, tip_T = np.array(T_fix), np.array(tip_T).reshape(-1, 4, 4)
     kind = PLANAR if spec.base.kind == "planar" else SPATIAL
     return Model(
         kind=kind,
-        arms=np.array(arms, dtype=np.int64),
-        body=np.ascontiguousarray(rows, dtype=np.float64),
-        tips=np.ascontiguousarray(tips, dtype=np.float64),
+        parent=np.array(parent, dtype=np.int64),
+        R_fix=np.ascontiguousarray(T_fix[:, :3, :3]),
+        p_fix=np.ascontiguousarray(T_fix[:, :3, 3]),
+        mass=np.array(mass, dtype=np.float64),
+        com=np.ascontiguousarray(com, dtype=np.float64),
+        inertia=np.ascontiguousarray(inertia, dtype=np.float64),
+        tip_body=np.array(tip_body, dtype=np.int64),
+        tip_R=np.ascontiguousarray(tip_T[:, :3, :3]),
+        tip_p=np.ascontiguousarray(tip_T[:, :3, 3]),
+        v_index=velocity_index(kind, len(parent) - 1),
     )

@@ -8,14 +8,17 @@ and the moment about it, inertial, then the joint torques.
 
 from __future__ import annotations
 
+import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+import numba
 import numpy as np
 
 from . import dynamics, kinematics
-from .model import COM, INERTIA, MASS, PLANAR, TIP_P, TIP_R, Model, pack
+from .model import PLANAR, Data, Model, make_data, pack
 from .payload import RigidBody, combine
 from .robot_file import RobotFile
 
@@ -59,15 +62,27 @@ class Kinematics:
         return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
+def _f64(x) -> np.ndarray:
+    """x as the contiguous float64 vector the compiled kernels are typed for."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.ndim != 1:
+        raise ValueError(f"expected a vector, got an array of shape {a.shape}")
+    return a
+
+
 class Robot:
-    """A base with N serial arms. Immutable; ``with_links`` gives a modified copy (a payload, say)."""
+    """A base with N serial arms. Immutable; ``with_links`` gives a modified copy (a payload, say).
+
+    Its methods call the compiled kernels on ``model`` and a per-thread :class:`~spacectl.model.Data`.
+    """
 
     def __init__(self, spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None):
         self.spec = spec
         self.overrides = dict(overrides or {})
         self.model: Model = pack(spec, self.overrides)
         m = self.model
-        self._args = (m.kind, m.arms, m.body)
+        self._local = threading.local()
+        self._entries: dict[str, Callable] = {}
         self.name = spec.name
         self.kind = spec.base.kind
         self.arm_names: tuple[str, ...] = tuple(spec.arms)
@@ -102,47 +117,65 @@ class Robot:
         theta = [np.asarray(joints[arm], dtype=float) for arm in self.arm_names]
         return np.concatenate([np.asarray(base, float), *theta])
 
+    # -- calling the kernels ----------------------------------------------------------------------------
+    @property
+    def data(self) -> Data:
+        """This thread's workspace for :attr:`model` (the kernels write into it)."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = make_data(self.model)
+        return data
+
+    def _call(self, kernel, *args):
+        """kernel(model, data, *args) on this thread's workspace through the kernel's compiled overload,
+        resolved (compiled or loaded from the cache) at the first call: numba's per-call type dispatch on
+        the Model and Data named tuples costs more than H for 9 DOF."""
+        compiled = self._entries.get(kernel)
+        if compiled is not None:
+            return compiled(self.model, self.data, *args)
+        result = kernel(self.model, self.data, *args)
+        overload = kernel.overloads.get(tuple(numba.typeof(a) for a in (self.model, self.data, *args)))
+        self._entries[kernel] = kernel if overload is None else overload.entry_point
+        return result
+
     # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """H(q), Eqs. 6-9."""
-        return dynamics.mass_matrix(*self._args, np.asarray(q, dtype=np.float64))
+        return self._call(dynamics.mass_matrix, _f64(q)).copy()
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq), Eqs. 10-23."""
-        return dynamics.bias_forces(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+        return self._call(dynamics.bias_forces, _f64(q), _f64(dq)).copy()
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
     ) -> np.ndarray:
         """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D)."""
-        F = np.asarray(F, dtype=np.float64)
+        F = _f64(F)
         if f_ext is not None:
-            F = F - np.asarray(f_ext, dtype=np.float64)
-        return dynamics.forward_dynamics(
-            *self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64), F
-        )
+            F = F - _f64(f_ext)
+        return self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F).copy()
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
-        return dynamics.momentum(*self._args, np.asarray(q, dtype=np.float64), np.asarray(dq, dtype=np.float64))
+        return self._call(dynamics.momentum, _f64(q), _f64(dq))
 
     def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
         """T of Eq. 1."""
-        return dynamics.kinetic_energy(*self._args, np.asarray(q, float), np.asarray(dq, float))
+        return self._call(dynamics.kinetic_energy, _f64(q), _f64(dq))
 
     # -- kinematics -----------------------------------------------------------------------------------
     def forward_kinematics(self, q: np.ndarray) -> Kinematics:
-        R, o, r, Rt, pt = kinematics.forward_kinematics(*self._args, self.model.tips, np.asarray(q, dtype=np.float64))
-        return Kinematics(R, o, r, Rt, pt, self.arm_names)
+        R, o, r, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q))
+        return Kinematics(R.copy(), o.copy(), r.copy(), Rt, pt, self.arm_names)
 
     def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
-        return kinematics.body_jacobians(*self._args, np.asarray(q, dtype=np.float64))
+        return self._call(kinematics.body_jacobians, _f64(q))
 
     def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
         """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
-        k = self.arm_names.index(arm)
-        return kinematics.tip_jacobian(*self._args, self.model.tips, np.asarray(q, dtype=np.float64), k)
+        return self._call(kinematics.tip_jacobian, _f64(q), self.arm_names.index(arm))
 
     # -- variants -------------------------------------------------------------------------------------
     def with_links(self, overrides: dict[tuple[str, int], dict]) -> Robot:
@@ -159,9 +192,9 @@ class Robot:
         for arm, payload in payloads.items():
             k = self.arm_names.index(arm)
             n = len(self.spec.arms[arm].links)
-            row, tip = self.model.body[self.model.arms[k][0] + n - 1], self.model.tips[k]
-            link = RigidBody(row[MASS], row[COM : COM + 3], row[INERTIA : INERTIA + 9].reshape(3, 3))
-            held = payload.moved(tip[TIP_R : TIP_R + 9].reshape(3, 3), tip[TIP_P : TIP_P + 3])
+            m, b = self.model, self.model.tip_body[k]
+            link = RigidBody(m.mass[b], m.com[b], m.inertia[b])
+            held = payload.moved(m.tip_R[k], m.tip_p[k])
             both = combine(link, held)
             links[(arm, n)] = {"mass": both.mass, "com": both.com.tolist(), "inertia": both.inertia}
         return self.with_links(links) if links else self

@@ -25,9 +25,9 @@ from numba.extending import is_jitted
 
 from .controllers.base import Controller
 from .controllers.laws import builtin_law
-from .dynamics import momentum, workspace
 from .integrators import rk4_step
 from .kinematics import configuration_error
+from .model import make_data
 from .robot import Robot
 from .spatial import jit
 from .trajectory import QuinticReference, quintic_sample
@@ -48,8 +48,8 @@ def _all_finite(x: np.ndarray) -> bool:
 
 @jit
 def _run(
-    law_id, params, memory, period, substeps, k_begin, k_end, n_samples, nominal_kind, nominal_arms, nominal_body,
-    arms, body, terms, noise, q_start, q_goal, duration, latency, q, v, impulse, ws, max_error, T, Q, V, QD, DQD, FF, E,
+    law_id, params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data,
+    terms, noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
 ):  # fmt: skip
     """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
     impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
@@ -58,7 +58,7 @@ def _run(
     The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
     before t = latency); e and the recorded q_d, dq_d stay against q_d(t) (Eq. 43).
     """
-    kind = nominal_kind
+    kind = nominal.kind
     h = period / substeps
     qk, vk = q.copy(), v.copy()
     for k in range(k_begin, k_end):
@@ -70,14 +70,14 @@ def _run(
         r_d, dr_d, ddr_d = q_d, dq_d, ddq_d  # what the controller receives
         if latency > 0.0:
             r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
-        F = builtin_law(law_id, params, memory, t, qk, vk, r_d, dr_d, ddr_d, kind, nominal_arms, nominal_body)
+        F = builtin_law(law_id, params, memory, t, qk, vk, r_d, dr_d, ddr_d, nominal, nominal_data)
         T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, qk, vk, q_d, dq_d, F, e
         if not _all_finite(F):
             return k + 1, t
         if k == n_samples - 1:
             break
         for j in range(substeps):
-            qk, vk, dp = rk4_step(kind, arms, body, terms, noise, t + j * h, h, qk, vk, F, ws)
+            qk, vk, dp = rk4_step(plant, plant_data, terms, noise, t + j * h, h, qk, vk, F)
             impulse += dp
     q[:] = qk
     v[:] = vk
@@ -181,19 +181,19 @@ def closed_loop(
     n_samples = sample_count(duration, controller.period)
     loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
     terms, noise = disturbance
-    kind, arms, body = plant.model.kind, plant.model.arms, plant.model.body
     q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
-    memory, impulse, ws = controller.new_memory(), np.zeros(6), workspace(kind, body)
+    memory, impulse = controller.new_memory(), np.zeros(6)
+    nominal_data, plant_data = make_data(nominal.model), make_data(plant.model)
     series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
     series.append(np.empty((n_samples, v.size)))
-    M0 = momentum(kind, arms, body, q, v)
+    M0 = plant.momentum(q, v)
 
     def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
         return loop(
             controller.law_id, controller.params, state[0], controller.period, int(substeps), k_begin, k_end,
-            n_samples, nominal.model.kind, nominal.model.arms, nominal.model.body, arms, body, terms, noise,
-            reference.q_start, reference.q_goal, reference.duration, float(reference_latency), state[1],
-            state[2], state[3], ws, float(max_error), *series,
+            n_samples, nominal.model, nominal_data, plant.model, plant_data, terms, noise, reference.q_start,
+            reference.q_goal, reference.duration, float(reference_latency), state[1], state[2], state[3],
+            float(max_error), *series,
         )  # fmt: skip
 
     start = time.perf_counter()
@@ -212,7 +212,7 @@ def closed_loop(
         if stop is not None and count < n_samples and stop():
             raise Interrupted(f"{scenario}/{controller.name} stopped at t = {count * controller.period:g} s")
     wall = time.perf_counter() - compiled
-    residual = momentum(kind, arms, body, q, v) - M0 - impulse
+    residual = plant.momentum(q, v) - M0 - impulse
     t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
     diverged = diverged_at >= 0.0
     return RunResult(

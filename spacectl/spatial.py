@@ -1,7 +1,9 @@
 """Small compiled 3-vector and rotation helpers shared by the kinematics and dynamics kernels.
 
 Vectors are passed as 3-tuples or length-3 arrays and returned as 3-tuples, so the kernels run without
-heap allocation. Helpers called only from Python (rot_rpy, rot_to_quat) are plain numpy: loading
+heap allocation; ``at``, ``put``, ``matvec_at`` and ``z_axis`` read and write row b of a per-body array in
+place (a view ``a[b]`` or a slice assignment ``a[b] = v`` costs more, inside a kernel, than the arithmetic).
+Helpers called only from Python (rot_rpy, rot_to_quat) are plain numpy: loading
 a compiled function from numba's cache costs more at start-up than they ever take. Quaternions are unit,
 scalar last: [x, y, z, w].
 """
@@ -15,16 +17,19 @@ from numba import njit
 
 __all__ = [
     "add",
+    "at",
     "cross",
     "dot",
     "matvec",
+    "matvec_at",
+    "put",
     "quat_to_rot",
     "rot_rpy",
     "rot_to_quat",
     "rotation_vector",
-    "row_times_flat",
     "scale",
     "sub",
+    "z_axis",
 ]
 
 jit = njit(cache=True, nogil=True)
@@ -67,13 +72,31 @@ def matvec(M, a):
 
 
 @jit
-def row_times_flat(A, i: int, flat, offset: int):
-    """Row i of A M, M the 3x3 matrix stored row-major in flat[offset : offset + 9]."""
+def at(a, b: int):
+    """Row b of an (n, 3) array as a 3-tuple."""
+    return (a[b, 0], a[b, 1], a[b, 2])
+
+
+@jit
+def put(a, b: int, v) -> None:
+    """a[b] = v for an (n, 3) array and a 3-vector v."""
+    a[b, 0], a[b, 1], a[b, 2] = v[0], v[1], v[2]
+
+
+@jit
+def matvec_at(M, b: int, a):
+    """M[b] a for an (n, 3, 3) array M."""
     return (
-        A[i, 0] * flat[offset] + A[i, 1] * flat[offset + 3] + A[i, 2] * flat[offset + 6],
-        A[i, 0] * flat[offset + 1] + A[i, 1] * flat[offset + 4] + A[i, 2] * flat[offset + 7],
-        A[i, 0] * flat[offset + 2] + A[i, 1] * flat[offset + 5] + A[i, 2] * flat[offset + 8],
+        M[b, 0, 0] * a[0] + M[b, 0, 1] * a[1] + M[b, 0, 2] * a[2],
+        M[b, 1, 0] * a[0] + M[b, 1, 1] * a[1] + M[b, 1, 2] * a[2],
+        M[b, 2, 0] * a[0] + M[b, 2, 1] * a[1] + M[b, 2, 2] * a[2],
     )
+
+
+@jit
+def z_axis(R, b: int):
+    """The third column of R[b]: body b's z axis, its joint axis z_b (Table 1)."""
+    return (R[b, 0, 2], R[b, 1, 2], R[b, 2, 2])
 
 
 @jit

@@ -35,6 +35,15 @@ def any_robot(request) -> Robot:
     return robot_from(ROBOTS / f"{request.param}.yaml")
 
 
+def packed(model) -> np.ndarray:
+    """A Model's per-body arrays as one (nb, 25) table, [R_fix (9), p_fix (3), m, c (3), I (9)] a row, to
+    compare two models whole."""
+    nb = model.n_bodies
+    return np.hstack(
+        [model.R_fix.reshape(nb, 9), model.p_fix, model.mass[:, None], model.com, model.inertia.reshape(nb, 9)]
+    )
+
+
 def random_state(robot: Robot, rng: np.random.Generator, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """A random configuration (unit quaternion for a spatial base) and velocity of order ``speed``."""
     q = rng.uniform(-np.pi, np.pi, robot.nq)

@@ -37,8 +37,8 @@ def test_ctc_with_zero_error_is_the_feedforward(paper_robot):
     ctc = build_ctc("ctc", CTCConfig(period=1e-3, kp=1e6, kd=1e5), paper_robot)
     rng = np.random.default_rng(31)
     dq, ddq_d = rng.normal(size=9), rng.normal(size=9)
-    kind, arms, body = paper_robot._args
-    F = ctc.law(0, ctc.params, ctc.new_memory(), 0.0, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, kind, arms, body)
+    model, data = paper_robot.model, paper_robot.data
+    F = ctc.law(0, ctc.params, ctc.new_memory(), 0.0, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, model, data)
     expected = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F, expected, rtol=1e-12)
 
@@ -49,14 +49,14 @@ def test_tde_estimates_n_from_the_last_period(paper_robot):
     cfg = TDESMCConfig(period=1e-3, h_bar=h_bar, gain=0.0, boundary_layer=0.05, **{"lambda": 5.0})
     tde = build_tde("tde", cfg, paper_robot)
     memory = tde.new_memory()
-    kind, arms, body = paper_robot._args
+    model, data = paper_robot.model, paper_robot.data
     rng = np.random.default_rng(32)
     q = PAPER_Q0
     dq0, dq1, ddq_d = rng.normal(size=9), rng.normal(size=9), rng.normal(size=9)
     zero = np.zeros(9)
-    F0 = tde.law(2, tde.params, memory, 0.0, q, dq0, q, dq0, ddq_d, kind, arms, body)
+    F0 = tde.law(2, tde.params, memory, 0.0, q, dq0, q, dq0, ddq_d, model, data)
     np.testing.assert_allclose(F0, np.array(h_bar) * ddq_d)  # N_hat = 0, e = e' = 0
-    F1 = tde.law(2, tde.params, memory, 1e-3, q, dq1, q, dq1, zero, kind, arms, body)
+    F1 = tde.law(2, tde.params, memory, 1e-3, q, dq1, q, dq1, zero, model, data)
     np.testing.assert_allclose(F1, F0 - np.array(h_bar) * (dq1 - dq0) / 1e-3, rtol=1e-12)
 
 

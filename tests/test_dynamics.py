@@ -7,9 +7,9 @@ import pytest
 from conftest import random_state
 
 from spacectl.disturbances import no_disturbance
-from spacectl.dynamics import workspace
 from spacectl.integrators import rk4_step
 from spacectl.kinematics import configuration_rate, normalize_configuration
+from spacectl.model import make_data
 
 
 def test_mass_matrix_symmetric_positive_definite(any_robot):
@@ -82,7 +82,7 @@ def _rotation_rate(R_plus, R_minus, h):
 def test_kinetic_energy_from_bodies_equals_quadratic_form(any_robot):
     """1/2 dq^T H dq equals Eq. 1 summed over the bodies, velocities from differentiated poses."""
     rng = np.random.default_rng(5)
-    body = any_robot.model.body
+    model = any_robot.model
     h = 1e-6
     for _ in range(5):
         q, dq = random_state(any_robot, rng)
@@ -90,11 +90,11 @@ def test_kinetic_energy_from_bodies_equals_quadratic_form(any_robot):
         km = any_robot.forward_kinematics(_advance(any_robot, q, dq, -h))
         k0 = any_robot.forward_kinematics(q)
         T = 0.0
-        for b in range(body.shape[0]):
+        for b in range(model.n_bodies):
             v = (kp.coms[b] - km.coms[b]) / (2 * h)
             w = _rotation_rate(kp.body_rotations[b], km.body_rotations[b], h)
-            I_world = k0.body_rotations[b] @ body[b, 16:25].reshape(3, 3) @ k0.body_rotations[b].T
-            T += 0.5 * (body[b, 12] * v @ v + w @ I_world @ w)
+            I_world = k0.body_rotations[b] @ model.inertia[b] @ k0.body_rotations[b].T
+            T += 0.5 * (model.mass[b] * v @ v + w @ I_world @ w)
         H = any_robot.mass_matrix(q)
         assert 0.5 * dq @ H @ dq == pytest.approx(T, rel=1e-7)
         assert any_robot.kinetic_energy(q, dq) == pytest.approx(T, rel=1e-7)
@@ -104,8 +104,7 @@ def test_momentum_conserved_free_floating(any_robot):
     """Zero input, nonzero initial velocities: P and L constant to 1e-9 over 10 s of RK4."""
     rng = np.random.default_rng(6)
     q, v = random_state(any_robot, rng, speed=0.3)
-    kind, arms, body = any_robot._args
-    ws = workspace(kind, body)
+    model, data = any_robot.model, make_data(any_robot.model)
     terms, noise = no_disturbance()
     F = np.zeros(any_robot.nv)
     p0 = any_robot.momentum(q, v)
@@ -113,7 +112,7 @@ def test_momentum_conserved_free_floating(any_robot):
     dt = 1e-3
     worst = 0.0
     for k in range(10_000):
-        q, v, _ = rk4_step(kind, arms, body, terms, noise, k * dt, dt, q, v, F, ws)
+        q, v, _ = rk4_step(model, data, terms, noise, k * dt, dt, q, v, F)
         if k % 500 == 0:
             worst = max(worst, float(np.abs(any_robot.momentum(q, v) - p0).max()))
     p1 = any_robot.momentum(q, v)

@@ -6,17 +6,16 @@ import numpy as np
 from conftest import random_state
 
 from spacectl.disturbances import no_disturbance
-from spacectl.dynamics import workspace
 from spacectl.integrators import reference_solution, rk4_step
+from spacectl.model import make_data
 
 
 def _rk4(robot, q, v, F, t_end, n):
-    kind, arms, body = robot._args
-    ws = workspace(kind, body)
+    model, data = robot.model, make_data(robot.model)
     terms, noise = no_disturbance()
     dt = t_end / n
     for k in range(n):
-        q, v, _ = rk4_step(kind, arms, body, terms, noise, k * dt, dt, q, v, F, ws)
+        q, v, _ = rk4_step(model, data, terms, noise, k * dt, dt, q, v, F)
     return q, v
 
 

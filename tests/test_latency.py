@@ -55,7 +55,7 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
     )
     received = []
 
-    def probe(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+    def probe(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
         received.append((t, q_d.copy(), dq_d.copy(), ddq_d.copy()))
         return np.zeros(dq.shape[0])
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from conftest import packed
 from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from typer.testing import CliRunner
 
@@ -95,7 +96,7 @@ def held(request, tmp_path):
     model = pin.buildModelFromUrdf(str(path))
     model.gravity.setZero()
     robot = bare.with_payloads(payloads)
-    assert robot.nv == bare.nv and not np.array_equal(robot.model.body, bare.model.body)
+    assert robot.nv == bare.nv and not np.array_equal(packed(robot.model), packed(bare.model))
     return robot, model, model.createData()
 
 
@@ -115,8 +116,8 @@ def test_case_c_payload_is_the_old_link_override() -> None:
     main = json.loads((DATA / "paper_metrics_main.json").read_text())["runs"]
     new, old = load_scenario(PAPER / "case_c.yaml"), load_scenario(DATA / "case_c_link_override.yaml")
     assert new.spec.payload and not new.spec.plant.links and old.spec.plant.links and not old.spec.payload
-    np.testing.assert_array_equal(new.robot.model.body, old.robot.model.body)  # the controllers' model
-    np.testing.assert_allclose(new.plant.model.body, old.plant.model.body, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(packed(new.robot.model), packed(old.robot.model))  # the controllers' model
+    np.testing.assert_allclose(packed(new.plant.model), packed(old.plant.model), rtol=0, atol=1e-15)
     for name in new.controllers:
         a, b = metrics(new.simulate(name)), metrics(old.simulate(name))
         assert b.rms_error == main[f"case_c/{name}"]["rms_error"] and b.rms_input == main[f"case_c/{name}"]["rms_input"]
@@ -139,11 +140,11 @@ def test_plant_and_model_payloads_go_to_the_plant_and_to_the_controllers_model(t
     )
     s = load_scenario(path)
     bare = load_scenario(PAPER / "case_b.yaml")
-    mass = 12  # spacectl.model.MASS; rows 3 and 6 are the arms' last links
-    assert s.plant.model.body[[3, 6], mass].tolist() == [13.0, 10.0]
-    assert s.robot.model.body[[3, 6], mass].tolist() == [12.0, 11.0]
+    # bodies 3 and 6 are the arms' last links
+    assert s.plant.model.mass[[3, 6]].tolist() == [13.0, 10.0]
+    assert s.robot.model.mass[[3, 6]].tolist() == [12.0, 11.0]
     expected = bare.robot.with_payloads({"arm1": RigidBody(2.0, np.zeros(3), np.diag([0.1, 0.1, 0.2]))})
-    np.testing.assert_array_equal(s.robot.model.body[:6], expected.model.body[:6])
+    np.testing.assert_array_equal(packed(s.robot.model)[:6], packed(expected.model)[:6])
     assert s.robot.spec == bare.robot.spec  # the robot file itself is untouched
     run = s.simulate("tde_smc")  # the controllers run on the model that holds the believed payloads
     assert run.status == "ok"
@@ -155,7 +156,7 @@ def test_payload_adds_to_a_link_override(tmp_path: Path) -> None:
         f"name: both\nextends: {PAPER / 'case_b.yaml'}\n"
         "plant: {links: {arm1.3: {mass: 12.0}}}\npayload: {arm1: {plant: {mass: 3.0, com: [-0.3, 0, 0]}}}\n"
     )
-    assert load_scenario(path).plant.model.body[3, 12] == 15.0
+    assert load_scenario(path).plant.model.mass[3] == 15.0
 
 
 @pytest.mark.parametrize(

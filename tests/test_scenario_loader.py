@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 import spacectl
-from spacectl.model import MASS
 from spacectl.scenario import Scenario
 from spacectl.scenario_loader import dump_yaml, load_scenario, resolved_document
 from spacectl.yamlio import parse_yaml
@@ -45,7 +44,7 @@ def test_case_b_has_the_disturbances_and_case_a_controllers(paper: dict[str, Sce
 
 def test_case_c_plant_differs_from_its_nominal_robot(paper: dict[str, Scenario]) -> None:
     c = paper["case_c"]
-    nominal, plant = c.robot.model.body[:, MASS], c.plant.model.body[:, MASS]
+    nominal, plant = c.robot.model.mass, c.plant.model.mass
     assert nominal[[3, 6]].tolist() == [10.0, 10.0]
     assert plant[[3, 6]].tolist() == [13.0, 13.0]
     np.testing.assert_array_equal(np.delete(plant, [3, 6]), np.delete(nominal, [3, 6]))

@@ -168,5 +168,5 @@ def test_the_readme_example_validates(tmp_path: Path) -> None:
     path = write(tmp_path / "example.yaml", "name: example\n" + example.replace("../paper/case_c.yaml", "CASE_C"))
     s = load_scenario(path)
     assert s.controllers["tde_smc_2ms"].period == 0.002
-    assert s.plant.model.body[3, 12] == 16.0 and s.robot.model.body[3, 12] == 13.0
+    assert s.plant.model.mass[3] == 16.0 and s.robot.model.mass[3] == 13.0
     assert s.spec.disturbances[0].sines[0].amplitude == 0.4

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import packed
 
 from spacectl.metrics import metrics
 from spacectl.scenario_loader import load_scenario
@@ -74,8 +75,8 @@ def test_sliding_variable_stays_in_the_boundary_layer(cases, runs, controller):
 
 def test_payload_changes_the_plant_not_the_controllers_model(cases, runs):
     b, c = cases["b"], cases["c"]
-    np.testing.assert_array_equal(c.robot.model.body, b.robot.model.body)  # nominal: what controllers know
-    assert c.plant.model.body[3, 12] == 13.0 and c.robot.model.body[3, 12] == 10.0
+    np.testing.assert_array_equal(packed(c.robot.model), packed(b.robot.model))  # nominal: what controllers know
+    assert c.plant.model.mass[3] == 13.0 and c.robot.model.mass[3] == 10.0
     for name in c.controllers:
         np.testing.assert_array_equal(c.controllers[name].params, b.controllers[name].params)
     assert _max_rms(runs[("c", "ctc")]) > 1.05 * _max_rms(runs[("b", "ctc")])  # the model error shows

@@ -26,12 +26,12 @@ class CTCConfig(ControllerConfig):
 
 
 @jit
-def ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+def ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
     n = dq.shape[0]
     kp, kd = params[0:n], params[n : 2 * n]
-    e = configuration_error(kind, q_d, q)
+    e = configuration_error(model.kind, q_d, q)
     de = dq_d - dq
-    H, C = mass_matrix_and_bias(kind, arms, body, q, dq)
+    H, C = mass_matrix_and_bias(model, data, q, dq)
     return H @ ddq_d + C + kp * e + kd * de
 
 

@@ -48,9 +48,9 @@ def sliding_terms(n, params, kind, q, dq, q_d, dq_d, ddq_d):
 
 
 @jit
-def ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
-    u, robust, _ = sliding_terms(dq.shape[0], params, kind, q, dq, q_d, dq_d, ddq_d)
-    H, C = mass_matrix_and_bias(kind, arms, body, q, dq)
+def ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
+    u, robust, _ = sliding_terms(dq.shape[0], params, model.kind, q, dq, q_d, dq_d, ddq_d)
+    H, C = mass_matrix_and_bias(model, data, q, dq)
     return H @ u + C + robust  # Eqs. 31-32
 
 

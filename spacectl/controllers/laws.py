@@ -11,10 +11,10 @@ __all__ = ["builtin_law"]
 
 
 @jit
-def builtin_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+def builtin_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
     """Run built-in law ``law_id`` (0 CTC, 1 CTC-SMC, 2 TDE-SMC)."""
     if law_id == 0:
-        return ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body)
+        return ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data)
     if law_id == 1:
-        return ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body)
-    return tde_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body)
+        return ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data)
+    return tde_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data)

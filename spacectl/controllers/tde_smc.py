@@ -28,10 +28,10 @@ class TDESMCConfig(SlidingConfig):
 
 
 @jit
-def tde_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+def tde_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
     """params = [Lambda, G, psi, mode, Hbar, delta]; memory = [F_{k-1}, dq_{k-1}, has_history]."""
     n = dq.shape[0]
-    u, robust, _ = sliding_terms(n, params, kind, q, dq, q_d, dq_d, ddq_d)
+    u, robust, _ = sliding_terms(n, params, model.kind, q, dq, q_d, dq_d, ddq_d)
     h_bar = params[3 * n + 1 : 4 * n + 1]
     delta = params[4 * n + 1]
     F_prev, dq_prev = memory[0:n], memory[n : 2 * n]

@@ -23,7 +23,7 @@ class PDConfig(ControllerConfig):
     kd: PerDof
 
 
-def pd_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+def pd_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
     SAMPLES.append(t)
     n = dq.shape[0]
     return params[:n] * (q_d[-n:] - q[-n:]) + params[n:] * (dq_d - dq)
