@@ -31,7 +31,6 @@ KERNEL_MODULES = (
     "controllers/ctc.py",
     "controllers/ctc_smc.py",
     "controllers/tde_smc.py",
-    "controllers/laws.py",
 )
 """Package-relative paths of the modules whose source decides the compiled machine code."""
 

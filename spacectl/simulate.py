@@ -4,15 +4,20 @@ At each sampling instant t_k = k delta the controller reads the measured (q, dq)
 memory and returns F_k; the plant (the true model, not the controllers' nominal one) is integrated over
 [t_k, t_k + delta] by ``substeps`` RK4 steps with F_k held and the disturbance f_D(t, q) evaluated at every
 stage. The run stops, with status ``diverged`` and the time, as soon as the state is not finite or the
-tracking error leaves the scenario's bound. The whole loop is one compiled function for the built-in
-controllers; a third-party law runs the same loop source, compiled with its law or as plain Python.
+tracking error leaves the scenario's bound. The loop is one compiled function per control law, built-in or
+third-party (:func:`loop_for`: once per process, then from numba's cache); a plain-Python law runs the same
+loop source uncompiled.
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import logging
 import math
 import os
+import re
+import sys
 import time
 import types
 from collections.abc import Callable
@@ -24,7 +29,6 @@ from numba import njit
 from numba.extending import is_jitted
 
 from .controllers.base import Controller
-from .controllers.laws import builtin_law
 from .integrators import rk4_step
 from .kinematics import configuration_error
 from .model import make_data
@@ -46,17 +50,20 @@ def _all_finite(x: np.ndarray) -> bool:
     return True
 
 
-@jit
+law: Callable | None = None
+"""The control law :func:`_run` calls: each copy that :func:`loop_for` makes binds its own."""
+
+
 def _run(
-    law_id, params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data,
-    terms, noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
+    params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data, terms,
+    noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
 ):  # fmt: skip
     """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
     impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
-    far, diverged_at or -1).
+    far, diverged_at or -1). ``law`` is a global of the copy :func:`loop_for` makes for each law.
 
     The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
-    before t = latency); e and the recorded q_d, dq_d stay against q_d(t) (Eq. 43).
+    before t = latency), and its e, de against it; the recorded e and q_d, dq_d stay against q_d(t) (Eq. 43).
     """
     kind = nominal.kind
     h = period / substeps
@@ -67,10 +74,11 @@ def _run(
         e = configuration_error(kind, q_d, qk)
         if not (_all_finite(qk) and _all_finite(vk)) or np.max(np.abs(e)) > max_error:
             return k, t
-        r_d, dr_d, ddr_d = q_d, dq_d, ddq_d  # what the controller receives
+        r_d, dr_d, ddr_d, e_c = q_d, dq_d, ddq_d, e  # what the controller receives
         if latency > 0.0:
             r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
-        F = builtin_law(law_id, params, memory, t, qk, vk, r_d, dr_d, ddr_d, nominal, nominal_data)
+            e_c = configuration_error(kind, r_d, qk)
+        F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
         T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, qk, vk, q_d, dq_d, F, e
         if not _all_finite(F):
             return k + 1, t
@@ -89,11 +97,30 @@ def sample_count(duration: float, period: float) -> int:
     return math.floor(duration / period + 1e-9) + 1
 
 
-def _loop_for(law) -> object:
-    """The loop source bound to a third-party law: compiled with it when it is a numba function."""
-    source = _run.py_func
-    rebound = types.FunctionType(source.__code__, {**source.__globals__, "builtin_law": law}, "_run_custom")
-    return njit(rebound) if is_jitted(law) else rebound
+_LOOPS: dict[Callable, Callable] = {}
+
+
+def loop_for(law: Callable) -> Callable:
+    """The loop bound to ``law``, made once per law and process: compiled with it (and cached on disk under a
+    name that carries the law's module, name and a digest of its module's source, so an edited plugin is
+    recompiled) when the law is a numba function, plain Python otherwise."""
+    loop = _LOOPS.get(law)
+    if loop is None:
+        loop = types.FunctionType(_run.__code__, {**_run.__globals__, "law": law}, "_run")
+        if is_jitted(law):
+            loop.__qualname__ = f"_run__{_law_key(law)}"
+            loop = njit(cache=True, nogil=True)(loop)
+        _LOOPS[law] = loop
+    return loop
+
+
+def _law_key(law) -> str:
+    """An identifier naming a jitted law and the source of its module."""
+    fn = law.py_func
+    module = sys.modules.get(fn.__module__)
+    source = inspect.getsource(module) if module is not None else fn.__code__.co_code.hex()
+    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
+    return re.sub(r"\W", "_", f"{fn.__module__}_{fn.__qualname__}_{digest}")
 
 
 @dataclass(frozen=True)
@@ -179,7 +206,7 @@ def closed_loop(
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
     n_samples = sample_count(duration, controller.period)
-    loop = _run if controller.law_id >= 0 else _loop_for(controller.law)
+    loop = loop_for(controller.law)
     terms, noise = disturbance
     q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
     memory, impulse = controller.new_memory(), np.zeros(6)
@@ -190,10 +217,9 @@ def closed_loop(
 
     def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
         return loop(
-            controller.law_id, controller.params, state[0], controller.period, int(substeps), k_begin, k_end,
-            n_samples, nominal.model, nominal_data, plant.model, plant_data, terms, noise, reference.q_start,
-            reference.q_goal, reference.duration, float(reference_latency), state[1], state[2], state[3],
-            float(max_error), *series,
+            controller.params, state[0], controller.period, int(substeps), k_begin, k_end, n_samples,
+            nominal.model, nominal_data, plant.model, plant_data, terms, noise, reference.q_start, reference.q_goal,
+            reference.duration, float(reference_latency), state[1], state[2], state[3], float(max_error), *series,
         )  # fmt: skip
 
     start = time.perf_counter()
@@ -201,7 +227,7 @@ def closed_loop(
         _announce_compile(loop)
         if progress is not None:
             progress("compiling", 0.0)
-        run(0, 1, (memory.copy(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads, for these types
+        run(0, 1, (controller.new_memory(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads
     compiled = time.perf_counter()
     chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
     count, diverged_at = 0, -1.0

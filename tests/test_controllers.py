@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -10,12 +11,12 @@ import pytest
 from conftest import PAPER_Q0
 
 from spacectl.controllers import controller_types, get_type
+from spacectl.controllers.ctc import TYPE as CTC
 from spacectl.controllers.ctc import CTCConfig
-from spacectl.controllers.ctc import build as build_ctc
 from spacectl.controllers.registry import controller_types as cached_types
 from spacectl.controllers.switching import SAT, SGN, switch
+from spacectl.controllers.tde_smc import TYPE as TDE
 from spacectl.controllers.tde_smc import TDESMCConfig
-from spacectl.controllers.tde_smc import build as build_tde
 
 PLUGIN = Path(__file__).parent / "plugin_pd"
 
@@ -34,11 +35,11 @@ def test_sat_tends_to_sgn_as_psi_shrinks():
 
 
 def test_ctc_with_zero_error_is_the_feedforward(paper_robot):
-    ctc = build_ctc("ctc", CTCConfig(period=1e-3, kp=1e6, kd=1e5), paper_robot)
+    ctc = CTC.build("ctc", CTCConfig(period=1e-3, kp=1e6, kd=1e5), paper_robot)
     rng = np.random.default_rng(31)
     dq, ddq_d = rng.normal(size=9), rng.normal(size=9)
-    model, data = paper_robot.model, paper_robot.data
-    F = ctc.law(0, ctc.params, ctc.new_memory(), 0.0, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, model, data)
+    model, data, zero = paper_robot.model, paper_robot.data, np.zeros(9)
+    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, zero, zero)
     expected = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F, expected, rtol=1e-12)
 
@@ -47,16 +48,16 @@ def test_tde_estimates_n_from_the_last_period(paper_robot):
     """N_hat = F_{k-1} - Hbar (dq_k - dq_{k-1}) / delta (Eq. 38); no history at the first sample."""
     h_bar = [10.0, 10.0, 20.0, 1, 1, 1, 1, 1, 1]
     cfg = TDESMCConfig(period=1e-3, h_bar=h_bar, gain=0.0, boundary_layer=0.05, **{"lambda": 5.0})
-    tde = build_tde("tde", cfg, paper_robot)
+    tde = TDE.build("tde", cfg, paper_robot)
     memory = tde.new_memory()
     model, data = paper_robot.model, paper_robot.data
     rng = np.random.default_rng(32)
     q = PAPER_Q0
     dq0, dq1, ddq_d = rng.normal(size=9), rng.normal(size=9), rng.normal(size=9)
     zero = np.zeros(9)
-    F0 = tde.law(2, tde.params, memory, 0.0, q, dq0, q, dq0, ddq_d, model, data)
+    F0 = tde.law(tde.params, memory, model, data, 0.0, 1e-3, q, dq0, q, dq0, ddq_d, zero, zero)
     np.testing.assert_allclose(F0, np.array(h_bar) * ddq_d)  # N_hat = 0, e = e' = 0
-    F1 = tde.law(2, tde.params, memory, 1e-3, q, dq1, q, dq1, zero, model, data)
+    F1 = tde.law(tde.params, memory, model, data, 1e-3, 1e-3, q, dq1, q, dq1, zero, zero, zero)
     np.testing.assert_allclose(F1, F0 - np.array(h_bar) * (dq1 - dq0) / 1e-3, rtol=1e-12)
 
 
@@ -68,7 +69,7 @@ def test_builtin_types_and_unknown_type():
 
 def test_gain_vector_length_is_checked(paper_robot):
     with pytest.raises(ValueError, match="kp: needs 1 or 9 values"):
-        build_ctc("ctc", CTCConfig(period=1e-3, kp=[1.0] * 8, kd=1.0), paper_robot)
+        CTC.build("ctc", CTCConfig(period=1e-3, kp=[1.0] * 8, kd=1.0), paper_robot)
 
 
 @pytest.fixture
@@ -77,7 +78,9 @@ def pd_plugin_installed(tmp_path, monkeypatch):
     dist = tmp_path / "spacectl_pd_plugin-0.1.0.dist-info"
     dist.mkdir()
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: spacectl-pd-plugin\nVersion: 0.1.0\n")
-    (dist / "entry_points.txt").write_text("[spacectl.controllers]\npd = spacectl_pd_plugin:TYPE\n")
+    (dist / "entry_points.txt").write_text(
+        "[spacectl.controllers]\npd = spacectl_pd_plugin:TYPE\npd_jit = spacectl_pd_plugin:JIT_TYPE\n"
+    )
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.syspath_prepend(str(PLUGIN))
     cached_types.cache_clear()
@@ -106,3 +109,53 @@ def test_plugin_controller_through_entry_point(pd_plugin_installed, tmp_path):
     assert run.status == "ok"
     np.testing.assert_allclose(spacectl_pd_plugin.SAMPLES, np.arange(26) * 0.002, atol=1e-15)  # sampled at k delta
     np.testing.assert_allclose(run.t, np.arange(26) * 0.002, atol=1e-15)
+
+
+PLUGIN_SETTINGS = {"type": "pd", "period": 0.002, "kp": 100.0, "kd": 10.0}
+
+
+def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
+    """The contract: each registered type (a plain-Python and a jitted plugin among them) builds from its
+    settings (Case A's for the built-ins) and runs 50 ms of Case A; a compiled loop is made once per law and
+    process and kept on disk."""
+    import dataclasses
+
+    from spacectl.scenario_loader import load_scenario
+    from spacectl.simulate import loop_for
+
+    case_a = load_scenario(Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml")
+    sim = case_a.spec.simulation.model_copy(update={"duration": 0.05})
+    case_a = dataclasses.replace(case_a, spec=case_a.spec.model_copy(update={"simulation": sim}))
+    types = controller_types()
+    assert {"ctc", "ctc_smc", "tde_smc", "pd", "pd_jit"} <= set(types)
+    for name, ctype in types.items():
+        settings = case_a.spec.controllers.get(name, {**PLUGIN_SETTINGS, "type": name})
+        config = ctype.config.model_validate(settings)
+        controller = ctype.build(name, config, case_a.robot)
+        assert controller.period == settings["period"] and controller.type == name
+        scenario = dataclasses.replace(case_a, controllers={name: controller})
+        run = scenario.simulate(name)
+        assert run.status == "ok", name
+        n = round(0.05 / controller.period) + 1
+        np.testing.assert_allclose(run.t, np.arange(n) * controller.period, rtol=1e-12, atol=1e-15)
+        assert np.all(np.isfinite(run.F)) and np.abs(run.F).max() > 0.0, name
+        np.testing.assert_allclose(run.e, run.q_d - run.q, atol=1e-15)
+        loop = loop_for(controller.law)
+        assert loop_for(controller.law) is loop  # once per law and process
+        if name != "pd":
+            assert os.path.exists(loop._cache._cache_file._index_path), name  # numba's on-disk cache
+            again = scenario.simulate(name)
+            np.testing.assert_array_equal(again.F, run.F)
+            assert again.compile_time < 0.5, name  # the compiled loop is reused, not rebuilt
+
+
+def test_law_parameters_are_named_fields_of_the_config(paper_robot):
+    """Generated from the config: per-DOF gains as arrays, the switching mode as an integer code."""
+    from spacectl.controllers.ctc_smc import CTCSMCConfig
+
+    config = CTCSMCConfig(period=1e-3, gain=[1.0] * 9, switching="sgn", **{"lambda": 5.0})
+    params = config.law_parameters(9)
+    assert params._fields == ("lambda_", "gain", "boundary_layer", "switching")
+    np.testing.assert_array_equal(params.lambda_, np.full(9, 5.0))
+    np.testing.assert_array_equal(params.boundary_layer, np.full(9, 0.05))
+    assert params.switching == SGN and isinstance(params.switching, int)

@@ -55,11 +55,11 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
     )
     received = []
 
-    def probe(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
+    def probe(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
         received.append((t, q_d.copy(), dq_d.copy(), ddq_d.copy()))
         return np.zeros(dq.shape[0])
 
-    ctrl = Controller("probe", "probe", period, -1, np.zeros(0), 0, law=probe)
+    ctrl = Controller("probe", "probe", period, probe, ())
     # a reference that moves from t = 0: a 0.05 s quintic
     ref = dataclasses.replace(scenario.reference, duration=0.05)
     run = dataclasses.replace(scenario, controllers={"probe": ctrl}, reference=ref).simulate("probe")

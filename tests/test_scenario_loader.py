@@ -49,7 +49,8 @@ def test_case_c_plant_differs_from_its_nominal_robot(paper: dict[str, Scenario])
     assert plant[[3, 6]].tolist() == [13.0, 13.0]
     np.testing.assert_array_equal(np.delete(plant, [3, 6]), np.delete(nominal, [3, 6]))
     assert c.robot.spec.arms["arm1"].links[2].mass == 10.0
-    assert c.controllers["ctc"].params.tolist() == paper["case_a"].controllers["ctc"].params.tolist()
+    mine, theirs = c.controllers["ctc"].params, paper["case_a"].controllers["ctc"].params
+    assert all(np.array_equal(a, b) for a, b in zip(mine, theirs, strict=True))
 
 
 def test_case_d_has_exactly_the_four_tde_controllers(paper: dict[str, Scenario]) -> None:

@@ -78,7 +78,8 @@ def test_payload_changes_the_plant_not_the_controllers_model(cases, runs):
     np.testing.assert_array_equal(packed(c.robot.model), packed(b.robot.model))  # nominal: what controllers know
     assert c.plant.model.mass[3] == 13.0 and c.robot.model.mass[3] == 10.0
     for name in c.controllers:
-        np.testing.assert_array_equal(c.controllers[name].params, b.controllers[name].params)
+        for mine, theirs in zip(c.controllers[name].params, b.controllers[name].params, strict=True):
+            np.testing.assert_array_equal(mine, theirs)
     assert _max_rms(runs[("c", "ctc")]) > 1.05 * _max_rms(runs[("b", "ctc")])  # the model error shows
 
 

@@ -8,15 +8,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
-
 from ..dynamics import mass_matrix_and_bias
-from ..kinematics import configuration_error
-from ..robot import Robot
 from ..spatial import jit
-from .base import Controller, ControllerConfig, ControllerType, PerDof, per_dof
-
-LAW_ID = 0
+from .base import ControllerConfig, ControllerType, PerDof
 
 
 class CTCConfig(ControllerConfig):
@@ -26,19 +20,9 @@ class CTCConfig(ControllerConfig):
 
 
 @jit
-def ctc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
-    n = dq.shape[0]
-    kp, kd = params[0:n], params[n : 2 * n]
-    e = configuration_error(model.kind, q_d, q)
-    de = dq_d - dq
+def ctc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
     H, C = mass_matrix_and_bias(model, data, q, dq)
-    return H @ ddq_d + C + kp * e + kd * de
+    return H @ ddq_d + C + params.kp * e + params.kd * de
 
 
-def build(name: str, config: CTCConfig, robot: Robot) -> Controller:
-    n = robot.nv
-    params = np.concatenate([per_dof(config.kp, n, "kp"), per_dof(config.kd, n, "kd")])
-    return Controller(name, "ctc", config.period, LAW_ID, params, 0, ctc_law, config.model_dump())
-
-
-TYPE = ControllerType("ctc", CTCConfig, build, "computed-torque control (Eq. 25), force-level K_P, K_D")
+TYPE = ControllerType("ctc", CTCConfig, ctc_law, "computed-torque control (Eq. 25), force-level K_P, K_D")

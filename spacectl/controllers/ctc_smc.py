@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field
 
 from ..dynamics import mass_matrix_and_bias
-from ..kinematics import configuration_error
-from ..robot import Robot
 from ..spatial import jit
-from .base import Controller, ControllerConfig, ControllerType, FieldError, PerDof, per_dof
+from .base import ControllerConfig, ControllerType, FieldError, PerDof, law_parameters
 from .switching import SAT, SGN, switch
-
-LAW_ID = 1
 
 
 class SlidingConfig(ControllerConfig):
@@ -25,12 +21,13 @@ class SlidingConfig(ControllerConfig):
     boundary_layer: PerDof = Field(default=0.05, description="boundary layer width psi")
     switching: Literal["sat", "sgn"] = "sat"
 
-    def sliding_params(self, n: int) -> list[np.ndarray]:
-        psi = per_dof(self.boundary_layer, n, "boundary_layer")
-        if self.switching == "sat" and np.any(psi <= 0.0):
+    codes: ClassVar[dict[str, dict[str, int]]] = {"switching": {"sat": SAT, "sgn": SGN}}
+
+    def law_parameters(self, n: int) -> tuple:
+        params = law_parameters(self, n)
+        if self.switching == "sat" and np.any(params.boundary_layer <= 0.0):
             raise FieldError("boundary_layer", "must be > 0 with switching: sat")
-        mode = SAT if self.switching == "sat" else SGN
-        return [per_dof(self.lambda_, n, "lambda"), per_dof(self.gain, n, "gain"), psi, np.array([mode])]
+        return params
 
 
 class CTCSMCConfig(SlidingConfig):
@@ -38,25 +35,18 @@ class CTCSMCConfig(SlidingConfig):
 
 
 @jit
-def sliding_terms(n, params, kind, q, dq, q_d, dq_d, ddq_d):
-    """(q''_d + Lambda e', G sat(s, psi), s) from params laid out as [Lambda, G, psi, mode]."""
-    lam, G, psi, mode = params[0:n], params[n : 2 * n], params[2 * n : 3 * n], params[3 * n]
-    e = configuration_error(kind, q_d, q)
-    de = dq_d - dq
+def sliding_terms(params, e, de, ddq_d):
+    """(q''_d + Lambda e', G sat(s, psi), s) of the sliding surface s = e' + Lambda e (Eqs. 29, 32, 35)."""
+    lam = params.lambda_
     s = de + lam * e  # Eq. 29
-    return ddq_d + lam * de, G * switch(s, psi, mode), s
+    return ddq_d + lam * de, params.gain * switch(s, params.boundary_layer, params.switching), s
 
 
 @jit
-def ctc_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
-    u, robust, _ = sliding_terms(dq.shape[0], params, model.kind, q, dq, q_d, dq_d, ddq_d)
+def ctc_smc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
+    u, robust, _ = sliding_terms(params, e, de, ddq_d)
     H, C = mass_matrix_and_bias(model, data, q, dq)
     return H @ u + C + robust  # Eqs. 31-32
 
 
-def build(name: str, config: CTCSMCConfig, robot: Robot) -> Controller:
-    params = np.concatenate(config.sliding_params(robot.nv))
-    return Controller(name, "ctc_smc", config.period, LAW_ID, params, 0, ctc_smc_law, config.model_dump(by_alias=True))
-
-
-TYPE = ControllerType("ctc_smc", CTCSMCConfig, build, "CTC-based sliding-mode control (Eqs. 29-35)")
+TYPE = ControllerType("ctc_smc", CTCSMCConfig, ctc_smc_law, "CTC-based sliding-mode control (Eqs. 29-35)")

@@ -8,12 +8,12 @@ from ..spatial import jit
 
 __all__ = ["SAT", "SGN", "switch"]
 
-SGN = 0.0
-SAT = 1.0
+SGN = 0
+SAT = 1
 
 
 @jit
-def switch(s: np.ndarray, psi: np.ndarray, mode: float) -> np.ndarray:
+def switch(s: np.ndarray, psi: np.ndarray, mode: int) -> np.ndarray:
     """sat(s_i, psi_i) = s_i / |s_i| if |s_i| > psi_i else s_i / psi_i (Eq. 35); sgn(s) when mode is SGN."""
     out = np.empty(s.shape[0])
     for i in range(s.shape[0]):

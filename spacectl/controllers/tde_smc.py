@@ -9,17 +9,14 @@ history and N_hat = 0. Eq. 39 writes H where Eq. 44 writes Hbar; Hbar is used.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import Field
 
-from ..robot import Robot
 from ..spatial import jit
-from .base import Controller, ControllerType, PerDof, per_dof
+from .base import ControllerType, PerDof
 from .ctc_smc import SlidingConfig, sliding_terms
-
-LAW_ID = 2
 
 
 class TDESMCConfig(SlidingConfig):
@@ -27,37 +24,32 @@ class TDESMCConfig(SlidingConfig):
     h_bar: PerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2)")
 
 
+class TDEMemory(NamedTuple):
+    """F_{k-1}, dq_{k-1} and whether they exist yet (has_history[0])."""
+
+    F_prev: np.ndarray
+    dq_prev: np.ndarray
+    has_history: np.ndarray
+
+    @classmethod
+    def zeros(cls, n: int) -> TDEMemory:
+        return cls(np.zeros(n), np.zeros(n), np.zeros(1, dtype=np.bool_))
+
+
 @jit
-def tde_smc_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
-    """params = [Lambda, G, psi, mode, Hbar, delta]; memory = [F_{k-1}, dq_{k-1}, has_history]."""
-    n = dq.shape[0]
-    u, robust, _ = sliding_terms(n, params, model.kind, q, dq, q_d, dq_d, ddq_d)
-    h_bar = params[3 * n + 1 : 4 * n + 1]
-    delta = params[4 * n + 1]
-    F_prev, dq_prev = memory[0:n], memory[n : 2 * n]
-    N_hat = np.zeros(n)
-    if memory[2 * n] > 0.0:
-        N_hat = F_prev - h_bar * (dq - dq_prev) / delta  # Eq. 38
+def tde_smc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
+    u, robust, _ = sliding_terms(params, e, de, ddq_d)
+    h_bar = params.h_bar
+    N_hat = np.zeros(dq.shape[0])
+    if memory.has_history[0]:
+        N_hat = memory.F_prev - h_bar * (dq - memory.dq_prev) / delta  # Eq. 38
     F = h_bar * u + N_hat + robust  # Eqs. 40, 44
-    memory[0:n] = F
-    memory[n : 2 * n] = dq
-    memory[2 * n] = 1.0
+    memory.F_prev[:] = F
+    memory.dq_prev[:] = dq
+    memory.has_history[0] = True
     return F
 
 
-def build(name: str, config: TDESMCConfig, robot: Robot) -> Controller:
-    n = robot.nv
-    params = np.concatenate([*config.sliding_params(n), per_dof(config.h_bar, n, "h_bar"), np.array([config.period])])
-    return Controller(
-        name,
-        "tde_smc",
-        config.period,
-        LAW_ID,
-        params,
-        2 * n + 1,
-        tde_smc_law,
-        config.model_dump(by_alias=True),
-    )
-
-
-TYPE = ControllerType("tde_smc", TDESMCConfig, build, "TDE-based sliding-mode control (Eqs. 36-40, 44)")
+TYPE = ControllerType(
+    "tde_smc", TDESMCConfig, tde_smc_law, "TDE-based sliding-mode control (Eqs. 36-40, 44)", TDEMemory.zeros
+)

@@ -1,37 +1,39 @@
 """A third-party controller package for spacectl: a model-free joint-space PD law, F = K_P e + K_D e'.
 
-It registers through the entry-point group ``spacectl.controllers`` (see pyproject.toml beside this file);
-its law is plain Python, which spacectl runs in the same sampled-data loop as its built-in laws. ``SAMPLES``
-records the instants at which the law was called, so a test can check the sampling.
+It registers through the entry-point group ``spacectl.controllers`` (see pyproject.toml beside this file)
+two types with the same config: ``pd``, a plain-Python law, which spacectl runs in the same sampled-data
+loop as its built-in laws (``SAMPLES`` records the instants at which it was called, so a test can check
+the sampling), and ``pd_jit``, the same law compiled with numba, which spacectl compiles into its loop once
+per process and caches on disk.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
-import numpy as np
+from numba import njit
 
-from spacectl.controllers import Controller, ControllerConfig, ControllerType
-from spacectl.controllers.base import PerDof, per_dof
+from spacectl.controllers import ControllerConfig, ControllerType
+from spacectl.controllers.base import PerDof
 
 SAMPLES: list[float] = []
 
 
 class PDConfig(ControllerConfig):
-    type: Literal["pd"] = "pd"
+    type: Literal["pd", "pd_jit"] = "pd"
     kp: PerDof
     kd: PerDof
 
 
-def pd_law(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, model, data):
+def pd_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
     SAMPLES.append(t)
-    n = dq.shape[0]
-    return params[:n] * (q_d[-n:] - q[-n:]) + params[n:] * (dq_d - dq)
+    return params.kp * e + params.kd * de
 
 
-def build(name: str, config: PDConfig, robot) -> Controller:
-    params = np.concatenate([per_dof(config.kp, robot.nv, "kp"), per_dof(config.kd, robot.nv, "kd")])
-    return Controller(name, "pd", config.period, -1, params, 0, pd_law, config.model_dump())
+@njit(cache=True)
+def pd_jit_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
+    return params.kp * e + params.kd * de
 
 
-TYPE = ControllerType("pd", PDConfig, build, "joint-space PD, no model (a plugin example)")
+TYPE = ControllerType("pd", PDConfig, pd_law, "joint-space PD, no model (a plugin example)")
+JIT_TYPE = ControllerType("pd_jit", PDConfig, pd_jit_law, "joint-space PD compiled with numba (a plugin example)")
