@@ -4,6 +4,10 @@ Run by ``make bench``. Both libraries are timed the same way from Python (timeit
 repeats, after a warm-up that also compiles the numba kernels) on the same random state, Pinocchio on the
 URDF that :func:`spacectl.urdf.robot_to_urdf` exports. The Pinocchio columns are in Pinocchio's own
 coordinates (no conversion): they time the algorithms, not the comparison of tests/test_pinocchio.py.
+
+A second table times the kernels as the closed loop calls them, from compiled code (a numba loop of
+``INNER`` calls on a moving state, so that nothing is hoisted out of it): ``mass_matrix_and_bias`` (what a
+model-based law calls each sample), ``forward_dynamics`` (four per RK4 step) and their parts.
 """
 
 from __future__ import annotations
@@ -18,8 +22,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import yaml
+from numba import njit
 
-from spacectl import Robot
+from spacectl import Robot, dynamics, kinematics
 from spacectl.robot_file import RobotFile
 from spacectl.urdf import robot_to_urdf
 
@@ -90,6 +95,44 @@ def rows(robot: Robot) -> list[tuple[str, float, str, float]]:
     return [(ours, microseconds(f), theirs, microseconds(g)) for ours, f, theirs, g in pairs]
 
 
+INNER = 1000
+
+
+@njit
+def _in_loop(part: int, model, data, q, dq, F) -> None:
+    """INNER calls of one kernel (part 0-5), the state nudged between calls."""
+    for _ in range(INNER):
+        q[-1] += 1e-9
+        dq[-1] += 1e-9
+        if part == 0:
+            dynamics.mass_matrix_and_bias(model, data, q, dq)
+        elif part == 1:
+            dynamics.forward_dynamics(model, data, q, dq, F)
+        elif part == 2:
+            kinematics.frames(model, data, q)
+        elif part == 3:
+            dynamics.body_state(model, data, q)
+        elif part == 4:
+            dynamics.composite_inertia(model, data)
+        else:
+            dynamics.newton_euler(model, data, dq)
+
+
+COMPILED = ("mass_matrix_and_bias", "forward_dynamics", "  frames", "  body_state (frames, CoMs, I_w)",
+            "  composite_inertia (H)", "  newton_euler (C)")  # fmt: skip
+
+
+def compiled_rows(robot: Robot) -> list[tuple[str, float]]:
+    """(kernel, us per call from compiled code)."""
+    q, dq, F = state(robot)
+    data = robot.data
+    dynamics.body_state(robot.model, data, q)
+    out = []
+    for part, name in enumerate(COMPILED):
+        out.append((name, microseconds(lambda: _in_loop(part, robot.model, data, q, dq, F)) / INNER))  # noqa: B023
+    return out
+
+
 def main() -> int:
     header = f"{'robot':<20} {'nv':>3}  {'spacectl':<17} {'us':>9}  {'pinocchio':<10} {'us':>9}  {'ratio':>6}"
     print(header)
@@ -100,6 +143,12 @@ def main() -> int:
             line = f"{robot.name:<20} {robot.nv:>3}  {ours:<17} {t_ours:>9.2f}  {theirs:<10} {t_pin:>9.2f}"
             print(f"{line}  {t_ours / t_pin:>6.1f}")
     print(f"(median of {REPEATS} repeats; ratio = spacectl / Pinocchio)")
+    print()
+    print(f"{'robot':<20} {'nv':>3}  {'called from compiled code':<34} {'us':>7}")
+    for path in ROBOTS:
+        robot = load(path)
+        for name, us in compiled_rows(robot):
+            print(f"{robot.name:<20} {robot.nv:>3}  {name:<34} {us:>7.2f}")
     return 0
 
 

@@ -15,6 +15,8 @@ import math
 from typing import NamedTuple
 
 import numpy as np
+from numba.core import types as nbtypes
+from numba.experimental import structref
 
 from .robot_file import RobotFile
 from .spatial import rot_rpy
@@ -54,9 +56,22 @@ class Model(NamedTuple):
         return 3 if self.kind == PLANAR else 6
 
 
-class Data(NamedTuple):
-    """The kernels' workspace for one Model (:func:`make_data`); every array is overwritten by each call,
-    every array a view of ``buffer``.
+DATA_FIELDS = (
+    *("R", "o", "r", "I_w", "omega", "v_c", "domega", "dv_c", "f_R", "n_R", "f", "n", "bxf", "J_T"),
+    *("H_full", "C_full", "H", "C", "L", "ddq"),
+)
+
+
+@structref.register
+class DataType(nbtypes.StructRef):
+    """numba's type of :class:`Data`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, nbtypes.unliteral(typ)) for name, typ in fields)
+
+
+class Data(structref.StructRefProxy):
+    """The kernels' workspace for one Model (:func:`make_data`); every array is overwritten by each call.
 
     Per body (inertial frame): R, o (frame origin: r_0 for the base, joint position P_i for a link),
     r (CoM), I_w = R I R^T, omega and v_c (Eqs. 10-11), domega and dv_c (Eqs. 12-13 with q'' = 0), f_R and
@@ -66,44 +81,20 @@ class Data(NamedTuple):
     L (Cholesky factor) and ddq (the solution) for the forward dynamics.
     """
 
-    R: np.ndarray
-    o: np.ndarray
-    r: np.ndarray
-    I_w: np.ndarray
-    omega: np.ndarray
-    v_c: np.ndarray
-    domega: np.ndarray
-    dv_c: np.ndarray
-    f_R: np.ndarray  # noqa: N815  (paper symbols)
-    n_R: np.ndarray  # noqa: N815
-    f: np.ndarray
-    n: np.ndarray
-    bxf: np.ndarray
-    J_T: np.ndarray
-    H_full: np.ndarray
-    C_full: np.ndarray
-    H: np.ndarray
-    C: np.ndarray
-    L: np.ndarray
-    ddq: np.ndarray
+    def __new__(cls, *arrays: np.ndarray):
+        return structref.StructRefProxy.__new__(cls, *arrays)
+
+
+structref.define_proxy(Data, DataType, list(DATA_FIELDS))
 
 
 def make_data(model: Model) -> Data:
     """A fresh workspace for ``model`` (allocate once, reuse for every call)."""
     nb, n = model.n_bodies, model.v_index.shape[0]
     nfull = 5 + nb
-    vectors = ("o", "r", "omega", "v_c", "domega", "dv_c", "f_R", "n_R", "f", "n", "bxf", "J_T")
-    return Data(
-        R=np.zeros((nb, 3, 3)),
-        I_w=np.zeros((nb, 3, 3)),
-        **{name: np.zeros((nb, 3)) for name in vectors},
-        H_full=np.zeros((nfull, nfull)),
-        C_full=np.zeros(nfull),
-        H=np.zeros((n, n)),
-        C=np.zeros(n),
-        L=np.zeros((n, n)),
-        ddq=np.zeros(n),
-    )
+    shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
+    shapes.update(H=(n, n), C=n, L=(n, n), ddq=n)
+    return Data(*(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS))
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:
