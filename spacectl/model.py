@@ -19,7 +19,7 @@ from numba.core import types as nbtypes
 from numba.experimental import structref
 
 from .robot_file import RobotFile
-from .spatial import rot_rpy
+from .spatial import jit, rot_rpy
 
 __all__ = ["PLANAR", "SPATIAL", "Data", "Model", "dh_transform", "make_data", "pack"]
 
@@ -81,11 +81,21 @@ class Data(structref.StructRefProxy):
     L (Cholesky factor) and ddq (the solution) for the forward dynamics.
     """
 
-    def __new__(cls, *arrays: np.ndarray):
-        return structref.StructRefProxy.__new__(cls, *arrays)
-
 
 structref.define_proxy(Data, DataType, list(DATA_FIELDS))
+_NDIM = {"R": 3, "I_w": 3, "C_full": 1, "C": 1, "ddq": 1}
+_DATA_TYPE = DataType([(name, nbtypes.Array(nbtypes.float64, _NDIM.get(name, 2), "C")) for name in DATA_FIELDS])
+
+
+@jit
+def _new_data(R, o, r, I_w, omega, v_c, domega, dv_c, f_R, n_R, f, n, bxf, J_T, H_full, C_full, H, C, L, ddq) -> Data:
+    """A Data holding the given arrays (compiled and cached: the proxy's own constructor compiles anew in
+    every process)."""
+    d = structref.new(_DATA_TYPE)
+    d.R, d.o, d.r, d.I_w, d.omega, d.v_c, d.domega, d.dv_c = R, o, r, I_w, omega, v_c, domega, dv_c
+    d.f_R, d.n_R, d.f, d.n, d.bxf, d.J_T = f_R, n_R, f, n, bxf, J_T
+    d.H_full, d.C_full, d.H, d.C, d.L, d.ddq = H_full, C_full, H, C, L, ddq
+    return d
 
 
 def make_data(model: Model) -> Data:
@@ -94,7 +104,7 @@ def make_data(model: Model) -> Data:
     nfull = 5 + nb
     shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
     shapes.update(H=(n, n), C=n, L=(n, n), ddq=n)
-    return Data(*(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS))
+    return _new_data(*(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS))
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:

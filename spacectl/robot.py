@@ -117,6 +117,13 @@ class Robot:
         theta = [np.asarray(joints[arm], dtype=float) for arm in self.arm_names]
         return np.concatenate([np.asarray(base, float), *theta])
 
+    def __getstate__(self) -> dict:
+        """Pickled without its per-thread workspaces and resolved entry points (made again on use)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_local", "_entries")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _local=threading.local(), _entries={})
+
     # -- calling the kernels ----------------------------------------------------------------------------
     @property
     def data(self) -> Data:

@@ -18,6 +18,7 @@ import math
 import os
 import re
 import sys
+import threading
 import time
 import types
 from collections.abc import Callable
@@ -98,20 +99,22 @@ def sample_count(duration: float, period: float) -> int:
 
 
 _LOOPS: dict[Callable, Callable] = {}
+_LOOPS_LOCK = threading.Lock()  # runs on threads share the loops
 
 
 def loop_for(law: Callable) -> Callable:
     """The loop bound to ``law``, made once per law and process: compiled with it (and cached on disk under a
     name that carries the law's module, name and a digest of its module's source, so an edited plugin is
     recompiled) when the law is a numba function, plain Python otherwise."""
-    loop = _LOOPS.get(law)
-    if loop is None:
-        loop = types.FunctionType(_run.__code__, {**_run.__globals__, "law": law}, "_run")
-        if is_jitted(law):
-            loop.__qualname__ = f"_run__{_law_key(law)}"
-            loop = njit(cache=True, nogil=True)(loop)
-        _LOOPS[law] = loop
-    return loop
+    with _LOOPS_LOCK:
+        loop = _LOOPS.get(law)
+        if loop is None:
+            loop = types.FunctionType(_run.__code__, {**_run.__globals__, "law": law}, "_run")
+            if is_jitted(law):
+                loop.__qualname__ = f"_run__{_law_key(law)}"
+                loop = njit(cache=True, nogil=True)(loop)
+            _LOOPS[law] = loop
+        return loop
 
 
 def _law_key(law) -> str:
