@@ -2,7 +2,7 @@
 
 Also the default path: with tau = 0 (or the field absent) the paper cases give, bit for bit, the metrics
 the code gave before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit
-it names, by running every controller of Cases A-C).
+it names, by running every controller of Cases A-D).
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ def with_latency(scenario, tau: float):
     return dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"trajectory": trajectory}))
 
 
-@pytest.mark.parametrize("case", ["a", "b"])
+@pytest.mark.parametrize("case", ["a", "b", "c", "d"])
 def test_zero_latency_is_bit_identical_to_the_code_before_it(case: str) -> None:
-    """Case C is checked the same way through its link-override form in tests/test_payload.py."""
+    """Case C is also checked through its link-override form in tests/test_payload.py."""
     scenario = load_scenario(PAPER / f"case_{case}.yaml")
     assert scenario.spec.trajectory.reference_latency == 0.0
     for name in scenario.controllers:
@@ -55,11 +55,11 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
     )
     received = []
 
-    def probe(law_id, params, memory, t, q, dq, q_d, dq_d, ddq_d, kind, arms, body):
+    def probe(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
         received.append((t, q_d.copy(), dq_d.copy(), ddq_d.copy()))
         return np.zeros(dq.shape[0])
 
-    ctrl = Controller("probe", "probe", period, -1, np.zeros(0), 0, law=probe)
+    ctrl = Controller("probe", "probe", period, probe, ())
     # a reference that moves from t = 0: a 0.05 s quintic
     ref = dataclasses.replace(scenario.reference, duration=0.05)
     run = dataclasses.replace(scenario, controllers={"probe": ctrl}, reference=ref).simulate("probe")

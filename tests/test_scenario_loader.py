@@ -11,7 +11,6 @@ import pytest
 
 import spacectl
 from spacectl.errors import SpacectlFileError
-from spacectl.model import MASS
 from spacectl.provenance import scenario_digest
 from spacectl.scenario import Scenario
 from spacectl.scenario_loader import dump_yaml, load_scenario, resolved_document
@@ -48,12 +47,13 @@ def test_case_b_has_the_disturbances_and_case_a_controllers(paper: dict[str, Sce
 
 def test_case_c_plant_differs_from_its_nominal_robot(paper: dict[str, Scenario]) -> None:
     c = paper["case_c"]
-    nominal, plant = c.robot.model.body[:, MASS], c.plant.model.body[:, MASS]
+    nominal, plant = c.robot.model.mass, c.plant.model.mass
     assert nominal[[3, 6]].tolist() == [10.0, 10.0]
     assert plant[[3, 6]].tolist() == [13.0, 13.0]
     np.testing.assert_array_equal(np.delete(plant, [3, 6]), np.delete(nominal, [3, 6]))
     assert c.robot.spec.arms["arm1"].links[2].mass == 10.0
-    assert c.controllers["ctc"].params.tolist() == paper["case_a"].controllers["ctc"].params.tolist()
+    mine, theirs = c.controllers["ctc"].params, paper["case_a"].controllers["ctc"].params
+    assert all(np.array_equal(a, b) for a, b in zip(mine, theirs, strict=True))
 
 
 def test_case_d_has_exactly_the_four_tde_controllers(paper: dict[str, Scenario]) -> None:
