@@ -193,6 +193,7 @@ def dump_yaml(document: dict) -> str:
     yaml.default_flow_style = None  # innermost lists and mappings in flow style: kp: [1.0, 2.0]
     yaml.sort_base_mapping_type_on_output = False
     yaml.width = 120
+    yaml.representer.ignore_aliases = lambda _data: True  # values shared in memory (from:) written out in full
     out = io.StringIO()
     yaml.dump(document, out)
     return out.getvalue()

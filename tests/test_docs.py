@@ -26,6 +26,17 @@ def blocks(text: str) -> list[tuple[str, str | None, str]]:
     return [(m.group(1), m.group(2), m.group(3)) for m in FENCE.finditer(text)]
 
 
+def commands(body: str) -> list[tuple[str, list[str]]]:
+    """(command, the output lines shown under it) of a console block; a command's lines start with '$ '."""
+    out: list[tuple[str, list[str]]] = []
+    for line in body.splitlines():
+        if line.startswith("$ "):
+            out.append((line[2:], []))
+        elif out and line.strip():
+            out[-1][1].append(line)
+    return out
+
+
 def test_shown_files_are_the_shipped_files() -> None:
     shown = [(title, body) for lang, title, body in blocks(STUDY.read_text()) if title]
     assert shown, "docs/study.md shows no file"
@@ -40,10 +51,7 @@ def test_every_command_of_the_tutorial_runs(tmp_path: Path) -> None:
     ran = 0
     for lang, _title, body in blocks(STUDY.read_text()):
         if lang == "console":
-            for line in body.splitlines():
-                if not line.startswith("$ "):
-                    continue  # the output shown
-                command = line[2:]
+            for command, shown in commands(body):
                 expected = int(m.group(1)) if (m := EXIT.search(command)) else 0
                 command = EXIT.sub("", command)
                 done = subprocess.run(
@@ -51,6 +59,8 @@ def test_every_command_of_the_tutorial_runs(tmp_path: Path) -> None:
                 )
                 assert done.returncode == expected, f"{command}\n{done.stdout}\n{done.stderr}"
                 assert "Traceback" not in done.stderr, command
+                for line in shown:  # the output the tutorial shows is what the command prints
+                    assert line in done.stdout + done.stderr, f"{command}: {line!r} not printed"
                 ran += 1
         elif lang == "python":
             done = subprocess.run(

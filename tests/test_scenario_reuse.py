@@ -170,3 +170,11 @@ def test_the_readme_example_validates(tmp_path: Path) -> None:
     assert s.controllers["tde_smc_2ms"].period == 0.002
     assert s.plant.model.mass[3] == 16.0 and s.robot.model.mass[3] == 13.0
     assert s.spec.disturbances[0].sines[0].amplitude == 0.4
+
+
+def test_a_resolved_document_has_no_anchors_or_aliases() -> None:
+    """Settings shared by from: are one object in memory; written out, each controller has its own copy."""
+    from spacectl.scenario_loader import dump_yaml, resolved_document
+
+    text = dump_yaml(resolved_document(Path(__file__).parents[1] / "scenarios" / "paper" / "case_d.yaml"))
+    assert "&" not in text and "*" not in text
