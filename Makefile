@@ -1,22 +1,35 @@
 # spacectl: make report (install + run the paper's scenarios + write reports/paper.html and .md), make test,
-# make bench, make check (the paper's scenarios against baselines/paper.json), make baseline (regenerate it).
+# make test-fast, make bench, make check (the paper's scenarios against baselines/paper.json), make baseline.
 PY ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
+RUNTIME := $(VENV)/.installed-runtime
 STAMP := $(VENV)/.installed
 
-.PHONY: install test lint format bench report check baseline clean
+.PHONY: install install-runtime test test-fast lint format bench report check baseline clean
 
-$(STAMP): pyproject.toml
+# What running and reporting need (make report): the package and its dependencies only.
+$(RUNTIME): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(RUNTIME)
+
+# What the tests, the linter and the benchmarks need as well: the test extra (pytest, Pinocchio, MuJoCo, ...).
+$(STAMP): $(RUNTIME)
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
+
+install-runtime: $(RUNTIME)
 
 install: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# the suite without the end-to-end runs of the CLI (marked slow): for the edit-test loop
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check spacectl tests bench
@@ -41,7 +54,7 @@ PAPER_DIVERGING := scenarios/paper/case_a_ctc_1ms.yaml
 DIAGNOSTIC_SCENARIOS := $(sort $(wildcard scenarios/diagnostics/latency_case_*.yaml))
 REPORT_SCENARIOS := $(PAPER_SCENARIOS) $(DIAGNOSTIC_SCENARIOS)
 
-report: $(STAMP)
+report: $(RUNTIME)
 	$(BIN)/spacectl run $(REPORT_SCENARIOS) --out runs/paper --force --jobs 2
 	@# the paper's CTC at 1 ms must diverge: spacectl run exits 1 for it, anything else is an error
 	$(BIN)/spacectl run $(PAPER_DIVERGING) --out runs/paper --force; test $$? -eq 1
@@ -55,13 +68,13 @@ CHECK_OK := $(PAPER_SCENARIOS)
 CHECK_DIVERGES := $(PAPER_DIVERGING)
 CHECK_STORE := runs/check
 
-check: $(STAMP)
+check: $(RUNTIME)
 	rm -rf $(CHECK_STORE)
 	@# a run that diverges or fails exits 1: the check below says which and how (2, bad input, stops here)
 	$(BIN)/spacectl run $(CHECK_OK) $(CHECK_DIVERGES) --out $(CHECK_STORE) --quiet; test $$? -le 1
 	$(BIN)/spacectl check $(CHECK_STORE) --baseline baselines/paper.json
 
-baseline: $(STAMP)
+baseline: $(RUNTIME)
 	rm -rf $(CHECK_STORE)
 	$(BIN)/spacectl run $(CHECK_OK) --out $(CHECK_STORE) --quiet
 	$(BIN)/spacectl run $(CHECK_DIVERGES) --out $(CHECK_STORE) --quiet; test $$? -eq 1

@@ -234,6 +234,7 @@ def test_help_has_examples() -> None:
         assert result.exit_code == 0 and f"spacectl {command} " in result.stdout and "Example" in result.stdout
 
 
+@pytest.mark.slow
 def test_installed_script_and_sigkill(tmp_path: Path) -> None:
     """The console script end to end; then killed at random moments, it never leaves a partial run."""
     env = {**os.environ, "COLUMNS": "200"}
@@ -289,6 +290,7 @@ def test_show_refuses_a_scenario_that_would_not_run(tmp_path: Path) -> None:
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_progress_names_the_kernel_phase_and_quiet_is_silent(tmp_path: Path) -> None:
     """In a new process the first run says it loads (or compiles) the kernels, on stderr even when piped."""
     short = tmp_path / "short.yaml"

@@ -41,6 +41,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("what", "extra", "field", "words"), CASES, ids=[c[0] for c in CASES])
 def test_refused_before_running(tmp_path: Path, what: str, extra: str, field: str, words: str) -> None:
     scenario = tmp_path / "s.yaml"
@@ -59,6 +60,7 @@ def test_refused_before_running(tmp_path: Path, what: str, extra: str, field: st
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_raised_limit_is_honoured(tmp_path: Path) -> None:
     """A user who means it raises the limit in the scenario; the check then passes."""
     scenario = tmp_path / "s.yaml"

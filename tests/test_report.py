@@ -291,6 +291,7 @@ def browser(tmp_path_factory: pytest.TempPathFactory):
     driver.quit()
 
 
+@pytest.mark.slow
 def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> None:
     """The page loads offline with no console errors, every figure is drawn with a non-zero size, and at a
     phone's width the page itself does not scroll sideways (wide tables scroll in their own box)."""

@@ -276,6 +276,7 @@ def assert_no_partial_run(root: Path) -> None:
             read_timeseries(entry)
 
 
+@pytest.mark.slow
 def test_sigkill_mid_write_never_leaves_a_partial_run(tmp_path: Path) -> None:
     script = textwrap.dedent(_WRITER.format(tests=str(Path(__file__).parent)))
     for attempt in range(5):

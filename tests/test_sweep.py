@@ -136,6 +136,7 @@ def test_bad_axes_are_located_in_the_sweep_file_before_anything_runs(tmp_path: P
 # -- running, the store, the summary and the report ----------------------------------------------------
 
 
+@pytest.mark.slow
 def test_sweep_store_summary_and_report(tmp_path: Path) -> None:
     body = "controllers: [ctc, tde_smc]\ngrid:\n  controllers.ctc.period: [0.00025, 0.001]\n"
     path = sweep_file(tmp_path, body, case="case_a")  # the paper's CTC diverges when held for 1 ms
@@ -199,6 +200,7 @@ def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(tmp_path: Pa
     assert "cannot resume, the sweep file changed since the sweep was started" in changed.stderr
 
 
+@pytest.mark.slow
 def test_resume_after_a_kill_runs_exactly_the_missing_runs(tmp_path: Path) -> None:
     body = "controllers: [tde_smc]\nsamples: 40\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
     path = sweep_file(tmp_path, body, duration=2.0)
@@ -234,6 +236,7 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(tmp_path: Path) -> No
     assert json.loads((root / MANIFEST).read_text())["samples"][0]["id"] == "s0000"
 
 
+@pytest.mark.slow
 def test_dask_gives_the_same_metrics_as_the_local_pool(tmp_path: Path) -> None:
     distributed = pytest.importorskip("distributed")
     body = "controllers: [ctc, tde_smc]\nsamples: 3\nseed: 5\ndraws:\n  plant.links.arm2.3.mass: {uniform: [10, 16]}\n"
