@@ -192,7 +192,8 @@ def test_paper_cases_are_identified_by_the_shipped_files_hash(tmp_path: Path) ->
 def test_latency_diagnostic(store: ReportStore, reports: dict[str, Path], tmp_path: Path) -> None:
     text = reports["html"].read_text()
     assert "Hypothesis that fits, not the paper&#39;s stated set-up" in text
-    assert "It does not explain the paper&#39;s CTC rows" in text
+    assert "the paper&#39;s CTC rows are not explained by it" in text
+    assert "of the paper on every arm joint:" in text  # the verdict computed from the ratios
     collection = collect([store.paper], store.scenarios)
     (group,) = collection.diagnostic_groups()
     run = next(r for r in group.runs if r.controller == "tde_smc")

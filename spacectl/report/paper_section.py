@@ -97,7 +97,7 @@ def _latency(collection: Collection) -> Latency:
             + ", ".join(f"scenarios/diagnostics/{s}.yaml" for s in shipped)
             + "."
         )
-    rows, dofs, taus = [], None, []
+    rows, dofs, taus, fits, misfits = [], None, [], [], []
     for group in sorted(groups, key=lambda g: g.diagnostic or ""):
         case = (group.diagnostic or "")[len(LATENCY_PREFIX) :].upper()
         tau = (group.document.get("trajectory") or {}).get("reference_latency")
@@ -114,7 +114,10 @@ def _latency(collection: Collection) -> Latency:
                 rows.append(Row(label, note=diverged_text(run.metrics.get("diverged_at"))))
                 continue
             paper_of = dict(zip(group.dofs, paper, strict=False))
-            rows.append(Row(label, [Cell(ratio_text(ours[d] / paper_of[d])) for d in dofs], kind="ratio"))
+            ratios = [ours[d] / paper_of[d] for d in dofs]
+            rows.append(Row(label, [Cell(ratio_text(r)) for r in ratios], kind="ratio"))
+            fitting = all(LATENCY_FIT[0] <= r <= LATENCY_FIT[1] for r in ratios)
+            (fits if fitting else misfits).append(f"{run.controller.upper().replace('_', '-')} Case {case}")
     table = Table(
         title="Reference latency: RMS error of the diagnostic runs / the paper's Table 4, arm joints",
         caption="A ratio near 1 means the latency reproduces the paper's number for that joint.",
@@ -123,13 +126,22 @@ def _latency(collection: Collection) -> Latency:
         rows=rows,
         anchor="paper-latency",
     )
+    band = f"{LATENCY_FIT[0]:g}-{LATENCY_FIT[1]:g}x"
+    verdict = f" Within {band} of the paper on every arm joint: {', '.join(fits) or 'none'}."
+    if misfits:
+        verdict += f" Not explained (a ratio outside {band}): {', '.join(misfits)}."
     return Latency(
         "Hypothesis that fits, not the paper's stated set-up: the controllers receive the reference late,"
         " q_d(t - tau), while the error is measured against q_d(t) (a planner-to-controller delay). The diagnostic"
-        " scenarios extend the paper cases with this latency only. It does not explain the paper's CTC rows.",
+        " scenarios extend the paper cases with this latency only; the paper's CTC rows are not explained by it."
+        + (verdict if rows else ""),
         table if rows else None,
         taus,
     )
+
+
+LATENCY_FIT = (0.8, 1.25)
+"""Ratios ours / paper counted as reproduced by the latency hypothesis."""
 
 
 def _case_line(collection: Collection, group: ScenarioGroup) -> str:
