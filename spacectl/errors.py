@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Annotated, Any, TypeVar
@@ -28,6 +29,7 @@ __all__ = [
     "file_kind",
     "load_robot_file",
     "located_where",
+    "one_line",
     "problem_at",
     "validate_data",
     "validate_model",
@@ -74,6 +76,15 @@ _TYPES = {
 }
 
 
+_CONTROL = re.compile("[\x00-\x1f\x7f-\x9f\u2028\u2029]")
+
+
+def one_line(text: str) -> str:
+    """``text`` with control characters and line breaks escaped as Python writes them (``\\n``, ``\\x00``),
+    so that a message is one line on a terminal and in a log whatever a file or a field name holds."""
+    return _CONTROL.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
+
+
 @dataclass
 class Problem:
     """One problem, at a 1-based line and column of a file; ``field`` is the dotted location."""
@@ -85,7 +96,7 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
-        return f"{self.path}:{self.line}:{self.column}: {self.field}: {self.message}"
+        return one_line(f"{self.path}:{self.line}:{self.column}: {self.field}: {self.message}")
 
 
 class SpacectlFileError(Exception):

@@ -37,11 +37,15 @@ import contextlib
 import ctypes
 import errno
 import json
+import math
 import os
 import re
 import secrets
 import shutil
+import socket
 import sys
+import threading
+import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -49,7 +53,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .metrics import metrics
+from .errors import one_line
+from .metrics import metrics, with_overflow
 from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
 from .scenario_loader import dump_yaml
 from .yamlio import load_yaml
@@ -66,8 +71,11 @@ __all__ = [
     "RUN_FILES",
     "SCENARIO_FILE",
     "TIMESERIES_FILE",
+    "BrokenRun",
+    "CorruptRunError",
     "NotARunError",
     "RunExists",
+    "StoreScan",
     "StoredRun",
     "configuration_names",
     "dof_units",
@@ -78,6 +86,8 @@ __all__ = [
     "read_run",
     "read_timeseries",
     "run_dir",
+    "run_place",
+    "scan_runs",
     "write_run",
 ]
 
@@ -226,6 +236,7 @@ def _write_parquet(path: Path, table) -> None:
 def _write_files(
     tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc: dict, prov: dict, every: int | None
 ) -> None:
+    run = with_overflow(run)  # indicators that overflow: stored as diverged, with the time
     _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run))
     if every is not None:
         _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
@@ -239,13 +250,89 @@ def _new_dir(parent: Path, prefix: str) -> Path:
     """A new uniquely named directory with the usual 0o777-minus-umask permissions (mkdtemp gives 0o700),
     without touching the process umask."""
     for _ in range(100):
-        path = parent / f"{prefix}{secrets.token_hex(6)}"
+        path = parent / f"{tmp_prefix()}{prefix}{secrets.token_hex(6)}"
         try:
             path.mkdir()
             return path
         except FileExistsError:
             continue
     raise FileExistsError(f"cannot create a temporary directory in {parent}")
+
+
+# -- leftovers --------------------------------------------------------------------------------------------
+#
+# A writer's temporary names are ``.tmp-<host>-<pid>-...``. A killed writer leaves its ``.tmp-*`` behind;
+# the first write of a process to a store removes those whose writer is gone: on this host, a pid that is
+# not alive (a live writer here is never touched); from another host, or of an older unnamed form, only what
+# was last modified before this process started (a writer elsewhere touches its directory as it writes).
+
+_HOST = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())[:64] or "host"
+_CLEANED: set[Path] = set()
+_CLEAN_LOCK = threading.Lock()
+
+
+def tmp_prefix() -> str:
+    """The start of this process's temporary names: ``.tmp-<host>-<pid>-``."""
+    return f"{TMP_PREFIX}{_HOST}-{os.getpid()}-"
+
+
+def _process_start() -> float:
+    """When this process started (s since the epoch): from /proc where there is one, else the import time."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines() if line.startswith("btime"))
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return _IMPORTED
+
+
+_IMPORTED = time.time()
+PROCESS_START = _process_start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def is_stale_tmp(path: Path, started: float = PROCESS_START) -> bool:
+    """Whether ``path`` (a ``.tmp-*`` name) is a dead writer's leftover (see the comment above)."""
+    match = re.fullmatch(rf"{re.escape(TMP_PREFIX)}([A-Za-z0-9_.]+)-(\d+)-.*", path.name, re.DOTALL)
+    if match and match.group(1) == _HOST:
+        return not _alive(int(match.group(2)))
+    try:
+        return path.lstat().st_mtime < started
+    except FileNotFoundError:
+        return False
+
+
+def remove_stale_tmp(root: str | os.PathLike[str]) -> list[Path]:
+    """Remove the dead writers' ``.tmp-*`` leftovers in a store (its root and its scenario directories),
+    once per process and store; returns what was removed."""
+    root = Path(os.path.abspath(root))
+    with _CLEAN_LOCK:
+        if root in _CLEANED:
+            return []
+        _CLEANED.add(root)
+    removed = []
+    for folder in [root, *_visible_dirs(root)]:
+        try:
+            leftovers = [p for p in folder.iterdir() if p.name.startswith(TMP_PREFIX) and is_stale_tmp(p)]
+        except OSError:
+            continue
+        for path in leftovers:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
+            removed.append(path)
+    return removed
 
 
 def write_run(
@@ -268,7 +355,8 @@ def write_run(
     if not force and os.path.lexists(target):
         raise RunExists(target)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _new_dir(target.parent, f"{TMP_PREFIX}{controller_name}-")
+    remove_stale_tmp(root)
+    tmp = _new_dir(target.parent, "")
     try:
         _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
@@ -298,7 +386,7 @@ def _move_into_place(tmp: Path, target: Path, force: bool) -> None:
     if _exchange(tmp, target):  # one atomic step: readers see the old run or the new one, never neither
         shutil.rmtree(tmp, ignore_errors=True)
         return
-    aside = _new_dir(target.parent, f"{TMP_PREFIX}old-{target.name}-")
+    aside = _new_dir(target.parent, "old-")
     os.rename(target, aside / target.name)
     try:
         os.rename(tmp, target)
@@ -325,28 +413,182 @@ def _exchange(a: Path, b: Path) -> bool:
     return ok
 
 
-# -- reading --------------------------------------------------------------------------------------------
+# -- reading ------------------------------------------------------------------------------------------
+#
+# A run's identity is its place in the store: ``<root>/<scenario>/<controller>/``. Every reader checks
+# that metrics.json agrees with it and holds a sound run (strict JSON, no NaN or Infinity, status and numbers
+# consistent, indicators finite and non-negative); a directory with any run file that fails this is a
+# :class:`BrokenRun`, listed with the reason, never silently skipped and never shown as numbers.
+
+INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
+PER_DOF = INDICATORS[:4]
+_METRICS_KEYS = ("scenario", "controller", "status", "diverged_at", *INDICATORS, "samples")
+_STATUSES = ("ok", "diverged")
+
+
+@dataclass(frozen=True)
+class BrokenRun:
+    """A directory with run files that do not make a sound run: which file, where in it, and why."""
+
+    path: Path  # the run directory
+    file: str | None  # the file at fault (None: the directory)
+    reason: str
+    line: int | None = None
+    column: int | None = None
+
+    def __str__(self) -> str:
+        where = self.path / self.file if self.file else self.path
+        position = f":{self.line}:{self.column}" if self.line is not None else ""
+        return one_line(f"{where}{position}: {self.reason}")
+
+
+class CorruptRunError(NotARunError):
+    """Run directories whose files do not hold a sound run; ``broken`` lists them, ``str()`` one line each."""
+
+    def __init__(self, broken: Sequence[BrokenRun]) -> None:
+        self.broken = list(broken)
+        super().__init__("\n".join(map(str, self.broken)))
+
+
+@dataclass(frozen=True)
+class StoreScan:
+    """What a path holds: the sound runs and the broken ones."""
+
+    runs: list[StoredRun]
+    broken: list[BrokenRun]
 
 
 def is_run_dir(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is a complete run directory (not hidden, all four files present, or the three of a
-    metrics-only run)."""
+    """Whether ``path`` has every file of a run (not hidden, all four files present, or the three of a
+    metrics-only run); :func:`read_run` also checks what they hold."""
     path = Path(path)
     return not path.name.startswith(".") and path.is_dir() and all((path / f).is_file() for f in REQUIRED_FILES)
 
 
+def has_run_files(path: Path) -> bool:
+    """Whether a visible directory holds any of a run's files: a run, sound or broken."""
+    return not path.name.startswith(".") and path.is_dir() and any(os.path.lexists(path / f) for f in RUN_FILES)
+
+
 def _require_run(path: str | os.PathLike[str]) -> Path:
     path = Path(path)
-    if not is_run_dir(path):
-        missing = [f for f in REQUIRED_FILES if not (path / f).is_file()] if path.is_dir() else []
-        why = f"missing {', '.join(missing)}" if missing else "no such directory" if not path.exists() else "hidden"
-        raise NotARunError(f"{path}: not a run directory ({why})")
+    if not path.is_dir():
+        raise NotARunError(f"{path}: not a run directory (no such directory)")
+    if path.name.startswith("."):
+        raise NotARunError(f"{path}: not a run directory (hidden)")
+    for name in REQUIRED_FILES:
+        if not (path / name).is_file():
+            raise CorruptRunError([BrokenRun(path, name, "missing (the run is incomplete)")])
+    if os.path.lexists(path / TIMESERIES_FILE) and not (path / TIMESERIES_FILE).is_file():
+        raise CorruptRunError([BrokenRun(path, TIMESERIES_FILE, "not a file")])
     return path
+
+
+class _NonFinite(ValueError):
+    pass
+
+
+def _reject_constant(token: str) -> Any:
+    raise _NonFinite(token)
+
+
+_CONSTANT = re.compile(r"-?Infinity|NaN")
+
+
+def load_strict_json(run: Path, name: str) -> Any:
+    """A run file's JSON, strictly: NaN and Infinity (which :func:`json.loads` accepts) are refused too.
+    Raises :class:`CorruptRunError` naming the file, line and column."""
+    try:
+        text = (run / name).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise CorruptRunError([BrokenRun(run, name, "not UTF-8 text")]) from None
+    except OSError as exc:
+        raise CorruptRunError([BrokenRun(run, name, f"cannot be read ({exc.strerror or exc})")]) from None
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise CorruptRunError([BrokenRun(run, name, f"invalid JSON: {exc.msg}", exc.lineno, exc.colno)]) from None
+    except _NonFinite as exc:
+        match = next((m for m in _CONSTANT.finditer(text) if m.group() == str(exc)), None)
+        pos = match.start() if match else 0
+        line, column = text.count("\n", 0, pos) + 1, pos - text.rfind("\n", 0, pos)
+        reason = f"invalid JSON: {exc} is not a JSON number (a stored value is not finite)"
+        raise CorruptRunError([BrokenRun(run, name, reason, line, column)]) from None
+    except RecursionError:
+        raise CorruptRunError([BrokenRun(run, name, "invalid JSON: nested too deeply")]) from None
+
+
+def _number(x: object) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _indicator_problem(name: str, values: object) -> str | None:
+    if not isinstance(values, dict) or not values:
+        return f"{name}: must be a non-empty object of numbers for an ok run"
+    for key, value in values.items():
+        if not _number(value):
+            return f"{name}.{key}: must be a number (got {json.dumps(value)[:40]})"
+        if not math.isfinite(value) or value < 0:
+            return f"{name}.{key}: must be finite and non-negative (got {value!r})"
+    return None
+
+
+def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
+    """Why a ``metrics.json`` document is not a sound run stored as ``<scenario>/<controller>``, or None.
+
+    Its names must be the run's place in the store; an ok run has no divergence time and every indicator,
+    each value finite and non-negative, the four per-DOF ones over the same DOFs; a diverged run has its
+    time (finite, non-negative) and no indicator (null).
+    """
+    if not isinstance(doc, dict):
+        return "must be a JSON object"
+    missing = [k for k in _METRICS_KEYS if k not in doc]
+    if missing:
+        return f"{missing[0]}: missing"
+    for key, place in (("scenario", scenario), ("controller", controller)):
+        if doc[key] != place:
+            stored = json.dumps(doc[key])[:80]
+            return f"{key}: {stored} disagrees with the run's place in the store ({scenario}/{controller})"
+    status, at = doc["status"], doc["diverged_at"]
+    if status not in _STATUSES:
+        return f"status: must be ok or diverged (got {json.dumps(status)[:40]})"
+    samples = doc["samples"]
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
+        return f"samples: must be a non-negative integer (got {json.dumps(samples)[:40]})"
+    for key, kind in (("period", float), ("substeps", int)):
+        value = doc.get(key, 1)
+        if not _number(value) or not math.isfinite(value) or value <= 0 or (kind is int and not isinstance(value, int)):
+            return f"{key}: must be a positive {'integer' if kind is int else 'number'} (got {json.dumps(value)[:40]})"
+    if status == "diverged":
+        if not _number(at) or not math.isfinite(at) or at < 0:
+            return f"diverged_at: a diverged run needs its finite divergence time (got {json.dumps(at)[:40]})"
+        with_numbers = [k for k in INDICATORS if doc[k] is not None]
+        if with_numbers:
+            return f"{with_numbers[0]}: status diverged disagrees with stored numbers (a diverged run has null)"
+        return None
+    if at is not None:
+        return f"diverged_at: status ok disagrees with a divergence time ({json.dumps(at)[:40]})"
+    for key in INDICATORS:
+        problem = _indicator_problem(key, doc[key])
+        if problem:
+            return problem
+    dofs = list(doc["rms_error"])
+    for key in PER_DOF[1:]:
+        if list(doc[key]) != dofs:
+            return f"{key}: DOFs {', '.join(doc[key])} disagree with rms_error's {', '.join(dofs)}"
+    return None
+
+
+def run_place(path: str | os.PathLike[str]) -> tuple[str, str]:
+    """(scenario, controller) of a run directory: the names of its parent and of itself."""
+    absolute = Path(os.path.abspath(path))
+    return absolute.parent.name, absolute.name
 
 
 @dataclass(frozen=True)
 class StoredRun:
-    """A complete run directory: its metrics and provenance (the time series is read on demand)."""
+    """A sound run directory: its metrics and provenance (the time series is read on demand). Its scenario
+    and controller are its place in the store, which its metrics agree with."""
 
     path: Path
     metrics: dict[str, Any] = field(repr=False)
@@ -354,11 +596,11 @@ class StoredRun:
 
     @property
     def scenario(self) -> str:
-        return self.metrics["scenario"]
+        return run_place(self.path)[0]
 
     @property
     def controller(self) -> str:
-        return self.metrics["controller"]
+        return run_place(self.path)[1]
 
     @property
     def status(self) -> str:
@@ -372,8 +614,14 @@ class StoredRun:
 
 
 def read_metrics(path: str | os.PathLike[str]) -> dict[str, Any]:
-    """The ``metrics.json`` of a run directory."""
-    return json.loads((_require_run(path) / METRICS_FILE).read_text(encoding="utf-8"))
+    """The ``metrics.json`` of a run directory, checked (:func:`metrics_problem`); raises
+    :class:`CorruptRunError` naming the file and the reason."""
+    path = _require_run(path)
+    doc = load_strict_json(path, METRICS_FILE)
+    problem = metrics_problem(doc, *run_place(path))
+    if problem:
+        raise CorruptRunError([BrokenRun(path, METRICS_FILE, problem)])
+    return doc
 
 
 def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
@@ -390,44 +638,63 @@ def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
 
 
 def read_run(path: str | os.PathLike[str]) -> StoredRun:
-    """A complete run directory; raises :class:`NotARunError` for anything else."""
-    path = _require_run(path)
-    prov = json.loads((path / PROVENANCE_FILE).read_text(encoding="utf-8"))
-    return StoredRun(path, read_metrics(path), prov)
+    """A sound run directory; raises :class:`CorruptRunError` for a broken one, :class:`NotARunError` for
+    anything else."""
+    metrics_doc = read_metrics(path)
+    path = Path(path)
+    prov = load_strict_json(path, PROVENANCE_FILE)
+    if not isinstance(prov, dict):
+        raise CorruptRunError([BrokenRun(path, PROVENANCE_FILE, "must be a JSON object")])
+    return StoredRun(path, metrics_doc, prov)
 
 
 def _visible_dirs(path: Path) -> list[Path]:
     try:
         return sorted(p for p in path.iterdir() if not p.name.startswith(".") and p.is_dir())
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):
         return []
 
 
-def _try_read(path: Path) -> StoredRun | None:
-    try:
-        return read_run(path) if is_run_dir(path) else None
-    except (FileNotFoundError, NotARunError):  # replaced (force) or removed while we looked
-        return None
+def _candidates(path: Path) -> list[Path]:
+    """The run directories at ``path``: itself, its children (a scenario directory) or its grandchildren
+    (a store root); any visible directory with a run file counts."""
+    if has_run_files(path):
+        return [path]
+    children = _visible_dirs(path)
+    runs = [c for c in children if has_run_files(c)]
+    return runs or [run for child in children for run in _visible_dirs(child) if has_run_files(run)]
 
 
-def iter_runs(root: str | os.PathLike[str]) -> Iterator[StoredRun]:
-    """Every complete run of a store, ``root/<scenario>/<controller>/``, sorted by scenario, controller."""
+def scan_runs(path: str | os.PathLike[str]) -> StoreScan:
+    """Every run at ``path`` (a run directory, a scenario directory of a store, or a store root), sound or
+    broken, sorted by scenario, controller. Raises :class:`NotARunError` if ``path`` is no directory."""
+    path = Path(path)
+    if not path.is_dir():
+        raise NotARunError(f"{path}: no such run or store")
+    runs, broken = [], []
+    for candidate in _candidates(path):
+        try:
+            runs.append(read_run(candidate))
+        except CorruptRunError as exc:
+            broken.extend(exc.broken)
+        except NotARunError:  # removed while we looked
+            continue
+    return StoreScan(runs, broken)
+
+
+def find_runs(path: str | os.PathLike[str], skip_broken: bool = False) -> list[StoredRun]:
+    """The sound runs at ``path`` (see :func:`scan_runs`); raises :class:`CorruptRunError` listing the broken
+    ones unless ``skip_broken``."""
+    found = scan_runs(path)
+    if found.broken and not skip_broken:
+        raise CorruptRunError(found.broken)
+    return found.runs
+
+
+def iter_runs(root: str | os.PathLike[str], skip_broken: bool = False) -> Iterator[StoredRun]:
+    """Every sound run of a store, ``root/<scenario>/<controller>/``, sorted by scenario, controller;
+    :class:`CorruptRunError` for broken ones unless ``skip_broken``."""
     root = Path(root)
     if not root.is_dir():
         raise NotADirectoryError(f"{root}: not a directory")
-    for scenario in _visible_dirs(root):
-        for controller in _visible_dirs(scenario):
-            run = _try_read(controller)
-            if run is not None:
-                yield run
-
-
-def find_runs(path: str | os.PathLike[str]) -> list[StoredRun]:
-    """The runs at ``path``: a run directory, a scenario directory of a store, or a store root."""
-    path = Path(path)
-    if is_run_dir(path):
-        return [read_run(path)]
-    if not path.is_dir():
-        raise NotARunError(f"{path}: no such run or store")
-    runs = [r for child in _visible_dirs(path) if (r := _try_read(child)) is not None]
-    return runs or list(iter_runs(path))
+    yield from find_runs(root, skip_broken)

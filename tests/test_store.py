@@ -22,6 +22,7 @@ from spacectl.provenance import LIBRARIES, canonical_json, provenance, scenario_
 from spacectl.simulate import RunResult
 from spacectl.store import (
     RUN_FILES,
+    CorruptRunError,
     NotARunError,
     RunExists,
     configuration_names,
@@ -193,7 +194,8 @@ def test_failed_swap_restores_the_old_run(tmp_path: Path, monkeypatch: pytest.Mo
     real_rename = os.rename
 
     def rename(src: os.PathLike[str], dst: os.PathLike[str]) -> None:
-        if Path(src).name.startswith(".tmp-ctl-"):  # the new run moving in
+        name = Path(src).name
+        if name.startswith(store.tmp_prefix()) and not name.startswith(store.tmp_prefix() + "old-"):  # moving in
             raise OSError("rename failed")
         real_rename(src, dst)
 
@@ -229,13 +231,16 @@ def test_readers_accept_only_complete_runs(tmp_path: Path) -> None:
     hidden.mkdir()
     for name in RUN_FILES:
         (hidden / name).write_text("{}")
-    assert [(r.scenario, r.controller) for r in iter_runs(tmp_path)] == [("synthetic", "ctl"), ("synthetic", "other")]
-    assert [r.controller for r in find_runs(tmp_path / "synthetic")] == ["ctl", "other"]
+    runs = iter_runs(tmp_path, skip_broken=True)
+    assert [(r.scenario, r.controller) for r in runs] == [("synthetic", "ctl"), ("synthetic", "other")]
+    assert [r.controller for r in find_runs(tmp_path / "synthetic", skip_broken=True)] == ["ctl", "other"]
+    with pytest.raises(CorruptRunError, match=r"partial/provenance\.json: missing"):
+        find_runs(tmp_path / "synthetic")
     assert [r.controller for r in find_runs(tmp_path / "synthetic" / "ctl")] == ["ctl"]
     for bad in (partial, hidden, tmp_path / "nothing"):
         with pytest.raises(NotARunError):
             read_run(bad)
-    with pytest.raises(NotARunError, match=r"missing provenance\.json"):
+    with pytest.raises(NotARunError, match=r"partial/provenance\.json: missing"):
         read_metrics(partial)
     stored = read_run(tmp_path / "synthetic" / "ctl")
     assert stored.status == "ok" and stored.scenario_document() == DOC
