@@ -30,7 +30,7 @@ from .check import (
     render_markdown,
 )
 from .cli import _guarded, _write_atomic, app
-from .cli_runs import _collect, _console, _usage_error
+from .cli_runs import _BROKEN_HELP, EXIT_BROKEN, SkipBroken, _collect, _console, _usage_error
 from .errors import validate_model
 from .yamlio import load_yaml
 
@@ -73,6 +73,8 @@ _BASELINE_HELP = "\n\n".join(
         "Tolerances: --tolerances FILE (YAML or JSON: why, rtol, atol, time_atol, and metrics / dofs / runs "
         "overrides, as in baselines/paper.tolerances.yaml), else spacectl's measured defaults; --rtol and --atol "
         "replace the defaults. Written deliberately, never by CI. OUT is replaced atomically.",
+        "A broken run (its files missing, not strict JSON, or disagreeing with its place in the store or with "
+        "each other) is named on stderr and nothing is written, exit 2, unless --skip-broken.",
         "Example:  spacectl baseline runs/paper --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json",
     ]
 )
@@ -91,10 +93,13 @@ def baseline(
     ] = None,
     rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Default relative tolerance.")] = None,
     atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Default absolute tolerance.")] = None,
+    skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
     chosen, why = _tolerances(tolerances, rtol, atol)
-    stored = _collect(runs)
+    stored, failed = _collect(runs, skip_broken)
+    if failed:  # a baseline without some runs is written only when asked for
+        raise typer.Exit(EXIT_BROKEN)
     try:
         document = make_baseline(stored, chosen, why)
     except ValueError as exc:
@@ -113,6 +118,7 @@ _CHECK_HELP = "\n\n".join(
         "scenario hash changed, or the code did); 2 for a bad or unreadable baseline. --rtol/--atol replace the "
         "baseline's defaults (its per-metric, per-DOF and per-run tolerances still apply). --format junit gives "
         "JUnit XML (one test case per run), markdown a summary for a CI job to post.",
+        _BROKEN_HELP + " A skipped run is missing from the check (exit 1).",
         "Example:  spacectl check runs/paper --baseline baselines/paper.json --format junit > check.xml",
     ]
 )
@@ -128,11 +134,13 @@ def check_runs(
     rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Replace the default rtol.")] = None,
     atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Replace the default atol.")] = None,
     output: Annotated[CheckFormat, typer.Option("--format", help="Output format.")] = CheckFormat.table,
+    skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
     spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
+    stored, failed = _collect(runs, skip_broken)
     try:
-        result = check(spec, _collect(runs), name=os.fspath(baseline_file), rtol=rtol, atol=atol)
+        result = check(spec, stored, name=os.fspath(baseline_file), rtol=rtol, atol=atol)
     except ValueError as exc:
         raise _usage_error(str(exc)) from None
     if output is CheckFormat.markdown:
@@ -143,6 +151,8 @@ def check_runs(
         typer.echo(render_json(result), nl=False)
     else:
         _print_table(result)
+    if failed:
+        raise typer.Exit(EXIT_BROKEN)
     if not result.passed:
         raise typer.Exit(1)
 

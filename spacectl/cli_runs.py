@@ -25,7 +25,7 @@ from .metrics import sci
 from .provenance import provenance, utc_now
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
-from .store import NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, write_run
+from .store import BrokenRun, NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, scan_runs, write_run
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -40,6 +40,7 @@ EXISTS = "exists"  # already in the store, and no --force
 NOT_RUN = "not run"  # an interrupt came before it started
 ABANDONED = "abandoned"  # an interrupt stopped it: nothing of it is stored
 EXIT_FAILED, EXIT_EXISTS = 1, 3  # and 0 ok, 2 invalid input (spacectl.cli), 128 + signal interrupted
+EXIT_BROKEN = 2  # a store with broken runs is invalid input (without --skip-broken)
 
 
 def _usage_error(message: str) -> typer.Exit:
@@ -351,19 +352,38 @@ class Format(str, Enum):
     json = "json"
 
 
-def _collect(paths: Sequence[Path]) -> list[StoredRun]:
-    """The runs named on the command line, each once, in the order given (a store's sorted)."""
+def _scan(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
+    """The sound runs named on the command line, each once, in the order given (a store's sorted), and the
+    broken ones."""
     seen: dict[Path, StoredRun] = {}
+    broken: list[BrokenRun] = []
     for path in paths:
         try:
-            found = find_runs(path)
+            found = scan_runs(path)
         except NotARunError as exc:
             raise _usage_error(str(exc)) from None
-        if not found:
+        if not found.runs and not found.broken:
             raise _usage_error(f"{path}: no runs found")
-        for stored in found:
+        broken += found.broken
+        for stored in found.runs:
             seen.setdefault(stored.path.resolve(), stored)
-    return list(seen.values())
+    return list(seen.values()), broken
+
+
+def _say_broken(broken: Sequence[BrokenRun | str], skip_broken: bool) -> None:
+    """One stderr line per broken run: ``error: PATH: reason``, or ``skipped: ...`` with --skip-broken."""
+    for b in broken:
+        typer.echo(f"{'skipped' if skip_broken else 'error'}: {b}", err=True)
+
+
+def _collect(paths: Sequence[Path], skip_broken: bool = False) -> tuple[list[StoredRun], bool]:
+    """:func:`_scan`, the broken runs said on stderr; whether the command must end with
+    :data:`EXIT_BROKEN` (broken runs and no --skip-broken). Exits 2 at once when no sound run is left."""
+    runs, broken = _scan(paths)
+    _say_broken(broken, skip_broken)
+    if not runs:  # every run named is broken: nothing to show
+        raise typer.Exit(EXIT_BROKEN)
+    return runs, bool(broken) and not skip_broken
 
 
 def _reference_run(path: Path | None) -> StoredRun | None:
@@ -371,14 +391,24 @@ def _reference_run(path: Path | None) -> StoredRun | None:
         return None
     try:
         found = find_runs(path)
-    except NotARunError as exc:
-        raise _usage_error(f"--reference: {exc}") from None
+    except NotARunError as exc:  # a broken reference too: the comparison is relative to it
+        raise _usage_error(f"--reference: {' / '.join(str(exc).splitlines())}") from None
     if len(found) != 1:
         raise _usage_error(f"--reference: {path} must be one run directory (found {len(found)} runs)")
     if found[0].status != OK:
         raise _usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
     return found[0]
 
+
+_BROKEN_HELP = (
+    "A run's identity is its place in the store (DIR/SCENARIO/CONTROLLER). A run whose files are missing, "
+    "not strict JSON (NaN, Infinity), disagree with that place or with each other (status and numbers), or hold "
+    "negative or non-finite indicators is broken: each is named on stderr with the reason, the others are still "
+    "used, and the exit status is 2; --skip-broken says 'skipped:' instead and goes on (exit 0)."
+)
+SkipBroken = Annotated[
+    bool, typer.Option("--skip-broken", help="Skip broken runs (still named on stderr) instead of exiting 2.")
+]
 
 _COMPARE_HELP = "\n\n".join(
     [
@@ -390,6 +420,7 @@ _COMPARE_HELP = "\n\n".join(
         "for an error, only the smallest for an input. csv and json give the exact numbers of metrics.json; json "
         "also lists the marked runs per DOF (under best, or smallest for rms_input). A diverged run shows "
         "'diverged at t = ...'. With --reference, a second table gives run / reference per DOF.",
+        _BROKEN_HELP,
         "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
     ]
 )
@@ -408,12 +439,15 @@ def compare(
         typer.Option("--reference", metavar="RUN", help="Also show run / reference per DOF.", show_default=False),
     ] = None,
     output: Annotated[Format, typer.Option("--format", help="Output format.")] = Format.table,
+    skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl compare`: a per-DOF indicator of stored runs (help text: _COMPARE_HELP)."""
     from .comparison import compare as tabulate
     from .comparison_text import render_csv, render_json, render_markdown, render_terminal
 
-    comparison = tabulate(_collect(runs), metric.value, _reference_run(reference))
+    ref = _reference_run(reference)
+    stored, failed = _collect(runs, skip_broken)
+    comparison = tabulate(stored, metric.value, ref)
     if output is Format.table:
         render_terminal(comparison, _console())
     elif output is Format.markdown:
@@ -422,6 +456,8 @@ def compare(
         typer.echo(render_csv(comparison), nl=False)
     else:
         typer.echo(render_json(comparison))
+    if failed:
+        raise typer.Exit(EXIT_BROKEN)
 
 
 _REPORT_HELP = "\n\n".join(
@@ -435,6 +471,9 @@ _REPORT_HELP = "\n\n".join(
         "a section puts them beside the paper's Tables 4-5 and judges the paper's claims on them.",
         "A sweep store (spacectl sweep) is reported on its own: box plots of RMS per controller, RMS against "
         "each swept field, and the divergence and failure rates.",
+        "A broken run (see spacectl compare --help; here also one without its time series) is named on stderr "
+        "and nothing is written, exit 2; with --skip-broken the report is written of the other runs and says "
+        "which runs it skipped and why.",
         "Example:  spacectl report runs/paper -o reports/paper.html --title 'The paper cases'",
     ]
 )
@@ -451,31 +490,43 @@ def report(
         Path, typer.Option("--out", "-o", metavar="FILE", help="FILE.html or FILE.md to write.", show_default=False)
     ],
     title: Annotated[str | None, typer.Option("--title", help="The report's title.", show_default=False)] = None,
+    skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl report`: :func:`spacectl.report.write_report`, or :mod:`spacectl.sweep.report` for a sweep
     store (help text: _REPORT_HELP)."""
-    from .report import ReportError, report_format, write_report
+    from .report import BrokenRunsError, ReportError, report_format, write_report
     from .sweep.store import is_sweep_store
 
     if any(is_sweep_store(path) for path in runs):
         if len(runs) != 1:
             raise _usage_error("a sweep store is reported on its own: spacectl report SWEEP_DIR -o FILE")
-        _sweep_report(runs[0], out)
+        _sweep_report(runs[0], out, skip_broken)
         return
     try:
         kind = report_format(out)
         for path in runs:
             if not path.exists():
                 raise ReportError(f"{path}: no such run or store")
-        written = write_report(runs, out, kind, title=title)
+        written = write_report(
+            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: _say_broken([b], True)
+        )
+    except BrokenRunsError as exc:
+        _say_broken(exc.broken, skip_broken=False)
+        raise typer.Exit(EXIT_BROKEN) from None
     except ReportError as exc:
         raise _usage_error(str(exc)) from None
     typer.echo(f"wrote {', '.join(map(str, written))}")
 
 
-def _sweep_report(store: Path, out: Path) -> None:
-    """A sweep store's report: FILE.html (self-contained) or FILE.md (with its SVG figures)."""
-    from .sweep.report import write_report
+def _sweep_report(store: Path, out: Path, skip_broken: bool) -> None:
+    """A sweep store's report: FILE.html (self-contained) or FILE.md (with its SVG figures); its broken runs
+    as for any store (exit 2 and nothing written, or skipped and shown as corrupt with --skip-broken)."""
+    from .sweep.report import BrokenSweepError, write_report
 
-    for path in write_report(store, out):
+    try:
+        written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: _say_broken([b], True))
+    except BrokenSweepError as exc:
+        _say_broken(exc.broken, skip_broken=False)
+        raise typer.Exit(EXIT_BROKEN) from None
+    for path in written:
         typer.echo(f"wrote {path}")

@@ -10,6 +10,7 @@ input it is only the smallest (:attr:`Comparison.mark_word`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -97,7 +98,8 @@ class Comparison:
 def _ratio(value: float | None, ref: float | None) -> float | None:
     if value is None or ref is None or ref == 0.0:
         return None
-    return value / ref
+    ratio = value / ref
+    return ratio if math.isfinite(ratio) else None  # 1e300 / 1e-300: no number to show
 
 
 def smallest_per_group(values: Sequence[float | None], groups: Sequence[object]) -> set[int]:

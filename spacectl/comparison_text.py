@@ -175,4 +175,4 @@ def render_json(c: Comparison) -> str:
         ],
         c.mark_word: c.best_labels(),
     }
-    return json.dumps(doc, indent=2)
+    return json.dumps(doc, indent=2, allow_nan=False)  # strict JSON: the store holds finite numbers only

@@ -280,7 +280,9 @@ def _process_start() -> float:
     """When this process started (s since the epoch): from /proc where there is one, else the import time."""
     try:
         fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
-        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines() if line.startswith("btime"))
+        boot = next(
+            float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines() if line.startswith("btime")
+        )
         return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
     except (OSError, ValueError, IndexError, StopIteration):
         return _IMPORTED
@@ -484,12 +486,12 @@ def _require_run(path: str | os.PathLike[str]) -> Path:
     return path
 
 
-class _NonFinite(ValueError):
+class _NonFiniteError(ValueError):
     pass
 
 
 def _reject_constant(token: str) -> Any:
-    raise _NonFinite(token)
+    raise _NonFiniteError(token)
 
 
 _CONSTANT = re.compile(r"-?Infinity|NaN")
@@ -508,7 +510,7 @@ def load_strict_json(run: Path, name: str) -> Any:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
         raise CorruptRunError([BrokenRun(run, name, f"invalid JSON: {exc.msg}", exc.lineno, exc.colno)]) from None
-    except _NonFinite as exc:
+    except _NonFiniteError as exc:
         match = next((m for m in _CONSTANT.finditer(text) if m.group() == str(exc)), None)
         pos = match.start() if match else 0
         line, column = text.count("\n", 0, pos) + 1, pos - text.rfind("\n", 0, pos)

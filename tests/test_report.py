@@ -120,18 +120,19 @@ def test_verdicts_follow_the_numbers(store: ReportStore, tmp_path: Path) -> None
 
 def test_html_in_names_titles_and_descriptions_is_escaped(store: ReportStore, tmp_path: Path) -> None:
     copy = copy_store(store.study, tmp_path / "runs")
-    for path in (copy / "my_study").glob("*/metrics.json"):
-        doc = json.loads(path.read_text())
-        doc["scenario"] = "<img src=x onerror=alert(1)>"
-        doc["controller"] = f"<i>{doc['controller']}</i>"
-        path.write_text(json.dumps(doc))
+    scenario = (copy / "my_study").rename(copy / "<img src=x onerror=alert(1)>")  # a run's name is its place
+    for run in list(scenario.iterdir()):
+        run = run.rename(scenario / f"<i>{run.name}")
+        doc = json.loads((run / "metrics.json").read_text())
+        doc["scenario"], doc["controller"] = scenario.name, run.name  # which metrics.json must agree with
+        (run / "metrics.json").write_text(json.dumps(doc))
     html, md = tmp_path / "r.html", tmp_path / "r.md"
     write_report([copy], html, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)
     write_report([copy], md, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)
     text = html.read_text()
     assert "<script" not in text and "<img" not in text and "<i>" not in text
     assert "&lt;img src=x onerror=alert(1)&gt;" in text and "&lt;script&gt;alert(1)&lt;/script&gt;" in text
-    assert "&lt;i&gt;tde_smc&lt;/i&gt;" in text
+    assert "&lt;i&gt;tde_smc" in text
     mdtext = md.read_text()
     assert "<script" not in mdtext and "<img" not in mdtext and "<i>" not in mdtext
     assert "&lt;img src=x onerror=alert(1)>" in mdtext
@@ -233,7 +234,7 @@ def test_missing_timeseries_is_a_clear_error(store: ReportStore, tmp_path: Path)
     out = tmp_path / "r.html"
     result = spacectl("report", copy, "-o", out)
     assert result.exit_code == 2 and "Traceback" not in result.output
-    assert result.stderr.strip() == f"error: {victim}: missing (the run in {victim.parent} is incomplete)"
+    assert result.stderr.strip() == f"error: {victim}: missing (a report needs the time series)"
     assert not out.exists()
     damaged = copy_store(store.study, tmp_path / "runs2")
     (damaged / "my_study" / "ctc" / TIMESERIES_FILE).write_bytes(b"not parquet")

@@ -7,7 +7,16 @@ The report reads the run store only; it never re-simulates.
 
 from __future__ import annotations
 
-from .collect import Collection, ReportError, collect
+from .collect import BrokenRunsError, Collection, ReportError, collect
 from .render import build_context, render, report_format, write_report
 
-__all__ = ["Collection", "ReportError", "build_context", "collect", "render", "report_format", "write_report"]
+__all__ = [
+    "BrokenRunsError",
+    "Collection",
+    "ReportError",
+    "build_context",
+    "collect",
+    "render",
+    "report_format",
+    "write_report",
+]

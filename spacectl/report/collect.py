@@ -6,6 +6,10 @@ A run is the paper's Case X only when the ``scenario_sha256`` of its provenance 
 resolved shipped ``scenarios/paper/case_x.yaml`` (:func:`spacectl.provenance.scenario_digest` of
 :func:`spacectl.scenario_loader.resolved_document`), computed afresh for every report; a run that carries a
 shipped name with another hash is its own scenario, with a warning.
+
+A broken run (:class:`spacectl.store.BrokenRun`, or one stored without its time series, which a report
+needs) is never left out silently: :func:`collect` raises :class:`BrokenRunsError` naming every one, or,
+with ``skip_broken``, reports the others and says in the report which runs it skipped and why.
 """
 
 from __future__ import annotations
@@ -20,14 +24,23 @@ from typing import TYPE_CHECKING, Any
 from ..comparison import scenario_key
 from ..errors import SpacectlFileError
 from ..simulate import OK
-from ..store import RUN_FILES, TIMESERIES_FILE, NotARunError, StoredRun, find_runs
+from ..store import TIMESERIES_FILE, BrokenRun, NotARunError, StoredRun, scan_runs
 
 if TYPE_CHECKING:
     import pandas as pd
 
     from ..robot import Robot
 
-__all__ = ["SCENARIOS_DIR", "Collection", "ReportError", "ScenarioGroup", "Shipped", "collect", "shipped_digests"]
+__all__ = [
+    "SCENARIOS_DIR",
+    "BrokenRunsError",
+    "Collection",
+    "ReportError",
+    "ScenarioGroup",
+    "Shipped",
+    "collect",
+    "shipped_digests",
+]
 
 SCENARIOS_DIR = Path(__file__).resolve().parents[2] / "scenarios"
 """Where the shipped scenarios sit in a checkout: ``<package>/../scenarios``."""
@@ -36,6 +49,14 @@ PAPER_DIR, DIAGNOSTICS_DIR = "paper", "diagnostics"
 
 class ReportError(Exception):
     """A report cannot be made from these runs; the message is one line naming the file."""
+
+
+class BrokenRunsError(ReportError):
+    """Runs that cannot be reported, each named with the reason (``str()``: one line each)."""
+
+    def __init__(self, broken: Sequence[BrokenRun]) -> None:
+        self.broken = list(broken)
+        super().__init__("\n".join(map(str, self.broken)))
 
 
 @dataclass(frozen=True)
@@ -139,10 +160,12 @@ class Collection:
     groups: list[ScenarioGroup]
     paper: Shipped
     diagnostics: Shipped
+    broken: list[BrokenRun] = field(default_factory=list)  # skipped (skip_broken), each with its reason
 
     @property
     def warnings(self) -> list[str]:
-        return [g.warning for g in self.groups if g.warning]
+        skipped = [f"Not reported, the run is broken: {b}" for b in self.broken]
+        return [*skipped, *(g.warning for g in self.groups if g.warning)]
 
     def paper_group(self, stem: str) -> ScenarioGroup | None:
         return next((g for g in self.groups if g.paper_case == stem), None)
@@ -151,36 +174,27 @@ class Collection:
         return [g for g in self.groups if g.diagnostic is not None]
 
 
-def _check_complete(path: Path) -> None:
-    """Raise for a directory under ``path`` that has some but not all of a run's files (a damaged run)."""
-    candidates = [path]
-    if path.is_dir():
-        for child in sorted(p for p in path.iterdir() if p.is_dir() and not p.name.startswith(".")):
-            candidates.append(child)
-            candidates.extend(sorted(p for p in child.iterdir() if p.is_dir() and not p.name.startswith(".")))
-    for candidate in candidates:
-        present = [f for f in RUN_FILES if (candidate / f).is_file()]
-        if present and len(present) < len(RUN_FILES):
-            missing = next(f for f in RUN_FILES if f not in present)
-            raise ReportError(f"{candidate / missing}: missing (the run in {candidate} is incomplete)")
-
-
-def _read(paths: Sequence[Path]) -> list[StoredRun]:
+def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
+    """The runs under ``paths``, each once, and the broken ones (a report also needs the time series)."""
     seen: dict[Path, StoredRun] = {}
+    broken: list[BrokenRun] = []
     for path in paths:
         path = Path(path)
         if not path.exists():
             raise ReportError(f"{path}: no such run or store")
-        _check_complete(path)
         try:
-            found = find_runs(path)
+            found = scan_runs(path)
         except (NotARunError, OSError) as exc:
             raise ReportError(str(exc)) from None
-        if not found:
+        if not found.runs and not found.broken:
             raise ReportError(f"{path}: no runs found")
-        for stored in found:
+        broken += found.broken
+        for stored in found.runs:
+            if not (stored.path / TIMESERIES_FILE).is_file():
+                broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
+                continue
             seen.setdefault(stored.path.resolve(), stored)
-    return list(seen.values())
+    return list(seen.values()), broken
 
 
 def _identify(group: ScenarioGroup, paper: Shipped, diagnostics: Shipped) -> None:
@@ -197,10 +211,17 @@ def _identify(group: ScenarioGroup, paper: Shipped, diagnostics: Shipped) -> Non
             )
 
 
-def collect(paths: Sequence[str | os.PathLike[str]], scenarios_dir: Path | None = None) -> Collection:
+def collect(
+    paths: Sequence[str | os.PathLike[str]], scenarios_dir: Path | None = None, skip_broken: bool = False
+) -> Collection:
     """The runs under ``paths`` (stores or run directories), grouped by scenario, the shipped ones identified
-    against the scenarios in ``scenarios_dir`` (default :data:`SCENARIOS_DIR`)."""
-    runs = _read([Path(p) for p in paths])
+    against the scenarios in ``scenarios_dir`` (default :data:`SCENARIOS_DIR`). Raises
+    :class:`BrokenRunsError` for broken runs unless ``skip_broken`` (then the collection lists them)."""
+    runs, broken = _read([Path(p) for p in paths])
+    if broken and not skip_broken:
+        raise BrokenRunsError(broken)
+    if not runs:
+        raise ReportError(f"{', '.join(map(str, paths))}: no run that can be reported")
     root = SCENARIOS_DIR if scenarios_dir is None else Path(scenarios_dir)
     paper, diagnostics = shipped_digests(root / PAPER_DIR), shipped_digests(root / DIAGNOSTICS_DIR)
     by_key: dict[tuple[str, str], list[StoredRun]] = {}
@@ -213,4 +234,4 @@ def collect(paths: Sequence[str | os.PathLike[str]], scenarios_dir: Path | None 
         group = ScenarioGroup(name, digest, sorted(members, key=lambda r: (r.controller, str(r.path))), anchor=anchor)
         _identify(group, paper, diagnostics)
         groups.append(group)
-    return Collection(groups, paper, diagnostics)
+    return Collection(groups, paper, diagnostics, broken)

@@ -12,7 +12,7 @@ import os
 import re
 import secrets
 import shutil
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +20,7 @@ from markupsafe import Markup
 
 from .. import __version__
 from ..scenario_loader import dump_yaml
+from ..store import BrokenRun
 from .collect import SCENARIOS_DIR, Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
@@ -220,11 +221,17 @@ def write_report(
     *,
     title: str | None = None,
     scenarios_dir: Path | None = None,
+    skip_broken: bool = False,
+    skipped: Callable[[BrokenRun], None] = lambda _broken: None,
 ) -> list[Path]:
-    """Collect the runs under ``paths`` and write the report to ``out``; returns the paths written."""
+    """Collect the runs under ``paths`` and write the report to ``out``; returns the paths written. Broken
+    runs raise :class:`~spacectl.report.collect.BrokenRunsError` before anything is written, unless
+    ``skip_broken`` (then the report names them, and ``skipped`` is told each)."""
     out = Path(out)
     kind = kind or report_format(out)
-    collection = collect(paths, scenarios_dir)
+    collection = collect(paths, scenarios_dir, skip_broken)
+    for broken in collection.broken:
+        skipped(broken)
     context = build_context(collection, title, _doc_link(out))
     if kind == "html":
         _write_text(out, render(context, "html"))

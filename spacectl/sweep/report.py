@@ -12,20 +12,43 @@ from __future__ import annotations
 import html
 import io
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..metrics import sci
 from .store import read_manifest, write_text_atomic
-from .summary import controller_table, summary_frame
+from .summary import CORRUPT, controller_table, summary_frame
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["render", "write_report"]
+__all__ = ["BrokenSweepError", "render", "write_report"]
 
-_TABLE_HEAD = ["controller", "runs", "ok", "diverged", "failed", "missing", "median", "p25", "p75", "min", "max"]
+
+class BrokenSweepError(ValueError):
+    """The sweep store has broken run directories; ``broken``: one located line each."""
+
+    def __init__(self, broken: list[str]) -> None:
+        self.broken = broken
+        super().__init__("\n".join(broken))
+
+
+_TABLE_HEAD = [
+    "controller",
+    "runs",
+    "ok",
+    "diverged",
+    "failed",
+    "missing",
+    "corrupt",
+    "median",
+    "p25",
+    "p75",
+    "min",
+    "max",
+]
 
 
 @dataclass(frozen=True)
@@ -173,9 +196,8 @@ def _axes_text(man: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _blocks(root: Path) -> list[Block]:
+def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
     man = read_manifest(root)
-    frame = summary_frame(root)
     controllers = list(man["controllers"])
     per = controller_table(frame)
     n = len(man["samples"])
@@ -194,13 +216,20 @@ def _blocks(root: Path) -> list[Block]:
         if fig is not None:
             blocks.append(fig)
     blocks.append(_rate_figure(frame, controllers))
-    bad = frame[frame["status"].isin(["diverged", "error"])]
+    bad = frame[frame["status"].isin(["diverged", "error", CORRUPT])]
     if not bad.empty:
         rows = [
-            [r["sample"], r["controller"], r["status"], "" if r["diverged_at"] is None else f"{r['diverged_at']:g} s"]
+            [
+                r["sample"],
+                r["controller"],
+                r["status"],
+                "" if r["diverged_at"] is None else f"{r['diverged_at']:g} s",
+                r["error"] if r["status"] == CORRUPT else "",
+            ]
             for r in bad.to_dict("records")
         ]
-        blocks += ["Runs that diverged or failed:", _Table(["sample", "controller", "status", "diverged at"], rows)]
+        head = ["sample", "controller", "status", "diverged at", "why (corrupt)"]
+        blocks += ["Runs that diverged, failed or are corrupt (not counted):", _Table(head, rows)]
     return blocks
 
 
@@ -242,14 +271,28 @@ def _html(blocks: list[Block]) -> str:
 
 def render(root: str | os.PathLike[str]) -> str:
     """The report as Markdown, without figures (for stdout)."""
-    return _markdown(_blocks(Path(root)), None)
+    return _markdown(_blocks(Path(root), summary_frame(Path(root))), None)
 
 
-def write_report(root: str | os.PathLike[str], out: str | os.PathLike[str]) -> list[Path]:
+def write_report(
+    root: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    *,
+    skip_broken: bool = False,
+    skipped: Callable[[str], None] = lambda _line: None,
+) -> list[Path]:
     """Write the report to ``out``: ``.html``: one self-contained file; otherwise Markdown, figures in
-    ``<out stem>_figures/``. Returns the files written (each atomically)."""
+    ``<out stem>_figures/``. Returns the files written (each atomically). Corrupt run directories raise
+    :class:`BrokenSweepError` before anything is written, unless ``skip_broken`` (then ``skipped`` is told
+    each, and the report lists them)."""
     out = Path(out)
-    blocks = _blocks(Path(root))
+    frame = summary_frame(Path(root))
+    broken = [str(e) for e in frame.loc[frame["status"] == CORRUPT, "error"]]
+    if broken and not skip_broken:
+        raise BrokenSweepError(broken)
+    for line in broken:
+        skipped(line)
+    blocks = _blocks(Path(root), frame)
     written = []
     if out.suffix.lower() in (".html", ".htm"):
         text = _html(blocks)

@@ -28,7 +28,7 @@ from typing import Any
 
 from .. import __version__
 from ..provenance import utc_now
-from ..store import TMP_PREFIX, _write_text, is_run_dir
+from ..store import _write_text, is_run_dir, tmp_prefix
 from .expand import Sweep
 
 __all__ = [
@@ -121,7 +121,7 @@ def prepare(sweep: Sweep, out: str | os.PathLike[str], resume: bool) -> Path:
 def write_text_atomic(path: Path, text: str) -> Path:
     """Write ``path`` through a ``.tmp-`` file beside it: readers see the old file or the whole new one."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{TMP_PREFIX}{path.name}")
+    tmp = path.with_name(f"{tmp_prefix()}{path.name}")
     _write_text(tmp, text)
     os.replace(tmp, path)
     return path

@@ -1,8 +1,9 @@
 """The metrics of a sweep by sample: a table read from the store, written as Parquet and Markdown.
 
 One row per (sample, controller) of the manifest: ``sample``, ``controller``, one column per axis (its
-path), ``status`` (ok, diverged, error: not stored, with the reason in ``error``, or missing: not run
-yet), ``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad),
+path), ``status`` (ok, diverged, error: not stored, with the reason in ``error``, corrupt: a broken run
+directory, :class:`spacectl.store.BrokenRun`, its located reason in ``error``, or missing: not run yet),
+``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad),
 ``rms_error.<dof>``, ``rms_input.<dof>``, ``peak_error.<dof>``, ``final_error.<dof>`` and ``wall_time``
 (s, the simulation). A diverged run has no indicator values (null), never NaN numbers standing for them.
 """
@@ -16,15 +17,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..metrics import sci
-from ..store import METRICS_FILE, PROVENANCE_FILE, is_run_dir
-from .store import SUMMARY_MARKDOWN, SUMMARY_PARQUET, TMP_PREFIX, read_manifest, write_text_atomic
+from ..store import CorruptRunError, has_run_files, read_run, tmp_prefix
+from .store import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest, write_text_atomic
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
+__all__ = ["CORRUPT", "MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
 
 MISSING = "missing"
+CORRUPT = "corrupt"
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
 
 
@@ -53,10 +55,14 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
 
 
 def _run_columns(path: Path, error: str | None) -> dict[str, Any]:
-    if not is_run_dir(path):
-        return {"status": "error" if error else MISSING, "error": error, "diverged_at": None, "max_rms_error": None}
-    m = json.loads((path / METRICS_FILE).read_text(encoding="utf-8"))
-    prov = json.loads((path / PROVENANCE_FILE).read_text(encoding="utf-8"))
+    none = {"diverged_at": None, "max_rms_error": None}
+    if not has_run_files(path):
+        return {"status": "error" if error else MISSING, "error": error, **none}
+    try:
+        stored = read_run(path)
+    except CorruptRunError as exc:
+        return {"status": CORRUPT, "error": str(exc.broken[0]), **none}
+    m, prov = stored.metrics, stored.provenance
     errors = m["rms_error"] or {}
     row: dict[str, Any] = {
         "status": m["status"],
@@ -87,6 +93,7 @@ def controller_table(frame: pd.DataFrame) -> pd.DataFrame:
                 "diverged": int((status == "diverged").sum()),
                 "failed": int((status == "error").sum()),
                 "missing": int((status == MISSING).sum()),
+                "corrupt": int((status == CORRUPT).sum()),
                 "median": ok.median() if len(ok) else None,
                 "p25": ok.quantile(0.25) if len(ok) else None,
                 "p75": ok.quantile(0.75) if len(ok) else None,
@@ -113,7 +120,20 @@ def _md_table(header: list[str], rows: list[list[str]], right: set[str]) -> str:
 def markdown(frame: pd.DataFrame) -> str:
     """The summary as Markdown: per controller, then per sample (max RMS error per controller)."""
     per = controller_table(frame)
-    header = ["controller", "runs", "ok", "diverged", "failed", "missing", "median", "p25", "p75", "min", "max"]
+    header = [
+        "controller",
+        "runs",
+        "ok",
+        "diverged",
+        "failed",
+        "missing",
+        "corrupt",
+        "median",
+        "p25",
+        "p75",
+        "min",
+        "max",
+    ]
     text = [
         f"# Sweep {frame.attrs.get('name', '')}: metrics by sample\n",
         "Max RMS error = the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over ok runs.\n",
@@ -145,7 +165,7 @@ def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
     """Write ``summary.parquet`` and ``summary.md`` in the sweep directory (each atomically)."""
     root = Path(root)
     frame = summary_frame(root, errors)
-    tmp = root / f"{TMP_PREFIX}{SUMMARY_PARQUET}"
+    tmp = root / f"{tmp_prefix()}{SUMMARY_PARQUET}"
     frame.to_parquet(tmp, index=False)
     os.replace(tmp, root / SUMMARY_PARQUET)
     write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
