@@ -19,7 +19,7 @@ import typer
 
 from .cli import _guarded, app
 from .cli_progress import RunProgress
-from .errors import SpacectlFileError
+from .errors import SpacectlFileError, one_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
 from .provenance import provenance, utc_now
@@ -45,12 +45,12 @@ EXIT_BROKEN = 2  # a store with broken runs is invalid input (without --skip-bro
 
 def _usage_error(message: str) -> typer.Exit:
     """Print one ``error:`` line and return the exit-2 exception to raise."""
-    typer.echo(f"error: {message}", err=True)
+    typer.echo(f"error: {one_line(message)}", err=True)
     return typer.Exit(2)
 
 
 def _one_line(exc: BaseException) -> str:
-    reason = " ".join(str(exc).split()) or "no details"
+    reason = one_line(" ".join(str(exc).split())) or "no details"
     return f"{type(exc).__name__}: {reason}"
 
 

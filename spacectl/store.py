@@ -128,7 +128,7 @@ class NotARunError(ValueError):
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
     """Where a run lives in a store; both names must be plain file names (letters, digits, ``_.-``)."""
     for what, name in (("scenario", scenario_name), ("controller", controller_name)):
-        if not _NAME.match(name) or len(name) > MAX_NAME_LENGTH:
+        if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
 
