@@ -77,17 +77,24 @@ __all__ = [
     "RunExists",
     "StoreScan",
     "StoredRun",
+    "check_timeseries",
     "configuration_names",
     "dof_units",
     "find_runs",
+    "has_run_files",
     "is_run_dir",
+    "is_stale_tmp",
     "iter_runs",
+    "load_strict_json",
+    "metrics_problem",
     "read_metrics",
     "read_run",
     "read_timeseries",
+    "remove_stale_tmp",
     "run_dir",
     "run_place",
     "scan_runs",
+    "tmp_prefix",
     "write_run",
 ]
 
@@ -637,6 +644,26 @@ def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
     frame = table.to_pandas()
     frame.attrs["spacectl"] = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
     return frame
+
+
+def check_timeseries(path: str | os.PathLike[str]) -> BrokenRun | None:
+    """Why a run's ``timeseries.parquet`` cannot be read as the run's (a damaged footer, metadata naming
+    another run), from its schema alone; None when it reads, or when the run has none (metrics-only)."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if not (path / TIMESERIES_FILE).is_file():
+        return None
+    try:
+        meta = json.loads((pq.read_schema(path / TIMESERIES_FILE).metadata or {}).get(METADATA_KEY, b"{}"))
+    except Exception as exc:  # pyarrow raises its own error types for a damaged file
+        return BrokenRun(path, TIMESERIES_FILE, f"not a readable time series ({type(exc).__name__}: {exc})")
+    scenario, controller = run_place(path)
+    stored = (meta.get("scenario", scenario), meta.get("controller", controller))
+    if stored != (scenario, controller):
+        why = f"its metadata names {'/'.join(map(str, stored))}, not its place in the store ({scenario}/{controller})"
+        return BrokenRun(path, TIMESERIES_FILE, why)
+    return None
 
 
 def read_run(path: str | os.PathLike[str]) -> StoredRun:

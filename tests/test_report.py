@@ -8,6 +8,7 @@ import json
 import re
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 from report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
 from typer.testing import CliRunner
@@ -126,6 +127,9 @@ def test_html_in_names_titles_and_descriptions_is_escaped(store: ReportStore, tm
         doc = json.loads((run / "metrics.json").read_text())
         doc["scenario"], doc["controller"] = scenario.name, run.name  # which metrics.json must agree with
         (run / "metrics.json").write_text(json.dumps(doc))
+        table = pq.read_table(run / TIMESERIES_FILE)  # and the time series' metadata
+        meta = {**json.loads(table.schema.metadata[b"spacectl"]), "scenario": scenario.name, "controller": run.name}
+        pq.write_table(table.replace_schema_metadata({b"spacectl": json.dumps(meta).encode()}), run / TIMESERIES_FILE)
     html, md = tmp_path / "r.html", tmp_path / "r.md"
     write_report([copy], html, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)
     write_report([copy], md, title="<script>alert(2)</script>", scenarios_dir=store.scenarios)

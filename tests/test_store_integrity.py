@@ -16,7 +16,7 @@ from test_store import DOC, fake_run, prov
 from typer.testing import CliRunner, Result
 
 from spacectl import cli, store
-from spacectl.store import METRICS_FILE, PROVENANCE_FILE, find_runs, scan_runs, write_run
+from spacectl.store import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
 
 CONTROLLERS = ("ctc", "ctc_smc", "tde_smc")
 
@@ -296,3 +296,21 @@ def test_dead_writers_leftovers_are_removed_at_the_next_write(tmp_path: Path) ->
     finally:
         sleeper.kill()
         sleeper.wait()
+
+
+def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(root: Path, tmp_path: Path) -> None:
+    damaged = root / "synthetic" / "ctc" / TIMESERIES_FILE
+    damaged.write_bytes(b"not parquet")
+    moved = (root / "synthetic" / "tde_smc").rename(root / "synthetic" / "tde_smc_copy")
+    edit_metrics(moved, controller="tde_smc_copy")  # metrics.json agrees with the new place, the series not
+    out = tmp_path / "r.md"
+    result = spacectl("report", root, "-o", out)
+    assert result.exit_code == 2 and not out.exists()
+    first, second = stderr_lines(result)
+    assert first.startswith(f"error: {damaged}: not a readable time series (")
+    assert second == (
+        f"error: {moved / TIMESERIES_FILE}: its metadata names synthetic/tde_smc, not its place in the store "
+        "(synthetic/tde_smc_copy)"
+    )
+    skipped = spacectl("report", root, "-o", out, "--skip-broken")
+    assert skipped.exit_code == 0 and len(stderr_lines(skipped)) == 2 and out.is_file()

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 from ..comparison import scenario_key
 from ..errors import SpacectlFileError
 from ..simulate import OK
-from ..store import TIMESERIES_FILE, BrokenRun, NotARunError, StoredRun, scan_runs
+from ..store import TIMESERIES_FILE, BrokenRun, NotARunError, StoredRun, check_timeseries, scan_runs
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -192,8 +192,10 @@ def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
         for stored in found.runs:
             if not (stored.path / TIMESERIES_FILE).is_file():
                 broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
-                continue
-            seen.setdefault(stored.path.resolve(), stored)
+            elif (damaged := check_timeseries(stored.path)) is not None:
+                broken.append(damaged)
+            else:
+                seen.setdefault(stored.path.resolve(), stored)
     return list(seen.values()), broken
 
 
