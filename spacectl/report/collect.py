@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 from ..comparison import scenario_key
 from ..errors import SpacectlFileError
 from ..simulate import OK
-from ..store import TIMESERIES_FILE, BrokenRun, NotARunError, StoredRun, check_timeseries, scan_runs
+from ..store import TIMESERIES_FILE, BrokenRun, CorruptRunError, NotARunError, StoredRun, check_timeseries, scan_runs
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -51,12 +51,8 @@ class ReportError(Exception):
     """A report cannot be made from these runs; the message is one line naming the file."""
 
 
-class BrokenRunsError(ReportError):
-    """Runs that cannot be reported, each named with the reason (``str()``: one line each)."""
-
-    def __init__(self, broken: Sequence[BrokenRun]) -> None:
-        self.broken = list(broken)
-        super().__init__("\n".join(map(str, self.broken)))
+class BrokenRunsError(ReportError, CorruptRunError):
+    """Runs that cannot be reported, ``broken``, each named with the reason (``str()``: one line each)."""
 
 
 @dataclass(frozen=True)

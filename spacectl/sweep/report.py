@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..metrics import sci
 from .store import read_manifest, write_text_atomic
-from .summary import CORRUPT, controller_table, summary_frame
+from .summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -35,20 +35,7 @@ class BrokenSweepError(ValueError):
         super().__init__("\n".join(broken))
 
 
-_TABLE_HEAD = [
-    "controller",
-    "runs",
-    "ok",
-    "diverged",
-    "failed",
-    "missing",
-    "corrupt",
-    "median",
-    "p25",
-    "p75",
-    "min",
-    "max",
-]
+_TABLE_HEAD = list(CONTROLLER_COLUMNS)
 
 
 @dataclass(frozen=True)

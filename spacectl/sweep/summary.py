@@ -23,10 +23,13 @@ from .store import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest, write_text_
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["CORRUPT", "MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
+__all__ = ["CONTROLLER_COLUMNS", "CORRUPT", "MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
 
 MISSING = "missing"
 CORRUPT = "corrupt"
+CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", CORRUPT, "median", "p25", "p75")
+CONTROLLER_COLUMNS += ("min", "max")
+"""The columns of :func:`controller_table`, in the order the summaries show them."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
 
 
@@ -120,20 +123,7 @@ def _md_table(header: list[str], rows: list[list[str]], right: set[str]) -> str:
 def markdown(frame: pd.DataFrame) -> str:
     """The summary as Markdown: per controller, then per sample (max RMS error per controller)."""
     per = controller_table(frame)
-    header = [
-        "controller",
-        "runs",
-        "ok",
-        "diverged",
-        "failed",
-        "missing",
-        "corrupt",
-        "median",
-        "p25",
-        "p75",
-        "min",
-        "max",
-    ]
+    header = list(CONTROLLER_COLUMNS)
     text = [
         f"# Sweep {frame.attrs.get('name', '')}: metrics by sample\n",
         "Max RMS error = the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over ok runs.\n",
