@@ -24,11 +24,17 @@ A run written with ``timeseries_every=None`` (a sweep's ``store: metrics``) has 
 it is a complete run of the three other files. With ``timeseries_every=k`` the time series keeps every
 k-th sampling instant (the metrics are always those of the full run); its metadata says ``every: k``.
 
-Atomicity: everything is written and fsynced into ``.tmp-*`` beside the target, then renamed into place,
-so a reader sees either no run or a complete one. With ``force`` the new run and the old one are swapped
-in one step (Linux renameat2 RENAME_EXCHANGE); where that call is missing the old run is renamed aside
-first, leaving a moment with no run. Readers ignore names starting with ``.`` and directories lacking any
-of the four files (what a crash can leave behind is only ``.tmp-*``).
+Atomicity: everything is written and fsynced into ``.tmp-<host>-<pid>-*`` beside the target, then renamed
+into place, so a reader sees either no run or a complete one. With ``force`` the new run and the old one
+are swapped in one step (Linux renameat2 RENAME_EXCHANGE); where that call is missing the old run is
+renamed aside first, leaving a moment with no run. What a crash can leave behind is only ``.tmp-*``: the
+first write of a process to a store removes those of dead writers (:func:`remove_stale_tmp`).
+
+Integrity: a run's identity is its place, ``<scenario>/<controller>``. Readers ignore names starting with
+``.``; any other directory holding a run file is a run, sound or broken (:class:`BrokenRun`): a required
+file missing, JSON that is not strict JSON (NaN and Infinity refused), metrics.json disagreeing with the
+run's place, a status disagreeing with the numbers, or an indicator that is negative or not finite.
+:func:`scan_runs` returns both; :func:`find_runs` raises :class:`CorruptRunError` unless ``skip_broken``.
 """
 
 from __future__ import annotations
