@@ -508,12 +508,17 @@ def _reject_constant(token: str) -> Any:
 
 
 _CONSTANT = re.compile(r"-?Infinity|NaN")
+MAX_JSON_BYTES = 64 << 20
 
 
 def load_strict_json(run: Path, name: str) -> Any:
     """A run file's JSON, strictly: NaN and Infinity (which :func:`json.loads` accepts) are refused too.
     Raises :class:`CorruptRunError` naming the file, line and column."""
     try:
+        size = (run / name).stat().st_size
+        if size > MAX_JSON_BYTES:  # bounded work for any input: spacectl writes a few kB per run
+            reason = f"{size} bytes, more than the {MAX_JSON_BYTES >> 20} MiB a run's JSON file may have"
+            raise CorruptRunError([BrokenRun(run, name, reason)])
         text = (run / name).read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise CorruptRunError([BrokenRun(run, name, "not UTF-8 text")]) from None

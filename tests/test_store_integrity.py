@@ -314,3 +314,22 @@ def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(root: Path, t
     )
     skipped = spacectl("report", root, "-o", out, "--skip-broken")
     assert skipped.exit_code == 0 and len(stderr_lines(skipped)) == 2 and out.is_file()
+
+
+def test_an_oversized_metrics_file_is_broken_without_being_parsed(root: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(store, "MAX_JSON_BYTES", 1 << 20)
+    victim = root / "synthetic" / "ctc"
+    (victim / METRICS_FILE).write_text("[" * (2 << 20))  # would also nest beyond any recursion limit
+    result = spacectl("compare", root)
+    assert result.exit_code == 2
+    assert stderr_lines(result) == [
+        f"error: {victim / METRICS_FILE}: {2 << 20} bytes, more than the 1 MiB a run's JSON file may have"
+    ]
+
+
+def test_deeply_nested_json_is_broken_not_a_crash(root: Path) -> None:
+    victim = root / "synthetic" / "ctc"
+    (victim / METRICS_FILE).write_text("[" * 100_000 + "]" * 100_000)
+    result = spacectl("compare", root)
+    assert result.exit_code == 2 and "Traceback" not in result.output
+    assert stderr_lines(result) == [f"error: {victim / METRICS_FILE}: invalid JSON: nested too deeply"]
