@@ -657,22 +657,30 @@ def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
     return frame
 
 
-def check_timeseries(path: str | os.PathLike[str]) -> BrokenRun | None:
+def check_timeseries(path: str | os.PathLike[str], samples: int | None = None) -> BrokenRun | None:
     """Why a run's ``timeseries.parquet`` cannot be read as the run's (a damaged footer, metadata naming
-    another run), from its schema alone; None when it reads, or when the run has none (metrics-only)."""
+    another run, other than ``samples`` rows once decimated), from its footer alone; None when it reads,
+    or when the run has none (metrics-only)."""
     import pyarrow.parquet as pq
 
     path = Path(path)
     if not (path / TIMESERIES_FILE).is_file():
         return None
     try:
-        meta = json.loads((pq.read_schema(path / TIMESERIES_FILE).metadata or {}).get(METADATA_KEY, b"{}"))
+        footer = pq.ParquetFile(path / TIMESERIES_FILE)
+        meta = json.loads((footer.schema_arrow.metadata or {}).get(METADATA_KEY, b"{}"))
+        rows = footer.metadata.num_rows
     except Exception as exc:  # pyarrow raises its own error types for a damaged file
         return BrokenRun(path, TIMESERIES_FILE, f"not a readable time series ({type(exc).__name__}: {exc})")
     scenario, controller = run_place(path)
     stored = (meta.get("scenario", scenario), meta.get("controller", controller))
     if stored != (scenario, controller):
         why = f"its metadata names {'/'.join(map(str, stored))}, not its place in the store ({scenario}/{controller})"
+        return BrokenRun(path, TIMESERIES_FILE, why)
+    every = meta.get("every", 1)
+    if samples is not None and isinstance(every, int) and every >= 1 and rows != -(-samples // every):
+        kept = f" (every {every}-th kept)" if every > 1 else ""
+        why = f"{rows} rows, but metrics.json has {samples} samples{kept}"
         return BrokenRun(path, TIMESERIES_FILE, why)
     return None
 

@@ -333,3 +333,11 @@ def test_deeply_nested_json_is_broken_not_a_crash(root: Path) -> None:
     result = spacectl("compare", root)
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert stderr_lines(result) == [f"error: {victim / METRICS_FILE}: invalid JSON: nested too deeply"]
+
+
+def test_report_names_a_time_series_whose_length_disagrees_with_the_samples(root: Path, tmp_path: Path) -> None:
+    victim = root / "synthetic" / "ctc"
+    edit_metrics(victim, samples=41)
+    result = spacectl("report", root, "-o", tmp_path / "r.md")
+    assert result.exit_code == 2
+    assert stderr_lines(result) == [f"error: {victim / TIMESERIES_FILE}: 40 rows, but metrics.json has 41 samples"]
