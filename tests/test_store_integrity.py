@@ -341,3 +341,13 @@ def test_report_names_a_time_series_whose_length_disagrees_with_the_samples(root
     result = spacectl("report", root, "-o", tmp_path / "r.md")
     assert result.exit_code == 2
     assert stderr_lines(result) == [f"error: {victim / TIMESERIES_FILE}: 40 rows, but metrics.json has 41 samples"]
+
+
+def test_report_names_an_unreadable_stored_scenario(root: Path, tmp_path: Path) -> None:
+    victim = root / "synthetic" / "ctc" / "scenario.yaml"
+    victim.write_text("name: [unclosed\n")
+    result = spacectl("report", root, "-o", tmp_path / "r.md")
+    assert result.exit_code == 2 and not (tmp_path / "r.md").exists()
+    (line,) = stderr_lines(result)
+    assert line.startswith(f"error: {victim}:2:1: <root>: invalid YAML: "), line
+    assert spacectl("report", root, "-o", tmp_path / "r.md", "--skip-broken").exit_code == 0

@@ -170,6 +170,20 @@ class Collection:
         return [g for g in self.groups if g.diagnostic is not None]
 
 
+def _scenario_problem(run: StoredRun) -> BrokenRun | None:
+    """Why the run's stored ``scenario.yaml``, which the report shows, cannot be read, located."""
+    from ..store import SCENARIO_FILE
+
+    try:
+        document = run.scenario_document()
+    except SpacectlFileError as exc:
+        first = exc.problems[0]
+        return BrokenRun(run.path, SCENARIO_FILE, f"{first.field}: {first.message}", first.line, first.column)
+    except OSError as exc:
+        return BrokenRun(run.path, SCENARIO_FILE, f"cannot be read ({exc.strerror or exc})")
+    return None if isinstance(document, dict) else BrokenRun(run.path, SCENARIO_FILE, "must be a mapping")
+
+
 def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
     """The runs under ``paths``, each once, and the broken ones (a report also needs the time series)."""
     seen: dict[Path, StoredRun] = {}
@@ -190,6 +204,8 @@ def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
                 broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
             elif (damaged := check_timeseries(stored.path, stored.metrics["samples"])) is not None:
                 broken.append(damaged)
+            elif (unreadable := _scenario_problem(stored)) is not None:
+                broken.append(unreadable)
             else:
                 seen.setdefault(stored.path.resolve(), stored)
     return list(seen.values()), broken
