@@ -25,7 +25,18 @@ from .metrics import sci
 from .provenance import provenance, utc_now
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
-from .store import BrokenRun, NotARunError, RunExists, StoredRun, find_runs, read_metrics, run_dir, scan_runs, write_run
+from .store import (
+    BrokenRun,
+    NotARunError,
+    RunExists,
+    StoredRun,
+    find_runs,
+    read_metrics,
+    run_dir,
+    scan_runs,
+    store_root_problem,
+    write_run,
+)
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -283,8 +294,8 @@ def run(
     ] = None,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
-    if out.exists() and not out.is_dir():
-        raise _usage_error(f"--out {out} is not a directory")
+    if (problem := store_root_problem(out)) is not None:
+        raise _usage_error(f"--out {out}: {problem}")
     from .overrides import parse_assignments
 
     loaded = _load_all(scenarios, parse_assignments(assignments or []))

@@ -139,12 +139,13 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no summary table.")] = False,
 ) -> None:
     """`spacectl sweep` (help text: _SWEEP_HELP)."""
+    from .store import store_root_problem
     from .sweep import SweepStoreError, load_sweep
     from .sweep.execute import run_prepared
     from .sweep.store import prepare
 
-    if out.exists() and not out.is_dir():
-        typer.echo(f"error: --out {out} is not a directory", err=True)
+    if (problem := store_root_problem(out)) is not None:
+        typer.echo(f"error: --out {out}: {problem}", err=True)
         raise typer.Exit(2)
     loaded, _ = load_sweep(sweep_file)
     try:

@@ -100,6 +100,7 @@ __all__ = [
     "run_dir",
     "run_place",
     "scan_runs",
+    "store_root_problem",
     "tmp_prefix",
     "write_run",
 ]
@@ -136,6 +137,20 @@ class NotARunError(ValueError):
 
 
 # -- layout ---------------------------------------------------------------------------------------------
+
+
+def store_root_problem(root: str | os.PathLike[str]) -> str | None:
+    """Why runs could not be written under ``root`` (checked before anything is simulated), or None: it
+    must be a directory, or creatable in the nearest existing one, and writable."""
+    path = Path(root)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is not a directory" if existing == path else f"{existing} is a file, not a directory"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} is not writable"
+    return None
 
 
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:

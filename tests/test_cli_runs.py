@@ -305,3 +305,13 @@ def test_progress_names_the_kernel_phase_and_quiet_is_silent(tmp_path: Path) -> 
         [SPACECTL, "run", short, "-c", "tde_smc", "--out", tmp_path / "b", "--quiet"], capture_output=True, text=True
     )
     assert (quiet.returncode, quiet.stdout, quiet.stderr) == (0, "", "")
+
+
+def test_run_below_a_file_is_bad_input_before_simulating(tmp_path: Path) -> None:
+    """--out FILE/sub cannot be created: said at once, exit 2, nothing run (it used to simulate first)."""
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    result = spacectl("run", CASE_A, "--out", blocker / "sub" / "runs")
+    assert result.exit_code == 2, result.output
+    assert result.stderr.strip() == f"error: --out {blocker / 'sub' / 'runs'}: {blocker} is a file, not a directory"
+    assert "ok in" not in result.stderr  # nothing was simulated
