@@ -123,7 +123,9 @@ def _guarded(func: F) -> F:
 
 
 def _check_scenario(path: Path, located: Located) -> object:
-    return load_scenario(path)
+    from .scenario_loader import ScenarioSource
+
+    return ScenarioSource(path, located).load()  # the file is parsed once
 
 
 def _check_robot(path: Path, located: Located) -> object:

@@ -31,6 +31,7 @@ __all__ = [
     "located_where",
     "one_line",
     "problem_at",
+    "robot_from_located",
     "validate_data",
     "validate_model",
 ]
@@ -208,7 +209,11 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
     """Load and validate a robot file (``scenarios/robots/*.yaml``)."""
     from .yamlio import load_yaml  # yamlio imports this module
 
-    located = load_yaml(path)
+    return robot_from_located(load_yaml(path), path)
+
+
+def robot_from_located(located: Located, path: str | os.PathLike[str]) -> RobotFile:
+    """A loaded robot file, validated (one line if it is another kind of file)."""
     expect_kind(located, path, "robot")
     return validate_model(RobotFile, located, path)
 

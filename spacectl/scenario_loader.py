@@ -20,6 +20,7 @@ loads it with different overrides as often as needed (a sweep).
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import io
 import os
@@ -31,7 +32,7 @@ from typing import Any
 from ruamel.yaml import YAML
 
 from . import scenario_reuse as reuse
-from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, load_robot_file, problem_at
+from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at, robot_from_located
 from .overrides import Override, apply_overrides, as_overrides
 from .robot import Robot
 from .robot_file import RobotFile
@@ -126,10 +127,11 @@ def load_scenario(path: str | os.PathLike[str], overrides: Overrides = None) -> 
 class ScenarioSource:
     """A scenario file's extends chain, read and merged once; :meth:`load` it with any overrides."""
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    def __init__(self, path: str | os.PathLike[str], located: Located | None = None) -> None:
+        """``located``: the named file already loaded (``spacectl validate`` reads a file once)."""
         self.path = Path(path)
-        self._merged = _merge_chain(self.path)
-        self._robots: dict[Path, RobotFile] = {}
+        self._merged = _merge_chain(self.path, located)
+        self._robots: dict[Path, tuple[RobotFile, dict]] = {}
 
     def _overridden(self, overrides: Overrides) -> _Merged:
         given = as_overrides(overrides)
@@ -142,7 +144,7 @@ class ScenarioSource:
         """The merged, overridden document, its shape and robot file checked (not resolved: cheap)."""
         merged = self._overridden(overrides)
         _check(merged, self._robots)
-        return _document(merged)
+        return _document(merged, self._robots)
 
     def load(self, overrides: Overrides = None) -> Scenario:
         """The resolved scenario with ``overrides`` applied; raises :class:`SpacectlFileError` with every
@@ -162,7 +164,7 @@ class ScenarioSource:
             scenario,
             source=self.path,
             documents=tuple(d.path for d in merged.docs),
-            document=_document(merged),
+            document=_document(merged, self._robots),
             robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
         )
 
@@ -178,12 +180,13 @@ def resolved_document(path: str | os.PathLike[str], overrides: Overrides = None)
     return ScenarioSource(path).document(overrides)
 
 
-def _document(merged: _Merged) -> dict:
+def _document(merged: _Merged, robots: RobotCache) -> dict:
+    """The merged document in the schema's field order, its robot file inline (as read by the checks)."""
     order = {name: i for i, name in enumerate(ScenarioFile.model_fields)}
     document = dict(sorted(merged.data.items(), key=lambda item: order.get(item[0], len(order))))
     path = merged.robot_path()
     if path is not None:
-        document["robot"] = load_yaml(path).data
+        document["robot"] = copy.deepcopy(robots[path][1])
     return document
 
 
@@ -202,8 +205,8 @@ def dump_yaml(document: dict) -> str:
 # -- the extends chain -----------------------------------------------------------------------------------
 
 
-def _merge_chain(path: Path) -> _Merged:
-    docs = _load_chain(path)
+def _merge_chain(path: Path, located: Located | None = None) -> _Merged:
+    docs = _load_chain(path, located)
     data: Any = _own(docs[-1].located.data)
     origin = _origin_of(data, len(docs) - 1)
     removed: dict[str, tuple[Any, _Origin]] = {}  # controllers set to null on the way: still from: sources
@@ -237,9 +240,10 @@ def _reporter(doc: _Document) -> reuse.Report:
     return lambda loc, message: problem_at(where, loc, message, key=message.startswith("unknown field"))
 
 
-def _load_chain(path: Path) -> list[_Document]:
-    """The named file, then the file it extends, and so on; stops at the first problem (nothing to merge)."""
-    docs = [_Document(path, load_yaml(path))]
+def _load_chain(path: Path, located: Located | None = None) -> list[_Document]:
+    """The named file (``located`` if already loaded), then the file it extends, and so on; stops at the
+    first problem (nothing to merge)."""
+    docs = [_Document(path, located if located is not None else load_yaml(path))]
     expect_kind(docs[0].located, path, "scenario")
     seen = {_identity(path): path}
     while True:
@@ -312,7 +316,11 @@ def _merge(child: Any, parent: Any, parent_origin: _Origin, doc: int) -> tuple[A
 # -- checks ----------------------------------------------------------------------------------------------
 
 
-def _check(merged: _Merged, robots: dict[Path, RobotFile] | None = None) -> tuple[ScenarioFile, RobotFile]:
+RobotCache = dict[Path, tuple[RobotFile, dict]]
+"""Robot files read by a :class:`ScenarioSource`, by path: the validated model and the data as written."""
+
+
+def _check(merged: _Merged, robots: RobotCache | None = None) -> tuple[ScenarioFile, RobotFile]:
     """The merged document's shape and its robot file, every problem of both at once (``robots``: a cache)."""
     spec, robot, problems = _checked(merged, robots)
     if problems or spec is None or robot is None:
@@ -321,7 +329,7 @@ def _check(merged: _Merged, robots: dict[Path, RobotFile] | None = None) -> tupl
 
 
 def _checked(
-    merged: _Merged, robots: dict[Path, RobotFile] | None = None
+    merged: _Merged, robots: RobotCache | None = None
 ) -> tuple[ScenarioFile | None, RobotFile | None, list[Problem]]:
     """The problems of the merged document's shape and of its robot file, the document's sound sections
     (:func:`~spacectl.errors.check_data`: unknown fields left out, invalid sections None) and the robot."""
@@ -334,7 +342,7 @@ def _checked(
     return spec, robot, problems
 
 
-def _robot_file(merged: _Merged, spec: ScenarioFile | None, cache: dict[Path, RobotFile]) -> RobotFile | None:
+def _robot_file(merged: _Merged, spec: ScenarioFile | None, cache: RobotCache) -> RobotFile | None:
     """The robot's model: an inline robot's (checked with the scenario's shape, its cross-field checks
     here), or the robot file's (``cache``: by path); None if the shape check failed or ``robot:`` is neither."""
     if spec is not None and isinstance(spec.robot, RobotFile):
@@ -346,12 +354,13 @@ def _robot_file(merged: _Merged, spec: ScenarioFile | None, cache: dict[Path, Ro
     if path is None:
         return None
     if path in cache:
-        return cache[path]
+        return cache[path][0]
     if not path.is_file():
         reason = "is a directory" if path.is_dir() else "not found"
         raise SpacectlFileError([merged.problem(("robot",), f"robot file {reason} (looked for {path})")])
-    cache[path] = load_robot_file(path)
-    return cache[path]
+    located = load_yaml(path)
+    cache[path] = (robot_from_located(located, path), located.data)
+    return cache[path][0]
 
 
 def _resolve_problem(merged: _Merged, loc: Loc, message: str) -> Problem:

@@ -72,3 +72,17 @@ def test_raised_limit_is_honoured(tmp_path: Path) -> None:
     )
     assert done.returncode == 0, done.stderr  # up to 1e5 substeps per period and 4e9 RK4 steps: allowed
     assert done.stdout.strip() == f"{scenario}: ok"
+
+
+def test_validate_reads_each_file_once(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The scenario, each file it extends and its robot are read and parsed once each."""
+    from typer.testing import CliRunner
+
+    from spacectl import cli, yamlio
+
+    reads: list[str] = []
+    read = yamlio._read_text
+    monkeypatch.setattr(yamlio, "_read_text", lambda path, shown: reads.append(shown) or read(path, shown))
+    case_c = REPO / "scenarios" / "paper" / "case_c.yaml"
+    assert CliRunner().invoke(cli.app, ["validate", str(case_c)]).exit_code == 0
+    assert sorted(Path(r).name for r in reads) == ["case_a.yaml", "case_b.yaml", "case_c.yaml", "paper_dual_arm.yaml"]
