@@ -98,6 +98,60 @@ def pinocchio_baseline(controller: str) -> float:
     return time.perf_counter() - start
 
 
+def mujoco_baseline(controller: str) -> float:
+    """Seconds of a plain-Python closed loop on MuJoCo for one Case C controller: the same ZOH and laws, the
+    plant stepped by MuJoCo's own RK4 (mj_step, F in ctrl, f_D in qfrc_applied held over each step), H and C
+    of the nominal model from mj_fullM and qfrc_bias. The planar MJCF's coordinates are spacectl's."""
+    import mujoco
+
+    from spacectl.disturbances import evaluate
+    from spacectl.mjcf import robot_to_mjcf
+    from spacectl.scenario_loader import load_scenario
+
+    scenario = load_scenario(CASE_C)
+    ctrl = scenario.controllers[controller]
+    cfg = scenario.spec.controllers[controller]
+    delta, n = ctrl.period, scenario.robot.nv
+    substeps = scenario.spec.simulation.substeps_for(delta)
+    h = delta / substeps
+    plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=h))
+    nominal = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.robot.spec, scenario.robot.overrides))
+    pd, nd = mujoco.MjData(plant), mujoco.MjData(nominal)
+    terms, noise = scenario.disturbance
+    ref = scenario.reference
+    lam, G, psi = (np.broadcast_to(np.asarray(cfg.get(k, 1.0), float), n) for k in ("lambda", "gain", "boundary_layer"))
+    pd.qpos[:] = scenario.q0
+    H = np.zeros((n, n))
+    F_prev, v_prev = np.zeros(n), None
+    start = time.perf_counter()
+    for k in range(round(scenario.spec.simulation.duration / delta)):
+        t = k * delta
+        q, v = pd.qpos.copy(), pd.qvel.copy()
+        q_d, dq_d, ddq_d = ref.sample(0, t)
+        e, de = q_d - q, dq_d - v
+        s = de + lam * e
+        sat = np.where(np.abs(s) > psi, np.sign(s), s / psi)
+        if ctrl.type == "tde_smc":
+            h_bar = np.asarray(cfg["h_bar"], float)
+            N_hat = np.zeros(n) if v_prev is None else F_prev - h_bar * (v - v_prev) / delta
+            F = h_bar * (ddq_d + lam * de) + N_hat + G * sat
+            F_prev, v_prev = F, v
+        else:
+            nd.qpos[:], nd.qvel[:] = q, v
+            mujoco.mj_forward(nominal, nd)
+            mujoco.mj_fullM(nominal, nd, H)
+            C = nd.qfrc_bias.copy()
+            if ctrl.type == "ctc":
+                F = H @ ddq_d + C + np.asarray(cfg["kp"]) * e + np.asarray(cfg["kd"]) * de
+            else:
+                F = H @ (ddq_d + lam * de) + C + G * sat
+        pd.ctrl[:] = F
+        for j in range(substeps):
+            pd.qfrc_applied[:] = -evaluate(0, terms, noise, t + j * h, pd.qpos, n)
+            mujoco.mj_step(plant, pd)
+    return time.perf_counter() - start
+
+
 def in_process_seconds() -> dict[str, float]:
     from spacectl.scenario_loader import load_scenario
 
@@ -119,6 +173,17 @@ def main() -> int:
         total += seconds
         print(f"  plain Python on Pinocchio, {name:8s} {seconds:6.2f} s")
     print(f"  plain Python on Pinocchio, total    {total:6.2f} s")
+    total_mj = 0.0
+    for name in ("ctc", "ctc_smc", "tde_smc"):
+        seconds = mujoco_baseline(name)
+        total_mj += seconds
+        print(f"  plain Python on MuJoCo (mj_step RK4), {name:8s} {seconds:6.2f} s")
+    print(f"  plain Python on MuJoCo, total       {total_mj:6.2f} s")
+    spacectl_run = statistics.median(fresh_process_seconds(0))
+    print(
+        f"  spacectl run (fresh process) / Pinocchio script: {spacectl_run / total:.2f}; / MuJoCo script: "
+        f"{spacectl_run / total_mj:.2f}"
+    )
     return 0
 
 
