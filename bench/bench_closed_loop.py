@@ -35,6 +35,35 @@ def fresh_process_seconds(jobs: int, repeats: int = 3) -> list[float]:
     return times
 
 
+def scripted_law(scenario, controller: str, model_terms):
+    """The controller's law as a user would script it: ``F(t, q, v)``; ``model_terms(q, v)`` gives the
+    nominal H and C (only the CTC and CTC-SMC call it). Memory (the TDE's F_{k-1}, dq_{k-1}) in the closure."""
+    ctrl = scenario.controllers[controller]
+    cfg = scenario.spec.controllers[controller]
+    ref, n, delta = scenario.reference, scenario.robot.nv, ctrl.period
+    lam, G, psi = (np.broadcast_to(np.asarray(cfg.get(k, 1.0), float), n) for k in ("lambda", "gain", "boundary_layer"))
+    memory = {"F": np.zeros(n), "v": None}
+
+    def law(t, q, v):
+        q_d, dq_d, ddq_d = ref.sample(0, t)
+        e, de = q_d - q, dq_d - v
+        s = de + lam * e
+        sat = np.where(np.abs(s) > psi, np.sign(s), s / psi)
+        if ctrl.type == "tde_smc":
+            h_bar = np.asarray(cfg["h_bar"], float)
+            v_prev = memory["v"]
+            N_hat = np.zeros(n) if v_prev is None else memory["F"] - h_bar * (v - v_prev) / delta
+            F = h_bar * (ddq_d + lam * de) + N_hat + G * sat
+            memory["F"], memory["v"] = F, v.copy()
+            return F
+        H, C = model_terms(q, v)
+        if ctrl.type == "ctc":
+            return H @ ddq_d + C + np.asarray(cfg["kp"]) * e + np.asarray(cfg["kd"]) * de
+        return H @ (ddq_d + lam * de) + C + G * sat
+
+    return law
+
+
 def pinocchio_baseline(controller: str) -> float:
     """Seconds of a plain-Python closed loop on Pinocchio for one Case C controller."""
     import pinocchio as pin
@@ -53,13 +82,15 @@ def pinocchio_baseline(controller: str) -> float:
             model.gravity.setZero()
             models.append((model, model.createData()))
     (nominal, nd), (plant, pd) = models
-    ctrl = scenario.controllers[controller]
-    cfg = scenario.spec.controllers[controller]
     terms, noise = scenario.disturbance
-    ref, n, delta = scenario.reference, scenario.robot.nv, ctrl.period
-    lam, G, psi = (np.broadcast_to(np.asarray(cfg.get(k, 1.0), float), n) for k in ("lambda", "gain", "boundary_layer"))
+    n, delta = scenario.robot.nv, scenario.controllers[controller].period
     q, v = scenario.q0.copy(), np.zeros(n)
-    F_prev, v_prev = np.zeros(n), None
+
+    def model_terms(q, v):
+        H = pin.crba(nominal, nd, q)
+        return np.triu(H) + np.triu(H, 1).T, pin.rnea(nominal, nd, q, v, np.zeros(n))
+
+    law = scripted_law(scenario, controller, model_terms)
 
     def accel(t, q, v, F):
         return pin.aba(plant, pd, q, v, F - evaluate(0, terms, noise, t, q, n))
@@ -68,23 +99,7 @@ def pinocchio_baseline(controller: str) -> float:
     steps = round(scenario.spec.simulation.duration / delta)
     for k in range(steps):
         t = k * delta
-        q_d, dq_d, ddq_d = ref.sample(0, t)
-        e, de = q_d - q, dq_d - v
-        s = de + lam * e
-        sat = np.where(np.abs(s) > psi, np.sign(s), s / psi)
-        if ctrl.type == "tde_smc":
-            h_bar = np.asarray(cfg["h_bar"], float)
-            N_hat = np.zeros(n) if v_prev is None else F_prev - h_bar * (v - v_prev) / delta
-            F = h_bar * (ddq_d + lam * de) + N_hat + G * sat
-            F_prev, v_prev = F, v.copy()
-        else:
-            H = pin.crba(nominal, nd, q)
-            H = np.triu(H) + np.triu(H, 1).T
-            C = pin.rnea(nominal, nd, q, v, np.zeros(n))
-            if ctrl.type == "ctc":
-                F = H @ ddq_d + C + np.asarray(cfg["kp"]) * e + np.asarray(cfg["kd"]) * de
-            else:
-                F = H @ (ddq_d + lam * de) + C + G * sat
+        F = law(t, q, v)
         substeps = scenario.spec.simulation.substeps_for(delta)
         h = delta / substeps
         for j in range(substeps):
@@ -109,42 +124,27 @@ def mujoco_baseline(controller: str) -> float:
     from spacectl.scenario_loader import load_scenario
 
     scenario = load_scenario(CASE_C)
-    ctrl = scenario.controllers[controller]
-    cfg = scenario.spec.controllers[controller]
-    delta, n = ctrl.period, scenario.robot.nv
+    delta, n = scenario.controllers[controller].period, scenario.robot.nv
     substeps = scenario.spec.simulation.substeps_for(delta)
     h = delta / substeps
     plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=h))
     nominal = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.robot.spec, scenario.robot.overrides))
     pd, nd = mujoco.MjData(plant), mujoco.MjData(nominal)
     terms, noise = scenario.disturbance
-    ref = scenario.reference
-    lam, G, psi = (np.broadcast_to(np.asarray(cfg.get(k, 1.0), float), n) for k in ("lambda", "gain", "boundary_layer"))
     pd.qpos[:] = scenario.q0
     H = np.zeros((n, n))
-    F_prev, v_prev = np.zeros(n), None
+
+    def model_terms(q, v):
+        nd.qpos[:], nd.qvel[:] = q, v
+        mujoco.mj_forward(nominal, nd)
+        mujoco.mj_fullM(nominal, nd, H)
+        return H, nd.qfrc_bias.copy()
+
+    law = scripted_law(scenario, controller, model_terms)
     start = time.perf_counter()
     for k in range(round(scenario.spec.simulation.duration / delta)):
         t = k * delta
-        q, v = pd.qpos.copy(), pd.qvel.copy()
-        q_d, dq_d, ddq_d = ref.sample(0, t)
-        e, de = q_d - q, dq_d - v
-        s = de + lam * e
-        sat = np.where(np.abs(s) > psi, np.sign(s), s / psi)
-        if ctrl.type == "tde_smc":
-            h_bar = np.asarray(cfg["h_bar"], float)
-            N_hat = np.zeros(n) if v_prev is None else F_prev - h_bar * (v - v_prev) / delta
-            F = h_bar * (ddq_d + lam * de) + N_hat + G * sat
-            F_prev, v_prev = F, v
-        else:
-            nd.qpos[:], nd.qvel[:] = q, v
-            mujoco.mj_forward(nominal, nd)
-            mujoco.mj_fullM(nominal, nd, H)
-            C = nd.qfrc_bias.copy()
-            if ctrl.type == "ctc":
-                F = H @ ddq_d + C + np.asarray(cfg["kp"]) * e + np.asarray(cfg["kd"]) * de
-            else:
-                F = H @ (ddq_d + lam * de) + C + G * sat
+        F = law(t, pd.qpos.copy(), pd.qvel.copy())
         pd.ctrl[:] = F
         for j in range(substeps):
             pd.qfrc_applied[:] = -evaluate(0, terms, noise, t + j * h, pd.qpos, n)

@@ -22,7 +22,7 @@ from .cli_progress import RunProgress
 from .errors import SpacectlFileError, one_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
-from .provenance import provenance, utc_now
+from .record import record_run
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
 from .store import (
@@ -31,11 +31,9 @@ from .store import (
     RunExists,
     StoredRun,
     find_runs,
-    read_metrics,
     run_dir,
     scan_runs,
     store_root_problem,
-    write_run,
 )
 
 if TYPE_CHECKING:
@@ -118,28 +116,20 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict], stop: StopRequest, disp
     asked to stop before it starts is not started; one abandoned while it runs is not stored."""
     if stop.no_new_runs():
         return _Outcome(task, NOT_RUN)
-    scenario, doc = loaded
+    scenario, _ = loaded
     tracker = display.tracker(task.label, scenario.spec.simulation.duration)
-    outcome = _simulate_and_store(task, scenario, doc, stop, tracker)
+    outcome = _simulate_and_store(task, scenario, stop, tracker)
     shown = outcome.status if outcome.wall_time is None else f"{outcome.status} in {outcome.wall_time:.2f} s"
     display.finished(tracker, f"{task.label}: {shown}")
     return outcome
 
 
-def _simulate_and_store(task: _Task, scenario: Scenario, doc: dict, stop: StopRequest, tracker) -> _Outcome:
+def _simulate_and_store(task: _Task, scenario: Scenario, stop: StopRequest, tracker) -> _Outcome:
     try:
-        started = utc_now()
-        result = scenario.simulate(task.controller, progress=tracker, stop=stop.abandon)
-        prov = provenance(
-            doc,
-            wall_time=result.wall_time,
-            compile_time=result.compile_time,
-            started_at=started,
-            command=task.command,
-            robot_file=scenario.robot_file,
-        )
-        path = write_run(task.out, task.scenario, task.controller, result, doc, prov, force=task.force)
-        stored = read_metrics(path)
+        recorded = record_run(
+            scenario, task.controller, task.out, task.scenario, command=task.command, force=task.force,
+            progress=tracker, stop=stop.abandon,
+        )  # fmt: skip
     except Interrupted:
         return _Outcome(task, ABANDONED)
     except RunExists as exc:
@@ -148,6 +138,7 @@ def _simulate_and_store(task: _Task, scenario: Scenario, doc: dict, stop: StopRe
         return _Outcome(task, ERROR, error=str(exc.problems[0]) if exc.problems else "invalid scenario")
     except Exception as exc:
         return _Outcome(task, ERROR, error=_one_line(exc))
+    stored, result = recorded.metrics, recorded.result
     errors = stored["rms_error"]
     return _Outcome(
         task,
@@ -156,7 +147,7 @@ def _simulate_and_store(task: _Task, scenario: Scenario, doc: dict, stop: StopRe
         max_rms_error=max(errors.values()) if errors else None,
         wall_time=result.wall_time,
         compile_time=result.compile_time,
-        path=str(path),
+        path=str(recorded.path),
     )
 
 

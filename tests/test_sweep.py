@@ -309,10 +309,10 @@ def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Pat
     sweep, _ = load_sweep(path)
     original = Scenario.simulate
 
-    def flaky(self, controller):
+    def flaky(self, controller, **kwargs):
         if controller == "ctc_smc":
             raise FloatingPointError("solver blew up")
-        return original(self, controller)
+        return original(self, controller, **kwargs)
 
     monkeypatch.setattr(Scenario, "simulate", flaky)
     with ThreadExecutor(2) as executor:

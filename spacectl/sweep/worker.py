@@ -7,7 +7,6 @@ machine needs the scenario files and the output directory at the same paths (a s
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -15,9 +14,8 @@ from typing import Any
 from .. import _jitcache  # noqa: F401  (numba's cache location, before any kernel module)
 from ..errors import SpacectlFileError
 from ..overrides import Override
-from ..provenance import provenance, utc_now
+from ..record import record_run
 from ..scenario_loader import ScenarioSource
-from ..store import METRICS_FILE, write_run
 
 __all__ = ["ERROR", "Job", "Outcome", "run_job"]
 
@@ -65,20 +63,12 @@ def run_job(job: Job) -> Outcome:
         if key not in _SOURCES:
             _SOURCES[key] = ScenarioSource(job.scenario)
         scenario = _SOURCES[key].load(job.overrides)
-        doc = scenario.document
-        started = utc_now()
-        result = scenario.simulate(job.controller)
-        prov = provenance(
-            doc,
-            wall_time=result.wall_time,
-            compile_time=result.compile_time,
-            started_at=started,
-            command=job.command,
-            robot_file=scenario.robot_file,
-        )
-        prov["sweep"] = {"name": job.sweep, "sample": job.sample, "values": job.values, "fingerprint": job.fingerprint}
-        path = write_run(job.root, job.sample, job.controller, result, doc, prov, timeseries_every=job.timeseries_every)
-        metrics = json.loads((path / METRICS_FILE).read_text(encoding="utf-8"))
+        sweep = {"name": job.sweep, "sample": job.sample, "values": job.values, "fingerprint": job.fingerprint}
+        recorded = record_run(
+            scenario, job.controller, job.root, job.sample, command=job.command,
+            timeseries_every=job.timeseries_every, extra={"sweep": sweep},
+        )  # fmt: skip
+        metrics, result = recorded.metrics, recorded.result
     except SpacectlFileError as exc:
         return Outcome(job.sample, job.controller, ERROR, error=str(exc).splitlines()[0] if exc.problems else "invalid")
     except Exception as exc:

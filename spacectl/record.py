@@ -1,0 +1,61 @@
+"""One run made and kept: simulate a controller of a resolved scenario, then store the run with the
+provenance that says what produced it. ``spacectl run`` and the sweep workers both make runs this way."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .provenance import provenance, utc_now
+from .store import read_metrics, write_run
+
+if TYPE_CHECKING:
+    from .scenario import Scenario
+    from .simulate import Progress, RunResult
+
+__all__ = ["Recorded", "record_run"]
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """A stored run: its directory, its metrics as stored, and the simulation's result."""
+
+    path: Path
+    metrics: dict[str, Any]
+    result: RunResult
+
+
+def record_run(
+    scenario: Scenario,
+    controller: str,
+    root: str | os.PathLike[str],
+    name: str,
+    *,
+    command: tuple[str, ...] | list[str],
+    force: bool = False,
+    timeseries_every: int | None = 1,
+    extra: dict[str, Any] | None = None,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> Recorded:
+    """Simulate ``controller`` of ``scenario`` and store it as ``root/name/controller`` (``extra``: more
+    provenance). Raises what the simulation (:class:`~spacectl.simulate.Interrupted`) and the store
+    (:class:`~spacectl.store.RunExists`) raise."""
+    started = utc_now()
+    result = scenario.simulate(controller, progress=progress, stop=stop)
+    prov = provenance(
+        scenario.document,
+        wall_time=result.wall_time,
+        compile_time=result.compile_time,
+        started_at=started,
+        command=command,
+        robot_file=scenario.robot_file,
+    )
+    prov.update(extra or {})
+    path = write_run(
+        root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every
+    )
+    return Recorded(path, read_metrics(path), result)
