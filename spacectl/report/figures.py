@@ -307,6 +307,6 @@ def delta_figure(points: dict[str, tuple[float, dict[str, float]]], name: str) -
         ax.set_xlabel("delta [ms]")
         ax.set_ylabel("RMS error [m, rad]" if title == "base" else "RMS error [rad]")
         ax.set_title(f"Case D, TDE-SMC: {title}")
-        ax.legend(loc="upper right", ncol=2)
+        ax.legend(loc="upper left", ncol=2)  # the lines rise to the right: the upper left is free
     _adjust(fig)
     return Figure(name, "RMS tracking error against the sampling period delta, log-log (as Fig. 13).", _svg(fig))
