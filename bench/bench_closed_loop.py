@@ -167,18 +167,18 @@ def main() -> int:
         print(f"  spacectl run ({label}), fresh process, caches warm: median {statistics.median(fresh):.2f} s ({runs})")
     for name, seconds in in_process_seconds().items():
         print(f"  simulator alone, {name:8s} {seconds:6.2f} s")
-    total = 0.0
-    for name in ("ctc", "ctc_smc", "tde_smc"):
-        seconds = pinocchio_baseline(name)
-        total += seconds
-        print(f"  plain Python on Pinocchio, {name:8s} {seconds:6.2f} s")
-    print(f"  plain Python on Pinocchio, total    {total:6.2f} s")
-    total_mj = 0.0
-    for name in ("ctc", "ctc_smc", "tde_smc"):
-        seconds = mujoco_baseline(name)
-        total_mj += seconds
-        print(f"  plain Python on MuJoCo (mj_step RK4), {name:8s} {seconds:6.2f} s")
-    print(f"  plain Python on MuJoCo, total       {total_mj:6.2f} s")
+    totals = {}
+    for engine, label, baseline in (
+        ("Pinocchio", "", pinocchio_baseline),
+        ("MuJoCo", " (mj_step RK4)", mujoco_baseline),
+    ):
+        totals[engine] = 0.0
+        for name in ("ctc", "ctc_smc", "tde_smc"):
+            seconds = baseline(name)
+            totals[engine] += seconds
+            print(f"  plain Python on {engine}{label}, {name:8s} {seconds:6.2f} s")
+        print(f"  plain Python on {engine}, total {totals[engine]:6.2f} s")
+    total, total_mj = totals["Pinocchio"], totals["MuJoCo"]
     spacectl_run = statistics.median(fresh_process_seconds(0))
     print(
         f"  spacectl run (fresh process) / Pinocchio script: {spacectl_run / total:.2f}; / MuJoCo script: "

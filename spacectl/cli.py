@@ -22,7 +22,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from .controllers import controller_types
-from .errors import FILE_MARKERS, Problem, SpacectlFileError, load_robot_file, one_line, validate_model
+from .errors import FILE_MARKERS, Problem, SpacectlFileError, exception_line, load_robot_file, validate_model
 from .robot_file import RobotFile
 from .scenario_file import DisturbanceSpec, ScenarioFile
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
@@ -110,8 +110,7 @@ def _guarded(func: F) -> F:
         except Exception as exc:
             if _debug():
                 raise
-            reason = one_line(" ".join(str(exc).split())) or "no details"
-            typer.echo(f"error: {type(exc).__name__}: {reason} (SPACECTL_DEBUG=1 shows a traceback)", err=True)
+            typer.echo(f"error: {exception_line(exc)} (SPACECTL_DEBUG=1 shows a traceback)", err=True)
             raise typer.Exit(1) from None
 
     return wrapper  # type: ignore[return-value]

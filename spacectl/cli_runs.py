@@ -19,7 +19,7 @@ import typer
 
 from .cli import _guarded, app
 from .cli_progress import RunProgress
-from .errors import SpacectlFileError, one_line
+from .errors import SpacectlFileError, exception_line, one_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
 from .record import record_run
@@ -56,11 +56,6 @@ def _usage_error(message: str) -> typer.Exit:
     """Print one ``error:`` line and return the exit-2 exception to raise."""
     typer.echo(f"error: {one_line(message)}", err=True)
     return typer.Exit(2)
-
-
-def _one_line(exc: BaseException) -> str:
-    reason = one_line(" ".join(str(exc).split())) or "no details"
-    return f"{type(exc).__name__}: {reason}"
 
 
 def _console() -> Console:
@@ -137,7 +132,7 @@ def _simulate_and_store(task: _Task, scenario: Scenario, stop: StopRequest, trac
     except SpacectlFileError as exc:
         return _Outcome(task, ERROR, error=str(exc.problems[0]) if exc.problems else "invalid scenario")
     except Exception as exc:
-        return _Outcome(task, ERROR, error=_one_line(exc))
+        return _Outcome(task, ERROR, error=exception_line(exc))
     stored, result = recorded.metrics, recorded.result
     errors = stored["rms_error"]
     return _Outcome(

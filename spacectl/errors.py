@@ -25,6 +25,7 @@ __all__ = [
     "Where",
     "check_data",
     "error_locations",
+    "exception_line",
     "expect_kind",
     "file_kind",
     "load_robot_file",
@@ -84,6 +85,11 @@ def one_line(text: str) -> str:
     """``text`` with control characters and line breaks escaped as Python writes them (``\\n``, ``\\x00``),
     so that a message is one line on a terminal and in a log whatever a file or a field name holds."""
     return _CONTROL.sub(lambda m: m.group().encode("unicode_escape").decode("ascii"), text)
+
+
+def exception_line(exc: BaseException) -> str:
+    """An unexpected error as one line: ``Type: message`` (whitespace folded, control characters escaped)."""
+    return f"{type(exc).__name__}: {one_line(' '.join(str(exc).split())) or 'no details'}"
 
 
 @dataclass

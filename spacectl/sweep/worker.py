@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .. import _jitcache  # noqa: F401  (numba's cache location, before any kernel module)
-from ..errors import SpacectlFileError
+from ..errors import SpacectlFileError, exception_line
 from ..overrides import Override
 from ..record import record_run
 from ..scenario_loader import ScenarioSource
@@ -72,8 +72,7 @@ def run_job(job: Job) -> Outcome:
     except SpacectlFileError as exc:
         return Outcome(job.sample, job.controller, ERROR, error=str(exc).splitlines()[0] if exc.problems else "invalid")
     except Exception as exc:
-        reason = " ".join(str(exc).split()) or "no details"
-        return Outcome(job.sample, job.controller, ERROR, error=f"{type(exc).__name__}: {reason}")
+        return Outcome(job.sample, job.controller, ERROR, error=exception_line(exc))
     return Outcome(
         job.sample,
         job.controller,
