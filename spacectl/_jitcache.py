@@ -21,6 +21,7 @@ __all__ = ["CACHE_DIR", "KERNEL_MODULES", "configure", "kernel_digest"]
 KERNEL_MODULES = (
     "spatial.py",
     "model.py",
+    "entry.py",
     "kinematics.py",
     "dynamics.py",
     "disturbances.py",

@@ -17,7 +17,7 @@ from .kinematics import base_pose, n_base_v
 from .model import PLANAR
 from .spatial import jit
 
-__all__ = ["CONSTANT", "NOISE", "SINE", "STEP", "TERM_COLS", "evaluate", "no_disturbance"]
+__all__ = ["CONSTANT", "NOISE", "SINE", "STEP", "TERM_COLS", "apply_into", "evaluate", "no_disturbance", "signals_into"]
 
 CONSTANT, SINE, STEP, NOISE = 0, 1, 2, 3
 INERTIAL, BASE = 0, 1
@@ -60,28 +60,41 @@ def _signal(row: np.ndarray, noise: np.ndarray, t: float) -> float:
 @jit
 def evaluate(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, nv: int) -> np.ndarray:
     """f_D(t, q) as a generalised force of length nv."""
-    f = np.empty(nv)
-    evaluate_into(kind, terms, noise, t, q, f)
+    f, values = np.empty(nv), np.empty(terms.shape[0])
+    signals_into(terms, noise, t, values)
+    apply_into(kind, terms, values, q, f, np.empty(6), np.empty((3, 3)), np.empty(3))
     return f
 
 
 @jit
-def evaluate_into(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, f: np.ndarray) -> None:
-    """:func:`evaluate` writing f_D(t, q) into f."""
-    f[:] = 0.0
+def signals_into(terms: np.ndarray, noise: np.ndarray, t: float, values: np.ndarray) -> None:
+    """Each term's signal at time t into values (a signal shared by several rows evaluated once): the
+    part of f_D that depends on t alone, so that RK4's two mid-step stages evaluate it once."""
+    for i in range(terms.shape[0]):
+        row = terms[i]
+        same = int(row[SAME_AS]) - 1
+        values[i] = values[same] if 0 <= same < i else _signal(row, noise, t)
+
+
+@jit
+def apply_into(
+    kind: int, terms: np.ndarray, values: np.ndarray, q: np.ndarray, f: np.ndarray, wb: np.ndarray,
+    R0: np.ndarray, r0: np.ndarray,
+) -> None:  # fmt: skip
+    """f_D(t, q) into f from the signals of :func:`signals_into`, base-frame terms rotated by R_0(q);
+    wb (6), R0 (3 x 3) and r0 (3) are scratch."""
+    for i in range(f.shape[0]):
+        f[i] = 0.0
     if terms.shape[0] == 0:
         return
     nb = n_base_v(kind)
-    # base-frame wrench [force, moment] on the base, rotated below
-    wb = np.zeros(6)
+    for i in range(6):  # base-frame wrench [force, moment] on the base, rotated below
+        wb[i] = 0.0
     any_base = False
-    values = np.empty(terms.shape[0])
     for i in range(terms.shape[0]):
         row = terms[i]
         dof = int(row[DOF])
-        same = int(row[SAME_AS]) - 1
-        value = values[same] if 0 <= same < i else _signal(row, noise, t)
-        values[i] = value
+        value = values[i]
         if int(row[FRAME]) == BASE and dof < nb:
             if kind == PLANAR:
                 wb[dof if dof < 2 else 5] += value
@@ -91,8 +104,6 @@ def evaluate_into(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: 
         else:
             f[dof] += value
     if any_base:
-        R0 = np.empty((3, 3))
-        r0 = np.empty(3)
         base_pose(kind, q, R0, r0)
         for a in range(3):
             fa = R0[a, 0] * wb[0] + R0[a, 1] * wb[1] + R0[a, 2] * wb[2]

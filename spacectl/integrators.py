@@ -20,7 +20,7 @@ from .spatial import jit
 if TYPE_CHECKING:
     from .robot import Robot
 
-__all__ = ["reference_solution", "rk4_step", "state_rate"]
+__all__ = ["reference_solution", "rk4_step", "rk4_step_into", "state_rate"]
 
 
 @jit
@@ -30,19 +30,21 @@ def state_rate(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench."""
     nv = v.shape[0]
-    dq, dv, dp = np.empty(q.shape[0]), np.empty(nv), np.empty(6)
-    state_rate_into(model, data, terms, noise, t, q, v, F, np.empty(nv), dq, dv, dp)
+    dq, dv, dp, values = np.empty(q.shape[0]), np.empty(nv), np.empty(6), np.empty(terms.shape[0])
+    disturbances.signals_into(terms, noise, t, values)
+    state_rate_into(model, data, terms, values, q, v, F, dq, dv, dp)
     return dq, dv, dp
 
 
 @jit
 def state_rate_into(
-    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, v: np.ndarray,
-    F: np.ndarray, F_net: np.ndarray, dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
+    model: Model, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
+    dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
 ) -> None:  # fmt: skip
-    """:func:`state_rate` writing into dq, dv and dp; F_net (length nv) receives F - f_D(t, q)."""
-    kind = model.kind
-    disturbances.evaluate_into(kind, terms, noise, t, q, F_net)
+    """:func:`state_rate` writing into dq, dv and dp, the disturbance's signals at the stage's time given
+    (``values``, :func:`spacectl.disturbances.signals_into`); data.F_net receives F - f_D(t, q)."""
+    kind, F_net = model.kind, data.F_net
+    disturbances.apply_into(kind, terms, values, q, F_net, data.w_B, data.R_B, data.r_B)
     for i in range(F_net.shape[0]):
         F_net[i] = F[i] - F_net[i]
     configuration_rate_into(kind, q, v, dq)
@@ -62,27 +64,39 @@ def rk4_step(
     Returns (q, v) at t + dt and the momentum impulse of the external base wrench over the step, taken with
     the same stage weights, so that the momentum balance can be checked to the integrator's accuracy.
     """
+    qn, vn, impulse = q.copy(), v.copy(), np.zeros(6)
+    rk4_step_into(model, data, terms, noise, np.empty(terms.shape[0]), t, dt, qn, vn, F, impulse)
+    return qn, vn, impulse
+
+
+@jit
+def rk4_step_into(
+    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, values: np.ndarray, t: float, dt: float,
+    q: np.ndarray, v: np.ndarray, F: np.ndarray, impulse: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`rk4_step` in place, allocating nothing: (q, v) advanced to t + dt, the step's momentum impulse
+    added to ``impulse``; the stages in data's scratch, ``values`` (one per disturbance term) too."""
     nq, nv = q.shape[0], v.shape[0]
-    kq, kv, kp = np.empty((4, nq)), np.empty((4, nv)), np.empty((4, 6))  # the stage rates k1 .. k4
-    qs, vs, F_net = np.empty(nq), np.empty(nv), np.empty(nv)
-    state_rate_into(model, data, terms, noise, t, q, v, F, F_net, kq[0], kv[0], kp[0])
+    kq, kv, kp, qs, vs = data.k_q, data.k_v, data.k_p, data.q_s, data.v_s  # the stage rates k1 .. k4
+    disturbances.signals_into(terms, noise, t, values)
+    state_rate_into(model, data, terms, values, q, v, F, kq[0], kv[0], kp[0])
     for s in range(1, 4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
         c = 0.5 * dt if s < 3 else dt
         for i in range(nq):
             qs[i] = q[i] + c * kq[s - 1, i]
         for i in range(nv):
             vs[i] = v[i] + c * kv[s - 1, i]
-        state_rate_into(model, data, terms, noise, t + c, qs, vs, F, F_net, kq[s], kv[s], kp[s])
+        if s != 2:  # stage 3 is at stage 2's time: the same signals
+            disturbances.signals_into(terms, noise, t + c, values)
+        state_rate_into(model, data, terms, values, qs, vs, F, kq[s], kv[s], kp[s])
     w = dt / 6.0
-    qn, vn, impulse = np.empty(nq), np.empty(nv), np.empty(6)
     for i in range(nq):
-        qn[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
+        q[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
     for i in range(nv):
-        vn[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
+        v[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
     for i in range(6):
-        impulse[i] = w * (kp[0, i] + 2.0 * kp[1, i] + 2.0 * kp[2, i] + kp[3, i])
-    normalize_configuration(model.kind, qn)
-    return qn, vn, impulse
+        impulse[i] += w * (kp[0, i] + 2.0 * kp[1, i] + 2.0 * kp[2, i] + kp[3, i])
+    normalize_configuration(model.kind, q)
 
 
 def reference_solution(

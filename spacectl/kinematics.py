@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .model import PLANAR, Data, Model
-from .spatial import add, at, cross, jit, matvec, matvec_at, put, quat_to_rot, rotation_vector, sub, z_axis
+from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rotation_vector, sub, z_axis
 
 __all__ = [
     "base_pose",
@@ -52,7 +52,10 @@ def base_pose(kind: int, q: np.ndarray, R0: np.ndarray, r0: np.ndarray) -> None:
         R0[2, 0], R0[2, 1], R0[2, 2] = 0.0, 0.0, 1.0
         r0[0], r0[1], r0[2] = q[0], q[1], 0.0
     else:
-        R0[:, :] = quat_to_rot(q[3], q[4], q[5], q[6])
+        E = quat_to_rot(q[3], q[4], q[5], q[6])
+        for i in range(3):  # element by element: an array assignment compiles numba's broadcasting and its
+            for j in range(3):  # error messages, seconds of a cold start
+                R0[i, j] = E[i, j]
         r0[0], r0[1], r0[2] = q[0], q[1], q[2]
 
 
@@ -125,7 +128,7 @@ def tip_poses(model: Model, data: Data):
         for i in range(3):
             for j in range(3):
                 Rt[k, i, j] = R[last, i, 0] * Rf[0, j] + R[last, i, 1] * Rf[1, j] + R[last, i, 2] * Rf[2, j]
-        pt[k] = add(o[last], matvec(R[last], (model.tip_p[k, 0], model.tip_p[k, 1], model.tip_p[k, 2])))
+        put(pt, k, add(at(o, last), matvec_at(R, last, at(model.tip_p, k))))
     return Rt, pt
 
 
@@ -235,7 +238,8 @@ def normalize_configuration(kind: int, q: np.ndarray) -> None:
     """Project a spatial base quaternion back to unit length (in place) after an integration step."""
     if kind != PLANAR:
         n = math.sqrt(q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6])
-        q[3:7] /= n
+        for i in range(3, 7):  # element by element (see base_pose)
+            q[i] /= n
 
 
 @jit
@@ -246,9 +250,11 @@ def configuration_error(kind: int, q_d: np.ndarray, q: np.ndarray) -> np.ndarray
         return q_d - q
     nv = q.shape[0] - 1
     e = np.empty(nv)
-    e[0:3] = q_d[0:3] - q[0:3]
+    for i in range(nv):  # element by element (see base_pose)
+        if not 3 <= i < 6:
+            j = i if i < 3 else i + 1
+            e[i] = q_d[j] - q[j]
     Rd = quat_to_rot(q_d[3], q_d[4], q_d[5], q_d[6])
     R = quat_to_rot(q[3], q[4], q[5], q[6])
     e[3], e[4], e[5] = rotation_vector(Rd @ R.T)
-    e[6:] = q_d[7:] - q[7:]
     return e

@@ -56,9 +56,21 @@ class Model(NamedTuple):
         return 3 if self.kind == PLANAR else 6
 
 
+_MODEL_ARRAYS = {"parent": (nbtypes.int64, 1), "R_fix": (nbtypes.float64, 3), "p_fix": (nbtypes.float64, 2),
+                 "mass": (nbtypes.float64, 1), "com": (nbtypes.float64, 2), "inertia": (nbtypes.float64, 3),
+                 "tip_body": (nbtypes.int64, 1), "tip_R": (nbtypes.float64, 3), "tip_p": (nbtypes.float64, 2),
+                 "v_index": (nbtypes.int64, 1)}  # fmt: skip
+MODEL_TYPE = nbtypes.NamedTuple(
+    [nbtypes.int64, *(nbtypes.Array(dtype, ndim, "C") for dtype, ndim in _MODEL_ARRAYS.values())], Model
+)
+"""numba's type of a packed :class:`Model` (``kind`` an int64, every array C-contiguous)."""
+assert tuple(_MODEL_ARRAYS) == Model._fields[1:]
+
 DATA_FIELDS = (
+    "model",
     *("R", "o", "r", "I_w", "omega", "v_c", "domega", "dv_c", "f_R", "n_R", "f", "n", "bxf", "J_T"),
     *("H_full", "C_full", "H", "C", "L", "ddq"),
+    *("k_q", "k_v", "k_p", "q_s", "v_s", "F_net", "w_B", "R_B", "r_B"),
 )
 
 
@@ -78,23 +90,35 @@ class Data(structref.StructRefProxy):
     n_R (Eqs. 16-17), f and n (the joint force and moment, Eqs. 18-19; while the inward pass runs, the sums
     over the children), bxf (sum over the children c of b_b x f_c), J_T (one Jacobian column per ancestor).
     H_full, C_full on the full velocity [v_0, omega_0, dtheta]; H, C on the robot's own (``v_index``);
-    L (Cholesky factor) and ddq (the solution) for the forward dynamics.
+    L (Cholesky factor) and ddq (the solution) for the forward dynamics. The integrator's scratch, so that
+    a step allocates nothing: k_q, k_v, k_p (the four RK4 stage rates of q, v and the momentum), q_s, v_s
+    (a stage's state), F_net (F - f_D), and the disturbance's base wrench w_B with R_B, r_B. ``model`` is
+    the Model it was made for: a call from Python (:mod:`spacectl.entry`) passes the Data alone, one
+    pointer for numba to unbox where the Model's ten arrays cost more than H itself.
     """
 
 
 structref.define_proxy(Data, DataType, list(DATA_FIELDS))
-_NDIM = {"R": 3, "I_w": 3, "C_full": 1, "C": 1, "ddq": 1}
-_DATA_TYPE = DataType([(name, nbtypes.Array(nbtypes.float64, _NDIM.get(name, 2), "C")) for name in DATA_FIELDS])
+_NDIM = {"R": 3, "I_w": 3, "C_full": 1, "C": 1, "ddq": 1, "q_s": 1, "v_s": 1, "F_net": 1, "w_B": 1, "r_B": 1}
+_DATA_TYPE = DataType(
+    [("model", MODEL_TYPE)]
+    + [(name, nbtypes.Array(nbtypes.float64, _NDIM.get(name, 2), "C")) for name in DATA_FIELDS[1:]]
+)
 
 
 @jit
-def _new_data(R, o, r, I_w, omega, v_c, domega, dv_c, f_R, n_R, f, n, bxf, J_T, H_full, C_full, H, C, L, ddq) -> Data:
-    """A Data holding the given arrays (compiled and cached: the proxy's own constructor compiles anew in
-    every process)."""
+def _new_data(
+    model, R, o, r, I_w, omega, v_c, domega, dv_c, f_R, n_R, f, n, bxf, J_T, H_full, C_full, H, C, L, ddq,
+    k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B,
+) -> Data:  # fmt: skip
+    """A Data for ``model`` holding the given arrays (compiled and cached: the proxy's own constructor
+    compiles anew in every process)."""
     d = structref.new(_DATA_TYPE)
+    d.model = model
     d.R, d.o, d.r, d.I_w, d.omega, d.v_c, d.domega, d.dv_c = R, o, r, I_w, omega, v_c, domega, dv_c
     d.f_R, d.n_R, d.f, d.n, d.bxf, d.J_T = f_R, n_R, f, n, bxf, J_T
     d.H_full, d.C_full, d.H, d.C, d.L, d.ddq = H_full, C_full, H, C, L, ddq
+    d.k_q, d.k_v, d.k_p, d.q_s, d.v_s, d.F_net, d.w_B, d.R_B, d.r_B = k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B
     return d
 
 
@@ -104,7 +128,9 @@ def make_data(model: Model) -> Data:
     nfull = 5 + nb
     shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
     shapes.update(H=(n, n), C=n, L=(n, n), ddq=n)
-    return _new_data(*(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS))
+    nq = n + (0 if model.kind == PLANAR else 1)
+    shapes.update(k_q=(4, nq), k_v=(4, n), k_p=(4, 6), q_s=nq, v_s=n, F_net=n, w_B=6, R_B=(3, 3), r_B=3)
+    return _new_data(model, *(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS[1:]))
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:

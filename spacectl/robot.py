@@ -18,6 +18,7 @@ import numba
 import numpy as np
 
 from . import dynamics, kinematics
+from .entry import entry_for
 from .model import PLANAR, Data, Model, make_data, pack
 from .payload import RigidBody, combine
 from .robot_file import RobotFile
@@ -134,15 +135,16 @@ class Robot:
         return data
 
     def _call(self, kernel, *args):
-        """kernel(model, data, *args) on this thread's workspace through the kernel's compiled overload,
-        resolved (compiled or loaded from the cache) at the first call: numba's per-call type dispatch on
-        the Model and Data named tuples costs more than H for 9 DOF."""
+        """kernel(model, data, *args) on this thread's workspace, through the kernel's compiled entry
+        (:func:`spacectl.entry.entry_for`) and its overload for these types, resolved (compiled or loaded
+        from the cache) at the first call: numba's per-call type dispatch costs more than H for 9 DOF."""
         compiled = self._entries.get(kernel)
         if compiled is not None:
-            return compiled(self.model, self.data, *args)
-        result = kernel(self.model, self.data, *args)
-        overload = kernel.overloads.get(tuple(numba.typeof(a) for a in (self.model, self.data, *args)))
-        self._entries[kernel] = kernel if overload is None else overload.entry_point
+            return compiled(self.data, args)
+        entry = entry_for(kernel)
+        result = entry(self.data, args)
+        overload = entry.overloads.get((numba.typeof(self.data), numba.typeof(args)))
+        self._entries[kernel] = entry if overload is None else overload.entry_point
         return result
 
     # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------

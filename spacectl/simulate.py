@@ -30,7 +30,7 @@ from numba import njit
 from numba.extending import is_jitted
 
 from .controllers.base import Controller
-from .integrators import rk4_step
+from .integrators import rk4_step_into
 from .kinematics import configuration_error
 from .model import make_data
 from .robot import Robot
@@ -69,6 +69,7 @@ def _run(
     kind = nominal.kind
     h = period / substeps
     qk, vk = q.copy(), v.copy()
+    values = np.empty(terms.shape[0])  # the disturbance's signals at a stage's time
     for k in range(k_begin, k_end):
         t = k * period
         q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
@@ -80,16 +81,23 @@ def _run(
             r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
             e_c = configuration_error(kind, r_d, qk)
         F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
-        T[k], Q[k], V[k], QD[k], DQD[k], FF[k], E[k] = t, qk, vk, q_d, dq_d, F, e
+        T[k] = t
+        for dst, src in ((Q, qk), (QD, q_d)):  # element by element (an array assignment compiles numba's
+            for i in range(src.shape[0]):  # broadcasting and its error messages: seconds of a cold start)
+                dst[k, i] = src[i]
+        for dst, src in ((V, vk), (DQD, dq_d), (FF, F), (E, e)):
+            for i in range(src.shape[0]):
+                dst[k, i] = src[i]
         if not _all_finite(F):
             return k + 1, t
         if k == n_samples - 1:
             break
         for j in range(substeps):
-            qk, vk, dp = rk4_step(plant, plant_data, terms, noise, t + j * h, h, qk, vk, F)
-            impulse += dp
-    q[:] = qk
-    v[:] = vk
+            rk4_step_into(plant, plant_data, terms, noise, values, t + j * h, h, qk, vk, F, impulse)
+    for i in range(q.shape[0]):  # element by element, as above
+        q[i] = qk[i]
+    for i in range(v.shape[0]):
+        v[i] = vk[i]
     return k_end, -1.0
 
 

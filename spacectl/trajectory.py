@@ -46,14 +46,16 @@ def quintic_sample(kind: int, q_start: np.ndarray, q_goal: np.ndarray, duration:
     q_d = q_start + s * delta
     if kind == PLANAR:
         return q_d, ds * delta, dds * delta
-    q_d[3:7] = q_start[3:7]
+    for i in range(3, 7):  # element by element, here and below: an array assignment compiles numba's
+        q_d[i] = q_start[i]  # broadcasting and its error messages, seconds of a cold start
     nv = q_start.shape[0] - 1
     dq_d = np.zeros(nv)
     ddq_d = np.zeros(nv)
-    dq_d[0:3] = ds * delta[0:3]
-    ddq_d[0:3] = dds * delta[0:3]
-    dq_d[6:] = ds * delta[7:]
-    ddq_d[6:] = dds * delta[7:]
+    for i in range(nv):
+        if not 3 <= i < 6:  # the base's angular rates stay 0
+            j = i if i < 3 else i + 1
+            dq_d[i] = ds * delta[j]
+            ddq_d[i] = dds * delta[j]
     return q_d, dq_d, ddq_d
 
 

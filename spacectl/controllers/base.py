@@ -9,7 +9,9 @@ fields), a law and, if it keeps state, a memory. The law has the signature
 ``params`` is a named tuple generated from the config's fields (:func:`law_parameters`: a per-DOF gain
 becomes an array, a choice its code); ``memory`` the type's named tuple of arrays, updated in place;
 (model, data) the nominal model and its workspace; delta the sampling period; e = q_d - q and de = dq_d - dq
-computed once by the loop (the attitude part of e in the rotation-vector sense). F is held for one period
+computed once by the loop (the attitude part of e in the rotation-vector sense). q and dq are the loop's
+state, advanced in place by the integrator: a law reads them and returns a new F (never q or dq itself,
+and a copy where it keeps one, as the TDE keeps dq_{k-1}). F is held for one period
 (zero-order hold). The loop is compiled once per law and process, and cached on disk, when the law is a
 numba function; a plain-Python law runs in the same loop source, uncompiled.
 """
