@@ -1,9 +1,16 @@
 """Wall time of the closed loop: ``spacectl run`` of Case C (three controllers, 10 s simulated) in a fresh
-process with its on-disk compile caches warm, and the same loop written plainly in Python on Pinocchio.
+process with its on-disk compile caches warm, and the same loop written plainly in Python on Pinocchio and
+on MuJoCo.
 
 Run by ``make bench``. The fresh-process figure is what a user waits for; the per-run figures are the
 simulator alone. The Pinocchio baseline integrates the same plant (the exported URDF, payload included)
-with the same RK4, ZOH and control laws, from a Python loop calling crba / rnea / aba.
+with the same RK4, ZOH and control laws, from a Python loop calling crba / rnea / aba; the MuJoCo one steps
+the exported MJCF with mj_step's RK4. The scripts' figures are their loops alone (no imports, no model
+loading): the comparison is the harder one for spacectl, whose figure includes its start-up.
+
+Two tables explain the figure: the time per control step of each loop beside its dynamics calls alone
+(4 forward dynamics per RK4 step, plus H and C for a model-based law, each timed from compiled code), and
+the floor a Python process starts from (interpreter, numpy, numba), with MuJoCo's own C step for scale.
 """
 
 from __future__ import annotations
@@ -13,9 +20,13 @@ import subprocess
 import sys
 import tempfile
 import time
+import timeit
 from pathlib import Path
 
 import numpy as np
+from numba import njit
+
+from spacectl import dynamics
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
@@ -152,11 +163,75 @@ def mujoco_baseline(controller: str) -> float:
     return time.perf_counter() - start
 
 
-def in_process_seconds() -> dict[str, float]:
+def in_process_seconds() -> dict[str, tuple[float, int]]:
+    """(wall seconds, control samples) of each Case C run, simulated in this process (caches warm)."""
     from spacectl.scenario_loader import load_scenario
 
     scenario = load_scenario(CASE_C)
-    return {name: scenario.simulate(name).wall_time for name in scenario.controllers}
+    runs = {name: scenario.simulate(name) for name in scenario.controllers}
+    return {name: (run.wall_time, run.t.size) for name, run in runs.items()}
+
+
+INNER = 2000
+
+
+@njit
+def _dynamics_alone(model, data, nominal, nominal_data, q, v, F, with_model: bool, rk4_steps: int) -> None:
+    """INNER control steps' dynamics calls: 4 forward dynamics per RK4 step, H and C if the law uses them."""
+    for _ in range(INNER):
+        q[-1] += 1e-9
+        if with_model:
+            dynamics.mass_matrix_and_bias(nominal, nominal_data, q, v)
+        for _ in range(4 * rk4_steps):
+            dynamics.forward_dynamics(model, data, q, v, F)
+
+
+def per_step_rows(seconds: dict[str, tuple[float, int]]) -> list[tuple[str, float, float]]:
+    """(controller, us per control step of the loop, us of its dynamics calls alone)."""
+    from spacectl.model import make_data
+    from spacectl.scenario_loader import load_scenario
+
+    scenario = load_scenario(CASE_C)
+    plant, nominal = scenario.plant.model, scenario.robot.model
+    q, v, F = scenario.q0.copy(), np.zeros(scenario.robot.nv), np.zeros(scenario.robot.nv)
+    rows = []
+    for name, (wall, samples) in seconds.items():
+        ctrl = scenario.controllers[name]
+        steps = scenario.spec.simulation.substeps_for(ctrl.period)
+        args = (plant, make_data(plant), nominal, make_data(nominal), q, v, F, ctrl.type != "tde_smc", steps)
+        _dynamics_alone(*args)
+        best = min(timeit.repeat(lambda: _dynamics_alone(*args), number=5, repeat=5)) / 5  # noqa: B023
+        rows.append((name, 1e6 * wall / samples, 1e6 * best / INNER))
+    return rows
+
+
+def floor_seconds() -> dict[str, float]:
+    """Median wall seconds of a fresh interpreter doing nothing, importing numpy, importing numba."""
+    out = {}
+    for label, code in (("python -c pass", "pass"), ("import numpy", "import numpy"), ("import numba", "import numba")):
+        times = []
+        for _ in range(5):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True)
+            times.append(time.perf_counter() - start)
+        out[label] = statistics.median(times)
+    return out
+
+
+def mujoco_c_step_us() -> float:
+    """Microseconds of one mj_step (RK4) of the Case C plant inside MuJoCo's C loop (nstep), no Python."""
+    import mujoco
+
+    from spacectl.mjcf import robot_to_mjcf
+    from spacectl.scenario_loader import load_scenario
+
+    scenario = load_scenario(CASE_C)
+    plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=1e-3))
+    data = mujoco.MjData(plant)
+    data.qpos[:] = scenario.q0
+    mujoco.mj_step(plant, data, nstep=100)
+    best = min(timeit.repeat(lambda: mujoco.mj_step(plant, data, nstep=10000), number=1, repeat=5))
+    return 1e6 * best / 10000
 
 
 def main() -> int:
@@ -165,7 +240,8 @@ def main() -> int:
         fresh = fresh_process_seconds(jobs)
         runs = ", ".join(f"{t:.2f}" for t in fresh)
         print(f"  spacectl run ({label}), fresh process, caches warm: median {statistics.median(fresh):.2f} s ({runs})")
-    for name, seconds in in_process_seconds().items():
+    alone = in_process_seconds()
+    for name, (seconds, _) in alone.items():
         print(f"  simulator alone, {name:8s} {seconds:6.2f} s")
     totals = {}
     for engine, label, baseline in (
@@ -184,6 +260,15 @@ def main() -> int:
         f"  spacectl run (fresh process) / Pinocchio script: {spacectl_run / total:.2f}; / MuJoCo script: "
         f"{spacectl_run / total_mj:.2f}"
     )
+    print()
+    print(f"  {'per control step':<18} {'loop us':>8} {'dynamics alone us':>18} {'rest us':>8}")
+    for name, loop_us, dyn_us in per_step_rows(alone):
+        print(f"  {name:<18} {loop_us:>8.2f} {dyn_us:>18.2f} {loop_us - dyn_us:>8.2f}")
+    print("  (dynamics alone: 4 forward dynamics per RK4 step, plus H and C for ctc and ctc_smc, from compiled code)")
+    print()
+    for label, seconds in floor_seconds().items():
+        print(f"  floor: {label:<16} {seconds:6.3f} s (fresh process)")
+    print(f"  MuJoCo's own C loop: {mujoco_c_step_us():.2f} us per mj_step (RK4) of the Case C plant")
     return 0
 
 
