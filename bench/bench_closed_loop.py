@@ -205,16 +205,33 @@ def per_step_rows(seconds: dict[str, tuple[float, int]]) -> list[tuple[str, floa
     return rows
 
 
+CACHED_CALL = """
+from numba import njit
+@njit(cache=True)
+def f(x):
+    return x + 1.0
+f(1.0)
+"""
+
+
 def floor_seconds() -> dict[str, float]:
-    """Median wall seconds of a fresh interpreter doing nothing, importing numpy, importing numba."""
+    """Median wall seconds of a fresh interpreter doing nothing, importing numpy, importing numba, and
+    calling one trivial function from numba's disk cache (numba then loads its typing and lowering
+    registries, and scipy.linalg for its BLAS): the floor of any numba program."""
     out = {}
-    for label, code in (("python -c pass", "pass"), ("import numpy", "import numpy"), ("import numba", "import numba")):
-        times = []
-        for _ in range(5):
-            start = time.perf_counter()
-            subprocess.run([sys.executable, "-c", code], check=True)
-            times.append(time.perf_counter() - start)
-        out[label] = statistics.median(times)
+    with tempfile.TemporaryDirectory() as tmp:
+        script = Path(tmp) / "cached_call.py"
+        script.write_text(CACHED_CALL)
+        subprocess.run([sys.executable, str(script)], check=True)  # fills the cache
+        cases = (("python -c pass", ["-c", "pass"]), ("import numpy", ["-c", "import numpy"]),
+                 ("import numba", ["-c", "import numba"]), ("numba, 1 cached call", [str(script)]))  # fmt: skip
+        for label, args in cases:
+            times = []
+            for _ in range(5):
+                start = time.perf_counter()
+                subprocess.run([sys.executable, *args], check=True)
+                times.append(time.perf_counter() - start)
+            out[label] = statistics.median(times)
     return out
 
 
@@ -267,7 +284,7 @@ def main() -> int:
     print("  (dynamics alone: 4 forward dynamics per RK4 step, plus H and C for ctc and ctc_smc, from compiled code)")
     print()
     for label, seconds in floor_seconds().items():
-        print(f"  floor: {label:<16} {seconds:6.3f} s (fresh process)")
+        print(f"  floor: {label:<20} {seconds:6.3f} s (fresh process)")
     print(f"  MuJoCo's own C loop: {mujoco_c_step_us():.2f} us per mj_step (RK4) of the Case C plant")
     return 0
 
