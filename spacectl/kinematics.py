@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from .model import PLANAR, Data, Model
-from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rotation_vector, sub, z_axis
+from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rot_mul_T, rotation_vector, sub, z_axis
 
 __all__ = [
     "base_pose",
@@ -256,5 +256,5 @@ def configuration_error(kind: int, q_d: np.ndarray, q: np.ndarray) -> np.ndarray
             e[i] = q_d[j] - q[j]
     Rd = quat_to_rot(q_d[3], q_d[4], q_d[5], q_d[6])
     R = quat_to_rot(q[3], q[4], q[5], q[6])
-    e[3], e[4], e[5] = rotation_vector(Rd @ R.T)
+    e[3], e[4], e[5] = rotation_vector(rot_mul_T(Rd, R))
     return e

@@ -22,8 +22,10 @@ __all__ = [
     "dot",
     "matvec",
     "matvec_at",
+    "matvec_n",
     "put",
     "quat_to_rot",
+    "rot_mul_T",
     "rot_rpy",
     "rot_to_quat",
     "rotation_vector",
@@ -97,6 +99,29 @@ def matvec_at(M, b: int, a):
 def z_axis(R, b: int):
     """The third column of R[b]: body b's z axis, its joint axis z_b (Table 1)."""
     return (R[b, 0, 2], R[b, 1, 2], R[b, 2, 2])
+
+
+@jit
+def matvec_n(A: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """A x for a matrix A and a vector x, as a loop: numba's ``@`` calls BLAS through scipy, and importing
+    scipy.linalg costs every process a fifth of a second at its first compiled call."""
+    y = np.empty(A.shape[0])
+    for i in range(A.shape[0]):
+        s = 0.0
+        for j in range(A.shape[1]):
+            s += A[i, j] * x[j]
+        y[i] = s
+    return y
+
+
+@jit
+def rot_mul_T(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A B^T for 3 x 3 arrays (see :func:`matvec_n`)."""
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = A[i, 0] * B[j, 0] + A[i, 1] * B[j, 1] + A[i, 2] * B[j, 2]
+    return out
 
 
 @jit

@@ -1,8 +1,8 @@
 """trajectory.reference_latency: the controllers receive q_d(t - tau), the error stays against q_d(t).
 
-Also the default path: with tau = 0 (or the field absent) the paper cases give, bit for bit, the metrics
-the code gave before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit
-it names, by running every controller of Cases A-D).
+Also the default path: with tau = 0 (or the field absent) the paper cases give the metrics the code gave
+before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit it names, by
+running every controller of Cases A-D), to issue 12's 1e-9 relative or 1e-12 absolute.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import assert_matches_recorded
 from typer.testing import CliRunner
 
 from spacectl import cli
@@ -33,15 +34,17 @@ def with_latency(scenario, tau: float):
 
 
 @pytest.mark.parametrize("case", ["a", "b", "c", "d"])
-def test_zero_latency_is_bit_identical_to_the_code_before_it(case: str) -> None:
-    """Case C is also checked through its link-override form in tests/test_payload.py."""
+def test_zero_latency_is_the_code_before_it(case: str) -> None:
+    """A latency of 0 is bit-identical to no latency field, and both equal the metrics recorded before the
+    field existed to 1e-9 relative or 1e-12 absolute (issue 12's criterion: since then the laws' H u is a
+    loop, not BLAS's dgemv, whose order of summation differs; measured: 8.5e-12 relative at worst).
+    Case C is also checked through its link-override form in tests/test_payload.py."""
     scenario = load_scenario(PAPER / f"case_{case}.yaml")
     assert scenario.spec.trajectory.reference_latency == 0.0
     for name in scenario.controllers:
-        for s in (scenario, with_latency(scenario, 0.0)):
-            m = metrics(s.simulate(name))
-            assert m.rms_error == MAIN[f"case_{case}/{name}"]["rms_error"], name
-            assert m.rms_input == MAIN[f"case_{case}/{name}"]["rms_input"], name
+        plain, zero = (metrics(s.simulate(name)) for s in (scenario, with_latency(scenario, 0.0)))
+        assert (plain.rms_error, plain.rms_input) == (zero.rms_error, zero.rms_input), name
+        assert_matches_recorded(plain, f"case_{case}/{name}")
 
 
 def test_controller_receives_the_delayed_reference_and_the_error_stays_against_the_current_one() -> None:

@@ -7,14 +7,13 @@ Scenarios: Case C written with ``payload:`` gives the metrics of its old link-ov
 
 from __future__ import annotations
 
-import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import packed
+from conftest import assert_matches_recorded, packed
 from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from typer.testing import CliRunner
 
@@ -111,16 +110,15 @@ def test_payload_dynamics_equal_pinocchio_with_a_separate_body(held) -> None:
 
 # -- scenarios ---------------------------------------------------------------------------------------------
 def test_case_c_payload_is_the_old_link_override() -> None:
-    """Same bodies to 1e-15, same metrics to 1e-9 for every controller; the old form still gives, bit for
-    bit, the metrics recorded on main (tests/data/paper_metrics_main.json)."""
-    main = json.loads((DATA / "paper_metrics_main.json").read_text())["runs"]
+    """Same bodies to 1e-15, same metrics to 1e-9 for every controller; the old form still gives the metrics
+    recorded on main (tests/data/paper_metrics_main.json, to 1e-9 relative or 1e-12 absolute)."""
     new, old = load_scenario(PAPER / "case_c.yaml"), load_scenario(DATA / "case_c_link_override.yaml")
     assert new.spec.payload and not new.spec.plant.links and old.spec.plant.links and not old.spec.payload
     np.testing.assert_array_equal(packed(new.robot.model), packed(old.robot.model))  # the controllers' model
     np.testing.assert_allclose(packed(new.plant.model), packed(old.plant.model), rtol=0, atol=1e-15)
     for name in new.controllers:
         a, b = metrics(new.simulate(name)), metrics(old.simulate(name))
-        assert b.rms_error == main[f"case_c/{name}"]["rms_error"] and b.rms_input == main[f"case_c/{name}"]["rms_input"]
+        assert_matches_recorded(b, f"case_c/{name}")
         for field in ("rms_error", "rms_input"):
             for dof, value in getattr(b, field).items():
                 assert getattr(a, field)[dof] == pytest.approx(value, rel=1e-9), (name, field, dof)

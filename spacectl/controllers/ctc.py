@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import Literal
 
 from ..dynamics import mass_matrix_and_bias
-from ..spatial import jit
+from ..spatial import jit, matvec_n
 from .base import ControllerConfig, ControllerType, PerDof
 
 
@@ -22,7 +22,7 @@ class CTCConfig(ControllerConfig):
 @jit
 def ctc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
     H, C = mass_matrix_and_bias(model, data, q, dq)
-    return H @ ddq_d + C + params.kp * e + params.kd * de
+    return matvec_n(H, ddq_d) + C + params.kp * e + params.kd * de
 
 
 TYPE = ControllerType("ctc", CTCConfig, ctc_law, "computed-torque control (Eq. 25), force-level K_P, K_D")

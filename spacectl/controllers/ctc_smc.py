@@ -8,7 +8,7 @@ import numpy as np
 from pydantic import Field
 
 from ..dynamics import mass_matrix_and_bias
-from ..spatial import jit
+from ..spatial import jit, matvec_n
 from .base import ControllerConfig, ControllerType, FieldError, NonNegativePerDof, law_parameters
 from .switching import SAT, SGN, switch
 
@@ -46,7 +46,7 @@ def sliding_terms(params, e, de, ddq_d):
 def ctc_smc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
     u, robust, _ = sliding_terms(params, e, de, ddq_d)
     H, C = mass_matrix_and_bias(model, data, q, dq)
-    return H @ u + C + robust  # Eqs. 31-32
+    return matvec_n(H, u) + C + robust  # Eqs. 31-32
 
 
 TYPE = ControllerType("ctc_smc", CTCSMCConfig, ctc_smc_law, "CTC-based sliding-mode control (Eqs. 29-35)")
