@@ -1,5 +1,6 @@
 """Compiled entry points for calls from Python: ``entry_for(kernel)(data, args)`` is ``kernel(data.model,
-data, *args)``.
+data, *args)``; ``entry_for(kernel, result=False)`` drops the result (a kernel that writes it into the Data,
+which Python then reads in place: boxing a returned array costs a third of H for 9 DOF).
 
 The kernels take ``(model, data, ...)`` as the closed loop calls them from compiled code. Called from
 Python, numba would unbox the Model's ten arrays on every call, which costs more than H for 9 DOF; the
@@ -25,16 +26,23 @@ def _entry(data, args):
     return kernel(data.model, data, *args)
 
 
-_ENTRIES: dict[Callable, Callable] = {}
+def _entry_void(data, args) -> None:
+    kernel(data.model, data, *args)
+
+
+_ENTRIES: dict[tuple[Callable, bool], Callable] = {}
 _LOCK = threading.Lock()
 
 
-def entry_for(kern: Callable) -> Callable:
-    """The compiled ``(data, args) -> kern(data.model, data, *args)`` for a kernel of the package."""
+def entry_for(kern: Callable, result: bool = True) -> Callable:
+    """The compiled ``(data, args) -> kern(data.model, data, *args)`` for a kernel of the package (None
+    returned if not ``result``)."""
     with _LOCK:
-        entry = _ENTRIES.get(kern)
+        entry = _ENTRIES.get((kern, result))
         if entry is None:
-            fn = types.FunctionType(_entry.__code__, {**_entry.__globals__, "kernel": kern}, "_entry")
-            fn.__qualname__ = f"_entry__{kern.py_func.__module__.replace('.', '_')}_{kern.py_func.__name__}"
-            entry = _ENTRIES[kern] = njit(cache=True, nogil=True)(fn)
+            template = _entry if result else _entry_void
+            fn = types.FunctionType(template.__code__, {**template.__globals__, "kernel": kern}, template.__name__)
+            name = f"{kern.py_func.__module__}_{kern.py_func.__name__}".replace(".", "_")
+            fn.__qualname__ = f"{template.__name__}__{name}"
+            entry = _ENTRIES[(kern, result)] = njit(cache=True, nogil=True)(fn)
         return entry

@@ -21,7 +21,7 @@ from numba.experimental import structref
 from .robot_file import RobotFile
 from .spatial import jit, rot_rpy
 
-__all__ = ["PLANAR", "SPATIAL", "Data", "Model", "dh_transform", "make_data", "pack"]
+__all__ = ["PLANAR", "SPATIAL", "Data", "Model", "dh_transform", "make_data", "make_workspace", "pack"]
 
 PLANAR = 0
 SPATIAL = 1
@@ -124,13 +124,20 @@ def _new_data(
 
 def make_data(model: Model) -> Data:
     """A fresh workspace for ``model`` (allocate once, reuse for every call)."""
+    return make_workspace(model)[0]
+
+
+def make_workspace(model: Model) -> tuple[Data, dict[str, np.ndarray]]:
+    """(Data, its arrays by field name): the arrays are the Data's own buffers, so that Python reads a
+    kernel's result (``H``, ``C``, ``ddq``) in place."""
     nb, n = model.n_bodies, model.v_index.shape[0]
     nfull = 5 + nb
     shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
     shapes.update(H=(n, n), C=n, L=(n, n), ddq=n)
     nq = n + (0 if model.kind == PLANAR else 1)
     shapes.update(k_q=(4, nq), k_v=(4, n), k_p=(4, 6), q_s=nq, v_s=n, F_net=n, w_B=6, R_B=(3, 3), r_B=3)
-    return _new_data(model, *(np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS[1:]))
+    arrays = {name: np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS[1:]}
+    return _new_data(model, *arrays.values()), arrays
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:

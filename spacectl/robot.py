@@ -19,7 +19,7 @@ import numpy as np
 
 from . import dynamics, kinematics
 from .entry import entry_for
-from .model import PLANAR, Data, Model, make_data, pack
+from .model import PLANAR, Data, Model, make_workspace, pack
 from .payload import RigidBody, combine
 from .robot_file import RobotFile
 
@@ -83,7 +83,7 @@ class Robot:
         self.model: Model = pack(spec, self.overrides)
         m = self.model
         self._local = threading.local()
-        self._entries: dict[str, Callable] = {}
+        self._entries: dict[tuple[Callable, str | None], Callable] = {}
         self.name = spec.name
         self.kind = spec.base.kind
         self.arm_names: tuple[str, ...] = tuple(spec.arms)
@@ -129,32 +129,37 @@ class Robot:
     @property
     def data(self) -> Data:
         """This thread's workspace for :attr:`model` (the kernels write into it)."""
-        data = getattr(self._local, "data", None)
-        if data is None:
-            data = self._local.data = make_data(self.model)
-        return data
+        return self._workspace()[0]
 
-    def _call(self, kernel, *args):
-        """kernel(model, data, *args) on this thread's workspace, through the kernel's compiled entry
+    def _workspace(self) -> tuple[Data, dict[str, np.ndarray]]:
+        workspace = getattr(self._local, "workspace", None)
+        if workspace is None:
+            workspace = self._local.workspace = make_workspace(self.model)
+        return workspace
+
+    def _call(self, kernel, *args, into: str | None = None):
+        """kernel(model, data, *args) on this thread's workspace through the kernel's compiled entry
         (:func:`spacectl.entry.entry_for`) and its overload for these types, resolved (compiled or loaded
-        from the cache) at the first call: numba's per-call type dispatch costs more than H for 9 DOF."""
-        compiled = self._entries.get(kernel)
-        if compiled is not None:
-            return compiled(self.data, args)
-        entry = entry_for(kernel)
-        result = entry(self.data, args)
-        overload = entry.overloads.get((numba.typeof(self.data), numba.typeof(args)))
-        self._entries[kernel] = entry if overload is None else overload.entry_point
-        return result
+        from the cache) at the first call: numba's per-call type dispatch costs more than H for 9 DOF.
+        With ``into``, a copy of that field of the Data (where the kernel wrote its result) is returned."""
+        data, arrays = self._workspace()
+        compiled = self._entries.get((kernel, into))
+        if compiled is None:
+            entry = entry_for(kernel, result=into is None)
+            entry(data, args)  # compiles, or loads from the cache
+            overload = entry.overloads.get((numba.typeof(data), numba.typeof(args)))
+            compiled = self._entries[(kernel, into)] = entry if overload is None else overload.entry_point
+        result = compiled(data, args)
+        return result if into is None else arrays[into].copy()
 
     # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """H(q), Eqs. 6-9."""
-        return self._call(dynamics.mass_matrix, _f64(q)).copy()
+        return self._call(dynamics.mass_matrix, _f64(q), into="H")
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq), Eqs. 10-23."""
-        return self._call(dynamics.bias_forces, _f64(q), _f64(dq)).copy()
+        return self._call(dynamics.bias_forces, _f64(q), _f64(dq), into="C")
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
@@ -163,7 +168,7 @@ class Robot:
         F = _f64(F)
         if f_ext is not None:
             F = F - _f64(f_ext)
-        return self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F).copy()
+        return self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F, into="ddq")
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
