@@ -1,7 +1,8 @@
 """Microseconds per call of spacectl's H, C and forward dynamics beside Pinocchio's crba, rnea and aba.
 
-Run by ``make bench``. Both libraries are timed the same way from Python (timeit, median of several
-repeats, after a warm-up that also compiles the numba kernels) on the same random state, Pinocchio on the
+Run by ``make bench``. Both libraries are timed the same way from Python (timeit on the process's CPU
+time, so that other work on a shared machine counts less; median of several repeats, after a warm-up that
+also compiles the numba kernels) on the same random state, Pinocchio on the
 URDF that :func:`spacectl.urdf.robot_to_urdf` exports. The Pinocchio columns are in Pinocchio's own
 coordinates (no conversion): they time the algorithms, not the comparison of tests/test_pinocchio.py.
 
@@ -15,6 +16,7 @@ from __future__ import annotations
 import statistics
 import sys
 import tempfile
+import time
 import timeit
 from collections.abc import Callable
 from pathlib import Path
@@ -67,7 +69,7 @@ def microseconds(fn: Callable[[], object]) -> float:
     """Median over REPEATS of the time per call, each repeat looping long enough to be measurable."""
     for _ in range(3):
         fn()  # warm-up (numba compiles on the first call)
-    timer = timeit.Timer(fn)
+    timer = timeit.Timer(fn, timer=time.process_time)
     number = max(1, int(MIN_SECONDS / timer.timeit(number=10) * 10))
     return 1e6 * statistics.median(timer.repeat(repeat=REPEATS, number=number)) / number
 
