@@ -5,10 +5,10 @@ Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``.
 
 from __future__ import annotations
 
-from importlib import metadata
 from typing import TYPE_CHECKING
 
 from . import _jitcache  # noqa: F401  (before any kernel module)
+from ._version import __version__
 from .robot import Kinematics, Robot, load_robot
 from .scenario_loader import load_scenario
 
@@ -17,10 +17,6 @@ if TYPE_CHECKING:
     from .simulate import RunResult
 
 __all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "simulate"]
-try:
-    __version__ = metadata.version("spacectl")
-except metadata.PackageNotFoundError:  # the sources without an install
-    __version__ = "0+unknown"
 
 
 def simulate(scenario: Scenario, controller_name: str) -> RunResult:

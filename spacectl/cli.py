@@ -10,7 +10,6 @@ import functools
 import json
 import logging
 import os
-import secrets
 from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
@@ -22,12 +21,14 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from .controllers import controller_types
-from .errors import FILE_MARKERS, Problem, SpacectlFileError, exception_line, load_robot_file, validate_model
+from .errors import FILE_MARKERS, Problem, SpacectlFileError, exception_line, validate_model
+from .fileio import write_text_atomic
 from .robot_file import RobotFile
+from .robot_loader import load_robot_file
 from .scenario_file import DisturbanceSpec, ScenarioFile
-from .scenario_loader import dump_yaml, load_scenario, resolved_document
+from .scenario_loader import load_scenario, resolved_document
 from .sweep.spec import SweepFile
-from .yamlio import Located, load_yaml
+from .yamlio import Located, dump_yaml, load_yaml
 
 __all__ = ["app", "main"]
 
@@ -60,7 +61,7 @@ _flags_as_flags()
 
 def _version(value: bool) -> None:
     if value:
-        from . import __version__
+        from ._version import __version__
 
         typer.echo(f"spacectl {__version__}")
         raise typer.Exit()
@@ -227,7 +228,7 @@ def show(
     if output is None:
         typer.echo(text, nl=False)
     else:
-        _write_atomic(output, text)
+        write_text_atomic(output, text)
         typer.echo(f"wrote {output}")
 
 
@@ -444,31 +445,8 @@ def mjcf(
 
 def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:
     """Validate a robot file, render it and write OUT atomically."""
-    _write_atomic(output, render(load_robot_file(robot)))
+    write_text_atomic(output, render(load_robot_file(robot)))
     typer.echo(f"wrote {output}")
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to a temporary file beside ``path``, then rename it over ``path`` (parents created).
-
-    A new file gets the usual 0o666-minus-umask permissions (the kernel applies the umask); a replaced one
-    keeps its own.
-    """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    keep = path.stat().st_mode & 0o7777 if path.exists() else None
-    tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.tmp"
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        if keep is not None:
-            os.chmod(tmp, keep)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
 
 
 # -- commands defined in other modules: run, compare, report, baseline, check, sweep -----------------------

@@ -29,9 +29,10 @@ from .check import (
     render_junit,
     render_markdown,
 )
-from .cli import _guarded, _write_atomic, app
+from .cli import _guarded, app
 from .cli_runs import _BROKEN_HELP, EXIT_BROKEN, SkipBroken, _collect, _console, _usage_error
 from .errors import validate_model
+from .fileio import write_text_atomic
 from .yamlio import load_yaml
 
 __all__ = ["baseline", "check_runs"]
@@ -104,7 +105,7 @@ def baseline(
         document = make_baseline(stored, chosen, why)
     except ValueError as exc:
         raise _usage_error(str(exc)) from None
-    _write_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
+    write_text_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
     typer.echo(f"wrote {output} ({len(document['runs'])} runs)")
 
 

@@ -7,19 +7,16 @@ import os
 import re
 from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Annotated, Any, TypeVar
+from typing import TYPE_CHECKING, Annotated, Any, Protocol, TypeVar
 
 from pydantic import BaseModel, TypeAdapter, ValidationError
-
-from .robot_file import RobotFile
 
 if TYPE_CHECKING:
     from pydantic_core import ErrorDetails
 
-    from .yamlio import Located
-
 __all__ = [
     "FILE_MARKERS",
+    "Positioned",
     "Problem",
     "SpacectlFileError",
     "Where",
@@ -28,20 +25,30 @@ __all__ = [
     "exception_line",
     "expect_kind",
     "file_kind",
-    "load_robot_file",
     "located_where",
     "one_line",
     "problem_at",
-    "robot_from_located",
     "validate_data",
     "validate_model",
 ]
 
 ModelT = TypeVar("ModelT", bound=BaseModel)
 
+
+class Positioned(Protocol):
+    """A loaded document and where each of its values is written (:class:`spacectl.yamlio.Located` is one)."""
+
+    @property
+    def data(self) -> Any: ...
+
+    def position(self, loc: Sequence[Hashable], *, key: bool = False) -> tuple[int, int]:
+        """1-based (line, column) of the value at ``loc`` (of its key if ``key``)."""
+        ...
+
+
 Where = Callable[[tuple[Hashable, ...], bool], tuple[str, int, int]]
 """Where a location of a document is written: ``where(loc, key) -> (file, line, column)`` of the value at
-``loc`` (of its key if ``key``). One file's :class:`Located`, or a chain of files merged by ``extends:``."""
+``loc`` (of its key if ``key``). One file's :class:`Positioned`, or a chain of files merged by ``extends:``."""
 
 _ROOT = "<root>"
 _KEY = "[key]"
@@ -117,7 +124,7 @@ class SpacectlFileError(Exception):
         return "\n".join(str(p) for p in self.problems)
 
 
-def validate_model(model_cls: type[ModelT], located: Located, path: str | os.PathLike[str]) -> ModelT:
+def validate_model(model_cls: type[ModelT], located: Positioned, path: str | os.PathLike[str]) -> ModelT:
     """Validate ``located.data`` as ``model_cls``, then run its ``semantic_problems()`` if it has one.
 
     Raises :class:`SpacectlFileError` listing every problem, each at the line of the offending value.
@@ -201,7 +208,7 @@ def _partial(model_cls: type[ModelT], data: Any, exc: ValidationError) -> ModelT
     return model_cls.model_construct(**values)
 
 
-def located_where(located: Located, path: str | os.PathLike[str]) -> Where:
+def located_where(located: Positioned, path: str | os.PathLike[str]) -> Where:
     """The :data:`Where` of one loaded file."""
     shown = os.fspath(path)
 
@@ -209,19 +216,6 @@ def located_where(located: Located, path: str | os.PathLike[str]) -> Where:
         return (shown, *located.position(loc, key=key))
 
     return where
-
-
-def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
-    """Load and validate a robot file (``scenarios/robots/*.yaml``)."""
-    from .yamlio import load_yaml  # yamlio imports this module
-
-    return robot_from_located(load_yaml(path), path)
-
-
-def robot_from_located(located: Located, path: str | os.PathLike[str]) -> RobotFile:
-    """A loaded robot file, validated (one line if it is another kind of file)."""
-    expect_kind(located, path, "robot")
-    return validate_model(RobotFile, located, path)
 
 
 # -- file kinds --------------------------------------------------------------------------------------
@@ -240,7 +234,7 @@ def file_kind(data: Any) -> str | None:
     return next((kind for kind, markers in FILE_MARKERS.items() if keys & markers), None)
 
 
-def expect_kind(located: Located, path: str | os.PathLike[str], expected: str) -> None:
+def expect_kind(located: Positioned, path: str | os.PathLike[str], expected: str) -> None:
     """Raise one problem if ``located`` is a file of another known kind (a robot file given as a scenario,
     say), rather than the list of what the expected kind misses."""
     kind = file_kind(located.data)

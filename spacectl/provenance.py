@@ -22,7 +22,7 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-from . import __version__
+from ._version import __version__
 
 __all__ = ["LIBRARIES", "canonical_json", "git_state", "provenance", "scenario_digest", "utc_now"]
 

@@ -212,6 +212,6 @@ class Robot:
 
 def load_robot(path: str | Path) -> Robot:
     """Load and validate a robot file (errors name file:line:column and the field)."""
-    from .errors import load_robot_file
+    from .robot_loader import load_robot_file
 
     return Robot(load_robot_file(path))

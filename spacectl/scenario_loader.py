@@ -22,23 +22,21 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import io
 import os
 from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ruamel.yaml import YAML
-
 from . import scenario_reuse as reuse
-from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at, robot_from_located
+from .errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at
 from .overrides import Override, apply_overrides, as_overrides
 from .robot import Robot
 from .robot_file import RobotFile
+from .robot_loader import robot_from_located
 from .scenario import Scenario, controller_problems, resolve
 from .scenario_file import ScenarioFile
-from .yamlio import Located, load_yaml
+from .yamlio import Located, dump_yaml, load_yaml
 
 __all__ = ["MAX_EXTENDS", "ScenarioSource", "dump_yaml", "load_scenario", "resolved_document"]
 
@@ -188,18 +186,6 @@ def _document(merged: _Merged, robots: RobotCache) -> dict:
     if path is not None:
         document["robot"] = copy.deepcopy(robots[path][1])
     return document
-
-
-def dump_yaml(document: dict) -> str:
-    """A document as YAML 1.2 that :func:`spacectl.yamlio.load_yaml` reads back to the same data."""
-    yaml = YAML(typ="safe", pure=True)
-    yaml.default_flow_style = None  # innermost lists and mappings in flow style: kp: [1.0, 2.0]
-    yaml.sort_base_mapping_type_on_output = False
-    yaml.width = 120
-    yaml.representer.ignore_aliases = lambda _data: True  # values shared in memory (from:) written out in full
-    out = io.StringIO()
-    yaml.dump(document, out)
-    return out.getvalue()
 
 
 # -- the extends chain -----------------------------------------------------------------------------------

@@ -48,7 +48,6 @@ import os
 import re
 import secrets
 import shutil
-import socket
 import sys
 import threading
 import time
@@ -60,10 +59,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .errors import one_line
+from .fileio import HOST as _HOST
+from .fileio import TMP_PREFIX, tmp_prefix
+from .fileio import fsync as _fsync
+from .fileio import write_synced as _write_text
 from .metrics import metrics, with_overflow
 from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
-from .scenario_loader import dump_yaml
-from .yamlio import load_yaml
+from .yamlio import dump_yaml, load_yaml
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -111,7 +113,6 @@ SCENARIO_FILE = "scenario.yaml"
 PROVENANCE_FILE = "provenance.json"
 RUN_FILES = (METRICS_FILE, TIMESERIES_FILE, SCENARIO_FILE, PROVENANCE_FILE)
 REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-only run has no time series
-TMP_PREFIX = ".tmp-"
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
@@ -235,21 +236,6 @@ def _float64_array(pa, values: np.ndarray):
     return pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)])
 
 
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _write_text(path: Path, text: str) -> None:
-    with path.open("w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
 def _write_json(path: Path, doc: Any) -> None:
     _write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
@@ -294,14 +280,8 @@ def _new_dir(parent: Path, prefix: str) -> Path:
 # not alive (a live writer here is never touched); from another host, or of an older unnamed form, only what
 # was last modified before this process started (a writer elsewhere touches its directory as it writes).
 
-_HOST = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())[:64] or "host"
 _CLEANED: set[Path] = set()
 _CLEAN_LOCK = threading.Lock()
-
-
-def tmp_prefix() -> str:
-    """The start of this process's temporary names: ``.tmp-<host>-<pid>-``."""
-    return f"{TMP_PREFIX}{_HOST}-{os.getpid()}-"
 
 
 def _process_start() -> float:

@@ -1,4 +1,4 @@
-"""Safe YAML loading that remembers where every value came from.
+"""Safe YAML loading that remembers where every value came from, and the YAML dump that reads back the same.
 
 The file is composed (not constructed) with ruamel.yaml, so no tag can ever instantiate an object; the
 node graph is then checked (explicit tags, duplicate keys, non-scalar keys, merge keys, alias expansion
@@ -8,6 +8,7 @@ that :class:`Located` looks locations up in.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import re
@@ -24,7 +25,7 @@ from ruamel.yaml.reader import ReaderError
 
 from .errors import Problem, SpacectlFileError
 
-__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "Located", "load_yaml", "parse_yaml"]
+__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "Located", "dump_yaml", "load_yaml", "parse_yaml"]
 
 MAX_FILE_BYTES = 1024 * 1024  # a scenario is a few kB; the pure-Python scanner reads about 1 MB/s
 MAX_NODES = 20_000  # nodes composed, and nodes after alias expansion (an alias counted each time it is used)
@@ -88,6 +89,18 @@ def parse_yaml(text: str, path: str = "<string>") -> Located:
         what = "a list" if isinstance(root, SequenceNode) else "a single value"
         raise _fail(path, _pos(root), _ROOT, f"the document must be a mapping, not {what}")
     return _Builder(path, tags, version).build(root)
+
+
+def dump_yaml(document: dict) -> str:
+    """A document as YAML 1.2 that :func:`spacectl.yamlio.load_yaml` reads back to the same data."""
+    yaml = YAML(typ="safe", pure=True)
+    yaml.default_flow_style = None  # innermost lists and mappings in flow style: kp: [1.0, 2.0]
+    yaml.sort_base_mapping_type_on_output = False
+    yaml.width = 120
+    yaml.representer.ignore_aliases = lambda _data: True  # values shared in memory (from:) written out in full
+    out = io.StringIO()
+    yaml.dump(document, out)
+    return out.getvalue()
 
 
 # -- reading and composing ---------------------------------------------------------------------------

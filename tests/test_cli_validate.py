@@ -15,8 +15,9 @@ from pydantic import BaseModel, ConfigDict, Field
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.errors import SpacectlFileError, load_robot_file, validate_model
+from spacectl.errors import SpacectlFileError, validate_model
 from spacectl.robot_file import RobotFile
+from spacectl.robot_loader import load_robot_file
 from spacectl.yamlio import MAX_NODES, parse_yaml
 
 REPO = Path(__file__).resolve().parents[1]

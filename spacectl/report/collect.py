@@ -138,9 +138,9 @@ class ScenarioGroup:
     @cached_property
     def robot(self) -> Robot | str:
         """The robot of the stored scenario, or why it cannot be built (a message)."""
-        from ..errors import load_robot_file
         from ..robot import Robot
         from ..robot_file import RobotFile
+        from ..robot_loader import load_robot_file
 
         robot = self.document.get("robot")
         try:

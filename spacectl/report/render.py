@@ -10,17 +10,16 @@ from __future__ import annotations
 
 import os
 import re
-import secrets
-import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from markupsafe import Markup
 
-from .. import __version__
-from ..scenario_loader import dump_yaml
+from .._version import __version__
+from ..fileio import replacing_dir, write_text_atomic
 from ..store import BrokenRun
+from ..yamlio import dump_yaml
 from .collect import SCENARIOS_DIR, Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
@@ -190,28 +189,13 @@ def _doc_link(out: Path) -> str:
     return Path(os.path.relpath(doc, Path(out).resolve().parent)).as_posix()
 
 
-def _write_text(path: Path, text: str) -> None:
-    from ..cli import _write_atomic
-
-    _write_atomic(path, text)
-
-
-def _write_figures(folder: Path, figures: list[Figure]) -> None:
-    """Write the figures into a fresh folder beside ``folder``, then swap it in."""
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.parent / f".{folder.name}.{secrets.token_hex(4)}.tmp"
-    tmp.mkdir()
-    try:
+def write_figures(folder: Path, figures: Sequence[Figure]) -> list[Path]:
+    """Write the figures as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
+    (atomically: :func:`spacectl.fileio.replacing_dir`); returns the files as they are named once in place."""
+    with replacing_dir(folder) as tmp:
         for figure in figures:
             (tmp / f"{figure.name}.svg").write_text(figure.svg, encoding="utf-8")
-        old = folder.parent / f".{folder.name}.{secrets.token_hex(4)}.old"
-        if folder.exists():
-            os.rename(folder, old)
-        os.rename(tmp, folder)
-        shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    return [folder / f"{figure.name}.svg" for figure in figures]
 
 
 def write_report(
@@ -234,10 +218,10 @@ def write_report(
         skipped(broken)
     context = build_context(collection, title, _doc_link(out))
     if kind == "html":
-        _write_text(out, render(context, "html"))
+        write_text_atomic(out, render(context, "html"))
         return [out]
     folder = out.with_name(f"{out.stem}_figures")
     text = render(context, "md", folder.name)
-    _write_figures(folder, context["figures"])
-    _write_text(out, text)
+    write_figures(folder, context["figures"])
+    write_text_atomic(out, text)
     return [out, folder]

@@ -17,8 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..fileio import write_text_atomic
 from ..metrics import sci
-from .store import read_manifest, write_text_atomic
+from .store import read_manifest
 from .summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
 
 if TYPE_CHECKING:

@@ -26,9 +26,10 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from .. import __version__
+from .._version import __version__
+from ..fileio import write_text_atomic
 from ..provenance import utc_now
-from ..store import _write_text, is_run_dir, tmp_prefix
+from ..store import is_run_dir
 from .expand import Sweep
 
 __all__ = [
@@ -39,7 +40,6 @@ __all__ = [
     "read_manifest",
     "stored_runs",
     "sweep_dir",
-    "write_text_atomic",
 ]
 
 MANIFEST = "sweep.json"
@@ -116,15 +116,6 @@ def prepare(sweep: Sweep, out: str | os.PathLike[str], resume: bool) -> Path:
     shutil.copyfile(sweep.path, root / SWEEP_COPY)
     write_text_atomic(root / MANIFEST, json.dumps(manifest(sweep), indent=2, allow_nan=False) + "\n")
     return root
-
-
-def write_text_atomic(path: Path, text: str) -> Path:
-    """Write ``path`` through a ``.tmp-`` file beside it: readers see the old file or the whole new one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f"{tmp_prefix()}{path.name}")
-    _write_text(tmp, text)
-    os.replace(tmp, path)
-    return path
 
 
 def _what_changed(old: dict[str, Any], sweep: Sweep) -> str:

@@ -16,9 +16,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..fileio import replacing, write_text_atomic
 from ..metrics import sci
-from ..store import CorruptRunError, has_run_files, read_run, tmp_prefix
-from .store import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest, write_text_atomic
+from ..store import CorruptRunError, has_run_files, read_run
+from .store import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -155,8 +156,7 @@ def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
     """Write ``summary.parquet`` and ``summary.md`` in the sweep directory (each atomically)."""
     root = Path(root)
     frame = summary_frame(root, errors)
-    tmp = root / f"{tmp_prefix()}{SUMMARY_PARQUET}"
-    frame.to_parquet(tmp, index=False)
-    os.replace(tmp, root / SUMMARY_PARQUET)
+    with replacing(root / SUMMARY_PARQUET) as tmp:
+        frame.to_parquet(tmp, index=False)
     write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
     return frame
