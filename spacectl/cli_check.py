@@ -1,6 +1,6 @@
 """``spacectl baseline`` (stored runs -> a baseline file) and ``spacectl check`` (stored runs against it).
 
-Importing this module registers both commands on :data:`spacectl.cli.app`. The library is
+Importing this module registers both commands on :data:`spacectl.cli_app.app`. The library is
 :mod:`spacectl.check`; a bad baseline or tolerances file is an input error (``file:line:column: field:
 message``, exit 2), like every other input file.
 """
@@ -29,8 +29,8 @@ from .check import (
     render_junit,
     render_markdown,
 )
-from .cli import _guarded, app
-from .cli_runs import _BROKEN_HELP, EXIT_BROKEN, SkipBroken, _collect, _console, _usage_error
+from .cli_app import app, console, guarded, usage_error
+from .cli_stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs
 from .errors import validate_model
 from .fileio import write_text_atomic
 from .yamlio import load_yaml
@@ -82,7 +82,7 @@ _BASELINE_HELP = "\n\n".join(
 
 
 @app.command(help=_BASELINE_HELP)
-@_guarded
+@guarded
 def baseline(
     runs: RunPaths,
     output: Annotated[
@@ -98,13 +98,13 @@ def baseline(
 ) -> None:
     """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
     chosen, why = _tolerances(tolerances, rtol, atol)
-    stored, failed = _collect(runs, skip_broken)
+    stored, failed = collect_runs(runs, skip_broken)
     if failed:  # a baseline without some runs is written only when asked for
         raise typer.Exit(EXIT_BROKEN)
     try:
         document = make_baseline(stored, chosen, why)
     except ValueError as exc:
-        raise _usage_error(str(exc)) from None
+        raise usage_error(str(exc)) from None
     write_text_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
     typer.echo(f"wrote {output} ({len(document['runs'])} runs)")
 
@@ -119,14 +119,14 @@ _CHECK_HELP = "\n\n".join(
         "scenario hash changed, or the code did); 2 for a bad or unreadable baseline. --rtol/--atol replace the "
         "baseline's defaults (its per-metric, per-DOF and per-run tolerances still apply). --format junit gives "
         "JUnit XML (one test case per run), markdown a summary for a CI job to post.",
-        _BROKEN_HELP + " A skipped run is missing from the check (exit 1).",
+        BROKEN_HELP + " A skipped run is missing from the check (exit 1).",
         "Example:  spacectl check runs/paper --baseline baselines/paper.json --format junit > check.xml",
     ]
 )
 
 
 @app.command(name="check", help=_CHECK_HELP)
-@_guarded
+@guarded
 def check_runs(
     runs: RunPaths,
     baseline_file: Annotated[
@@ -139,11 +139,11 @@ def check_runs(
 ) -> None:
     """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
     spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
-    stored, failed = _collect(runs, skip_broken)
+    stored, failed = collect_runs(runs, skip_broken)
     try:
         result = check(spec, stored, name=os.fspath(baseline_file), rtol=rtol, atol=atol)
     except ValueError as exc:
-        raise _usage_error(str(exc)) from None
+        raise usage_error(str(exc)) from None
     if output is CheckFormat.markdown:
         typer.echo(render_markdown(result), nl=False)
     elif output is CheckFormat.junit:
@@ -171,7 +171,7 @@ def _print_table(result: CheckResult) -> None:
         table.add_column(header, justify=justify, overflow="fold")
     for drift in result.drifts:
         table.add_row(*drift_cells(drift))
-    _console().print(table)
+    console().print(table)
     for run in result.runs:
         cause = run.cause()
         if cause:

@@ -1,7 +1,7 @@
 """``spacectl run`` (scenarios -> the run store), ``spacectl compare`` (stored runs -> a table) and
 ``spacectl report`` (stored runs -> an HTML or Markdown report): the command-line surface only.
 
-Importing this module registers these commands on :data:`spacectl.cli.app`. The tables are computed by
+Importing this module registers these commands on :data:`spacectl.cli_app.app`. The tables are computed by
 :mod:`spacectl.comparison` (printed by :mod:`spacectl.comparison_text`), the report by :mod:`spacectl.report`.
 """
 
@@ -17,22 +17,21 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from .cli import _guarded, app
+from .cli_app import app, console, guarded, usage_error
 from .cli_progress import RunProgress
-from .errors import SpacectlFileError, exception_line, one_line
+from .cli_stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs, say_broken
+from .errors import SpacectlFileError, exception_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
 from .record import record_run
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
 from .store import (
-    BrokenRun,
     NotARunError,
     RunExists,
     StoredRun,
     find_runs,
     run_dir,
-    scan_runs,
     store_root_problem,
 )
 
@@ -49,21 +48,6 @@ EXISTS = "exists"  # already in the store, and no --force
 NOT_RUN = "not run"  # an interrupt came before it started
 ABANDONED = "abandoned"  # an interrupt stopped it: nothing of it is stored
 EXIT_FAILED, EXIT_EXISTS = 1, 3  # and 0 ok, 2 invalid input (spacectl.cli), 128 + signal interrupted
-EXIT_BROKEN = 2  # a store with broken runs is invalid input (without --skip-broken)
-
-
-def _usage_error(message: str) -> typer.Exit:
-    """Print one ``error:`` line and return the exit-2 exception to raise."""
-    typer.echo(f"error: {one_line(message)}", err=True)
-    return typer.Exit(2)
-
-
-def _console() -> Console:
-    from rich.console import Console
-
-    tty = sys.stdout.isatty()
-    sized = tty or os.environ.get("COLUMNS", "").isdigit()  # rich reads COLUMNS itself
-    return Console(file=sys.stdout, width=None if sized else 250, highlight=False, soft_wrap=not tty)
 
 
 # == run ==================================================================================================
@@ -164,7 +148,7 @@ def _load_all(paths: Sequence[Path], overrides: Sequence[Override] = ()) -> dict
     by_name: dict[str, str] = {}
     for key, (scenario, _) in loaded.items():
         if scenario.name in by_name:
-            raise _usage_error(f"{by_name[scenario.name]} and {key} both define the scenario {scenario.name!r}")
+            raise usage_error(f"{by_name[scenario.name]} and {key} both define the scenario {scenario.name!r}")
         by_name[scenario.name] = key
     return loaded
 
@@ -175,7 +159,7 @@ def _plan(loaded: dict[str, tuple[Scenario, dict]], wanted: Sequence[str], out: 
     unknown = [name for name in dict.fromkeys(wanted) if name not in known]
     if unknown:
         have = "; ".join(f"{s.name}: {', '.join(s.controllers)}" for s, _ in loaded.values())
-        raise _usage_error(f"unknown controller {', '.join(map(repr, unknown))} (scenarios have {have})")
+        raise usage_error(f"unknown controller {', '.join(map(repr, unknown))} (scenarios have {have})")
     command = tuple(sys.argv)
     tasks = []
     for path, (scenario, _) in loaded.items():
@@ -247,7 +231,7 @@ _RUN_HELP = "\n\n".join(
 
 
 @app.command(help=_RUN_HELP)
-@_guarded
+@guarded
 def run(
     scenarios: Annotated[
         list[Path], typer.Argument(metavar="SCENARIO", help="Scenario files to run.", show_default=False)
@@ -281,7 +265,7 @@ def run(
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if (problem := store_root_problem(out)) is not None:
-        raise _usage_error(f"--out {out}: {problem}")
+        raise usage_error(f"--out {out}: {problem}")
     from .overrides import parse_assignments
 
     loaded = _load_all(scenarios, parse_assignments(assignments or []))
@@ -306,7 +290,7 @@ def run(
             outcomes[outcome.task] = outcome
     ordered = [outcomes[task] for task in tasks]
     if not quiet:
-        _summary(ordered, _console())
+        _summary(ordered, console())
     if stop.signum is not None:
         _interrupted(ordered, stop)
     if any(o.status not in (OK, EXISTS) for o in ordered):
@@ -349,63 +333,19 @@ class Format(str, Enum):
     json = "json"
 
 
-def _scan(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
-    """The sound runs named on the command line, each once, in the order given (a store's sorted), and the
-    broken ones."""
-    seen: dict[Path, StoredRun] = {}
-    broken: list[BrokenRun] = []
-    for path in paths:
-        try:
-            found = scan_runs(path)
-        except NotARunError as exc:
-            raise _usage_error(str(exc)) from None
-        if not found.runs and not found.broken:
-            raise _usage_error(f"{path}: no runs found")
-        broken += found.broken
-        for stored in found.runs:
-            seen.setdefault(stored.path.resolve(), stored)
-    return list(seen.values()), broken
-
-
-def _say_broken(broken: Sequence[BrokenRun | str], skip_broken: bool) -> None:
-    """One stderr line per broken run: ``error: PATH: reason``, or ``skipped: ...`` with --skip-broken."""
-    for b in broken:
-        typer.echo(f"{'skipped' if skip_broken else 'error'}: {b}", err=True)
-
-
-def _collect(paths: Sequence[Path], skip_broken: bool = False) -> tuple[list[StoredRun], bool]:
-    """:func:`_scan`, the broken runs said on stderr; whether the command must end with
-    :data:`EXIT_BROKEN` (broken runs and no --skip-broken). Exits 2 at once when no sound run is left."""
-    runs, broken = _scan(paths)
-    _say_broken(broken, skip_broken)
-    if not runs:  # every run named is broken: nothing to show
-        raise typer.Exit(EXIT_BROKEN)
-    return runs, bool(broken) and not skip_broken
-
-
 def _reference_run(path: Path | None) -> StoredRun | None:
     if path is None:
         return None
     try:
         found = find_runs(path)
     except NotARunError as exc:  # a broken reference too: the comparison is relative to it
-        raise _usage_error(f"--reference: {' / '.join(str(exc).splitlines())}") from None
+        raise usage_error(f"--reference: {' / '.join(str(exc).splitlines())}") from None
     if len(found) != 1:
-        raise _usage_error(f"--reference: {path} must be one run directory (found {len(found)} runs)")
+        raise usage_error(f"--reference: {path} must be one run directory (found {len(found)} runs)")
     if found[0].status != OK:
-        raise _usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
+        raise usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
     return found[0]
 
-
-_BROKEN_HELP = (
-    "A run's identity is its place in the store (DIR/SCENARIO/CONTROLLER). A run whose files are missing, "
-    "not strict JSON (NaN, Infinity), disagree with that place or with each other (status and numbers), or hold "
-    "negative or non-finite indicators is broken: each is named on stderr with the reason, the others are still "
-    "used, and the exit status is 2; --skip-broken says 'skipped:' instead and goes on (exit 0)."
-)
-SkipBroken = Annotated[
-    bool, typer.Option("--skip-broken", help="Skip broken runs (still named on stderr) instead of exiting 2.")
-]
 
 _COMPARE_HELP = "\n\n".join(
     [
@@ -417,14 +357,14 @@ _COMPARE_HELP = "\n\n".join(
         "for an error, only the smallest for an input. csv and json give the exact numbers of metrics.json; json "
         "also lists the marked runs per DOF (under best, or smallest for rms_input). A diverged run shows "
         "'diverged at t = ...'. With --reference, a second table gives run / reference per DOF.",
-        _BROKEN_HELP,
+        BROKEN_HELP,
         "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
     ]
 )
 
 
 @app.command(help=_COMPARE_HELP)
-@_guarded
+@guarded
 def compare(
     runs: Annotated[
         list[Path],
@@ -443,10 +383,10 @@ def compare(
     from .comparison_text import render_csv, render_json, render_markdown, render_terminal
 
     ref = _reference_run(reference)
-    stored, failed = _collect(runs, skip_broken)
+    stored, failed = collect_runs(runs, skip_broken)
     comparison = tabulate(stored, metric.value, ref)
     if output is Format.table:
-        render_terminal(comparison, _console())
+        render_terminal(comparison, console())
     elif output is Format.markdown:
         typer.echo(render_markdown(comparison), nl=False)
     elif output is Format.csv:
@@ -477,7 +417,7 @@ _REPORT_HELP = "\n\n".join(
 
 
 @app.command(help=_REPORT_HELP)
-@_guarded
+@guarded
 def report(
     runs: Annotated[
         list[Path],
@@ -496,7 +436,7 @@ def report(
 
     if any(is_sweep_store(path) for path in runs):
         if len(runs) != 1:
-            raise _usage_error("a sweep store is reported on its own: spacectl report SWEEP_DIR -o FILE")
+            raise usage_error("a sweep store is reported on its own: spacectl report SWEEP_DIR -o FILE")
         _sweep_report(runs[0], out, skip_broken)
         return
     try:
@@ -505,13 +445,13 @@ def report(
             if not path.exists():
                 raise ReportError(f"{path}: no such run or store")
         written = write_report(
-            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: _say_broken([b], True)
+            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True)
         )
     except BrokenRunsError as exc:
-        _say_broken(exc.broken, skip_broken=False)
+        say_broken(exc.broken, skip_broken=False)
         raise typer.Exit(EXIT_BROKEN) from None
     except ReportError as exc:
-        raise _usage_error(str(exc)) from None
+        raise usage_error(str(exc)) from None
     typer.echo(f"wrote {', '.join(map(str, written))}")
 
 
@@ -521,9 +461,9 @@ def _sweep_report(store: Path, out: Path, skip_broken: bool) -> None:
     from .sweep.report import BrokenSweepError, write_report
 
     try:
-        written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: _say_broken([b], True))
+        written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True))
     except BrokenSweepError as exc:
-        _say_broken(exc.broken, skip_broken=False)
+        say_broken(exc.broken, skip_broken=False)
         raise typer.Exit(EXIT_BROKEN) from None
     for path in written:
         typer.echo(f"wrote {path}")

@@ -1,6 +1,6 @@
 """``spacectl sweep``: a sweep file's runs on a local process pool or a Dask cluster, resumable.
 
-Importing this module registers the command on :data:`spacectl.cli.app`.
+Importing this module registers the command on :data:`spacectl.cli_app.app`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from .cli import _guarded, app
+from .cli_app import app, guarded
 
 if TYPE_CHECKING:
     from .runner import Executor
@@ -101,7 +101,7 @@ def _executor(workers: int, scheduler: str | None) -> Executor:
 def _print_summary(frame, root: Path) -> None:
     from rich.table import Table
 
-    from .cli_runs import _console
+    from .cli_app import console
     from .metrics import sci
     from .sweep.summary import controller_table
 
@@ -111,11 +111,11 @@ def _print_summary(frame, root: Path) -> None:
         table.add_column(c, justify="left" if c == "controller" else "right")
     for row in controller_table(frame).to_dict("records"):
         table.add_row(*(sci(row[c]) if isinstance(row[c], float) else str(row[c] or "") for c in columns))
-    _console().print(table)
+    console().print(table)
 
 
 @app.command(help=_SWEEP_HELP)
-@_guarded
+@guarded
 def sweep(
     sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP", help="The sweep file.", show_default=False)],
     out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Where the sweep's directory goes.")] = Path(

@@ -14,7 +14,7 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 from typer.testing import CliRunner, Result
 
-from spacectl import cli
+from spacectl import cli, cli_files
 from spacectl.errors import SpacectlFileError, validate_model
 from spacectl.robot_file import RobotFile
 from spacectl.robot_loader import load_robot_file
@@ -251,7 +251,7 @@ def _boom(path: Path) -> None:
 
 
 def test_unexpected_error_is_one_line_and_exit_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(cli, "_validate_file", _boom)
+    monkeypatch.setattr(cli_files, "_validate_file", _boom)
     result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": ""})
     assert result.exit_code == 1
     assert "Traceback" not in result.output
@@ -259,7 +259,7 @@ def test_unexpected_error_is_one_line_and_exit_1(tmp_path: Path, monkeypatch: py
 
 
 def test_unexpected_error_propagates_with_debug(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(cli, "_validate_file", _boom)
+    monkeypatch.setattr(cli_files, "_validate_file", _boom)
     result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": "1"})
     assert isinstance(result.exception, RuntimeError)
 
