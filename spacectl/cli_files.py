@@ -22,7 +22,7 @@ from .robot_file import RobotFile
 from .robot_loader import load_robot_file
 from .scenario_file import ScenarioFile
 from .scenario_loader import load_scenario, resolved_document
-from .sweep.spec import SweepFile
+from .sweep_file import SweepFile
 from .yamlio import Located, dump_yaml, load_yaml
 
 __all__ = ["list_", "mjcf", "schema", "show", "urdf", "validate"]

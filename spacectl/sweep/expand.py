@@ -30,8 +30,8 @@ from ..overrides import Override
 from ..provenance import canonical_json, scenario_digest
 from ..scenario_file import ScenarioFile
 from ..scenario_loader import ScenarioSource
+from ..sweep_file import SweepFile
 from ..yamlio import Located, load_yaml
-from .spec import SweepFile
 
 __all__ = ["Sample", "Sweep", "load_sweep"]
 

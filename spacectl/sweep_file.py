@@ -26,7 +26,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..robot_file import NAME_PATTERN, Finite, Strict
+from .robot_file import NAME_PATTERN, Finite, Strict
 
 __all__ = ["DISTRIBUTIONS", "Distribution", "SweepFile"]
 
