@@ -429,7 +429,7 @@ def report(
     title: Annotated[str | None, typer.Option("--title", help="The report's title.", show_default=False)] = None,
     skip_broken: SkipBroken = False,
 ) -> None:
-    """`spacectl report`: :func:`spacectl.report.write_report`, or :mod:`spacectl.sweep.report` for a sweep
+    """`spacectl report`: :func:`spacectl.report.write_report`, or :mod:`spacectl.report.sweep` for a sweep
     store (help text: _REPORT_HELP)."""
     from .report import BrokenRunsError, ReportError, report_format, write_report
     from .sweep.store import is_sweep_store
@@ -458,7 +458,7 @@ def report(
 def _sweep_report(store: Path, out: Path, skip_broken: bool) -> None:
     """A sweep store's report: FILE.html (self-contained) or FILE.md (with its SVG figures); its broken runs
     as for any store (exit 2 and nothing written, or skipped and shown as corrupt with --skip-broken)."""
-    from .sweep.report import BrokenSweepError, write_report
+    from .report.sweep import BrokenSweepError, write_report
 
     try:
         written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True))

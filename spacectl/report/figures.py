@@ -28,7 +28,7 @@ if TYPE_CHECKING:
     from ..store import StoredRun
     from .collect import ScenarioGroup
 
-__all__ = ["BUCKETS", "Figure", "decimate", "delta_figure", "dof_groups", "scenario_figures"]
+__all__ = ["BUCKETS", "Figure", "decimate", "delta_figure", "dof_groups", "pyplot", "scenario_figures", "to_svg"]
 
 BUCKETS = 300  # points per plotted line: 2 per bucket
 WIDTH = 9.0  # inches
@@ -63,7 +63,7 @@ class Figure:
         return self.svg[self.svg.index("<svg") :]
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -73,8 +73,8 @@ def _pyplot():
     return plt
 
 
-def _svg(fig: MplFigure) -> str:
-    plt = _pyplot()
+def to_svg(fig: MplFigure) -> str:
+    plt = pyplot()
     out = io.StringIO()
     fig.savefig(out, format="svg", metadata={"Date": None})
     plt.close(fig)
@@ -129,7 +129,7 @@ def _unit_label(names: Sequence[str], units: dict[str, str]) -> str:
 
 
 def _time_panels(group: ScenarioGroup, runs: list[StoredRun], prefix: str, what: str, log: bool) -> MplFigure | None:
-    plt = _pyplot()
+    plt = pyplot()
     if not runs:
         return None
     dof_sets = dof_groups(group.dofs)
@@ -166,7 +166,7 @@ def _time_panels(group: ScenarioGroup, runs: list[StoredRun], prefix: str, what:
 
 
 def _reference_figure(group: ScenarioGroup, run: StoredRun) -> MplFigure:
-    plt = _pyplot()
+    plt = pyplot()
     df = group.timeseries(run)
     meta = df.attrs["spacectl"]
     coords = dof_groups(meta.get("configuration_names", group.dofs))
@@ -226,7 +226,7 @@ def _snapshot_figure(group: ScenarioGroup, run: StoredRun, instants: int = 5) ->
     robot = group.robot
     if isinstance(robot, str):
         return None
-    plt = _pyplot()
+    plt = pyplot()
     df = group.timeseries(run)
     n = len(df)
     picks = sorted({round(k * (n - 1) / (instants - 1)) for k in range(instants)})
@@ -281,7 +281,7 @@ def scenario_figures(group: ScenarioGroup, prefix: str) -> tuple[list[Figure], l
         if fig is None:
             notes.append(f"{name}: not drawn ({group.robot if isinstance(group.robot, str) else 'no runs'})")
             continue
-        out.append(Figure(f"{prefix}{name}", caption, _svg(fig)))
+        out.append(Figure(f"{prefix}{name}", caption, to_svg(fig)))
     return out, notes
 
 
@@ -290,7 +290,7 @@ def delta_figure(points: dict[str, tuple[float, dict[str, float]]], name: str) -
     (delta in s, RMS error per DOF). A dashed line of slope 1 shows O(delta)."""
     if len(points) < 2:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     ordered = sorted(points.values(), key=lambda p: p[0])
     deltas = np.array([p[0] for p in ordered]) * 1e3
     dofs = list(ordered[0][1])
@@ -309,4 +309,4 @@ def delta_figure(points: dict[str, tuple[float, dict[str, float]]], name: str) -
         ax.set_title(f"Case D, TDE-SMC: {title}")
         ax.legend(loc="upper left", ncol=2)  # the lines rise to the right: the upper left is free
     _adjust(fig)
-    return Figure(name, "RMS tracking error against the sampling period delta, log-log (as Fig. 13).", _svg(fig))
+    return Figure(name, "RMS tracking error against the sampling period delta, log-log (as Fig. 13).", to_svg(fig))

@@ -25,7 +25,7 @@ from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
 from .tables import indicator_tables
 
-__all__ = ["FORMATS", "build_context", "render", "report_format", "write_report"]
+__all__ = ["FORMATS", "build_context", "render", "report_format", "write_figures", "write_pages", "write_report"]
 
 FORMATS = {".html": "html", ".htm": "html", ".md": "md"}
 DEFAULT_TITLE = "spacectl report"
@@ -160,7 +160,7 @@ def _md(text: Any) -> Markup:
     return Markup(re.sub(r"([\\`*\[\]|])", r"\\\1", escaped))
 
 
-def _environment(kind: str):
+def _environment():
     from jinja2 import Environment, PackageLoader, StrictUndefined
 
     env = Environment(
@@ -175,11 +175,24 @@ def _environment(kind: str):
     return env
 
 
-def render(context: dict[str, Any], kind: str, figure_dir: str = "") -> str:
-    """The report text; Markdown refers to the figures as ``<figure_dir>/<name>.svg``."""
-    template = _environment(kind).get_template(f"report.{kind}.j2")
+def render(context: dict[str, Any], kind: str, figure_dir: str = "", page: str = "report") -> str:
+    """The text of the template ``<page>.<kind>.j2`` (the paper report's by default); Markdown refers to the
+    figures as ``<figure_dir>/<name>.svg``."""
+    template = _environment().get_template(f"{page}.{kind}.j2")
     text = template.render(**context, figure_dir=figure_dir)
     return re.sub(r"\n{3,}", "\n\n", text) if kind == "md" else text
+
+
+def write_pages(out: Path, kind: str, context: dict[str, Any], page: str = "report") -> list[Path]:
+    """Render the page and write it to ``out``: HTML alone (the figures inline), or Markdown with the
+    figures of ``context["figures"]`` as SVG files in ``<stem>_figures/`` (written first); each atomically.
+    Returns the page, then the figure files."""
+    if kind == "html":
+        return [write_text_atomic(out, render(context, "html", page=page))]
+    folder = out.with_name(f"{out.stem}_figures")
+    text = render(context, "md", folder.name, page)
+    files = write_figures(folder, context["figures"])
+    return [write_text_atomic(out, text), *files]
 
 
 def _doc_link(out: Path) -> str:
@@ -217,11 +230,5 @@ def write_report(
     for broken in collection.broken:
         skipped(broken)
     context = build_context(collection, title, _doc_link(out))
-    if kind == "html":
-        write_text_atomic(out, render(context, "html"))
-        return [out]
-    folder = out.with_name(f"{out.stem}_figures")
-    text = render(context, "md", folder.name)
-    write_figures(folder, context["figures"])
-    write_text_atomic(out, text)
-    return [out, folder]
+    written = write_pages(out, kind, context)
+    return written if kind == "html" else [out, out.with_name(f"{out.stem}_figures")]

@@ -1,31 +1,32 @@
 """The report of a sweep store: what was swept, the spread of the RMS errors, divergences and failures.
 
-Figures (matplotlib, Agg, SVG): box plots of the RMS error (Eq. 43) of each DOF per controller; the max RMS
-error over the DOFs against each swept parameter, per controller, the median as a line and the 25-75 %
-band as its spread (a grid axis: at each value; a drawn axis: in bins of equal counts); the divergence and
-failure rates per controller. Written as one self-contained HTML file (inline SVG) or as Markdown with the
-SVGs in a sibling folder ``<name>_figures/``.
+Figures (:mod:`spacectl.report.figures`' matplotlib style, SVG): box plots of the RMS error (Eq. 43) of each
+DOF per controller; the max RMS error over the DOFs against each swept parameter, per controller, the median
+as a line and the 25-75 % band as its spread (a grid axis: at each value; a drawn axis: in bins of equal
+counts); the divergence and failure rates per controller. Laid out by the templates ``sweep.html.j2`` and
+``sweep.md.j2`` with the paper report's table and figure macros and style (:mod:`spacectl.report.render`):
+one self-contained HTML file (inline SVG) or Markdown with the SVGs in a sibling folder ``<name>_figures/``.
 """
 
 from __future__ import annotations
 
-import html
-import io
 import os
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..fileio import write_text_atomic
+from .._version import __version__
 from ..metrics import sci
-from .store import read_manifest
-from .summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
+from ..sweep.store import read_manifest
+from ..sweep.summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
+from .figures import Figure, pyplot, to_svg
+from .render import write_pages
+from .tables import Cell, Row, Table
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["BrokenSweepError", "render", "write_report"]
+__all__ = ["BrokenSweepError", "write_report"]
 
 
 class BrokenSweepError(ValueError):
@@ -39,47 +40,22 @@ class BrokenSweepError(ValueError):
 _TABLE_HEAD = list(CONTROLLER_COLUMNS)
 
 
-@dataclass(frozen=True)
-class _Figure:
-    name: str
-    caption: str
-    svg: str
+def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str) -> Table:
+    """A table of the report's kind (:class:`spacectl.report.tables.Table`): the first ``labels`` columns
+    name the row, the others hold its values."""
+    body = [Row(labels=r[:labels], cells=[Cell(c) for c in r[labels:]]) for r in rows]
+    return Table("", "", header[:labels], header[labels:], body, anchor)
 
 
-@dataclass(frozen=True)
-class _Table:
-    header: list[str]
-    rows: list[list[str]]
+Block = str | Figure | Table  # a paragraph, a figure or a table
 
 
-Block = str | _Figure | _Table  # a paragraph, a figure or a table
-
-
-def _svg(fig) -> str:
-    import matplotlib.pyplot as plt
-
-    out = io.StringIO()
-    fig.savefig(out, format="svg", bbox_inches="tight")
-    plt.close(fig)
-    text = out.getvalue()
-    return text[text.index("<svg") :]  # no XML prolog: the SVG goes inline into HTML as it is
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> _Figure | None:
+def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | None:
     dofs = [c.removeprefix("rms_error.") for c in frame.columns if c.startswith("rms_error.")]
     ok = frame[frame["status"] == "ok"]
     if not dofs or ok.empty:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     cols = min(3, len(dofs))
     rows = -(-len(dofs) // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.6 * rows), squeeze=False)
@@ -96,7 +72,7 @@ def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> _Figure | None:
     fig.suptitle("RMS error per DOF (Eq. 43), ok runs", fontsize=10)
     fig.tight_layout()
     caption = "RMS tracking error of each DOF per controller over the sweep's ok runs (box: 25-75 %, line: median)."
-    return _Figure("rms_box", caption, _svg(fig))
+    return Figure("rms_box", caption, to_svg(fig))
 
 
 def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
@@ -110,11 +86,11 @@ def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
     return [(float(x[bins == b].median()), x.index[bins == b]) for b in range(len(edges) - 1) if (bins == b).any()]
 
 
-def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[str], i: int) -> _Figure | None:
+def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[str], i: int) -> Figure | None:
     ok = frame[frame["status"] == "ok"]
     if ok.empty:
         return None
-    plt = _pyplot()
+    plt = pyplot()
     numeric = frame[axis].map(lambda v: isinstance(v, int | float)).all()
     fig, ax = plt.subplots(figsize=(6.0, 3.6))
     labels: list[Any] = []
@@ -145,11 +121,11 @@ def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[s
     fig.tight_layout()
     how = "at each grid value" if grid else "in bins of equal counts (x: the bin's median)"
     caption = f"Max RMS error against {axis}: median per controller {how}, band 25-75 %."
-    return _Figure(f"rms_vs_{i}", caption, _svg(fig))
+    return Figure(f"rms_vs_{i}", caption, to_svg(fig))
 
 
-def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> _Figure:
-    plt = _pyplot()
+def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure:
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 3.0))
     runs = frame.groupby("controller")["status"]
     diverged = [float((runs.get_group(c) == "diverged").mean()) for c in controllers]
@@ -165,7 +141,7 @@ def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> _Figure:
     ax.set_ylabel("fraction of runs")
     ax.legend(fontsize=8)
     fig.tight_layout()
-    return _Figure("failure_rate", "Divergence and failure rate per controller.", _svg(fig))
+    return Figure("failure_rate", "Divergence and failure rate per controller.", to_svg(fig))
 
 
 def _cell(value: Any) -> str:
@@ -194,7 +170,7 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         f"Base scenario {Path(man['scenario']).name}, {n} samples x {len(controllers)} controllers "
         f"({', '.join(controllers)}), seed {man['seed']}, store: {man['store']}. Axes: {'; '.join(_axes_text(man))}.",
         "Max RMS error: the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over the ok runs.",
-        _Table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")]),
+        _table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")], 1, "controllers"),
     ]
     for fig in (_box_figure(frame, controllers),):
         if fig is not None:
@@ -217,49 +193,8 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
             for r in bad.to_dict("records")
         ]
         head = ["sample", "controller", "status", "diverged at", "why (corrupt)"]
-        blocks += ["Runs that diverged, failed or are corrupt (not counted):", _Table(head, rows)]
+        blocks += ["Runs that diverged, failed or are corrupt (not counted):", _table(head, rows, 2, "not-counted")]
     return blocks
-
-
-def _markdown(blocks: list[Block], figures: str | None) -> str:
-    out = []
-    for i, b in enumerate(blocks):
-        if isinstance(b, str):
-            out.append(f"# {b}\n" if i == 0 else f"{b}\n")
-        elif isinstance(b, _Table):
-            rule = ["---"] + ["---:"] * (len(b.header) - 1)
-            out.append("\n".join("| " + " | ".join(r) + " |" for r in [b.header, rule, *b.rows]) + "\n")
-        elif figures is not None:
-            out.append(f"![{b.caption}]({figures}/{b.name}.svg)\n\n{b.caption}\n")
-    return "\n".join(out)
-
-
-def _html(blocks: list[Block]) -> str:
-    body = []
-    for i, b in enumerate(blocks):
-        if isinstance(b, str):
-            body.append(f"<h1>{html.escape(b)}</h1>" if i == 0 else f"<p>{html.escape(b)}</p>")
-        elif isinstance(b, _Table):
-            head = "".join(f"<th>{html.escape(h)}</th>" for h in b.header)
-            rows = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in b.rows)
-            body.append(f"<table><thead><tr>{head}</tr></thead><tbody>{rows}</tbody></table>")
-        else:
-            body.append(f"<figure>{b.svg}<figcaption>{html.escape(b.caption)}</figcaption></figure>")
-    style = (
-        "body{font-family:sans-serif;max-width:60rem;margin:2rem auto;padding:0 1rem}"
-        "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}"
-        "td:first-child,th:first-child{text-align:left}figure{margin:1.5rem 0}svg{max-width:100%;height:auto}"
-    )
-    title = html.escape(blocks[0]) if blocks and isinstance(blocks[0], str) else "sweep"
-    return (
-        f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8"><title>{title}</title>'
-        f"<style>{style}</style></head><body>\n" + "\n".join(body) + "\n</body></html>\n"
-    )
-
-
-def render(root: str | os.PathLike[str]) -> str:
-    """The report as Markdown, without figures (for stdout)."""
-    return _markdown(_blocks(Path(root), summary_frame(Path(root))), None)
 
 
 def write_report(
@@ -281,15 +216,8 @@ def write_report(
     for line in broken:
         skipped(line)
     blocks = _blocks(Path(root), frame)
-    written = []
-    if out.suffix.lower() in (".html", ".htm"):
-        text = _html(blocks)
-    else:
-        folder = out.parent / f"{out.stem}_figures"
-        folder.mkdir(parents=True, exist_ok=True)
-        for b in blocks:
-            if isinstance(b, _Figure):
-                written.append(write_text_atomic(folder / f"{b.name}.svg", b.svg))
-        text = _markdown(blocks, folder.name)
-    written.append(write_text_atomic(out, text))
-    return written
+    title, *rest = blocks
+    context = {"title": title, "blocks": rest, "figures": [b for b in rest if isinstance(b, Figure)]}
+    kind = "html" if out.suffix.lower() in (".html", ".htm") else "md"
+    page, *figures = write_pages(out, kind, {**context, "version": __version__}, page="sweep")
+    return [*figures, page]

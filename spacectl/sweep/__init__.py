@@ -1,8 +1,8 @@
 """Sweeps and Monte Carlo studies: grids and seeded draws over scenario fields, run on any executor, resumable.
 
-``spec`` (the sweep file) -> ``expand`` (samples, every path and value checked) -> ``execute`` (the missing
-runs on a :mod:`spacectl.runner` executor; ``worker`` makes and stores each) -> ``store`` (the layout and
-manifest) -> ``summary`` (Parquet, Markdown) -> ``report`` (figures).
+:mod:`spacectl.sweep_file` (the sweep file) -> ``expand`` (samples, every path and value checked) -> ``execute``
+(the missing runs on a :mod:`spacectl.runner` executor; ``worker`` makes and stores each) -> ``store`` (the
+layout and manifest) -> ``summary`` (Parquet, Markdown); the report is :mod:`spacectl.report.sweep`.
 """
 
 from __future__ import annotations
