@@ -14,9 +14,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from .coordinates import dof_units
 from .metrics import sci
 from .simulate import OK
-from .store import StoredRun, dof_units
+from .store import StoredRun
 
 __all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]
 

@@ -18,14 +18,12 @@ import numba
 import numpy as np
 
 from . import dynamics, kinematics
+from .coordinates import PLANAR_BASE, SPATIAL_BASE
 from .model import PLANAR, Data, Model, make_data, pack
 from .payload import RigidBody, combine
 from .robot_file import RobotFile
 
 __all__ = ["Kinematics", "Robot", "load_robot"]
-
-_PLANAR_BASE = ("base_x", "base_y", "base_yaw")
-_SPATIAL_BASE = ("base_x", "base_y", "base_z", "base_rx", "base_ry", "base_rz")
 
 
 @dataclass(frozen=True)
@@ -94,7 +92,7 @@ class Robot:
     # -- coordinates ------------------------------------------------------------------------------------
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
-        base = _PLANAR_BASE if self.model.kind == PLANAR else _SPATIAL_BASE
+        base = PLANAR_BASE if self.model.kind == PLANAR else SPATIAL_BASE
         joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
         return (*base, *joints)
 

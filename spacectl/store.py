@@ -58,6 +58,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .coordinates import configuration_names, dof_units
+from .coordinates import coordinate_unit as _coordinate_unit
 from .errors import one_line
 from .fileio import HOST as _HOST
 from .fileio import TMP_PREFIX, tmp_prefix
@@ -117,9 +119,6 @@ METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
 _NAME = re.compile(NAME_PATTERN)
-_LINEAR = ("base_x", "base_y", "base_z")  # every other DOF is a rotation (base attitude, revolute joints)
-_ROTATION = ("rx", "ry", "rz")
-_QUATERNION = ("qx", "qy", "qz", "qw")
 
 
 class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
@@ -160,30 +159,6 @@ def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: s
         if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
-
-
-def configuration_names(dof_names: Sequence[str], nq: int) -> list[str]:
-    """Names of the configuration coordinates: the DOF names, with a spatial base's ``<p>rx, <p>ry, <p>rz``
-    replaced by its quaternion ``<p>qx, <p>qy, <p>qz, <p>qw`` when q has one entry more than the DOFs."""
-    names = list(dof_names)
-    if nq == len(names):
-        return names
-    for i in range(len(names) - 2):
-        prefix = names[i][:-2]
-        if nq == len(names) + 1 and names[i : i + 3] == [prefix + r for r in _ROTATION]:
-            return [*names[:i], *(prefix + c for c in _QUATERNION), *names[i + 3 :]]
-    raise ValueError(f"cannot name {nq} configuration coordinates for the DOFs {', '.join(names)}")
-
-
-def dof_units(name: str) -> tuple[str, str, str]:
-    """(position, velocity, force) units of a DOF."""
-    return ("m", "m/s", "N") if name in _LINEAR else ("rad", "rad/s", "N m")
-
-
-def _coordinate_unit(name: str) -> str:
-    if name.rsplit("_", 1)[-1] in _QUATERNION and name not in _LINEAR:
-        return "1"
-    return dof_units(name)[0]
 
 
 # -- writing --------------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
+from ..coordinates import dof_units
 from ..metrics import sci
 from ..sweep.store import read_manifest
 from ..sweep.summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
@@ -65,7 +66,7 @@ def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | None:
         ]
         ax.boxplot(data, tick_labels=controllers, showfliers=True)
         ax.set_yscale("log")
-        ax.set_title(f"{dof} ({'m' if dof in ('base_x', 'base_y', 'base_z') else 'rad'})", fontsize=9)
+        ax.set_title(f"{dof} ({dof_units(dof)[0]})", fontsize=9)
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(dofs) :]:
         ax.set_visible(False)
