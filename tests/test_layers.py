@@ -231,11 +231,13 @@ def test_every_module_has_a_layer() -> None:
 
 
 def test_no_import_cycles() -> None:
-    assert cycles(import_graph(parents=False)) == []
+    found = cycles(import_graph(parents=False))
+    assert found == [], "import cycles: " + "; ".join(" <-> ".join(c) for c in found)
 
 
 def test_no_module_imports_a_higher_layer() -> None:
-    assert upward_imports(import_graph(), LAYER_OF) == []
+    found = upward_imports(import_graph(), LAYER_OF)
+    assert found == [], "upward imports:\n" + "\n".join(found)
 
 
 def _write(root: Path, files: dict[str, str]) -> Path:
