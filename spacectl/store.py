@@ -48,7 +48,6 @@ import os
 import re
 import secrets
 import shutil
-import socket
 import sys
 import threading
 import time
@@ -59,11 +58,16 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .coordinates import configuration_names, dof_units
+from .coordinates import coordinate_unit as _coordinate_unit
 from .errors import one_line
+from .fileio import HOST as _HOST
+from .fileio import TMP_PREFIX, tmp_prefix
+from .fileio import fsync as _fsync
+from .fileio import write_synced as _write_text
 from .metrics import metrics, with_overflow
 from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
-from .scenario_loader import dump_yaml
-from .yamlio import load_yaml
+from .yamlio import dump_yaml, load_yaml
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -111,14 +115,10 @@ SCENARIO_FILE = "scenario.yaml"
 PROVENANCE_FILE = "provenance.json"
 RUN_FILES = (METRICS_FILE, TIMESERIES_FILE, SCENARIO_FILE, PROVENANCE_FILE)
 REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-only run has no time series
-TMP_PREFIX = ".tmp-"
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
 _NAME = re.compile(NAME_PATTERN)
-_LINEAR = ("base_x", "base_y", "base_z")  # every other DOF is a rotation (base attitude, revolute joints)
-_ROTATION = ("rx", "ry", "rz")
-_QUATERNION = ("qx", "qy", "qz", "qw")
 
 
 class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
@@ -159,30 +159,6 @@ def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: s
         if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
-
-
-def configuration_names(dof_names: Sequence[str], nq: int) -> list[str]:
-    """Names of the configuration coordinates: the DOF names, with a spatial base's ``<p>rx, <p>ry, <p>rz``
-    replaced by its quaternion ``<p>qx, <p>qy, <p>qz, <p>qw`` when q has one entry more than the DOFs."""
-    names = list(dof_names)
-    if nq == len(names):
-        return names
-    for i in range(len(names) - 2):
-        prefix = names[i][:-2]
-        if nq == len(names) + 1 and names[i : i + 3] == [prefix + r for r in _ROTATION]:
-            return [*names[:i], *(prefix + c for c in _QUATERNION), *names[i + 3 :]]
-    raise ValueError(f"cannot name {nq} configuration coordinates for the DOFs {', '.join(names)}")
-
-
-def dof_units(name: str) -> tuple[str, str, str]:
-    """(position, velocity, force) units of a DOF."""
-    return ("m", "m/s", "N") if name in _LINEAR else ("rad", "rad/s", "N m")
-
-
-def _coordinate_unit(name: str) -> str:
-    if name.rsplit("_", 1)[-1] in _QUATERNION and name not in _LINEAR:
-        return "1"
-    return dof_units(name)[0]
 
 
 # -- writing --------------------------------------------------------------------------------------------
@@ -235,21 +211,6 @@ def _float64_array(pa, values: np.ndarray):
     return pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)])
 
 
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _write_text(path: Path, text: str) -> None:
-    with path.open("w", encoding="utf-8", newline="\n") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-
-
 def _write_json(path: Path, doc: Any) -> None:
     _write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
 
@@ -294,14 +255,8 @@ def _new_dir(parent: Path, prefix: str) -> Path:
 # not alive (a live writer here is never touched); from another host, or of an older unnamed form, only what
 # was last modified before this process started (a writer elsewhere touches its directory as it writes).
 
-_HOST = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())[:64] or "host"
 _CLEANED: set[Path] = set()
 _CLEAN_LOCK = threading.Lock()
-
-
-def tmp_prefix() -> str:
-    """The start of this process's temporary names: ``.tmp-<host>-<pid>-``."""
-    return f"{TMP_PREFIX}{_HOST}-{os.getpid()}-"
 
 
 def _process_start() -> float:

@@ -10,23 +10,22 @@ from __future__ import annotations
 
 import os
 import re
-import secrets
-import shutil
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from markupsafe import Markup
 
-from .. import __version__
-from ..scenario_loader import dump_yaml
+from .._version import __version__
+from ..fileio import replacing_dir, write_text_atomic
 from ..store import BrokenRun
+from ..yamlio import dump_yaml
 from .collect import SCENARIOS_DIR, Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
 from .tables import indicator_tables
 
-__all__ = ["FORMATS", "build_context", "render", "report_format", "write_report"]
+__all__ = ["FORMATS", "build_context", "render", "report_format", "write_figures", "write_pages", "write_report"]
 
 FORMATS = {".html": "html", ".htm": "html", ".md": "md"}
 DEFAULT_TITLE = "spacectl report"
@@ -161,7 +160,7 @@ def _md(text: Any) -> Markup:
     return Markup(re.sub(r"([\\`*\[\]|])", r"\\\1", escaped))
 
 
-def _environment(kind: str):
+def _environment():
     from jinja2 import Environment, PackageLoader, StrictUndefined
 
     env = Environment(
@@ -176,11 +175,24 @@ def _environment(kind: str):
     return env
 
 
-def render(context: dict[str, Any], kind: str, figure_dir: str = "") -> str:
-    """The report text; Markdown refers to the figures as ``<figure_dir>/<name>.svg``."""
-    template = _environment(kind).get_template(f"report.{kind}.j2")
+def render(context: dict[str, Any], kind: str, figure_dir: str = "", page: str = "report") -> str:
+    """The text of the template ``<page>.<kind>.j2`` (the paper report's by default); Markdown refers to the
+    figures as ``<figure_dir>/<name>.svg``."""
+    template = _environment().get_template(f"{page}.{kind}.j2")
     text = template.render(**context, figure_dir=figure_dir)
     return re.sub(r"\n{3,}", "\n\n", text) if kind == "md" else text
+
+
+def write_pages(out: Path, kind: str, context: dict[str, Any], page: str = "report") -> list[Path]:
+    """Render the page and write it to ``out``: HTML alone (the figures inline), or Markdown with the
+    figures of ``context["figures"]`` as SVG files in ``<stem>_figures/`` (written first); each atomically.
+    Returns the page, then the figure files."""
+    if kind == "html":
+        return [write_text_atomic(out, render(context, "html", page=page))]
+    folder = out.with_name(f"{out.stem}_figures")
+    text = render(context, "md", folder.name, page)
+    files = write_figures(folder, context["figures"])
+    return [write_text_atomic(out, text), *files]
 
 
 def _doc_link(out: Path) -> str:
@@ -190,28 +202,13 @@ def _doc_link(out: Path) -> str:
     return Path(os.path.relpath(doc, Path(out).resolve().parent)).as_posix()
 
 
-def _write_text(path: Path, text: str) -> None:
-    from ..cli import _write_atomic
-
-    _write_atomic(path, text)
-
-
-def _write_figures(folder: Path, figures: list[Figure]) -> None:
-    """Write the figures into a fresh folder beside ``folder``, then swap it in."""
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = folder.parent / f".{folder.name}.{secrets.token_hex(4)}.tmp"
-    tmp.mkdir()
-    try:
+def write_figures(folder: Path, figures: Sequence[Figure]) -> list[Path]:
+    """Write the figures as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
+    (atomically: :func:`spacectl.fileio.replacing_dir`); returns the files as they are named once in place."""
+    with replacing_dir(folder) as tmp:
         for figure in figures:
             (tmp / f"{figure.name}.svg").write_text(figure.svg, encoding="utf-8")
-        old = folder.parent / f".{folder.name}.{secrets.token_hex(4)}.old"
-        if folder.exists():
-            os.rename(folder, old)
-        os.rename(tmp, folder)
-        shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    return [folder / f"{figure.name}.svg" for figure in figures]
 
 
 def write_report(
@@ -233,11 +230,5 @@ def write_report(
     for broken in collection.broken:
         skipped(broken)
     context = build_context(collection, title, _doc_link(out))
-    if kind == "html":
-        _write_text(out, render(context, "html"))
-        return [out]
-    folder = out.with_name(f"{out.stem}_figures")
-    text = render(context, "md", folder.name)
-    _write_figures(folder, context["figures"])
-    _write_text(out, text)
-    return [out, folder]
+    written = write_pages(out, kind, context)
+    return written if kind == "html" else [out, out.with_name(f"{out.stem}_figures")]
