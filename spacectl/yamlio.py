@@ -8,9 +8,9 @@ that :class:`Located` looks locations up in.
 
 from __future__ import annotations
 
-import math
 import os
 import re
+import warnings
 from collections.abc import Hashable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,9 +18,11 @@ from typing import Any
 
 from ruamel.yaml import YAML
 from ruamel.yaml.composer import Composer, MaxDepthExceededError
-from ruamel.yaml.error import MarkedYAMLError, YAMLError
+from ruamel.yaml.constructor import SafeConstructor
+from ruamel.yaml.error import MantissaNoDotYAML1_1Warning, MarkedYAMLError, YAMLError
 from ruamel.yaml.nodes import MappingNode, Node, ScalarNode, SequenceNode
 from ruamel.yaml.reader import ReaderError
+from ruamel.yaml.resolver import VersionedResolver
 
 from .errors import Problem, SpacectlFileError
 
@@ -199,7 +201,7 @@ class _Builder:
     def __init__(self, path: str, tags: dict[int, str], version: tuple[int, int]) -> None:
         self.path = path
         self.tags = tags
-        self.version = version
+        self.constructor = _Scalars(version)
         self.problems: list[Problem] = []
         self.scalars: dict[int, Any] = {}
         self.seen: set[int] = set()
@@ -240,7 +242,7 @@ class _Builder:
 
     def _convert(self, node: ScalarNode, loc: Loc) -> None:
         try:
-            self.scalars[id(node)] = _scalar(node.value, str(node.tag), self.version)
+            self.scalars[id(node)] = self.constructor.scalar(node)
         except ValueError:
             kind = str(node.tag).removeprefix(_STD)
             if kind == "int" and len(node.value) > 1000:
@@ -360,53 +362,32 @@ def _merge_sources(node: Node) -> list[MappingNode] | None:
 # -- scalars ----------------------------------------------------------------------------------------
 
 
-def _scalar(value: str, tag: str, version: tuple[int, int]) -> Any:
-    """Convert an implicitly resolved scalar; timestamps stay strings (pydantic parses them if needed)."""
-    kind = tag.removeprefix(_STD)
-    if kind == "null":
-        return None
-    if kind == "bool":
-        return value.lower() in {"true", "yes", "y", "on"}
-    if kind == "int":
-        return _int(value, version)
-    if kind == "float":
-        return _float(value)
-    return value
+class _Scalars(SafeConstructor):
+    """ruamel's own safe constructor, applied to the implicitly resolved plain scalars only (explicit tags
+    are refused before it runs) under the document's YAML version; timestamps stay strings (pydantic parses
+    them if needed)."""
+
+    def __init__(self, version: tuple[int, int]) -> None:
+        super().__init__()
+        self._resolver = VersionedResolver(version=version)
+
+    @property
+    def resolver(self) -> VersionedResolver:
+        return self._resolver
+
+    def scalar(self, node: ScalarNode) -> Any:
+        """The Python value of ``node``: None, bool, int or float by its resolved tag, else its text."""
+        construct = _CONSTRUCTED.get(str(node.tag))
+        if construct is None:
+            return node.value
+        with warnings.catch_warnings():  # 1.1's '1e3' (no dot in the mantissa) is read as a float, quietly
+            warnings.simplefilter("ignore", MantissaNoDotYAML1_1Warning)
+            return construct(self, node)
 
 
-def _int(value: str, version: tuple[int, int]) -> int:
-    text = value.replace("_", "")
-    sign = -1 if text.startswith("-") else 1
-    text = text.lstrip("+-")
-    if ":" in text:
-        return sign * _sexagesimal(text)
-    for prefix, base in (("0b", 2), ("0o", 8), ("0x", 16)):
-        if text.startswith(prefix):
-            return sign * int(text[2:], base)
-    if version == (1, 1) and len(text) > 1 and text.startswith("0"):
-        return sign * int(text, 8)
-    return sign * int(text)
-
-
-def _float(value: str) -> float:
-    text = value.replace("_", "").lower()
-    sign = -1.0 if text.startswith("-") else 1.0
-    body = text.lstrip("+-")
-    if body == ".inf":
-        return sign * math.inf
-    if body == ".nan":
-        return math.nan
-    if ":" in body:
-        whole, _, frac = body.rpartition(".")
-        return sign * (_sexagesimal(whole) + float(f"0.{frac or 0}"))
-    return float(text)
-
-
-def _sexagesimal(text: str) -> int:
-    total = 0
-    for part in text.split(":"):
-        total = total * 60 + int(part)
-    return total
+_CONSTRUCTED = {
+    _STD + kind: getattr(SafeConstructor, f"construct_yaml_{kind}") for kind in ("null", "bool", "int", "float")
+}
 
 
 # -- helpers ----------------------------------------------------------------------------------------

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import math
 import pickle
+import warnings
 from pathlib import Path
 
 import pytest
 
+from spacectl import yamlio
 from spacectl.errors import Problem, SpacectlFileError
 from spacectl.yamlio import MAX_FILE_BYTES, MAX_NODES, Located, load_yaml, parse_yaml
 
@@ -56,7 +58,10 @@ def test_standard_implicit_scalars() -> None:
 
 
 def test_yaml_1_1_directive_is_honoured() -> None:
-    assert parse_yaml("%YAML 1.1\n---\nv: [017, yes, 1:30]\n").data == {"v": [15, True, 90]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # 1.1's dot-less mantissa ('1e3') is read quietly, no warning shown
+        doc = parse_yaml("%YAML 1.1\n---\nv: [017, yes, 1:30, -1:30.5, 1e3, off]\n")
+    assert doc.data == {"v": [15, True, 90, -90.5, 1000.0, False]}
 
 
 def test_small_anchors_aliases_and_merges_are_fine() -> None:
