@@ -6,10 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
-from spacectl.robot import Robot
-from spacectl.robot_file import RobotFile
+from spacectl import Robot, load_robot
 
 ROOT = Path(__file__).resolve().parents[1]
 ROBOTS = ROOT / "scenarios" / "robots"
@@ -17,7 +15,8 @@ PAPER_Q0 = np.array([0.8, 1.5, *np.radians([-15.0, 30.0, -120.0, 45.0, 0.0, 120.
 
 
 def robot_from(path: Path) -> Robot:
-    return Robot(RobotFile.model_validate(yaml.safe_load(path.read_text())))
+    """The robot of a file, through the production loader (``spacectl.load_robot``)."""
+    return load_robot(path)
 
 
 @pytest.fixture(scope="session")

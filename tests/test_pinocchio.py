@@ -16,10 +16,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from spacectl import Robot
-from spacectl.robot_file import RobotFile
+from spacectl import Robot, load_robot
 from spacectl.spatial import quat_to_rot
 from spacectl.urdf import robot_to_urdf
 
@@ -30,14 +28,8 @@ RTOL = 1e-9
 
 
 def load(name: str) -> Robot:
-    """A robot of scenarios/robots, through ``load_robot`` when the loader is there."""
-    path = ROBOTS / f"{name}.yaml"
-    try:
-        from spacectl import load_robot
-
-        return load_robot(path)
-    except ImportError:
-        return Robot(RobotFile.model_validate(yaml.safe_load(path.read_text())))
+    """A robot of scenarios/robots, through the production loader."""
+    return load_robot(ROBOTS / f"{name}.yaml")
 
 
 def pin_model(robot: Robot, tmp_path: Path) -> tuple[pin.Model, pin.Data]:

@@ -8,19 +8,21 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
-from spacectl import Robot
+from spacectl import load_robot
 from spacectl.robot_file import RobotFile
+from spacectl.scenario_loader import dump_yaml
 from spacectl.spatial import rot_rpy
 from spacectl.urdf import robot_to_urdf, urdf_rpy
+from spacectl.yamlio import load_yaml
 
 ROBOTS = Path(__file__).resolve().parents[1] / "scenarios" / "robots"
 NAMES = ["paper_dual_arm", "spatial_three_arm"]
 
 
 def load_spec(name: str) -> RobotFile:
-    return RobotFile.model_validate(yaml.safe_load((ROBOTS / f"{name}.yaml").read_text()))
+    """The validated robot file of scenarios/robots, through the production loader."""
+    return load_robot(ROBOTS / f"{name}.yaml").spec
 
 
 def build(text: str, tmp_path: Path, root_joint=None) -> pin.Model:
@@ -35,8 +37,8 @@ def movable_joints(root: ET.Element) -> list[str]:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_well_formed_with_expected_joints(name):
-    spec = load_spec(name)
-    robot = Robot(spec)
+    robot = load_robot(ROBOTS / f"{name}.yaml")
+    spec = robot.spec
     root = ET.fromstring(robot_to_urdf(spec))
     assert root.tag == "robot" and root.get("name") == spec.name
     n_links = sum(len(arm.links) for arm in spec.arms.values())
@@ -52,8 +54,8 @@ def test_well_formed_with_expected_joints(name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_pinocchio_sizes(name, tmp_path):
-    spec = load_spec(name)
-    robot = Robot(spec)
+    robot = load_robot(ROBOTS / f"{name}.yaml")
+    spec = robot.spec
     model = build(robot_to_urdf(spec), tmp_path)
     assert (model.nq, model.nv) == (robot.nq, robot.nv)
     total = sum(model.inertias[i].mass for i in range(model.njoints))
@@ -62,9 +64,11 @@ def test_pinocchio_sizes(name, tmp_path):
 
 def test_dof_order_kept_for_unsorted_arm_names(tmp_path):
     """urdfdom sorts a link's children by joint name; the mount joints' indices keep the file's arm order."""
-    raw = yaml.safe_load((ROBOTS / "spatial_three_arm.yaml").read_text())
+    raw = load_yaml(ROBOTS / "spatial_three_arm.yaml").data
     raw["arms"] = {new: raw["arms"][old] for new, old in [("zeta", "short"), ("beta", "left"), ("alpha", "right")]}
-    robot = Robot(RobotFile.model_validate(raw))
+    path = tmp_path / "renamed.yaml"
+    path.write_text(dump_yaml(raw))
+    robot = load_robot(path)
     model = build(robot_to_urdf(robot.spec), tmp_path)
     assert list(model.names)[2:] == list(robot.dof_names[6:])
 
