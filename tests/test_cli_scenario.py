@@ -151,97 +151,123 @@ def test_help_has_an_example(command: str) -> None:
 # -- bad files: the exact file, line, column and field of each problem ----------------------------------
 
 
-def test_yaml_syntax_error_in_the_parent(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "yaw_deg: -15.0}", "yaw_deg: -15.0"))
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['base']}:5:13: <root>: invalid YAML: expected ',' or '}}', but got ':' "
-        "(while parsing a flow mapping at line 4)",
-    )
+_BOMB = [
+    "lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]",
+    *(f"{n}: &{n} [{', '.join([f'*{p}'] * 10)}]" for p, n in zip("abcdefgh", "bcdefghi", strict=True)),
+]
+_DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3")
+APPEND = None  # an edit with this as the old text appends the new text to the file
+
+# (edits, problems): each edit (file, old text or APPEND, new text) applied to the valid files; each problem
+# 'file:line:column: field: message' with {base}, {child}, {robot} and {dir} for the files and their folder.
+SCENARIO_CASES = [
+    pytest.param(
+        [("base", "yaw_deg: -15.0}", "yaw_deg: -15.0")],
+        [
+            "{base}:5:13: <root>: invalid YAML: expected ',' or '}}', but got ':' "
+            "(while parsing a flow mapping at line 4)"
+        ],
+        id="yaml syntax error in the parent",
+    ),
+    pytest.param(
+        [("child", APPEND, "name: again\n")],
+        ["{child}:6:1: name: duplicate key (first defined at line 1)"],
+        id="duplicate key",
+    ),
+    pytest.param(
+        [("base", "name: base", "name: !!python/object/apply:os.system ['touch pwned']")],
+        ["{base}:1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)"],
+        id="python object tag in the parent",
+    ),
+    pytest.param(  # `e` (line 10) is the smallest node that alone expands past the limit
+        [("child", APPEND, "\n".join(_BOMB) + "\n")],
+        [f"{{child}}:10:4: e: alias expansion too large (more than {MAX_NODES} nodes)"],
+        id="alias bomb",
+    ),
+    pytest.param(
+        [("child", "../base.yaml", "../nope.yaml")],
+        ["{child}:2:10: extends: scenario file '../nope.yaml' not found (looked for {dir}/nope.yaml)"],
+        id="missing extends target",
+    ),
+    pytest.param(
+        [("base", "name: base\n", "name: base\nextends: sub/child.yaml\n")],
+        ["{base}:2:10: extends: circular extends: child.yaml -> base.yaml -> child.yaml"],
+        id="circular extends",
+    ),
+    pytest.param(
+        [("child", APPEND, "controllers:\n  ctc: {type: pid}\n")],
+        ["{child}:7:15: controllers.ctc.type: unknown controller type 'pid' (known: ctc, ctc_smc, tde_smc)"],
+        id="unknown controller type",
+    ),
+    pytest.param(
+        [("child", APPEND, "controllers:\n  ctc:\n    kp: [1, 2, 3, 4, 5, 6, 7, 8]\n")],
+        ["{child}:8:9: controllers.ctc.kp: needs 1 or 9 values (one per DOF of the robot), got 8"],
+        id="gain vector of the wrong length",
+    ),
+    pytest.param(
+        [("base", "period: 0.00025", "period: 0")],
+        ["{base}:15:13: controllers.ctc.period: must be greater than 0 (got 0)"],
+        id="non-positive period in the parent",
+    ),
+    pytest.param(
+        [("child", APPEND, "simulation: {duration: .inf}\n")],
+        ["{child}:6:24: simulation.duration: must be a finite number"],
+        id="non-finite number",
+    ),
+    pytest.param(
+        [("child", "arm1_j1]", "arm9_j1]")],
+        [f"{{child}}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {', '.join(_DOFS)})"],
+        id="unknown DOF in disturbances",
+    ),
+    pytest.param(
+        [("base", "robots/robot.yaml", "robots/nope.yaml")],
+        ["{base}:2:8: robot: robot file not found (looked for {dir}/robots/nope.yaml)"],
+        id="missing robot file",
+    ),
+    pytest.param(
+        [("robot", "mass: 400.0", "mass: -400.0")],
+        ["{robot}:10:9: base.mass: must be greater than 0 (got -400.0)"],
+        id="problem inside the robot file",
+    ),
+    pytest.param(
+        [("base", "simulation: {duration: 10.0}\n", ""), ("child", APPEND, "initial: null\n")],
+        ["{child}:1:1: simulation: missing required field", "{child}:6:10: initial: missing required field"],
+        id="missing field reported in the top file",
+    ),
+    pytest.param(
+        [
+            ("base", "period: 0.00025", "period: 0"),
+            ("child", "arm1_j1]", "arm9_j1]"),
+            (
+                "child",
+                APPEND,
+                "controllers:\n  ctc2: {type: ctc, period: 0.001, kp: [1, 2, 3, 4, 5, 6, 7, 8], kd: 1}\n",
+            ),
+        ],
+        [
+            f"{{child}}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {', '.join(_DOFS)})",
+            "{child}:7:40: controllers.ctc2.kp: needs 1 or 9 values (one per DOF of the robot), got 8",
+            "{base}:15:13: controllers.ctc.period: must be greater than 0 (got 0)",
+        ],
+        id="every problem at once in both files",
+    ),
+]
 
 
-def test_duplicate_key(files: dict[str, Path]) -> None:
-    write(files["child"], CHILD + "name: again\n")
-    assert_problems(
-        run("validate", files["child"]), f"{files['child']}:6:1: name: duplicate key (first defined at line 1)"
-    )
+def apply_edits(files: dict[str, Path], edits: list[tuple[str, str | None, str]]) -> dict[str, Path]:
+    """Apply the edits to the valid files; the paths by name, with the robot's and the folder's too."""
+    paths = {**files, "robot": files["base"].parent / "robots" / "robot.yaml", "dir": files["base"].parent}
+    for name, old, new in edits:
+        text = paths[name].read_text()
+        paths[name].write_text(text + new if old is APPEND else edit(text, old, new))
+    return paths
 
 
-def test_python_object_tag_in_the_parent(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "name: base", "name: !!python/object/apply:os.system ['touch pwned']"))
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['base']}:1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)",
-    )
-    assert not (Path.cwd() / "pwned").exists()
-
-
-def test_alias_bomb(files: dict[str, Path]) -> None:
-    levels = ["lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
-    levels += [f"{n}: &{n} [{', '.join([f'*{p}'] * 10)}]" for p, n in zip("abcdefgh", "bcdefghi", strict=True)]
-    write(files["child"], CHILD + "\n".join(levels) + "\n")
-    # `e` (line 10) is the smallest node that alone expands past the limit.
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:10:4: e: alias expansion too large (more than {MAX_NODES} nodes)",
-    )
-
-
-def test_missing_extends_target(files: dict[str, Path]) -> None:
-    write(files["child"], edit(CHILD, "../base.yaml", "../nope.yaml"))
-    missing = files["base"].parent / "nope.yaml"
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:2:10: extends: scenario file '../nope.yaml' not found (looked for {missing})",
-    )
-
-
-def test_circular_extends(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "name: base\n", "name: base\nextends: sub/child.yaml\n"))
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['base']}:2:10: extends: circular extends: child.yaml -> base.yaml -> child.yaml",
-    )
-
-
-def test_unknown_controller_type(files: dict[str, Path]) -> None:
-    write(files["child"], CHILD + "controllers:\n  ctc: {type: pid}\n")
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:7:15: controllers.ctc.type: unknown controller type 'pid' (known: ctc, ctc_smc, tde_smc)",
-    )
-
-
-def test_gain_vector_of_the_wrong_length(files: dict[str, Path]) -> None:
-    write(files["child"], CHILD + "controllers:\n  ctc:\n    kp: [1, 2, 3, 4, 5, 6, 7, 8]\n")
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:8:9: controllers.ctc.kp: needs 1 or 9 values (one per DOF of the robot), got 8",
-    )
-
-
-def test_non_positive_period_in_the_parent(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "period: 0.00025", "period: 0"))
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['base']}:15:13: controllers.ctc.period: must be greater than 0 (got 0)",
-    )
-
-
-def test_non_finite_number(files: dict[str, Path]) -> None:
-    write(files["child"], CHILD + "simulation: {duration: .inf}\n")
-    assert_problems(
-        run("validate", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number"
-    )
-
-
-def test_unknown_dof_in_disturbances(files: dict[str, Path]) -> None:
-    write(files["child"], edit(CHILD, "arm1_j1]", "arm9_j1]"))
-    dofs = "base_x, base_y, base_yaw, arm1_j1, arm1_j2, arm1_j3, arm2_j1, arm2_j2, arm2_j3"
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {dofs})",
-    )
+@pytest.mark.parametrize(("edits", "expected"), SCENARIO_CASES)
+def test_scenario_problem_located(files: dict[str, Path], edits: list, expected: list[str]) -> None:
+    paths = apply_edits(files, edits)
+    assert_problems(run("validate", files["child"]), *(e.format(**paths) for e in expected))
+    assert not (Path.cwd() / "pwned").exists()  # a tag never runs anything
 
 
 def test_unreachable_grasp_target(files: dict[str, Path]) -> None:
@@ -252,54 +278,15 @@ def test_unreachable_grasp_target(files: dict[str, Path]) -> None:
     assert line.startswith(f"{files['child']}:8:11: trajectory.goals.arm1: target out of reach: wrist 28.")
 
 
-def test_missing_robot_file(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "robots/robot.yaml", "robots/nope.yaml"))
-    missing = files["base"].parent / "robots" / "nope.yaml"
-    assert_problems(
-        run("validate", files["child"]), f"{files['base']}:2:8: robot: robot file not found (looked for {missing})"
-    )
-
-
-def test_problem_inside_the_robot_file(files: dict[str, Path]) -> None:
-    robot = files["base"].parent / "robots" / "robot.yaml"
-    robot.write_text(edit(robot.read_text(), "mass: 400.0", "mass: -400.0"))
-    assert_problems(run("validate", files["child"]), f"{robot}:10:9: base.mass: must be greater than 0 (got -400.0)")
-
-
 def test_missing_scenario_file(tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
     assert_problems(run("validate", path), f"{path}:1:1: <root>: file not found")
     assert_problems(run("show", path), f"{path}:1:1: <root>: file not found")
 
 
-def test_missing_field_is_reported_in_the_top_file(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "simulation: {duration: 10.0}\n", ""))
-    write(files["child"], CHILD + "initial: null\n")
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:1:1: simulation: missing required field",
-        f"{files['child']}:6:10: initial: missing required field",
-    )
-
-
-def test_every_problem_at_once_in_both_files(files: dict[str, Path]) -> None:
-    write(files["base"], edit(BASE, "period: 0.00025", "period: 0"))
-    more = "controllers:\n  ctc2: {type: ctc, period: 0.001, kp: [1, 2, 3, 4, 5, 6, 7, 8], kd: 1}\n"
-    write(files["child"], edit(CHILD, "arm1_j1]", "arm9_j1]") + more)
-    assert_problems(
-        run("validate", files["child"]),
-        f"{files['child']}:4:20: disturbances.0.dofs.1: unknown DOF 'arm9_j1' (DOFs: {', '.join(_DOFS)})",
-        f"{files['child']}:7:40: controllers.ctc2.kp: needs 1 or 9 values (one per DOF of the robot), got 8",
-        f"{files['base']}:15:13: controllers.ctc.period: must be greater than 0 (got 0)",
-    )
-
-
 def test_show_reports_problems_like_validate(files: dict[str, Path]) -> None:
     write(files["child"], CHILD + "simulation: {duration: .inf}\n")
     assert_problems(run("show", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number")
-
-
-_DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3")
 
 
 @pytest.mark.parametrize("name", ["case_a", "case_b", "case_c", "case_d", "case_a_ctc_1ms"])

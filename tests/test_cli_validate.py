@@ -90,58 +90,76 @@ def test_load_robot_file_returns_the_model() -> None:
 # -- bad robot files: the exact place and field of each problem ------------------------------------------
 
 
-def test_unknown_field(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "  mass: 100.0\n", "  mass: 100.0\n  colour: red\n")
-    assert_problems(run("validate", path), path, "5:3: base.colour: unknown field")
+# (old line, new line, the problems as 'line:column: field: message'): GOOD with one edit each
+ROBOT_CASES = [
+    pytest.param(
+        "  mass: 100.0\n", "  mass: 100.0\n  colour: red\n", ["5:3: base.colour: unknown field"], id="unknown field"
+    ),
+    pytest.param(
+        "mass: 5.0",
+        "mass: -5.0",
+        ["9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"],
+        id="negative mass",
+    ),
+    *(
+        pytest.param(
+            "  mass: 100.0", f"  mass: {value}", ["4:9: base.mass: must be a finite number"], id=f"mass {value}"
+        )
+        for value in (".nan", ".inf", "-.inf", ".NaN")
+    ),
+    pytest.param(
+        "inertia: {zz: 10.0}",
+        "inertia: {xx: 1.0, yy: 1.0, zz: 1.0, xy: 5.0}",
+        ["5:12: base.inertia: inertia is not positive definite (principal moments [-4.0, 1.0, 6.0])"],
+        id="inertia not positive definite",
+    ),
+    pytest.param(
+        GOOD[GOOD.index("    links:\n") :],
+        "    links: []\n",
+        ["8:12: arms.arm1.links: must have at least one item"],
+        id="arm with no links",
+    ),
+    pytest.param(
+        "inertia: {zz: 10.0}",
+        "inertia: {zz: 10.0",
+        ["6:5: <root>: invalid YAML: expected ',' or '}', but got ':' (while parsing a flow mapping at line 5)"],
+        id="yaml that does not parse",
+    ),
+    pytest.param(
+        "  kind: planar\n",
+        "  kind: planar\n  kind: spatial\n",
+        ["4:3: base.kind: duplicate key (first defined at line 3)"],
+        id="duplicate key",
+    ),
+    pytest.param(
+        "name: tiny",
+        "name: !!python/object/apply:os.system ['touch pwned']",
+        ["1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)"],
+        id="python object tag",
+    ),
+    pytest.param(
+        "{a: 0.5, mass: 4.0",
+        "{a: 0.5, alpha_deg: 90, mass: 4.0",
+        ["10:29: arms.arm1.links.1.alpha_deg: a planar robot needs alpha in {0, 180} deg"],
+        id="planar robot with alpha 90",
+    ),
+    pytest.param(
+        "  arm1:\n",
+        "  arm1:\n    tip: {alpha_deg: 90}\n    mount: {rpy_deg: [90, 0, 0]}\n",
+        [
+            "8:22: arms.arm1.tip.alpha_deg: a planar robot needs alpha in {0, 180} deg",
+            "9:22: arms.arm1.mount.rpy_deg: a planar robot's arm mount may only rotate about z",
+        ],
+        id="semantic problems in tip and mount",
+    ),
+]
 
 
-def test_negative_mass(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
-    assert_problems(run("validate", path), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)")
-
-
-@pytest.mark.parametrize("value", [".nan", ".inf", "-.inf", ".NaN"])
-def test_non_finite_mass(tmp_path: Path, value: str) -> None:
-    path = bad_robot(tmp_path, "  mass: 100.0", f"  mass: {value}")
-    assert_problems(run("validate", path), path, "4:9: base.mass: must be a finite number")
-
-
-def test_inertia_not_positive_definite(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "inertia: {zz: 10.0}", "inertia: {xx: 1.0, yy: 1.0, zz: 1.0, xy: 5.0}")
-    assert_problems(
-        run("validate", path),
-        path,
-        "5:12: base.inertia: inertia is not positive definite (principal moments [-4.0, 1.0, 6.0])",
-    )
-
-
-def test_arm_with_no_links(tmp_path: Path) -> None:
-    path = robot(tmp_path, GOOD.split("    links:\n")[0] + "    links: []\n")
-    assert_problems(run("validate", path), path, "8:12: arms.arm1.links: must have at least one item")
-
-
-def test_yaml_that_does_not_parse(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "inertia: {zz: 10.0}", "inertia: {zz: 10.0")
-    assert_problems(
-        run("validate", path),
-        path,
-        "6:5: <root>: invalid YAML: expected ',' or '}', but got ':' (while parsing a flow mapping at line 5)",
-    )
-
-
-def test_duplicate_key(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "  kind: planar\n", "  kind: planar\n  kind: spatial\n")
-    assert_problems(run("validate", path), path, "4:3: base.kind: duplicate key (first defined at line 3)")
-
-
-def test_python_object_tag(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "name: tiny", "name: !!python/object/apply:os.system ['touch pwned']")
-    assert_problems(
-        run("validate", path),
-        path,
-        "1:7: name: explicit YAML tags are not allowed (found !!python/object/apply:os.system)",
-    )
-    assert not (Path.cwd() / "pwned").exists()
+@pytest.mark.parametrize(("old", "new", "expected"), ROBOT_CASES)
+def test_bad_robot_file_problem_located(tmp_path: Path, old: str, new: str, expected: list[str]) -> None:
+    path = bad_robot(tmp_path, old, new)
+    assert_problems(run("validate", path), path, *expected)
+    assert not (Path.cwd() / "pwned").exists()  # a tag never runs anything
 
 
 def test_billion_laughs(tmp_path: Path) -> None:
@@ -160,25 +178,6 @@ def test_missing_file(tmp_path: Path) -> None:
 
 def test_directory(tmp_path: Path) -> None:
     assert_problems(run("validate", tmp_path), tmp_path, "1:1: <root>: file not found (it is a directory)")
-
-
-def test_planar_robot_with_alpha_90(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "{a: 0.5, mass: 4.0", "{a: 0.5, alpha_deg: 90, mass: 4.0")
-    assert_problems(
-        run("validate", path),
-        path,
-        "10:29: arms.arm1.links.1.alpha_deg: a planar robot needs alpha in {0, 180} deg",
-    )
-
-
-def test_semantic_problems_in_tip_and_mount(tmp_path: Path) -> None:
-    path = bad_robot(tmp_path, "  arm1:\n", "  arm1:\n    tip: {alpha_deg: 90}\n    mount: {rpy_deg: [90, 0, 0]}\n")
-    assert_problems(
-        run("validate", path),
-        path,
-        "8:22: arms.arm1.tip.alpha_deg: a planar robot needs alpha in {0, 180} deg",
-        "9:22: arms.arm1.mount.rpy_deg: a planar robot's arm mount may only rotate about z",
-    )
 
 
 def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
@@ -310,6 +309,7 @@ def test_help_has_an_example(command: str) -> None:
     assert "Example" in result.output
 
 
+@pytest.mark.slow
 def test_module_entry_point_never_shows_a_traceback(tmp_path: Path) -> None:
     path = bad_robot(tmp_path, "name: tiny", "name: !!python/object/apply:os.system ['echo pwned']")
     env = {**os.environ, "PYTHONPATH": str(REPO), "SPACECTL_DEBUG": ""}
