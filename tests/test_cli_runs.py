@@ -7,10 +7,8 @@ import io
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -44,6 +42,7 @@ def paper_store(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Result,
     return root, ok, diverged
 
 
+@pytest.mark.slow
 def test_run_writes_the_four_files(paper_store: tuple[Path, Result, Result]) -> None:
     root, ok, _ = paper_store
     assert ok.exit_code == 0, ok.output
@@ -74,6 +73,7 @@ def test_run_writes_the_four_files(paper_store: tuple[Path, Result, Result]) -> 
     assert sorted(p.name for p in root.iterdir()) == ["case_a", "case_a_ctc_1ms", "case_b"]
 
 
+@pytest.mark.slow
 def test_diverged_run(paper_store: tuple[Path, Result, Result]) -> None:
     root, _, diverged = paper_store
     assert diverged.exit_code == 1, diverged.output
@@ -83,6 +83,7 @@ def test_diverged_run(paper_store: tuple[Path, Result, Result]) -> None:
     assert all(m[k] is None for k in (*PER_DOF, "momentum_drift"))
 
 
+@pytest.mark.slow
 def test_existing_run_is_an_error_and_untouched(paper_store: tuple[Path, Result, Result]) -> None:
     root, _, _ = paper_store
     before = snapshot(root)
@@ -93,6 +94,7 @@ def test_existing_run_is_an_error_and_untouched(paper_store: tuple[Path, Result,
     assert snapshot(root) == before
 
 
+@pytest.mark.slow
 def test_force_replaces(paper_store: tuple[Path, Result, Result], tmp_path: Path) -> None:
     root = tmp_path / "runs"
     shutil.copytree(paper_store[0] / "case_a", root / "case_a")
@@ -108,6 +110,7 @@ def test_force_replaces(paper_store: tuple[Path, Result, Result], tmp_path: Path
     assert sorted(p.name for p in path.parent.iterdir()) == ["tde_smc"]
 
 
+@pytest.mark.slow
 def test_jobs_give_bit_identical_metrics(paper_store: tuple[Path, Result, Result], tmp_path: Path) -> None:
     root = tmp_path / "runs"
     parallel = spacectl("run", CASE_A, CASE_B, "-c", "tde_smc", "--out", root, "--jobs", "2")
@@ -118,6 +121,7 @@ def test_jobs_give_bit_identical_metrics(paper_store: tuple[Path, Result, Result
         assert one == two
 
 
+@pytest.mark.slow
 def test_compare_json_and_csv_equal_the_metrics_files(paper_store: tuple[Path, Result, Result]) -> None:
     root, _, _ = paper_store
     files = {(r.scenario, r.controller): r.metrics for r in iter_runs(root)}
@@ -146,6 +150,7 @@ def test_compare_json_and_csv_equal_the_metrics_files(paper_store: tuple[Path, R
                 assert {d: float(row[d]) for d in values} == values
 
 
+@pytest.mark.slow
 def test_compare_table_markdown_and_reference(paper_store: tuple[Path, Result, Result]) -> None:
     root, _, _ = paper_store
     a = read_metrics(root / "case_a" / "tde_smc")["rms_error"]
@@ -177,6 +182,7 @@ def test_compare_table_markdown_and_reference(paper_store: tuple[Path, Result, R
     assert missing.exit_code == 2 and missing.stderr.startswith("error: ") and "Traceback" not in missing.output
 
 
+@pytest.mark.slow
 def test_compare_marks_the_best_within_a_scenario_and_fits_100_columns(
     paper_store: tuple[Path, Result, Result], tmp_path: Path
 ) -> None:
@@ -235,8 +241,10 @@ def test_help_has_examples() -> None:
 
 
 @pytest.mark.slow
-def test_installed_script_and_sigkill(tmp_path: Path) -> None:
-    """The console script end to end; then killed at random moments, it never leaves a partial run."""
+def test_installed_script_end_to_end(tmp_path: Path) -> None:
+    """The console script end to end: a diverged run exits 1 and is stored as diverged, with its command.
+    (A kill at any moment of a write is covered step by step in tests/test_store.py, and a real SIGKILL of a
+    sweep's process tree in tests/test_sweep.py.)"""
     env = {**os.environ, "COLUMNS": "200"}
     root = tmp_path / "runs"
     done = subprocess.run(
@@ -246,23 +254,6 @@ def test_installed_script_and_sigkill(tmp_path: Path) -> None:
     assert "diverged" in done.stdout and read_metrics(root / "case_a_ctc_1ms" / "ctc")["status"] == "diverged"
     command = read_run(root / "case_a_ctc_1ms" / "ctc").provenance["command"]
     assert command == [str(SPACECTL), "run", str(CASE_A_1MS), "--out", str(root)]
-    started = time.perf_counter()
-    subprocess.run([SPACECTL, "run", CASE_A, "-c", "tde_smc", "--out", root], check=True, env=env, timeout=600)
-    whole = time.perf_counter() - started
-    for attempt in range(3):
-        child = subprocess.Popen(
-            [SPACECTL, "run", CASE_A, "-c", "tde_smc", "--out", root, "--force", "--quiet"],
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-        time.sleep(whole * (0.6 + 0.15 * attempt))  # the last part of the run: simulating, writing
-        child.send_signal(signal.SIGKILL)
-        child.wait()
-        for scenario in root.iterdir():
-            for entry in scenario.iterdir():
-                if not entry.name.startswith(".tmp-"):
-                    assert sorted(p.name for p in entry.iterdir()) == sorted(RUN_FILES), entry
-        assert {r.scenario for r in iter_runs(root)} <= {"case_a", "case_a_ctc_1ms"}
 
 
 def test_report_of_a_missing_or_empty_store_is_bad_input(tmp_path: Path) -> None:

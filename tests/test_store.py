@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import re
-import signal
-import subprocess
+import shutil
 import sys
-import textwrap
-import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -255,21 +254,6 @@ def test_unsafe_names_are_refused(tmp_path: Path, name: str) -> None:
         write_run(tmp_path, "synthetic", name, fake_run(), DOC, prov())
 
 
-# A child that stores the same run over and over (force) until it is killed.
-_WRITER = """
-import sys
-sys.path.insert(0, {tests!r})
-from test_store import DOC, fake_run, prov
-from spacectl.store import write_run
-root = sys.argv[1]
-for i in range(10_000):
-    write_run(root, "synthetic", "ctl", fake_run(n=2000), DOC, prov(), force=True)
-    write_run(root, "synthetic", f"c{{i}}", fake_run(n=2000), DOC, prov())
-    if i == 0:
-        print("ready", flush=True)
-"""
-
-
 def assert_no_partial_run(root: Path) -> None:
     """Every visible directory under the store is a complete run; the rest is .tmp-* only."""
     for scenario in root.iterdir():
@@ -281,22 +265,69 @@ def assert_no_partial_run(root: Path) -> None:
             read_timeseries(entry)
 
 
-@pytest.mark.slow
-def test_sigkill_mid_write_never_leaves_a_partial_run(tmp_path: Path) -> None:
-    script = textwrap.dedent(_WRITER.format(tests=str(Path(__file__).parent)))
-    for attempt in range(5):
-        root = tmp_path / f"store{attempt}"
-        child = subprocess.Popen([sys.executable, "-c", script, str(root)], stdout=subprocess.PIPE, text=True)
-        try:
-            assert child.stdout is not None and child.stdout.readline() == "ready\n"
-            time.sleep(0.05 + 0.07 * attempt)
-        finally:
-            child.send_signal(signal.SIGKILL)
-            child.wait()
-        assert child.returncode == -signal.SIGKILL
-        assert_no_partial_run(root)
-        visible = [r.controller for r in iter_runs(root)]
-        assert "c0" in visible and len(visible) >= 1
+class Killed(BaseException):
+    """Stands for a SIGKILL: raised at a chosen step, after the store's state on disk there was copied."""
+
+
+# The store's steps that touch the disk: every file written or fsynced, directory made, renamed, swapped or
+# removed. A kill lands between two of them (or inside one, which leaves a partial file in a .tmp-* directory,
+# as hidden as the state before it).
+STEPS = ("_write_json", "_write_text", "_write_parquet", "_fsync", "_new_dir", "_exchange")
+
+
+def kill_at(monkeypatch: pytest.MonkeyPatch, root: Path, step: int, left: Path) -> None:
+    """At the store's ``step``-th disk step, copy ``root`` to ``left`` (what a kill there leaves) and raise
+    :class:`Killed`; nothing the writer does after that (its clean-up) reaches ``left``."""
+    count = itertools.count()
+
+    def stepping(fn: Callable) -> Callable:
+        def step_then(*args: object, **kwargs: object) -> object:
+            if next(count) == step:
+                shutil.copytree(root, left, symlinks=True)
+                raise Killed
+            return fn(*args, **kwargs)
+
+        return step_then
+
+    for name in STEPS:
+        monkeypatch.setattr(store, name, stepping(getattr(store, name)))
+    monkeypatch.setattr(store.os, "rename", stepping(os.rename))
+    monkeypatch.setattr(store.shutil, "rmtree", stepping(shutil.rmtree))
+    monkeypatch.setattr(store.os, "fsync", lambda fd: None)  # a kill is not a power cut: the flush to disk is moot
+
+
+@pytest.mark.parametrize("exchange", [True, False], ids=["renameat2 exchange", "two renames"])
+def test_a_kill_at_any_step_of_a_write_leaves_only_complete_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, exchange: bool
+) -> None:
+    """A forced replace of a run, then a new run, killed at each of their disk steps in turn: the store left
+    holds complete runs only; the replaced run is always there, old or new (with renameat2), or else whole in
+    a hidden .tmp-* directory between the two renames of the fallback."""
+    record = prov()
+    first = tmp_path / "first"
+    write_run(first, "synthetic", "ctl", fake_run(n=5), DOC, record)
+    if not exchange:
+        monkeypatch.setattr(store, "_exchange", lambda a, b: False)
+    for step in itertools.count():
+        root, left = tmp_path / f"store{step}", tmp_path / f"left{step}"
+        shutil.copytree(first, root)
+        with monkeypatch.context() as patched:
+            kill_at(patched, root, step, left)
+            try:
+                write_run(root, "synthetic", "ctl", fake_run(), DOC, record, force=True)
+                write_run(root, "synthetic", "new", fake_run(), DOC, record)
+            except Killed:
+                pass
+            else:
+                break  # past the last step: nothing was killed
+        assert_no_partial_run(left)
+        hidden = [p for p in (left / "synthetic").iterdir() if p.name.startswith(".tmp-")]
+        whole_aside = any(sorted(q.name for q in p.rglob("*") if q.is_file()) == sorted(RUN_FILES) for p in hidden)
+        assert (left / "synthetic" / "ctl").is_dir() or (not exchange and whole_aside), step
+    assert step > 12  # every write, fsync and rename of both runs was a kill point
+    assert [r.controller for r in iter_runs(root)] == ["ctl", "new"] and read_metrics(root / "synthetic" / "ctl")[
+        "samples"
+    ] == 40
 
 
 def test_provenance_record() -> None:

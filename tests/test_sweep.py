@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -20,7 +21,7 @@ from spacectl.metrics import metrics
 from spacectl.provenance import utc_now
 from spacectl.runner import DaskExecutor, ProcessExecutor, ThreadExecutor
 from spacectl.scenario_loader import load_scenario
-from spacectl.store import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries
+from spacectl.store import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries, tmp_prefix
 from spacectl.sweep import load_sweep, run_sweep
 from spacectl.sweep.store import MANIFEST, read_manifest
 
@@ -175,6 +176,7 @@ def test_sweep_store_summary_and_report(tmp_path: Path) -> None:
     assert "](report_figures/rms_box.svg)" in md.read_text()
 
 
+@pytest.mark.slow
 def test_store_full_keeps_every_nth_sample(tmp_path: Path) -> None:
     path = sweep_file(tmp_path, "controllers: [tde_smc]\nstore: full\ntimeseries_every: 10\ngrid:\n  seed: [0]\n")
     path.write_text(path.read_text().replace("  seed: [0]", "  controllers.tde_smc.period: [0.001]"))
@@ -187,6 +189,7 @@ def test_store_full_keeps_every_nth_sample(tmp_path: Path) -> None:
     assert series["t"].iloc[1] == pytest.approx(10 * 0.001)
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(tmp_path: Path) -> None:
     path = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
     out = tmp_path / "out"
@@ -198,6 +201,51 @@ def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(tmp_path: Pa
     changed = spacectl("sweep", path, "--out", out, "-q", "--resume")
     assert changed.exit_code == 2
     assert "cannot resume, the sweep file changed since the sweep was started" in changed.stderr
+
+
+def _dead_writer_prefix() -> str:
+    """This host's temporary-name prefix for a writer process that has exited (its leftovers are stale)."""
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return tmp_prefix().replace(f"-{os.getpid()}-", f"-{child.pid}-")
+
+
+def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> None:
+    """What a kill leaves, made on purpose: of six runs three stored, one half-written and one whole but not
+    yet renamed in (both in a dead writer's .tmp-* directory), one not started, a half-written manifest copy
+    and no summary. --resume runs exactly the three missing, keeps the stored ones, removes the leftovers."""
+    body = "controllers: [tde_smc]\nsamples: 6\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
+    path = sweep_file(tmp_path, body, duration=0.05)
+    sweep, _ = load_sweep(path)
+    with ThreadExecutor(1) as executor:
+        first = run_sweep(sweep, tmp_path / "first", executor).root
+    out, root = tmp_path / "out", tmp_path / "out" / "tiny"
+    shutil.copytree(first, root)  # a store this process has not written to (its first write cleans up)
+    dead = _dead_writer_prefix()
+    half = root / "s0003" / f"{dead}a1b2c3"
+    (root / "s0003" / "tde_smc").rename(half)
+    (half / "provenance.json").unlink()
+    (root / "s0004" / "tde_smc").rename(root / "s0004" / f"{dead}d4e5f6")
+    shutil.rmtree(root / "s0005")
+    (root / f"{dead}{MANIFEST}").write_text('{"name": "ti')
+    for name in ("summary.parquet", "summary.md"):
+        (root / name).unlink()
+    kept = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
+    assert sorted(kept) == ["s0000", "s0001", "s0002"]
+    resumed_at = utc_now()
+    with ThreadExecutor(1) as executor:
+        resumed = run_sweep(sweep, out, executor, resume=True)
+    assert sorted(o.sample for o in resumed.outcomes) == ["s0003", "s0004", "s0005"]
+    after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
+    assert sorted(after) == [f"s000{i}" for i in range(6)]
+    assert {s: after[s] for s in kept} == kept  # the stored runs were not run again
+    started = {
+        p.parent.parent.name: json.loads(p.read_text())["started_at"] for p in root.glob("s*/tde_smc/provenance.json")
+    }
+    assert sorted(s for s, t in started.items() if t >= resumed_at) == ["s0003", "s0004", "s0005"]
+    assert not list(root.rglob(".tmp-*"))  # the dead writer's leftovers are gone
+    assert len(pd.read_parquet(root / "summary.parquet")) == 6
+    assert read_manifest(root)["samples"][5]["id"] == "s0005"
 
 
 @pytest.mark.slow
@@ -269,6 +317,7 @@ def test_a_sweep_file_is_validated_like_the_other_files(tmp_path: Path) -> None:
     assert any(line.startswith(f"{path}:6:1: colour: unknown field") for line in lines), lines
 
 
+@pytest.mark.slow
 def test_case_d_as_a_sweep_equals_the_runs_written_out_by_hand(tmp_path: Path) -> None:
     sweep_text = (REPO / "scenarios" / "sweeps" / "case_d_delta.yaml").read_text()
     path = sweep_file(tmp_path, "", name="case_d_delta")  # the shortened Case C as base.yaml
@@ -302,6 +351,7 @@ def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
     assert set(schema["properties"]) >= {"scenario", "grid", "draws", "samples", "seed", "store"}
 
 
+@pytest.mark.slow
 def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Path, monkeypatch) -> None:
     from spacectl.scenario import Scenario
 
