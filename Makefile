@@ -27,7 +27,8 @@ install: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# the suite without the end-to-end runs of the CLI (marked slow): for the edit-test loop
+# the suite without the tests marked slow (end-to-end runs of the CLI, full-length paper cases, report
+# rendering, real signals): seconds, for the edit-test loop; make test runs everything
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"
 

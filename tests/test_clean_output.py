@@ -79,6 +79,7 @@ def test_overflowing_metrics_are_stored_as_diverged(tmp_path: Path) -> None:
     assert (m["status"], m["diverged_at"], m["rms_input"]) == ("diverged", 0.0, None)
 
 
+@pytest.mark.slow
 def test_run_whose_metrics_overflow_is_diverged_with_no_warnings(tmp_path: Path) -> None:
     """A constant 1e150 N on the base: the state stays finite for the run, the RMS of Eq. 43 does not."""
     scenario = tmp_path / "overflow.yaml"

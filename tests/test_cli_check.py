@@ -68,6 +68,7 @@ def _edited(baseline: Path, tmp_path: Path, edit) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_the_baseline_holds_every_indicator_status_and_provenance(store: Path, baseline: Path) -> None:
     doc = _json(baseline)
     assert list(doc["runs"]) == ["case_a_ctc_1ms/ctc", "case_b/ctc", "case_b/tde_smc"]
@@ -88,12 +89,14 @@ def test_the_baseline_holds_every_indicator_status_and_provenance(store: Path, b
     assert doc["why"] and doc["tolerances"]["rtol"] == 1e-6 and doc["tolerances"]["atol"] == 1e-12
 
 
+@pytest.mark.slow
 def test_unchanged_runs_pass_with_one_line(store: Path, baseline: Path) -> None:
     result = invoke("check", store, "--baseline", baseline)
     assert result.exit_code == 0, result.output
     assert result.stdout.startswith("ok: 3 runs, ") and result.stdout.count("\n") == 1
 
 
+@pytest.mark.slow
 def test_a_drift_fails_with_the_table_and_the_cause(store: Path, baseline: Path, tmp_path: Path) -> None:
     def edit(doc: dict) -> None:
         doc["runs"]["case_b/tde_smc"]["metrics"]["rms_input"]["arm2_j2"] *= 1.01
@@ -110,6 +113,7 @@ def test_a_drift_fails_with_the_table_and_the_cause(store: Path, baseline: Path,
     assert loose.exit_code == 0, loose.output
 
 
+@pytest.mark.slow
 def test_junit_parses_with_one_failing_case_per_drifted_run(store: Path, baseline: Path, tmp_path: Path) -> None:
     def edit(doc: dict) -> None:
         for dof in ("base_x", "arm1_j1"):
@@ -126,6 +130,7 @@ def test_junit_parses_with_one_failing_case_per_drifted_run(store: Path, baselin
     assert "diverged_at" in cases["case_a_ctc_1ms/ctc"].get("message")
 
 
+@pytest.mark.slow
 def test_status_change_missing_and_extra_runs_fail(store: Path, baseline: Path, tmp_path: Path) -> None:
     def edit(doc: dict) -> None:
         doc["runs"]["case_b/ctc"].update(status="diverged", diverged_at=0.01, samples=11, metrics=None)
@@ -147,6 +152,7 @@ def test_status_change_missing_and_extra_runs_fail(store: Path, baseline: Path, 
     assert "case_b/pd" in extra.stdout and "extra" in extra.stdout
 
 
+@pytest.mark.slow
 def test_a_bad_baseline_is_an_input_error(store: Path, baseline: Path, tmp_path: Path) -> None:
     broken = tmp_path / "broken.json"
     broken.write_text('{\n  "format": 1,\n  "why": "x",\n  "runs": {"a/b": }\n}\n', encoding="utf-8")
@@ -166,6 +172,7 @@ def test_a_bad_baseline_is_an_input_error(store: Path, baseline: Path, tmp_path:
     assert (missing.exit_code, missing.stderr) == (2, f"{tmp_path / 'nope.json'}:1:1: <root>: file not found\n")
 
 
+@pytest.mark.slow
 def test_baseline_takes_tolerances_from_a_file(store: Path, tmp_path: Path) -> None:
     tolerances = tmp_path / "tolerances.yaml"
     tolerances.write_text(
@@ -189,6 +196,7 @@ def test_baseline_takes_tolerances_from_a_file(store: Path, tmp_path: Path) -> N
 # -- a run folder is self-contained ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_run_folder_copied_elsewhere_reruns_to_the_same_metrics(store: Path, tmp_path: Path) -> None:
     moved = tmp_path / "another" / "folder" / "run"
     shutil.copytree(store / "case_b" / "tde_smc", moved)
@@ -201,6 +209,7 @@ def test_a_run_folder_copied_elsewhere_reruns_to_the_same_metrics(store: Path, t
     assert after["robot_file"] is None  # the rerun read its robot inline
 
 
+@pytest.mark.slow
 def test_provenance_names_the_robot_file_and_hashes_content_only(tmp_path: Path) -> None:
     inline = _short("case_b", tmp_path, ("tde_smc",))
     text = inline.read_text(encoding="utf-8")

@@ -32,6 +32,7 @@ def with_latency(scenario, tau: float):
     return dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"trajectory": trajectory}))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["a", "b", "c", "d"])
 def test_zero_latency_is_bit_identical_to_the_code_before_it(case: str) -> None:
     """Case C is also checked through its link-override form in tests/test_payload.py."""
@@ -93,6 +94,7 @@ def test_reference_latency_is_validated_with_its_location(tmp_path: Path, value:
 ARMS = slice(3, 9)  # the arm joints of the paper robot
 
 
+@pytest.mark.slow
 def test_latency_diagnostic_reaches_the_paper_floor_and_keeps_the_inputs() -> None:
     """scenarios/diagnostics/latency_case_a.yaml: ours/paper on the arm joints within the band measured
     (0.90-1.05 at tau = 9 ms, both SMCs), the inputs within 1% of the tau = 0 run's."""

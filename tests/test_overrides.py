@@ -95,6 +95,7 @@ def short(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_run_set_stores_the_overridden_scenario(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     args = ["run", str(short(tmp_path)), "-c", "tde_smc", "--out", str(out), "--quiet"]

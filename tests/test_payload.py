@@ -110,6 +110,7 @@ def test_payload_dynamics_equal_pinocchio_with_a_separate_body(held) -> None:
 
 
 # -- scenarios ---------------------------------------------------------------------------------------------
+@pytest.mark.slow
 def test_case_c_payload_is_the_old_link_override() -> None:
     """Same bodies to 1e-15, same metrics to 1e-9 for every controller; the old form still gives, bit for
     bit, the metrics recorded on main (tests/data/paper_metrics_main.json)."""

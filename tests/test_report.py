@@ -47,6 +47,7 @@ def spacectl(*args: str | Path):
     return CliRunner().invoke(cli.app, [str(a) for a in args])
 
 
+@pytest.mark.slow
 def test_tables_hold_exactly_the_metrics_numbers(store: ReportStore, reports: dict[str, Path]) -> None:
     collection = collect([store.paper, store.study], store.scenarios)
     tables = {t.anchor: t for t in indicator_tables(collection)}
@@ -68,6 +69,7 @@ def test_tables_hold_exactly_the_metrics_numbers(store: ReportStore, reports: di
             assert sci(value) in html and sci(value) in md
 
 
+@pytest.mark.slow
 def test_best_marked_only_within_a_scenario(store: ReportStore) -> None:
     collection = collect([store.paper, store.study], store.scenarios)
     table = next(t for t in indicator_tables(collection) if t.anchor == "table-rms_error-0")
@@ -85,6 +87,7 @@ def test_best_marked_only_within_a_scenario(store: ReportStore) -> None:
                 assert marked and all(float(r.cells[k].text) == smallest for r in marked)
 
 
+@pytest.mark.slow
 def test_diverged_run_shows_its_time_and_no_numbers(store: ReportStore, reports: dict[str, Path]) -> None:
     (run,) = find_runs(store.paper / "case_a_ctc_1ms")
     assert run.status == "diverged"
@@ -104,6 +107,7 @@ def _verdict(store_path: Path, scenarios: Path, number: int) -> list[bool]:
     return [holds for _, holds in claim.verdicts]
 
 
+@pytest.mark.slow
 def test_verdicts_follow_the_numbers(store: ReportStore, tmp_path: Path) -> None:
     copy = copy_store(store.paper, tmp_path / "runs")
     before = _verdict(copy, store.scenarios, 1)
@@ -119,6 +123,7 @@ def test_verdicts_follow_the_numbers(store: ReportStore, tmp_path: Path) -> None
     assert _verdict(copy, store.scenarios, 1) == [not before[0]]
 
 
+@pytest.mark.slow
 def test_html_in_names_titles_and_descriptions_is_escaped(store: ReportStore, tmp_path: Path) -> None:
     copy = copy_store(store.study, tmp_path / "runs")
     scenario = (copy / "my_study").rename(copy / "<img src=x onerror=alert(1)>")  # a run's name is its place
@@ -142,6 +147,7 @@ def test_html_in_names_titles_and_descriptions_is_escaped(store: ReportStore, tm
     assert "&lt;img src=x onerror=alert(1)>" in mdtext
 
 
+@pytest.mark.slow
 def test_no_nan_or_inf_anywhere(reports: dict[str, Path]) -> None:
     texts = [reports["html"].read_text(), reports["md"].read_text()]
     texts += [p.read_text() for p in (reports["md"].parent / "all_figures").glob("*.svg")]
@@ -149,6 +155,7 @@ def test_no_nan_or_inf_anywhere(reports: dict[str, Path]) -> None:
         assert not NOT_A_NUMBER.search(text), NOT_A_NUMBER.search(text)
 
 
+@pytest.mark.slow
 def test_non_paper_store_gives_a_full_report_without_paper_section(store: ReportStore, tmp_path: Path) -> None:
     out = tmp_path / "study.html"
     result = spacectl("report", store.study, "-o", out)
@@ -162,6 +169,7 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(store: Report
     assert "A heavier payload &lt;script&gt;" in text
 
 
+@pytest.mark.slow
 def test_paper_named_run_with_another_hash_is_not_the_paper_case(store: ReportStore, reports: dict[str, Path]) -> None:
     collection = collect([store.impostor], store.scenarios)
     (group,) = collection.groups
@@ -184,6 +192,7 @@ def test_paper_named_run_with_another_hash_is_not_the_paper_case(store: ReportSt
     assert not [g for g in alone.groups if g.paper_case]
 
 
+@pytest.mark.slow
 def test_paper_cases_are_identified_by_the_shipped_files_hash(tmp_path: Path) -> None:
     case_a = SCENARIOS_DIR / "paper" / "case_a.yaml"
     store_runs(tmp_path / "runs", case_a, ("tde_smc",))
@@ -194,6 +203,7 @@ def test_paper_cases_are_identified_by_the_shipped_files_hash(tmp_path: Path) ->
     assert missing.groups[0].paper_case is None and "not found" in (missing.paper.missing or "")
 
 
+@pytest.mark.slow
 def test_latency_diagnostic(store: ReportStore, reports: dict[str, Path], tmp_path: Path) -> None:
     text = reports["html"].read_text()
     assert "Hypothesis that fits, not the paper&#39;s stated set-up" in text
@@ -215,6 +225,7 @@ def test_latency_diagnostic(store: ReportStore, reports: dict[str, Path], tmp_pa
     assert "paper section" in out.read_text()  # shipped files missing: said so, no paper section
 
 
+@pytest.mark.slow
 def test_markdown_figures_are_sibling_files(reports: dict[str, Path]) -> None:
     md = reports["md"]
     links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md.read_text())
@@ -225,6 +236,7 @@ def test_markdown_figures_are_sibling_files(reports: dict[str, Path]) -> None:
     assert len(links) == len(list((md.parent / "all_figures").glob("*.svg")))
 
 
+@pytest.mark.slow
 def test_report_is_deterministic(store: ReportStore, tmp_path: Path) -> None:
     a, b = tmp_path / "a.html", tmp_path / "b.html"
     write_report([store.study], a, scenarios_dir=store.scenarios)
@@ -232,6 +244,7 @@ def test_report_is_deterministic(store: ReportStore, tmp_path: Path) -> None:
     assert a.read_bytes() == b.read_bytes()
 
 
+@pytest.mark.slow
 def test_missing_timeseries_is_a_clear_error(store: ReportStore, tmp_path: Path) -> None:
     copy = copy_store(store.study, tmp_path / "runs")
     victim = copy / "my_study" / "ctc" / TIMESERIES_FILE
@@ -248,6 +261,7 @@ def test_missing_timeseries_is_a_clear_error(store: ReportStore, tmp_path: Path)
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_cli_format_from_the_suffix(store: ReportStore, tmp_path: Path) -> None:
     bad = spacectl("report", store.study, "-o", tmp_path / "r.pdf")
     assert bad.exit_code == 2 and "must end in .html or .md" in bad.stderr
@@ -318,6 +332,7 @@ def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> 
     assert overflow <= 0
 
 
+@pytest.mark.slow
 def test_spatial_robot_snapshots_in_3d(tmp_path: Path) -> None:
     source = REPO / "scenarios" / "spatial" / "three_arm_capture.yaml"
     text = source.read_text().replace("robot: ../robots/", f"robot: {REPO}/scenarios/robots/")

@@ -33,12 +33,14 @@ def _max_rms(run) -> float:
     return max(metrics(run).rms_error.values())
 
 
+@pytest.mark.slow
 def test_perfect_model_ctc_tracks_to_numerical_precision(runs):
     run = runs[("a", "ctc")]
     assert run.status == "ok"
     assert _max_rms(run) < 1e-8
 
 
+@pytest.mark.slow
 def test_every_paper_run_is_ok_and_momentum_balances(runs):
     for key, run in runs.items():
         assert run.status == "ok", key
@@ -46,6 +48,7 @@ def test_every_paper_run_is_ok_and_momentum_balances(runs):
         assert drift["linear"] < 1e-9 and drift["angular"] < 1e-9, key
 
 
+@pytest.mark.slow
 def test_tde_smc_approaches_ideal_tracking_as_delta_shrinks(runs):
     """Case D: the TDE error falls with delta (its TDE error is O(delta)) on every DOF."""
     rms = [
@@ -56,6 +59,7 @@ def test_tde_smc_approaches_ideal_tracking_as_delta_shrinks(runs):
     assert np.all(rms[-1] < 0.25 * rms[0])
 
 
+@pytest.mark.slow
 def test_tde_smc_almost_immune_to_disturbance_and_payload(runs):
     """The paper's claim 2 for the TDE-based SMC: Cases B and C stay within a factor 2 of Case A."""
     a = _max_rms(runs[("a", "tde_smc")])
@@ -63,6 +67,7 @@ def test_tde_smc_almost_immune_to_disturbance_and_payload(runs):
     assert _max_rms(runs[("c", "tde_smc")]) < 2 * a
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", ["ctc_smc", "tde_smc"])
 def test_sliding_variable_stays_in_the_boundary_layer(cases, runs, controller):
     """After reaching (t > 0.1 s), |s_i| = |de_i + Lambda e_i| <= psi_i (Eqs. 29, 35)."""
@@ -73,6 +78,7 @@ def test_sliding_variable_stays_in_the_boundary_layer(cases, runs, controller):
     assert np.abs(s[after]).max() <= cfg["boundary_layer"]
 
 
+@pytest.mark.slow
 def test_payload_changes_the_plant_not_the_controllers_model(cases, runs):
     b, c = cases["b"], cases["c"]
     np.testing.assert_array_equal(packed(c.robot.model), packed(b.robot.model))  # nominal: what controllers know
@@ -93,6 +99,7 @@ def test_ctc_at_one_millisecond_diverges():
     assert m.rms_error is None and m.rms_input is None and m.diverged_at == run.diverged_at
 
 
+@pytest.mark.slow
 def test_same_scenario_gives_bit_identical_results(cases, runs):
     again = cases["c"].simulate("tde_smc")
     first = runs[("c", "tde_smc")]
@@ -100,6 +107,7 @@ def test_same_scenario_gives_bit_identical_results(cases, runs):
     np.testing.assert_array_equal(again.q, first.q)
 
 
+@pytest.mark.slow
 def test_integration_step_does_not_change_the_results(cases, runs):
     """RK4 at 1 ms vs 62.5 us within each period (F held): RMS errors agree to 1e-8 relative."""
     scenario = cases["c"]
@@ -122,6 +130,7 @@ def test_no_sample_after_the_end(cases):
     assert run.t[-1] <= 0.05
 
 
+@pytest.mark.slow
 def test_spatial_three_arm_capture_runs_every_controller():
     """Beyond the paper: the spatial robot (quaternion base, 7-, 6- and 4-link arms) tracks its grasp targets."""
     scenario = load_scenario(Path(__file__).parents[1] / "scenarios" / "spatial" / "three_arm_capture.yaml")
@@ -173,6 +182,7 @@ def test_progress_reports_the_simulated_time_and_stop_interrupts(short_case_c, m
         simulate.closed_loop(**kwargs, stop=lambda: calls.append(1) or len(calls) == 2)
 
 
+@pytest.mark.slow
 def test_the_api_logs_the_kernel_load_once_per_process(tmp_path):
     """A notebook user learns why the first call waits: one log record, the first time only."""
     import subprocess

@@ -185,6 +185,7 @@ def test_json_output_is_strict_even_for_extreme_ratios(tmp_path: Path) -> None:
 # -- report, check, baseline -----------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_report_writes_nothing_for_a_broken_store_unless_skip_broken(root: Path, tmp_path: Path) -> None:
     victim = root / "synthetic" / "ctc"
     reason = _identity(victim)
@@ -244,6 +245,7 @@ def _sweep_store(root: Path) -> Path:
     return root
 
 
+@pytest.mark.slow
 def test_sweep_report_names_a_corrupt_run(tmp_path: Path) -> None:
     sweep = _sweep_store(tmp_path / "sweeps" / "tiny")
     _nan(sweep / "s1" / "ctl")
@@ -298,6 +300,7 @@ def test_dead_writers_leftovers_are_removed_at_the_next_write(tmp_path: Path) ->
         sleeper.wait()
 
 
+@pytest.mark.slow
 def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(root: Path, tmp_path: Path) -> None:
     damaged = root / "synthetic" / "ctc" / TIMESERIES_FILE
     damaged.write_bytes(b"not parquet")
@@ -343,6 +346,7 @@ def test_report_names_a_time_series_whose_length_disagrees_with_the_samples(root
     assert stderr_lines(result) == [f"error: {victim / TIMESERIES_FILE}: 40 rows, but metrics.json has 41 samples"]
 
 
+@pytest.mark.slow
 def test_report_names_an_unreadable_stored_scenario(root: Path, tmp_path: Path) -> None:
     victim = root / "synthetic" / "ctc" / "scenario.yaml"
     victim.write_text("name: [unclosed\n")

@@ -111,13 +111,18 @@ def test_alias_bomb_is_rejected_without_expanding() -> None:
     assert problems(BOMB) == [f"5:4: e: alias expansion too large (more than {MAX_NODES} nodes)"]
 
 
-def test_composing_stops_at_the_first_node_past_the_limit() -> None:
-    """A long list is refused where it crosses the limit, without reading the rest of the file."""
-    text = "items:\n" + "".join(f"  - {i}\n" for i in range(MAX_NODES + 10))
+@pytest.mark.parametrize(
+    "limit", [pytest.param(MAX_NODES, marks=pytest.mark.slow, id="the shipped limit"), pytest.param(300, id="300")]
+)
+def test_composing_stops_at_the_first_node_past_the_limit(limit: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A long list is refused where it crosses the limit, without reading the rest of the file (the
+    shipped limit's 20,000 nodes take seconds to scan, so the fast tier checks the same rule at 300)."""
+    monkeypatch.setattr(yamlio, "MAX_NODES", limit)
+    text = "items:\n" + "".join(f"  - {i}\n" for i in range(limit + 10))
     # nodes: the root mapping, the key, the list, then its items: item k is node k + 4, on line k + 2
-    first_past = MAX_NODES + 1 - 4
-    assert problems(text) == [f"{first_past + 2}:5: <root>: too many values (more than {MAX_NODES} nodes)"]
-    parse_yaml("items:\n" + "".join(f"  - {i}\n" for i in range(MAX_NODES - 3)))  # exactly at the limit
+    first_past = limit + 1 - 4
+    assert problems(text) == [f"{first_past + 2}:5: <root>: too many values (more than {limit} nodes)"]
+    parse_yaml("items:\n" + "".join(f"  - {i}\n" for i in range(limit - 3)))  # exactly at the limit
 
 
 def test_file_over_the_size_limit_is_refused_unread(tmp_path: Path) -> None:
