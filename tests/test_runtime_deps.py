@@ -1,5 +1,6 @@
-"""The runtime install (``pip install spacectl``, no test extra) needs neither scipy nor PyYAML: no module of
-the package imports them at import time, and a run and its report never reach them."""
+"""The runtime install (``pip install spacectl``, no test extra) needs no PyYAML: no module of the package
+imports it, and a run of every built-in controller and its report never reach it. (scipy stays a runtime
+dependency: numba takes the BLAS of its compiled matrix products from scipy, and CTC and CTC-SMC use them.)"""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-TEST_ONLY = ("scipy", "yaml")  # in pyproject.toml's test extra only
+TEST_ONLY = ("yaml",)  # in pyproject.toml's test extra only
 
 # Refuses the test-only packages as if they were not installed, imports every module of spacectl, then runs
 # the CLI with the arguments given.
@@ -39,13 +40,13 @@ def without_test_extra(*args: str | Path) -> subprocess.CompletedProcess[str]:
 
 
 @pytest.mark.slow
-def test_run_and_report_need_neither_scipy_nor_pyyaml(tmp_path: Path) -> None:
+def test_run_and_report_need_no_pyyaml(tmp_path: Path) -> None:
     short = tmp_path / "short.yaml"
     short.write_text(
         f"extends: {REPO / 'scenarios' / 'paper' / 'case_a.yaml'}\n"
         "simulation: {duration: 0.05}\ntrajectory: {duration: 0.05}\n"
     )
-    run = without_test_extra("run", short, "-c", "tde_smc", "--out", tmp_path / "runs", "--quiet")
+    run = without_test_extra("run", short, "--out", tmp_path / "runs", "--quiet")  # ctc, ctc_smc, tde_smc
     assert run.returncode == 0, run.stderr
     report = without_test_extra("report", tmp_path / "runs", "-o", tmp_path / "r.html")
     assert report.returncode == 0, report.stderr
