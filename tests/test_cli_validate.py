@@ -162,13 +162,39 @@ def test_bad_robot_file_problem_located(tmp_path: Path, old: str, new: str, expe
     assert not (Path.cwd() / "pwned").exists()  # a tag never runs anything
 
 
-def test_billion_laughs(tmp_path: Path) -> None:
-    levels = ["lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]"]
-    for prev, name in zip("abcdefgh", "bcdefghi", strict=True):
-        levels.append(f"{name}: &{name} [{', '.join([f'*{prev}'] * 10)}]")
-    path = robot(tmp_path, GOOD + "\n".join(levels) + "\n")
-    # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes (d has 11,111).
-    assert_problems(run("validate", path), path, f"15:4: e: alias expansion too large (more than {MAX_NODES} nodes)")
+_LAUGHS = [
+    "lol: &a [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]",
+    *(f"{n}: &{n} [{', '.join([f'*{p}'] * 10)}]" for p, n in zip("abcdefgh", "bcdefghi", strict=True)),
+]
+
+# (the whole file, the problems as 'line:column: field: message')
+WHOLE_FILE_CASES = [
+    pytest.param(  # `e` (line 15) is the smallest node that alone expands past the limit: 111,111 nodes (d 11,111)
+        GOOD + "\n".join(_LAUGHS) + "\n",
+        [f"15:4: e: alias expansion too large (more than {MAX_NODES} nodes)"],
+        id="billion laughs",
+    ),
+    pytest.param(
+        "# a robot\nname: x\nbase: {kind: planar, mass: 1, inertia: {zz: 1}}\n",
+        ["2:1: arms: missing required field"],
+        id="missing top-level field points at the document",
+    ),
+    pytest.param(
+        "foo: 1\n",
+        [
+            "1:1: <root>: unrecognised file (a sweep file has draws, grid, scenario; "
+            "a scenario file has controllers, extends, trajectory; "
+            "a robot file has arms, base)"
+        ],
+        id="unrecognised file",
+    ),
+]
+
+
+@pytest.mark.parametrize(("text", "expected"), WHOLE_FILE_CASES)
+def test_bad_file_problem_located(tmp_path: Path, text: str, expected: list[str]) -> None:
+    path = robot(tmp_path, text)
+    assert_problems(run("validate", path), path, *expected)
 
 
 def test_missing_file(tmp_path: Path) -> None:
@@ -210,22 +236,6 @@ def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
         "10:9: arms.bad-name.links.0.mass: missing required field",
         "10:43: arms.bad-name.links.0.com: must have at least 3 items (got 2)",
         "12:12: arms.arm2.links: must have at least one item",
-    )
-
-
-def test_missing_top_level_field_points_at_the_document(tmp_path: Path) -> None:
-    path = robot(tmp_path, "# a robot\nname: x\nbase: {kind: planar, mass: 1, inertia: {zz: 1}}\n")
-    assert_problems(run("validate", path), path, "2:1: arms: missing required field")
-
-
-def test_unrecognised_file(tmp_path: Path) -> None:
-    path = robot(tmp_path, "foo: 1\n")
-    assert_problems(
-        run("validate", path),
-        path,
-        "1:1: <root>: unrecognised file (a sweep file has draws, grid, scenario; "
-        "a scenario file has controllers, extends, trajectory; "
-        "a robot file has arms, base)",
     )
 
 

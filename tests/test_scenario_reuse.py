@@ -6,6 +6,7 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from spacectl import cli
@@ -146,17 +147,29 @@ def test_from_problems_are_located(tmp_path: Path) -> None:
     ]
 
 
-def test_scale_problems_are_located(tmp_path: Path) -> None:
-    entry = write(
-        tmp_path / "entry.yaml",
-        "name: entry\nextends: CASE_C\ndisturbances:\n  - {dofs: [arm1_j1], constant: 1.0, scale: -2.0}\n",
-    )
-    assert problems(entry) == ["4:45: disturbances.0.scale: must be >= 0"]
-    mapping = write(tmp_path / "mapping.yaml", "name: m\nextends: CASE_C\ndisturbances: {scale: .inf, by: 2}\n")
-    assert problems(mapping) == [
-        "3:23: disturbances.scale: must be a finite number",
-        "3:29: disturbances.by: unknown field (this form takes scale only)",
-    ]
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        pytest.param(
+            "name: entry\nextends: CASE_C\ndisturbances:\n  - {dofs: [arm1_j1], constant: 1.0, scale: -2.0}\n",
+            ["4:45: disturbances.0.scale: must be >= 0"],
+            id="negative scale of an entry",
+        ),
+        pytest.param(
+            "name: m\nextends: CASE_C\ndisturbances: {scale: .inf, by: 2}\n",
+            [
+                "3:23: disturbances.scale: must be a finite number",
+                "3:29: disturbances.by: unknown field (this form takes scale only)",
+            ],
+            id="non-finite scale and an unknown field",
+        ),
+    ],
+)
+def test_scale_problems_are_located(tmp_path: Path, text: str, expected: list[str]) -> None:
+    assert problems(write(tmp_path / "bad.yaml", text)) == expected
+
+
+def test_scaling_without_inherited_disturbances_is_a_problem(tmp_path: Path) -> None:
     root = write(tmp_path / "root.yaml", (PAPER / "case_a.yaml").read_text().replace(
         "../robots", str(REPO / "scenarios" / "robots")) + "disturbances: {scale: 2.0}\n")  # fmt: skip
     assert [p.split(": ", 1)[1] for p in problems(root)] == ["disturbances.scale: no inherited disturbances to scale"]
