@@ -23,11 +23,9 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 from numba import njit
 
-from spacectl import Robot, dynamics, kinematics
-from spacectl.robot_file import RobotFile
+from spacectl import Robot, dynamics, kinematics, load_robot
 from spacectl.urdf import robot_to_urdf
 
 HERE = Path(__file__).resolve().parent
@@ -37,13 +35,8 @@ MIN_SECONDS = 0.05  # per repeat
 
 
 def load(path: Path) -> Robot:
-    """The robot of a file, through ``load_robot`` when the loader is there."""
-    try:
-        from spacectl import load_robot
-
-        return load_robot(path)
-    except ImportError:
-        return Robot(RobotFile.model_validate(yaml.safe_load(path.read_text())))
+    """The robot of a file, through the production loader."""
+    return load_robot(path)
 
 
 def pinocchio_model(robot: Robot) -> tuple[pin.Model, pin.Data]:
