@@ -188,17 +188,17 @@ def _dynamics_alone(model, data, nominal, nominal_data, q, v, F, with_model: boo
 
 def per_step_rows(seconds: dict[str, tuple[float, int]]) -> list[tuple[str, float, float]]:
     """(controller, us per control step of the loop, us of its dynamics calls alone)."""
-    from spacectl.model import make_data
     from spacectl.scenario_loader import load_scenario
 
     scenario = load_scenario(CASE_C)
-    plant, nominal = scenario.plant.model, scenario.robot.model
+    plant, nominal = scenario.plant.kernel_model, scenario.robot.kernel_model
     q, v, F = scenario.q0.copy(), np.zeros(scenario.robot.nv), np.zeros(scenario.robot.nv)
     rows = []
     for name, (wall, samples) in seconds.items():
         ctrl = scenario.controllers[name]
         steps = scenario.spec.simulation.substeps_for(ctrl.period)
-        args = (plant, make_data(plant), nominal, make_data(nominal), q, v, F, ctrl.type != "tde_smc", steps)
+        pd, nd = scenario.plant.data, scenario.robot.data
+        args = (plant, pd, nominal, nd, q, v, F, ctrl.type != "tde_smc", steps)
         _dynamics_alone(*args)
         best = min(timeit.repeat(lambda: _dynamics_alone(*args), number=5, repeat=5)) / 5  # noqa: B023
         rows.append((name, 1e6 * wall / samples, 1e6 * best / INNER))

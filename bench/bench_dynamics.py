@@ -121,10 +121,10 @@ def compiled_rows(robot: Robot) -> list[tuple[str, float]]:
     """(kernel, us per call from compiled code)."""
     q, dq, F = state(robot)
     data = robot.data
-    dynamics.body_state(robot.model, data, q)
+    dynamics.body_state(robot.kernel_model, data, q)
     out = []
     for part, name in enumerate(COMPILED):
-        out.append((name, microseconds(lambda: _in_loop(part, robot.model, data, q, dq, F)) / INNER))  # noqa: B023
+        out.append((name, microseconds(lambda: _in_loop(part, robot.kernel_model, data, q, dq, F)) / INNER))  # noqa: B023
     return out
 
 

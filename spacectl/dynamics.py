@@ -1,11 +1,12 @@
 """Composite-rigid-body dynamics of a base with N serial arms: H q'' + C = F (paper Section 2.3, Eq. 4).
 
-Every kernel is called as ``kernel(model, data, ...)`` with a :class:`~spacectl.model.Model` and its
-:class:`~spacectl.model.Data` (in the manner of Pinocchio's ``crba(model, data, q)``), writes into data and
-returns data's result array (H, C or ddq: overwritten by the next call). They are one loop over the bodies
-with ``parent[b]``, work in the inertial frame on the full velocity [v_0, omega_0, dtheta] and then take the
-robot's own coordinates (for a planar robot the rows and columns of v_x, v_y and omega_z: all its joint
-axes are normal to the plane, so the planar motion is exact).
+Every kernel is called as ``kernel(model, data, ...)`` with a :class:`~spacectl.model.Model` (as its
+:class:`~spacectl.model.ModelRef`, ``robot.kernel_model``) and its :class:`~spacectl.model.Data` (in the
+manner of Pinocchio's ``crba(model, data, q)``), writes into data and returns data's result array (H, C
+or ddq: overwritten by the next call). They are one loop over the bodies with ``parent[b]``, work in the
+inertial frame on the full velocity [v_0, omega_0, dtheta] and then take the robot's own coordinates (for
+a planar robot the rows and columns of v_x, v_y and omega_z: all its joint axes are normal to the plane,
+so the planar motion is exact).
 """
 
 from __future__ import annotations

@@ -113,11 +113,11 @@ def reference_solution(
     """(q, v) at t_span[1] by adaptive DOP853 from (q0, v0), F constant or a function F(t)."""
     from scipy.integrate import solve_ivp  # only here: keeps scipy out of the run path
 
-    model = robot.model
+    model = robot.kernel_model
     if terms is None:
         terms, noise = disturbances.no_disturbance()
     nq = q0.shape[0]
-    data = make_data(model)
+    data = make_data(robot.model, model)
 
     def rhs(t, x):
         Ft = np.asarray(F(t) if callable(F) else F, dtype=float)
@@ -127,5 +127,5 @@ def reference_solution(
     sol = solve_ivp(rhs, t_span, np.concatenate([q0, v0]), method="DOP853", rtol=rtol, atol=rtol * 1e-3)
     x = sol.y[:, -1]
     q = x[:nq].copy()
-    normalize_configuration(model.kind, q)
+    normalize_configuration(robot.model.kind, q)
     return q, x[nq:].copy()

@@ -6,7 +6,8 @@ axis of its own frame (a revolute DH joint, so the joint axis z_b of Table 1 is 
 names the body it hangs from (``parent[0] = -1``): the kernels are one loop over the bodies in this order,
 outward for positions and velocities and inward for forces, so a branched or longer tree needs no new
 code. The arms of a robot file are packed arm after arm, each link's parent the one before it and an
-arm's first link hanging from the base.
+arm's first link hanging from the base. The kernels take the Model as a :class:`ModelRef` (the same arrays
+behind one pointer); Python reads the Model, a named tuple.
 """
 
 from __future__ import annotations
@@ -21,7 +22,18 @@ from numba.experimental import structref
 from .robot_file import RobotFile
 from .spatial import jit, rot_rpy
 
-__all__ = ["PLANAR", "SPATIAL", "Data", "Model", "dh_transform", "make_data", "make_workspace", "pack"]
+__all__ = [
+    "PLANAR",
+    "SPATIAL",
+    "Data",
+    "Model",
+    "ModelRef",
+    "dh_transform",
+    "make_data",
+    "make_workspace",
+    "model_ref",
+    "pack",
+]
 
 PLANAR = 0
 SPATIAL = 1
@@ -60,11 +72,43 @@ _MODEL_ARRAYS = {"parent": (nbtypes.int64, 1), "R_fix": (nbtypes.float64, 3), "p
                  "mass": (nbtypes.float64, 1), "com": (nbtypes.float64, 2), "inertia": (nbtypes.float64, 3),
                  "tip_body": (nbtypes.int64, 1), "tip_R": (nbtypes.float64, 3), "tip_p": (nbtypes.float64, 2),
                  "v_index": (nbtypes.int64, 1)}  # fmt: skip
-MODEL_TYPE = nbtypes.NamedTuple(
-    [nbtypes.int64, *(nbtypes.Array(dtype, ndim, "C") for dtype, ndim in _MODEL_ARRAYS.values())], Model
-)
-"""numba's type of a packed :class:`Model` (``kind`` an int64, every array C-contiguous)."""
 assert tuple(_MODEL_ARRAYS) == Model._fields[1:]
+
+
+@structref.register
+class ModelRefType(nbtypes.StructRef):
+    """numba's type of :class:`ModelRef`."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, nbtypes.unliteral(typ)) for name, typ in fields)
+
+
+class ModelRef(structref.StructRefProxy):
+    """The Model as the kernels take it (:func:`model_ref`): the same named arrays behind one pointer. A
+    named tuple is passed by value, its ten arrays copied and reference-counted at every call from one
+    kernel to another, which cost 13 % of a forward dynamics; read the fields from the Model in Python."""
+
+
+structref.define_proxy(ModelRef, ModelRefType, list(Model._fields))
+MODEL_REF_TYPE = ModelRefType(
+    [("kind", nbtypes.int64)]
+    + [(name, nbtypes.Array(dtype, ndim, "C")) for name, (dtype, ndim) in _MODEL_ARRAYS.items()]
+)
+
+
+@jit
+def _new_model_ref(kind, parent, R_fix, p_fix, mass, com, inertia, tip_body, tip_R, tip_p, v_index) -> ModelRef:
+    """A ModelRef holding the given arrays (compiled and cached, as :func:`_new_data`)."""
+    m = structref.new(MODEL_REF_TYPE)
+    m.kind, m.parent, m.R_fix, m.p_fix, m.mass, m.com = kind, parent, R_fix, p_fix, mass, com
+    m.inertia, m.tip_body, m.tip_R, m.tip_p, m.v_index = inertia, tip_body, tip_R, tip_p, v_index
+    return m
+
+
+def model_ref(model: Model) -> ModelRef:
+    """The kernels' handle on ``model`` (its arrays shared, not copied)."""
+    return _new_model_ref(*model)
+
 
 DATA_FIELDS = (
     "model",
@@ -93,15 +137,15 @@ class Data(structref.StructRefProxy):
     L (Cholesky factor) and ddq (the solution) for the forward dynamics. The integrator's scratch, so that
     a step allocates nothing: k_q, k_v, k_p (the four RK4 stage rates of q, v and the momentum), q_s, v_s
     (a stage's state), F_net (F - f_D), and the disturbance's base wrench w_B with R_B, r_B. ``model`` is
-    the Model it was made for: a call from Python (:mod:`spacectl.entry`) passes the Data alone, one
-    pointer for numba to unbox where the Model's ten arrays cost more than H itself.
+    the ModelRef of the Model it was made for: a call from Python (:mod:`spacectl.entry`) passes the Data
+    alone, one pointer for numba to unbox.
     """
 
 
 structref.define_proxy(Data, DataType, list(DATA_FIELDS))
 _NDIM = {"R": 3, "I_w": 3, "C_full": 1, "C": 1, "ddq": 1, "q_s": 1, "v_s": 1, "F_net": 1, "w_B": 1, "r_B": 1}
 _DATA_TYPE = DataType(
-    [("model", MODEL_TYPE)]
+    [("model", MODEL_REF_TYPE)]
     + [(name, nbtypes.Array(nbtypes.float64, _NDIM.get(name, 2), "C")) for name in DATA_FIELDS[1:]]
 )
 
@@ -122,14 +166,14 @@ def _new_data(
     return d
 
 
-def make_data(model: Model) -> Data:
-    """A fresh workspace for ``model`` (allocate once, reuse for every call)."""
-    return make_workspace(model)[0]
+def make_data(model: Model, ref: ModelRef | None = None) -> Data:
+    """A fresh workspace for ``model`` (allocate once, reuse for every call); ``ref`` its ModelRef if made."""
+    return make_workspace(model, ref)[0]
 
 
-def make_workspace(model: Model) -> tuple[Data, dict[str, np.ndarray]]:
+def make_workspace(model: Model, ref: ModelRef | None = None) -> tuple[Data, dict[str, np.ndarray]]:
     """(Data, its arrays by field name): the arrays are the Data's own buffers, so that Python reads a
-    kernel's result (``H``, ``C``, ``ddq``) in place."""
+    kernel's result (``H``, ``C``, ``ddq``) in place. The Data carries ``ref`` (made if not given)."""
     nb, n = model.n_bodies, model.v_index.shape[0]
     nfull = 5 + nb
     shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
@@ -137,7 +181,7 @@ def make_workspace(model: Model) -> tuple[Data, dict[str, np.ndarray]]:
     nq = n + (0 if model.kind == PLANAR else 1)
     shapes.update(k_q=(4, nq), k_v=(4, n), k_p=(4, 6), q_s=nq, v_s=n, F_net=n, w_B=6, R_B=(3, 3), r_B=3)
     arrays = {name: np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS[1:]}
-    return _new_data(model, *arrays.values()), arrays
+    return _new_data(model_ref(model) if ref is None else ref, *arrays.values()), arrays
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:

@@ -20,7 +20,7 @@ import numpy as np
 from . import dynamics, kinematics
 from .coordinates import PLANAR_BASE, SPATIAL_BASE
 from .entry import entry_for
-from .model import PLANAR, Data, Model, make_workspace, pack
+from .model import PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
 from .payload import RigidBody, combine
 from .robot_file import RobotFile
 
@@ -117,13 +117,19 @@ class Robot:
         return np.concatenate([np.asarray(base, float), *theta])
 
     def __getstate__(self) -> dict:
-        """Pickled without its per-thread workspaces and resolved entry points (made again on use)."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("_local", "_entries")}
+        """Pickled without its per-thread workspaces, kernel model and resolved entry points (made again on
+        use)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_local", "_entries", "kernel_model")}
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state, _local=threading.local(), _entries={})
 
     # -- calling the kernels ----------------------------------------------------------------------------
+    @cached_property
+    def kernel_model(self) -> ModelRef:
+        """:attr:`model` as the kernels take it, ``kernel(robot.kernel_model, robot.data, ...)``."""
+        return model_ref(self.model)
+
     @property
     def data(self) -> Data:
         """This thread's workspace for :attr:`model` (the kernels write into it)."""
@@ -132,7 +138,7 @@ class Robot:
     def _workspace(self) -> tuple[Data, dict[str, np.ndarray]]:
         workspace = getattr(self._local, "workspace", None)
         if workspace is None:
-            workspace = self._local.workspace = make_workspace(self.model)
+            workspace = self._local.workspace = make_workspace(self.model, self.kernel_model)
         return workspace
 
     def _call(self, kernel, *args, into: str | None = None):

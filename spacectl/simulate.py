@@ -224,7 +224,12 @@ def closed_loop(
     terms, noise = disturbance
     q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
     memory, impulse = controller.new_memory(), np.zeros(6)
-    nominal_data, plant_data = make_data(nominal.model), make_data(plant.model)
+    nominal_data = make_data(nominal.model, nominal.kernel_model)
+    plant_data = make_data(plant.model, plant.kernel_model)
+    # the compiled loop takes the models as the kernels do; a plain-Python law gets the named tuples it can read
+    nominal_model, plant_model = (
+        (nominal.kernel_model, plant.kernel_model) if is_jitted(loop) else (nominal.model, plant.model)
+    )
     series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
     series.append(np.empty((n_samples, v.size)))
     M0 = plant.momentum(q, v)
@@ -232,7 +237,7 @@ def closed_loop(
     def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
         return loop(
             controller.params, state[0], controller.period, int(substeps), k_begin, k_end, n_samples,
-            nominal.model, nominal_data, plant.model, plant_data, terms, noise, reference.q_start, reference.q_goal,
+            nominal_model, nominal_data, plant_model, plant_data, terms, noise, reference.q_start, reference.q_goal,
             reference.duration, float(reference_latency), state[1], state[2], state[3], float(max_error), *series,
         )  # fmt: skip
 

@@ -38,7 +38,7 @@ def test_ctc_with_zero_error_is_the_feedforward(paper_robot):
     ctc = CTC.build("ctc", CTCConfig(period=1e-3, kp=1e6, kd=1e5), paper_robot)
     rng = np.random.default_rng(31)
     dq, ddq_d = rng.normal(size=9), rng.normal(size=9)
-    model, data, zero = paper_robot.model, paper_robot.data, np.zeros(9)
+    model, data, zero = paper_robot.kernel_model, paper_robot.data, np.zeros(9)
     F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, zero, zero)
     expected = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F, expected, rtol=1e-12)
@@ -50,7 +50,7 @@ def test_tde_estimates_n_from_the_last_period(paper_robot):
     cfg = TDESMCConfig(period=1e-3, h_bar=h_bar, gain=0.0, boundary_layer=0.05, **{"lambda": 5.0})
     tde = TDE.build("tde", cfg, paper_robot)
     memory = tde.new_memory()
-    model, data = paper_robot.model, paper_robot.data
+    model, data = paper_robot.kernel_model, paper_robot.data
     rng = np.random.default_rng(32)
     q = PAPER_Q0
     dq0, dq1, ddq_d = rng.normal(size=9), rng.normal(size=9), rng.normal(size=9)

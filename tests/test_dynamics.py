@@ -9,7 +9,6 @@ from conftest import random_state
 from spacectl.disturbances import no_disturbance
 from spacectl.integrators import rk4_step
 from spacectl.kinematics import configuration_rate, normalize_configuration
-from spacectl.model import make_data
 
 
 def test_mass_matrix_symmetric_positive_definite(any_robot):
@@ -104,7 +103,7 @@ def test_momentum_conserved_free_floating(any_robot):
     """Zero input, nonzero initial velocities: P and L constant to 1e-9 over 10 s of RK4."""
     rng = np.random.default_rng(6)
     q, v = random_state(any_robot, rng, speed=0.3)
-    model, data = any_robot.model, make_data(any_robot.model)
+    model, data = any_robot.kernel_model, any_robot.data
     terms, noise = no_disturbance()
     F = np.zeros(any_robot.nv)
     p0 = any_robot.momentum(q, v)

@@ -7,11 +7,10 @@ from conftest import random_state
 
 from spacectl.disturbances import no_disturbance
 from spacectl.integrators import reference_solution, rk4_step
-from spacectl.model import make_data
 
 
 def _rk4(robot, q, v, F, t_end, n):
-    model, data = robot.model, make_data(robot.model)
+    model, data = robot.kernel_model, robot.data
     terms, noise = no_disturbance()
     dt = t_end / n
     for k in range(n):
