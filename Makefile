@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_closed_loop.py
 	$(BIN)/python bench/bench_sweep.py   # --samples N: payload_mc's first N draws (default 20 of 200)
 	$(BIN)/python bench/bench_report.py
+	$(BIN)/python bench/bench_startup.py  # --repeats N fresh processes per figure (default 5)
 
 # The scenarios the paper report is made from; a run of each goes to runs/paper. Scenarios that must
 # diverge (spacectl run exits 1 for them, anything else is an error) are listed apart.
