@@ -7,6 +7,7 @@ Exit codes: 0 success, 1 unexpected internal error, 2 invalid input (every probl
 from __future__ import annotations
 
 import functools
+import gc
 import json
 import logging
 import os
@@ -79,7 +80,12 @@ def main() -> None:
     """Console-script entry point (``spacectl = "spacectl.cli:main"``). The library's log records (the
     compile notice) are the API's; the commands say the same on stderr in their own words."""
     logging.getLogger("spacectl").addHandler(logging.NullHandler())
-    app(prog_name="spacectl")
+    try:
+        app(prog_name="spacectl")
+    finally:
+        # Leave every object to the end of the process: the interpreter's last collections would walk all
+        # of numba's and pyarrow's objects on the way out (0.1-0.3 s). Files are closed by then.
+        gc.freeze()
 
 
 def _debug() -> bool:
