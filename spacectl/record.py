@@ -56,6 +56,7 @@ def record_run(
     )
     prov.update(extra or {})
     path = write_run(
-        root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every
-    )
+        root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every,
+        document_yaml=scenario.document_yaml,
+    )  # fmt: skip
     return Recorded(path, read_metrics(path), result)

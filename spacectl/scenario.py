@@ -7,6 +7,7 @@ gain vectors of the wrong length, unreachable grasp targets, unknown controller 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -54,6 +55,16 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.spec.name
+
+    @functools.cached_property
+    def document_yaml(self) -> str:
+        """:attr:`document` as YAML (:func:`~spacectl.scenario_loader.dump_yaml`), dumped once for every run
+        stored from this scenario."""
+        from .scenario_loader import dump_yaml
+
+        if self.document is None:
+            raise ValueError(f"scenario {self.name!r} has no resolved document (it was not loaded from a file)")
+        return dump_yaml(self.document)
 
     def simulate(
         self, controller: str, *, progress: Progress | None = None, stop: Callable[[], bool] | None = None

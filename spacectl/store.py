@@ -262,14 +262,14 @@ def _write_parquet(path: Path, table) -> None:
 
 
 def _write_files(
-    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc: dict, prov: dict, every: int | None
+    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc_yaml: str, prov: dict, every: int | None
 ) -> None:
     run = with_overflow(run)  # indicators that overflow: stored as diverged, with the time
     _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run))
     if every is not None:
         _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
-    _write_text(tmp / SCENARIO_FILE, header + dump_yaml(doc))
+    _write_text(tmp / SCENARIO_FILE, header + doc_yaml)
     _write_json(tmp / PROVENANCE_FILE, prov)
     _fsync(tmp)
 
@@ -374,9 +374,12 @@ def write_run(
     provenance: dict,
     force: bool = False,
     timeseries_every: int | None = 1,
+    document_yaml: str | None = None,
 ) -> Path:
     """Store a run as ``root/<scenario>/<controller>/`` and return that directory; the time series keeps
-    every ``timeseries_every``-th sample (None: no time series, a metrics-only run).
+    every ``timeseries_every``-th sample (None: no time series, a metrics-only run). ``document_yaml``:
+    ``resolved_doc`` as :func:`~spacectl.scenario_loader.dump_yaml` writes it, when the caller has it already
+    (:attr:`Scenario.document_yaml <spacectl.scenario.Scenario.document_yaml>`, one dump for all its runs).
 
     Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
     aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
@@ -388,7 +391,8 @@ def write_run(
     remove_stale_tmp(root)
     tmp = _new_dir(target.parent, "")
     try:
-        _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance, timeseries_every)
+        doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
+        _write_files(tmp, scenario_name, controller_name, run, doc_yaml, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
