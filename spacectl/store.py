@@ -53,14 +53,14 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import one_line
-from .metrics import metrics, with_overflow
+from .metrics import Metrics, metrics
 from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
 from .scenario_loader import dump_yaml
 from .yamlio import load_yaml
@@ -188,8 +188,8 @@ def _coordinate_unit(name: str) -> str:
 # -- writing --------------------------------------------------------------------------------------------
 
 
-def _metrics_document(scenario_name: str, controller_name: str, run: RunResult) -> dict[str, Any]:
-    m = metrics(run).to_dict()
+def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, found: Metrics) -> dict[str, Any]:
+    m = found.to_dict()
     m.update(scenario=scenario_name, controller=controller_name)
     keys = ("scenario", "controller", "status", "diverged_at", "rms_error", "rms_input", "peak_error")
     keys += ("final_error", "momentum_drift", "samples")
@@ -264,8 +264,9 @@ def _write_parquet(path: Path, table) -> None:
 def _write_files(
     tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc_yaml: str, prov: dict, every: int | None
 ) -> None:
-    run = with_overflow(run)  # indicators that overflow: stored as diverged, with the time
-    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run))
+    found = metrics(run)  # indicators that overflow: stored as diverged, with the time (metrics.with_overflow)
+    run = replace(run, status=found.status, diverged_at=found.diverged_at)  # the sums made once
+    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
     if every is not None:
         _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
