@@ -48,7 +48,7 @@ class Strict(BaseModel):
     """A file section: unknown fields are errors, values are immutable, types strict (a number is a number:
     true or "400" is refused where one is expected, an integer is accepted for a float)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True, defer_build=True)
 
 
 class InertiaSpec(Strict):
