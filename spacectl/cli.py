@@ -27,7 +27,6 @@ from .errors import FILE_MARKERS, Problem, SpacectlFileError, exception_line, lo
 from .robot_file import RobotFile
 from .scenario_file import DisturbanceSpec, ScenarioFile
 from .scenario_loader import dump_yaml, load_scenario, resolved_document
-from .sweep.spec import SweepFile
 from .yamlio import Located, load_yaml
 
 __all__ = ["app", "main"]
@@ -387,9 +386,6 @@ class SchemaKind(str, Enum):
     sweep = "sweep"
 
 
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
-
-
 @app.command()
 @_guarded
 def schema(
@@ -406,7 +402,9 @@ def schema(
 
         document = scenario_json_schema()
     else:
-        document = _SCHEMA_MODELS[kind].model_json_schema()
+        from .sweep.spec import SweepFile  # the sweep package only for the commands that need it
+
+        document = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}[kind].model_json_schema()
     typer.echo(json.dumps(document, indent=2))
 
 

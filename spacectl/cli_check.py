@@ -11,28 +11,17 @@ import json
 import os
 from enum import Enum
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from .check import (
-    DEFAULT_WHY,
-    DRIFT_COLUMNS,
-    Baseline,
-    CheckResult,
-    Tolerances,
-    TolerancesFile,
-    check,
-    drift_cells,
-    make_baseline,
-    render_json,
-    render_junit,
-    render_markdown,
-)
 from .cli import _guarded, _write_atomic, app
 from .cli_runs import _BROKEN_HELP, EXIT_BROKEN, SkipBroken, _collect, _console, _usage_error
 from .errors import validate_model
 from .yamlio import load_yaml
+
+if TYPE_CHECKING:  # spacectl.check is imported by these commands only, not by every spacectl command
+    from .check import CheckResult, Tolerances
 
 __all__ = ["baseline", "check_runs"]
 
@@ -54,6 +43,8 @@ class CheckFormat(str, Enum):
 
 def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tuple[Tolerances, str]:
     """The tolerances and their why: from ``path`` (a tolerances file), else the defaults; rtol/atol over them."""
+    from .check import DEFAULT_WHY, Tolerances, TolerancesFile
+
     if path is None:
         tolerances, why = Tolerances(), DEFAULT_WHY
     else:
@@ -96,6 +87,8 @@ def baseline(
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
+    from .check import make_baseline
+
     chosen, why = _tolerances(tolerances, rtol, atol)
     stored, failed = _collect(runs, skip_broken)
     if failed:  # a baseline without some runs is written only when asked for
@@ -137,6 +130,8 @@ def check_runs(
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
+    from .check import Baseline, check, render_json, render_junit, render_markdown
+
     spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
     stored, failed = _collect(runs, skip_broken)
     try:
@@ -159,6 +154,8 @@ def check_runs(
 
 def _print_table(result: CheckResult) -> None:
     """The summary line; on failure, the drift table and the likely causes."""
+    from .check import DRIFT_COLUMNS, drift_cells
+
     typer.echo(result.summary())
     if result.passed:
         return
