@@ -286,6 +286,10 @@ def run(
 
     loaded = _load_all(scenarios, parse_assignments(assignments or []))
     tasks = _plan(loaded, controller or [], out, force)
+    if tasks:
+        from .provenance import prefetch
+
+        prefetch()  # git and the package metadata, while the runs start
     pending: list[_Task] = []
     outcomes: dict[_Task, _Outcome] = {}
     for task in tasks:

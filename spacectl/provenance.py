@@ -17,6 +17,7 @@ import os
 import platform
 import subprocess
 import sys
+import threading
 from collections.abc import Sequence
 from importlib import metadata
 from pathlib import Path
@@ -24,7 +25,16 @@ from typing import Any
 
 from . import __version__
 
-__all__ = ["LIBRARIES", "canonical_json", "git_state", "provenance", "scenario_digest", "utc_now"]
+__all__ = [
+    "LIBRARIES",
+    "canonical_json",
+    "git_state",
+    "prefetch",
+    "process_facts",
+    "provenance",
+    "scenario_digest",
+    "utc_now",
+]
 
 LIBRARIES = ("numpy", "scipy", "numba", "llvmlite", "pydantic", "pyarrow", "pandas")
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -98,6 +108,7 @@ def _library_versions() -> dict[str, str | None]:
     return versions
 
 
+@functools.lru_cache(maxsize=1)
 def _platform() -> dict[str, Any]:
     return {
         "platform": platform.platform(),
@@ -107,6 +118,23 @@ def _platform() -> dict[str, Any]:
         "processor": platform.processor(),
         "cpu_count": os.cpu_count(),
     }
+
+
+_FACTS_LOCK = threading.Lock()
+
+
+def process_facts() -> tuple[dict[str, Any] | None, dict[str, str | None], dict[str, Any]]:
+    """(git state, library versions, platform): fixed for the life of a process, so worked out once (git and
+    the package metadata take 10-25 ms); a caller arriving while :func:`prefetch`'s thread works them out
+    waits for its answer."""
+    with _FACTS_LOCK:
+        return git_state(), _library_versions(), _platform()
+
+
+def prefetch() -> None:
+    """Start working out :func:`process_facts` on a thread of its own, so that the first run's provenance
+    does not wait for them (``spacectl run`` calls it once the scenarios are loaded, while the runs start)."""
+    threading.Thread(target=process_facts, name="spacectl-provenance", daemon=True).start()
 
 
 def provenance(
@@ -124,7 +152,7 @@ def provenance(
     first; ``started_at``: when the run started (:func:`utc_now`); ``command``: the command line (default
     ``sys.argv``); ``robot_file``: the file the scenario's robot was read from (None: given inline).
     """
-    git = git_state()
+    git, libraries, machine = process_facts()
     return {
         "spacectl_version": __version__,
         "git_commit": git["commit"] if git else None,
@@ -134,8 +162,8 @@ def provenance(
             "implementation": platform.python_implementation(),
             "executable": sys.executable,
         },
-        "libraries": dict(_library_versions()),
-        "platform": _platform(),
+        "libraries": dict(libraries),
+        "platform": dict(machine),
         "command": list(sys.argv if command is None else command),
         "started_at": started_at,
         "wall_time": float(wall_time),

@@ -3,11 +3,15 @@ measures the time)."""
 
 from __future__ import annotations
 
+import subprocess
+import threading
+import time
 from pathlib import Path
 
 import pytest
 from test_store import DOC, fake_run, prov
 
+from spacectl import provenance as prov_module
 from spacectl.record import record_run
 from spacectl.scenario_loader import dump_yaml, load_scenario
 from spacectl.store import SCENARIO_FILE, write_run
@@ -41,3 +45,53 @@ def test_every_run_of_a_scenario_stores_its_resolved_document(case_c, tmp_path: 
     for controller in ("ctc", "tde_smc"):
         path = record_run(case_c, controller, tmp_path, case_c.name, command=["spacectl", "run"]).path
         assert load_yaml(path / SCENARIO_FILE).data == case_c.document
+
+
+@pytest.fixture
+def fresh_facts():
+    """The process's cached provenance facts forgotten before and after the test."""
+
+    def forget() -> None:
+        for cached in (prov_module.git_state, prov_module._library_versions, prov_module._platform):
+            cached.cache_clear()
+
+    forget()
+    yield
+    forget()
+
+
+def _git(*args: str) -> str:
+    package = Path(prov_module.__file__).parent
+    return subprocess.run(["git", "-C", str(package), *args], capture_output=True, text=True, check=True).stdout
+
+
+def test_prefetched_provenance_records_the_checkout_it_runs_from(fresh_facts) -> None:
+    if prov_module._git("ls-files", "--error-unmatch", "__init__.py") is None:
+        pytest.skip("spacectl does not run from a git checkout here")
+    prov_module.prefetch()
+    record = prov()
+    assert record["git_commit"] == _git("rev-parse", "HEAD").strip()
+    assert record["git_dirty"] is bool(_git("status", "--porcelain", "--", ".").strip())
+    assert record["libraries"] == prov_module._library_versions()
+
+
+def test_a_caller_waits_for_the_prefetch_instead_of_asking_git_again(fresh_facts, monkeypatch) -> None:
+    calls: list[tuple[str, ...]] = []
+    answers = {"ls-files": "__init__.py\n", "rev-parse": "ab" * 20 + "\n", "status": " M spacectl/cli.py\n"}
+
+    def slow_git(*args: str) -> str:
+        calls.append(args)
+        time.sleep(0.05)  # the prefetch thread is still at it when the caller arrives
+        return answers[args[0]]
+
+    monkeypatch.setattr(prov_module, "_git", slow_git)
+    prov_module.prefetch()
+    time.sleep(0.01)
+    seen = []
+    callers = [threading.Thread(target=lambda: seen.append(prov_module.process_facts()[0])) for _ in range(2)]
+    for caller in callers:
+        caller.start()
+    for caller in callers:
+        caller.join()
+    assert seen == [{"commit": "ab" * 20, "dirty": True}] * 2
+    assert len(calls) == 3  # ls-files, rev-parse and status, once
