@@ -22,7 +22,7 @@ from .cli_progress import RunProgress
 from .errors import SpacectlFileError, exception_line, one_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
-from .record import record_run
+from .record import prepare_recording, record_run
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
 from .store import (
@@ -199,7 +199,10 @@ def _execute_all(
     """
     if not tasks:
         return []
-    with ThreadExecutor(max(1, min(cpu_workers(jobs), len(tasks)))) as executor:
+    workers = max(1, min(cpu_workers(jobs), len(tasks)))
+    if workers < cpu_workers():
+        prepare_recording()  # on a core the runs leave idle
+    with ThreadExecutor(workers) as executor:
         return run_all(
             executor, lambda task: _execute(task, loaded[task.path], stop, display), tasks, lambda _t, o: done(o)
         )
@@ -286,10 +289,6 @@ def run(
 
     loaded = _load_all(scenarios, parse_assignments(assignments or []))
     tasks = _plan(loaded, controller or [], out, force)
-    if tasks:
-        from .provenance import prefetch
-
-        prefetch()  # git and the package metadata, while the runs start
     pending: list[_Task] = []
     outcomes: dict[_Task, _Outcome] = {}
     for task in tasks:

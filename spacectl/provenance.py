@@ -29,7 +29,6 @@ __all__ = [
     "LIBRARIES",
     "canonical_json",
     "git_state",
-    "prefetch",
     "process_facts",
     "provenance",
     "scenario_digest",
@@ -125,16 +124,10 @@ _FACTS_LOCK = threading.Lock()
 
 def process_facts() -> tuple[dict[str, Any] | None, dict[str, str | None], dict[str, Any]]:
     """(git state, library versions, platform): fixed for the life of a process, so worked out once (git and
-    the package metadata take 10-25 ms); a caller arriving while :func:`prefetch`'s thread works them out
-    waits for its answer."""
+    the package metadata take 10-25 ms); a caller arriving while another thread works them out
+    (:func:`spacectl.record.prepare_recording`) waits for its answer."""
     with _FACTS_LOCK:
         return git_state(), _library_versions(), _platform()
-
-
-def prefetch() -> None:
-    """Start working out :func:`process_facts` on a thread of its own, so that the first run's provenance
-    does not wait for them (``spacectl run`` calls it once the scenarios are loaded, while the runs start)."""
-    threading.Thread(target=process_facts, name="spacectl-provenance", daemon=True).start()
 
 
 def provenance(

@@ -4,19 +4,20 @@ provenance that says what produced it. ``spacectl run`` and the sweep workers bo
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .provenance import provenance, utc_now
-from .store import read_metrics, write_run
+from .provenance import process_facts, provenance, utc_now
+from .store import import_writer, read_metrics, write_run
 
 if TYPE_CHECKING:
     from .scenario import Scenario
     from .simulate import Progress, RunResult
 
-__all__ = ["Recorded", "record_run"]
+__all__ = ["Recorded", "prepare_recording", "record_run"]
 
 
 @dataclass(frozen=True)
@@ -60,3 +61,18 @@ def record_run(
         document_yaml=scenario.document_yaml,
     )  # fmt: skip
     return Recorded(path, read_metrics(path), result)
+
+
+def prepare_recording() -> threading.Thread:
+    """Start a thread that does ahead what storing the first run needs besides its simulation: the provenance
+    facts of the process (git, package metadata: :func:`~spacectl.provenance.process_facts`) and the import of
+    the time-series writer (pyarrow, ~0.1 s). Worth it where a core is idle while the runs simulate
+    (``spacectl run`` with fewer runs at once than cores); returns the thread, a daemon."""
+    thread = threading.Thread(target=_prepare, name="spacectl-prepare-recording", daemon=True)
+    thread.start()
+    return thread
+
+
+def _prepare() -> None:
+    process_facts()
+    import_writer()

@@ -88,6 +88,7 @@ __all__ = [
     "dof_units",
     "find_runs",
     "has_run_files",
+    "import_writer",
     "is_run_dir",
     "is_stale_tmp",
     "iter_runs",
@@ -227,6 +228,11 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, 
     schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta).encode()})
     arrays = [_float64_array(pa, v) for v in columns.values()]
     return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def import_writer() -> None:
+    """Import what writing a time series needs (pyarrow's Parquet writer), ahead of the first write."""
+    import pyarrow.parquet  # noqa: F401
 
 
 def _float64_array(pa, values: np.ndarray):

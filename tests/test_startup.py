@@ -4,6 +4,7 @@ measures the time)."""
 from __future__ import annotations
 
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 from test_store import DOC, fake_run, prov
 
 from spacectl import provenance as prov_module
-from spacectl.record import record_run
+from spacectl.record import prepare_recording, record_run
 from spacectl.scenario_loader import dump_yaml, load_scenario
 from spacectl.store import SCENARIO_FILE, write_run
 from spacectl.yamlio import load_yaml, parse_yaml
@@ -65,27 +66,27 @@ def _git(*args: str) -> str:
     return subprocess.run(["git", "-C", str(package), *args], capture_output=True, text=True, check=True).stdout
 
 
-def test_prefetched_provenance_records_the_checkout_it_runs_from(fresh_facts) -> None:
+def test_prepared_provenance_records_the_checkout_it_runs_from(fresh_facts) -> None:
     if prov_module._git("ls-files", "--error-unmatch", "__init__.py") is None:
         pytest.skip("spacectl does not run from a git checkout here")
-    prov_module.prefetch()
+    prepare_recording()
     record = prov()
     assert record["git_commit"] == _git("rev-parse", "HEAD").strip()
     assert record["git_dirty"] is bool(_git("status", "--porcelain", "--", ".").strip())
     assert record["libraries"] == prov_module._library_versions()
 
 
-def test_a_caller_waits_for_the_prefetch_instead_of_asking_git_again(fresh_facts, monkeypatch) -> None:
+def test_a_caller_waits_for_the_prepared_facts_instead_of_asking_git_again(fresh_facts, monkeypatch) -> None:
     calls: list[tuple[str, ...]] = []
     answers = {"ls-files": "__init__.py\n", "rev-parse": "ab" * 20 + "\n", "status": " M spacectl/cli.py\n"}
 
     def slow_git(*args: str) -> str:
         calls.append(args)
-        time.sleep(0.05)  # the prefetch thread is still at it when the caller arrives
+        time.sleep(0.05)  # the preparing thread is still at it when the callers arrive
         return answers[args[0]]
 
     monkeypatch.setattr(prov_module, "_git", slow_git)
-    prov_module.prefetch()
+    prepare_recording()
     time.sleep(0.01)
     seen = []
     callers = [threading.Thread(target=lambda: seen.append(prov_module.process_facts()[0])) for _ in range(2)]
@@ -95,3 +96,12 @@ def test_a_caller_waits_for_the_prefetch_instead_of_asking_git_again(fresh_facts
         caller.join()
     assert seen == [{"commit": "ab" * 20, "dirty": True}] * 2
     assert len(calls) == 3  # ls-files, rev-parse and status, once
+
+
+def test_preparing_imports_the_writer_that_spacectl_otherwise_imports_at_the_first_write() -> None:
+    code = (
+        "import sys; from spacectl.record import prepare_recording; before = 'pyarrow.parquet' in sys.modules; "
+        "prepare_recording().join(); print(before, 'pyarrow.parquet' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert done.stdout.split() == ["False", "True"]
