@@ -1,14 +1,16 @@
 """The fixed cost of ``spacectl run scenarios/paper/case_c.yaml`` outside the simulation, in fresh processes.
 
 Run by ``make bench`` (``--repeats N``: fresh processes per figure, default 5; the median is shown). Every
-figure comes from new interpreter processes with the on-disk caches warm (numba's machine code, the
-bytecode): what a user waits for when typing the command a second time.
+figure comes from new interpreter processes with the on-disk caches warm (numba's machine code, Python's
+bytecode, :data:`ENV`): what a user waits for when typing the command a second time.
 
-- the floor: a bare ``python -c pass``, ``import numpy``, ``import numba`` (numba and what it loads);
+- the floor: a bare ``python -c pass``, ``import numpy``, ``import numba`` and numba ready to load machine
+  code from its cache (its target initialised);
 - ``spacectl run case_c`` end to end (default threads, and ``--jobs 1``);
-- a breakdown of the same work done step by step in one fresh process: importing the CLI, loading and
-  resolving the scenario, loading each law's compiled loop from numba's cache, simulating, the
-  provenance record, the store writes (the runs one after the other, so each step is timed alone);
+- a breakdown of the same work done step by step in one fresh process: importing the CLI, numba's target
+  initialisation (which the first load from its cache does), loading and resolving the scenario, importing
+  the Parquet writer, loading each law's compiled loop from numba's cache, simulating, the provenance
+  record, the store writes (the runs one after the other, so each step is timed alone);
 - the top contributors to the import time of the run (``python -X importtime``, self time by package).
 """
 
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import statistics
 import subprocess
@@ -28,6 +31,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
 SPACECTL = Path(sys.executable).with_name("spacectl")
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+"""The children's environment: with Python's bytecode cache, as a user has it (a session with
+PYTHONDONTWRITEBYTECODE=1 compiles spacectl's sources at every start, 0.06-0.08 s more)."""
 
 # One fresh process doing what `spacectl run` does, step by step, printing each step's seconds as JSON.
 BREAKDOWN = """
@@ -35,12 +41,30 @@ import json, sys, time
 t0 = time.perf_counter()
 import spacectl.cli
 t_import = time.perf_counter()
+from numba.core.registry import cpu_target
+cpu_target.target_context.refresh()  # what the first load from numba's cache does first (IK, in resolve)
+t_numba = time.perf_counter()
 from spacectl.scenario_loader import load_scenario
 from spacectl.provenance import provenance, utc_now
 from spacectl.store import write_run
+try:
+    from spacectl.store import import_writer
+except ImportError:  # a checkout from before import_writer (to compare with)
+    def import_writer():
+        import pyarrow.parquet
 scenario = load_scenario(sys.argv[1])
 t_load = time.perf_counter()
-steps = {"import spacectl.cli": t_import - t0, "scenario load + resolve": t_load - t_import}
+import_writer()
+t_writer = time.perf_counter()
+once = {"document_yaml": scenario.document_yaml} if hasattr(type(scenario), "document_yaml") else {}
+t_yaml = time.perf_counter()
+steps = {
+    "import spacectl.cli": t_import - t0,
+    "numba target init (first cache load)": t_numba - t_import,
+    "scenario load + resolve": t_load - t_numba,
+    "import the Parquet writer (pyarrow)": t_writer - t_load,
+    "resolved scenario as YAML (once, if cached)": t_yaml - t_writer,
+}
 for name in scenario.controllers:
     started = utc_now()
     result = scenario.simulate(name)
@@ -51,11 +75,17 @@ for name in scenario.controllers:
                       started_at=started, command=sys.argv, robot_file=scenario.robot_file)
     steps[f"provenance: {name}"] = time.perf_counter() - t
     t = time.perf_counter()
-    write_run(sys.argv[2], scenario.name, name, result, scenario.document, prov, force=True)
+    write_run(sys.argv[2], scenario.name, name, result, scenario.document, prov, force=True, **once)
     steps[f"store write: {name}"] = time.perf_counter() - t
 steps["total in process"] = time.perf_counter() - t0
-print(json.dumps(steps))
+print(json.dumps(steps), flush=True)
+import gc
+gc.freeze()  # as spacectl's CLI leaves the process
 """
+
+
+NUMBA_READY = "import numba; from numba.core.registry import cpu_target; cpu_target.target_context.refresh()"
+"""What any process pays before it can run code from numba's cache (the target init imports scipy.linalg)."""
 
 
 def wall(cmd: list[str], repeats: int) -> float:
@@ -63,7 +93,7 @@ def wall(cmd: list[str], repeats: int) -> float:
     times = []
     for i in range(repeats + 1):
         start = time.perf_counter()
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, cwd=ROOT)
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, cwd=ROOT, env=ENV)
         if i:
             times.append(time.perf_counter() - start)
     return statistics.median(times)
@@ -74,9 +104,8 @@ def breakdown(repeats: int, out: str) -> dict[str, float]:
     runs = []
     for i in range(repeats + 1):
         start = time.perf_counter()
-        done = subprocess.run(
-            [sys.executable, "-c", BREAKDOWN, str(CASE_C), out], check=True, capture_output=True, text=True, cwd=ROOT
-        )
+        cmd = [sys.executable, "-c", BREAKDOWN, str(CASE_C), out]
+        done = subprocess.run(cmd, check=True, capture_output=True, text=True, cwd=ROOT, env=ENV)
         steps = json.loads(done.stdout.strip().splitlines()[-1])
         steps["process wall (with interpreter start)"] = time.perf_counter() - start
         if i:
@@ -90,7 +119,7 @@ def import_contributors(out: str, top: int = 15) -> list[tuple[str, float]]:
     importtime's own bookkeeping inflates the figures a little; they rank the contributors.
     """
     cmd = [sys.executable, "-X", "importtime", "-m", "spacectl.cli", "run", str(CASE_C), "--out", out]
-    done = subprocess.run([*cmd, "--force", "--quiet"], check=True, capture_output=True, text=True, cwd=ROOT)
+    done = subprocess.run([*cmd, "--force", "--quiet"], check=True, capture_output=True, text=True, cwd=ROOT, env=ENV)
     self_us: Counter[str] = Counter()
     for line in done.stderr.splitlines():
         match = re.match(r"import time:\s+(\d+) \|\s+\d+ \|\s*(\S+)", line)
@@ -111,6 +140,7 @@ def main() -> None:
             ("python -c pass", wall([py, "-c", "pass"], n)),
             ("python -c 'import numpy'", wall([py, "-c", "import numpy"], n)),
             ("python -c 'import numba'", wall([py, "-c", "import numba"], n)),
+            ("  ... and its target initialised", wall([py, "-c", NUMBA_READY], n)),
             ("python -c 'import spacectl.cli'", wall([py, "-c", "import spacectl.cli"], n)),
             ("spacectl run case_c (default jobs)", wall(run, n)),
             ("spacectl run case_c --jobs 1", wall([*run, "--jobs", "1"], n)),
