@@ -84,8 +84,12 @@ gc.freeze()  # as spacectl's CLI leaves the process
 """
 
 
-NUMBA_READY = "import numba; from numba.core.registry import cpu_target; cpu_target.target_context.refresh()"
-"""What any process pays before it can run code from numba's cache (the target init imports scipy.linalg)."""
+NUMBA_READY = (
+    "import numba; from numba.core.registry import cpu_target; cpu_target.target_context.refresh(); "
+    "import gc; gc.freeze()"
+)
+"""What any process pays before it can run code from numba's cache (the target init imports scipy.linalg),
+leaving as spacectl's CLI does (without the interpreter's final collections)."""
 
 
 def wall(cmd: list[str], repeats: int) -> float:

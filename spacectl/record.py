@@ -66,7 +66,7 @@ def record_run(
 def prepare_recording() -> threading.Thread:
     """Start a thread that does ahead what storing the first run needs besides its simulation: the provenance
     facts of the process (git, package metadata: :func:`~spacectl.provenance.process_facts`) and the import of
-    the time-series writer (pyarrow, ~0.1 s). Worth it where a core is idle while the runs simulate
+    the time-series writer (pyarrow, 30-60 ms). Worth it where a core is idle while the runs simulate
     (``spacectl run`` with fewer runs at once than cores); returns the thread, a daemon."""
     thread = threading.Thread(target=_prepare, name="spacectl-prepare-recording", daemon=True)
     thread.start()
