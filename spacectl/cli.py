@@ -9,6 +9,7 @@ module registers its commands on it: :mod:`~spacectl.cli_files` (validate, show,
 
 from __future__ import annotations
 
+import gc
 import logging
 
 from .cli_app import app
@@ -25,7 +26,12 @@ def main() -> None:
     """Console-script entry point (``spacectl = "spacectl.cli:main"``). The library's log records (the
     compile notice) are the API's; the commands say the same on stderr in their own words."""
     logging.getLogger("spacectl").addHandler(logging.NullHandler())
-    app(prog_name="spacectl")
+    try:
+        app(prog_name="spacectl")
+    finally:
+        # Leave every object to the end of the process: the interpreter's last collections would walk all
+        # of numba's and pyarrow's objects on the way out (0.1-0.3 s). Files are closed by then.
+        gc.freeze()
 
 
 if __name__ == "__main__":

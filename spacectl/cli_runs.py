@@ -23,7 +23,7 @@ from .cli_stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs, say_
 from .errors import SpacectlFileError, exception_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
-from .record import record_run
+from .record import prepare_recording, record_run
 from .runner import ThreadExecutor, cpu_workers, run_all
 from .simulate import OK, Interrupted
 from .store import (
@@ -183,7 +183,10 @@ def _execute_all(
     """
     if not tasks:
         return []
-    with ThreadExecutor(max(1, min(cpu_workers(jobs), len(tasks)))) as executor:
+    workers = max(1, min(cpu_workers(jobs), len(tasks)))
+    if workers < cpu_workers():
+        prepare_recording()  # on a core the runs leave idle
+    with ThreadExecutor(workers) as executor:
         return run_all(
             executor, lambda task: _execute(task, loaded[task.path], stop, display), tasks, lambda _t, o: done(o)
         )

@@ -7,6 +7,7 @@ gain vectors of the wrong length, unreachable grasp targets, unknown controller 
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Hashable
 from dataclasses import dataclass, field
@@ -27,6 +28,7 @@ from .scenario_file import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from .simulate import Progress, RunResult, closed_loop
 from .spatial import rot_rpy, rot_to_quat
 from .trajectory import QuinticReference
+from .yamlio import dump_yaml
 
 __all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
 
@@ -54,6 +56,14 @@ class Scenario:
     @property
     def name(self) -> str:
         return self.spec.name
+
+    @functools.cached_property
+    def document_yaml(self) -> str:
+        """:attr:`document` as YAML (:func:`~spacectl.yamlio.dump_yaml`), dumped once for every run
+        stored from this scenario."""
+        if self.document is None:
+            raise ValueError(f"scenario {self.name!r} has no resolved document (it was not loaded from a file)")
+        return dump_yaml(self.document)
 
     def simulate(
         self, controller: str, *, progress: Progress | None = None, stop: Callable[[], bool] | None = None

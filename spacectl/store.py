@@ -52,7 +52,7 @@ import sys
 import threading
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -65,7 +65,7 @@ from .fileio import HOST as _HOST
 from .fileio import TMP_PREFIX, tmp_prefix
 from .fileio import fsync as _fsync
 from .fileio import write_synced as _write_text
-from .metrics import metrics, with_overflow
+from .metrics import Metrics, metrics
 from .robot_file import MAX_NAME_LENGTH, NAME_PATTERN
 from .yamlio import dump_yaml, load_yaml
 
@@ -92,6 +92,7 @@ __all__ = [
     "dof_units",
     "find_runs",
     "has_run_files",
+    "import_writer",
     "is_run_dir",
     "is_stale_tmp",
     "iter_runs",
@@ -164,8 +165,8 @@ def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: s
 # -- writing --------------------------------------------------------------------------------------------
 
 
-def _metrics_document(scenario_name: str, controller_name: str, run: RunResult) -> dict[str, Any]:
-    m = metrics(run).to_dict()
+def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, found: Metrics) -> dict[str, Any]:
+    m = found.to_dict()
     m.update(scenario=scenario_name, controller=controller_name)
     keys = ("scenario", "controller", "status", "diverged_at", "rms_error", "rms_input", "peak_error")
     keys += ("final_error", "momentum_drift", "samples")
@@ -205,6 +206,11 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, 
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
+def import_writer() -> None:
+    """Import what writing a time series needs (pyarrow's Parquet writer), ahead of the first write."""
+    import pyarrow.parquet  # noqa: F401
+
+
 def _float64_array(pa, values: np.ndarray):
     """A pyarrow float64 array over the numpy buffer (pa.array would import pandas to inspect its input)."""
     data = np.ascontiguousarray(values, dtype=np.float64)
@@ -218,19 +224,22 @@ def _write_json(path: Path, doc: Any) -> None:
 def _write_parquet(path: Path, table) -> None:
     import pyarrow.parquet as pq
 
-    pq.write_table(table, path, compression="zstd", use_dictionary=False)  # dictionaries do not help floats
+    # Dictionaries do not help floats; split into byte planes they compress by a quarter more and write and
+    # read faster (Case C's CTC, 40001 x 55: 13.3 -> 10.0 MB, write + fsync 49 -> 38 ms, read 15 -> 9 ms).
+    pq.write_table(table, path, compression="zstd", use_dictionary=False, use_byte_stream_split=True)
     _fsync(path)
 
 
 def _write_files(
-    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc: dict, prov: dict, every: int | None
+    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc_yaml: str, prov: dict, every: int | None
 ) -> None:
-    run = with_overflow(run)  # indicators that overflow: stored as diverged, with the time
-    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run))
+    found = metrics(run)  # indicators that overflow: stored as diverged, with the time (metrics.with_overflow)
+    run = replace(run, status=found.status, diverged_at=found.diverged_at)  # the sums made once
+    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
     if every is not None:
         _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
-    _write_text(tmp / SCENARIO_FILE, header + dump_yaml(doc))
+    _write_text(tmp / SCENARIO_FILE, header + doc_yaml)
     _write_json(tmp / PROVENANCE_FILE, prov)
     _fsync(tmp)
 
@@ -329,9 +338,12 @@ def write_run(
     provenance: dict,
     force: bool = False,
     timeseries_every: int | None = 1,
+    document_yaml: str | None = None,
 ) -> Path:
     """Store a run as ``root/<scenario>/<controller>/`` and return that directory; the time series keeps
-    every ``timeseries_every``-th sample (None: no time series, a metrics-only run).
+    every ``timeseries_every``-th sample (None: no time series, a metrics-only run). ``document_yaml``:
+    ``resolved_doc`` as :func:`~spacectl.scenario_loader.dump_yaml` writes it, when the caller has it already
+    (:attr:`Scenario.document_yaml <spacectl.scenario.Scenario.document_yaml>`, one dump for all its runs).
 
     Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
     aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
@@ -343,7 +355,8 @@ def write_run(
     remove_stale_tmp(root)
     tmp = _new_dir(target.parent, "")
     try:
-        _write_files(tmp, scenario_name, controller_name, run, resolved_doc, provenance, timeseries_every)
+        doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
+        _write_files(tmp, scenario_name, controller_name, run, doc_yaml, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -1,0 +1,107 @@
+"""What spacectl run does once instead of per run, or ahead of time, still gives what it gave (bench_startup.py
+measures the time)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from test_store import DOC, fake_run, prov
+
+from spacectl import provenance as prov_module
+from spacectl.record import prepare_recording, record_run
+from spacectl.scenario_loader import dump_yaml, load_scenario
+from spacectl.store import SCENARIO_FILE, write_run
+from spacectl.yamlio import load_yaml, parse_yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
+
+
+@pytest.fixture(scope="module")
+def case_c():
+    return load_scenario(CASE_C)
+
+
+def test_document_yaml_is_dumped_once_and_is_the_document(case_c) -> None:
+    assert case_c.document_yaml is case_c.document_yaml  # one dump for every run of the scenario
+    assert case_c.document_yaml == dump_yaml(case_c.document)
+    assert parse_yaml(case_c.document_yaml).data == case_c.document
+
+
+def test_write_run_stores_the_given_dump_or_dumps_the_document(tmp_path: Path) -> None:
+    given = write_run(tmp_path, "synthetic", "given", fake_run(), DOC, prov(), document_yaml=dump_yaml(DOC))
+    dumped = write_run(tmp_path, "synthetic", "dumped", fake_run(), DOC, prov())
+    assert (given / SCENARIO_FILE).read_text() == (dumped / SCENARIO_FILE).read_text()
+    assert load_yaml(given / SCENARIO_FILE).data == DOC
+
+
+def test_every_run_of_a_scenario_stores_its_resolved_document(case_c, tmp_path: Path, monkeypatch) -> None:
+    run = fake_run(dofs=case_c.robot.dof_names, nq=case_c.robot.nq)
+    monkeypatch.setattr(type(case_c), "simulate", lambda self, controller, **kwargs: run)
+    for controller in ("ctc", "tde_smc"):
+        path = record_run(case_c, controller, tmp_path, case_c.name, command=["spacectl", "run"]).path
+        assert load_yaml(path / SCENARIO_FILE).data == case_c.document
+
+
+@pytest.fixture
+def fresh_facts():
+    """The process's cached provenance facts forgotten before and after the test."""
+
+    def forget() -> None:
+        for cached in (prov_module.git_state, prov_module._library_versions, prov_module._platform):
+            cached.cache_clear()
+
+    forget()
+    yield
+    forget()
+
+
+def _git(*args: str) -> str:
+    package = Path(prov_module.__file__).parent
+    return subprocess.run(["git", "-C", str(package), *args], capture_output=True, text=True, check=True).stdout
+
+
+def test_prepared_provenance_records_the_checkout_it_runs_from(fresh_facts) -> None:
+    if prov_module._git("ls-files", "--error-unmatch", "__init__.py") is None:
+        pytest.skip("spacectl does not run from a git checkout here")
+    prepare_recording()
+    record = prov()
+    assert record["git_commit"] == _git("rev-parse", "HEAD").strip()
+    assert record["git_dirty"] is bool(_git("status", "--porcelain", "--", ".").strip())
+    assert record["libraries"] == prov_module._library_versions()
+
+
+def test_a_caller_waits_for_the_prepared_facts_instead_of_asking_git_again(fresh_facts, monkeypatch) -> None:
+    calls: list[tuple[str, ...]] = []
+    answers = {"ls-files": "__init__.py\n", "rev-parse": "ab" * 20 + "\n", "status": " M spacectl/cli.py\n"}
+
+    def slow_git(*args: str) -> str:
+        calls.append(args)
+        time.sleep(0.05)  # the preparing thread is still at it when the callers arrive
+        return answers[args[0]]
+
+    monkeypatch.setattr(prov_module, "_git", slow_git)
+    prepare_recording()
+    time.sleep(0.01)
+    seen = []
+    callers = [threading.Thread(target=lambda: seen.append(prov_module.process_facts()[0])) for _ in range(2)]
+    for caller in callers:
+        caller.start()
+    for caller in callers:
+        caller.join()
+    assert seen == [{"commit": "ab" * 20, "dirty": True}] * 2
+    assert len(calls) == 3  # ls-files, rev-parse and status, once
+
+
+def test_preparing_imports_the_writer_that_spacectl_otherwise_imports_at_the_first_write() -> None:
+    code = (
+        "import sys; from spacectl.record import prepare_recording; before = 'pyarrow.parquet' in sys.modules; "
+        "prepare_recording().join(); print(before, 'pyarrow.parquet' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert done.stdout.split() == ["False", "True"]
