@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .metrics import metrics
 from .provenance import process_facts, provenance, utc_now
 from .store import import_writer, read_metrics, write_run
 
@@ -58,7 +59,7 @@ def record_run(
     prov.update(extra or {})
     path = write_run(
         root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every,
-        document_yaml=scenario.document_yaml,
+        document_yaml=scenario.document_yaml, found=metrics(result),
     )  # fmt: skip
     return Recorded(path, read_metrics(path), result)
 

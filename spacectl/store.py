@@ -231,10 +231,11 @@ def _write_parquet(path: Path, table) -> None:
 
 
 def _write_files(
-    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, doc_yaml: str, prov: dict, every: int | None
-) -> None:
-    found = metrics(run)  # indicators that overflow: stored as diverged, with the time (metrics.with_overflow)
-    run = replace(run, status=found.status, diverged_at=found.diverged_at)  # the sums made once
+    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, found: Metrics, doc_yaml: str, prov: dict,
+    every: int | None,
+) -> None:  # fmt: skip
+    # indicators that overflow make the run diverged, with the time (metrics.with_overflow)
+    run = replace(run, status=found.status, diverged_at=found.diverged_at)
     _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
     if every is not None:
         _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
@@ -339,11 +340,14 @@ def write_run(
     force: bool = False,
     timeseries_every: int | None = 1,
     document_yaml: str | None = None,
+    found: Metrics | None = None,
 ) -> Path:
     """Store a run as ``root/<scenario>/<controller>/`` and return that directory; the time series keeps
     every ``timeseries_every``-th sample (None: no time series, a metrics-only run). ``document_yaml``:
     ``resolved_doc`` as :func:`~spacectl.scenario_loader.dump_yaml` writes it, when the caller has it already
     (:attr:`Scenario.document_yaml <spacectl.scenario.Scenario.document_yaml>`, one dump for all its runs).
+    ``found``: the run's indicators as :func:`spacectl.metrics.metrics` gives them, from the caller that ran it
+    (:func:`spacectl.record.record_run`); worked out here only when not given.
 
     Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
     aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
@@ -356,7 +360,8 @@ def write_run(
     tmp = _new_dir(target.parent, "")
     try:
         doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
-        _write_files(tmp, scenario_name, controller_name, run, doc_yaml, provenance, timeseries_every)
+        found = metrics(run) if found is None else found
+        _write_files(tmp, scenario_name, controller_name, run, found, doc_yaml, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
