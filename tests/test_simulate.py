@@ -173,6 +173,7 @@ def test_progress_reports_the_simulated_time_and_stop_interrupts(short_case_c, m
         scenario=sc.name, controller=ctrl, nominal=sc.robot, plant=sc.plant, reference=sc.reference,
         disturbance=sc.disturbance, q0=sc.q0, dq0=sc.dq0, duration=0.3, substeps=1, max_error=1.0,
     )  # fmt: skip
+    simulate.closed_loop(**{**kwargs, "duration": 0.01})  # the loop compiled or loaded in this process first
     simulate.closed_loop(**kwargs, progress=lambda phase, t: seen.append((phase, t)))
     times = [t for phase, t in seen if phase == "running"]
     assert [phase for phase, _ in seen] == ["running"] * 7  # compiled already: no compile phase
