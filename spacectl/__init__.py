@@ -1,24 +1,51 @@
 """spacectl: decoupling control of multi-arm free-flying space robots (Zhang et al.).
 
-Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``.
+Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``. They are imported on first use
+(PEP 562), so that a command or a module that needs no kernels (reading, comparing and reporting stored runs,
+``spacectl --help``) does not import numba.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING, Any
 
-from . import _jitcache  # noqa: F401  (before any kernel module)
 from ._version import __version__
-from .robot import Kinematics, Robot, load_robot
-from .scenario_loader import load_scenario
 
 if TYPE_CHECKING:
+    from .robot import Kinematics, Robot, load_robot
     from .scenario import Scenario
+    from .scenario_loader import load_scenario
     from .simulate import RunResult
 
 __all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "simulate"]
+
+_LAZY = {"Kinematics": "robot", "Robot": "robot", "load_robot": "robot", "load_scenario": "scenario_loader"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def simulate(scenario: Scenario, controller_name: str) -> RunResult:
     """Run one of a scenario's controllers in closed loop on its true plant (``scenario.simulate``)."""
     return scenario.simulate(controller_name)
+
+
+class _Package(types.ModuleType):
+    """Keeps ``spacectl.simulate`` the function above when the submodule of the same name is first imported
+    (the import system would set the package's attribute to the module; it stays in ``sys.modules``)."""
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "simulate" and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

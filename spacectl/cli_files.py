@@ -14,14 +14,11 @@ import typer
 from pydantic import BaseModel
 
 from .cli_app import app, guarded, print_problems
-from .cli_catalog import catalog_lines
-from .controllers import controller_types
 from .errors import FILE_MARKERS, Problem, SpacectlFileError, validate_model
 from .fileio import write_text_atomic
 from .robot_file import RobotFile
 from .robot_loader import load_robot_file
 from .scenario_file import ScenarioFile
-from .scenario_loader import load_scenario, resolved_document
 from .sweep_file import SweepFile
 from .yamlio import Located, dump_yaml, load_yaml
 
@@ -129,6 +126,7 @@ def show(
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
     from .overrides import parse_assignments
+    from .scenario_loader import load_scenario, resolved_document
 
     overrides = parse_assignments(assignments or [])
     load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
@@ -146,6 +144,8 @@ def show(
 def _with_defaults(document: dict) -> dict:
     """A resolved document with every default written out: the scenario's sections, its inline robot and
     each controller's settings (by its type's config)."""
+    from .controllers import controller_types
+
     spec = ScenarioFile.model_validate(document)
     full = spec.model_dump(mode="json", by_alias=True, exclude={"extends"})
     full["controllers"] = {
@@ -170,6 +170,8 @@ def list_() -> None:
 
     Example:  spacectl list
     """
+    from .cli_catalog import catalog_lines  # the controller types, with their kernels
+
     typer.echo("\n".join(catalog_lines()))
 
 

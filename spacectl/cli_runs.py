@@ -24,8 +24,8 @@ from .errors import SpacectlFileError, exception_line
 from .interrupts import StopRequest, trapped
 from .metrics import sci
 from .record import prepare_recording, record_run
+from .run_result import OK
 from .runner import ThreadExecutor, cpu_workers, run_all
-from .simulate import OK, Interrupted
 from .store import (
     NotARunError,
     RunExists,
@@ -104,6 +104,8 @@ def _execute(task: _Task, loaded: tuple[Scenario, dict], stop: StopRequest, disp
 
 
 def _simulate_and_store(task: _Task, scenario: Scenario, stop: StopRequest, tracker) -> _Outcome:
+    from .simulate import Interrupted  # the loop, with numba: only where runs are made
+
     try:
         recorded = record_run(
             scenario, task.controller, task.out, task.scenario, command=task.command, force=task.force,

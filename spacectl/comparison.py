@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from .coordinates import dof_units
 from .metrics import sci
-from .simulate import OK
+from .run_result import OK
 from .store import StoredRun
 
 __all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]

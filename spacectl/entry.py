@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 from numba import njit
 
+from . import _jitcache  # noqa: F401  (numba's cache folder set before any entry is compiled or loaded)
+
 __all__ = ["entry_for"]
 
 kernel: Callable | None = None

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .simulate import DIVERGED, OK, RunResult
+from .run_result import DIVERGED, OK, RunResult
 
 __all__ = ["Metrics", "metrics", "overflow_time", "rms", "sci", "with_overflow"]
 

@@ -22,7 +22,6 @@ import threading
 import time
 import types
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -34,13 +33,11 @@ from .integrators import rk4_step_into
 from .kinematics import configuration_error
 from .model import make_data
 from .robot import Robot
+from .run_result import DIVERGED, OK, RunResult
 from .spatial import jit
 from .trajectory import QuinticReference, quintic_sample
 
 __all__ = ["DIVERGED", "OK", "Interrupted", "Progress", "RunResult", "closed_loop", "sample_count"]
-
-OK = "ok"
-DIVERGED = "diverged"
 
 
 @jit
@@ -132,33 +129,6 @@ def _law_key(law) -> str:
     source = inspect.getsource(module) if module is not None else fn.__code__.co_code.hex()
     digest = hashlib.sha256(source.encode()).hexdigest()[:12]
     return re.sub(r"\W", "_", f"{fn.__module__}_{fn.__qualname__}_{digest}")
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """One closed-loop run: sampled time series (one row per sampling instant), status and bookkeeping."""
-
-    scenario: str
-    controller: str
-    dof_names: tuple[str, ...]
-    period: float
-    substeps: int
-    status: str
-    diverged_at: float | None
-    t: np.ndarray
-    q: np.ndarray
-    dq: np.ndarray
-    q_d: np.ndarray
-    dq_d: np.ndarray
-    F: np.ndarray
-    e: np.ndarray
-    momentum_residual: np.ndarray
-    wall_time: float  # the simulation itself
-    compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
-
-    @property
-    def de(self) -> np.ndarray:
-        return self.dq_d - self.dq
 
 
 class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the run)

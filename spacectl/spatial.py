@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from . import _jitcache  # noqa: F401  (numba's cache folder set before any kernel is compiled or loaded)
+
 __all__ = [
     "add",
     "at",

@@ -72,7 +72,7 @@ from .yamlio import dump_yaml, load_yaml
 if TYPE_CHECKING:
     import pandas as pd
 
-    from .simulate import RunResult
+    from .run_result import RunResult
 
 __all__ = [
     "METRICS_FILE",

@@ -62,6 +62,7 @@ LAYER_OF: dict[str, str] = {
     "controllers.registry": "controllers",
     # the closed loop: the sampled-data simulation, its limits, its indicators (Eq. 43)
     "simulate": "loop",
+    "run_result": "loop",
     "limits": "loop",
     "metrics": "loop",
     # the store: run directories, what produced a run

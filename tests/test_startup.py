@@ -105,3 +105,17 @@ def test_preparing_imports_the_writer_that_spacectl_otherwise_imports_at_the_fir
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
     assert done.stdout.split() == ["False", "True"]
+
+
+def test_commands_over_stored_runs_import_no_kernels() -> None:
+    """The CLI's import, and what compare, check and report need, leave numba and the kernels unimported
+    (spacectl --help and --version in a fifth of a second); the package's public API still loads them."""
+    code = (
+        "import sys, spacectl.cli, spacectl.store, spacectl.comparison, spacectl.check, spacectl.report.render\n"
+        "assert not [m for m in sys.modules if m == 'numba' or m.startswith('numba.')], 'numba imported'\n"
+        "assert 'spacectl.simulate' not in sys.modules\n"
+        "import spacectl\n"
+        "spacectl.load_robot\n"
+        "assert 'numba' in sys.modules and callable(spacectl.simulate)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

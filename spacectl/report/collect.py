@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..comparison import scenario_key
 from ..errors import SpacectlFileError
-from ..simulate import OK
+from ..run_result import OK
 from ..store import TIMESERIES_FILE, BrokenRun, CorruptRunError, NotARunError, StoredRun, check_timeseries, scan_runs
 
 if TYPE_CHECKING:

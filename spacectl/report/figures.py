@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..simulate import OK
+from ..run_result import OK
 
 if TYPE_CHECKING:
     import pandas as pd
