@@ -45,16 +45,18 @@ def link_shared_signals(terms: np.ndarray) -> np.ndarray:
 
 
 @jit
-def _signal(row: np.ndarray, noise: np.ndarray, t: float) -> float:
-    kind = int(row[KIND])
+def _signal(terms: np.ndarray, i: int, noise: np.ndarray, t: float) -> float:
+    """The signal of term row i at time t (the table indexed in place: a row view per term costs more than
+    its sine)."""
+    kind, amp = int(terms[i, KIND]), terms[i, AMP]
     if kind == SINE:
-        return row[AMP] * math.sin(row[OMEGA] * t + row[PHASE])
+        return amp * math.sin(terms[i, OMEGA] * t + terms[i, PHASE])
     if kind == CONSTANT:
-        return row[AMP]
+        return amp
     if kind == STEP:
-        return row[AMP] if t >= row[T0] else 0.0
-    k = min(int(t / row[NOISE_DT]), int(row[NOISE_LEN]) - 1)
-    return row[AMP] * noise[int(row[NOISE_START]) + max(k, 0)]
+        return amp if t >= terms[i, T0] else 0.0
+    k = min(int(t / terms[i, NOISE_DT]), int(terms[i, NOISE_LEN]) - 1)
+    return amp * noise[int(terms[i, NOISE_START]) + max(k, 0)]
 
 
 @jit
@@ -71,9 +73,8 @@ def signals_into(terms: np.ndarray, noise: np.ndarray, t: float, values: np.ndar
     """Each term's signal at time t into values (a signal shared by several rows evaluated once): the
     part of f_D that depends on t alone, so that RK4's two mid-step stages evaluate it once."""
     for i in range(terms.shape[0]):
-        row = terms[i]
-        same = int(row[SAME_AS]) - 1
-        values[i] = values[same] if 0 <= same < i else _signal(row, noise, t)
+        same = int(terms[i, SAME_AS]) - 1
+        values[i] = values[same] if 0 <= same < i else _signal(terms, i, noise, t)
 
 
 @jit
@@ -92,10 +93,9 @@ def apply_into(
         wb[i] = 0.0
     any_base = False
     for i in range(terms.shape[0]):
-        row = terms[i]
-        dof = int(row[DOF])
+        dof = int(terms[i, DOF])
         value = values[i]
-        if int(row[FRAME]) == BASE and dof < nb:
+        if int(terms[i, FRAME]) == BASE and dof < nb:
             if kind == PLANAR:
                 wb[dof if dof < 2 else 5] += value
             else:
