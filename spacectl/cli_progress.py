@@ -16,7 +16,7 @@ from typing import Any
 __all__ = ["RunProgress"]
 
 COMPILE_NOTE = {
-    "compiling": "compiling the simulation kernels (once for this environment: about 15 s, 5 s more per control law)",
+    "compiling": "compiling the simulation kernels (once for this environment: about 15 s, a few more per control law)",
     "loading": "loading the compiled kernels",
 }
 

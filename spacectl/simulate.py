@@ -155,8 +155,8 @@ def _announce_compile(loop) -> str | None:
     index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
     if index is not None and not os.path.exists(index):
         _log.warning(
-            "compiling spacectl's simulation kernels for this environment (once: about 15 s, and 5 s more for "
-            "each further control law; later processes load them from %s)",
+            "compiling spacectl's simulation kernels for this environment (once: about 15 s, and a few seconds "
+            "more for each further control law; later processes load them from %s)",
             numba.config.CACHE_DIR,
         )
         return "compiling"
