@@ -2,9 +2,9 @@
 data, *args)``; ``entry_for(kernel, result=False)`` drops the result (a kernel that writes it into the Data,
 which Python then reads in place: boxing a returned array costs a third of H for 9 DOF).
 
-The kernels take ``(model, data, ...)`` as the closed loop calls them from compiled code. Called from
-Python, numba would unbox the Model's ten arrays on every call, which costs more than H for 9 DOF; the
-entry takes the Data alone (it carries its Model, :class:`spacectl.model.Data`), one pointer to unbox.
+The kernels take ``(model, data, ...)`` as the closed loop calls them from compiled code. From Python, the
+entry takes the Data alone (it carries its :class:`~spacectl.model.ModelRef`), and :class:`spacectl.robot.Robot`
+calls the overload it resolved once, not numba's per-call type dispatch, which costs more than H for 9 DOF.
 Each entry is made once per kernel and process, and cached on disk under the kernel's name.
 """
 

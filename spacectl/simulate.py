@@ -34,7 +34,7 @@ from .kinematics import configuration_error
 from .model import make_data
 from .robot import Robot
 from .run_result import DIVERGED, OK, RunResult
-from .spatial import jit
+from .spatial import copy_into, jit
 from .trajectory import QuinticReference, quintic_sample
 
 __all__ = ["DIVERGED", "OK", "Interrupted", "Progress", "RunResult", "closed_loop", "sample_count"]
@@ -79,22 +79,16 @@ def _run(
             e_c = configuration_error(kind, r_d, qk)
         F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
         T[k] = t
-        for dst, src in ((Q, qk), (QD, q_d)):  # element by element (an array assignment compiles numba's
-            for i in range(src.shape[0]):  # broadcasting and its error messages: seconds of a cold start)
-                dst[k, i] = src[i]
-        for dst, src in ((V, vk), (DQD, dq_d), (FF, F), (E, e)):
-            for i in range(src.shape[0]):
-                dst[k, i] = src[i]
+        for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
+            copy_into(dst[k], src)
         if not _all_finite(F):
             return k + 1, t
         if k == n_samples - 1:
             break
         for j in range(substeps):
             rk4_step_into(plant, plant_data, terms, noise, values, t + j * h, h, qk, vk, F, impulse)
-    for i in range(q.shape[0]):  # element by element, as above
-        q[i] = qk[i]
-    for i in range(v.shape[0]):
-        v[i] = vk[i]
+    copy_into(q, qk)
+    copy_into(v, vk)
     return k_end, -1.0
 
 

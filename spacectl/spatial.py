@@ -20,6 +20,7 @@ from . import _jitcache  # noqa: F401  (numba's cache folder set before any kern
 __all__ = [
     "add",
     "at",
+    "copy_into",
     "cross",
     "dot",
     "matvec",
@@ -101,6 +102,14 @@ def matvec_at(M, b: int, a):
 def z_axis(R, b: int):
     """The third column of R[b]: body b's z axis, its joint axis z_b (Table 1)."""
     return (R[b, 0, 2], R[b, 1, 2], R[b, 2, 2])
+
+
+@jit
+def copy_into(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst[i] = src[i] for a vector src, element by element: the array assignment ``dst[:] = src`` makes numba
+    compile its broadcasting and its error messages, seconds of a cold start."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
 
 
 @jit

@@ -14,7 +14,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from pydantic import Field
 
-from ..spatial import jit
+from ..spatial import copy_into, jit
 from .base import ControllerType, PositivePerDof
 from .ctc_smc import SlidingConfig, sliding_terms
 
@@ -44,9 +44,8 @@ def tde_smc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, 
     if memory.has_history[0]:
         N_hat = memory.F_prev - h_bar * (dq - memory.dq_prev) / delta  # Eq. 38
     F = h_bar * u + N_hat + robust  # Eqs. 40, 44
-    for i in range(F.shape[0]):  # element by element: an array assignment compiles numba's broadcasting
-        memory.F_prev[i] = F[i]  # and its error messages, 2 s of this law's first compile
-        memory.dq_prev[i] = dq[i]
+    copy_into(memory.F_prev, F)
+    copy_into(memory.dq_prev, dq)
     memory.has_history[0] = True
     return F
 
