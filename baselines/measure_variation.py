@@ -25,9 +25,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from spacectl.check import METRICS
-from spacectl.scenario_loader import dump_yaml, resolved_document
-from spacectl.store import iter_runs
+from spacectl.views.check import METRICS
+from spacectl.scenario.load import dump_yaml, resolved_document
+from spacectl.store.runs import iter_runs
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = [REPO / "scenarios" / "paper" / f"{n}.yaml" for n in ("case_a", "case_b", "case_c", "case_d")]

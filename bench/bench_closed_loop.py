@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from spacectl import dynamics
+from spacectl.model import dynamics
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
@@ -79,9 +79,9 @@ def pinocchio_baseline(controller: str) -> float:
     """Seconds of a plain-Python closed loop on Pinocchio for one Case C controller."""
     import pinocchio as pin
 
-    from spacectl.disturbances import evaluate
-    from spacectl.scenario_loader import load_scenario
-    from spacectl.urdf import robot_to_urdf
+    from spacectl.formats.urdf import robot_to_urdf
+    from spacectl.scenario.load import load_scenario
+    from spacectl.sim.disturbances import evaluate
 
     scenario = load_scenario(CASE_C)
     with tempfile.TemporaryDirectory() as tmp:
@@ -130,9 +130,9 @@ def mujoco_baseline(controller: str) -> float:
     of the nominal model from mj_fullM and qfrc_bias. The planar MJCF's coordinates are spacectl's."""
     import mujoco
 
-    from spacectl.disturbances import evaluate
-    from spacectl.mjcf import robot_to_mjcf
-    from spacectl.scenario_loader import load_scenario
+    from spacectl.formats.mjcf import robot_to_mjcf
+    from spacectl.scenario.load import load_scenario
+    from spacectl.sim.disturbances import evaluate
 
     scenario = load_scenario(CASE_C)
     delta, n = scenario.controllers[controller].period, scenario.robot.nv
@@ -165,7 +165,7 @@ def mujoco_baseline(controller: str) -> float:
 
 def in_process_seconds() -> dict[str, tuple[float, int]]:
     """(wall seconds, control samples) of each Case C run, simulated in this process (caches warm)."""
-    from spacectl.scenario_loader import load_scenario
+    from spacectl.scenario.load import load_scenario
 
     scenario = load_scenario(CASE_C)
     runs = {name: scenario.simulate(name) for name in scenario.controllers}
@@ -188,7 +188,7 @@ def _dynamics_alone(model, data, nominal, nominal_data, q, v, F, with_model: boo
 
 def per_step_rows(seconds: dict[str, tuple[float, int]]) -> list[tuple[str, float, float]]:
     """(controller, us per control step of the loop, us of its dynamics calls alone)."""
-    from spacectl.scenario_loader import load_scenario
+    from spacectl.scenario.load import load_scenario
 
     scenario = load_scenario(CASE_C)
     plant, nominal = scenario.plant.kernel_model, scenario.robot.kernel_model
@@ -239,8 +239,8 @@ def mujoco_c_step_us() -> float:
     """Microseconds of one mj_step (RK4) of the Case C plant inside MuJoCo's C loop (nstep), no Python."""
     import mujoco
 
-    from spacectl.mjcf import robot_to_mjcf
-    from spacectl.scenario_loader import load_scenario
+    from spacectl.formats.mjcf import robot_to_mjcf
+    from spacectl.scenario.load import load_scenario
 
     scenario = load_scenario(CASE_C)
     plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=1e-3))

@@ -3,7 +3,7 @@
 Run by ``make bench``. Both libraries are timed the same way from Python (timeit on the process's CPU
 time, so that other work on a shared machine counts less; median of several repeats, after a warm-up that
 also compiles the numba kernels) on the same random state, Pinocchio on the
-URDF that :func:`spacectl.urdf.robot_to_urdf` exports. The Pinocchio columns are in Pinocchio's own
+URDF that :func:`spacectl.formats.urdf.robot_to_urdf` exports. The Pinocchio columns are in Pinocchio's own
 coordinates (no conversion): they time the algorithms, not the comparison of tests/test_pinocchio.py.
 
 A second table times the kernels as the closed loop calls them, from compiled code (a numba loop of
@@ -25,8 +25,9 @@ import numpy as np
 import pinocchio as pin
 from numba import njit
 
-from spacectl import Robot, dynamics, kinematics, load_robot
-from spacectl.urdf import robot_to_urdf
+from spacectl import Robot, load_robot
+from spacectl.formats.urdf import robot_to_urdf
+from spacectl.model import dynamics, kinematics
 
 HERE = Path(__file__).resolve().parent
 ROBOTS = [HERE.parent / "scenarios" / "robots" / "paper_dual_arm.yaml", HERE / "spatial_two_7link.yaml"]

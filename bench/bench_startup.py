@@ -44,11 +44,11 @@ t_import = time.perf_counter()
 from numba.core.registry import cpu_target
 cpu_target.target_context.refresh()  # what the first load from numba's cache does first (IK, in resolve)
 t_numba = time.perf_counter()
-from spacectl.scenario_loader import load_scenario
-from spacectl.provenance import provenance, utc_now
-from spacectl.store import write_run
+from spacectl.scenario.load import load_scenario
+from spacectl.store.provenance import provenance, utc_now
+from spacectl.store.runs import write_run
 try:
-    from spacectl.store import import_writer
+    from spacectl.store.runs import import_writer
 except ImportError:  # a checkout from before import_writer (to compare with)
     def import_writer():
         import pyarrow.parquet

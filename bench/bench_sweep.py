@@ -59,8 +59,9 @@ def time_cli(path: Path, args: list[str], workers: int) -> dict[str, float]:
 def time_dask_in_process(path: Path, workers: int) -> dict[str, float]:
     from distributed import LocalCluster
 
-    from spacectl.runner import DaskExecutor
-    from spacectl.sweep import load_sweep, run_sweep
+    from spacectl.run.execute import run_sweep
+    from spacectl.run.executors import DaskExecutor
+    from spacectl.run.expand import load_sweep
 
     load = os.getloadavg()[0]
     with (

@@ -15,14 +15,19 @@ from typing import TYPE_CHECKING, Any
 from ._version import __version__
 
 if TYPE_CHECKING:
-    from .robot import Kinematics, Robot, load_robot
-    from .scenario import Scenario
-    from .scenario_loader import load_scenario
-    from .simulate import RunResult
+    from .model.robot import Kinematics, Robot, load_robot
+    from .scenario.load import load_scenario
+    from .scenario.resolve import Scenario
+    from .sim.loop import RunResult
 
 __all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "simulate"]
 
-_LAZY = {"Kinematics": "robot", "Robot": "robot", "load_robot": "robot", "load_scenario": "scenario_loader"}
+_LAZY = {
+    "Kinematics": "model.robot",
+    "Robot": "model.robot",
+    "load_robot": "model.robot",
+    "load_scenario": "scenario.load",
+}
 
 
 def __getattr__(name: str) -> Any:
@@ -39,7 +44,7 @@ def simulate(scenario: Scenario, controller_name: str) -> RunResult:
 
 
 class _Package(types.ModuleType):
-    """Keeps ``spacectl.simulate`` the function above when the submodule of the same name is first imported
+    """Keeps ``spacectl.sim.loop`` the function above when the submodule of the same name is first imported
     (the import system would set the package's attribute to the module; it stays in ``sys.modules``)."""
 
     def __setattr__(self, name: str, value: Any) -> None:

@@ -9,9 +9,9 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from spacectl.provenance import provenance, utc_now
-from spacectl.scenario_loader import load_scenario, resolved_document
-from spacectl.store import write_run
+from spacectl.scenario.load import load_scenario, resolved_document
+from spacectl.store.provenance import provenance, utc_now
+from spacectl.store.runs import write_run
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

@@ -1,4 +1,4 @@
-"""spacectl.check: tolerances, the comparison of runs with a baseline, the drift rows and renderers."""
+"""spacectl.views.check: tolerances, the comparison of runs with a baseline, the drift rows and renderers."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ from typing import Any
 
 import pytest
 
-from spacectl.check import (
+from spacectl.store.runs import StoredRun
+from spacectl.views.check import (
     Baseline,
     Tolerances,
     check,
@@ -20,7 +21,6 @@ from spacectl.check import (
     render_junit,
     render_markdown,
 )
-from spacectl.store import StoredRun
 
 DOFS = ("base_x", "arm1_j1")
 

@@ -15,9 +15,9 @@ from test_store import DOC, fake_run, prov
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.errors import Problem, one_line
-from spacectl.metrics import metrics, overflow_time
-from spacectl.store import read_metrics, write_run
+from spacectl.files.errors import Problem, one_line
+from spacectl.sim.metrics import metrics, overflow_time
+from spacectl.store.runs import read_metrics, write_run
 
 REPO = Path(__file__).resolve().parents[1]
 SPACECTL = Path(sys.executable).parent / "spacectl"

@@ -11,7 +11,7 @@ import pytest
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.scenario_loader import dump_yaml, resolved_document
+from spacectl.scenario.load import dump_yaml, resolved_document
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

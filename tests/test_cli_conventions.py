@@ -10,9 +10,9 @@ import pytest
 from typer.testing import CliRunner
 
 from spacectl import cli
-from spacectl.scenario_file import ScenarioFile
-from spacectl.scenario_loader import load_scenario
-from spacectl.yamlio import parse_yaml
+from spacectl.files.yamlio import parse_yaml
+from spacectl.scenario.load import load_scenario
+from spacectl.schema.scenario import ScenarioFile
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_D = REPO / "scenarios" / "paper" / "case_d.yaml"

@@ -15,8 +15,8 @@ import pytest
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.cli_progress import COMPILE_NOTE
-from spacectl.store import RUN_FILES, iter_runs, read_metrics, read_run
+from spacectl.cli.progress import COMPILE_NOTE
+from spacectl.store.runs import RUN_FILES, iter_runs, read_metrics, read_run
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

@@ -11,10 +11,10 @@ import pytest
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.controllers import controller_types
-from spacectl.scenario import scenario_json_schema
-from spacectl.scenario_file import ScenarioFile
-from spacectl.yamlio import MAX_NODES, load_yaml
+from spacectl.control import controller_types
+from spacectl.files.yamlio import MAX_NODES, load_yaml
+from spacectl.scenario.resolve import scenario_json_schema
+from spacectl.schema.scenario import ScenarioFile
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = sorted((REPO / "scenarios" / "paper").glob("*.yaml"))
@@ -294,7 +294,7 @@ def test_json_schema_validates_the_resolved_paper_scenarios(name: str) -> None:
     """`spacectl schema scenario` accepts every paper scenario after extends, controllers included."""
     import jsonschema
 
-    from spacectl.scenario_loader import resolved_document
+    from spacectl.scenario.load import resolved_document
 
     result = CliRunner().invoke(cli.app, ["schema", "scenario"])
     schema = json.loads(result.stdout)

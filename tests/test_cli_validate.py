@@ -1,4 +1,4 @@
-"""`spacectl validate` / `schema` / `urdf` and the error layer behind them (spacectl.errors)."""
+"""`spacectl validate` / `schema` / `urdf` and the error layer behind them (spacectl.files.errors)."""
 
 from __future__ import annotations
 
@@ -14,11 +14,12 @@ import pytest
 from pydantic import BaseModel, ConfigDict, Field
 from typer.testing import CliRunner, Result
 
-from spacectl import cli, cli_files
-from spacectl.errors import SpacectlFileError, validate_model
-from spacectl.robot_file import RobotFile
-from spacectl.robot_loader import load_robot_file
-from spacectl.yamlio import MAX_NODES, parse_yaml
+from spacectl import cli
+from spacectl.cli import files as cli_files
+from spacectl.files.errors import SpacectlFileError, validate_model
+from spacectl.files.yamlio import MAX_NODES, parse_yaml
+from spacectl.formats.robot_yaml import load_robot_file
+from spacectl.schema.robot import RobotFile
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED_ROBOTS = sorted((REPO / "scenarios" / "robots").glob("*.yaml"))
@@ -302,7 +303,7 @@ def test_urdf_of_invalid_robot_exits_2(tmp_path: Path) -> None:
 
 
 def test_urdf_writes_the_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    urdf = pytest.importorskip("spacectl.urdf")
+    urdf = pytest.importorskip("spacectl.formats.urdf")
     monkeypatch.setattr(urdf, "robot_to_urdf", lambda spec: f"<robot name='{spec.name}'/>\n")
     out = tmp_path / "out.urdf"
     out.write_text("old")

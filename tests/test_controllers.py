@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from conftest import PAPER_Q0
 
-from spacectl.controllers import controller_types, get_type
-from spacectl.controllers.ctc import TYPE as CTC
-from spacectl.controllers.ctc import CTCConfig
-from spacectl.controllers.registry import controller_types as cached_types
-from spacectl.controllers.switching import SAT, SGN, switch
-from spacectl.controllers.tde_smc import TYPE as TDE
-from spacectl.controllers.tde_smc import TDESMCConfig
+from spacectl.control import controller_types, get_type
+from spacectl.control.ctc import TYPE as CTC
+from spacectl.control.ctc import CTCConfig
+from spacectl.control.registry import controller_types as cached_types
+from spacectl.control.switching import SAT, SGN, switch
+from spacectl.control.tde_smc import TYPE as TDE
+from spacectl.control.tde_smc import TDESMCConfig
 
 PLUGIN = Path(__file__).parent / "plugin_pd"
 
@@ -90,7 +90,7 @@ def pd_plugin_installed(tmp_path, monkeypatch):
 
 
 def test_plugin_controller_through_entry_point(pd_plugin_installed, tmp_path):
-    from spacectl.scenario_loader import load_scenario
+    from spacectl.scenario.load import load_scenario
 
     assert "pd" in controller_types()
     scenario_file = tmp_path / "pd.yaml"
@@ -120,8 +120,8 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
     process and kept on disk."""
     import dataclasses
 
-    from spacectl.scenario_loader import load_scenario
-    from spacectl.simulate import loop_for
+    from spacectl.scenario.load import load_scenario
+    from spacectl.sim.loop import loop_for
 
     case_a = load_scenario(Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml")
     sim = case_a.spec.simulation.model_copy(update={"duration": 0.05})
@@ -151,7 +151,7 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
 
 def test_law_parameters_are_named_fields_of_the_config(paper_robot):
     """Generated from the config: per-DOF gains as arrays, the switching mode as an integer code."""
-    from spacectl.controllers.ctc_smc import CTCSMCConfig
+    from spacectl.control.ctc_smc import CTCSMCConfig
 
     config = CTCSMCConfig(period=1e-3, gain=[1.0] * 9, switching="sgn", **{"lambda": 5.0})
     params = config.law_parameters(9)

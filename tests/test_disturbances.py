@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spacectl.disturbances import evaluate
-from spacectl.scenario_loader import load_scenario
+from spacectl.scenario.load import load_scenario
+from spacectl.sim.disturbances import evaluate
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper"
 
@@ -68,7 +68,7 @@ def test_constant_step_and_noise(tmp_path):
 
 def test_hand_built_term_tables_evaluate_each_row():
     """A table built without link_shared_signals (SAME_AS = 0: none) evaluates every row itself."""
-    from spacectl import disturbances as dist
+    from spacectl.sim import disturbances as dist
 
     terms = np.zeros((2, dist.TERM_COLS))
     terms[:, dist.KIND] = dist.CONSTANT

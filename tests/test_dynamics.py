@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from conftest import random_state
 
-from spacectl.disturbances import no_disturbance
-from spacectl.integrators import rk4_step
-from spacectl.kinematics import configuration_rate, normalize_configuration
+from spacectl.model.kinematics import configuration_rate, normalize_configuration
+from spacectl.sim.disturbances import no_disturbance
+from spacectl.sim.integrators import rk4_step
 
 
 def test_mass_matrix_symmetric_positive_definite(any_robot):

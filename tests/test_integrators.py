@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from conftest import random_state
 
-from spacectl.disturbances import no_disturbance
-from spacectl.integrators import reference_solution, rk4_step
+from spacectl.sim.disturbances import no_disturbance
+from spacectl.sim.integrators import reference_solution, rk4_step
 
 
 def _rk4(robot, q, v, F, t_end, n):

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from spacectl.interrupts import StopRequest
-from spacectl.store import RUN_FILES
+from spacectl.run.interrupts import StopRequest
+from spacectl.store.runs import RUN_FILES
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-from spacectl import _jitcache
+from spacectl.model import jitcache as _jitcache
 
 PACKAGE = _jitcache.PACKAGE
 
@@ -58,12 +58,12 @@ def test_kernel_modules_cover_every_compiled_function_and_what_it_uses():
 def test_cache_key_ignores_non_kernel_modules(tmp_path, monkeypatch):
     """Editing the CLI or the report leaves the key alone; editing a kernel changes it."""
     copy = tmp_path / "spacectl"
-    for name in (*_jitcache.KERNEL_MODULES, "cli.py"):
+    for name in (*_jitcache.KERNEL_MODULES, "cli/app.py"):
         (copy / name).parent.mkdir(parents=True, exist_ok=True)
         (copy / name).write_bytes((PACKAGE / name).read_bytes())
     monkeypatch.setattr(_jitcache, "PACKAGE", copy)
     before = _jitcache.kernel_digest()
-    (copy / "cli.py").write_text("# edited\n")
+    (copy / "cli/app.py").write_text("# edited\n")
     assert _jitcache.kernel_digest() == before
-    (copy / "dynamics.py").write_text((copy / "dynamics.py").read_text() + "\n# edited\n")
+    (copy / "model/dynamics.py").write_text((copy / "model/dynamics.py").read_text() + "\n# edited\n")
     assert _jitcache.kernel_digest() != before

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from conftest import PAPER_Q0, random_state
 
-from spacectl.ik import IKError, solve_ik
-from spacectl.kinematics import configuration_rate
+from spacectl.model.ik import IKError, solve_ik
+from spacectl.model.kinematics import configuration_rate
 
 
 def test_paper_initial_tips(paper_robot):
@@ -95,7 +95,7 @@ def test_spatial_ik_unreachable(spatial_robot):
 def test_rotation_vector_is_the_log_map_also_near_pi():
     from scipy.spatial.transform import Rotation
 
-    from spacectl.spatial import rotation_vector
+    from spacectl.model.spatial import rotation_vector
 
     rng = np.random.default_rng(14)
     axes = rng.normal(size=(40, 3))

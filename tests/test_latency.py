@@ -17,10 +17,10 @@ from conftest import assert_matches_recorded
 from typer.testing import CliRunner
 
 from spacectl import cli
-from spacectl.controllers import Controller
-from spacectl.metrics import metrics
-from spacectl.paper import TABLE4_RMS_ERROR
-from spacectl.scenario_loader import load_scenario
+from spacectl.control import Controller
+from spacectl.scenario.load import load_scenario
+from spacectl.sim.metrics import metrics
+from spacectl.views.paper import TABLE4_RMS_ERROR
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

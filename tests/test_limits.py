@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from spacectl.robot_file import MAX_NAME_LENGTH
+from spacectl.schema.robot import MAX_NAME_LENGTH
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_A = REPO / "scenarios" / "paper" / "case_a.yaml"
@@ -78,7 +78,8 @@ def test_validate_reads_each_file_once(monkeypatch: pytest.MonkeyPatch) -> None:
     """The scenario, each file it extends and its robot are read and parsed once each."""
     from typer.testing import CliRunner
 
-    from spacectl import cli, yamlio
+    from spacectl import cli
+    from spacectl.files import yamlio
 
     reads: list[str] = []
     read = yamlio._read_text

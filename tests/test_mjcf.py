@@ -20,9 +20,9 @@ from conftest import ROBOTS, random_state
 from typer.testing import CliRunner
 
 from spacectl import Robot, cli
-from spacectl.integrators import reference_solution
-from spacectl.mjcf import robot_to_mjcf
-from spacectl.spatial import quat_to_rot
+from spacectl.formats.mjcf import robot_to_mjcf
+from spacectl.model.spatial import quat_to_rot
+from spacectl.sim.integrators import reference_solution
 
 
 def load(robot: Robot) -> tuple[mujoco.MjModel, mujoco.MjData]:

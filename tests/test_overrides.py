@@ -10,9 +10,9 @@ from typer.testing import CliRunner
 
 import spacectl
 from spacectl import cli
-from spacectl.errors import SpacectlFileError
-from spacectl.overrides import parse_assignment
-from spacectl.scenario_loader import dump_yaml
+from spacectl.files.errors import SpacectlFileError
+from spacectl.scenario.load import dump_yaml
+from spacectl.scenario.overrides import parse_assignment
 
 PAPER = Path(__file__).resolve().parents[1] / "scenarios" / "paper"
 CASE_A, CASE_C = PAPER / "case_a.yaml", PAPER / "case_c.yaml"

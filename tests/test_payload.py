@@ -18,11 +18,11 @@ from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, st
 from typer.testing import CliRunner
 
 from spacectl import cli
-from spacectl.metrics import metrics
-from spacectl.payload import RigidBody, combine
-from spacectl.scenario_loader import load_scenario
-from spacectl.spatial import rot_rpy
-from spacectl.urdf import robot_to_urdf
+from spacectl.formats.urdf import robot_to_urdf
+from spacectl.model.payload import RigidBody, combine
+from spacectl.model.spatial import rot_rpy
+from spacectl.scenario.load import load_scenario
+from spacectl.sim.metrics import metrics
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"

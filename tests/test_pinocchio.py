@@ -18,8 +18,8 @@ import pinocchio as pin
 import pytest
 
 from spacectl import Robot, load_robot
-from spacectl.spatial import quat_to_rot
-from spacectl.urdf import robot_to_urdf
+from spacectl.formats.urdf import robot_to_urdf
+from spacectl.model.spatial import quat_to_rot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "scenarios" / "robots"
 NAMES = ["paper_dual_arm", "spatial_three_arm"]

@@ -14,16 +14,16 @@ from report_store import REPO, ReportStore, copy_store, make_report_store, store
 from typer.testing import CliRunner
 
 from spacectl import cli
-from spacectl.metrics import sci
-from spacectl.paper import TABLE4_RMS_ERROR
-from spacectl.provenance import scenario_digest
-from spacectl.report import collect, write_report
-from spacectl.report.claims import claims
-from spacectl.report.collect import SCENARIOS_DIR
-from spacectl.report.figures import decimate
-from spacectl.report.tables import beside_paper, indicator_tables
-from spacectl.scenario_loader import resolved_document
-from spacectl.store import TIMESERIES_FILE, find_runs, iter_runs
+from spacectl.scenario.load import resolved_document
+from spacectl.sim.metrics import sci
+from spacectl.store.provenance import scenario_digest
+from spacectl.store.runs import TIMESERIES_FILE, find_runs, iter_runs
+from spacectl.views.paper import TABLE4_RMS_ERROR
+from spacectl.views.report import collect, write_report
+from spacectl.views.report.claims import claims
+from spacectl.views.report.collect import SCENARIOS_DIR
+from spacectl.views.report.figures import decimate
+from spacectl.views.report.tables import beside_paper, indicator_tables
 
 NOT_A_NUMBER = re.compile(r"\b(nan|inf|infinity)\b", re.IGNORECASE)
 

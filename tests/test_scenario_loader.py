@@ -1,4 +1,4 @@
-"""spacectl.scenario_loader: extends chains, merging, the paper scenarios, the resolved document."""
+"""spacectl.scenario.load: extends chains, merging, the paper scenarios, the resolved document."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 import spacectl
-from spacectl.errors import SpacectlFileError
-from spacectl.provenance import scenario_digest
-from spacectl.scenario import Scenario
-from spacectl.scenario_loader import dump_yaml, load_scenario, resolved_document
-from spacectl.yamlio import load_yaml, parse_yaml
+from spacectl.files.errors import SpacectlFileError
+from spacectl.files.yamlio import load_yaml, parse_yaml
+from spacectl.scenario.load import dump_yaml, load_scenario, resolved_document
+from spacectl.scenario.resolve import Scenario
+from spacectl.store.provenance import scenario_digest
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"

@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from spacectl import cli
-from spacectl.scenario_loader import load_scenario, resolved_document
+from spacectl.scenario.load import load_scenario, resolved_document
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -187,7 +187,7 @@ def test_the_readme_example_validates(tmp_path: Path) -> None:
 
 def test_a_resolved_document_has_no_anchors_or_aliases() -> None:
     """Settings shared by from: are one object in memory; written out, each controller has its own copy."""
-    from spacectl.scenario_loader import dump_yaml, resolved_document
+    from spacectl.scenario.load import dump_yaml, resolved_document
 
     text = dump_yaml(resolved_document(Path(__file__).parents[1] / "scenarios" / "paper" / "case_d.yaml"))
     assert "&" not in text and "*" not in text

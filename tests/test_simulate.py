@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from conftest import packed
 
-from spacectl.metrics import metrics
-from spacectl.scenario_loader import load_scenario
+from spacectl.scenario.load import load_scenario
+from spacectl.sim.metrics import metrics
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper"
-simulate = importlib.import_module("spacectl.simulate")  # the module (spacectl.simulate is also a function)
+simulate = importlib.import_module("spacectl.sim.loop")  # the module (spacectl.sim.loop is also a function)
 
 
 @pytest.fixture(scope="module")

@@ -12,11 +12,11 @@ from pathlib import Path
 import pytest
 from test_store import DOC, fake_run, prov
 
-from spacectl import provenance as prov_module
-from spacectl.record import prepare_recording, record_run
-from spacectl.scenario_loader import dump_yaml, load_scenario
-from spacectl.store import SCENARIO_FILE, write_run
-from spacectl.yamlio import load_yaml, parse_yaml
+from spacectl.files.yamlio import load_yaml, parse_yaml
+from spacectl.run.record import prepare_recording, record_run
+from spacectl.scenario.load import dump_yaml, load_scenario
+from spacectl.store import provenance as prov_module
+from spacectl.store.runs import SCENARIO_FILE, write_run
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
@@ -100,7 +100,7 @@ def test_a_caller_waits_for_the_prepared_facts_instead_of_asking_git_again(fresh
 
 def test_preparing_imports_the_writer_that_spacectl_otherwise_imports_at_the_first_write() -> None:
     code = (
-        "import sys; from spacectl.record import prepare_recording; before = 'pyarrow.parquet' in sys.modules; "
+        "import sys; from spacectl.run.record import prepare_recording; before = 'pyarrow.parquet' in sys.modules; "
         "prepare_recording().join(); print(before, 'pyarrow.parquet' in sys.modules)"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
@@ -111,9 +111,10 @@ def test_commands_over_stored_runs_import_no_kernels() -> None:
     """The CLI's import, and what compare, check and report need, leave numba and the kernels unimported
     (spacectl --help and --version in a fifth of a second); the package's public API still loads them."""
     code = (
-        "import sys, spacectl.cli, spacectl.store, spacectl.comparison, spacectl.check, spacectl.report.render\n"
+        "import sys, spacectl.cli, spacectl.store.runs, spacectl.views.compare, spacectl.views.check\n"
+        "import spacectl.views.report.render\n"
         "assert not [m for m in sys.modules if m == 'numba' or m.startswith('numba.')], 'numba imported'\n"
-        "assert 'spacectl.simulate' not in sys.modules\n"
+        "assert 'spacectl.sim.loop' not in sys.modules\n"
         "import spacectl\n"
         "spacectl.load_robot\n"
         "assert 'numba' in sys.modules and callable(spacectl.simulate)\n"

@@ -1,4 +1,4 @@
-"""The run store (spacectl.store) and provenance records (spacectl.provenance), on synthetic runs."""
+"""The run store (spacectl.store.runs) and provenance records (spacectl.store.provenance), on synthetic runs."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from spacectl import store
-from spacectl.metrics import rms
-from spacectl.provenance import LIBRARIES, canonical_json, provenance, scenario_digest, utc_now
-from spacectl.simulate import RunResult
-from spacectl.store import (
+from spacectl.sim.loop import RunResult
+from spacectl.sim.metrics import rms
+from spacectl.store import runs as store
+from spacectl.store.provenance import LIBRARIES, canonical_json, provenance, scenario_digest, utc_now
+from spacectl.store.runs import (
     RUN_FILES,
     CorruptRunError,
     NotARunError,

@@ -15,8 +15,9 @@ import pytest
 from test_store import DOC, fake_run, prov
 from typer.testing import CliRunner, Result
 
-from spacectl import cli, store
-from spacectl.store import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
+from spacectl import cli
+from spacectl.store import runs as store
+from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
 
 CONTROLLERS = ("ctc", "ctc_smc", "tde_smc")
 

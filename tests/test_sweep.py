@@ -16,14 +16,15 @@ import pytest
 from typer.testing import CliRunner, Result
 
 from spacectl import cli
-from spacectl.errors import SpacectlFileError
-from spacectl.metrics import metrics
-from spacectl.provenance import utc_now
-from spacectl.runner import DaskExecutor, ProcessExecutor, ThreadExecutor
-from spacectl.scenario_loader import load_scenario
-from spacectl.store import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries, tmp_prefix
-from spacectl.sweep import load_sweep, run_sweep
-from spacectl.sweep.store import MANIFEST, read_manifest
+from spacectl.files.errors import SpacectlFileError
+from spacectl.run.execute import run_sweep
+from spacectl.run.executors import DaskExecutor, ProcessExecutor, ThreadExecutor
+from spacectl.run.expand import load_sweep
+from spacectl.scenario.load import load_scenario
+from spacectl.sim.metrics import metrics
+from spacectl.store.provenance import utc_now
+from spacectl.store.runs import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries, tmp_prefix
+from spacectl.store.sweep import MANIFEST, read_manifest
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -353,7 +354,7 @@ def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Path, monkeypatch) -> None:
-    from spacectl.scenario import Scenario
+    from spacectl.scenario.resolve import Scenario
 
     path = sweep_file(tmp_path, "controllers: [ctc_smc, tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
     sweep, _ = load_sweep(path)

@@ -10,11 +10,11 @@ import pinocchio as pin
 import pytest
 
 from spacectl import load_robot
-from spacectl.robot_file import RobotFile
-from spacectl.scenario_loader import dump_yaml
-from spacectl.spatial import rot_rpy
-from spacectl.urdf import robot_to_urdf, urdf_rpy
-from spacectl.yamlio import load_yaml
+from spacectl.files.yamlio import load_yaml
+from spacectl.formats.urdf import robot_to_urdf, urdf_rpy
+from spacectl.model.spatial import rot_rpy
+from spacectl.scenario.load import dump_yaml
+from spacectl.schema.robot import RobotFile
 
 ROBOTS = Path(__file__).resolve().parents[1] / "scenarios" / "robots"
 NAMES = ["paper_dual_arm", "spatial_three_arm"]

@@ -1,4 +1,4 @@
-"""spacectl.yamlio: safe YAML loading with positions."""
+"""spacectl.files.yamlio: safe YAML loading with positions."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from spacectl import yamlio
-from spacectl.errors import Problem, SpacectlFileError
-from spacectl.yamlio import MAX_FILE_BYTES, MAX_NODES, Located, load_yaml, parse_yaml
+from spacectl.files import yamlio
+from spacectl.files.errors import Problem, SpacectlFileError
+from spacectl.files.yamlio import MAX_FILE_BYTES, MAX_NODES, Located, load_yaml, parse_yaml
 
 BOMB = "\n".join(
     [

@@ -13,8 +13,8 @@ from typing import Literal
 
 from numba import njit
 
-from spacectl.controllers import ControllerConfig, ControllerType
-from spacectl.controllers.base import PerDof
+from spacectl.control import ControllerConfig, ControllerType
+from spacectl.control.base import PerDof
 
 SAMPLES: list[float] = []
 

@@ -1,0 +1,5 @@
+"""``python -m spacectl.cli``: the command line, as the ``spacectl`` console script runs it."""
+
+from . import main
+
+main()

@@ -1,0 +1,175 @@
+"""``spacectl baseline`` (stored runs -> a baseline file) and ``spacectl check`` (stored runs against it).
+
+Importing this module registers both commands on :data:`spacectl.cli.app.app`. The library is
+:mod:`spacectl.views.check`; a bad baseline or tolerances file is an input error (``file:line:column: field:
+message``, exit 2), like every other input file.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from enum import Enum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from ..files.errors import validate_model
+from ..files.fileio import write_text_atomic
+from ..files.yamlio import load_yaml
+from .app import app, console, guarded, usage_error
+from .stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs
+
+if TYPE_CHECKING:  # spacectl.views.check is imported by these commands only, not by every spacectl command
+    from ..views.check import CheckResult, Tolerances
+
+__all__ = ["baseline", "check_runs"]
+
+
+RunPaths = Annotated[
+    list[Path],
+    typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+]
+
+
+class CheckFormat(str, Enum):
+    """Output formats of check."""
+
+    table = "table"
+    markdown = "markdown"
+    junit = "junit"
+    json = "json"
+
+
+def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tuple[Tolerances, str]:
+    """The tolerances and their why: from ``path`` (a tolerances file), else the defaults; rtol/atol over them."""
+    from ..views.check import DEFAULT_WHY, Tolerances, TolerancesFile
+
+    if path is None:
+        tolerances, why = Tolerances(), DEFAULT_WHY
+    else:
+        spec = validate_model(TolerancesFile, load_yaml(path), path)
+        tolerances, why = Tolerances.model_validate(spec.model_dump(exclude={"why"})), spec.why
+    given = [f"{name} {value:g}" for name, value in (("rtol", rtol), ("atol", atol)) if value is not None]
+    if given:
+        why += f" Default {' and '.join(given)} given on the command line of spacectl baseline."
+    return tolerances.with_defaults(rtol, atol), why
+
+
+_BASELINE_HELP = "\n\n".join(
+    [
+        "Write the metrics of stored runs (every indicator per DOF, each run's status, divergence time and "
+        "samples) and their provenance (version, commit, scenario hashes) as a baseline file for spacectl check. "
+        "RUN is a run directory or a run store.",
+        "Tolerances: --tolerances FILE (YAML or JSON: why, rtol, atol, time_atol, and metrics / dofs / runs "
+        "overrides, as in baselines/paper.tolerances.yaml), else spacectl's measured defaults; --rtol and --atol "
+        "replace the defaults. Written deliberately, never by CI. OUT is replaced atomically.",
+        "A broken run (its files missing, not strict JSON, or disagreeing with its place in the store or with "
+        "each other) is named on stderr and nothing is written, exit 2, unless --skip-broken.",
+        "Example:  spacectl baseline runs/paper --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json",
+    ]
+)
+
+
+@app.command(help=_BASELINE_HELP)
+@guarded
+def baseline(
+    runs: RunPaths,
+    output: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="Baseline file to write.", show_default=False)
+    ],
+    tolerances: Annotated[
+        Path | None,
+        typer.Option("--tolerances", metavar="FILE", help="Tolerances and their why.", show_default=False),
+    ] = None,
+    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Default relative tolerance.")] = None,
+    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Default absolute tolerance.")] = None,
+    skip_broken: SkipBroken = False,
+) -> None:
+    """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
+    from ..views.check import make_baseline
+
+    chosen, why = _tolerances(tolerances, rtol, atol)
+    stored, failed = collect_runs(runs, skip_broken)
+    if failed:  # a baseline without some runs is written only when asked for
+        raise typer.Exit(EXIT_BROKEN)
+    try:
+        document = make_baseline(stored, chosen, why)
+    except ValueError as exc:
+        raise usage_error(str(exc)) from None
+    write_text_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
+    typer.echo(f"wrote {output} ({len(document['runs'])} runs)")
+
+
+_CHECK_HELP = "\n\n".join(
+    [
+        "Check stored runs against a baseline file: every indicator per DOF within |now - baseline| <= atol + "
+        "rtol |baseline|, the same status (ok / diverged, the divergence time within time_atol) and samples, no "
+        "missing and no extra run. RUN is a run directory or a run store.",
+        "Exits 0 with a one-line summary when everything is within tolerance; 1 with the table of what moved "
+        "(run, metric, DOF, baseline, now, relative change, tolerance) and, per run, the likely cause (its "
+        "scenario hash changed, or the code did); 2 for a bad or unreadable baseline. --rtol/--atol replace the "
+        "baseline's defaults (its per-metric, per-DOF and per-run tolerances still apply). --format junit gives "
+        "JUnit XML (one test case per run), markdown a summary for a CI job to post.",
+        BROKEN_HELP + " A skipped run is missing from the check (exit 1).",
+        "Example:  spacectl check runs/paper --baseline baselines/paper.json --format junit > check.xml",
+    ]
+)
+
+
+@app.command(name="check", help=_CHECK_HELP)
+@guarded
+def check_runs(
+    runs: RunPaths,
+    baseline_file: Annotated[
+        Path, typer.Option("--baseline", metavar="FILE", help="Baseline file (spacectl baseline).", show_default=False)
+    ],
+    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Replace the default rtol.")] = None,
+    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Replace the default atol.")] = None,
+    output: Annotated[CheckFormat, typer.Option("--format", help="Output format.")] = CheckFormat.table,
+    skip_broken: SkipBroken = False,
+) -> None:
+    """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
+    from ..views.check import Baseline, check, render_json, render_junit, render_markdown
+
+    spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
+    stored, failed = collect_runs(runs, skip_broken)
+    try:
+        result = check(spec, stored, name=os.fspath(baseline_file), rtol=rtol, atol=atol)
+    except ValueError as exc:
+        raise usage_error(str(exc)) from None
+    if output is CheckFormat.markdown:
+        typer.echo(render_markdown(result), nl=False)
+    elif output is CheckFormat.junit:
+        typer.echo(render_junit(result), nl=False)
+    elif output is CheckFormat.json:
+        typer.echo(render_json(result), nl=False)
+    else:
+        _print_table(result)
+    if failed:
+        raise typer.Exit(EXIT_BROKEN)
+    if not result.passed:
+        raise typer.Exit(1)
+
+
+def _print_table(result: CheckResult) -> None:
+    """The summary line; on failure, the drift table and the likely causes."""
+    from ..views.check import DRIFT_COLUMNS, drift_cells
+
+    typer.echo(result.summary())
+    if result.passed:
+        return
+    from rich.table import Table
+
+    table = Table()
+    for header in DRIFT_COLUMNS:
+        justify = "right" if header in ("baseline", "now", "relative change") else "left"
+        table.add_column(header, justify=justify, overflow="fold")
+    for drift in result.drifts:
+        table.add_row(*drift_cells(drift))
+    console().print(table)
+    for run in result.runs:
+        cause = run.cause()
+        if cause:
+            typer.echo(cause)

@@ -1,0 +1,254 @@
+"""``spacectl validate``, ``show``, ``list``, ``schema``, ``urdf`` and ``mjcf``: the commands over input files
+(scenario, robot and sweep files), registered on :data:`spacectl.cli.app.app` when this module is imported."""
+
+from __future__ import annotations
+
+import functools
+import json
+from collections.abc import Callable
+from enum import Enum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from pydantic import BaseModel
+
+from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, validate_model
+from ..files.fileio import write_text_atomic
+from ..files.yamlio import Located, dump_yaml, load_yaml
+from ..formats.robot_yaml import load_robot_file
+from ..schema.robot import RobotFile
+from ..schema.scenario import ScenarioFile
+from ..schema.sweep import SweepFile
+from .app import app, guarded, print_problems
+
+__all__ = ["list_", "mjcf", "schema", "show", "urdf", "validate"]
+
+
+# -- validate -----------------------------------------------------------------------------------------
+
+# File kinds `validate` knows, in detection order: (name, top-level keys that identify it, checker).
+
+
+def _check_scenario(path: Path, located: Located) -> object:
+    from ..scenario.load import ScenarioSource
+
+    return ScenarioSource(path, located).load()  # the file is parsed once
+
+
+def _check_robot(path: Path, located: Located) -> object:
+    return validate_model(RobotFile, located, path)
+
+
+def _check_sweep(path: Path, located: Located) -> object:
+    from ..run.expand import load_sweep
+
+    return load_sweep(path)
+
+
+_FILE_KINDS: list[tuple[str, frozenset[str], Callable[[Path, Located], object]]] = [
+    ("sweep", FILE_MARKERS["sweep"], _check_sweep),
+    ("scenario", FILE_MARKERS["scenario"], _check_scenario),
+    ("robot", FILE_MARKERS["robot"], _check_robot),
+]
+
+
+def _detect_kind(located: Located, path: Path) -> Callable[[Path, Located], object]:
+    """The checker for a loaded file, chosen by its top-level keys (any identifying key is enough)."""
+    keys = set(located.data)
+    for _name, markers, check in _FILE_KINDS:
+        if keys & markers:
+            return check
+    known = "; ".join(f"a {name} file has {', '.join(sorted(m))}" for name, m, _ in _FILE_KINDS)
+    line, column = located.position(())
+    raise SpacectlFileError([Problem(str(path), line, column, "<root>", f"unrecognised file ({known})")])
+
+
+def _validate_file(path: Path) -> object:
+    """Load ``path``, recognise what kind of file it is and validate it (a scenario: with its robot)."""
+    located = load_yaml(path)
+    return _detect_kind(located, path)(path, located)
+
+
+@app.command()
+@guarded
+def validate(
+    files: Annotated[
+        list[Path],
+        typer.Argument(metavar="FILE", help="Scenario, robot or sweep files to check.", show_default=False),
+    ],
+) -> None:
+    """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
+
+    A scenario is checked with everything it extends and its robot, down to the controller settings and
+    the reachability of its grasp targets. Prints "FILE: ok" for each valid file; exits 2 if any file has
+    problems.
+
+    Example:  spacectl validate scenarios/paper/*.yaml scenarios/robots/*.yaml
+    """
+    failed = False
+    for path in files:
+        try:
+            _validate_file(path)
+        except SpacectlFileError as exc:
+            print_problems(exc.problems)
+            failed = True
+        else:
+            typer.echo(f"{path}: ok")
+    if failed:
+        raise typer.Exit(2)
+
+
+# -- show ---------------------------------------------------------------------------------------------
+
+
+@app.command()
+@guarded
+def show(
+    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)],
+    output: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="FILE", help="Write to FILE instead of printing.", show_default=False),
+    ] = None,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option("--set", metavar="PATH=VALUE", help="Override a field (repeatable).", show_default=False),
+    ] = None,
+    defaults: Annotated[
+        bool, typer.Option("--defaults", help="Write out every field, the defaults too (controllers' included).")
+    ] = False,
+) -> None:
+    """Print a scenario with every extends applied: one self-contained document that validates on its own.
+
+    Its robot is inline, so the document runs wherever it is put (FILE is written atomically). With
+    --defaults, every field the document leaves to its default is written out with that default.
+
+    Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
+    """
+    from ..scenario.load import load_scenario, resolved_document
+    from ..scenario.overrides import parse_assignments
+
+    overrides = parse_assignments(assignments or [])
+    load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
+    document = resolved_document(scenario, overrides)
+    if defaults:
+        document = _with_defaults(document)
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(document)
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        write_text_atomic(output, text)
+        typer.echo(f"wrote {output}")
+
+
+def _with_defaults(document: dict) -> dict:
+    """A resolved document with every default written out: the scenario's sections, its inline robot and
+    each controller's settings (by its type's config)."""
+    from ..control import controller_types
+
+    spec = ScenarioFile.model_validate(document)
+    full = spec.model_dump(mode="json", by_alias=True, exclude={"extends"})
+    full["controllers"] = {
+        name: controller_types()[raw["type"]].config.model_validate(raw).model_dump(mode="json", by_alias=True)
+        for name, raw in spec.controllers.items()
+    }
+    return full
+
+
+# -- list ---------------------------------------------------------------------------------------------
+
+
+@app.command(name="list")
+@guarded
+def list_() -> None:
+    """List every section of a scenario file with its fields, then the controller types and disturbance
+    kinds it can use with theirs.
+
+    Each field: name, type (with its bounds), default (or "required") and description (units in
+    parentheses). Controller types come from the registry: the built-ins and any installed through the
+    "spacectl.controllers" entry points.
+
+    Example:  spacectl list
+    """
+    from .catalog import catalog_lines  # the controller types, with their kernels
+
+    typer.echo("\n".join(catalog_lines()))
+
+
+# The disturbance terms a `disturbances:` entry sums; its other fields (dofs, frame) are common to all.
+# -- schema -------------------------------------------------------------------------------------------
+
+
+class SchemaKind(str, Enum):
+    """Files whose JSON Schema `spacectl schema` can print."""
+
+    robot = "robot"
+    scenario = "scenario"
+    sweep = "sweep"
+
+
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
+
+
+@app.command()
+@guarded
+def schema(
+    kind: Annotated[SchemaKind, typer.Argument(help="Which file's schema.")] = SchemaKind.robot,
+) -> None:
+    """Print the JSON Schema of a file kind (for editors and other tools).
+
+    A scenario's schema is that of the document after every extends is applied (spacectl show).
+
+    Example:  spacectl schema scenario > scenario.schema.json
+    """
+    if kind is SchemaKind.scenario:
+        from ..scenario.resolve import scenario_json_schema
+
+        document = scenario_json_schema()
+    else:
+        document = _SCHEMA_MODELS[kind].model_json_schema()
+    typer.echo(json.dumps(document, indent=2))
+
+
+# -- urdf, mjcf ---------------------------------------------------------------------------------------
+# The exporters (spacectl/formats/urdf.py, spacectl/formats/mjcf.py) are imported lazily: only these commands need them.
+
+_RobotArg = Annotated[Path, typer.Argument(metavar="ROBOT.yaml", help="Robot file.", show_default=False)]
+_ExportOut = Annotated[Path, typer.Option("--out", "-o", metavar="FILE", help="File to write.", show_default=False)]
+
+
+@app.command()
+@guarded
+def urdf(robot: _RobotArg, output: _ExportOut) -> None:
+    """Export a robot file as URDF; OUT is replaced atomically, never left half-written.
+
+    Example:  spacectl urdf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.urdf
+    """
+    from ..formats.urdf import robot_to_urdf
+
+    _export(robot, output, robot_to_urdf)
+
+
+@app.command()
+@guarded
+def mjcf(
+    robot: _RobotArg,
+    output: _ExportOut,
+    timestep: Annotated[float, typer.Option(min=1e-9, help="MuJoCo's RK4 step (s).")] = 0.001,
+) -> None:
+    """Export a robot file as MJCF for MuJoCo: zero gravity, no contacts, RK4, the dynamics spacectl computes.
+
+    OUT is replaced atomically. A planar base moves on slide x, slide y and hinge z joints of its one body, a
+    spatial base on a free joint; each slide and hinge joint has a motor.
+
+    Example:  spacectl mjcf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.xml
+    """
+    from ..formats.mjcf import robot_to_mjcf
+
+    _export(robot, output, functools.partial(robot_to_mjcf, timestep=timestep))
+
+
+def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:
+    """Validate a robot file, render it and write OUT atomically."""
+    write_text_atomic(output, render(load_robot_file(robot)))
+    typer.echo(f"wrote {output}")

@@ -1,0 +1,468 @@
+"""``spacectl run`` (scenarios -> the run store), ``spacectl compare`` (stored runs -> a table) and
+``spacectl report`` (stored runs -> an HTML or Markdown report): the command-line surface only.
+
+Importing this module registers these commands on :data:`spacectl.cli.app.app`. The tables are computed by
+:mod:`spacectl.views.compare`
+(printed by :mod:`spacectl.views.compare_text`), the report by :mod:`spacectl.views.report`.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import TYPE_CHECKING, Annotated
+
+import typer
+
+from ..files.errors import SpacectlFileError, exception_line
+from ..run.executors import ThreadExecutor, cpu_workers, run_all
+from ..run.interrupts import StopRequest, trapped
+from ..run.record import prepare_recording, record_run
+from ..sim.metrics import sci
+from ..sim.result import OK
+from ..store.runs import NotARunError, RunExists, StoredRun, find_runs, run_dir, store_root_problem
+from .app import app, console, guarded, usage_error
+from .progress import RunProgress
+from .stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs, say_broken
+
+if TYPE_CHECKING:
+    from rich.console import Console
+
+    from ..scenario.overrides import Override
+    from ..scenario.resolve import Scenario
+
+__all__ = ["compare", "report", "run"]
+
+ERROR = "error"  # a run that failed to run or to be stored (OK and DIVERGED: spacectl.sim.loop)
+EXISTS = "exists"  # already in the store, and no --force
+NOT_RUN = "not run"  # an interrupt came before it started
+ABANDONED = "abandoned"  # an interrupt stopped it: nothing of it is stored
+EXIT_FAILED, EXIT_EXISTS = 1, 3  # and 0 ok, 2 invalid input (spacectl.cli), 128 + signal interrupted
+
+
+# == run ==================================================================================================
+
+
+@dataclass(frozen=True)
+class _Task:
+    """One run to make: which scenario file and controller, where to store it, and how it was asked for."""
+
+    path: str
+    scenario: str
+    controller: str
+    out: str
+    force: bool
+    command: tuple[str, ...]
+
+    @property
+    def label(self) -> str:
+        return f"{self.scenario}/{self.controller}"
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """What became of a task: status ok / diverged / error, and the numbers the summary shows."""
+
+    task: _Task
+    status: str
+    diverged_at: float | None = None
+    max_rms_error: float | None = None
+    wall_time: float | None = None
+    compile_time: float | None = None
+    path: str | None = None
+    error: str | None = None
+
+
+def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict]:
+    from ..scenario.load import load_scenario
+
+    scenario = load_scenario(path, overrides)
+    return scenario, scenario.document
+
+
+def _execute(task: _Task, loaded: tuple[Scenario, dict], stop: StopRequest, display: RunProgress) -> _Outcome:
+    """Simulate one controller of one scenario and store the run; never raises for a failed run. A run
+    asked to stop before it starts is not started; one abandoned while it runs is not stored."""
+    if stop.no_new_runs():
+        return _Outcome(task, NOT_RUN)
+    scenario, _ = loaded
+    tracker = display.tracker(task.label, scenario.spec.simulation.duration)
+    outcome = _simulate_and_store(task, scenario, stop, tracker)
+    shown = outcome.status if outcome.wall_time is None else f"{outcome.status} in {outcome.wall_time:.2f} s"
+    display.finished(tracker, f"{task.label}: {shown}")
+    return outcome
+
+
+def _simulate_and_store(task: _Task, scenario: Scenario, stop: StopRequest, tracker) -> _Outcome:
+    from ..sim.loop import Interrupted  # the loop, with numba: only where runs are made
+
+    try:
+        recorded = record_run(
+            scenario, task.controller, task.out, task.scenario, command=task.command, force=task.force,
+            progress=tracker, stop=stop.abandon,
+        )  # fmt: skip
+    except Interrupted:
+        return _Outcome(task, ABANDONED)
+    except RunExists as exc:
+        return _Outcome(task, EXISTS, path=str(exc.path), error=f"{exc.path} exists, use --force")
+    except SpacectlFileError as exc:
+        return _Outcome(task, ERROR, error=str(exc.problems[0]) if exc.problems else "invalid scenario")
+    except Exception as exc:
+        return _Outcome(task, ERROR, error=exception_line(exc))
+    stored, result = recorded.metrics, recorded.result
+    errors = stored["rms_error"]
+    return _Outcome(
+        task,
+        stored["status"],
+        diverged_at=stored["diverged_at"],
+        max_rms_error=max(errors.values()) if errors else None,
+        wall_time=result.wall_time,
+        compile_time=result.compile_time,
+        path=str(recorded.path),
+    )
+
+
+def _load_all(paths: Sequence[Path], overrides: Sequence[Override] = ()) -> dict[str, tuple[Scenario, dict]]:
+    """Every scenario (each with ``overrides``), keyed by path; all problems of all files in one
+    :class:`SpacectlFileError`."""
+    loaded: dict[str, tuple[Scenario, dict]] = {}
+    problems = []
+    for path in paths:
+        key = os.fspath(path)
+        if key in loaded:
+            continue
+        try:
+            loaded[key] = _load(key, overrides)
+        except SpacectlFileError as exc:
+            problems.extend(exc.problems)
+    if problems:
+        raise SpacectlFileError(problems)
+    by_name: dict[str, str] = {}
+    for key, (scenario, _) in loaded.items():
+        if scenario.name in by_name:
+            raise usage_error(f"{by_name[scenario.name]} and {key} both define the scenario {scenario.name!r}")
+        by_name[scenario.name] = key
+    return loaded
+
+
+def _plan(loaded: dict[str, tuple[Scenario, dict]], wanted: Sequence[str], out: Path, force: bool) -> list[_Task]:
+    """The runs to make: every controller of every scenario, or the ``wanted`` ones where they exist."""
+    known = {name for scenario, _ in loaded.values() for name in scenario.controllers}
+    unknown = [name for name in dict.fromkeys(wanted) if name not in known]
+    if unknown:
+        have = "; ".join(f"{s.name}: {', '.join(s.controllers)}" for s, _ in loaded.values())
+        raise usage_error(f"unknown controller {', '.join(map(repr, unknown))} (scenarios have {have})")
+    command = tuple(sys.argv)
+    tasks = []
+    for path, (scenario, _) in loaded.items():
+        names = [c for c in scenario.controllers if not wanted or c in wanted]
+        tasks.extend(_Task(path, scenario.name, c, os.fspath(out), force, command) for c in names)
+    return tasks
+
+
+def _execute_all(
+    tasks: list[_Task],
+    loaded: dict[str, tuple[Scenario, dict]],
+    jobs: int,
+    stop: StopRequest,
+    display: RunProgress,
+    done: Callable[[_Outcome], None],
+) -> list[_Outcome]:
+    """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
+
+    Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
+    without starting and importing new processes (:class:`spacectl.run.executors.ThreadExecutor`).
+    """
+    if not tasks:
+        return []
+    workers = max(1, min(cpu_workers(jobs), len(tasks)))
+    if workers < cpu_workers():
+        prepare_recording()  # on a core the runs leave idle
+    with ThreadExecutor(workers) as executor:
+        return run_all(
+            executor, lambda task: _execute(task, loaded[task.path], stop, display), tasks, lambda _t, o: done(o)
+        )
+
+
+_SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall", "compile", "path")
+_NUMERIC = {"diverged_at", "max RMS error", "wall", "compile"}
+
+
+def _summary(outcomes: list[_Outcome], console: Console) -> None:
+    from rich.markup import escape
+    from rich.table import Table
+
+    table = Table()
+    for header in _SUMMARY_COLUMNS:
+        table.add_column(header, justify="right" if header in _NUMERIC else "left", overflow="fold")
+    for o in outcomes:
+        table.add_row(
+            o.task.scenario,
+            o.task.controller,
+            o.status,
+            "" if o.diverged_at is None else f"{o.diverged_at:g} s",
+            "" if o.max_rms_error is None else sci(o.max_rms_error),
+            "" if o.wall_time is None else f"{o.wall_time:.2f} s",
+            "" if o.compile_time is None else f"{o.compile_time:.2f} s",
+            escape(o.path or ""),
+        )
+    console.print(table)
+
+
+_RUN_HELP = "\n\n".join(
+    [
+        "Run every controller of every scenario (or only the -c ones) and store each run in DIR/SCENARIO/CONTROLLER.",
+        "All scenarios are checked before anything runs: any problem exits 2 and writes nothing. A run already in "
+        "the store is an error for that run unless --force (the other runs still run). Each run directory holds "
+        "metrics.json, timeseries.parquet, scenario.yaml and provenance.json and appears atomically, complete. "
+        "Progress goes to stderr (a live display on a terminal, a line per run otherwise; none with --quiet), the "
+        "summary to stdout. Ctrl-C (or SIGTERM) stops new runs from starting and lets the ones in progress "
+        "finish; a second one abandons them; only complete runs are ever stored. Exits 0 when every run is ok, 1 "
+        "when any diverged or failed, 2 on invalid input, 3 when runs were already stored (and nothing else went "
+        "wrong), 130 (143 for SIGTERM) when interrupted.",
+        "Example:  spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml -c tde_smc --out runs -j 2",
+    ]
+)
+
+
+@app.command(help=_RUN_HELP)
+@guarded
+def run(
+    scenarios: Annotated[
+        list[Path], typer.Argument(metavar="SCENARIO", help="Scenario files to run.", show_default=False)
+    ],
+    controller: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--controller",
+            "-c",
+            metavar="NAME",
+            help="Run only this controller (repeatable); scenarios without it skip it.",
+            show_default=False,
+        ),
+    ] = None,
+    out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Run store to write.")] = Path("runs"),
+    force: Annotated[bool, typer.Option("--force", help="Replace runs that are already stored.")] = False,
+    jobs: Annotated[
+        int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
+    ] = 0,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress and no summary table.")] = False,
+    assignments: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="PATH=VALUE",
+            help="Override a field of every scenario (repeatable), e.g. --set controllers.tde_smc.period=0.002; "
+            "VALUE is YAML.",
+            show_default=False,
+        ),
+    ] = None,
+) -> None:
+    """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
+    if (problem := store_root_problem(out)) is not None:
+        raise usage_error(f"--out {out}: {problem}")
+    from ..scenario.overrides import parse_assignments
+
+    loaded = _load_all(scenarios, parse_assignments(assignments or []))
+    tasks = _plan(loaded, controller or [], out, force)
+    pending: list[_Task] = []
+    outcomes: dict[_Task, _Outcome] = {}
+    for task in tasks:
+        target = run_dir(task.out, task.scenario, task.controller)
+        if not force and os.path.lexists(target):
+            outcomes[task] = _Outcome(task, EXISTS, path=str(target), error=f"{target} exists, use --force")
+        else:
+            pending.append(task)
+    with RunProgress(len(pending), show=not quiet) as display, trapped() as stop:
+
+        def report(outcome: _Outcome) -> None:
+            if outcome.error:
+                display.note(f"error: {outcome.task.label}: {outcome.error}")
+
+        for outcome in outcomes.values():
+            report(outcome)
+        for outcome in _execute_all(pending, loaded, jobs, stop, display, report):
+            outcomes[outcome.task] = outcome
+    ordered = [outcomes[task] for task in tasks]
+    if not quiet:
+        _summary(ordered, console())
+    if stop.signum is not None:
+        _interrupted(ordered, stop)
+    if any(o.status not in (OK, EXISTS) for o in ordered):
+        raise typer.Exit(EXIT_FAILED)
+    if any(o.status == EXISTS for o in ordered):
+        raise typer.Exit(EXIT_EXISTS)
+
+
+def _interrupted(outcomes: list[_Outcome], stop: StopRequest) -> None:
+    """Say what an interrupt left stored and what not, then exit 128 + the signal."""
+    import signal
+
+    stored = [o for o in outcomes if o.path and o.status in (OK, "diverged")]
+    missing = [o for o in outcomes if o.status in (NOT_RUN, ABANDONED)]
+    name = signal.Signals(stop.signum).name
+    typer.echo(f"interrupted ({name}): {len(stored)} runs stored, {len(missing)} not stored", err=True)
+    for o in missing:
+        typer.echo(f"  {o.task.label}: {o.status}", err=True)
+    raise typer.Exit(stop.exit_code)
+
+
+# == compare ==============================================================================================
+
+
+class Metric(str, Enum):
+    """Per-DOF indicators of ``metrics.json`` that compare can tabulate."""
+
+    rms_error = "rms_error"
+    rms_input = "rms_input"
+    peak_error = "peak_error"
+    final_error = "final_error"
+
+
+class Format(str, Enum):
+    """Output formats of compare."""
+
+    table = "table"
+    markdown = "markdown"
+    csv = "csv"
+    json = "json"
+
+
+def _reference_run(path: Path | None) -> StoredRun | None:
+    if path is None:
+        return None
+    try:
+        found = find_runs(path)
+    except NotARunError as exc:  # a broken reference too: the comparison is relative to it
+        raise usage_error(f"--reference: {' / '.join(str(exc).splitlines())}") from None
+    if len(found) != 1:
+        raise usage_error(f"--reference: {path} must be one run directory (found {len(found)} runs)")
+    if found[0].status != OK:
+        raise usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
+    return found[0]
+
+
+_COMPARE_HELP = "\n\n".join(
+    [
+        "Tabulate a per-DOF indicator of stored runs: one row per run, one column per DOF, units in the headers. "
+        "RUN is a run directory or a run store (every run under it). A table wider than the terminal turns to one "
+        "row per DOF and one column per run, split into as many tables as it takes to fit.",
+        "Values have three significant digits (4.09e-04) in table and markdown, where the smallest value of each "
+        "DOF among the runs of one scenario is marked (table: bold and a trailing *, markdown: bold): the best "
+        "for an error, only the smallest for an input. csv and json give the exact numbers of metrics.json; json "
+        "also lists the marked runs per DOF (under best, or smallest for rms_input). A diverged run shows "
+        "'diverged at t = ...'. With --reference, a second table gives run / reference per DOF.",
+        BROKEN_HELP,
+        "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
+    ]
+)
+
+
+@app.command(help=_COMPARE_HELP)
+@guarded
+def compare(
+    runs: Annotated[
+        list[Path],
+        typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+    ],
+    metric: Annotated[Metric, typer.Option("--metric", help="Which indicator to tabulate.")] = Metric.rms_error,
+    reference: Annotated[
+        Path | None,
+        typer.Option("--reference", metavar="RUN", help="Also show run / reference per DOF.", show_default=False),
+    ] = None,
+    output: Annotated[Format, typer.Option("--format", help="Output format.")] = Format.table,
+    skip_broken: SkipBroken = False,
+) -> None:
+    """`spacectl compare`: a per-DOF indicator of stored runs (help text: _COMPARE_HELP)."""
+    from ..views.compare import compare as tabulate
+    from ..views.compare_text import render_csv, render_json, render_markdown, render_terminal
+
+    ref = _reference_run(reference)
+    stored, failed = collect_runs(runs, skip_broken)
+    comparison = tabulate(stored, metric.value, ref)
+    if output is Format.table:
+        render_terminal(comparison, console())
+    elif output is Format.markdown:
+        typer.echo(render_markdown(comparison), nl=False)
+    elif output is Format.csv:
+        typer.echo(render_csv(comparison), nl=False)
+    else:
+        typer.echo(render_json(comparison))
+    if failed:
+        raise typer.Exit(EXIT_BROKEN)
+
+
+_REPORT_HELP = "\n\n".join(
+    [
+        "Write the report of stored runs: RUN is any mix of run stores and run directories; the format follows "
+        "the suffix of FILE (.html: one self-contained page; .md: Markdown with its figures as SVG files in "
+        "FILE's folder, in <stem>_figures/). The store is only read, never re-simulated.",
+        "Per scenario: RMS error and input tables (Tables 4-5 style), peak and final error, figures of the "
+        "error, the inputs, the reference and the robot, the settings and the provenance of every run. When "
+        "runs of the shipped paper scenarios are present (identified by their scenario hash, not their name), "
+        "a section puts them beside the paper's Tables 4-5 and judges the paper's claims on them.",
+        "A sweep store (spacectl sweep) is reported on its own: box plots of RMS per controller, RMS against "
+        "each swept field, and the divergence and failure rates.",
+        "A broken run (see spacectl compare --help; here also one without its time series) is named on stderr "
+        "and nothing is written, exit 2; with --skip-broken the report is written of the other runs and says "
+        "which runs it skipped and why.",
+        "Example:  spacectl report runs/paper -o reports/paper.html --title 'The paper cases'",
+    ]
+)
+
+
+@app.command(help=_REPORT_HELP)
+@guarded
+def report(
+    runs: Annotated[
+        list[Path],
+        typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+    ],
+    out: Annotated[
+        Path, typer.Option("--out", "-o", metavar="FILE", help="FILE.html or FILE.md to write.", show_default=False)
+    ],
+    title: Annotated[str | None, typer.Option("--title", help="The report's title.", show_default=False)] = None,
+    skip_broken: SkipBroken = False,
+) -> None:
+    """`spacectl report`: :func:`spacectl.views.report.write_report`, or :mod:`spacectl.views.report.sweep` for a sweep
+    store (help text: _REPORT_HELP)."""
+    from ..store.sweep import is_sweep_store
+    from ..views.report import BrokenRunsError, ReportError, report_format, write_report
+
+    if any(is_sweep_store(path) for path in runs):
+        if len(runs) != 1:
+            raise usage_error("a sweep store is reported on its own: spacectl report SWEEP_DIR -o FILE")
+        _sweep_report(runs[0], out, skip_broken)
+        return
+    try:
+        kind = report_format(out)
+        for path in runs:
+            if not path.exists():
+                raise ReportError(f"{path}: no such run or store")
+        written = write_report(
+            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True)
+        )
+    except BrokenRunsError as exc:
+        say_broken(exc.broken, skip_broken=False)
+        raise typer.Exit(EXIT_BROKEN) from None
+    except ReportError as exc:
+        raise usage_error(str(exc)) from None
+    typer.echo(f"wrote {', '.join(map(str, written))}")
+
+
+def _sweep_report(store: Path, out: Path, skip_broken: bool) -> None:
+    """A sweep store's report: FILE.html (self-contained) or FILE.md (with its SVG figures); its broken runs
+    as for any store (exit 2 and nothing written, or skipped and shown as corrupt with --skip-broken)."""
+    from ..views.report.sweep import BrokenSweepError, write_report
+
+    try:
+        written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True))
+    except BrokenSweepError as exc:
+        say_broken(exc.broken, skip_broken=False)
+        raise typer.Exit(EXIT_BROKEN) from None
+    for path in written:
+        typer.echo(f"wrote {path}")

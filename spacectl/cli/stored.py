@@ -1,0 +1,61 @@
+"""Stored runs named on a command line (``compare``, ``report``, ``baseline``, ``check``): found, the broken
+ones said on stderr, and ``--skip-broken``."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from ..store.runs import BrokenRun, NotARunError, StoredRun, scan_runs
+from .app import usage_error
+
+__all__ = ["BROKEN_HELP", "EXIT_BROKEN", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
+
+EXIT_BROKEN = 2  # a store with broken runs is invalid input (without --skip-broken)
+
+BROKEN_HELP = (
+    "A run's identity is its place in the store (DIR/SCENARIO/CONTROLLER). A run whose files are missing, "
+    "not strict JSON (NaN, Infinity), disagree with that place or with each other (status and numbers), or hold "
+    "negative or non-finite indicators is broken: each is named on stderr with the reason, the others are still "
+    "used, and the exit status is 2; --skip-broken says 'skipped:' instead and goes on (exit 0)."
+)
+SkipBroken = Annotated[
+    bool, typer.Option("--skip-broken", help="Skip broken runs (still named on stderr) instead of exiting 2.")
+]
+
+
+def scan_stored(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
+    """The sound runs named on the command line, each once, in the order given (a store's sorted), and the
+    broken ones."""
+    seen: dict[Path, StoredRun] = {}
+    broken: list[BrokenRun] = []
+    for path in paths:
+        try:
+            found = scan_runs(path)
+        except NotARunError as exc:
+            raise usage_error(str(exc)) from None
+        if not found.runs and not found.broken:
+            raise usage_error(f"{path}: no runs found")
+        broken += found.broken
+        for stored in found.runs:
+            seen.setdefault(stored.path.resolve(), stored)
+    return list(seen.values()), broken
+
+
+def say_broken(broken: Sequence[BrokenRun | str], skip_broken: bool) -> None:
+    """One stderr line per broken run: ``error: PATH: reason``, or ``skipped: ...`` with --skip-broken."""
+    for b in broken:
+        typer.echo(f"{'skipped' if skip_broken else 'error'}: {b}", err=True)
+
+
+def collect_runs(paths: Sequence[Path], skip_broken: bool = False) -> tuple[list[StoredRun], bool]:
+    """:func:`scan_stored`, the broken runs said on stderr; whether the command must end with
+    :data:`EXIT_BROKEN` (broken runs and no --skip-broken). Exits 2 at once when no sound run is left."""
+    runs, broken = scan_stored(paths)
+    say_broken(broken, skip_broken)
+    if not runs:  # every run named is broken: nothing to show
+        raise typer.Exit(EXIT_BROKEN)
+    return runs, bool(broken) and not skip_broken

@@ -1,0 +1,183 @@
+"""What a controller is: a sampled-data control law with its period delta, parameters and memory.
+
+A controller sees only what a real one would: the measured q and dq at its sampling instants, the reference,
+the nominal model (never the plant) and its own memory. A controller type is one file: a config class (its
+fields), a law and, if it keeps state, a memory. The law has the signature
+
+    law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de) -> F
+
+``params`` is a named tuple generated from the config's fields (:func:`law_parameters`: a per-DOF gain
+becomes an array, a choice its code); ``memory`` the type's named tuple of arrays, updated in place;
+(model, data) the nominal model and its workspace; delta the sampling period; e = q_d - q and de = dq_d - dq
+computed once by the loop (the attitude part of e in the rotation-vector sense). q and dq are the loop's
+state, advanced in place by the integrator: a law reads them and returns a new F (never q or dq itself,
+and a copy where it keeps one, as the TDE keeps dq_{k-1}). F is held for one period
+(zero-order hold). The loop is compiled once per law and process, and cached on disk, when the law is a
+numba function; a plain-Python law runs in the same loop source, uncompiled.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Annotated, Any, ClassVar, NamedTuple
+
+import numpy as np
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+
+from ..model.robot import Robot
+
+__all__ = [
+    "Controller",
+    "ControllerConfig",
+    "ControllerType",
+    "FieldError",
+    "NoMemory",
+    "NonNegativePerDof",
+    "PerDof",
+    "PositivePerDof",
+    "law_parameters",
+    "per_dof",
+]
+
+
+def _finite_list(v: float | list[float]) -> float | list[float]:
+    values = v if isinstance(v, list) else [v]
+    if not all(np.isfinite(values)):
+        raise ValueError("must be finite")
+    return v
+
+
+PerDof = Annotated[float | list[float], AfterValidator(_finite_list)]
+"""A gain given once for every DOF or as one value per DOF."""
+
+
+def _bounded(bound: str) -> Callable[[float | list[float]], float | list[float]]:
+    """A check that every value of a per-DOF gain is ``> 0`` (bound "gt") or ``>= 0`` (bound "ge")."""
+
+    def check(v: float | list[float]) -> float | list[float]:
+        values = v if isinstance(v, list) else [v]
+        bad = [(i, x) for i, x in enumerate(values) if (x <= 0.0 if bound == "gt" else x < 0.0)]
+        if bad:
+            i, x = bad[0]
+            where = f" (entry {i} is {x})" if isinstance(v, list) else f" (got {x})"
+            raise ValueError(f"must be {'greater than 0' if bound == 'gt' else 'at least 0'}{where}")
+        return v
+
+    return check
+
+
+PositivePerDof = Annotated[PerDof, AfterValidator(_bounded("gt"))]
+"""A per-DOF gain whose every value is > 0."""
+NonNegativePerDof = Annotated[PerDof, AfterValidator(_bounded("ge"))]
+"""A per-DOF gain whose every value is >= 0."""
+
+
+class ControllerConfig(BaseModel):
+    """Fields every controller has: its type and its sampling period delta (s)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True)  # as robot_file.Strict
+
+    type: str
+    period: float = Field(gt=0.0, allow_inf_nan=False, description="sampling period delta (s)")
+    description: str = ""
+
+    codes: ClassVar[dict[str, dict[str, int]]] = {}
+    """The law's integer code of each choice of a ``Literal`` field, by field name."""
+
+    def law_parameters(self, n: int) -> tuple:
+        """The law's named parameters for n DOFs (:func:`law_parameters`); a type checks its settings here."""
+        return law_parameters(self, n)
+
+
+class FieldError(ValueError):
+    """A controller setting that does not fit the robot; ``field`` names it in the config."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field}: {message}")
+        self.field = field
+        self.message = message
+
+
+def per_dof(value: float | list[float], n: int, name: str) -> np.ndarray:
+    """A per-DOF gain as an array of length n."""
+    arr = np.full(n, float(value)) if np.isscalar(value) else np.asarray(value, dtype=float)
+    if arr.shape != (n,):
+        raise FieldError(name, f"needs 1 or {n} values (one per DOF of the robot), got {arr.size}")
+    return arr
+
+
+class NoMemory(NamedTuple):
+    """The memory of a controller without state."""
+
+
+CONFIG_ONLY = ("type", "period", "description")
+"""Config fields that are not law parameters (the period reaches the law as delta)."""
+
+
+_PER_DOF = float | list[float]
+
+
+@cache
+def parameters_type(config: type[ControllerConfig]) -> type[tuple]:
+    """The named tuple of a config class's law parameters, one field per config field (not CONFIG_ONLY),
+    defined in the config's module under ``<Config>Params`` (so that numba's cache can name it)."""
+    names = [name for name in config.model_fields if name not in CONFIG_ONLY]
+    cls = NamedTuple(f"{config.__name__}Params", [(name, Any) for name in names])
+    cls.__module__ = config.__module__
+    setattr(sys.modules[config.__module__], cls.__name__, cls)
+    return cls
+
+
+def law_parameters(config: ControllerConfig, n: int) -> tuple:
+    """The law's parameters from a config, for a robot of n DOFs: a per-DOF gain as an array of n values,
+    a choice (a ``Literal`` of names) as its code in ``config.codes``, a number as a float."""
+    values = []
+    for name, info in type(config).model_fields.items():
+        if name in CONFIG_ONLY:
+            continue
+        value = getattr(config, name)
+        if name in config.codes:
+            values.append(config.codes[name][value])
+        elif info.annotation == _PER_DOF:
+            values.append(per_dof(value, n, info.alias or name))
+        else:
+            values.append(float(value))
+    return parameters_type(type(config))(*values)
+
+
+@dataclass(frozen=True)
+class Controller:
+    """A controller ready to run: its law, named parameters, a memory factory and its period delta."""
+
+    name: str
+    type: str
+    period: float
+    law: Callable[..., np.ndarray]
+    params: tuple
+    memory: Callable[[], tuple] = NoMemory
+    config: dict[str, Any] = field(default_factory=dict)
+
+    def new_memory(self) -> tuple:
+        """Fresh memory: the controller's state before its first sample."""
+        return self.memory()
+
+
+@dataclass(frozen=True)
+class ControllerType:
+    """A registry entry: the type name, its config model, its law and, if it keeps state, its memory
+    (``memory(n)``: a named tuple of arrays for n DOFs, zeros)."""
+
+    name: str
+    config: type[ControllerConfig]
+    law: Callable[..., np.ndarray]
+    summary: str = ""
+    memory: Callable[[int], tuple] | None = None
+
+    def build(self, name: str, config: ControllerConfig, robot: Robot) -> Controller:
+        """The controller ``name`` of this type for a nominal robot (FieldError if a setting does not fit)."""
+        params = config.law_parameters(robot.nv)
+        memory = NoMemory if self.memory is None else (lambda: self.memory(robot.nv))
+        return Controller(name, self.name, config.period, self.law, params, memory, config.model_dump(by_alias=True))

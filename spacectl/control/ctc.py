@@ -1,0 +1,28 @@
+"""Computed-torque control, Eq. 25: F = H q''_d + C + K_P e + K_D e'.
+
+Force-level gains (parameters.md): the paper's K_P, K_D only make sense added to H q''_d + C; read as
+acceleration gains (F = H (q''_d + K_D e' + K_P e) + C) they would put the poles near -5e5 1/s.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from ..model.dynamics import mass_matrix_and_bias
+from ..model.spatial import jit, matvec_n
+from .base import ControllerConfig, ControllerType, PerDof
+
+
+class CTCConfig(ControllerConfig):
+    type: Literal["ctc"] = "ctc"
+    kp: PerDof
+    kd: PerDof
+
+
+@jit
+def ctc_law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
+    H, C = mass_matrix_and_bias(model, data, q, dq)
+    return matvec_n(H, ddq_d) + C + params.kp * e + params.kd * de
+
+
+TYPE = ControllerType("ctc", CTCConfig, ctc_law, "computed-torque control (Eq. 25), force-level K_P, K_D")

@@ -1,0 +1,124 @@
+"""Export a robot file as MJCF, MuJoCo's own format, with settings that keep spacectl's dynamics exact.
+
+Tree (body names; joint names in parentheses), DH frames and inertials as in :mod:`spacectl.formats.urdf`:
+
+* base: one body ``base`` at the base CoM, the only body of the base. A planar base moves on three joints of
+  that body, ``base_x`` (slide x), ``base_y`` (slide y), ``base_yaw`` (hinge z), applied in that order, so
+  MuJoCo's qpos and qvel for them are spacectl's [x, y, yaw] and [vx, vy, wz] (no massless slider bodies,
+  which MuJoCo refuses). A spatial base is a free joint ``base_free``: qpos = [x, y, z, qw, qx, qy, qz]
+  (spacectl: [x, y, z, qx, qy, qz, qw]) and qvel = [v0, R^T w0] (linear velocity of the base origin = CoM,
+  inertial; angular velocity in the base frame; spacectl's w0 is inertial).
+* each arm: ``<arm>_link<i>`` bodies, one hinge ``<arm>_j<i>`` about its z axis each, the first placed by
+  the mount and DH step 1; sites ``<arm>_link0`` (DH frame 0, in ``base``) and ``<arm>_tip`` (the
+  end-effector frame, in the last link).
+* actuators: a ``motor`` per slide and hinge joint (gear 1, unlimited), so ``ctrl`` is F for a planar robot
+  and tau for the arms. A spatial base's F_B (force at the CoM and moment about it, inertial) is
+  ``xfrc_applied`` of body ``base``.
+
+Settings for exact rigid-body dynamics: zero gravity, contacts disabled and visual geoms that collide with
+nothing (``contype = conaffinity = 0``) and add no mass (``inertiafromgeom="false"``), no armature, damping,
+friction loss, stiffness or joint limits, the RK4 integrator, inertias taken as given (no balancing or
+lower bounds). Angles in radians.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from ..model.spatial import rot_to_quat
+from ..schema.robot import ArmSpec, RobotFile
+from .urdf import dh_step, link_inertial, mount_transform, xml_number, xml_vector
+
+__all__ = ["DEFAULT_TIMESTEP", "robot_to_mjcf"]
+
+DEFAULT_TIMESTEP = 0.001  # s; the paper's control period
+_GEOM_RADIUS = 0.02  # m, visual only
+
+
+def _pose(T: np.ndarray) -> dict[str, str]:
+    """MJCF ``pos`` and ``quat`` (w x y z) attributes of a homogeneous transform."""
+    x, y, z, w = rot_to_quat(T[:3, :3])
+    return {"pos": xml_vector(T[:3, 3]), "quat": xml_vector([w, x, y, z])}
+
+
+def _inertial(body: ET.Element, mass: float, com: np.ndarray, inertia: np.ndarray) -> None:
+    """Mass, CoM and inertia about the CoM in the body frame (``fullinertia`` unless it is diagonal)."""
+    attrs = {"pos": xml_vector(com), "mass": xml_number(mass)}
+    if np.count_nonzero(inertia - np.diag(np.diag(inertia))) == 0:
+        attrs["diaginertia"] = xml_vector(np.diag(inertia))
+    else:
+        attrs["fullinertia"] = xml_vector([inertia[0, 0], inertia[1, 1], inertia[2, 2], *inertia[[0, 0, 1], [1, 2, 2]]])
+    ET.SubElement(body, "inertial", attrs)
+
+
+def _segment(body: ET.Element, end: np.ndarray) -> None:
+    """A visual capsule from the body origin to ``end`` (body frame), if the two are apart."""
+    if np.linalg.norm(end) > 1e-9:
+        ET.SubElement(
+            body, "geom", type="capsule", fromto=xml_vector([0.0, 0.0, 0.0, *end]), size=xml_number(_GEOM_RADIUS)
+        )
+
+
+def _base(worldbody: ET.Element, spec: RobotFile) -> tuple[ET.Element, list[str]]:
+    """The base body and its joints; returns the body and the names of the joints that get a motor."""
+    base = ET.SubElement(worldbody, "body", name="base", pos="0.0 0.0 0.0")
+    if spec.base.kind == "planar":
+        motors = ["base_x", "base_y", "base_yaw"]
+        for name, kind, axis in zip(motors, ("slide", "slide", "hinge"), ("1 0 0", "0 1 0", "0 0 1"), strict=True):
+            ET.SubElement(base, "joint", name=name, type=kind, axis=axis, pos="0 0 0")
+    else:
+        motors = []
+        ET.SubElement(base, "freejoint", name="base_free")
+    _inertial(base, spec.base.mass, np.zeros(3), spec.base.inertia.matrix())
+    ET.SubElement(base, "geom", type="sphere", size=xml_number(2 * _GEOM_RADIUS))
+    return base, motors
+
+
+def _arm(base: ET.Element, name: str, arm: ArmSpec, overrides: dict[tuple[str, int], dict]) -> list[str]:
+    """An arm's link bodies, hinges and sites; returns its joint names."""
+    mount = mount_transform(arm)
+    ET.SubElement(base, "site", name=f"{name}_link0", **_pose(mount))
+    parent, T = base, mount
+    joints = []
+    for i, link in enumerate(arm.links, start=1):
+        T = T @ dh_step(link)
+        _segment(parent, T[:3, 3])
+        body = ET.SubElement(parent, "body", name=f"{name}_link{i}", **_pose(T))
+        joints.append(f"{name}_j{i}")
+        ET.SubElement(body, "joint", name=joints[-1], type="hinge", axis="0 0 1", pos="0 0 0")
+        _inertial(body, *link_inertial(name, i, link, overrides))
+        parent, T = body, np.eye(4)
+    tip = dh_step(arm.tip)
+    _segment(parent, tip[:3, 3])
+    ET.SubElement(parent, "site", name=f"{name}_tip", **_pose(tip))
+    return joints
+
+
+def robot_to_mjcf(
+    spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None, *, timestep: float = DEFAULT_TIMESTEP
+) -> str:
+    """The MJCF text of a robot file (see the module docstring for the tree and the settings).
+
+    ``overrides`` maps (arm, 1-based link) to replacement ``mass`` / ``com`` / ``inertia``, as in ``pack``;
+    ``timestep`` is MuJoCo's RK4 step (s).
+    """
+    overrides = overrides or {}
+    root = ET.Element("mujoco", model=spec.name)
+    compiler = {"angle": "radian", "autolimits": "true", "inertiafromgeom": "false", "balanceinertia": "false"}
+    ET.SubElement(root, "compiler", compiler, boundmass="0", boundinertia="0")
+    option = ET.SubElement(root, "option", timestep=xml_number(timestep), integrator="RK4", gravity="0 0 0")
+    ET.SubElement(option, "flag", contact="disable")
+    default = ET.SubElement(root, "default")
+    ET.SubElement(default, "joint", armature="0", damping="0", frictionloss="0", stiffness="0", limited="false")
+    ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1", density="0")
+    ET.SubElement(default, "motor", ctrllimited="false", forcelimited="false", gear="1")
+    base, motors = _base(ET.SubElement(root, "worldbody"), spec)
+    for name, arm in spec.arms.items():
+        motors += _arm(base, name, arm, overrides)
+    actuator = ET.SubElement(root, "actuator")
+    for joint in motors:
+        ET.SubElement(actuator, "motor", name=joint, joint=joint)
+    ET.indent(root)
+    return ET.tostring(root, encoding="unicode") + "\n"

@@ -1,0 +1,183 @@
+"""Export a robot file as URDF, for Pinocchio and RViz (cross-checks and visualisation).
+
+MuJoCo refuses the planar base's massless slider links: :mod:`spacectl.formats.mjcf` is the export for MuJoCo.
+
+Tree (link names; joint names in parentheses):
+
+* planar base: ``world`` -(``base_x``, prismatic x)-> ``base_x_link`` -(``base_y``, prismatic y)->
+  ``base_y_link`` -(``base_yaw``, revolute z)-> ``base``; the two slider links are massless, so Pinocchio's
+  q and v for these joints are exactly spacectl's [x, y, yaw] and [vx, vy, wz].
+* spatial base: ``world`` -(``base_free``, floating)-> ``base``. Pinocchio turns a URDF ``floating`` joint
+  into a free flyer, so ``pin.buildModelFromUrdf(path)`` is enough (q = [x, y, z, qx, qy, qz, qw, theta] as
+  in spacectl; v = [R^T v0, R^T w0, dtheta], body frame). With ``floating_joint=False`` the ``world`` link and
+  the floating joint are left out and the base is the root: load that with
+  ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``.
+* each arm: ``base`` -(``mount<k>_<arm>``, fixed = the mount)-> ``<arm>_link0`` (DH frame 0)
+  -(``<arm>_j1``)-> ``<arm>_link1`` -> ... -> ``<arm>_link<n>`` -(``<arm>_tip_joint``, fixed)-> ``<arm>_tip``.
+
+The frame of ``<arm>_link<i>`` is DH frame i. Joint i is revolute about its child's z axis and its
+``<origin>`` is the fixed part of the modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (Rz(offset) and
+Tz(d) commute with the joint's Rz(theta)), as in :func:`spacectl.model.tree.pack`. Inertials sit at the CoM with
+the inertia about the CoM in the link frame (:meth:`InertiaSpec.matrix`, ``overrides`` as in ``pack``).
+
+DOF order: urdfdom visits a link's children sorted by joint *name*, so the fixed mount joints carry the
+arm's index, zero-padded (``mount0_arm1``, ``mount1_arm2``, ...): Pinocchio's joint order is then spacectl's
+DOF order whatever the arm names. Joints get wide position limits (+-1e4 rad or m), effort and velocity
+limits of 1e9 and no damping or friction, so only the rigid-body dynamics remain.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+from ..model.spatial import rot_rpy
+from ..model.tree import dh_transform
+from ..schema.robot import ArmSpec, LinkSpec, RobotFile, TipSpec
+
+__all__ = ["dh_step", "link_inertial", "mount_transform", "robot_to_urdf", "urdf_rpy", "xml_number", "xml_vector"]
+
+_POSITION_LIMIT = 1e4
+_EFFORT_LIMIT = 1e9
+_VELOCITY_LIMIT = 1e9
+
+
+def urdf_rpy(R: np.ndarray) -> np.ndarray:
+    """Fixed-axis roll, pitch, yaw with R = Rz(yaw) Ry(pitch) Rx(roll), accurate also at pitch = +-90 deg.
+
+    Roll is taken from the third row; yaw then from R Rx(roll)^T Ry(pitch)^T, which is a rotation about z
+    to machine precision even where roll alone is ill-determined (gimbal lock).
+    """
+    pitch = math.atan2(-R[2, 0], math.hypot(R[2, 1], R[2, 2]))
+    roll = math.atan2(R[2, 1], R[2, 2]) if math.hypot(R[2, 1], R[2, 2]) > 1e-12 else 0.0
+    Rz = R @ rot_rpy(roll, pitch, 0.0).T
+    yaw = math.atan2(Rz[1, 0], Rz[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def xml_number(x: float) -> str:
+    """Shortest text that reads back as the same double (no negative zero)."""
+    return repr(float(x) + 0.0)
+
+
+def xml_vector(v) -> str:
+    """Numbers separated by spaces, each as :func:`xml_number`."""
+    return " ".join(xml_number(x) for x in v)
+
+
+def _origin(parent: ET.Element, T: np.ndarray) -> None:
+    ET.SubElement(parent, "origin", xyz=xml_vector(T[:3, 3]), rpy=xml_vector(urdf_rpy(T[:3, :3])))
+
+
+def _link(root: ET.Element, name: str, inertial: tuple[float, np.ndarray, np.ndarray] | None = None) -> None:
+    """A link; ``inertial`` = (mass, CoM in the link frame, inertia about the CoM in the link frame)."""
+    link = ET.SubElement(root, "link", name=name)
+    if inertial is None:
+        return
+    mass, com, I = inertial
+    el = ET.SubElement(link, "inertial")
+    ET.SubElement(el, "origin", xyz=xml_vector(com), rpy="0.0 0.0 0.0")
+    ET.SubElement(el, "mass", value=xml_number(mass))
+    names = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2), "izz": (2, 2)}
+    ET.SubElement(el, "inertia", {k: xml_number(I[i, j]) for k, (i, j) in names.items()})
+
+
+def _joint(
+    root: ET.Element,
+    name: str,
+    kind: str,
+    parent: str,
+    child: str,
+    T: np.ndarray | None = None,
+    axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
+) -> None:
+    """A joint of URDF type ``kind`` at pose ``T`` (child frame at zero joint value, in the parent frame)."""
+    joint = ET.SubElement(root, "joint", name=name, type=kind)
+    if T is not None:
+        _origin(joint, T)
+    ET.SubElement(joint, "parent", link=parent)
+    ET.SubElement(joint, "child", link=child)
+    if kind in ("revolute", "prismatic"):
+        ET.SubElement(joint, "axis", xyz=xml_vector(axis))
+        lim = {"lower": -_POSITION_LIMIT, "upper": _POSITION_LIMIT, "effort": _EFFORT_LIMIT}
+        ET.SubElement(joint, "limit", {k: xml_number(v) for k, v in lim.items()}, velocity=xml_number(_VELOCITY_LIMIT))
+
+
+def _base(root: ET.Element, spec: RobotFile, floating_joint: bool) -> None:
+    """The base link and the joints that carry it (planar: x, y, yaw; spatial: floating)."""
+    inertial = (spec.base.mass, np.zeros(3), spec.base.inertia.matrix())
+    if spec.base.kind == "planar":
+        _link(root, "world")
+        _joint(root, "base_x", "prismatic", "world", "base_x_link", axis=(1.0, 0.0, 0.0))
+        _link(root, "base_x_link")
+        _joint(root, "base_y", "prismatic", "base_x_link", "base_y_link", axis=(0.0, 1.0, 0.0))
+        _link(root, "base_y_link")
+        _joint(root, "base_yaw", "revolute", "base_y_link", "base")
+    elif floating_joint:
+        _link(root, "world")
+        _joint(root, "base_free", "floating", "world", "base")
+    _link(root, "base", inertial)
+
+
+def mount_transform(arm: ArmSpec) -> np.ndarray:
+    """Pose of DH frame 0 in the base frame, R = Rz(y) Ry(p) Rx(r)."""
+    T = np.eye(4)
+    T[:3, :3] = rot_rpy(*np.radians(arm.mount.rpy_deg))
+    T[:3, 3] = arm.mount.position
+    return T
+
+
+def dh_step(step: LinkSpec | TipSpec) -> np.ndarray:
+    """The fixed part of a modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (joint angle zero)."""
+    return dh_transform(math.radians(step.alpha_deg), step.a, step.d, math.radians(step.offset_deg))
+
+
+def link_inertial(
+    arm: str, i: int, link: LinkSpec, overrides: dict[tuple[str, int], dict]
+) -> tuple[float, np.ndarray, np.ndarray]:
+    """(mass, CoM in the link frame, inertia about the CoM in the link frame) of link ``i`` (1-based) of
+    ``arm``, with ``overrides`` as in :func:`spacectl.model.tree.pack`."""
+    o = overrides.get((arm, i), {})
+    inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
+    return float(o.get("mass", link.mass)), np.asarray(o.get("com", link.com), dtype=float), inertia
+
+
+def _arm(root: ET.Element, tag: str, name: str, arm: ArmSpec, overrides: dict[tuple[str, int], dict]) -> None:
+    """An arm: mount, one revolute joint and link per DH row, and the fixed tip."""
+    _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", mount_transform(arm))
+    _link(root, f"{name}_link0")
+    for i, link in enumerate(arm.links, start=1):
+        _joint(root, f"{name}_j{i}", "revolute", f"{name}_link{i - 1}", f"{name}_link{i}", dh_step(link))
+        _link(root, f"{name}_link{i}", link_inertial(name, i, link, overrides))
+    tip_joint = f"{name}_tip_joint"
+    _joint(root, tip_joint, "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", dh_step(arm.tip))
+    _link(root, f"{name}_tip")
+
+
+def _check_unique(root: ET.Element) -> None:
+    for tag in ("link", "joint"):
+        names = [el.get("name") for el in root.iter(tag)]
+        dup = sorted({n for n in names if names.count(n) > 1})
+        if dup:
+            raise ValueError(f"robot file gives duplicate URDF {tag} names: {', '.join(dup)}")
+
+
+def robot_to_urdf(
+    spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None, *, floating_joint: bool = True
+) -> str:
+    """The URDF text of a robot file (see the module docstring for the tree and the conventions).
+
+    ``overrides`` maps (arm, 1-based link) to replacement ``mass`` / ``com`` / ``inertia``, as in ``pack``.
+    ``floating_joint=False`` leaves a spatial base unattached (for a free-flyer root joint given at load).
+    """
+    overrides = overrides or {}
+    root = ET.Element("robot", name=spec.name)
+    _base(root, spec, floating_joint)
+    width = len(str(len(spec.arms) - 1))
+    for k, (name, arm) in enumerate(spec.arms.items()):
+        _arm(root, f"{k:0{width}d}", name, arm, overrides)
+    _check_unique(root)
+    ET.indent(root)
+    return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"

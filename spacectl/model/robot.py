@@ -1,0 +1,228 @@
+"""Robot: a base with N serial arms, its coordinates and its dynamics (the public face of the kernels).
+
+DOF names: ``base_x, base_y, base_yaw`` (planar) or ``base_x, base_y, base_z, base_rx, base_ry, base_rz``
+(spatial), then ``<arm>_j<i>``. Coordinates q = [r_0, yaw | quaternion [x, y, z, w], theta]; velocity
+dq = [v_0, omega_0, dtheta], inertial, at the base CoM; forces F = [F_B, tau]: the force at the base CoM
+and the moment about it, inertial, then the joint torques.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from ..schema.robot import RobotFile
+from . import dynamics, kinematics
+from .coordinates import PLANAR_BASE, SPATIAL_BASE
+from .entry import entry_for
+from .payload import RigidBody, combine
+from .tree import PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
+
+__all__ = ["Kinematics", "Robot", "load_robot"]
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Poses of every body and end effector at one configuration, inertial frame.
+
+    Body 0 is the base; body b >= 1 is link b of the arms in DOF order; ``joint_positions`` are the P_i and
+    ``joint_axes`` the z_i of Table 1, ``coms`` the r_i.
+    """
+
+    body_rotations: np.ndarray
+    body_origins: np.ndarray
+    coms: np.ndarray
+    tip_rotations: np.ndarray
+    tip_positions: np.ndarray
+    arm_names: tuple[str, ...]
+
+    @property
+    def joint_positions(self) -> np.ndarray:
+        return self.body_origins[1:]
+
+    @property
+    def joint_axes(self) -> np.ndarray:
+        return self.body_rotations[1:, :, 2]
+
+    def tip(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
+        """(R_E, P_E) of an arm's end effector."""
+        k = self.arm_names.index(arm)
+        return self.tip_rotations[k], self.tip_positions[k]
+
+    def tip_attitude(self, arm: str) -> float:
+        """Planar end-effector attitude angle (rad, absolute), the theta_T of Section 4."""
+        R, _ = self.tip(arm)
+        return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def _f64(x) -> np.ndarray:
+    """x as the contiguous float64 vector the compiled kernels are typed for."""
+    a = np.ascontiguousarray(x, dtype=np.float64)
+    if a.ndim != 1:
+        raise ValueError(f"expected a vector, got an array of shape {a.shape}")
+    return a
+
+
+class Robot:
+    """A base with N serial arms. Immutable; ``with_links`` gives a modified copy (a payload, say).
+
+    Its methods call the compiled kernels on ``model`` and a per-thread :class:`~spacectl.model.tree.Data`.
+    """
+
+    def __init__(self, spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None):
+        self.spec = spec
+        self.overrides = dict(overrides or {})
+        self.model: Model = pack(spec, self.overrides)
+        m = self.model
+        self._local = threading.local()
+        self._entries: dict[tuple[Callable, str | None], Callable] = {}
+        self.name = spec.name
+        self.kind = spec.base.kind
+        self.arm_names: tuple[str, ...] = tuple(spec.arms)
+        self.n_base = m.n_base
+        self.n_joints = m.n_joints
+        self.nv = self.n_base + self.n_joints
+        self.nq = self.nv + (0 if m.kind == PLANAR else 1)
+
+    # -- coordinates ------------------------------------------------------------------------------------
+    @cached_property
+    def dof_names(self) -> tuple[str, ...]:
+        base = PLANAR_BASE if self.model.kind == PLANAR else SPATIAL_BASE
+        joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
+        return (*base, *joints)
+
+    def arm_dofs(self, arm: str) -> slice:
+        """Where an arm's joints sit in the velocity vector (add nq - nv for the configuration vector)."""
+        start = self.n_base
+        for name, spec in self.spec.arms.items():
+            if name == arm:
+                return slice(start, start + len(spec.links))
+            start += len(spec.links)
+        raise KeyError(f"robot {self.name!r} has no arm {arm!r} (arms: {', '.join(self.arm_names)})")
+
+    def configuration(self, base_position, base_attitude, joints: dict[str, np.ndarray]) -> np.ndarray:
+        """q from a base position, a yaw (planar, rad) or quaternion [x, y, z, w] (spatial), joint angles."""
+        att = np.atleast_1d(np.asarray(base_attitude, dtype=float))
+        if self.model.kind == PLANAR:
+            base = [*np.asarray(base_position, float)[:2], float(att[0])]
+        else:
+            base = [*np.asarray(base_position, float)[:3], *(att / np.linalg.norm(att))]
+        theta = [np.asarray(joints[arm], dtype=float) for arm in self.arm_names]
+        return np.concatenate([np.asarray(base, float), *theta])
+
+    def __getstate__(self) -> dict:
+        """Pickled without its per-thread workspaces, kernel model and resolved entry points (made again on
+        use)."""
+        return {k: v for k, v in self.__dict__.items() if k not in ("_local", "_entries", "kernel_model")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state, _local=threading.local(), _entries={})
+
+    # -- calling the kernels ----------------------------------------------------------------------------
+    @cached_property
+    def kernel_model(self) -> ModelRef:
+        """:attr:`model` as the kernels take it, ``kernel(robot.kernel_model, robot.data, ...)``."""
+        return model_ref(self.model)
+
+    @property
+    def data(self) -> Data:
+        """This thread's workspace for :attr:`model` (the kernels write into it)."""
+        return self._workspace()[0]
+
+    def _workspace(self) -> tuple[Data, dict[str, np.ndarray]]:
+        workspace = getattr(self._local, "workspace", None)
+        if workspace is None:
+            workspace = self._local.workspace = make_workspace(self.model, self.kernel_model)
+        return workspace
+
+    def _call(self, kernel, *args, into: str | None = None):
+        """kernel(model, data, *args) on this thread's workspace through the kernel's compiled entry
+        (:func:`spacectl.model.entry.entry_for`) and its overload for these types, resolved (compiled or loaded
+        from the cache) at the first call: numba's per-call type dispatch costs more than H for 9 DOF.
+        With ``into``, a copy of that field of the Data (where the kernel wrote its result) is returned."""
+        data, arrays = self._workspace()
+        compiled = self._entries.get((kernel, into))
+        if compiled is None:
+            entry = entry_for(kernel, result=into is None)
+            entry(data, args)  # compiles, or loads from the cache
+            overload = entry.overloads.get((numba.typeof(data), numba.typeof(args)))
+            compiled = self._entries[(kernel, into)] = entry if overload is None else overload.entry_point
+        result = compiled(data, args)
+        return result if into is None else arrays[into].copy()
+
+    # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """H(q), Eqs. 6-9."""
+        return self._call(dynamics.mass_matrix, _f64(q), into="H")
+
+    def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """C(q, dq), Eqs. 10-23."""
+        return self._call(dynamics.bias_forces, _f64(q), _f64(dq), into="C")
+
+    def forward_dynamics(
+        self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
+    ) -> np.ndarray:
+        """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D)."""
+        F = _f64(F)
+        if f_ext is not None:
+            F = F - _f64(f_ext)
+        return self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F, into="ddq")
+
+    def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """[P, L]: linear momentum and angular momentum about the inertial origin."""
+        return self._call(dynamics.momentum, _f64(q), _f64(dq))
+
+    def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
+        """T of Eq. 1."""
+        return self._call(dynamics.kinetic_energy, _f64(q), _f64(dq))
+
+    # -- kinematics -----------------------------------------------------------------------------------
+    def forward_kinematics(self, q: np.ndarray) -> Kinematics:
+        R, o, r, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q))
+        return Kinematics(R.copy(), o.copy(), r.copy(), Rt, pt, self.arm_names)
+
+    def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
+        return self._call(kinematics.body_jacobians, _f64(q))
+
+    def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
+        """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
+        return self._call(kinematics.tip_jacobian, _f64(q), self.arm_names.index(arm))
+
+    # -- variants -------------------------------------------------------------------------------------
+    def with_links(self, overrides: dict[tuple[str, int], dict]) -> Robot:
+        """A copy whose links (arm, 1-based number) take new mass / com / inertia: the true plant."""
+        for arm, i in overrides:
+            if arm not in self.spec.arms or not 1 <= i <= len(self.spec.arms[arm].links):
+                raise KeyError(f"robot {self.name!r} has no link {arm}.{i}")
+        return Robot(self.spec, {**self.overrides, **overrides})
+
+    def with_payloads(self, payloads: dict[str, RigidBody]) -> Robot:
+        """A copy with a rigid body fixed to each named arm's end-effector frame (CoM and inertia given in
+        that frame), folded exactly into the arm's last link (:func:`spacectl.model.payload.combine`)."""
+        links = {}
+        for arm, payload in payloads.items():
+            k = self.arm_names.index(arm)
+            n = len(self.spec.arms[arm].links)
+            m, b = self.model, self.model.tip_body[k]
+            link = RigidBody(m.mass[b], m.com[b], m.inertia[b])
+            held = payload.moved(m.tip_R[k], m.tip_p[k])
+            both = combine(link, held)
+            links[(arm, n)] = {"mass": both.mass, "com": both.com.tolist(), "inertia": both.inertia}
+        return self.with_links(links) if links else self
+
+    def __repr__(self) -> str:
+        return f"Robot({self.name!r}, {self.kind}, arms={list(self.arm_names)}, nv={self.nv})"
+
+
+def load_robot(path: str | Path) -> Robot:
+    """Load and validate a robot file (errors name file:line:column and the field)."""
+    from ..formats.robot_yaml import load_robot_file
+
+    return Robot(load_robot_file(path))

@@ -1,0 +1,207 @@
+"""A sweep file expanded into its samples, every path and value checked against the scenario before any run.
+
+Samples: the product of the grid axes (in file order, the last axis fastest), each with ``samples``
+seeded draws; without draws, one sample per grid point. The draws of an axis come from a generator seeded
+by ``(seed, crc32(path))``: the same sweep gives the same draws, another seed others, and adding or
+reordering axes leaves an axis's draws unchanged. Every grid point shares the same draws (common random
+numbers, so grid points differ by their grid values only).
+
+Checks, all before anything runs, each problem located in the sweep file: the shape (pydantic), the base
+scenario and the controllers; each axis path against the scenario (schema and existing keys); then every
+sample's scenario is resolved as a run would resolve it (schema, robot, IK, controller settings: about a
+millisecond each). The first 20 distinct problems are reported.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import os
+import zlib
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..files.errors import Problem, SpacectlFileError, validate_model
+from ..files.yamlio import Located, load_yaml
+from ..scenario.load import ScenarioSource
+from ..scenario.overrides import Override
+from ..schema.scenario import ScenarioFile
+from ..schema.sweep import SweepFile
+from ..store.provenance import canonical_json, scenario_digest
+
+__all__ = ["Sample", "Sweep", "load_sweep"]
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One point of the sweep: its id (a run-store folder name) and the value of every axis."""
+
+    id: str
+    values: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """A checked, expanded sweep."""
+
+    path: Path
+    spec: SweepFile
+    scenario_path: Path
+    controllers: tuple[str, ...]
+    dropped: tuple[str, ...]  # the scenario's other controllers, removed from every sample
+    samples: tuple[Sample, ...]
+    file_sha256: str
+    scenario_sha256: str
+    robot_sha256: str | None
+    positions: dict[tuple[Hashable, ...], tuple[int, int]]  # sweep-file positions of axes and values
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def timeseries_every(self) -> int | None:
+        """What the store keeps of each run's time series (None: nothing)."""
+        return (self.spec.timeseries_every or 1) if self.spec.store == "full" else None
+
+    def overrides(self, sample: Sample) -> list[Override]:
+        """The sample's axis values as overrides placed in the sweep file, then the controllers left out."""
+        out = []
+        for path, value in sample.values.items():
+            if path in self.spec.grid:
+                where = self.positions[("grid", path, self.spec.grid[path].index(value))]
+            else:
+                where = self.positions[("draws", path)]
+            out.append(Override(path, value, str(self.path), *where, base_dir=self.path.parent))
+        where = self.positions[("controllers",)]
+        out.extend(Override(f"controllers.{c}", None, str(self.path), *where) for c in self.dropped)
+        return out
+
+    def fingerprint(self) -> str:
+        """sha256 of what the sweep will run: the sweep file, the base scenario and robot, the samples."""
+        plan = {
+            "sweep_sha256": self.file_sha256,
+            "scenario_sha256": self.scenario_sha256,
+            "robot_sha256": self.robot_sha256,
+            "controllers": list(self.controllers),
+            "samples": [{"id": s.id, "values": s.values} for s in self.samples],
+        }
+        return hashlib.sha256(canonical_json(plan).encode()).hexdigest()
+
+
+def load_sweep(path: str | os.PathLike[str]) -> tuple[Sweep, ScenarioSource]:
+    """Load, expand and check a sweep file; raises :class:`SpacectlFileError` with every problem found."""
+    path = Path(path)
+    located = load_yaml(path)
+    spec = validate_model(SweepFile, located, path)
+    positions = _positions(located, spec)
+
+    def problem(loc: tuple[Hashable, ...], message: str) -> Problem:
+        line, column = located.position(loc, key=len(loc) == 2 and loc[0] in ("grid", "draws"))
+        return Problem(str(path), line, column, ".".join(map(str, loc)), message)
+
+    scenario_path = Path(os.path.normpath(path.parent / spec.scenario))
+    if not scenario_path.is_file():
+        raise SpacectlFileError([problem(("scenario",), f"scenario file not found (looked for {scenario_path})")])
+    source = ScenarioSource(scenario_path)
+    base = source.document()
+    controllers, dropped = _controllers(spec, base, problem)
+    _check_axes(spec, base, controllers, problem)
+    sweep = Sweep(
+        path=path,
+        spec=spec,
+        scenario_path=scenario_path,
+        controllers=controllers,
+        dropped=tuple(dropped),
+        samples=tuple(_expand(spec)),
+        file_sha256=hashlib.sha256(path.read_bytes()).hexdigest(),
+        scenario_sha256=scenario_digest(base),
+        robot_sha256=scenario_digest(base["robot"]),  # the robot inline in the resolved document
+        positions=positions,
+    )
+    _check_samples(sweep, source)
+    return sweep, source
+
+
+def _positions(located: Located, spec: SweepFile) -> dict[tuple[Hashable, ...], tuple[int, int]]:
+    """Where each axis (its key), each grid value and the controllers list are written in the sweep file."""
+    out: dict[tuple[Hashable, ...], tuple[int, int]] = {("controllers",): located.position(("controllers",))}
+    for path, values in spec.grid.items():
+        out[("grid", path)] = located.position(("grid", path), key=True)
+        for i, value in enumerate(values):
+            out.setdefault(("grid", path, values.index(value)), located.position(("grid", path, i)))
+    for path in spec.draws:
+        out[("draws", path)] = located.position(("draws", path), key=True)
+    return out
+
+
+def _controllers(spec: SweepFile, base: dict, problem) -> tuple[tuple[str, ...], list[str]]:
+    """The controllers to run and the scenario's others (removed from every sample)."""
+    have = list(base.get("controllers", {}))
+    if spec.controllers is None:
+        return tuple(have), []
+    unknown = [problem(("controllers", i), f"the scenario has no controller {c!r} (it has: {', '.join(have)})")
+               for i, c in enumerate(spec.controllers) if c not in have]  # fmt: skip
+    if unknown:
+        raise SpacectlFileError(unknown)
+    return tuple(spec.controllers), [c for c in have if c not in spec.controllers]
+
+
+def _check_axes(spec: SweepFile, base: dict, controllers: Sequence[str], problem) -> None:
+    """Each axis path names a field of the scenario, and not one of a controller the sweep leaves out."""
+    from ..scenario.overrides import resolve_path
+
+    problems = []
+    for section, paths in (("grid", spec.grid), ("draws", spec.draws)):
+        for path in paths:
+            try:
+                loc = resolve_path(base, path, ScenarioFile)
+            except ValueError as exc:
+                problems.append(problem((section, path), str(exc)))
+                continue
+            if loc[0] == "controllers" and len(loc) > 1 and loc[1] not in controllers:
+                problems.append(problem((section, path), f"controller {loc[1]!r} is not among the sweep's controllers"))
+    if problems:
+        raise SpacectlFileError(problems)
+
+
+def _expand(spec: SweepFile) -> list[Sample]:
+    draws = {
+        path: dist.draw(np.random.default_rng([spec.seed, zlib.crc32(path.encode())]), spec.samples or 0)
+        for path, dist in spec.draws.items()
+    }
+    points = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
+    n = spec.samples if spec.draws else 1
+    width = max(4, len(str(len(points) * n - 1)))
+    samples = []
+    for point in points:
+        for k in range(n):
+            values = {**dict(zip(spec.grid, point, strict=True)), **{p: v[k] for p, v in draws.items()}}
+            samples.append(Sample(f"s{len(samples):0{width}d}", values))
+    return samples
+
+
+def _check_samples(sweep: Sweep, source: ScenarioSource) -> None:
+    problems: dict[tuple[str, int, str], Problem] = {}
+    alike: dict[tuple[str, int, str], int] = {}
+    for sample in sweep.samples:
+        try:
+            source.load(sweep.overrides(sample))
+        except SpacectlFileError as exc:
+            for p in exc.problems:
+                key = (p.path, p.line, p.field)  # one line per axis and field, not one per sample
+                if key not in problems:
+                    p.message += f" (sample {sample.id})" if len(sweep.samples) > 1 else ""
+                    problems[key] = p
+                alike[key] = alike.get(key, 0) + 1
+        if len(problems) >= 20:
+            break
+    for key, p in problems.items():
+        if alike[key] > 1:
+            p.message += f"; {alike[key] - 1} more samples alike"
+    if problems:
+        raise SpacectlFileError(list(problems.values()))

@@ -1,0 +1,162 @@
+"""The metrics of a sweep by sample: a table read from the store, written as Parquet and Markdown.
+
+One row per (sample, controller) of the manifest: ``sample``, ``controller``, one column per axis (its
+path), ``status`` (ok, diverged, error: not stored, with the reason in ``error``, corrupt: a broken run
+directory, :class:`spacectl.store.runs.BrokenRun`, its located reason in ``error``, or missing: not run yet),
+``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad),
+``rms_error.<dof>``, ``rms_input.<dof>``, ``peak_error.<dof>``, ``final_error.<dof>`` and ``wall_time``
+(s, the simulation). A diverged run has no indicator values (null), never NaN numbers standing for them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from ..files.fileio import replacing, write_text_atomic
+from ..sim.metrics import sci
+from ..store.runs import CorruptRunError, has_run_files, read_run
+from ..store.sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["CONTROLLER_COLUMNS", "CORRUPT", "MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
+
+MISSING = "missing"
+CORRUPT = "corrupt"
+CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", CORRUPT, "median", "p25", "p75")
+CONTROLLER_COLUMNS += ("min", "max")
+"""The columns of :func:`controller_table`, in the order the summaries show them."""
+INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
+
+
+def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
+    """The sweep's table, from its manifest and run directories; ``errors``: runs that failed just now."""
+    import pandas as pd
+
+    root = Path(root)
+    man = read_manifest(root)
+    axes = [*man["grid"], *man["draws"]]
+    rows = []
+    for sample in man["samples"]:
+        for controller in man["controllers"]:
+            row: dict[str, Any] = {"sample": sample["id"], "controller": controller}
+            row.update({axis: sample["values"].get(axis) for axis in axes})
+            row.update(_run_columns(root / sample["id"] / controller, (errors or {}).get((sample["id"], controller))))
+            rows.append(row)
+    frame = pd.DataFrame(rows)
+    for axis in axes:  # numbers as floats; anything else (a list of gains, a string) as its YAML text
+        values = frame[axis].tolist()
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+            frame[axis] = [json.dumps(v) for v in values]
+    frame.attrs["axes"] = axes
+    frame.attrs["name"] = man["name"]
+    return frame
+
+
+def _run_columns(path: Path, error: str | None) -> dict[str, Any]:
+    none = {"diverged_at": None, "max_rms_error": None}
+    if not has_run_files(path):
+        return {"status": "error" if error else MISSING, "error": error, **none}
+    try:
+        stored = read_run(path)
+    except CorruptRunError as exc:
+        return {"status": CORRUPT, "error": str(exc.broken[0]), **none}
+    m, prov = stored.metrics, stored.provenance
+    errors = m["rms_error"] or {}
+    row: dict[str, Any] = {
+        "status": m["status"],
+        "error": None,
+        "diverged_at": m["diverged_at"],
+        "max_rms_error": max(errors.values()) if errors else None,
+        "wall_time": prov.get("wall_time"),
+    }
+    for indicator in INDICATORS:
+        for dof, value in (m[indicator] or {}).items():
+            row[f"{indicator}.{dof}"] = value
+    return row
+
+
+def controller_table(frame: pd.DataFrame) -> pd.DataFrame:
+    """Per controller: runs, ok, diverged, failed, missing, and the spread of max_rms_error over ok runs."""
+    import pandas as pd
+
+    rows = []
+    for controller, runs in frame.groupby("controller", sort=False):
+        status = runs["status"]
+        ok = runs.loc[status == "ok", "max_rms_error"].astype(float)
+        rows.append(
+            {
+                "controller": controller,
+                "runs": len(runs),
+                "ok": int((status == "ok").sum()),
+                "diverged": int((status == "diverged").sum()),
+                "failed": int((status == "error").sum()),
+                "missing": int((status == MISSING).sum()),
+                "corrupt": int((status == CORRUPT).sum()),
+                "median": ok.median() if len(ok) else None,
+                "p25": ok.quantile(0.25) if len(ok) else None,
+                "p75": ok.quantile(0.75) if len(ok) else None,
+                "min": ok.min() if len(ok) else None,
+                "max": ok.max() if len(ok) else None,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def _cell(value: Any) -> str:
+    if value is None or (isinstance(value, float) and value != value):
+        return ""
+    if isinstance(value, float):
+        return sci(value)
+    return str(value)
+
+
+def _md_table(header: list[str], rows: list[list[str]], right: set[str]) -> str:
+    rule = ["---:" if h in right else "---" for h in header]
+    return "\n".join("| " + " | ".join(cells) + " |" for cells in [header, rule, *rows]) + "\n"
+
+
+def markdown(frame: pd.DataFrame) -> str:
+    """The summary as Markdown: per controller, then per sample (max RMS error per controller)."""
+    per = controller_table(frame)
+    header = list(CONTROLLER_COLUMNS)
+    text = [
+        f"# Sweep {frame.attrs.get('name', '')}: metrics by sample\n",
+        "Max RMS error = the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over ok runs.\n",
+        _md_table(header, [[_cell(r[h]) for h in header] for r in per.to_dict("records")], set(header[1:])),
+    ]
+    axes = list(frame.attrs.get("axes", []))
+    controllers = list(dict.fromkeys(frame["controller"]))
+    rows = []
+    for sample, runs in frame.groupby("sample", sort=True):
+        first = runs.iloc[0]
+        cells = [str(sample), *(f"{first[a]:.6g}" if isinstance(first[a], float) else str(first[a]) for a in axes)]
+        by = {r["controller"]: r for r in runs.to_dict("records")}
+        for c in controllers:
+            r = by.get(c)
+            if r is None:
+                cells.append("")
+            elif r["status"] == "ok":
+                cells.append(_cell(r["max_rms_error"]))
+            elif r["status"] == "diverged":
+                cells.append(f"diverged at t={r['diverged_at']:g} s" if r["diverged_at"] is not None else "diverged")
+            else:
+                cells.append(r["status"])
+        rows.append(cells)
+    text += ["\n## Max RMS error by sample\n", _md_table(["sample", *axes, *controllers], rows, set(controllers))]
+    return "\n".join(text)
+
+
+def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
+    """Write ``summary.parquet`` and ``summary.md`` in the sweep directory (each atomically)."""
+    root = Path(root)
+    frame = summary_frame(root, errors)
+    with replacing(root / SUMMARY_PARQUET) as tmp:
+        frame.to_parquet(tmp, index=False)
+    write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
+    return frame

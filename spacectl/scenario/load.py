@@ -1,0 +1,63 @@
+"""Loading a scenario: its ``extends:`` chain merged and checked with its robot file
+(:mod:`spacectl.scenario.chain`), then resolved against the robot (:func:`spacectl.scenario.resolve`) into a
+runnable :class:`~spacectl.scenario.resolve.Scenario`, every problem located as ``file:line:column: field:
+message`` in the file that supplied the offending value, all of them at once. Loading never writes anything.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+from collections.abc import Hashable
+from pathlib import Path
+
+from ..files.errors import Problem, SpacectlFileError
+from ..files.yamlio import dump_yaml
+from ..model.robot import Robot
+from .chain import MAX_EXTENDS, Merged, Overrides, ScenarioChain, resolved_document, sorted_problems
+from .resolve import Scenario, controller_problems, resolve
+
+__all__ = ["MAX_EXTENDS", "ScenarioSource", "dump_yaml", "load_scenario", "resolved_document"]
+
+Loc = tuple[Hashable, ...]
+
+
+def load_scenario(path: str | os.PathLike[str], overrides: Overrides = None) -> Scenario:
+    """Load a scenario file, apply its extends chain, then ``overrides`` (``{"controllers.tde_smc.period":
+    0.002}``, see :mod:`spacectl.scenario.overrides`), load its robot and resolve it against the robot.
+
+    Raises :class:`~spacectl.files.errors.SpacectlFileError` with every problem found.
+    """
+    return ScenarioSource(path).load(overrides)
+
+
+class ScenarioSource(ScenarioChain):
+    """A scenario file's extends chain, read and merged once; :meth:`load` it with any overrides."""
+
+    def load(self, overrides: Overrides = None) -> Scenario:
+        """The resolved scenario with ``overrides`` applied; raises :class:`SpacectlFileError` with every
+        problem: of the shape, of the robot, and those against the robot even beside the others."""
+        merged = self.merged(overrides)
+        spec, robot_spec, problems = self.checked(merged)
+        scenario = None
+        if spec is not None and robot_spec is not None:
+            scenario, more = resolve(spec, Robot(robot_spec))
+            problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
+        elif spec is not None and spec.controllers is not None:  # an invalid robot: the settings still checked
+            problems += [_resolve_problem(merged, loc, msg) for loc, msg in controller_problems(spec)]
+        if problems or scenario is None:
+            raise SpacectlFileError(sorted_problems(merged, problems))
+        robot_file = merged.robot_path()
+        return dataclasses.replace(
+            scenario,
+            source=self.path,
+            documents=tuple(d.path for d in merged.docs),
+            document=self.resolved(merged),
+            robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
+        )
+
+
+def _resolve_problem(merged: Merged, loc: Loc, message: str) -> Problem:
+    """A problem from :func:`~spacectl.scenario.resolve`; a key's own problems point at the key."""
+    on_key = message == "unknown field" or message.startswith("invalid key:")
+    return merged.problem(loc, message, key=on_key)

@@ -1,0 +1,363 @@
+"""A resolved scenario: nominal robot, true plant, initial state, reference, f_D and controllers, ready to run.
+
+:func:`resolve` turns a validated :class:`ScenarioFile` and its robot into a :class:`Scenario`, or into the
+list of problems (location in the scenario document, message) that prevent it: unknown DOFs, arms or links,
+gain vectors of the wrong length, unreachable grasp targets, unknown controller types.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Hashable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from pydantic import ValidationError
+
+from ..control import Controller, FieldError, get_type
+from ..files.errors import error_locations
+from ..files.yamlio import dump_yaml
+from ..model.ik import IKError, solve_ik
+from ..model.payload import RigidBody
+from ..model.robot import Robot
+from ..model.spatial import rot_rpy, rot_to_quat
+from ..schema.robot import InertiaSpec
+from ..schema.scenario import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
+from ..sim import disturbances as dist
+from ..sim.limits import noise_problems, position_problems, run_problems
+from ..sim.loop import Progress, RunResult, closed_loop
+from ..sim.trajectory import QuinticReference
+
+__all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
+
+Loc = tuple[Hashable, ...]
+Problems = list[tuple[Loc, str]]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a run needs; ``spec`` is the resolved document (every ``extends:`` applied)."""
+
+    spec: ScenarioFile
+    robot: Robot
+    plant: Robot
+    q0: np.ndarray
+    dq0: np.ndarray
+    reference: QuinticReference
+    disturbance: tuple[np.ndarray, np.ndarray]
+    controllers: dict[str, Controller]
+    source: Path | None = None
+    documents: tuple[Path, ...] = field(default_factory=tuple)
+    document: dict | None = None  # the resolved document (extends applied, robot inline)
+    robot_file: Path | None = None  # the robot file the robot was read from (None: given inline)
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @functools.cached_property
+    def document_yaml(self) -> str:
+        """:attr:`document` as YAML (:func:`~spacectl.files.yamlio.dump_yaml`), dumped once for every run
+        stored from this scenario."""
+        if self.document is None:
+            raise ValueError(f"scenario {self.name!r} has no resolved document (it was not loaded from a file)")
+        return dump_yaml(self.document)
+
+    def simulate(
+        self, controller: str, *, progress: Progress | None = None, stop: Callable[[], bool] | None = None
+    ) -> RunResult:
+        """Run one of the scenario's controllers in closed loop on the true plant (``progress`` and ``stop``:
+        see :func:`~spacectl.sim.loop.closed_loop`)."""
+        if controller not in self.controllers:
+            known = ", ".join(self.controllers)
+            raise KeyError(f"scenario {self.name!r} has no controller {controller!r} (it has: {known})")
+        sim = self.spec.simulation
+        return closed_loop(
+            scenario=self.name,
+            controller=self.controllers[controller],
+            nominal=self.robot,
+            plant=self.plant,
+            reference=self.reference,
+            disturbance=self.disturbance,
+            q0=self.q0,
+            dq0=self.dq0,
+            duration=sim.duration,
+            substeps=sim.substeps_for(self.controllers[controller].period),
+            max_error=sim.max_error,
+            reference_latency=self.spec.trajectory.reference_latency,
+            progress=progress,
+            stop=stop,
+        )
+
+
+def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
+    """Build the scenario against its robot, or report every problem found.
+
+    A section that failed the shape check is None (:func:`spacectl.files.errors.check_data`): the others are
+    still checked against the robot, so that one pass reports every problem, and no scenario is built.
+    Positions that would overflow the IK and noise tables too large to draw skip what would use them.
+    """
+    too_far, too_much_noise = position_problems(spec), noise_problems(spec)
+    problems: Problems = [*too_far, *too_much_noise]
+    plant = robot if spec.plant is None else _plant(spec, robot, problems)
+    nominal = robot
+    if spec.payload is not None:
+        plant = _with_payloads(spec, plant, "plant", problems)
+        nominal = _with_payloads(spec, robot, "model", problems)
+    q0, dq0 = (None, None) if spec.initial is None or too_far else _initial_state(spec, robot, problems)
+    reference = _reference(spec, robot, q0, problems) if q0 is not None and spec.trajectory is not None else None
+    disturbance = None if spec.disturbances is None or too_much_noise else _disturbance(spec, robot, problems)
+    controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems)
+    if spec.simulation is not None and spec.trajectory is not None:
+        problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
+    if problems or _broken_sections(spec):
+        return None, problems
+    scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)
+    return scenario, []
+
+
+def _payload_body(body: PayloadBody) -> RigidBody:
+    inertia = np.zeros((3, 3)) if body.inertia is None else body.inertia.matrix()
+    return RigidBody(body.mass, np.asarray(body.com, float), inertia)
+
+
+def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Problems) -> Robot:
+    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario; unknown arms are
+    reported once, with the plant."""
+    bodies = {}
+    for arm, entry in spec.payload.items():
+        if arm not in robot.spec.arms:
+            if which == "plant":
+                msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
+                problems.append((("payload", arm), msg))
+        elif getattr(entry, which) is not None:
+            bodies[arm] = _payload_body(getattr(entry, which))
+    return robot.with_payloads(bodies)
+
+
+def _broken_sections(spec: ScenarioFile) -> list[str]:
+    """The fields of a partial spec that failed validation (None where the schema allows no None)."""
+    fields = type(spec).model_fields.items()
+    return [
+        name
+        for name, info in fields
+        if getattr(spec, name) is None
+        and (info.is_required() or info.get_default(call_default_factory=True) is not None)
+    ]
+
+
+def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
+    overrides = {}
+    for key, link in spec.plant.links.items():
+        arm, _, number = key.rpartition(".")
+        i = int(number)
+        if arm not in robot.spec.arms or i > len(robot.spec.arms[arm].links):
+            where = (
+                f"arm {arm!r} has {len(robot.spec.arms[arm].links)} links"
+                if arm in robot.spec.arms
+                else (f"no arm {arm!r} (arms: {', '.join(robot.arm_names)})")
+            )
+            problems.append((("plant", "links", key), f"robot {robot.name!r} has no link {key}: {where}"))
+            continue
+        o = {}
+        if link.mass is not None:
+            o["mass"] = link.mass
+        if link.com is not None:
+            o["com"] = link.com
+        if link.inertia is not None:  # the fields given replace the nominal ones, the others are kept
+            nominal = robot.spec.arms[arm].links[i - 1].inertia.model_dump(exclude_none=True)
+            given = {f: getattr(link.inertia, f) for f in link.inertia.model_fields_set}
+            try:
+                o["inertia"] = InertiaSpec.model_validate({**nominal, **given}).matrix()
+            except ValidationError as exc:
+                problems.extend(
+                    (("plant", "links", key, "inertia", *sub), msg) for sub, msg in error_locations(exc, {})
+                )
+                continue
+        overrides[(arm, i)] = o
+    return robot.with_links(overrides) if overrides else robot
+
+
+def _base_attitude(spec: ScenarioFile, robot: Robot, problems: Problems):
+    base = spec.initial.base
+    loc = ("initial", "base")
+    if robot.kind == "planar":
+        if base.rpy_deg is not None or base.quaternion is not None:
+            problems.append((loc, "a planar base takes yaw_deg, not rpy_deg or quaternion"))
+        if len(base.position) == 3 and base.position[2] != 0.0:
+            problems.append(((*loc, "position"), "a planar base moves in the x-y plane: z must be 0"))
+        return math.radians(base.yaw_deg or 0.0)
+    if len(base.position) != 3:
+        problems.append(((*loc, "position"), "a spatial base needs [x, y, z]"))
+    if base.quaternion is not None:
+        quat = np.asarray(base.quaternion, float)
+        return quat / np.linalg.norm(quat)
+    rpy = base.rpy_deg if base.rpy_deg is not None else [0.0, 0.0, base.yaw_deg or 0.0]
+    return rot_to_quat(rot_rpy(*np.radians(rpy)))
+
+
+def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
+    n0 = len(problems)
+    attitude = _base_attitude(spec, robot, problems)
+    joints = {}
+    given = spec.initial.joints_deg
+    for arm in given:
+        if arm not in robot.spec.arms:
+            problems.append((("initial", "joints_deg", arm), f"robot {robot.name!r} has no arm {arm!r}"))
+    for arm in robot.arm_names:
+        n = len(robot.spec.arms[arm].links)
+        if arm not in given:
+            problems.append((("initial", "joints_deg"), f"missing the joint angles of arm {arm!r}"))
+        elif len(given[arm]) != n:
+            problems.append((("initial", "joints_deg", arm), f"arm {arm!r} has {n} joints, got {len(given[arm])}"))
+        else:
+            joints[arm] = np.radians(given[arm])
+    dq0 = np.zeros(robot.nv)
+    if spec.initial.velocity is not None:
+        if len(spec.initial.velocity) != robot.nv:
+            msg = f"needs {robot.nv} values, one per DOF ({', '.join(robot.dof_names)})"
+            problems.append((("initial", "velocity"), msg))
+        else:
+            dq0 = np.asarray(spec.initial.velocity, float)
+    if len(problems) > n0:
+        return None, dq0
+    position = list(spec.initial.base.position) + [0.0] * (3 - len(spec.initial.base.position))
+    return robot.configuration(position, attitude, joints), dq0
+
+
+def _goal_angles(robot: Robot, q0: np.ndarray, arm: str, goal: GoalSpec) -> np.ndarray:
+    """An arm's goal joint angles: given, or by IK to the end-effector target with the base held."""
+    if goal.joints_deg is not None:
+        return np.radians(goal.joints_deg)
+    if robot.kind == "planar":
+        attitude = None if goal.attitude_deg is None else math.radians(goal.attitude_deg)
+    else:
+        attitude = None if goal.rpy_deg is None else rot_rpy(*np.radians(goal.rpy_deg))
+    return solve_ik(robot, q0, arm, np.asarray(goal.tip, float), attitude)
+
+
+def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Problems) -> QuinticReference | None:
+    q_goal = q0.copy()
+    shift = robot.nq - robot.nv
+    n0 = len(problems)
+    for arm, goal in spec.trajectory.goals.items():
+        loc = ("trajectory", "goals", arm)
+        if arm not in robot.spec.arms:
+            problems.append((loc, f"robot {robot.name!r} has no arm {arm!r}"))
+            continue
+        s = robot.arm_dofs(arm)
+        try:
+            theta = _goal_angles(robot, q0, arm, goal)
+        except IKError as exc:
+            problems.append((loc, str(exc).removeprefix(f"{arm}: ")))
+            continue
+        if theta.shape[0] != s.stop - s.start:
+            problems.append(((*loc, "joints_deg"), f"arm {arm!r} has {s.stop - s.start} joints"))
+            continue
+        q_goal[s.start + shift : s.stop + shift] = theta
+    if len(problems) > n0:
+        return None
+    return QuinticReference(q0.copy(), q_goal, spec.trajectory.duration)
+
+
+def _disturbance_rows(i: int, d: DisturbanceSpec, dof: int, j: int, duration: float, noise: list[np.ndarray]):
+    base_frame = 1.0 if d.frame == "base" else 0.0
+    row = np.zeros(dist.TERM_COLS)
+    row[dist.DOF], row[dist.FRAME] = dof, base_frame
+    rows = []
+    for sine in d.sines:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.OMEGA], r[dist.PHASE] = (
+            dist.SINE,
+            sine.amplitude,
+            sine.omega,
+            math.radians(sine.phase_deg),
+        )
+        rows.append(r)
+    if d.constant != 0.0:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP] = dist.CONSTANT, d.constant
+        rows.append(r)
+    for step in d.steps:
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.T0] = dist.STEP, step.amplitude, step.time
+        rows.append(r)
+    if d.noise is not None:
+        n = math.ceil(duration / d.noise.dt) + 1
+        rng = np.random.default_rng(np.random.SeedSequence(d.noise.seed, spawn_key=(i, j)))
+        r = row.copy()
+        r[dist.KIND], r[dist.AMP], r[dist.NOISE_DT] = dist.NOISE, d.noise.std, d.noise.dt
+        r[dist.NOISE_START], r[dist.NOISE_LEN] = sum(len(a) for a in noise), n
+        noise.append(rng.standard_normal(n))
+        rows.append(r)
+    return rows
+
+
+def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
+    rows, noise = [], []
+    index = {name: k for k, name in enumerate(robot.dof_names)}
+    for i, d in enumerate(spec.disturbances):
+        for j, name in enumerate(d.dofs):
+            loc = ("disturbances", i, "dofs", j)
+            if name not in index:
+                problems.append((loc, f"unknown DOF {name!r} (DOFs: {', '.join(robot.dof_names)})"))
+                continue
+            if d.frame == "base" and index[name] >= robot.n_base:
+                problems.append((loc, f"frame: base applies to base DOFs only, not {name!r}"))
+                continue
+            duration = 0.0 if spec.simulation is None else spec.simulation.duration  # None: only checked
+            rows.extend(_disturbance_rows(i, d, index[name], j, duration, noise))
+    terms = dist.link_shared_signals(np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS))
+    return terms, (np.concatenate(noise) if noise else np.zeros(0))
+
+
+def controller_problems(spec: ScenarioFile) -> Problems:
+    """The problems of the controller settings that need no robot (types, fields, values): what can still be
+    checked when the robot file itself is invalid."""
+    problems: Problems = []
+    _controllers(spec, None, problems)
+    return problems
+
+
+def _controllers(spec: ScenarioFile, robot: Robot | None, problems: Problems) -> dict[str, Controller]:
+    """The controllers built for ``robot``; with ``robot`` None, their settings only checked."""
+    built = {}
+    for name, raw in spec.controllers.items():
+        loc: Loc = ("controllers", name)
+        try:
+            ctype = get_type(str(raw.get("type")))
+        except KeyError as exc:
+            where = (*loc, "type") if "type" in raw else loc
+            problems.append((where, exc.args[0] if "type" in raw else "missing required field: type"))
+            continue
+        try:
+            config = ctype.config.model_validate(raw)
+            if robot is not None:
+                built[name] = ctype.build(name, config, robot)
+        except ValidationError as exc:
+            problems.extend(((*loc, *sub), msg) for sub, msg in error_locations(exc, raw))
+        except FieldError as exc:
+            problems.append(((*loc, exc.field), exc.message))
+    return built
+
+
+def scenario_json_schema() -> dict:
+    """JSON Schema of a resolved scenario document, each controller entry described by the config models of
+    the registered controller types (one of them, chosen by ``type``)."""
+    from ..control import controller_types
+
+    schema = ScenarioFile.model_json_schema()
+    defs = schema.setdefault("$defs", {})
+    choices = []
+    for name, ctype in controller_types().items():
+        sub = ctype.config.model_json_schema(by_alias=True, ref_template="#/$defs/{model}")
+        defs.update(sub.pop("$defs", {}))
+        defs[f"controller_{name}"] = sub
+        choices.append({"$ref": f"#/$defs/controller_{name}"})
+    controllers = schema["properties"]["controllers"]
+    for pattern in controllers.get("patternProperties", {}):
+        controllers["patternProperties"][pattern] = {"oneOf": choices}
+    controllers["additionalProperties"] = False  # controller names must match the pattern
+    return schema

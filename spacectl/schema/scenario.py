@@ -1,0 +1,243 @@
+"""The scenario file: robot, true plant, payloads, initial state, trajectory, disturbances, simulation,
+controllers.
+
+``payload: {<arm>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the arm's
+end-effector frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an arm's
+end effector in the true plant, in the controllers' model, or in both with different values; each is folded
+exactly into the arm's last link (:mod:`spacectl.model.payload`), after any ``plant.links`` override of it.
+``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e stays against q_d(t).
+Before this schema sees a document, the loader has applied ``extends:`` and expanded the reuse forms
+(:mod:`spacectl.scenario.reuse`): ``controllers: {<name>: {from: <other>, <fields that differ>}}``, and
+``scale: k`` on a disturbance entry or, in an extending file, ``disturbances: {scale: k}`` for the inherited
+list (every amplitude, constant and noise std times k).
+
+Units SI; angles in degrees in fields named ``*_deg``. The schema is checked in two stages: the shape here
+(pydantic, unknown fields forbidden), then, once the robot is known, :meth:`ScenarioFile.robot_problems`
+(DOF names, arms, links, controller settings, reachability), each problem with its location in the file.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
+
+from .robot import Finite, InertiaSpec, PositiveFinite, RobotFile, RunName, Strict
+
+__all__ = [
+    "BaseState",
+    "DisturbanceSpec",
+    "GoalSpec",
+    "InitialState",
+    "LimitsSpec",
+    "LinkOverride",
+    "NoiseSpec",
+    "PayloadBody",
+    "PayloadSpec",
+    "PlantSpec",
+    "ScenarioFile",
+    "SimulationSpec",
+    "SineSpec",
+    "StepSpec",
+    "TrajectorySpec",
+]
+
+
+def _link_key(key: str) -> str:
+    arm, sep, number = key.rpartition(".")
+    if not sep or not arm or not number.isdigit() or int(number) < 1:
+        raise ValueError("link keys are <arm>.<link number from 1>, e.g. arm1.3")
+    return key
+
+
+LinkKey = Annotated[str, AfterValidator(_link_key)]
+
+
+class LinkOverride(Strict):
+    """The true inertial data of one link where it differs from the robot file (a payload, say)."""
+
+    mass: PositiveFinite | None = None
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    inertia: InertiaSpec | None = None
+
+
+class PlantSpec(Strict):
+    """The true model the simulator integrates; the controllers keep the robot file's nominal model."""
+
+    links: dict[LinkKey, LinkOverride] = Field(default_factory=dict)
+
+
+class PayloadBody(Strict):
+    """A rigid body held in an arm's end-effector frame; folded exactly into the arm's last link."""
+
+    mass: PositiveFinite = Field(description="kg")
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in the end-effector frame (m)"
+    )
+    inertia: InertiaSpec | None = Field(
+        default=None, description="about the payload's CoM, end-effector axes (kg m^2); omitted: a point mass"
+    )
+
+
+class PayloadSpec(Strict):
+    """An arm's payload as the true plant has it and as the controllers' model believes it (either may be
+    absent: a payload unknown to the controllers, or one they expect that is not there)."""
+
+    plant: PayloadBody | None = None
+    model: PayloadBody | None = None
+
+    @model_validator(mode="after")
+    def _some(self) -> PayloadSpec:
+        if self.plant is None and self.model is None:
+            raise ValueError("give plant, model or both")
+        return self
+
+
+class BaseState(Strict):
+    position: Annotated[list[Finite], Field(min_length=2, max_length=3)] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0]
+    )
+    yaw_deg: Finite | None = Field(default=None, description="planar base attitude")
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    quaternion: Annotated[list[Finite], Field(min_length=4, max_length=4)] | None = Field(
+        default=None, description="spatial base attitude [x, y, z, w]"
+    )
+
+    @model_validator(mode="after")
+    def _one_attitude(self) -> BaseState:
+        given = [x is not None for x in (self.yaw_deg, self.rpy_deg, self.quaternion)]
+        if sum(given) > 1:
+            raise ValueError("give one of yaw_deg, rpy_deg, quaternion")
+        if self.quaternion is not None and math.hypot(*self.quaternion) < 1e-9:
+            raise ValueError("quaternion must not be zero")
+        return self
+
+
+class InitialState(Strict):
+    """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
+
+    base: BaseState = Field(default_factory=BaseState)
+    joints_deg: dict[str, list[Finite]]
+    velocity: list[Finite] | None = Field(default=None, description="dq(0), one value per DOF; default 0")
+
+
+class GoalSpec(Strict):
+    """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
+
+    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = None
+    attitude_deg: Finite | None = Field(default=None, description="planar EE attitude, absolute")
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    joints_deg: list[Finite] | None = None
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> GoalSpec:
+        if (self.tip is None) == (self.joints_deg is None):
+            raise ValueError("give either tip (with attitude_deg or rpy_deg) or joints_deg")
+        if self.joints_deg is not None and (self.attitude_deg is not None or self.rpy_deg is not None):
+            raise ValueError("attitude_deg / rpy_deg go with tip, not with joints_deg")
+        return self
+
+
+class TrajectorySpec(Strict):
+    kind: Literal["quintic"] = "quintic"
+    duration: PositiveFinite = Field(description="t_f: rest-to-rest time (s)")
+    base: Literal["hold"] = "hold"
+    goals: dict[str, GoalSpec] = Field(default_factory=dict)
+    reference_latency: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(
+        default=0.0,
+        description="tau (s): the controllers receive q_d(t - tau) (the reference at 0 before t = tau), a "
+        "planner-to-controller delay; the error e stays measured against q_d(t)",
+    )
+
+
+class SineSpec(Strict):
+    amplitude: Finite
+    omega: Finite = Field(description="rad/s")
+    phase_deg: Finite = 0.0
+
+
+class StepSpec(Strict):
+    amplitude: Finite
+    time: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+
+class NoiseSpec(Strict):
+    std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+    dt: PositiveFinite = Field(description="hold time of each sample (s): band limit 1/(2 dt)")
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class DisturbanceSpec(Strict):
+    """f_D on some DOFs: the sum of its sines, constant, steps and noise, the same on each listed DOF."""
+
+    dofs: list[str] = Field(min_length=1)
+    frame: Literal["inertial", "base"] = "inertial"
+    sines: list[SineSpec] = Field(default_factory=list)
+    constant: Finite = 0.0
+    steps: list[StepSpec] = Field(default_factory=list)
+    noise: NoiseSpec | None = None
+
+
+class LimitsSpec(Strict):
+    """What one run may need at most (spacectl.sim.limits checks them before anything runs); raise a limit
+    here when a scenario means it."""
+
+    floats: Annotated[int, Field(ge=1)] = Field(default=100_000_000, description="time-series values one run records")
+    steps: Annotated[int, Field(ge=1)] = Field(default=10_000_000, description="RK4 steps of one run")
+    substeps: Annotated[int, Field(ge=1)] = Field(default=10_000, description="RK4 steps per control period")
+    noise_values: Annotated[int, Field(ge=1)] = Field(default=10_000_000, description="tabulated noise values")
+
+
+class SimulationSpec(Strict):
+    """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
+    i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
+
+    duration: PositiveFinite
+    integrator: Literal["rk4"] = "rk4"
+    max_step: PositiveFinite = Field(default=1e-3, description="longest RK4 step (s)")
+    substeps: Annotated[int, Field(ge=1, le=10_000)] | None = None
+    max_error: PositiveFinite = Field(
+        default=1.0, description="divergence bound on |q_d - q| (m, rad): beyond it the run is 'diverged'"
+    )
+    limits: LimitsSpec = Field(default_factory=LimitsSpec)
+
+    def substeps_for(self, period: float) -> int:
+        """RK4 steps per control period of length ``period``."""
+        if self.substeps is not None:
+            return self.substeps
+        return max(1, math.ceil(period / self.max_step - 1e-9))
+
+
+def _robot_kind(value: Any) -> str:
+    return "inline" if isinstance(value, dict | RobotFile) else "path"
+
+
+# ``robot:`` is a robot file's path or the robot itself (the robot file's schema, inline); the callable
+# discriminator validates only the branch the value is, so an inline robot's problems are its own.
+RobotRef = Annotated[
+    Annotated[str, Tag("path")] | Annotated[RobotFile, Tag("inline")],
+    Discriminator(_robot_kind),
+]
+
+
+class ScenarioFile(Strict):
+    """A scenario document after every ``extends:`` has been applied."""
+
+    name: RunName
+    description: str = ""
+    extends: str | None = Field(default=None, description="a scenario file this one overrides")
+    robot: RobotRef = Field(
+        description="robot file, relative to the scenario file that names it, or the robot inline (robot file schema)"
+    )
+    plant: PlantSpec = Field(default_factory=PlantSpec)
+    payload: dict[str, PayloadSpec] = Field(
+        default_factory=dict, description="arm -> the body fixed to its end-effector frame (plant and/or model)"
+    )
+    initial: InitialState
+    trajectory: TrajectorySpec
+    disturbances: list[DisturbanceSpec] = Field(default_factory=list)
+    simulation: SimulationSpec
+    controllers: dict[RunName, dict[str, Any]] = Field(
+        min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
+    )

@@ -1,0 +1,245 @@
+"""The sampled-data closed loop: a controller sampling at its period delta, a zero-order hold, an RK4 plant.
+
+At each sampling instant t_k = k delta the controller reads the measured (q, dq), the reference and its
+memory and returns F_k; the plant (the true model, not the controllers' nominal one) is integrated over
+[t_k, t_k + delta] by ``substeps`` RK4 steps with F_k held and the disturbance f_D(t, q) evaluated at every
+stage. The run stops, with status ``diverged`` and the time, as soon as the state is not finite or the
+tracking error leaves the scenario's bound. The loop is one compiled function per control law, built-in or
+third-party (:func:`loop_for`: once per process, then from numba's cache); a plain-Python law runs the same
+loop source uncompiled.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import logging
+import math
+import os
+import re
+import sys
+import threading
+import time
+import types
+from collections.abc import Callable
+
+import numba
+import numpy as np
+from numba import njit
+from numba.extending import is_jitted
+
+from ..control.base import Controller
+from ..model.kinematics import configuration_error
+from ..model.robot import Robot
+from ..model.spatial import copy_into, jit
+from ..model.tree import make_data
+from .integrators import rk4_step_into
+from .result import DIVERGED, OK, RunResult
+from .trajectory import QuinticReference, quintic_sample
+
+__all__ = ["DIVERGED", "OK", "Interrupted", "Progress", "RunResult", "closed_loop", "sample_count"]
+
+
+@jit
+def _all_finite(x: np.ndarray) -> bool:
+    for i in range(x.shape[0]):
+        if not np.isfinite(x[i]):
+            return False
+    return True
+
+
+law: Callable | None = None
+"""The control law :func:`_run` calls: each copy that :func:`loop_for` makes binds its own."""
+
+
+def _run(
+    params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data, terms,
+    noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
+):  # fmt: skip
+    """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
+    impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
+    far, diverged_at or -1). ``law`` is a global of the copy :func:`loop_for` makes for each law.
+
+    The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
+    before t = latency), and its e, de against it; the recorded e and q_d, dq_d stay against q_d(t) (Eq. 43).
+    """
+    kind = nominal.kind
+    h = period / substeps
+    qk, vk = q.copy(), v.copy()
+    values = np.empty(terms.shape[0])  # the disturbance's signals at a stage's time
+    for k in range(k_begin, k_end):
+        t = k * period
+        q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
+        e = configuration_error(kind, q_d, qk)
+        if not (_all_finite(qk) and _all_finite(vk)) or np.max(np.abs(e)) > max_error:
+            return k, t
+        r_d, dr_d, ddr_d, e_c = q_d, dq_d, ddq_d, e  # what the controller receives
+        if latency > 0.0:
+            r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
+            e_c = configuration_error(kind, r_d, qk)
+        F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
+        T[k] = t
+        for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
+            copy_into(dst[k], src)
+        if not _all_finite(F):
+            return k + 1, t
+        if k == n_samples - 1:
+            break
+        for j in range(substeps):
+            rk4_step_into(plant, plant_data, terms, noise, values, t + j * h, h, qk, vk, F, impulse)
+    copy_into(q, qk)
+    copy_into(v, vk)
+    return k_end, -1.0
+
+
+def sample_count(duration: float, period: float) -> int:
+    """Sampling instants t_k = k delta <= duration, k = 0, 1, ..."""
+    return math.floor(duration / period + 1e-9) + 1
+
+
+_LOOPS: dict[Callable, Callable] = {}
+_LOOPS_LOCK = threading.Lock()  # runs on threads share the loops
+
+
+def loop_for(law: Callable) -> Callable:
+    """The loop bound to ``law``, made once per law and process: compiled with it (and cached on disk under a
+    name that carries the law's module, name and a digest of its module's source, so an edited plugin is
+    recompiled) when the law is a numba function, plain Python otherwise."""
+    with _LOOPS_LOCK:
+        loop = _LOOPS.get(law)
+        if loop is None:
+            loop = types.FunctionType(_run.__code__, {**_run.__globals__, "law": law}, "_run")
+            if is_jitted(law):
+                loop.__qualname__ = f"_run__{_law_key(law)}"
+                loop = njit(cache=True, nogil=True)(loop)
+            _LOOPS[law] = loop
+        return loop
+
+
+def _law_key(law) -> str:
+    """An identifier naming a jitted law and the source of its module."""
+    fn = law.py_func
+    module = sys.modules.get(fn.__module__)
+    source = inspect.getsource(module) if module is not None else fn.__code__.co_code.hex()
+    digest = hashlib.sha256(source.encode()).hexdigest()[:12]
+    return re.sub(r"\W", "_", f"{fn.__module__}_{fn.__qualname__}_{digest}")
+
+
+class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the run)
+    """The run was stopped between two chunks of samples, at the caller's request; nothing of it is kept."""
+
+
+Progress = Callable[[str, float], None]
+"""``progress(phase, t)``: phase ``"compiling"`` or ``"loading"`` (t = 0) before the process's first run
+compiles the loop or loads it from numba's cache, then ``"running"`` with the simulated time reached,
+after every chunk of samples."""
+
+STEPS_PER_CHUNK = 2000
+"""RK4 steps between two returns of the compiled loop to Python (progress, stop requests): tens of ms."""
+
+_log = logging.getLogger("spacectl")
+
+
+def _announce_compile(loop) -> str | None:
+    """Before the first call of ``loop`` in this process: log, and return, whether it is about to be compiled
+    (``"compiling"``: no machine code on disk yet) or loaded from numba's cache (``"loading"``); None after."""
+    if not is_jitted(loop) or loop.signatures:
+        return None
+    cache = getattr(loop, "_cache", None)
+    index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+    if index is not None and not os.path.exists(index):
+        _log.warning(
+            "compiling spacectl's simulation kernels for this environment (once: about 15 s, and a few seconds "
+            "more for each further control law; later processes load them from %s)",
+            numba.config.CACHE_DIR,
+        )
+        return "compiling"
+    _log.info("loading spacectl's compiled kernels from %s", numba.config.CACHE_DIR)
+    return "loading"
+
+
+def closed_loop(
+    *,
+    scenario: str,
+    controller: Controller,
+    nominal: Robot,
+    plant: Robot,
+    reference: QuinticReference,
+    disturbance: tuple[np.ndarray, np.ndarray],
+    q0: np.ndarray,
+    dq0: np.ndarray,
+    duration: float,
+    substeps: int,
+    max_error: float,
+    reference_latency: float = 0.0,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> RunResult:
+    """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration).
+
+    ``reference_latency`` (s) delays the reference the controller receives, not the one e is measured
+    against. The compiled loop returns every :data:`STEPS_PER_CHUNK` RK4 steps: then ``progress`` is told
+    the simulated time and, if ``stop()`` is true, the run ends with :class:`Interrupted`.
+    """
+    if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
+        raise ValueError("the plant and the nominal model must have the same structure")
+    n_samples = sample_count(duration, controller.period)
+    loop = loop_for(controller.law)
+    terms, noise = disturbance
+    q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
+    memory, impulse = controller.new_memory(), np.zeros(6)
+    nominal_data = make_data(nominal.model, nominal.kernel_model)
+    plant_data = make_data(plant.model, plant.kernel_model)
+    # the compiled loop takes the models as the kernels do; a plain-Python law gets the named tuples it can read
+    nominal_model, plant_model = (
+        (nominal.kernel_model, plant.kernel_model) if is_jitted(loop) else (nominal.model, plant.model)
+    )
+    series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
+    series.append(np.empty((n_samples, v.size)))
+    M0 = plant.momentum(q, v)
+
+    def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
+        return loop(
+            controller.params, state[0], controller.period, int(substeps), k_begin, k_end, n_samples,
+            nominal_model, nominal_data, plant_model, plant_data, terms, noise, reference.q_start, reference.q_goal,
+            reference.duration, float(reference_latency), state[1], state[2], state[3], float(max_error), *series,
+        )  # fmt: skip
+
+    start = time.perf_counter()
+    if is_jitted(loop):
+        phase = _announce_compile(loop)
+        if progress is not None and phase is not None:
+            progress(phase, 0.0)
+        run(0, 1, (controller.new_memory(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads
+    compiled = time.perf_counter()
+    chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
+    count, diverged_at = 0, -1.0
+    while count < n_samples and diverged_at < 0.0:
+        count, diverged_at = run(count, min(n_samples, count + chunk), (memory, q, v, impulse))
+        if progress is not None:
+            progress("running", min(count, n_samples - 1) * controller.period)
+        if stop is not None and count < n_samples and stop():
+            raise Interrupted(f"{scenario}/{controller.name} stopped at t = {count * controller.period:g} s")
+    wall = time.perf_counter() - compiled
+    residual = plant.momentum(q, v) - M0 - impulse
+    t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
+    diverged = diverged_at >= 0.0
+    return RunResult(
+        scenario=scenario,
+        controller=controller.name,
+        dof_names=nominal.dof_names,
+        period=controller.period,
+        substeps=int(substeps),
+        status=DIVERGED if diverged else OK,
+        diverged_at=float(diverged_at) if diverged else None,
+        t=t,
+        q=q_,
+        dq=dq,
+        q_d=q_d,
+        dq_d=dq_d,
+        F=F,
+        e=e,
+        momentum_residual=residual,
+        wall_time=wall,
+        compile_time=compiled - start,
+    )

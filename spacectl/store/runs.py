@@ -1,0 +1,736 @@
+"""The run store: one directory per run, ``<root>/<scenario>/<controller>/``, written atomically.
+
+A run directory holds exactly four files:
+
+``metrics.json``
+    ``scenario, controller, status, diverged_at, rms_error, rms_input, peak_error, final_error,
+    momentum_drift, samples, period, substeps``; the per-DOF indicators are ``{dof: value}`` and all five
+    indicators are null for a diverged run.
+``timeseries.parquet``
+    One row per sampling instant. Columns ``t``, then ``q_d.<c>``, ``q.<c>`` for every configuration
+    coordinate ``c``, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` for every DOF ``d``. The
+    configuration coordinates are the DOF names, except that a spatial base's rotation DOFs
+    ``<p>rx, <p>ry, <p>rz`` become its unit quaternion ``<p>qx, <p>qy, <p>qz, <p>qw`` (scalar last), e.g.
+    ``q.base_qw``. The schema metadata key ``spacectl`` holds JSON with the DOF and coordinate names, the
+    unit of every column, the period, substeps, status and diverged_at; every field also carries its
+    ``unit`` in its own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
+``scenario.yaml``
+    The resolved scenario document the run was made from (every ``extends:`` applied, the robot inline):
+    ``spacectl run RUN_DIR/scenario.yaml`` redoes the run from this file alone, anywhere.
+``provenance.json``
+    See :mod:`spacectl.store.provenance`.
+
+A run written with ``timeseries_every=None`` (a sweep's ``store: metrics``) has no ``timeseries.parquet``:
+it is a complete run of the three other files. With ``timeseries_every=k`` the time series keeps every
+k-th sampling instant (the metrics are always those of the full run); its metadata says ``every: k``.
+
+Atomicity: everything is written and fsynced into ``.tmp-<host>-<pid>-*`` beside the target, then renamed
+into place, so a reader sees either no run or a complete one. With ``force`` the new run and the old one
+are swapped in one step (Linux renameat2 RENAME_EXCHANGE); where that call is missing the old run is
+renamed aside first, leaving a moment with no run. What a crash can leave behind is only ``.tmp-*``: the
+first write of a process to a store removes those of dead writers (:func:`remove_stale_tmp`).
+
+Integrity: a run's identity is its place, ``<scenario>/<controller>``. Readers ignore names starting with
+``.``; any other directory holding a run file is a run, sound or broken (:class:`BrokenRun`): a required
+file missing, JSON that is not strict JSON (NaN and Infinity refused), metrics.json disagreeing with the
+run's place, a status disagreeing with the numbers, or an indicator that is negative or not finite.
+:func:`scan_runs` returns both; :func:`find_runs` raises :class:`CorruptRunError` unless ``skip_broken``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import errno
+import json
+import math
+import os
+import re
+import secrets
+import shutil
+import sys
+import threading
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..files.errors import one_line
+from ..files.fileio import HOST as _HOST
+from ..files.fileio import TMP_PREFIX, tmp_prefix
+from ..files.fileio import fsync as _fsync
+from ..files.fileio import write_synced as _write_text
+from ..files.yamlio import dump_yaml, load_yaml
+from ..model.coordinates import configuration_names, dof_units
+from ..model.coordinates import coordinate_unit as _coordinate_unit
+from ..schema.robot import MAX_NAME_LENGTH, NAME_PATTERN
+from ..sim.metrics import Metrics, metrics
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from ..sim.result import RunResult
+
+__all__ = [
+    "METRICS_FILE",
+    "PROVENANCE_FILE",
+    "REQUIRED_FILES",
+    "RUN_FILES",
+    "SCENARIO_FILE",
+    "TIMESERIES_FILE",
+    "BrokenRun",
+    "CorruptRunError",
+    "NotARunError",
+    "RunExists",
+    "StoreScan",
+    "StoredRun",
+    "check_timeseries",
+    "configuration_names",
+    "dof_units",
+    "find_runs",
+    "has_run_files",
+    "import_writer",
+    "is_run_dir",
+    "is_stale_tmp",
+    "iter_runs",
+    "load_strict_json",
+    "metrics_problem",
+    "read_metrics",
+    "read_run",
+    "read_timeseries",
+    "remove_stale_tmp",
+    "run_dir",
+    "run_place",
+    "scan_runs",
+    "store_root_problem",
+    "tmp_prefix",
+    "write_run",
+]
+
+METRICS_FILE = "metrics.json"
+TIMESERIES_FILE = "timeseries.parquet"
+SCENARIO_FILE = "scenario.yaml"
+PROVENANCE_FILE = "provenance.json"
+RUN_FILES = (METRICS_FILE, TIMESERIES_FILE, SCENARIO_FILE, PROVENANCE_FILE)
+REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-only run has no time series
+METADATA_KEY = b"spacectl"
+FORMAT_VERSION = 1
+
+_NAME = re.compile(NAME_PATTERN)
+
+
+class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
+    """The run directory is already there and ``force`` was not given."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        super().__init__(errno.EEXIST, "run already exists (force=True replaces it)", str(path))
+
+    def __str__(self) -> str:
+        return f"{self.path}: run already exists (force=True replaces it)"
+
+
+class NotARunError(ValueError):
+    """A path is not a complete run directory."""
+
+
+# -- layout ---------------------------------------------------------------------------------------------
+
+
+def store_root_problem(root: str | os.PathLike[str]) -> str | None:
+    """Why runs could not be written under ``root`` (checked before anything is simulated), or None: it
+    must be a directory, or creatable in the nearest existing one, and writable."""
+    path = Path(root)
+    existing = path
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not existing.is_dir():
+        return f"{existing} is not a directory" if existing == path else f"{existing} is a file, not a directory"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} is not writable"
+    return None
+
+
+def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
+    """Where a run lives in a store; both names must be plain file names (letters, digits, ``_.-``)."""
+    for what, name in (("scenario", scenario_name), ("controller", controller_name)):
+        if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
+            raise ValueError(f"invalid {what} name for a run directory: {name!r}")
+    return Path(root) / scenario_name / controller_name
+
+
+# -- writing --------------------------------------------------------------------------------------------
+
+
+def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, found: Metrics) -> dict[str, Any]:
+    m = found.to_dict()
+    m.update(scenario=scenario_name, controller=controller_name)
+    keys = ("scenario", "controller", "status", "diverged_at", "rms_error", "rms_input", "peak_error")
+    keys += ("final_error", "momentum_drift", "samples")
+    return {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
+
+
+def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, every: int = 1):
+    import pyarrow as pa
+
+    dofs = list(run.dof_names)
+    coords = configuration_names(dofs, run.q.shape[1])
+    columns: dict[str, np.ndarray] = {"t": run.t[::every]}
+    units: dict[str, str] = {"t": "s"}
+    for prefix, values in (("q_d", run.q_d), ("q", run.q)):
+        for j, c in enumerate(coords):
+            columns[f"{prefix}.{c}"], units[f"{prefix}.{c}"] = values[::every, j], _coordinate_unit(c)
+    per_dof = (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0))
+    for prefix, values, unit in per_dof:
+        for j, d in enumerate(dofs):
+            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[::every, j], dof_units(d)[unit]
+    fields = [pa.field(name, pa.float64(), nullable=False, metadata={"unit": units[name]}) for name in columns]
+    meta = {
+        "format": FORMAT_VERSION,
+        "scenario": scenario_name,
+        "controller": controller_name,
+        "dof_names": dofs,
+        "configuration_names": coords,
+        "units": units,
+        "period": float(run.period),
+        "substeps": int(run.substeps),
+        "status": run.status,
+        "diverged_at": run.diverged_at,
+        **({"every": every} if every != 1 else {}),
+    }
+    schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta).encode()})
+    arrays = [_float64_array(pa, v) for v in columns.values()]
+    return pa.Table.from_arrays(arrays, schema=schema)
+
+
+def import_writer() -> None:
+    """Import what writing a time series needs (pyarrow's Parquet writer), ahead of the first write."""
+    import pyarrow.parquet  # noqa: F401
+
+
+def _float64_array(pa, values: np.ndarray):
+    """A pyarrow float64 array over the numpy buffer (pa.array would import pandas to inspect its input)."""
+    data = np.ascontiguousarray(values, dtype=np.float64)
+    return pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)])
+
+
+def _write_json(path: Path, doc: Any) -> None:
+    _write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+
+
+def _write_parquet(path: Path, table) -> None:
+    import pyarrow.parquet as pq
+
+    # Dictionaries do not help floats; split into byte planes they compress by a quarter more and write and
+    # read faster (Case C's CTC, 40001 x 55: 13.3 -> 10.0 MB, write + fsync 49 -> 38 ms, read 15 -> 9 ms).
+    pq.write_table(table, path, compression="zstd", use_dictionary=False, use_byte_stream_split=True)
+    _fsync(path)
+
+
+def _write_files(
+    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, found: Metrics, doc_yaml: str, prov: dict,
+    every: int | None,
+) -> None:  # fmt: skip
+    # indicators that overflow make the run diverged, with the time (metrics.with_overflow)
+    run = replace(run, status=found.status, diverged_at=found.diverged_at)
+    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
+    if every is not None:
+        _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
+    header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
+    _write_text(tmp / SCENARIO_FILE, header + doc_yaml)
+    _write_json(tmp / PROVENANCE_FILE, prov)
+    _fsync(tmp)
+
+
+def _new_dir(parent: Path, prefix: str) -> Path:
+    """A new uniquely named directory with the usual 0o777-minus-umask permissions (mkdtemp gives 0o700),
+    without touching the process umask."""
+    for _ in range(100):
+        path = parent / f"{tmp_prefix()}{prefix}{secrets.token_hex(6)}"
+        try:
+            path.mkdir()
+            return path
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"cannot create a temporary directory in {parent}")
+
+
+# -- leftovers --------------------------------------------------------------------------------------------
+#
+# A writer's temporary names are ``.tmp-<host>-<pid>-...``. A killed writer leaves its ``.tmp-*`` behind;
+# the first write of a process to a store removes those whose writer is gone: on this host, a pid that is
+# not alive (a live writer here is never touched); from another host, or of an older unnamed form, only what
+# was last modified before this process started (a writer elsewhere touches its directory as it writes).
+
+_CLEANED: set[Path] = set()
+_CLEAN_LOCK = threading.Lock()
+
+
+def _process_start() -> float:
+    """When this process started (s since the epoch): from /proc where there is one, else the import time."""
+    try:
+        fields = Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(
+            float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines() if line.startswith("btime")
+        )
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, StopIteration):
+        return _IMPORTED
+
+
+_IMPORTED = time.time()
+PROCESS_START = _process_start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def is_stale_tmp(path: Path, started: float = PROCESS_START) -> bool:
+    """Whether ``path`` (a ``.tmp-*`` name) is a dead writer's leftover (see the comment above)."""
+    match = re.fullmatch(rf"{re.escape(TMP_PREFIX)}([A-Za-z0-9_.]+)-(\d+)-.*", path.name, re.DOTALL)
+    if match and match.group(1) == _HOST:
+        return not _alive(int(match.group(2)))
+    try:
+        return path.lstat().st_mtime < started
+    except FileNotFoundError:
+        return False
+
+
+def remove_stale_tmp(root: str | os.PathLike[str]) -> list[Path]:
+    """Remove the dead writers' ``.tmp-*`` leftovers in a store (its root and its scenario directories),
+    once per process and store; returns what was removed."""
+    root = Path(os.path.abspath(root))
+    with _CLEAN_LOCK:
+        if root in _CLEANED:
+            return []
+        _CLEANED.add(root)
+    removed = []
+    for folder in [root, *_visible_dirs(root)]:
+        try:
+            leftovers = [p for p in folder.iterdir() if p.name.startswith(TMP_PREFIX) and is_stale_tmp(p)]
+        except OSError:
+            continue
+        for path in leftovers:
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path, ignore_errors=True)
+            else:
+                with contextlib.suppress(FileNotFoundError):
+                    path.unlink()
+            removed.append(path)
+    return removed
+
+
+def write_run(
+    root: str | os.PathLike[str],
+    scenario_name: str,
+    controller_name: str,
+    run: RunResult,
+    resolved_doc: dict,
+    provenance: dict,
+    force: bool = False,
+    timeseries_every: int | None = 1,
+    document_yaml: str | None = None,
+    found: Metrics | None = None,
+) -> Path:
+    """Store a run as ``root/<scenario>/<controller>/`` and return that directory; the time series keeps
+    every ``timeseries_every``-th sample (None: no time series, a metrics-only run). ``document_yaml``:
+    ``resolved_doc`` as :func:`~spacectl.scenario.load.dump_yaml` writes it, when the caller has it already
+    (:attr:`Scenario.document_yaml <spacectl.scenario.resolve.Scenario.document_yaml>`, one dump for all its runs).
+    ``found``: the run's indicators as :func:`spacectl.sim.metrics.metrics` gives them, from the caller that ran it
+    (:func:`spacectl.run.record.record_run`); worked out here only when not given.
+
+    Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
+    aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
+    """
+    target = run_dir(root, scenario_name, controller_name)
+    if not force and os.path.lexists(target):
+        raise RunExists(target)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_tmp(root)
+    tmp = _new_dir(target.parent, "")
+    try:
+        doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
+        found = metrics(run) if found is None else found
+        _write_files(tmp, scenario_name, controller_name, run, found, doc_yaml, provenance, timeseries_every)
+        _move_into_place(tmp, target, force)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    _fsync(target.parent)
+    return target
+
+
+_TAKEN = (errno.EEXIST, errno.ENOTEMPTY, errno.ENOTDIR)  # rename(2) onto an existing non-empty dir or a file
+
+
+def _move_into_place(tmp: Path, target: Path, force: bool) -> None:
+    """Rename ``tmp`` to ``target``; with ``force`` an existing ``target`` is renamed aside first, then deleted."""
+    if not os.path.lexists(target):
+        try:
+            os.rename(tmp, target)
+            return
+        except OSError as exc:
+            if exc.errno not in _TAKEN:
+                raise
+            if not force:
+                raise RunExists(target) from None
+    if not force:
+        raise RunExists(target)
+    if _exchange(tmp, target):  # one atomic step: readers see the old run or the new one, never neither
+        shutil.rmtree(tmp, ignore_errors=True)
+        return
+    aside = _new_dir(target.parent, "old-")
+    os.rename(target, aside / target.name)
+    try:
+        os.rename(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):  # put the old run back; if that fails it stays in .tmp-old-*
+            os.rename(aside / target.name, target)
+            aside.rmdir()
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths atomically with Linux's renameat2(RENAME_EXCHANGE); False where it is not available."""
+    if sys.platform != "linux":
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    ok = renameat2(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0
+    return ok
+
+
+# -- reading ------------------------------------------------------------------------------------------
+#
+# A run's identity is its place in the store: ``<root>/<scenario>/<controller>/``. Every reader checks
+# that metrics.json agrees with it and holds a sound run (strict JSON, no NaN or Infinity, status and numbers
+# consistent, indicators finite and non-negative); a directory with any run file that fails this is a
+# :class:`BrokenRun`, listed with the reason, never silently skipped and never shown as numbers.
+
+INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
+PER_DOF = INDICATORS[:4]
+_METRICS_KEYS = ("scenario", "controller", "status", "diverged_at", *INDICATORS, "samples")
+_STATUSES = ("ok", "diverged")
+
+
+@dataclass(frozen=True)
+class BrokenRun:
+    """A directory with run files that do not make a sound run: which file, where in it, and why."""
+
+    path: Path  # the run directory
+    file: str | None  # the file at fault (None: the directory)
+    reason: str
+    line: int | None = None
+    column: int | None = None
+
+    def __str__(self) -> str:
+        where = self.path / self.file if self.file else self.path
+        position = f":{self.line}:{self.column}" if self.line is not None else ""
+        return one_line(f"{where}{position}: {self.reason}")
+
+
+class CorruptRunError(NotARunError):
+    """Run directories whose files do not hold a sound run; ``broken`` lists them, ``str()`` one line each."""
+
+    def __init__(self, broken: Sequence[BrokenRun]) -> None:
+        self.broken = list(broken)
+        super().__init__("\n".join(map(str, self.broken)))
+
+
+@dataclass(frozen=True)
+class StoreScan:
+    """What a path holds: the sound runs and the broken ones."""
+
+    runs: list[StoredRun]
+    broken: list[BrokenRun]
+
+
+def is_run_dir(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` has every file of a run (not hidden, all four files present, or the three of a
+    metrics-only run); :func:`read_run` also checks what they hold."""
+    path = Path(path)
+    return not path.name.startswith(".") and path.is_dir() and all((path / f).is_file() for f in REQUIRED_FILES)
+
+
+def has_run_files(path: Path) -> bool:
+    """Whether a visible directory holds any of a run's files: a run, sound or broken."""
+    return not path.name.startswith(".") and path.is_dir() and any(os.path.lexists(path / f) for f in RUN_FILES)
+
+
+def _require_run(path: str | os.PathLike[str]) -> Path:
+    path = Path(path)
+    if not path.is_dir():
+        raise NotARunError(f"{path}: not a run directory (no such directory)")
+    if path.name.startswith("."):
+        raise NotARunError(f"{path}: not a run directory (hidden)")
+    for name in REQUIRED_FILES:
+        if not (path / name).is_file():
+            raise CorruptRunError([BrokenRun(path, name, "missing (the run is incomplete)")])
+    if os.path.lexists(path / TIMESERIES_FILE) and not (path / TIMESERIES_FILE).is_file():
+        raise CorruptRunError([BrokenRun(path, TIMESERIES_FILE, "not a file")])
+    return path
+
+
+class _NonFiniteError(ValueError):
+    pass
+
+
+def _reject_constant(token: str) -> Any:
+    raise _NonFiniteError(token)
+
+
+_CONSTANT = re.compile(r"-?Infinity|NaN")
+MAX_JSON_BYTES = 64 << 20
+
+
+def load_strict_json(run: Path, name: str) -> Any:
+    """A run file's JSON, strictly: NaN and Infinity (which :func:`json.loads` accepts) are refused too.
+    Raises :class:`CorruptRunError` naming the file, line and column."""
+    try:
+        size = (run / name).stat().st_size
+        if size > MAX_JSON_BYTES:  # bounded work for any input: spacectl writes a few kB per run
+            reason = f"{size} bytes, more than the {MAX_JSON_BYTES >> 20} MiB a run's JSON file may have"
+            raise CorruptRunError([BrokenRun(run, name, reason)])
+        text = (run / name).read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise CorruptRunError([BrokenRun(run, name, "not UTF-8 text")]) from None
+    except OSError as exc:
+        raise CorruptRunError([BrokenRun(run, name, f"cannot be read ({exc.strerror or exc})")]) from None
+    try:
+        return json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise CorruptRunError([BrokenRun(run, name, f"invalid JSON: {exc.msg}", exc.lineno, exc.colno)]) from None
+    except _NonFiniteError as exc:
+        match = next((m for m in _CONSTANT.finditer(text) if m.group() == str(exc)), None)
+        pos = match.start() if match else 0
+        line, column = text.count("\n", 0, pos) + 1, pos - text.rfind("\n", 0, pos)
+        reason = f"invalid JSON: {exc} is not a JSON number (a stored value is not finite)"
+        raise CorruptRunError([BrokenRun(run, name, reason, line, column)]) from None
+    except RecursionError:
+        raise CorruptRunError([BrokenRun(run, name, "invalid JSON: nested too deeply")]) from None
+
+
+def _number(x: object) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool)
+
+
+def _indicator_problem(name: str, values: object) -> str | None:
+    if not isinstance(values, dict) or not values:
+        return f"{name}: must be a non-empty object of numbers for an ok run"
+    for key, value in values.items():
+        if not _number(value):
+            return f"{name}.{key}: must be a number (got {json.dumps(value)[:40]})"
+        if not math.isfinite(value) or value < 0:
+            return f"{name}.{key}: must be finite and non-negative (got {value!r})"
+    return None
+
+
+def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
+    """Why a ``metrics.json`` document is not a sound run stored as ``<scenario>/<controller>``, or None.
+
+    Its names must be the run's place in the store; an ok run has no divergence time and every indicator,
+    each value finite and non-negative, the four per-DOF ones over the same DOFs; a diverged run has its
+    time (finite, non-negative) and no indicator (null).
+    """
+    if not isinstance(doc, dict):
+        return "must be a JSON object"
+    missing = [k for k in _METRICS_KEYS if k not in doc]
+    if missing:
+        return f"{missing[0]}: missing"
+    for key, place in (("scenario", scenario), ("controller", controller)):
+        if doc[key] != place:
+            stored = json.dumps(doc[key])[:80]
+            return f"{key}: {stored} disagrees with the run's place in the store ({scenario}/{controller})"
+    status, at = doc["status"], doc["diverged_at"]
+    if status not in _STATUSES:
+        return f"status: must be ok or diverged (got {json.dumps(status)[:40]})"
+    samples = doc["samples"]
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
+        return f"samples: must be a non-negative integer (got {json.dumps(samples)[:40]})"
+    for key, kind in (("period", float), ("substeps", int)):
+        value = doc.get(key, 1)
+        if not _number(value) or not math.isfinite(value) or value <= 0 or (kind is int and not isinstance(value, int)):
+            return f"{key}: must be a positive {'integer' if kind is int else 'number'} (got {json.dumps(value)[:40]})"
+    if status == "diverged":
+        if not _number(at) or not math.isfinite(at) or at < 0:
+            return f"diverged_at: a diverged run needs its finite divergence time (got {json.dumps(at)[:40]})"
+        with_numbers = [k for k in INDICATORS if doc[k] is not None]
+        if with_numbers:
+            return f"{with_numbers[0]}: status diverged disagrees with stored numbers (a diverged run has null)"
+        return None
+    if at is not None:
+        return f"diverged_at: status ok disagrees with a divergence time ({json.dumps(at)[:40]})"
+    for key in INDICATORS:
+        problem = _indicator_problem(key, doc[key])
+        if problem:
+            return problem
+    dofs = list(doc["rms_error"])
+    for key in PER_DOF[1:]:
+        if list(doc[key]) != dofs:
+            return f"{key}: DOFs {', '.join(doc[key])} disagree with rms_error's {', '.join(dofs)}"
+    return None
+
+
+def run_place(path: str | os.PathLike[str]) -> tuple[str, str]:
+    """(scenario, controller) of a run directory: the names of its parent and of itself."""
+    absolute = Path(os.path.abspath(path))
+    return absolute.parent.name, absolute.name
+
+
+@dataclass(frozen=True)
+class StoredRun:
+    """A sound run directory: its metrics and provenance (the time series is read on demand). Its scenario
+    and controller are its place in the store, which its metrics agree with."""
+
+    path: Path
+    metrics: dict[str, Any] = field(repr=False)
+    provenance: dict[str, Any] = field(repr=False)
+
+    @property
+    def scenario(self) -> str:
+        return run_place(self.path)[0]
+
+    @property
+    def controller(self) -> str:
+        return run_place(self.path)[1]
+
+    @property
+    def status(self) -> str:
+        return self.metrics["status"]
+
+    def timeseries(self) -> pd.DataFrame:
+        return read_timeseries(self.path)
+
+    def scenario_document(self) -> dict:
+        return load_yaml(self.path / SCENARIO_FILE).data
+
+
+def read_metrics(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """The ``metrics.json`` of a run directory, checked (:func:`metrics_problem`); raises
+    :class:`CorruptRunError` naming the file and the reason."""
+    path = _require_run(path)
+    doc = load_strict_json(path, METRICS_FILE)
+    problem = metrics_problem(doc, *run_place(path))
+    if problem:
+        raise CorruptRunError([BrokenRun(path, METRICS_FILE, problem)])
+    return doc
+
+
+def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """The time series of a run directory; ``df.attrs["spacectl"]`` holds the schema metadata (names, units)."""
+    import pyarrow.parquet as pq
+
+    path = _require_run(path)
+    if not (path / TIMESERIES_FILE).is_file():
+        raise NotARunError(f"{path}: a metrics-only run (stored without {TIMESERIES_FILE})")
+    table = pq.read_table(path / TIMESERIES_FILE)
+    frame = table.to_pandas()
+    frame.attrs["spacectl"] = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
+    return frame
+
+
+def check_timeseries(path: str | os.PathLike[str], samples: int | None = None) -> BrokenRun | None:
+    """Why a run's ``timeseries.parquet`` cannot be read as the run's (a damaged footer, metadata naming
+    another run, other than ``samples`` rows once decimated), from its footer alone; None when it reads,
+    or when the run has none (metrics-only)."""
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    if not (path / TIMESERIES_FILE).is_file():
+        return None
+    try:
+        footer = pq.ParquetFile(path / TIMESERIES_FILE)
+        meta = json.loads((footer.schema_arrow.metadata or {}).get(METADATA_KEY, b"{}"))
+        rows = footer.metadata.num_rows
+    except Exception as exc:  # pyarrow raises its own error types for a damaged file
+        return BrokenRun(path, TIMESERIES_FILE, f"not a readable time series ({type(exc).__name__}: {exc})")
+    scenario, controller = run_place(path)
+    stored = (meta.get("scenario", scenario), meta.get("controller", controller))
+    if stored != (scenario, controller):
+        why = f"its metadata names {'/'.join(map(str, stored))}, not its place in the store ({scenario}/{controller})"
+        return BrokenRun(path, TIMESERIES_FILE, why)
+    every = meta.get("every", 1)
+    if samples is not None and isinstance(every, int) and every >= 1 and rows != -(-samples // every):
+        kept = f" (every {every}-th kept)" if every > 1 else ""
+        why = f"{rows} rows, but metrics.json has {samples} samples{kept}"
+        return BrokenRun(path, TIMESERIES_FILE, why)
+    return None
+
+
+def read_run(path: str | os.PathLike[str]) -> StoredRun:
+    """A sound run directory; raises :class:`CorruptRunError` for a broken one, :class:`NotARunError` for
+    anything else."""
+    metrics_doc = read_metrics(path)
+    path = Path(path)
+    prov = load_strict_json(path, PROVENANCE_FILE)
+    if not isinstance(prov, dict):
+        raise CorruptRunError([BrokenRun(path, PROVENANCE_FILE, "must be a JSON object")])
+    return StoredRun(path, metrics_doc, prov)
+
+
+def _visible_dirs(path: Path) -> list[Path]:
+    try:
+        return sorted(p for p in path.iterdir() if not p.name.startswith(".") and p.is_dir())
+    except (FileNotFoundError, NotADirectoryError):
+        return []
+
+
+def _candidates(path: Path) -> list[Path]:
+    """The run directories at ``path``: itself, its children (a scenario directory) or its grandchildren
+    (a store root); any visible directory with a run file counts."""
+    if has_run_files(path):
+        return [path]
+    children = _visible_dirs(path)
+    runs = [c for c in children if has_run_files(c)]
+    return runs or [run for child in children for run in _visible_dirs(child) if has_run_files(run)]
+
+
+def scan_runs(path: str | os.PathLike[str]) -> StoreScan:
+    """Every run at ``path`` (a run directory, a scenario directory of a store, or a store root), sound or
+    broken, sorted by scenario, controller. Raises :class:`NotARunError` if ``path`` is no directory."""
+    path = Path(path)
+    if not path.is_dir():
+        raise NotARunError(f"{path}: no such run or store")
+    runs, broken = [], []
+    for candidate in _candidates(path):
+        try:
+            runs.append(read_run(candidate))
+        except CorruptRunError as exc:
+            broken.extend(exc.broken)
+        except NotARunError:  # removed while we looked
+            continue
+    return StoreScan(runs, broken)
+
+
+def find_runs(path: str | os.PathLike[str], skip_broken: bool = False) -> list[StoredRun]:
+    """The sound runs at ``path`` (see :func:`scan_runs`); raises :class:`CorruptRunError` listing the broken
+    ones unless ``skip_broken``."""
+    found = scan_runs(path)
+    if found.broken and not skip_broken:
+        raise CorruptRunError(found.broken)
+    return found.runs
+
+
+def iter_runs(root: str | os.PathLike[str], skip_broken: bool = False) -> Iterator[StoredRun]:
+    """Every sound run of a store, ``root/<scenario>/<controller>/``, sorted by scenario, controller;
+    :class:`CorruptRunError` for broken ones unless ``skip_broken``."""
+    root = Path(root)
+    if not root.is_dir():
+        raise NotADirectoryError(f"{root}: not a directory")
+    yield from find_runs(root, skip_broken)

@@ -1,0 +1,139 @@
+"""Per-DOF comparison of stored runs: one row per run, one column per DOF, of one indicator of
+``metrics.json`` (RMS error and input of Eq. 43, peak and final error).
+
+Used by ``spacectl compare`` (text formats in :mod:`spacectl.views.compare_text`) and by the report. The
+smallest value of each DOF column is marked only among the runs of the same scenario (same name and same
+scenario hash): comparing controllers is meaningful, comparing scenarios is not. A column of a scenario is
+marked only when two or more of its runs have a value in it. For an error the smallest is the best; for an
+input it is only the smallest (:attr:`Comparison.mark_word`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from ..model.coordinates import dof_units
+from ..sim.metrics import sci
+from ..sim.result import OK
+from ..store.runs import StoredRun
+
+__all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]
+
+METRICS = ("rms_error", "rms_input", "peak_error", "final_error")
+TITLES = {
+    "rms_error": "RMS tracking error (Eq. 43a)",
+    "rms_input": "RMS input (Eq. 43b-c)",
+    "peak_error": "peak |tracking error|",
+    "final_error": "final |tracking error|",
+}
+
+
+def metric_unit(metric: str, dof: str) -> str:
+    """The unit of an indicator of a DOF: m or rad for the errors, N or N m for the input."""
+    position, _, force = dof_units(dof)
+    return force if metric == "rms_input" else position
+
+
+def diverged_text(t: float | None) -> str:
+    """How a diverged run is shown in place of numbers."""
+    return "diverged" if t is None else f"diverged at t = {t:.4g} s"
+
+
+def scenario_key(run: StoredRun) -> tuple[str, str]:
+    """Which scenario a run belongs to: its name and the hash of its resolved scenario (provenance)."""
+    return run.scenario, str(run.provenance.get("scenario_sha256") or "")
+
+
+@dataclass(frozen=True)
+class Row:
+    """One run's values of the indicator (None: diverged) and, with a reference, run / reference per DOF."""
+
+    run: StoredRun
+    values: dict[str, float] | None
+    ratios: dict[str, float | None] | None
+
+    @property
+    def label(self) -> str:
+        return f"{self.run.scenario}/{self.run.controller}"
+
+    def status_text(self) -> str:
+        return OK if self.values is not None else diverged_text(self.run.metrics.get("diverged_at"))
+
+    def cell(self, dof: str) -> str:
+        """The value of a DOF, three significant digits; empty when the run has no such DOF."""
+        if self.values is None or dof not in self.values:
+            return ""
+        return sci(self.values[dof])
+
+
+@dataclass(frozen=True)
+class Comparison:
+    metric: str
+    dofs: list[str]
+    rows: list[Row]
+    reference: StoredRun | None
+    best: dict[str, set[int]]  # DOF -> indices of the rows holding the smallest value within their scenario
+
+    def is_best(self, i: int, dof: str) -> bool:
+        return i in self.best.get(dof, set())
+
+    @property
+    def mark_word(self) -> str:
+        """ "best" for an error, "smallest" for an input (a smaller input is not better by itself)."""
+        return "smallest" if self.metric == "rms_input" else "best"
+
+    @property
+    def title(self) -> str:
+        return TITLES.get(self.metric, self.metric)
+
+    def header(self, dof: str) -> str:
+        """A DOF's column header with its unit: ``base_x [m]``."""
+        return f"{dof} [{metric_unit(self.metric, dof)}]"
+
+    def best_labels(self) -> dict[str, list[str]]:
+        return {dof: [self.rows[i].label for i in sorted(rows)] for dof, rows in self.best.items()}
+
+
+def _ratio(value: float | None, ref: float | None) -> float | None:
+    if value is None or ref is None or ref == 0.0:
+        return None
+    ratio = value / ref
+    return ratio if math.isfinite(ratio) else None  # 1e300 / 1e-300: no number to show
+
+
+def smallest_per_group(values: Sequence[float | None], groups: Sequence[object]) -> set[int]:
+    """Indices of the smallest value of each group that has two or more values."""
+    by_group: dict[object, dict[int, float]] = {}
+    for i, (value, group) in enumerate(zip(values, groups, strict=True)):
+        if value is not None:
+            by_group.setdefault(group, {})[i] = value
+    marked: set[int] = set()
+    for column in by_group.values():
+        if len(column) >= 2:
+            smallest = min(column.values())
+            marked |= {i for i, v in column.items() if v == smallest}
+    return marked
+
+
+def compare(runs: Sequence[StoredRun], metric: str, reference: StoredRun | None = None) -> Comparison:
+    """The comparison of ``runs`` (in their order) on ``metric``, optionally relative to ``reference``."""
+    ref_values = reference.metrics[metric] if reference is not None else None
+    dofs: dict[str, None] = {}
+    rows = []
+    for stored in runs:
+        values = stored.metrics.get(metric)
+        dofs.update(dict.fromkeys(values or {}))
+        ratios = None
+        if ref_values is not None and values is not None:
+            ratios = {d: _ratio(values.get(d), ref_values.get(d)) for d in values}
+        rows.append(Row(stored, values, ratios))
+    groups = [scenario_key(row.run) for row in rows]
+    best: dict[str, set[int]] = {}
+    for dof in dofs:
+        column = [row.values.get(dof) if row.values else None for row in rows]
+        marked = smallest_per_group(column, groups)
+        if marked:
+            best[dof] = marked
+    return Comparison(metric, list(dofs), rows, reference, best)

@@ -1,0 +1,234 @@
+"""Render a report with jinja2 (autoescape on) from the templates in ``spacectl/views/report/templates``: one
+self-contained HTML page (SVG and CSS inline, nothing fetched) or Markdown with the figures as sibling SVG
+files in ``<stem>_figures/``. Writing is atomic: nothing is left half-written.
+
+The output is deterministic for the same store: everything in sorted order, SVG without dates, no time
+stamps but the provenance's own.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+from markupsafe import Markup
+
+from ..._version import __version__
+from ...files.fileio import replacing_dir, write_text_atomic
+from ...files.yamlio import dump_yaml
+from ...store.runs import BrokenRun
+from .collect import SCENARIOS_DIR, Collection, ReportError, ScenarioGroup, collect
+from .figures import Figure, scenario_figures
+from .paper_section import DOC, paper_section
+from .tables import indicator_tables
+
+__all__ = ["FORMATS", "build_context", "render", "report_format", "write_figures", "write_pages", "write_report"]
+
+FORMATS = {".html": "html", ".htm": "html", ".md": "md"}
+DEFAULT_TITLE = "spacectl report"
+
+
+def report_format(path: Path) -> str:
+    """``html`` or ``md`` from the file's suffix; anything else is a :class:`ReportError`."""
+    kind = FORMATS.get(Path(path).suffix.lower())
+    if kind is None:
+        raise ReportError(f"{path}: the report file must end in .html or .md (the format follows the suffix)")
+    return kind
+
+
+def _number(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, list):
+        return "[" + ", ".join(_number(v) for v in value) + "]"
+    return str(value)
+
+
+def _controllers(document: dict) -> list[dict[str, str]]:
+    out = []
+    for name, spec in sorted((document.get("controllers") or {}).items()):
+        spec = dict(spec or {})
+        period = spec.pop("period", None)
+        kind = spec.pop("type", "")
+        params = "; ".join(f"{k} = {_number(v)}" for k, v in sorted(spec.items()))
+        shown = f"{period * 1e3:.4g}" if isinstance(period, int | float) else "-"
+        out.append({"name": name, "type": str(kind), "period": shown, "params": params})
+    return out
+
+
+def _yaml_block(value: Any) -> str:
+    return dump_yaml(value).rstrip() if value else ""
+
+
+def _settings(group: ScenarioGroup) -> dict[str, Any]:
+    doc = group.document
+    robot = doc.get("robot")
+    simulation = doc.get("simulation") or {}
+    trajectory = doc.get("trajectory") or {}
+    return {
+        "description": str(doc.get("description") or ""),
+        "robot": robot.get("name", "(inline)") if isinstance(robot, dict) else os.path.basename(str(robot)),
+        "simulation": ", ".join(f"{k} = {_number(v)}" for k, v in sorted(simulation.items())),
+        "trajectory": ", ".join(f"{k} = {_number(v)}" for k, v in sorted(trajectory.items()) if k != "goals"),
+        "controllers": _controllers(doc),
+        "disturbances": _yaml_block(doc.get("disturbances")),
+        "plant": _yaml_block(doc.get("plant")),
+    }
+
+
+def _provenance(group: ScenarioGroup) -> list[dict[str, str]]:
+    rows = []
+    for run in group.runs:
+        p = run.provenance
+        commit = str(p.get("git_commit") or "-")[:12] + (" (dirty)" if p.get("git_dirty") else "")
+        wall = p.get("wall_time")
+        rows.append(
+            {
+                "controller": run.controller,
+                "status": run.status,
+                "version": str(p.get("spacectl_version") or "-"),
+                "commit": commit,
+                "scenario": str(p.get("scenario_sha256") or "-")[:16],
+                "started": str(p.get("started_at") or "-"),
+                "wall": f"{wall:.3g} s" if isinstance(wall, int | float) else "-",
+            }
+        )
+    return rows
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "-", text)
+
+
+def _scenario(group: ScenarioGroup) -> dict[str, Any]:
+    figures, notes = scenario_figures(group, f"{_slug(group.anchor)}_")
+    shipped = None
+    if group.paper_case:
+        shipped = f"the shipped scenarios/paper/{group.paper_case}.yaml"
+    elif group.diagnostic:
+        shipped = f"the shipped scenarios/diagnostics/{group.diagnostic}.yaml"
+    return {
+        "name": group.name,
+        "anchor": _slug(group.anchor),
+        "digest": group.digest,
+        "shipped": shipped,
+        "warning": group.warning,
+        "settings": _settings(group),
+        "figures": figures,
+        "notes": notes,
+        "provenance": _provenance(group),
+    }
+
+
+def build_context(collection: Collection, title: str | None, doc_link: str) -> dict[str, Any]:
+    """Everything the templates show, computed from the collected runs."""
+    notes = []
+    if collection.paper.missing and not collection.paper.digests:
+        notes.append(
+            f"The shipped paper scenarios were not found ({collection.paper.missing}): no run can be identified as"
+            " one of the paper's cases, so there is no paper section."
+        )
+    paper = paper_section(collection)
+    figures: list[Figure] = []
+    scenarios = [_scenario(g) for g in collection.groups]
+    for s in scenarios:
+        figures.extend(s["figures"])
+    if paper is not None and paper.case_d is not None:
+        figures.append(paper.case_d)
+    return {
+        "title": title or DEFAULT_TITLE,
+        "version": __version__,
+        "runs": sum(len(g.runs) for g in collection.groups),
+        "warnings": collection.warnings,
+        "notes": notes,
+        "paper": paper,
+        "doc": DOC,
+        "doc_link": doc_link,
+        "tables": indicator_tables(collection),
+        "scenarios": scenarios,
+        "figures": figures,
+    }
+
+
+def _md(text: Any) -> Markup:
+    """Text for Markdown: HTML escaped (code hosts render inline HTML), and the characters Markdown reads
+    as formatting or table structure backslash-escaped."""
+    escaped = str(text).replace("&", "&amp;").replace("<", "&lt;")
+    return Markup(re.sub(r"([\\`*\[\]|])", r"\\\1", escaped))
+
+
+def _environment():
+    from jinja2 import Environment, PackageLoader, StrictUndefined
+
+    env = Environment(
+        loader=PackageLoader("spacectl.views.report", "templates"),
+        autoescape=True,
+        undefined=StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+    env.filters["md"] = _md
+    return env
+
+
+def render(context: dict[str, Any], kind: str, figure_dir: str = "", page: str = "report") -> str:
+    """The text of the template ``<page>.<kind>.j2`` (the paper report's by default); Markdown refers to the
+    figures as ``<figure_dir>/<name>.svg``."""
+    template = _environment().get_template(f"{page}.{kind}.j2")
+    text = template.render(**context, figure_dir=figure_dir)
+    return re.sub(r"\n{3,}", "\n\n", text) if kind == "md" else text
+
+
+def write_pages(out: Path, kind: str, context: dict[str, Any], page: str = "report") -> list[Path]:
+    """Render the page and write it to ``out``: HTML alone (the figures inline), or Markdown with the
+    figures of ``context["figures"]`` as SVG files in ``<stem>_figures/`` (written first); each atomically.
+    Returns the page, then the figure files."""
+    if kind == "html":
+        return [write_text_atomic(out, render(context, "html", page=page))]
+    folder = out.with_name(f"{out.stem}_figures")
+    text = render(context, "md", folder.name, page)
+    files = write_figures(folder, context["figures"])
+    return [write_text_atomic(out, text), *files]
+
+
+def _doc_link(out: Path) -> str:
+    doc = SCENARIOS_DIR.parent / DOC
+    if not doc.is_file():
+        return DOC
+    return Path(os.path.relpath(doc, Path(out).resolve().parent)).as_posix()
+
+
+def write_figures(folder: Path, figures: Sequence[Figure]) -> list[Path]:
+    """Write the figures as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
+    (atomically: :func:`spacectl.files.fileio.replacing_dir`); returns the files as they are named once in place."""
+    with replacing_dir(folder) as tmp:
+        for figure in figures:
+            (tmp / f"{figure.name}.svg").write_text(figure.svg, encoding="utf-8")
+    return [folder / f"{figure.name}.svg" for figure in figures]
+
+
+def write_report(
+    paths: Sequence[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    kind: str | None = None,
+    *,
+    title: str | None = None,
+    scenarios_dir: Path | None = None,
+    skip_broken: bool = False,
+    skipped: Callable[[BrokenRun], None] = lambda _broken: None,
+) -> list[Path]:
+    """Collect the runs under ``paths`` and write the report to ``out``; returns the paths written. Broken
+    runs raise :class:`~spacectl.views.report.collect.BrokenRunsError` before anything is written, unless
+    ``skip_broken`` (then the report names them, and ``skipped`` is told each)."""
+    out = Path(out)
+    kind = kind or report_format(out)
+    collection = collect(paths, scenarios_dir, skip_broken)
+    for broken in collection.broken:
+        skipped(broken)
+    context = build_context(collection, title, _doc_link(out))
+    written = write_pages(out, kind, context)
+    return written if kind == "html" else [out, out.with_name(f"{out.stem}_figures")]
