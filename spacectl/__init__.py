@@ -8,14 +8,13 @@ Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``. They are
 from __future__ import annotations
 
 import importlib
-import sys
-import types
 from typing import TYPE_CHECKING, Any
 
 from ._version import __version__
 
 if TYPE_CHECKING:
-    from .model.robot import Kinematics, Robot, load_robot
+    from .formats.robot_yaml import load_robot
+    from .model.robot import Kinematics, Robot
     from .scenario.load import load_scenario
     from .scenario.resolve import Scenario
     from .sim.loop import RunResult
@@ -25,7 +24,7 @@ __all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", 
 _LAZY = {
     "Kinematics": "model.robot",
     "Robot": "model.robot",
-    "load_robot": "model.robot",
+    "load_robot": "formats.robot_yaml",
     "load_scenario": "scenario.load",
 }
 
@@ -41,16 +40,3 @@ def __getattr__(name: str) -> Any:
 def simulate(scenario: Scenario, controller_name: str) -> RunResult:
     """Run one of a scenario's controllers in closed loop on its true plant (``scenario.simulate``)."""
     return scenario.simulate(controller_name)
-
-
-class _Package(types.ModuleType):
-    """Keeps ``spacectl.sim.loop`` the function above when the submodule of the same name is first imported
-    (the import system would set the package's attribute to the module; it stays in ``sys.modules``)."""
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "simulate" and isinstance(value, types.ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

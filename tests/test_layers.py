@@ -20,101 +20,15 @@ import spacectl
 PACKAGE = Path(spacectl.__file__).resolve().parent
 ROOT = "spacectl"
 
-LAYERS = ("io", "schema", "loading", "model", "controllers", "loop", "store", "runner", "views", "cli")
-"""Bottom to top: a module may import its own layer and those below it, never one above."""
+LAYERS = ("files", "schema", "model", "formats", "control", "sim", "scenario", "store", "run", "views", "cli")
+"""The subpackages, bottom to top: a module may import its own subpackage and those below it, never one above.
+A module at the package root (``_version``) is below them all."""
 
-LAYER_OF: dict[str, str] = {
-    # file I/O: YAML load and dump with positions, problems located in files, atomic writes, the version
-    "files.errors": "io",
-    "files.yamlio": "io",
-    "files.fileio": "io",
-    "_version": "io",
-    "model.jitcache": "model",
-    # schemas: the strict base and the file schemas (robot, scenario, sweep) with their JSON Schema
-    "schema.robot": "schema",
-    "schema.scenario": "schema",
-    "schema.sweep": "schema",
-    # loading: robot files, extends chains (merged and checked, not resolved), from:/scale:, overrides
-    "formats.robot_yaml": "loading",
-    "scenario.chain": "loading",
-    "scenario.reuse": "loading",
-    "scenario.overrides": "loading",
-    # the model: the packed tree and its kernels, coordinates, Robot, payloads, references, disturbances, integrators
-    "model.spatial": "model",
-    "model.coordinates": "model",
-    "model.tree": "model",
-    "model.entry": "model",
-    "model.kinematics": "model",
-    "model.dynamics": "model",
-    "model.payload": "model",
-    "model.robot": "model",
-    "model.ik": "model",
-    "sim.trajectory": "model",
-    "sim.disturbances": "model",
-    "sim.integrators": "model",
-    # the controllers: the law contract and the built-in laws
-    "control": "controllers",
-    "control.base": "controllers",
-    "control.switching": "controllers",
-    "control.ctc": "controllers",
-    "control.ctc_smc": "controllers",
-    "control.tde_smc": "controllers",
-    "control.registry": "controllers",
-    # the closed loop: the sampled-data simulation, its limits, its indicators (Eq. 43)
-    "sim.loop": "loop",
-    "sim.result": "loop",
-    "sim.limits": "loop",
-    "sim.metrics": "loop",
-    # the store: run directories, what produced a run
-    "store.runs": "store",
-    "store.provenance": "store",
-    # the runner: plan runs (a scenario resolved against its robot, a sweep's samples) and execute them
-    "scenario.resolve": "runner",
-    "scenario.load": "runner",
-    "run.record": "runner",
-    "run.executors": "runner",
-    "run.interrupts": "runner",
-    "run.expand": "runner",
-    "store.sweep": "runner",
-    "run.summary": "runner",
-    "run.worker": "runner",
-    "run.execute": "runner",
-    # views: what reads the store (compare, report, check) or a robot file (URDF, MJCF)
-    "views.compare": "views",
-    "views.compare_text": "views",
-    "views.check": "views",
-    "views.paper": "views",
-    "formats.urdf": "views",
-    "formats.mjcf": "views",
-    "views.report": "views",
-    "views.report.collect": "views",
-    "views.report.tables": "views",
-    "views.report.figures": "views",
-    "views.report.claims": "views",
-    "views.report.paper_section": "views",
-    "views.report.render": "views",
-    "views.report.sweep": "views",
-    "files": "io",
-    "schema": "schema",
-    "model": "model",
-    "formats": "loading",
-    "sim": "model",
-    "scenario": "loading",
-    "store": "store",
-    "run": "runner",
-    "views": "views",
-    # the thin CLI: the app, its command modules, and cli.py assembling them
-    "cli.app": "cli",
-    "cli.stored": "cli",
-    "cli.progress": "cli",
-    "cli.catalog": "cli",
-    "cli.files": "cli",
-    "cli.runs": "cli",
-    "cli.check": "cli",
-    "cli.sweep": "cli",
-    "cli": "cli",
-}
-"""The layer of every module of the package (dotted, without the ``spacectl.`` prefix)."""
+
+def layer_of(module: str) -> str:
+    """The layer of a module (dotted, without the ``spacectl.`` prefix): its top-level folder."""
+    top = module.split(".")[0]
+    return top if top in LAYERS else "root"
 
 
 def package_modules(package: Path = PACKAGE) -> dict[str, Path]:
@@ -180,17 +94,17 @@ def import_graph(package: Path = PACKAGE, parents: bool = True) -> dict[str, dic
     return graph
 
 
-def upward_imports(graph: dict[str, dict[str, int]], layer_of: dict[str, str]) -> list[str]:
+def upward_imports(graph: dict[str, dict[str, int]]) -> list[str]:
     """Each import of a module of a higher layer (or of the package root), as ``module:line: ...``."""
-    rank = {layer: i for i, layer in enumerate(LAYERS)}
+    rank = {"root": -1} | {layer: i for i, layer in enumerate(LAYERS)}
     found = []
     for module, edges in sorted(graph.items()):
         for target, line in sorted(edges.items()):
             if target == ROOT:
                 found.append(f"{module}:{line}: imports the package root (the public API over every layer)")
-            elif rank[layer_of[target]] > rank[layer_of[module]]:
+            elif rank[layer_of(target)] > rank[layer_of(module)]:
                 found.append(
-                    f"{module}:{line}: {layer_of[module]} imports {target} of the higher layer {layer_of[target]}"
+                    f"{module}:{line}: {layer_of(module)} imports {target} of the higher layer {layer_of(target)}"
                 )
     return found
 
@@ -233,11 +147,13 @@ def cycles(graph: dict[str, dict[str, int]]) -> list[list[str]]:
     return found
 
 
-def test_every_module_has_a_layer() -> None:
-    modules = set(package_modules())
-    assert sorted(modules - set(LAYER_OF)) == [], "give each new module its layer in LAYER_OF"
-    assert sorted(set(LAYER_OF) - modules) == [], "LAYER_OF names modules that are gone"
-    assert set(LAYER_OF.values()) <= set(LAYERS)
+def test_every_module_lives_in_a_layer() -> None:
+    """Every module is in one of the layers' folders, or is a root module that imports nothing of spacectl."""
+    graph = import_graph(parents=False)
+    strays = sorted(m for m in graph if layer_of(m) == "root" and graph[m])
+    assert strays == [], "modules at the package root import spacectl: move them into a layer's folder"
+    folders = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    assert folders == set(LAYERS), "every subpackage is a layer, and LAYERS names them all"
 
 
 def test_no_import_cycles() -> None:
@@ -246,7 +162,7 @@ def test_no_import_cycles() -> None:
 
 
 def test_no_module_imports_a_higher_layer() -> None:
-    found = upward_imports(import_graph(), LAYER_OF)
+    found = upward_imports(import_graph())
     assert found == [], "upward imports:\n" + "\n".join(found)
 
 
@@ -261,32 +177,40 @@ def _write(root: Path, files: dict[str, str]) -> Path:
 @pytest.mark.parametrize(
     ("statement", "line"),
     [
-        ("from .cli import app\n", 1),
-        ("def f():\n    from . import cli\n", 2),
-        ("import spacectl.cli\n", 1),
-        ("from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from .cli import app\n", 4),
+        ("from ..cli.app import app\n", 1),
+        ("def f():\n    from ..cli import app\n", 2),
+        ("import spacectl.cli.app\n", 1),
+        ("from typing import TYPE_CHECKING\n\nif TYPE_CHECKING:\n    from ..cli.app import app\n", 4),
     ],
     ids=["module level", "in a function", "absolute", "type only"],
 )
 def test_an_upward_import_is_found(tmp_path: Path, statement: str, line: int) -> None:
-    package = _write(tmp_path, {"__init__.py": "", "errors.py": statement, "cli.py": "from .errors import x\n"})
-    graph = import_graph(package)
-    assert upward_imports(graph, LAYER_OF) == [f"errors:{line}: io imports cli of the higher layer cli"]
-    assert cycles(import_graph(package, parents=False)) == [["cli", "errors"]]
+    files = {"files/errors.py": statement, "cli/app.py": "from ..files.errors import x\n"}
+    package = _write(tmp_path, {"__init__.py": "", "files/__init__.py": "", "cli/__init__.py": "", **files})
+    found = upward_imports(import_graph(package))
+    assert found == [f"files.errors:{line}: files imports cli.app of the higher layer cli"]
+    assert cycles(import_graph(package, parents=False)) == [["cli.app", "files.errors"]]
 
 
 def test_a_subpackage_import_runs_its_init(tmp_path: Path) -> None:
-    files = {"sweep/__init__.py": "from . import execute\n", "store.py": "from .sweep.spec import x\n"}
-    package = _write(tmp_path, {"__init__.py": "", "sweep/execute.py": "", "sweep/spec.py": "", **files})
+    """Importing run.spec runs run/__init__.py first: what that imports counts for the importer too."""
+    files = {"run/__init__.py": "from . import execute\n", "store/runs.py": "from ..run.spec import x\n"}
+    package = _write(
+        tmp_path, {"__init__.py": "", "store/__init__.py": "", "run/execute.py": "", "run/spec.py": "", **files}
+    )
     graph = import_graph(package)
-    assert graph["store"] == {"sweep.spec": 1}
-    assert graph["sweep.spec"] == {"sweep": 0}
-    layers = {"sweep": "runner", "sweep.spec": "schema", "sweep.execute": "runner", "store": "store"}
-    assert upward_imports(graph, layers) == ["sweep.spec:0: schema imports sweep of the higher layer runner"]
+    assert graph["store.runs"] == {"run.spec": 1, "store": 0}
+    assert graph["run.spec"] == {"run": 0}
+    assert upward_imports(graph) == ["store.runs:1: store imports run.spec of the higher layer run"]
 
 
 def test_the_package_root_is_not_imported(tmp_path: Path) -> None:
-    package = _write(tmp_path, {"__init__.py": "from .errors import x\n", "errors.py": "from . import __version__\n"})
-    assert upward_imports(import_graph(package), LAYER_OF) == [
-        "errors:1: imports the package root (the public API over every layer)"
+    files = {
+        "__init__.py": "from .files.errors import x\n",
+        "files/__init__.py": "",
+        "files/errors.py": "from .. import __version__\n",
+    }
+    package = _write(tmp_path, files)
+    assert upward_imports(import_graph(package)) == [
+        "files.errors:1: imports the package root (the public API over every layer)"
     ]

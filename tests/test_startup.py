@@ -116,7 +116,7 @@ def test_commands_over_stored_runs_import_no_kernels() -> None:
         "assert not [m for m in sys.modules if m == 'numba' or m.startswith('numba.')], 'numba imported'\n"
         "assert 'spacectl.sim.loop' not in sys.modules\n"
         "import spacectl\n"
-        "spacectl.load_robot\n"
+        "spacectl.Robot\n"
         "assert 'numba' in sys.modules and callable(spacectl.simulate)\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

@@ -12,7 +12,6 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path
 
 import numba
 import numpy as np
@@ -24,7 +23,7 @@ from .entry import entry_for
 from .payload import RigidBody, combine
 from .tree import PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
 
-__all__ = ["Kinematics", "Robot", "load_robot"]
+__all__ = ["Kinematics", "Robot"]
 
 
 @dataclass(frozen=True)
@@ -219,10 +218,3 @@ class Robot:
 
     def __repr__(self) -> str:
         return f"Robot({self.name!r}, {self.kind}, arms={list(self.arm_names)}, nv={self.nv})"
-
-
-def load_robot(path: str | Path) -> Robot:
-    """Load and validate a robot file (errors name file:line:column and the field)."""
-    from ..formats.robot_yaml import load_robot_file
-
-    return Robot(load_robot_file(path))

@@ -81,6 +81,32 @@ class Sweep:
         out.extend(Override(f"controllers.{c}", None, str(self.path), *where) for c in self.dropped)
         return out
 
+    @property
+    def sample_ids(self) -> tuple[str, ...]:
+        return tuple(s.id for s in self.samples)
+
+    def describe(self) -> dict[str, Any]:
+        """What the sweep store's manifest records of this sweep (:func:`spacectl.store.sweep.manifest`)."""
+        spec = self.spec
+        return {
+            "name": self.name,
+            "description": spec.description,
+            "fingerprint": self.fingerprint(),
+            "sweep_file": str(self.path.resolve()),
+            "sweep_sha256": self.file_sha256,
+            "scenario": str(self.scenario_path.resolve()),
+            "scenario_sha256": self.scenario_sha256,
+            "robot_sha256": self.robot_sha256,
+            "controllers": list(self.controllers),
+            "store": spec.store,
+            "timeseries_every": self.timeseries_every,
+            "grid": spec.grid,
+            "draws": {path: dist.model_dump(exclude_none=True) for path, dist in spec.draws.items()},
+            "seed": spec.seed,
+            "samples_per_point": spec.samples,
+            "samples": [{"id": s.id, "values": s.values} for s in self.samples],
+        }
+
     def fingerprint(self) -> str:
         """sha256 of what the sweep will run: the sweep file, the base scenario and robot, the samples."""
         plan = {

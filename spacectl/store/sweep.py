@@ -24,16 +24,16 @@ import json
 import os
 import shutil
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from .._version import __version__
 from ..files.fileio import write_text_atomic
-from ..run.expand import Sweep
 from .provenance import utc_now
 from .runs import is_run_dir
 
 __all__ = [
     "MANIFEST",
+    "SweepPlan",
     "SweepStoreError",
     "is_sweep_store",
     "prepare",
@@ -65,44 +65,44 @@ def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
     return json.loads((Path(path) / MANIFEST).read_text(encoding="utf-8"))
 
 
-def manifest(sweep: Sweep) -> dict[str, Any]:
-    spec = sweep.spec
-    return {
-        "format": FORMAT_VERSION,
-        "name": sweep.name,
-        "description": spec.description,
-        "fingerprint": sweep.fingerprint(),
-        "sweep_file": str(sweep.path.resolve()),
-        "sweep_sha256": sweep.file_sha256,
-        "scenario": str(sweep.scenario_path.resolve()),
-        "scenario_sha256": sweep.scenario_sha256,
-        "robot_sha256": sweep.robot_sha256,
-        "controllers": list(sweep.controllers),
-        "store": spec.store,
-        "timeseries_every": sweep.timeseries_every,
-        "grid": spec.grid,
-        "draws": {path: dist.model_dump(exclude_none=True) for path, dist in spec.draws.items()},
-        "seed": spec.seed,
-        "samples_per_point": spec.samples,
-        "samples": [{"id": s.id, "values": s.values} for s in sweep.samples],
-        "created_at": utc_now(),
-        "spacectl_version": __version__,
-    }
+class SweepPlan(Protocol):
+    """What the store needs of a sweep (:class:`spacectl.run.expand.Sweep` is one): its identity, its samples'
+    ids, its controllers and the description its manifest records."""
+
+    name: str
+    path: Path
+    scenario_path: Path
+    file_sha256: str
+    scenario_sha256: str
+    robot_sha256: str | None
+    controllers: tuple[str, ...]
+
+    @property
+    def sample_ids(self) -> tuple[str, ...]: ...
+
+    def fingerprint(self) -> str: ...
+
+    def describe(self) -> dict[str, Any]: ...
 
 
-def stored_runs(root: Path, sweep: Sweep) -> set[tuple[str, str]]:
+def manifest(sweep: SweepPlan) -> dict[str, Any]:
+    """The manifest: the store's format, what the sweep describes of itself, when and by what it was made."""
+    return {"format": FORMAT_VERSION, **sweep.describe(), "created_at": utc_now(), "spacectl_version": __version__}
+
+
+def stored_runs(root: Path, sweep: SweepPlan) -> set[tuple[str, str]]:
     """The (sample id, controller) pairs with a complete run directory."""
-    return {(s.id, c) for s in sweep.samples for c in sweep.controllers if is_run_dir(root / s.id / c)}
+    return {(i, c) for i in sweep.sample_ids for c in sweep.controllers if is_run_dir(root / i / c)}
 
 
-def prepare(sweep: Sweep, out: str | os.PathLike[str], resume: bool) -> Path:
+def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path:
     """The sweep's directory, with its manifest: new, or (``resume``) the same sweep's, checked unchanged."""
     root = sweep_dir(out, sweep.name)
     if (root / MANIFEST).is_file():
         old = read_manifest(root)
         if not resume:
             done = len(stored_runs(root, sweep))
-            total = len(sweep.samples) * len(sweep.controllers)
+            total = len(sweep.sample_ids) * len(sweep.controllers)
             raise SweepStoreError(
                 f"{root} already holds the sweep {old.get('name')!r} ({done} of {total} runs stored): "
                 "--resume runs the missing ones, or choose another --out"
@@ -118,7 +118,7 @@ def prepare(sweep: Sweep, out: str | os.PathLike[str], resume: bool) -> Path:
     return root
 
 
-def _what_changed(old: dict[str, Any], sweep: Sweep) -> str:
+def _what_changed(old: dict[str, Any], sweep: SweepPlan) -> str:
     """Why a stored sweep is not this one, in words."""
     if old.get("sweep_sha256") != sweep.file_sha256:
         then, now = str(old.get("sweep_sha256"))[:12], sweep.file_sha256[:12]
