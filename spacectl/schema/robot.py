@@ -14,9 +14,9 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
+from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
+
 __all__ = [
-    "MAX_NAME_LENGTH",
-    "NAME_PATTERN",
     "ArmSpec",
     "BaseSpec",
     "InertiaSpec",
@@ -38,8 +38,6 @@ def _finite(x: float) -> float:
 Finite = Annotated[float, AfterValidator(_finite)]
 PositiveFinite = Annotated[float, Field(gt=0.0), AfterValidator(_finite)]
 Vec3 = Annotated[list[Finite], Field(min_length=3, max_length=3)]
-NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]*$"  # scenario, controller, robot names: folder names, XML names
-MAX_NAME_LENGTH = 128  # a folder name is at most 255 bytes, and the store adds prefixes and suffixes to it
 RunName = Annotated[str, Field(pattern=NAME_PATTERN, max_length=MAX_NAME_LENGTH)]
 """A scenario or controller name: a plain folder name in the run store."""
 

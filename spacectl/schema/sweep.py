@@ -26,7 +26,8 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from .robot import NAME_PATTERN, Finite, Strict
+from ..files.names import NAME_PATTERN
+from .robot import Finite, Strict
 
 __all__ = ["DISTRIBUTIONS", "Distribution", "SweepFile"]
 

@@ -63,10 +63,10 @@ from ..files.fileio import HOST as _HOST
 from ..files.fileio import TMP_PREFIX, tmp_prefix
 from ..files.fileio import fsync as _fsync
 from ..files.fileio import write_synced as _write_text
+from ..files.names import is_plain_name
 from ..files.yamlio import dump_yaml, load_yaml
 from ..model.coordinates import configuration_names, dof_units
 from ..model.coordinates import coordinate_unit as _coordinate_unit
-from ..schema.robot import MAX_NAME_LENGTH, NAME_PATTERN
 from ..sim.metrics import Metrics, metrics
 
 if TYPE_CHECKING:
@@ -119,8 +119,6 @@ REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-onl
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
-_NAME = re.compile(NAME_PATTERN)
-
 
 class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
     """The run directory is already there and ``force`` was not given."""
@@ -157,7 +155,7 @@ def store_root_problem(root: str | os.PathLike[str]) -> str | None:
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
     """Where a run lives in a store; both names must be plain file names (letters, digits, ``_.-``)."""
     for what, name in (("scenario", scenario_name), ("controller", controller_name)):
-        if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
+        if not is_plain_name(name):
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
 
