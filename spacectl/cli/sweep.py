@@ -101,8 +101,8 @@ def _executor(workers: int, scheduler: str | None) -> Executor:
 def _print_summary(frame, root: Path) -> None:
     from rich.table import Table
 
-    from ..run.summary import controller_table
     from ..sim.metrics import sci
+    from ..store.sweep_summary import controller_table
     from .app import console
 
     table = Table(title=f"{root}: max RMS error over the DOFs (ok runs)", title_justify="left")

@@ -9,7 +9,7 @@
     sweep, _ = load_sweep("scenarios/sweeps/payload_mc.yaml")
     with ProcessExecutor(2) as executor:
         result = run_sweep(sweep, "sweeps", executor)
-    result.frame          # the summary (spacectl.run.summary)
+    result.frame          # the summary (spacectl.store.sweep_summary)
 
 A script that starts a process pool (or a LocalCluster) runs it under ``if __name__ == "__main__":``:
 workers are started by forkserver or spawn, which import the main module again.
@@ -26,9 +26,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ..store.sweep import prepare, stored_runs
+from ..store.sweep_summary import write_summary
 from .executors import Executor, run_all
 from .expand import Sweep
-from .summary import write_summary
 from .worker import Job, Outcome, run_job
 
 if TYPE_CHECKING:

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 from ..files.fileio import replacing, write_text_atomic
 from ..sim.metrics import sci
-from ..store.runs import CorruptRunError, has_run_files, read_run
-from ..store.sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
+from .runs import CorruptRunError, has_run_files, read_run
+from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
 
 if TYPE_CHECKING:
     import pandas as pd

@@ -17,9 +17,9 @@ from typing import TYPE_CHECKING, Any
 
 from ..._version import __version__
 from ...model.coordinates import dof_units
-from ...run.summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
 from ...sim.metrics import sci
 from ...store.sweep import read_manifest
+from ...store.sweep_summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
 from .figures import Figure, pyplot, to_svg
 from .render import write_pages
 from .tables import Cell, Row, Table
