@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
+import spacectl
 from spacectl.model import dynamics
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,7 +169,7 @@ def in_process_seconds() -> dict[str, tuple[float, int]]:
     from spacectl.scenario.load import load_scenario
 
     scenario = load_scenario(CASE_C)
-    runs = {name: scenario.simulate(name) for name in scenario.controllers}
+    runs = {name: spacectl.simulate(scenario, name) for name in scenario.controllers}
     return {name: (run.wall_time, run.t.size) for name, run in runs.items()}
 
 

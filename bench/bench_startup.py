@@ -67,7 +67,7 @@ steps = {
 }
 for name in scenario.controllers:
     started = utc_now()
-    result = scenario.simulate(name)
+    result = spacectl.simulate(scenario, name)
     steps[f"cache load: {name}"] = result.compile_time
     steps[f"simulate: {name}"] = result.wall_time
     t = time.perf_counter()

@@ -1,8 +1,9 @@
 """spacectl: decoupling control of multi-arm free-flying space robots (Zhang et al.).
 
-Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate``. They are imported on first use
-(PEP 562), so that a command or a module that needs no kernels (reading, comparing and reporting stored runs,
-``spacectl --help``) does not import numba.
+Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate`` (one run, in memory) and
+``run_scenarios`` (runs into a run store, as ``spacectl run`` makes them, for ``spacectl report`` and
+``spacectl compare`` to read). They are imported on first use (PEP 562), so that a command or a module that
+needs no kernels (reading, comparing and reporting stored runs, ``spacectl --help``) does not import numba.
 """
 
 from __future__ import annotations
@@ -15,17 +16,19 @@ from ._version import __version__
 if TYPE_CHECKING:
     from .formats.robot_yaml import load_robot
     from .model.robot import Kinematics, Robot
+    from .run.execute import run_scenarios
+    from .run.simulation import simulate
     from .scenario.load import load_scenario
-    from .scenario.resolve import Scenario
-    from .sim.loop import RunResult
 
-__all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "simulate"]
+__all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "run_scenarios", "simulate"]
 
 _LAZY = {
     "Kinematics": "model.robot",
     "Robot": "model.robot",
     "load_robot": "formats.robot_yaml",
     "load_scenario": "scenario.load",
+    "run_scenarios": "run.execute",
+    "simulate": "run.simulation",
 }
 
 
@@ -35,8 +38,3 @@ def __getattr__(name: str) -> Any:
         globals()[name] = value
         return value
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def simulate(scenario: Scenario, controller_name: str) -> RunResult:
-    """Run one of a scenario's controllers in closed loop on its true plant (``scenario.simulate``)."""
-    return scenario.simulate(controller_name)

@@ -9,6 +9,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import spacectl
 from spacectl.scenario.load import load_scenario, resolved_document
 from spacectl.store.provenance import provenance, utc_now
 from spacectl.store.runs import write_run
@@ -31,7 +32,7 @@ def store_runs(root: Path, scenario_file: Path, controllers: tuple[str, ...] | N
     scenario = load_scenario(scenario_file)
     doc = resolved_document(scenario_file)
     for name in controllers or tuple(scenario.controllers):
-        run = scenario.simulate(name)
+        run = spacectl.simulate(scenario, name)
         prov = provenance(doc, wall_time=run.wall_time, started_at=utc_now())
         write_run(root, scenario.name, name, run, doc, prov)
 

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from conftest import PAPER_Q0
 
+import spacectl
 from spacectl.control import controller_types, get_type
 from spacectl.control.ctc import TYPE as CTC
 from spacectl.control.ctc import CTCConfig
@@ -105,7 +106,7 @@ def test_plugin_controller_through_entry_point(pd_plugin_installed, tmp_path):
     import spacectl_pd_plugin
 
     spacectl_pd_plugin.SAMPLES.clear()
-    run = scenario.simulate("pd")
+    run = spacectl.simulate(scenario, "pd")
     assert run.status == "ok"
     np.testing.assert_allclose(spacectl_pd_plugin.SAMPLES, np.arange(26) * 0.002, atol=1e-15)  # sampled at k delta
     np.testing.assert_allclose(run.t, np.arange(26) * 0.002, atol=1e-15)
@@ -134,7 +135,7 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
         controller = ctype.build(name, config, case_a.robot)
         assert controller.period == settings["period"] and controller.type == name
         scenario = dataclasses.replace(case_a, controllers={name: controller})
-        run = scenario.simulate(name)
+        run = spacectl.simulate(scenario, name)
         assert run.status == "ok", name
         n = round(0.05 / controller.period) + 1
         np.testing.assert_allclose(run.t, np.arange(n) * controller.period, rtol=1e-12, atol=1e-15)
@@ -144,7 +145,7 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
         assert loop_for(controller.law) is loop  # once per law and process
         if name != "pd":
             assert os.path.exists(loop._cache._cache_file._index_path), name  # numba's on-disk cache
-            again = scenario.simulate(name)
+            again = spacectl.simulate(scenario, name)
             np.testing.assert_array_equal(again.F, run.F)
             assert again.compile_time < 0.5, name  # the compiled loop is reused, not rebuilt
 

@@ -16,6 +16,7 @@ import pytest
 from conftest import assert_matches_recorded
 from typer.testing import CliRunner
 
+import spacectl
 from spacectl import cli
 from spacectl.control import Controller
 from spacectl.scenario.load import load_scenario
@@ -43,7 +44,7 @@ def test_zero_latency_is_the_code_before_it(case: str) -> None:
     scenario = load_scenario(PAPER / f"case_{case}.yaml")
     assert scenario.spec.trajectory.reference_latency == 0.0
     for name in scenario.controllers:
-        plain, zero = (metrics(s.simulate(name)) for s in (scenario, with_latency(scenario, 0.0)))
+        plain, zero = (metrics(spacectl.simulate(s, name)) for s in (scenario, with_latency(scenario, 0.0)))
         assert (plain.rms_error, plain.rms_input) == (zero.rms_error, zero.rms_input), name
         assert_matches_recorded(plain, f"case_{case}/{name}")
 
@@ -66,7 +67,7 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
     ctrl = Controller("probe", "probe", period, probe, ())
     # a reference that moves from t = 0: a 0.05 s quintic
     ref = dataclasses.replace(scenario.reference, duration=0.05)
-    run = dataclasses.replace(scenario, controllers={"probe": ctrl}, reference=ref).simulate("probe")
+    run = spacectl.simulate(dataclasses.replace(scenario, controllers={"probe": ctrl}, reference=ref), "probe")
     kind = scenario.robot.model.kind
     assert len(received) == len(run.t) == 31
     for k, (t, q_d, dq_d, ddq_d) in enumerate(received):
@@ -105,7 +106,7 @@ def test_latency_diagnostic_reaches_the_paper_floor_and_keeps_the_inputs() -> No
     assert diagnostic.spec.trajectory.reference_latency == pytest.approx(0.009)
     assert list(diagnostic.controllers) == ["ctc_smc", "tde_smc"]
     for name in diagnostic.controllers:
-        m = metrics(diagnostic.simulate(name))
+        m = metrics(spacectl.simulate(diagnostic, name))
         ours = np.array(list(m.rms_error.values()))[ARMS]
         ratio = ours / np.array(TABLE4_RMS_ERROR[("A", name)])[ARMS]
         assert np.all((ratio > 0.8) & (ratio < 1.2)), (name, ratio)

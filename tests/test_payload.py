@@ -17,6 +17,7 @@ from conftest import assert_matches_recorded, packed
 from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from typer.testing import CliRunner
 
+import spacectl
 from spacectl import cli
 from spacectl.formats.urdf import robot_to_urdf
 from spacectl.model.payload import RigidBody, combine
@@ -118,7 +119,7 @@ def test_case_c_payload_is_the_old_link_override() -> None:
     np.testing.assert_array_equal(packed(new.robot.model), packed(old.robot.model))  # the controllers' model
     np.testing.assert_allclose(packed(new.plant.model), packed(old.plant.model), rtol=0, atol=1e-15)
     for name in new.controllers:
-        a, b = metrics(new.simulate(name)), metrics(old.simulate(name))
+        a, b = metrics(spacectl.simulate(new, name)), metrics(spacectl.simulate(old, name))
         assert_matches_recorded(b, f"case_c/{name}")
         for field in ("rms_error", "rms_input"):
             for dof, value in getattr(b, field).items():
@@ -145,7 +146,7 @@ def test_plant_and_model_payloads_go_to_the_plant_and_to_the_controllers_model(t
     expected = bare.robot.with_payloads({"arm1": RigidBody(2.0, np.zeros(3), np.diag([0.1, 0.1, 0.2]))})
     np.testing.assert_array_equal(packed(s.robot.model)[:6], packed(expected.model)[:6])
     assert s.robot.spec == bare.robot.spec  # the robot file itself is untouched
-    run = s.simulate("tde_smc")  # the controllers run on the model that holds the believed payloads
+    run = spacectl.simulate(s, "tde_smc")  # the controllers run on the model that holds the believed payloads
     assert run.status == "ok"
 
 

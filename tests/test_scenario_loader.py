@@ -145,10 +145,9 @@ def test_merge_rules_and_robot_relative_to_its_defining_file(tmp_path: Path) -> 
     assert list(doc["controllers"]) == ["ctc"]
 
 
-def test_simulate_calls_the_scenario() -> None:
-    class Fake:
-        def simulate(self, name: str) -> str:
-            return f"ran {name}"
-
-    assert spacectl.simulate(Fake(), "ctc") == "ran ctc"  # type: ignore[arg-type]
+def test_simulate_refuses_a_controller_the_scenario_lacks(paper: dict[str, Scenario]) -> None:
+    """The scenario does not run itself: spacectl.simulate (the run layer's) runs it, and names what it has."""
+    with pytest.raises(KeyError, match=r"scenario 'case_a' has no controller 'pd' \(it has: ctc, ctc_smc, tde_smc\)"):
+        spacectl.simulate(paper["case_a"], "pd")
+    assert not hasattr(paper["case_a"], "simulate")
     assert spacectl.load_scenario is load_scenario

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from conftest import packed
 
+import spacectl
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.metrics import metrics
 
@@ -26,7 +27,7 @@ def cases():
 @pytest.fixture(scope="module")
 def runs(cases):
     """Every controller of Cases A-D, run once for the module."""
-    return {(c, name): s.simulate(name) for c, s in cases.items() for name in s.controllers}
+    return {(c, name): spacectl.simulate(s, name) for c, s in cases.items() for name in s.controllers}
 
 
 def _max_rms(run) -> float:
@@ -91,7 +92,7 @@ def test_payload_changes_the_plant_not_the_controllers_model(cases, runs):
 
 def test_ctc_at_one_millisecond_diverges():
     scenario = load_scenario(PAPER / "case_a_ctc_1ms.yaml")
-    run = scenario.simulate("ctc")
+    run = spacectl.simulate(scenario, "ctc")
     assert run.status == "diverged"
     assert 0.0 < run.diverged_at < 1.0
     assert np.all(np.isfinite(run.e)) and np.all(np.isfinite(run.F))  # nothing recorded past the divergence
@@ -101,7 +102,7 @@ def test_ctc_at_one_millisecond_diverges():
 
 @pytest.mark.slow
 def test_same_scenario_gives_bit_identical_results(cases, runs):
-    again = cases["c"].simulate("tde_smc")
+    again = spacectl.simulate(cases["c"], "tde_smc")
     first = runs[("c", "tde_smc")]
     assert metrics(again) == metrics(first)
     np.testing.assert_array_equal(again.q, first.q)
@@ -114,7 +115,7 @@ def test_integration_step_does_not_change_the_results(cases, runs):
     fine_sim = scenario.spec.simulation.model_copy(update={"max_step": 6.25e-5})
     fine = dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": fine_sim}))
     coarse = metrics(runs[("c", "tde_smc")]).rms_error
-    refined = metrics(fine.simulate("tde_smc")).rms_error
+    refined = metrics(spacectl.simulate(fine, "tde_smc")).rms_error
     for dof, value in coarse.items():
         assert refined[dof] == pytest.approx(value, rel=1e-8)
 
@@ -125,7 +126,7 @@ def test_no_sample_after_the_end(cases):
     sim = scenario.spec.simulation.model_copy(update={"duration": 0.05})
     short = dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": sim}))
     ctrl = dataclasses.replace(scenario.controllers["tde_smc"], period=0.003)
-    run = dataclasses.replace(short, controllers={"tde_3ms": ctrl}).simulate("tde_3ms")
+    run = spacectl.simulate(dataclasses.replace(short, controllers={"tde_3ms": ctrl}), "tde_3ms")
     np.testing.assert_allclose(run.t, np.arange(17) * 0.003)
     assert run.t[-1] <= 0.05
 
@@ -134,7 +135,7 @@ def test_no_sample_after_the_end(cases):
 def test_spatial_three_arm_capture_runs_every_controller():
     """Beyond the paper: the spatial robot (quaternion base, 7-, 6- and 4-link arms) tracks its grasp targets."""
     scenario = load_scenario(Path(__file__).parents[1] / "scenarios" / "spatial" / "three_arm_capture.yaml")
-    results = {name: metrics(scenario.simulate(name)) for name in scenario.controllers}
+    results = {name: metrics(spacectl.simulate(scenario, name)) for name in scenario.controllers}
     for name, m in results.items():
         assert m.status == "ok", name
         assert m.momentum_drift["linear"] < 1e-9 and m.momentum_drift["angular"] < 1e-9, name
@@ -143,7 +144,7 @@ def test_spatial_three_arm_capture_runs_every_controller():
     # modest gains leave centiradians there, the TDE-SMC estimates and cancels them
     assert worst["tde_smc"] < 1e-4 < worst["ctc_smc"] < worst["ctc"] < 0.1
     final_goal = scenario.reference.q_goal
-    run = scenario.simulate("tde_smc")
+    run = spacectl.simulate(scenario, "tde_smc")
     np.testing.assert_allclose(run.q[-1, 7:], final_goal[7:], atol=1e-3)  # the arms reached their goals
 
 
@@ -158,9 +159,9 @@ def short_case_c(cases):
 
 def test_chunks_do_not_change_the_run(short_case_c, monkeypatch):
     """The compiled loop returns to Python every STEPS_PER_CHUNK steps; where it does cannot matter."""
-    whole = short_case_c.simulate("tde_smc")
+    whole = spacectl.simulate(short_case_c, "tde_smc")
     monkeypatch.setattr(simulate, "STEPS_PER_CHUNK", 7)
-    chunked = short_case_c.simulate("tde_smc")
+    chunked = spacectl.simulate(short_case_c, "tde_smc")
     for name in ("t", "q", "dq", "q_d", "dq_d", "F", "e", "momentum_residual"):
         np.testing.assert_array_equal(getattr(chunked, name), getattr(whole, name), err_msg=name)
 
@@ -194,7 +195,7 @@ def test_the_api_logs_the_kernel_load_once_per_process(tmp_path):
         "logging.basicConfig(level=logging.INFO, format='%(name)s %(levelname)s %(message)s')\n"
         f"s = spacectl.load_scenario({str(PAPER / 'case_a.yaml')!r}, overrides={{'simulation.duration': 0.05, "
         "'trajectory.duration': 0.05})\n"
-        "s.simulate('tde_smc'); s.simulate('tde_smc')\n"
+        "spacectl.simulate(s, 'tde_smc'); spacectl.simulate(s, 'tde_smc')\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     records = [line for line in done.stderr.splitlines() if line.startswith("spacectl ")]

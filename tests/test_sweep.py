@@ -20,6 +20,7 @@ from spacectl.files.errors import SpacectlFileError
 from spacectl.run.execute import run_sweep
 from spacectl.run.executors import DaskExecutor, ProcessExecutor, ThreadExecutor
 from spacectl.run.expand import load_sweep
+from spacectl.run.simulation import simulate
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.metrics import metrics
 from spacectl.store.provenance import utc_now
@@ -332,7 +333,7 @@ def test_case_d_as_a_sweep_equals_the_runs_written_out_by_hand(tmp_path: Path) -
     assert len(result.outcomes) == 4
     for sample in sweep.samples:
         stored = json.loads((result.root / sample.id / "tde_smc" / METRICS_FILE).read_text())
-        by_hand = metrics(case_d.simulate(by_period[sample.values["controllers.tde_smc.period"]])).to_dict()
+        by_hand = metrics(simulate(case_d, by_period[sample.values["controllers.tde_smc.period"]])).to_dict()
         assert stored["rms_error"] == by_hand["rms_error"]
         assert stored["rms_input"] == by_hand["rms_input"]
         assert is_run_dir(result.root / sample.id / "tde_smc")

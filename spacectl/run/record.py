@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 from ..sim.metrics import metrics
 from ..store.provenance import process_facts, provenance, utc_now
 from ..store.runs import import_writer, read_metrics, write_run
+from .simulation import simulate
 
 if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
@@ -47,7 +48,7 @@ def record_run(
     provenance). Raises what the simulation (:class:`~spacectl.sim.loop.Interrupted`) and the store
     (:class:`~spacectl.store.runs.RunExists`) raise."""
     started = utc_now()
-    result = scenario.simulate(controller, progress=progress, stop=stop)
+    result = simulate(scenario, controller, progress=progress, stop=stop)
     prov = provenance(
         scenario.document,
         wall_time=result.wall_time,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
-from collections.abc import Callable, Hashable
+from collections.abc import Hashable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,7 +27,6 @@ from ..schema.robot import InertiaSpec
 from ..schema.scenario import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from ..sim import disturbances as dist
 from ..sim.limits import noise_problems, position_problems, run_problems
-from ..sim.loop import Progress, RunResult, closed_loop
 from ..sim.trajectory import QuinticReference
 
 __all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
@@ -38,7 +37,8 @@ Problems = list[tuple[Loc, str]]
 
 @dataclass(frozen=True)
 class Scenario:
-    """Everything a run needs; ``spec`` is the resolved document (every ``extends:`` applied)."""
+    """Everything a run needs; ``spec`` is the resolved document (every ``extends:`` applied). Simulated by
+    :func:`spacectl.run.simulation.simulate` (``spacectl.simulate``): the scenario does not run itself."""
 
     spec: ScenarioFile
     robot: Robot
@@ -64,32 +64,6 @@ class Scenario:
         if self.document is None:
             raise ValueError(f"scenario {self.name!r} has no resolved document (it was not loaded from a file)")
         return dump_yaml(self.document)
-
-    def simulate(
-        self, controller: str, *, progress: Progress | None = None, stop: Callable[[], bool] | None = None
-    ) -> RunResult:
-        """Run one of the scenario's controllers in closed loop on the true plant (``progress`` and ``stop``:
-        see :func:`~spacectl.sim.loop.closed_loop`)."""
-        if controller not in self.controllers:
-            known = ", ".join(self.controllers)
-            raise KeyError(f"scenario {self.name!r} has no controller {controller!r} (it has: {known})")
-        sim = self.spec.simulation
-        return closed_loop(
-            scenario=self.name,
-            controller=self.controllers[controller],
-            nominal=self.robot,
-            plant=self.plant,
-            reference=self.reference,
-            disturbance=self.disturbance,
-            q0=self.q0,
-            dq0=self.dq0,
-            duration=sim.duration,
-            substeps=sim.substeps_for(self.controllers[controller].period),
-            max_error=sim.max_error,
-            reference_latency=self.spec.trajectory.reference_latency,
-            progress=progress,
-            stop=stop,
-        )
 
 
 def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
