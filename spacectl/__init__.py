@@ -19,8 +19,9 @@ if TYPE_CHECKING:
     from .run.execute import run_scenarios
     from .run.simulation import simulate
     from .scenario.load import load_scenario
+    from .sim.result import Status
 
-__all__ = ["Kinematics", "Robot", "__version__", "load_robot", "load_scenario", "run_scenarios", "simulate"]
+__all__ = ["Kinematics", "Robot", "Status", "__version__", "load_robot", "load_scenario", "run_scenarios", "simulate"]
 
 _LAZY = {
     "Kinematics": "model.robot",
@@ -28,6 +29,7 @@ _LAZY = {
     "load_robot": "formats.robot_yaml",
     "load_scenario": "scenario.load",
     "run_scenarios": "run.execute",
+    "Status": "sim.result",
     "simulate": "run.simulation",
 }
 

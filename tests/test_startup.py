@@ -13,6 +13,7 @@ import pytest
 from test_store import DOC, fake_run, prov
 
 from spacectl.files.yamlio import load_yaml, parse_yaml
+from spacectl.run import record as record_module
 from spacectl.run.record import prepare_recording, record_run
 from spacectl.scenario.load import dump_yaml, load_scenario
 from spacectl.store import provenance as prov_module
@@ -42,7 +43,7 @@ def test_write_run_stores_the_given_dump_or_dumps_the_document(tmp_path: Path) -
 
 def test_every_run_of_a_scenario_stores_its_resolved_document(case_c, tmp_path: Path, monkeypatch) -> None:
     run = fake_run(dofs=case_c.robot.dof_names, nq=case_c.robot.nq)
-    monkeypatch.setattr(type(case_c), "simulate", lambda self, controller, **kwargs: run)
+    monkeypatch.setattr(record_module, "simulate", lambda scenario, controller, **kwargs: run)
     for controller in ("ctc", "tde_smc"):
         path = record_run(case_c, controller, tmp_path, case_c.name, command=["spacectl", "run"]).path
         assert load_yaml(path / SCENARIO_FILE).data == case_c.document

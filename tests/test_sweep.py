@@ -237,7 +237,7 @@ def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> 
     resumed_at = utc_now()
     with ThreadExecutor(1) as executor:
         resumed = run_sweep(sweep, out, executor, resume=True)
-    assert sorted(o.sample for o in resumed.outcomes) == ["s0003", "s0004", "s0005"]
+    assert sorted(o.name for o in resumed.outcomes) == ["s0003", "s0004", "s0005"]
     after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
     assert sorted(after) == [f"s000{i}" for i in range(6)]
     assert {s: after[s] for s in kept} == kept  # the stored runs were not run again
@@ -355,18 +355,18 @@ def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Path, monkeypatch) -> None:
-    from spacectl.scenario.resolve import Scenario
+    from spacectl.run import record
 
     path = sweep_file(tmp_path, "controllers: [ctc_smc, tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
     sweep, _ = load_sweep(path)
-    original = Scenario.simulate
+    original = record.simulate
 
-    def flaky(self, controller, **kwargs):
+    def flaky(scenario, controller, **kwargs):
         if controller == "ctc_smc":
             raise FloatingPointError("solver blew up")
-        return original(self, controller, **kwargs)
+        return original(scenario, controller, **kwargs)
 
-    monkeypatch.setattr(Scenario, "simulate", flaky)
+    monkeypatch.setattr(record, "simulate", flaky)
     with ThreadExecutor(2) as executor:
         first = run_sweep(sweep, tmp_path / "out", executor)
     failed = [o for o in first.outcomes if o.status == "error"]
@@ -374,9 +374,9 @@ def test_a_failed_run_is_reported_not_stored_and_resume_retries_it(tmp_path: Pat
     assert not (first.root / "s0000" / "ctc_smc").exists()
     row = first.frame[first.frame["controller"] == "ctc_smc"].iloc[0]
     assert (row["status"], row["error"]) == ("error", "FloatingPointError: solver blew up")
-    monkeypatch.setattr(Scenario, "simulate", original)
+    monkeypatch.setattr(record, "simulate", original)
     with ThreadExecutor(2) as executor:
         second = run_sweep(sweep, tmp_path / "out", executor, resume=True)
-    assert [(o.sample, o.controller, o.status) for o in second.outcomes] == [("s0000", "ctc_smc", "ok")]
+    assert [(o.name, o.controller, o.status) for o in second.outcomes] == [("s0000", "ctc_smc", "ok")]
     assert second.skipped == 1
     assert set(second.frame["status"]) == {"ok"}

@@ -2,15 +2,17 @@
 interrupts as 130, an unexpected error as one ``error:`` line and exit 1 (:func:`guarded`), usage errors,
 the console for tables.
 
-Exit codes: 0 success, 1 a run diverged or failed or an unexpected internal error, 2 invalid input (every
-problem printed as ``file:line:column: field: message``), 3 a run already stored, 128 + signal interrupted.
-``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
+Exit codes: the table of :mod:`spacectl.run.exits` (0 success, 1 a run diverged or failed or an unexpected
+internal error, 2 invalid input, every problem printed as ``file:line:column: field: message``, 3 a run
+already stored, 128 + signal interrupted), which ``spacectl --help`` prints. ``SPACECTL_DEBUG=1`` shows
+tracebacks of internal errors.
 """
 
 from __future__ import annotations
 
 import functools
 import os
+import signal
 import sys
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Annotated, Any, TypeVar
@@ -18,6 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 import typer
 
 from ..files.errors import Problem, SpacectlFileError, exception_line, one_line
+from ..run.exits import Exit, help_text, interrupted
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -28,9 +31,7 @@ F = TypeVar("F", bound=Callable[..., Any])
 
 app = typer.Typer(
     name="spacectl",
-    help="Simulate and control multi-arm free-flying space robots.\n\n"
-    "Exit status: 0 ok; 1 a run diverged or failed (or, for check, a value drifted); 2 invalid input; 3 a run "
-    "already stored (run, without --force); 130 (143) interrupted by Ctrl-C (SIGTERM).",
+    help=f"Simulate and control multi-arm free-flying space robots.\n\n{help_text()}",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -87,17 +88,17 @@ def guarded(func: F) -> F:
             return func(*args, **kwargs)
         except SpacectlFileError as exc:
             print_problems(exc.problems)
-            raise typer.Exit(2) from None
+            raise typer.Exit(Exit.INVALID) from None
         except (typer.Exit, typer.Abort, typer.TyperException):
             raise
         except KeyboardInterrupt:  # before any run started (runs trap the signal: spacectl.run.interrupts)
             typer.echo("interrupted: nothing was written", err=True)
-            raise typer.Exit(130) from None
+            raise typer.Exit(interrupted(signal.SIGINT)) from None
         except Exception as exc:
             if debug():
                 raise
             typer.echo(f"error: {exception_line(exc)} (SPACECTL_DEBUG=1 shows a traceback)", err=True)
-            raise typer.Exit(1) from None
+            raise typer.Exit(Exit.FAILED) from None
 
     return wrapper  # type: ignore[return-value]
 
@@ -105,7 +106,7 @@ def guarded(func: F) -> F:
 def usage_error(message: str) -> typer.Exit:
     """Print one ``error:`` line and return the exit-2 exception to raise."""
     typer.echo(f"error: {one_line(message)}", err=True)
-    return typer.Exit(2)
+    return typer.Exit(Exit.INVALID)
 
 
 def console() -> Console:

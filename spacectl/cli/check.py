@@ -18,8 +18,9 @@ import typer
 from ..files.errors import validate_model
 from ..files.fileio import write_text_atomic
 from ..files.yamlio import load_yaml
+from ..run.exits import Exit
 from .app import app, console, guarded, usage_error
-from .stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs
+from .stored import BROKEN_HELP, SkipBroken, collect_runs
 
 if TYPE_CHECKING:  # spacectl.views.check is imported by these commands only, not by every spacectl command
     from ..views.check import CheckResult, Tolerances
@@ -93,7 +94,7 @@ def baseline(
     chosen, why = _tolerances(tolerances, rtol, atol)
     stored, failed = collect_runs(runs, skip_broken)
     if failed:  # a baseline without some runs is written only when asked for
-        raise typer.Exit(EXIT_BROKEN)
+        raise typer.Exit(Exit.BROKEN)
     try:
         document = make_baseline(stored, chosen, why)
     except ValueError as exc:
@@ -148,9 +149,9 @@ def check_runs(
     else:
         _print_table(result)
     if failed:
-        raise typer.Exit(EXIT_BROKEN)
+        raise typer.Exit(Exit.BROKEN)
     if not result.passed:
-        raise typer.Exit(1)
+        raise typer.Exit(Exit.FAILED)
 
 
 def _print_table(result: CheckResult) -> None:

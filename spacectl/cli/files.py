@@ -17,6 +17,7 @@ from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, validate_mo
 from ..files.fileio import write_text_atomic
 from ..files.yamlio import Located, dump_yaml, load_yaml
 from ..formats.robot_yaml import load_robot_file
+from ..run.exits import Exit
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
@@ -96,7 +97,7 @@ def validate(
         else:
             typer.echo(f"{path}: ok")
     if failed:
-        raise typer.Exit(2)
+        raise typer.Exit(Exit.INVALID)
 
 
 # -- show ---------------------------------------------------------------------------------------------

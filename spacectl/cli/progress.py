@@ -11,7 +11,10 @@ import sys
 import threading
 from collections.abc import Callable
 from types import TracebackType
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from ..run.worker import Outcome
 
 __all__ = ["RunProgress"]
 
@@ -22,7 +25,8 @@ COMPILE_NOTE = {
 
 
 class RunProgress:
-    """Progress of ``total`` runs; :meth:`tracker` gives the ``progress(phase, t)`` callback of one run."""
+    """Progress of ``total`` runs; :meth:`tracker` gives the ``progress(phase, t)`` callback of one run (a
+    :class:`spacectl.run.worker.Watcher`)."""
 
     def __init__(self, total: int, show: bool) -> None:
         self.total, self.show = total, show
@@ -80,8 +84,8 @@ class RunProgress:
         progress.finish = lambda: task and self._bar.remove_task(task[0])  # type: ignore[attr-defined]
         return progress
 
-    def finished(self, tracker: Callable[[str, float], None], line: str) -> None:
-        """A run is over: its bar goes, the count advances, ``line`` is shown when not live."""
+    def finished(self, tracker: Callable[[str, float], None], outcome: Outcome) -> None:
+        """A run is over: its bar goes, the count advances; when not live, a line says how it ended."""
         if self._bar is not None:
             tracker.finish()  # type: ignore[attr-defined]
             with self._lock:
@@ -89,4 +93,7 @@ class RunProgress:
                 done = self._done
             self._bar.update(self._overall, advance=1, status=f"{done}/{self.total} done")
         elif self.show:
-            self.note(line)
+            shown = (
+                str(outcome.status) if outcome.wall_time is None else f"{outcome.status} in {outcome.wall_time:.2f} s"
+            )
+            self.note(f"{outcome.label}: {shown}")

@@ -8,191 +8,38 @@ Importing this module registers these commands on :data:`spacectl.cli.app.app`. 
 
 from __future__ import annotations
 
-import os
 import sys
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..files.errors import SpacectlFileError, exception_line
-from ..run.executors import ThreadExecutor, cpu_workers, run_all
-from ..run.interrupts import StopRequest, trapped
-from ..run.record import prepare_recording, record_run
+from ..run.exits import Exit, for_runs
 from ..sim.metrics import sci
-from ..sim.result import OK
-from ..store.runs import NotARunError, RunExists, StoredRun, find_runs, run_dir, store_root_problem
+from ..sim.result import Status
+from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
 from .app import app, console, guarded, usage_error
 from .progress import RunProgress
-from .stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs, say_broken
+from .stored import BROKEN_HELP, SkipBroken, collect_runs, say_broken
 
 if TYPE_CHECKING:
     from rich.console import Console
 
-    from ..scenario.overrides import Override
-    from ..scenario.resolve import Scenario
+    from ..run.interrupts import StopRequest
+    from ..run.worker import Outcome
 
 __all__ = ["compare", "report", "run"]
 
-ERROR = "error"  # a run that failed to run or to be stored (OK and DIVERGED: spacectl.sim.loop)
-EXISTS = "exists"  # already in the store, and no --force
-NOT_RUN = "not run"  # an interrupt came before it started
-ABANDONED = "abandoned"  # an interrupt stopped it: nothing of it is stored
-EXIT_FAILED, EXIT_EXISTS = 1, 3  # and 0 ok, 2 invalid input (spacectl.cli), 128 + signal interrupted
-
 
 # == run ==================================================================================================
-
-
-@dataclass(frozen=True)
-class _Task:
-    """One run to make: which scenario file and controller, where to store it, and how it was asked for."""
-
-    path: str
-    scenario: str
-    controller: str
-    out: str
-    force: bool
-    command: tuple[str, ...]
-
-    @property
-    def label(self) -> str:
-        return f"{self.scenario}/{self.controller}"
-
-
-@dataclass(frozen=True)
-class _Outcome:
-    """What became of a task: status ok / diverged / error, and the numbers the summary shows."""
-
-    task: _Task
-    status: str
-    diverged_at: float | None = None
-    max_rms_error: float | None = None
-    wall_time: float | None = None
-    compile_time: float | None = None
-    path: str | None = None
-    error: str | None = None
-
-
-def _load(path: str, overrides: Sequence[Override] = ()) -> tuple[Scenario, dict]:
-    from ..scenario.load import load_scenario
-
-    scenario = load_scenario(path, overrides)
-    return scenario, scenario.document
-
-
-def _execute(task: _Task, loaded: tuple[Scenario, dict], stop: StopRequest, display: RunProgress) -> _Outcome:
-    """Simulate one controller of one scenario and store the run; never raises for a failed run. A run
-    asked to stop before it starts is not started; one abandoned while it runs is not stored."""
-    if stop.no_new_runs():
-        return _Outcome(task, NOT_RUN)
-    scenario, _ = loaded
-    tracker = display.tracker(task.label, scenario.spec.simulation.duration)
-    outcome = _simulate_and_store(task, scenario, stop, tracker)
-    shown = outcome.status if outcome.wall_time is None else f"{outcome.status} in {outcome.wall_time:.2f} s"
-    display.finished(tracker, f"{task.label}: {shown}")
-    return outcome
-
-
-def _simulate_and_store(task: _Task, scenario: Scenario, stop: StopRequest, tracker) -> _Outcome:
-    from ..sim.loop import Interrupted  # the loop, with numba: only where runs are made
-
-    try:
-        recorded = record_run(
-            scenario, task.controller, task.out, task.scenario, command=task.command, force=task.force,
-            progress=tracker, stop=stop.abandon,
-        )  # fmt: skip
-    except Interrupted:
-        return _Outcome(task, ABANDONED)
-    except RunExists as exc:
-        return _Outcome(task, EXISTS, path=str(exc.path), error=f"{exc.path} exists, use --force")
-    except SpacectlFileError as exc:
-        return _Outcome(task, ERROR, error=str(exc.problems[0]) if exc.problems else "invalid scenario")
-    except Exception as exc:
-        return _Outcome(task, ERROR, error=exception_line(exc))
-    stored, result = recorded.metrics, recorded.result
-    errors = stored["rms_error"]
-    return _Outcome(
-        task,
-        stored["status"],
-        diverged_at=stored["diverged_at"],
-        max_rms_error=max(errors.values()) if errors else None,
-        wall_time=result.wall_time,
-        compile_time=result.compile_time,
-        path=str(recorded.path),
-    )
-
-
-def _load_all(paths: Sequence[Path], overrides: Sequence[Override] = ()) -> dict[str, tuple[Scenario, dict]]:
-    """Every scenario (each with ``overrides``), keyed by path; all problems of all files in one
-    :class:`SpacectlFileError`."""
-    loaded: dict[str, tuple[Scenario, dict]] = {}
-    problems = []
-    for path in paths:
-        key = os.fspath(path)
-        if key in loaded:
-            continue
-        try:
-            loaded[key] = _load(key, overrides)
-        except SpacectlFileError as exc:
-            problems.extend(exc.problems)
-    if problems:
-        raise SpacectlFileError(problems)
-    by_name: dict[str, str] = {}
-    for key, (scenario, _) in loaded.items():
-        if scenario.name in by_name:
-            raise usage_error(f"{by_name[scenario.name]} and {key} both define the scenario {scenario.name!r}")
-        by_name[scenario.name] = key
-    return loaded
-
-
-def _plan(loaded: dict[str, tuple[Scenario, dict]], wanted: Sequence[str], out: Path, force: bool) -> list[_Task]:
-    """The runs to make: every controller of every scenario, or the ``wanted`` ones where they exist."""
-    known = {name for scenario, _ in loaded.values() for name in scenario.controllers}
-    unknown = [name for name in dict.fromkeys(wanted) if name not in known]
-    if unknown:
-        have = "; ".join(f"{s.name}: {', '.join(s.controllers)}" for s, _ in loaded.values())
-        raise usage_error(f"unknown controller {', '.join(map(repr, unknown))} (scenarios have {have})")
-    command = tuple(sys.argv)
-    tasks = []
-    for path, (scenario, _) in loaded.items():
-        names = [c for c in scenario.controllers if not wanted or c in wanted]
-        tasks.extend(_Task(path, scenario.name, c, os.fspath(out), force, command) for c in names)
-    return tasks
-
-
-def _execute_all(
-    tasks: list[_Task],
-    loaded: dict[str, tuple[Scenario, dict]],
-    jobs: int,
-    stop: StopRequest,
-    display: RunProgress,
-    done: Callable[[_Outcome], None],
-) -> list[_Outcome]:
-    """Run the tasks on ``jobs`` threads of this process (0: one per CPU); outcomes in task order.
-
-    Threads suffice: the compiled loop releases the GIL (numba ``nogil``), so runs proceed on every core
-    without starting and importing new processes (:class:`spacectl.run.executors.ThreadExecutor`).
-    """
-    if not tasks:
-        return []
-    workers = max(1, min(cpu_workers(jobs), len(tasks)))
-    if workers < cpu_workers():
-        prepare_recording()  # on a core the runs leave idle
-    with ThreadExecutor(workers) as executor:
-        return run_all(
-            executor, lambda task: _execute(task, loaded[task.path], stop, display), tasks, lambda _t, o: done(o)
-        )
 
 
 _SUMMARY_COLUMNS = ("scenario", "controller", "status", "diverged_at", "max RMS error", "wall", "compile", "path")
 _NUMERIC = {"diverged_at", "max RMS error", "wall", "compile"}
 
 
-def _summary(outcomes: list[_Outcome], console: Console) -> None:
+def _summary(outcomes: list[Outcome], console: Console) -> None:
     from rich.markup import escape
     from rich.table import Table
 
@@ -201,9 +48,9 @@ def _summary(outcomes: list[_Outcome], console: Console) -> None:
         table.add_column(header, justify="right" if header in _NUMERIC else "left", overflow="fold")
     for o in outcomes:
         table.add_row(
-            o.task.scenario,
-            o.task.controller,
-            o.status,
+            o.name,
+            o.controller,
+            str(o.status),
             "" if o.diverged_at is None else f"{o.diverged_at:g} s",
             "" if o.max_rms_error is None else sci(o.max_rms_error),
             "" if o.wall_time is None else f"{o.wall_time:.2f} s",
@@ -265,49 +112,43 @@ def run(
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if (problem := store_root_problem(out)) is not None:
         raise usage_error(f"--out {out}: {problem}")
+    from ..run.execute import run_threads
+    from ..run.interrupts import trapped
+    from ..run.plan import PlanError, load_scenarios, plan_runs
     from ..scenario.overrides import parse_assignments
 
-    loaded = _load_all(scenarios, parse_assignments(assignments or []))
-    tasks = _plan(loaded, controller or [], out, force)
-    pending: list[_Task] = []
-    outcomes: dict[_Task, _Outcome] = {}
-    for task in tasks:
-        target = run_dir(task.out, task.scenario, task.controller)
-        if not force and os.path.lexists(target):
-            outcomes[task] = _Outcome(task, EXISTS, path=str(target), error=f"{target} exists, use --force")
-        else:
-            pending.append(task)
-    with RunProgress(len(pending), show=not quiet) as display, trapped() as stop:
+    loaded = load_scenarios(scenarios, parse_assignments(assignments or []))
+    try:
+        plan = plan_runs(list(loaded.values()), out, controller or [], force=force, command=sys.argv)
+    except PlanError as exc:
+        raise usage_error(str(exc)) from None
+    with RunProgress(len(plan.todo), show=not quiet) as display, trapped() as stop:
 
-        def report(outcome: _Outcome) -> None:
+        def said(outcome: Outcome) -> None:
             if outcome.error:
-                display.note(f"error: {outcome.task.label}: {outcome.error}")
+                display.note(f"error: {outcome.label}: {outcome.error}")
 
-        for outcome in outcomes.values():
-            report(outcome)
-        for outcome in _execute_all(pending, loaded, jobs, stop, display, report):
-            outcomes[outcome.task] = outcome
-    ordered = [outcomes[task] for task in tasks]
+        for outcome in plan.done.values():
+            said(outcome)
+        outcomes = run_threads(plan, jobs, stop=stop, watcher=display, done=said)
     if not quiet:
-        _summary(ordered, console())
+        _summary(outcomes, console())
     if stop.signum is not None:
-        _interrupted(ordered, stop)
-    if any(o.status not in (OK, EXISTS) for o in ordered):
-        raise typer.Exit(EXIT_FAILED)
-    if any(o.status == EXISTS for o in ordered):
-        raise typer.Exit(EXIT_EXISTS)
+        _interrupted(outcomes, stop)
+    if (code := for_runs(o.status for o in outcomes)) is not Exit.OK:
+        raise typer.Exit(code)
 
 
-def _interrupted(outcomes: list[_Outcome], stop: StopRequest) -> None:
+def _interrupted(outcomes: list[Outcome], stop: StopRequest) -> None:
     """Say what an interrupt left stored and what not, then exit 128 + the signal."""
     import signal
 
-    stored = [o for o in outcomes if o.path and o.status in (OK, "diverged")]
-    missing = [o for o in outcomes if o.status in (NOT_RUN, ABANDONED)]
+    stored = [o for o in outcomes if o.path and o.status.stored]
+    missing = [o for o in outcomes if o.status in (Status.NOT_RUN, Status.ABANDONED)]
     name = signal.Signals(stop.signum).name
     typer.echo(f"interrupted ({name}): {len(stored)} runs stored, {len(missing)} not stored", err=True)
     for o in missing:
-        typer.echo(f"  {o.task.label}: {o.status}", err=True)
+        typer.echo(f"  {o.label}: {o.status}", err=True)
     raise typer.Exit(stop.exit_code)
 
 
@@ -341,7 +182,7 @@ def _reference_run(path: Path | None) -> StoredRun | None:
         raise usage_error(f"--reference: {' / '.join(str(exc).splitlines())}") from None
     if len(found) != 1:
         raise usage_error(f"--reference: {path} must be one run directory (found {len(found)} runs)")
-    if found[0].status != OK:
+    if found[0].status != Status.OK:
         raise usage_error(f"--reference: {path} diverged, it has no metrics to compare with")
     return found[0]
 
@@ -393,7 +234,7 @@ def compare(
     else:
         typer.echo(render_json(comparison))
     if failed:
-        raise typer.Exit(EXIT_BROKEN)
+        raise typer.Exit(Exit.BROKEN)
 
 
 _REPORT_HELP = "\n\n".join(
@@ -448,7 +289,7 @@ def report(
         )
     except BrokenRunsError as exc:
         say_broken(exc.broken, skip_broken=False)
-        raise typer.Exit(EXIT_BROKEN) from None
+        raise typer.Exit(Exit.BROKEN) from None
     except ReportError as exc:
         raise usage_error(str(exc)) from None
     typer.echo(f"wrote {', '.join(map(str, written))}")
@@ -463,6 +304,6 @@ def _sweep_report(store: Path, out: Path, skip_broken: bool) -> None:
         written = write_report(store, out, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True))
     except BrokenSweepError as exc:
         say_broken(exc.broken, skip_broken=False)
-        raise typer.Exit(EXIT_BROKEN) from None
+        raise typer.Exit(Exit.BROKEN) from None
     for path in written:
         typer.echo(f"wrote {path}")

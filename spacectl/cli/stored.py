@@ -9,12 +9,11 @@ from typing import Annotated
 
 import typer
 
+from ..run.exits import Exit
 from ..store.runs import BrokenRun, NotARunError, StoredRun, scan_runs
 from .app import usage_error
 
-__all__ = ["BROKEN_HELP", "EXIT_BROKEN", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
-
-EXIT_BROKEN = 2  # a store with broken runs is invalid input (without --skip-broken)
+__all__ = ["BROKEN_HELP", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
 
 BROKEN_HELP = (
     "A run's identity is its place in the store (DIR/SCENARIO/CONTROLLER). A run whose files are missing, "
@@ -53,9 +52,10 @@ def say_broken(broken: Sequence[BrokenRun | str], skip_broken: bool) -> None:
 
 def collect_runs(paths: Sequence[Path], skip_broken: bool = False) -> tuple[list[StoredRun], bool]:
     """:func:`scan_stored`, the broken runs said on stderr; whether the command must end with
-    :data:`EXIT_BROKEN` (broken runs and no --skip-broken). Exits 2 at once when no sound run is left."""
+    :attr:`Exit.BROKEN <spacectl.run.exits.Exit>` (broken runs and no --skip-broken). Exits so at once when no
+    sound run is left."""
     runs, broken = scan_stored(paths)
     say_broken(broken, skip_broken)
     if not runs:  # every run named is broken: nothing to show
-        raise typer.Exit(EXIT_BROKEN)
+        raise typer.Exit(Exit.BROKEN)
     return runs, bool(broken) and not skip_broken

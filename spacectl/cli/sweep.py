@@ -6,13 +6,16 @@ Importing this module registers the command on :data:`spacectl.cli.app.app`.
 from __future__ import annotations
 
 import contextlib
+import signal
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from .app import app, guarded
+from ..run.exits import Exit, interrupted
+from ..sim.result import Status
+from .app import app, guarded, usage_error
 
 if TYPE_CHECKING:
     from ..run.executors import Executor
@@ -78,10 +81,10 @@ class _Progress:
             self.job = self.bar.add_task(name, total=todo, failed=0, diverged=0)
 
     def done(self, outcome: Outcome) -> None:
-        self.failed += outcome.status == "error"
-        self.diverged += outcome.status == "diverged"
+        self.failed += outcome.status == Status.ERROR
+        self.diverged += outcome.status == Status.DIVERGED
         if outcome.error:
-            line = f"error: {outcome.sample}/{outcome.controller}: {outcome.error}"
+            line = f"error: {outcome.label}: {outcome.error}"
             if self.bar is not None:  # above the bar, which stays at the bottom
                 self.bar.console.print(line, markup=False, highlight=False)
             else:
@@ -145,14 +148,12 @@ def sweep(
     from ..store.sweep import SweepStoreError, prepare
 
     if (problem := store_root_problem(out)) is not None:
-        typer.echo(f"error: --out {out}: {problem}", err=True)
-        raise typer.Exit(2)
+        raise usage_error(f"--out {out}: {problem}")
     loaded, _ = load_sweep(sweep_file)
     try:
         root = prepare(loaded, out, resume)
     except SweepStoreError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
+        raise usage_error(str(exc)) from None
     progress = _Progress(show=not quiet)
     try:
         with _executor(workers, scheduler) as executor, progress.running():
@@ -163,10 +164,10 @@ def sweep(
             f"spacectl sweep {sweep_file} --out {out} --resume runs the rest",
             err=True,
         )
-        raise typer.Exit(130) from None
+        raise typer.Exit(interrupted(signal.SIGINT)) from None
     frame = result.frame
     if not quiet and frame is not None:
         _print_summary(frame, root)
         typer.echo(f"wrote {root / 'summary.parquet'} and {root / 'summary.md'}")
-    if frame is not None and (frame["status"] != "ok").any():
-        raise typer.Exit(1)
+    if frame is not None and (frame["status"] != Status.OK).any():
+        raise typer.Exit(Exit.FAILED)

@@ -53,6 +53,7 @@ class Executor(ABC):
     """Somewhere to run functions: ``submit(fn, *args)`` gives a future, ``as_completed`` yields them done."""
 
     workers: int
+    in_process: bool = False  # whether the work runs in this process (and may share its objects)
 
     @abstractmethod
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
@@ -95,6 +96,8 @@ class _PoolExecutor(Executor):
 
 class ThreadExecutor(_PoolExecutor):
     """``workers`` threads of this process (0: one per CPU)."""
+
+    in_process = True
 
     def __init__(self, workers: int = 0) -> None:
         self.workers = cpu_workers(workers)

@@ -24,6 +24,8 @@ import threading
 import time
 from collections.abc import Iterator
 
+from .exits import interrupted
+
 __all__ = ["GRACE", "StopRequest", "trapped"]
 
 GRACE = 10.0
@@ -50,8 +52,9 @@ class StopRequest:
 
     @property
     def exit_code(self) -> int:
-        """128 + the first signal's number (130 for SIGINT, 143 for SIGTERM)."""
-        return 128 + (self.signum or signal.SIGINT)
+        """The exit status after the first signal (:func:`spacectl.run.exits.interrupted`: 128 + its number,
+        130 for SIGINT, 143 for SIGTERM)."""
+        return interrupted(self.signum or signal.SIGINT)
 
     def no_new_runs(self) -> bool:
         """True once any signal came: runs not started yet must not start."""

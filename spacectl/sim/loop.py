@@ -34,10 +34,10 @@ from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
 from ..model.tree import make_data
 from .integrators import rk4_step_into
-from .result import DIVERGED, OK, RunResult
+from .result import RunResult, Status
 from .trajectory import QuinticReference, quintic_sample
 
-__all__ = ["DIVERGED", "OK", "Interrupted", "Progress", "RunResult", "closed_loop", "sample_count"]
+__all__ = ["Interrupted", "Progress", "RunResult", "Status", "closed_loop", "sample_count"]
 
 
 @jit
@@ -230,7 +230,7 @@ def closed_loop(
         dof_names=nominal.dof_names,
         period=controller.period,
         substeps=int(substeps),
-        status=DIVERGED if diverged else OK,
+        status=Status.DIVERGED if diverged else Status.OK,
         diverged_at=float(diverged_at) if diverged else None,
         t=t,
         q=q_,

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from .result import DIVERGED, OK, RunResult
+from .result import RunResult, Status
 
 __all__ = ["Metrics", "metrics", "overflow_time", "rms", "sci", "with_overflow"]
 
@@ -34,7 +34,7 @@ class Metrics:
 
     scenario: str
     controller: str
-    status: str
+    status: Status
     diverged_at: float | None
     rms_error: dict[str, float] | None
     rms_input: dict[str, float] | None
@@ -70,10 +70,10 @@ def overflow_time(run: RunResult) -> float | None:
 
 def with_overflow(run: RunResult) -> RunResult:
     """``run``, marked diverged at :func:`overflow_time` if its indicators overflow (as it is stored)."""
-    if run.status != OK:
+    if run.status != Status.OK:
         return run
     at = overflow_time(run)
-    return run if at is None else replace(run, status=DIVERGED, diverged_at=at)
+    return run if at is None else replace(run, status=Status.DIVERGED, diverged_at=at)
 
 
 def metrics(run: RunResult) -> Metrics:
@@ -86,7 +86,7 @@ def metrics(run: RunResult) -> Metrics:
     def per_dof(values: np.ndarray) -> dict[str, float]:
         return {name: float(v) for name, v in zip(names, values, strict=True)}
 
-    if run.status != OK:
+    if run.status != Status.OK:
         return Metrics(
             run.scenario, run.controller, run.status, run.diverged_at, None, None, None, None, None, len(run.t)
         )

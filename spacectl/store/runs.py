@@ -68,6 +68,7 @@ from ..files.yamlio import dump_yaml, load_yaml
 from ..model.coordinates import configuration_names, dof_units
 from ..model.coordinates import coordinate_unit as _coordinate_unit
 from ..sim.metrics import Metrics, metrics
+from ..sim.result import Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -424,7 +425,7 @@ def _exchange(a: Path, b: Path) -> bool:
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
 PER_DOF = INDICATORS[:4]
 _METRICS_KEYS = ("scenario", "controller", "status", "diverged_at", *INDICATORS, "samples")
-_STATUSES = ("ok", "diverged")
+_STATUSES = (Status.OK, Status.DIVERGED)  # what a stored run can be
 
 
 @dataclass(frozen=True)
@@ -565,7 +566,7 @@ def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
         value = doc.get(key, 1)
         if not _number(value) or not math.isfinite(value) or value <= 0 or (kind is int and not isinstance(value, int)):
             return f"{key}: must be a positive {'integer' if kind is int else 'number'} (got {json.dumps(value)[:40]})"
-    if status == "diverged":
+    if status == Status.DIVERGED:
         if not _number(at) or not math.isfinite(at) or at < 0:
             return f"diverged_at: a diverged run needs its finite divergence time (got {json.dumps(at)[:40]})"
         with_numbers = [k for k in INDICATORS if doc[k] is not None]

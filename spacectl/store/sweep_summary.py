@@ -18,17 +18,16 @@ from typing import TYPE_CHECKING, Any
 
 from ..files.fileio import replacing, write_text_atomic
 from ..sim.metrics import sci
+from ..sim.result import Status
 from .runs import CorruptRunError, has_run_files, read_run
 from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["CONTROLLER_COLUMNS", "CORRUPT", "MISSING", "controller_table", "markdown", "summary_frame", "write_summary"]
+__all__ = ["CONTROLLER_COLUMNS", "controller_table", "markdown", "summary_frame", "write_summary"]
 
-MISSING = "missing"
-CORRUPT = "corrupt"
-CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", CORRUPT, "median", "p25", "p75")
+CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", "corrupt", "median", "p25", "p75")
 CONTROLLER_COLUMNS += ("min", "max")
 """The columns of :func:`controller_table`, in the order the summaries show them."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
@@ -61,11 +60,11 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
 def _run_columns(path: Path, error: str | None) -> dict[str, Any]:
     none = {"diverged_at": None, "max_rms_error": None}
     if not has_run_files(path):
-        return {"status": "error" if error else MISSING, "error": error, **none}
+        return {"status": (Status.ERROR if error else Status.MISSING).value, "error": error, **none}
     try:
         stored = read_run(path)
     except CorruptRunError as exc:
-        return {"status": CORRUPT, "error": str(exc.broken[0]), **none}
+        return {"status": Status.CORRUPT.value, "error": str(exc.broken[0]), **none}
     m, prov = stored.metrics, stored.provenance
     errors = m["rms_error"] or {}
     row: dict[str, Any] = {
@@ -88,16 +87,16 @@ def controller_table(frame: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for controller, runs in frame.groupby("controller", sort=False):
         status = runs["status"]
-        ok = runs.loc[status == "ok", "max_rms_error"].astype(float)
+        ok = runs.loc[status == Status.OK, "max_rms_error"].astype(float)
         rows.append(
             {
                 "controller": controller,
                 "runs": len(runs),
-                "ok": int((status == "ok").sum()),
-                "diverged": int((status == "diverged").sum()),
-                "failed": int((status == "error").sum()),
-                "missing": int((status == MISSING).sum()),
-                "corrupt": int((status == CORRUPT).sum()),
+                "ok": int((status == Status.OK).sum()),
+                "diverged": int((status == Status.DIVERGED).sum()),
+                "failed": int((status == Status.ERROR).sum()),
+                "missing": int((status == Status.MISSING).sum()),
+                "corrupt": int((status == Status.CORRUPT).sum()),
                 "median": ok.median() if len(ok) else None,
                 "p25": ok.quantile(0.25) if len(ok) else None,
                 "p75": ok.quantile(0.75) if len(ok) else None,
@@ -141,9 +140,9 @@ def markdown(frame: pd.DataFrame) -> str:
             r = by.get(c)
             if r is None:
                 cells.append("")
-            elif r["status"] == "ok":
+            elif r["status"] == Status.OK:
                 cells.append(_cell(r["max_rms_error"]))
-            elif r["status"] == "diverged":
+            elif r["status"] == Status.DIVERGED:
                 cells.append(f"diverged at t={r['diverged_at']:g} s" if r["diverged_at"] is not None else "diverged")
             else:
                 cells.append(r["status"])

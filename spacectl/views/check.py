@@ -25,6 +25,7 @@ from typing import Annotated, Any, Literal, get_args
 from pydantic import Field
 
 from ..schema.robot import Finite, Strict
+from ..sim.result import Status
 from ..store.runs import StoredRun
 
 __all__ = [
@@ -163,13 +164,13 @@ class Baseline(Strict):
             if label not in self.runs:
                 problems.append((("tolerances", "runs", label), f"no run {label!r} in the baseline"))
         for label, run in self.runs.items():
-            if run.status == "ok" and run.metrics is None:
+            if run.status == Status.OK and run.metrics is None:
                 problems.append((("runs", label, "metrics"), "an ok run needs its metrics"))
-            if run.status == "ok" and run.diverged_at is not None:
+            if run.status == Status.OK and run.diverged_at is not None:
                 problems.append((("runs", label, "diverged_at"), "an ok run has no divergence time (null)"))
-            if run.status == "diverged" and run.diverged_at is None:
+            if run.status == Status.DIVERGED and run.diverged_at is None:
                 problems.append((("runs", label, "diverged_at"), "a diverged run needs its divergence time"))
-            if run.status == "diverged" and run.metrics is not None:
+            if run.status == Status.DIVERGED and run.metrics is not None:
                 problems.append((("runs", label, "metrics"), "a diverged run has no metrics (null)"))
         return problems
 
@@ -180,7 +181,7 @@ def _label(run: StoredRun) -> str:
 
 def _baseline_run(run: StoredRun) -> dict[str, Any]:
     m, prov = run.metrics, run.provenance
-    ok = m["status"] == "ok"
+    ok = m["status"] == Status.OK
     return {
         "status": m["status"],
         "diverged_at": m["diverged_at"],
@@ -351,7 +352,7 @@ def _check_run(label: str, base: BaselineRun, now: StoredRun, t: Tolerances) -> 
     if m["status"] != base.status:
         then, now_status = _status_text(base.status, base.diverged_at), _status_text(m["status"], m["diverged_at"])
         drifts.append(Drift(label, "status", "", then, now_status, "equal"))
-    elif base.status == "ok":
+    elif base.status == Status.OK:
         value_drifts, n = _compare_values(label, base, m, t)
         drifts += value_drifts
         compared += n

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from ..model.coordinates import dof_units
 from ..sim.metrics import sci
-from ..sim.result import OK
+from ..sim.result import Status
 from ..store.runs import StoredRun
 
 __all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]
@@ -59,7 +59,7 @@ class Row:
         return f"{self.run.scenario}/{self.run.controller}"
 
     def status_text(self) -> str:
-        return OK if self.values is not None else diverged_text(self.run.metrics.get("diverged_at"))
+        return Status.OK.value if self.values is not None else diverged_text(self.run.metrics.get("diverged_at"))
 
     def cell(self, dof: str) -> str:
         """The value of a DOF, three significant digits; empty when the run has no such DOF."""

@@ -15,6 +15,7 @@ import json
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
+from ..sim.result import Status
 from .compare import Comparison, Row
 
 if TYPE_CHECKING:
@@ -67,7 +68,7 @@ def _grids(c: Comparison, title: str, cells: list[list[str]], width: int) -> lis
     first = max([len("DOF [unit]"), *(len(c.header(d)) for d in c.dofs)]) + 3
     columns = []  # (header, status, values) per run
     for i, r in enumerate(c.rows):
-        status = "ok" if r.values is not None else r.status_text().replace(" at ", "\nat ", 1)
+        status = Status.OK.value if r.values is not None else r.status_text().replace(" at ", "\nat ", 1)
         columns.append((f"{r.run.scenario}\n{r.run.controller}", status, cells[i]))
     grids = []
     chunk: list[tuple[str, str, list[str]]] = []

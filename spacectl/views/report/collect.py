@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...files.errors import SpacectlFileError
-from ...sim.result import OK
+from ...sim.result import Status
 from ...store.runs import (
     TIMESERIES_FILE,
     BrokenRun,
@@ -129,7 +129,7 @@ class ScenarioGroup:
 
     @property
     def ok_runs(self) -> list[StoredRun]:
-        return [r for r in self.runs if r.status == OK]
+        return [r for r in self.runs if r.status == Status.OK]
 
     def timeseries(self, run: StoredRun) -> pd.DataFrame:
         """The run's time series (read once); a missing or unreadable file is a :class:`ReportError`."""

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...sim.result import OK
+from ...sim.result import Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -153,9 +153,9 @@ def _time_panels(group: ScenarioGroup, runs: list[StoredRun], prefix: str, what:
                 ax.set_yscale("log")
                 top = ax.get_ylim()[1]
                 ax.set_ylim(bottom=max(ax.get_ylim()[0], top * 1e-7))  # round-off dips would set the scale
-            if run.status != OK and run.metrics.get("diverged_at") is not None:
+            if run.status != Status.OK and run.metrics.get("diverged_at") is not None:
                 ax.axvline(run.metrics["diverged_at"], color="crimson", linewidth=0.8, linestyle="--")
-            status = "" if run.status == OK else f", diverged at t = {run.metrics.get('diverged_at'):.4g} s"
+            status = "" if run.status == Status.OK else f", diverged at t = {run.metrics.get('diverged_at'):.4g} s"
             ax.set_title(f"{run.controller}: {name}{status}")
             ax.set_ylabel(f"{what} [{_unit_label([f'{prefix}.{d}' for d in dofs], units)}]")
             if r == len(runs) - 1:

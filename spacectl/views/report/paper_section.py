@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ...sim.result import Status
 from ..compare import diverged_text
 from ..paper import TABLE4_RMS_ERROR
 from .claims import Claim, claims
@@ -158,7 +159,7 @@ def paper_section(collection: Collection) -> PaperSection | None:
         f"{g.name}/{r.controller}: {diverged_text(r.metrics.get('diverged_at'))}"
         for g in groups
         for r in g.runs
-        if r.metrics.get("status") != "ok"
+        if r.metrics.get("status") != Status.OK
     ]
     return PaperSection(
         cases=[_case_line(collection, g) for g in groups],

@@ -18,8 +18,9 @@ from typing import TYPE_CHECKING, Any
 from ..._version import __version__
 from ...model.coordinates import dof_units
 from ...sim.metrics import sci
+from ...sim.result import Status
 from ...store.sweep import read_manifest
-from ...store.sweep_summary import CONTROLLER_COLUMNS, CORRUPT, controller_table, summary_frame
+from ...store.sweep_summary import CONTROLLER_COLUMNS, controller_table, summary_frame
 from .figures import Figure, pyplot, to_svg
 from .render import write_pages
 from .tables import Cell, Row, Table
@@ -53,7 +54,7 @@ Block = str | Figure | Table  # a paragraph, a figure or a table
 
 def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | None:
     dofs = [c.removeprefix("rms_error.") for c in frame.columns if c.startswith("rms_error.")]
-    ok = frame[frame["status"] == "ok"]
+    ok = frame[frame["status"] == Status.OK]
     if not dofs or ok.empty:
         return None
     plt = pyplot()
@@ -88,7 +89,7 @@ def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
 
 
 def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[str], i: int) -> Figure | None:
-    ok = frame[frame["status"] == "ok"]
+    ok = frame[frame["status"] == Status.OK]
     if ok.empty:
         return None
     plt = pyplot()
@@ -129,8 +130,8 @@ def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure:
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5.0, 3.0))
     runs = frame.groupby("controller")["status"]
-    diverged = [float((runs.get_group(c) == "diverged").mean()) for c in controllers]
-    failed = [float((runs.get_group(c) == "error").mean()) for c in controllers]
+    diverged = [float((runs.get_group(c) == Status.DIVERGED).mean()) for c in controllers]
+    failed = [float((runs.get_group(c) == Status.ERROR).mean()) for c in controllers]
     ax.bar(controllers, diverged, label="diverged")
     ax.bar(controllers, failed, bottom=diverged, label="failed (not stored)")
     top = max(0.05, max(d + f for d, f in zip(diverged, failed, strict=True)) * 1.2)
@@ -181,7 +182,7 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         if fig is not None:
             blocks.append(fig)
     blocks.append(_rate_figure(frame, controllers))
-    bad = frame[frame["status"].isin(["diverged", "error", CORRUPT])]
+    bad = frame[frame["status"].isin([Status.DIVERGED.value, Status.ERROR.value, Status.CORRUPT.value])]
     if not bad.empty:
         rows = [
             [
@@ -189,7 +190,7 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
                 r["controller"],
                 r["status"],
                 "" if r["diverged_at"] is None else f"{r['diverged_at']:g} s",
-                r["error"] if r["status"] == CORRUPT else "",
+                r["error"] if r["status"] == Status.CORRUPT else "",
             ]
             for r in bad.to_dict("records")
         ]
@@ -211,7 +212,7 @@ def write_report(
     each, and the report lists them)."""
     out = Path(out)
     frame = summary_frame(Path(root))
-    broken = [str(e) for e in frame.loc[frame["status"] == CORRUPT, "error"]]
+    broken = [str(e) for e in frame.loc[frame["status"] == Status.CORRUPT, "error"]]
     if broken and not skip_broken:
         raise BrokenSweepError(broken)
     for line in broken:
