@@ -1,10 +1,11 @@
 """The ``spacectl`` command line: a thin layer over the library, assembled here from its command modules.
 
-:mod:`spacectl.cli.app` makes the one typer app and the exit codes (0 success, 1 a run failed or an
-unexpected internal error, 2 invalid input, 3 a run already stored, 128 + signal interrupted); each command
-module registers its commands on it: :mod:`~spacectl.cli.files` (validate, show, list, schema, urdf, mjcf),
-:mod:`~spacectl.cli.runs` (run, compare, report), :mod:`~spacectl.cli.sweep` (sweep) and
-:mod:`~spacectl.cli.check` (baseline, check). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
+:mod:`spacectl.cli.app` makes the one typer app, exiting with the statuses of :mod:`spacectl.run.exits`
+(0 success, 1 a run failed or an unexpected internal error, 2 invalid input, 3 a run already stored, 128 +
+signal interrupted); each command module registers its commands on it: :mod:`~spacectl.cli.files`
+(validate, show, list, schema, urdf, mjcf), :mod:`~spacectl.cli.runs` (run, compare, report),
+:mod:`~spacectl.cli.sweep` (sweep) and :mod:`~spacectl.cli.check` (baseline, check). ``SPACECTL_DEBUG=1``
+shows tracebacks of internal errors.
 """
 
 from __future__ import annotations

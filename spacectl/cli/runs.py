@@ -1,9 +1,10 @@
 """``spacectl run`` (scenarios -> the run store), ``spacectl compare`` (stored runs -> a table) and
 ``spacectl report`` (stored runs -> an HTML or Markdown report): the command-line surface only.
 
-Importing this module registers these commands on :data:`spacectl.cli.app.app`. The tables are computed by
-:mod:`spacectl.views.compare`
-(printed by :mod:`spacectl.views.compare_text`), the report by :mod:`spacectl.views.report`.
+Importing this module registers these commands on :data:`spacectl.cli.app.app`. The runs are planned and
+made by :mod:`spacectl.run.plan` and :mod:`spacectl.run.execute` (as :func:`spacectl.run_scenarios` makes
+them), the tables computed by :mod:`spacectl.views.compare` (printed by :mod:`spacectl.views.compare_text`),
+the report by :mod:`spacectl.views.report`.
 """
 
 from __future__ import annotations
