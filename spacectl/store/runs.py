@@ -63,11 +63,12 @@ from ..files.fileio import HOST as _HOST
 from ..files.fileio import TMP_PREFIX, tmp_prefix
 from ..files.fileio import fsync as _fsync
 from ..files.fileio import write_synced as _write_text
+from ..files.names import is_plain_name
 from ..files.yamlio import dump_yaml, load_yaml
 from ..model.coordinates import configuration_names, dof_units
 from ..model.coordinates import coordinate_unit as _coordinate_unit
-from ..schema.robot import MAX_NAME_LENGTH, NAME_PATTERN
 from ..sim.metrics import Metrics, metrics
+from ..sim.result import Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -119,8 +120,6 @@ REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-onl
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
 
-_NAME = re.compile(NAME_PATTERN)
-
 
 class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
     """The run directory is already there and ``force`` was not given."""
@@ -157,7 +156,7 @@ def store_root_problem(root: str | os.PathLike[str]) -> str | None:
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
     """Where a run lives in a store; both names must be plain file names (letters, digits, ``_.-``)."""
     for what, name in (("scenario", scenario_name), ("controller", controller_name)):
-        if not _NAME.fullmatch(name) or len(name) > MAX_NAME_LENGTH:
+        if not is_plain_name(name):
             raise ValueError(f"invalid {what} name for a run directory: {name!r}")
     return Path(root) / scenario_name / controller_name
 
@@ -426,7 +425,7 @@ def _exchange(a: Path, b: Path) -> bool:
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
 PER_DOF = INDICATORS[:4]
 _METRICS_KEYS = ("scenario", "controller", "status", "diverged_at", *INDICATORS, "samples")
-_STATUSES = ("ok", "diverged")
+_STATUSES = (Status.OK, Status.DIVERGED)  # what a stored run can be
 
 
 @dataclass(frozen=True)
@@ -567,7 +566,7 @@ def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
         value = doc.get(key, 1)
         if not _number(value) or not math.isfinite(value) or value <= 0 or (kind is int and not isinstance(value, int)):
             return f"{key}: must be a positive {'integer' if kind is int else 'number'} (got {json.dumps(value)[:40]})"
-    if status == "diverged":
+    if status == Status.DIVERGED:
         if not _number(at) or not math.isfinite(at) or at < 0:
             return f"diverged_at: a diverged run needs its finite divergence time (got {json.dumps(at)[:40]})"
         with_numbers = [k for k in INDICATORS if doc[k] is not None]
