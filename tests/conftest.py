@@ -1,23 +1,18 @@
-"""Shared fixtures: the paper's dual-arm robot, the spatial three-arm robot, random states."""
+"""Shared fixtures: the paper's dual-arm robot, the spatial three-arm robot.
+
+Helpers that are not fixtures live in tests/support (``from support.robots import random_state``); a test
+module never imports another one, nor this file.
+"""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
+from support.robots import ROBOTS, robot_from
 
-from spacectl import Robot, load_robot
-
-ROOT = Path(__file__).resolve().parents[1]
-ROBOTS = ROOT / "scenarios" / "robots"
-PAPER_Q0 = np.array([0.8, 1.5, *np.radians([-15.0, 30.0, -120.0, 45.0, 0.0, 120.0, -75.0])])
-
-
-def robot_from(path: Path) -> Robot:
-    """The robot of a file, through the production loader (``spacectl.load_robot``)."""
-    return load_robot(path)
+from spacectl import Robot
 
 
 @pytest.fixture(scope="session")
@@ -47,22 +42,3 @@ def assert_matches_recorded(m, run: str) -> None:
         assert got.keys() == recorded[key].keys(), (run, key)
         for dof, value in recorded[key].items():
             assert got[dof] == pytest.approx(value, rel=1e-9, abs=1e-12), (run, key, dof)
-
-
-def packed(model) -> np.ndarray:
-    """A Model's per-body arrays as one (nb, 25) table, [R_fix (9), p_fix (3), m, c (3), I (9)] a row, to
-    compare two models whole."""
-    nb = model.n_bodies
-    return np.hstack(
-        [model.R_fix.reshape(nb, 9), model.p_fix, model.mass[:, None], model.com, model.inertia.reshape(nb, 9)]
-    )
-
-
-def random_state(robot: Robot, rng: np.random.Generator, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """A random configuration (unit quaternion for a spatial base) and velocity of order ``speed``."""
-    q = rng.uniform(-np.pi, np.pi, robot.nq)
-    if robot.kind == "spatial":
-        quat = rng.normal(size=4)
-        q[3:7] = quat / np.linalg.norm(quat)
-    v = speed * rng.normal(size=robot.nv)
-    return q, v

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_store import DOC, fake_run, prov
+from support.fake_runs import DOC, fake_run, prov
 from typer.testing import CliRunner, Result
 
 from spacectl import cli

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import PAPER_Q0
+from support.robots import PAPER_Q0
 
 from spacectl.control import controller_types, get_type
 from spacectl.control.ctc import TYPE as CTC

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import random_state
+from support.robots import random_state
 
 from spacectl.model.kinematics import configuration_rate, normalize_configuration
 from spacectl.sim.disturbances import no_disturbance

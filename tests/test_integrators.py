@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from conftest import random_state
+from support.robots import random_state
 
 from spacectl.sim.disturbances import no_disturbance
 from spacectl.sim.integrators import reference_solution, rk4_step

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import PAPER_Q0, random_state
+from support.robots import PAPER_Q0, random_state
 
 from spacectl.model.ik import IKError, solve_ik
 from spacectl.model.kinematics import configuration_rate

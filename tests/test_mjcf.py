@@ -16,7 +16,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
-from conftest import ROBOTS, random_state
+from support.robots import ROBOTS, random_state
 from typer.testing import CliRunner
 
 from spacectl import Robot, cli

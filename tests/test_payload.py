@@ -13,8 +13,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_matches_recorded, packed
-from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, states
+from conftest import assert_matches_recorded
+from support.pinocchio_frames import assert_close, load, pin_forward_dynamics, pin_h_c, states
+from support.robots import packed
 from typer.testing import CliRunner
 
 from spacectl import cli

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
-from report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
+from support.report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
 from typer.testing import CliRunner
 
 from spacectl import cli

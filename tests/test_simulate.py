@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import packed
+from support.robots import packed
 
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.metrics import metrics

@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 import pytest
-from test_store import DOC, fake_run, prov
+from support.fake_runs import DOC, fake_run, prov
 
 from spacectl.files.yamlio import load_yaml, parse_yaml
 from spacectl.run.record import prepare_recording, record_run

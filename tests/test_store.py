@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from support.fake_runs import DOC, PLANAR_DOFS, SPATIAL_DOFS, fake_run, prov
 
-from spacectl.sim.loop import RunResult
 from spacectl.sim.metrics import rms
 from spacectl.store import runs as store
 from spacectl.store.provenance import LIBRARIES, canonical_json, provenance, scenario_digest, utc_now
@@ -47,42 +47,6 @@ METRICS_KEYS = [
     "period",
     "substeps",
 ]
-PLANAR_DOFS = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2")
-SPATIAL_DOFS = ("base_x", "base_y", "base_z", "base_rx", "base_ry", "base_rz", "arm1_j1")
-DOC = {"name": "synthetic", "robot": "/robots/r.yaml", "simulation": {"duration": 1.0}}
-
-
-def fake_run(dofs=PLANAR_DOFS, nq: int | None = None, n: int = 40, diverged_at: float | None = None) -> RunResult:
-    """A RunResult with random series (seeded), as closed_loop returns it."""
-    rng = np.random.default_rng(7)
-    nv = len(dofs)
-    nq = nv if nq is None else nq
-
-    def series(width: int) -> np.ndarray:
-        return rng.normal(size=(n, width))
-
-    return RunResult(
-        scenario="synthetic",
-        controller="ctl",
-        dof_names=tuple(dofs),
-        period=1e-3,
-        substeps=4,
-        status="ok" if diverged_at is None else "diverged",
-        diverged_at=diverged_at,
-        t=np.arange(n) * 1e-3,
-        q=series(nq),
-        dq=series(nv),
-        q_d=series(nq),
-        dq_d=series(nv),
-        F=series(nv),
-        e=series(nv) * 1e-4,
-        momentum_residual=rng.normal(size=6) * 1e-14,
-        wall_time=0.5,
-    )
-
-
-def prov() -> dict:
-    return provenance(DOC, wall_time=0.5, started_at=utc_now(), command=["spacectl", "run"])
 
 
 def snapshot(path: Path) -> dict[str, tuple[int, bytes]]:

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from test_store import DOC, fake_run, prov
+from support.fake_runs import DOC, fake_run, prov
 from typer.testing import CliRunner, Result
 
 from spacectl import cli

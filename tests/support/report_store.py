@@ -13,7 +13,7 @@ from spacectl.scenario.load import load_scenario, resolved_document
 from spacectl.store.provenance import provenance, utc_now
 from spacectl.store.runs import write_run
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 PAPER = REPO / "scenarios" / "paper"
 ROBOT = REPO / "scenarios" / "robots" / "paper_dual_arm.yaml"
 DURATION = 0.3  # s of simulated time: enough for every controller to move, short enough to be quick

@@ -1,0 +1,11 @@
+"""What the tests share besides fixtures: import it as ``from support.<module> import ...`` (tests/ is on
+pytest's ``pythonpath``, pyproject.toml). Fixtures live in tests/conftest.py; test modules never import each
+other nor conftest.
+
+- :mod:`support.robots`: the shipped robots, the paper's initial configuration, random states, a Model's
+  per-body table.
+- :mod:`support.fake_runs`: a synthetic RunResult, its scenario document and provenance, for store tests.
+- :mod:`support.pinocchio_frames`: Pinocchio's dynamics in spacectl's coordinates (the oracle of the
+  dynamics and payload tests).
+- :mod:`support.report_store`: a small run store of short paper cases for the report tests.
+"""
