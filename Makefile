@@ -77,6 +77,8 @@ check: $(RUNTIME)
 	$(BIN)/spacectl run $(CHECK_OK) $(CHECK_DIVERGES) --out $(CHECK_STORE) --quiet; test $$? -le 1
 	$(BIN)/spacectl check $(CHECK_STORE) --baseline baselines/paper.json
 
+# baselines/paper.json, the one golden set of the paper's metrics: make check holds runs to its tolerances,
+# the physics tests to 1e-9 (tests/support/golden.py). Regenerate it only for a change of the numbers meant.
 baseline: $(RUNTIME)
 	rm -rf $(CHECK_STORE)
 	$(BIN)/spacectl run $(CHECK_OK) --out $(CHECK_STORE) --quiet

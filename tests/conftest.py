@@ -6,9 +6,6 @@ module never imports another one, nor this file.
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
-
 import pytest
 from support.robots import ROBOTS, robot_from
 
@@ -28,17 +25,3 @@ def spatial_robot() -> Robot:
 @pytest.fixture(scope="session", params=["paper_dual_arm", "spatial_three_arm"])
 def any_robot(request) -> Robot:
     return robot_from(ROBOTS / f"{request.param}.yaml")
-
-
-RECORDED_METRICS = Path(__file__).parent / "data" / "paper_metrics_main.json"
-
-
-def assert_matches_recorded(m, run: str) -> None:
-    """Metrics ``m`` of a paper run ("case_c/ctc") equal those recorded in tests/data/paper_metrics_main.json
-    to issue 12's 1e-9 relative or 1e-12 absolute, DOF by DOF."""
-    recorded = json.loads(RECORDED_METRICS.read_text())["runs"][run]
-    for key in ("rms_error", "rms_input"):
-        got = getattr(m, key)
-        assert got.keys() == recorded[key].keys(), (run, key)
-        for dof, value in recorded[key].items():
-            assert got[dof] == pytest.approx(value, rel=1e-9, abs=1e-12), (run, key, dof)

@@ -1,19 +1,18 @@
 """trajectory.reference_latency: the controllers receive q_d(t - tau), the error stays against q_d(t).
 
 Also the default path: with tau = 0 (or the field absent) the paper cases give the metrics the code gave
-before the field existed (tests/data/paper_metrics_main.json, recorded on main at the commit it names, by
-running every controller of Cases A-D), to issue 12's 1e-9 relative or 1e-12 absolute.
+before the field existed (the paper's golden set, baselines/paper.json: tests/support/golden.py), to issue
+12's 1e-9 relative or 1e-12 absolute.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import assert_matches_recorded
+from support.golden import assert_matches_recorded, recorded
 from typer.testing import CliRunner
 
 from spacectl import cli
@@ -25,7 +24,6 @@ from spacectl.views.paper import TABLE4_RMS_ERROR
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
 DIAGNOSTICS = REPO / "scenarios" / "diagnostics"
-MAIN = json.loads((Path(__file__).parent / "data" / "paper_metrics_main.json").read_text())["runs"]
 
 
 def with_latency(scenario, tau: float):
@@ -109,7 +107,7 @@ def test_latency_diagnostic_reaches_the_paper_floor_and_keeps_the_inputs() -> No
         ours = np.array(list(m.rms_error.values()))[ARMS]
         ratio = ours / np.array(TABLE4_RMS_ERROR[("A", name)])[ARMS]
         assert np.all((ratio > 0.8) & (ratio < 1.2)), (name, ratio)
-        undelayed = MAIN[f"case_a/{name}"]["rms_input"]
+        undelayed = recorded(f"case_a/{name}")["rms_input"]
         for dof, value in m.rms_input.items():
             assert value == pytest.approx(undelayed[dof], rel=0.01), (name, dof)
-        assert max(MAIN[f"case_a/{name}"]["rms_error"].values()) < 0.05 * ours.min()  # without it: ~100x below
+        assert max(recorded(f"case_a/{name}")["rms_error"].values()) < 0.05 * ours.min()  # without it: ~100x below

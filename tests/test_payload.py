@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_matches_recorded
+from support.golden import assert_matches_recorded
 from support.pinocchio_frames import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from support.robots import packed
 from typer.testing import CliRunner
@@ -113,7 +113,7 @@ def test_payload_dynamics_equal_pinocchio_with_a_separate_body(held) -> None:
 @pytest.mark.slow
 def test_case_c_payload_is_the_old_link_override() -> None:
     """Same bodies to 1e-15, same metrics to 1e-9 for every controller; the old form still gives the metrics
-    recorded on main (tests/data/paper_metrics_main.json, to 1e-9 relative or 1e-12 absolute)."""
+    recorded in baselines/paper.json (to 1e-9 relative or 1e-12 absolute, support/golden.py)."""
     new, old = load_scenario(PAPER / "case_c.yaml"), load_scenario(DATA / "case_c_link_override.yaml")
     assert new.spec.payload and not new.spec.plant.links and old.spec.plant.links and not old.spec.payload
     np.testing.assert_array_equal(packed(new.robot.model), packed(old.robot.model))  # the controllers' model

@@ -4,6 +4,8 @@ other nor conftest.
 
 - :mod:`support.robots`: the shipped robots, the paper's initial configuration, random states, a Model's
   per-body table.
+- :mod:`support.golden`: the paper's recorded metrics (baselines/paper.json, ``make baseline``) and the
+  bit-level criterion the physics tests hold them to.
 - :mod:`support.fake_runs`: a synthetic RunResult, its scenario document and provenance, for store tests.
 - :mod:`support.pinocchio_frames`: Pinocchio's dynamics in spacectl's coordinates (the oracle of the
   dynamics and payload tests).
