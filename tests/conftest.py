@@ -1,4 +1,4 @@
-"""Shared fixtures: the paper's dual-arm robot, the spatial three-arm robot.
+"""Shared fixtures: ``cli`` (spacectl's command line), the paper's dual-arm robot, the spatial three-arm robot.
 
 Helpers that are not fixtures live in tests/support (``from support.robots import random_state``); a test
 module never imports another one, nor this file.
@@ -7,9 +7,18 @@ module never imports another one, nor this file.
 from __future__ import annotations
 
 import pytest
+from support.cli import Cli
 from support.robots import ROBOTS, robot_from
 
 from spacectl import Robot
+
+
+@pytest.fixture(scope="session")
+def cli() -> Cli:
+    """``cli("run", path, "--out", out)`` runs ``spacectl run PATH --out OUT`` in this process and gives its
+    exit code, stdout and stderr; ``cli.process(...)`` runs the console script in a process of its own,
+    ``cli.popen(...)`` starts one to signal (tests/support/cli.py)."""
+    return Cli()
 
 
 @pytest.fixture(scope="session")

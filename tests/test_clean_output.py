@@ -4,28 +4,20 @@ run whose indicators overflow stored as diverged with the time, XML-safe names i
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import warnings
 from pathlib import Path
 
 import numpy as np
 import pytest
+from support.cli import Cli
 from support.fake_runs import DOC, fake_run, prov
-from typer.testing import CliRunner, Result
 
-from spacectl import cli
 from spacectl.files.errors import Problem, one_line
 from spacectl.sim.metrics import metrics, overflow_time
 from spacectl.store.runs import read_metrics, write_run
 
 REPO = Path(__file__).resolve().parents[1]
-SPACECTL = Path(sys.executable).parent / "spacectl"
 ROBOT = REPO / "scenarios" / "robots" / "paper_dual_arm.yaml"
-
-
-def spacectl(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
 
 
 def test_control_characters_are_escaped_in_a_problem() -> None:
@@ -35,23 +27,23 @@ def test_control_characters_are_escaped_in_a_problem() -> None:
 
 
 @pytest.mark.parametrize("command", ["validate", "urdf", "mjcf"])
-def test_a_key_with_a_newline_or_nul_is_reported_on_one_line(tmp_path: Path, command: str) -> None:
+def test_a_key_with_a_newline_or_nul_is_reported_on_one_line(cli: Cli, tmp_path: Path, command: str) -> None:
     text = ROBOT.read_text().replace("  mass: 400.0\n", '  mass: 400.0\n  "bad\\nkey\\x00": 1\n', 1)
     path = tmp_path / "robot.yaml"
     path.write_text(text)
     out = tmp_path / "robot.xml"
-    result = spacectl(command, path, *(["-o", out] if command != "validate" else []))
+    result = cli(command, path, *(["-o", out] if command != "validate" else []))
     assert result.exit_code == 2 and not out.exists()
     assert result.stderr.splitlines() == [f"{path}:11:3: base.bad\\nkey\\x00: unknown field"]
 
 
 @pytest.mark.parametrize("name", ["paper\\x01arm", "paper\\narm", "a<b>&c"])
-def test_robot_names_that_are_not_xml_safe_are_refused(tmp_path: Path, name: str) -> None:
+def test_robot_names_that_are_not_xml_safe_are_refused(cli: Cli, tmp_path: Path, name: str) -> None:
     path = tmp_path / "robot.yaml"
     path.write_text(ROBOT.read_text().replace("name: paper_dual_arm", f'name: "{name}"'))
     for command in ("urdf", "mjcf"):
         out = tmp_path / f"{command}.xml"
-        result = spacectl(command, path, "-o", out)
+        result = cli(command, path, "-o", out)
         assert result.exit_code == 2 and not out.exists()
         (line,) = result.stderr.splitlines()
         assert line.startswith(f"{path}:6:7: name: must match the pattern")
@@ -80,7 +72,7 @@ def test_overflowing_metrics_are_stored_as_diverged(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_run_whose_metrics_overflow_is_diverged_with_no_warnings(tmp_path: Path) -> None:
+def test_run_whose_metrics_overflow_is_diverged_with_no_warnings(cli: Cli, tmp_path: Path) -> None:
     """A constant 1e150 N on the base: the state stays finite for the run, the RMS of Eq. 43 does not."""
     scenario = tmp_path / "overflow.yaml"
     scenario.write_text(
@@ -89,10 +81,8 @@ def test_run_whose_metrics_overflow_is_diverged_with_no_warnings(tmp_path: Path)
         "simulation: {duration: 0.05, max_error: 1.0e+300}\ncontrollers: {ctc: null, ctc_smc: null}\n"
     )
     out = tmp_path / "runs"
-    result = subprocess.run(
-        [SPACECTL, "run", scenario, "--out", out, "--quiet"], capture_output=True, text=True, timeout=300
-    )
-    assert result.returncode == 1, result.stderr  # a diverged run
+    result = cli.process("run", scenario, "--out", out, "--quiet", timeout=300)
+    assert result.exit_code == 1, result.stderr  # a diverged run
     assert "Warning" not in result.stderr and "Traceback" not in result.stderr, result.stderr
     m = json.loads((out / "overflow" / "tde_smc" / "metrics.json").read_text())
     assert m["status"] == "diverged" and 0.0 <= m["diverged_at"] <= 0.05 and m["rms_error"] is None

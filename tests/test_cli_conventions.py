@@ -1,5 +1,6 @@
-"""The command line by the conventions of typer/rich CLIs: --version, -h, -q, one -o/--out, flags shown as
-flags, show --defaults, and a list of every scenario section."""
+"""The command line by the conventions of typer/rich CLIs: --version, every command's help (its usage, an
+example, -h as --help, flags shown as flags), -q, one -o/--out, show --defaults, and a list of every scenario
+section."""
 
 from __future__ import annotations
 
@@ -7,52 +8,53 @@ from importlib import metadata
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from support.cli import COMMANDS, Cli
 
-from spacectl import cli
 from spacectl.files.yamlio import parse_yaml
 from spacectl.scenario.load import load_scenario
 from spacectl.schema.scenario import ScenarioFile
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_D = REPO / "scenarios" / "paper" / "case_d.yaml"
-COMMANDS = sorted(c.name or c.callback.__name__ for c in cli.app.registered_commands)
 WRITERS = ("show", "urdf", "mjcf", "baseline", "report", "run", "sweep")  # every command that writes a file or store
+WIDTH = {"COLUMNS": "100"}  # the help as a 100-column terminal shows it
 
 
-def invoke(*args: str):
-    return CliRunner().invoke(cli.app, list(args), env={"COLUMNS": "100"})
-
-
-def test_version_comes_from_the_package_metadata() -> None:
-    result = invoke("--version")
+def test_version_comes_from_the_package_metadata(cli: Cli) -> None:
+    result = cli("--version")
     assert (result.exit_code, result.stdout) == (0, f"spacectl {metadata.version('spacectl')}\n")
 
 
 @pytest.mark.parametrize("command", ["", *COMMANDS])
-def test_dash_h_and_flags_shown_as_flags(command: str) -> None:
-    result = invoke(*([command] if command else []), "-h")
+def test_help(cli: Cli, command: str) -> None:
+    """Every command's help (and spacectl's own), as -h or --help: its usage, an example of the command as
+    typed, and flags shown as flags (no typer placeholders such as <bool>)."""
+    args = [command] if command else []
+    result = cli(*args, "--help", env=WIDTH)
     assert result.exit_code == 0, result.output
+    assert cli(*args, "-h", env=WIDTH).stdout == result.stdout
     assert "Usage: spacectl" in result.stdout
     assert "<bool>" not in result.stdout and "<list" not in result.stdout, result.stdout
+    if command:
+        assert "Example" in result.stdout and f"spacectl {command} " in result.stdout, result.stdout
 
 
 @pytest.mark.parametrize("command", WRITERS)
-def test_one_meaning_for_dash_o(command: str) -> None:
-    text = invoke(command, "-h").stdout
+def test_one_meaning_for_dash_o(cli: Cli, command: str) -> None:
+    text = cli(command, "-h", env=WIDTH).stdout
     line = next(line for line in text.splitlines() if line.lstrip("│ *").startswith("--out "))
     assert " -o " in line, line
     assert "--output" not in text
 
 
 @pytest.mark.parametrize("command", ["run", "sweep"])
-def test_dash_q(command: str) -> None:
-    assert any("--quiet" in line and " -q " in line for line in invoke(command, "-h").stdout.splitlines())
+def test_dash_q(cli: Cli, command: str) -> None:
+    assert any("--quiet" in line and " -q " in line for line in cli(command, "-h", env=WIDTH).stdout.splitlines())
 
 
-def test_show_defaults_writes_every_field_and_still_validates(tmp_path: Path) -> None:
+def test_show_defaults_writes_every_field_and_still_validates(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "full.yaml"
-    assert invoke("show", str(CASE_D), "--defaults", "-o", str(out)).exit_code == 0
+    assert cli("show", CASE_D, "--defaults", "-o", out, env=WIDTH).exit_code == 0
     full = parse_yaml(out.read_text()).data
     assert full["simulation"]["max_error"] == 1.0 and full["simulation"]["limits"]["steps"] == 10_000_000
     assert full["controllers"]["tde_smc_2ms"]["boundary_layer"] == 0.05  # a controller's own default
@@ -63,8 +65,8 @@ def test_show_defaults_writes_every_field_and_still_validates(tmp_path: Path) ->
     assert (again.q0 == original.q0).all() and (again.reference.q_goal == original.reference.q_goal).all()
 
 
-def test_list_covers_every_section() -> None:
-    text = invoke("list").stdout
+def test_list_covers_every_section(cli: Cli) -> None:
+    text = cli("list", env=WIDTH).stdout
     for section in ("plant.links.<arm>.<link>", "payload.<arm>", "initial.base", "trajectory.goals.<arm>",
                     "simulation.limits", "sines:", "noise:"):  # fmt: skip
         assert section in text, section

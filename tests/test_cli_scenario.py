@@ -8,9 +8,8 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner, Result
+from support.cli import Cli, Ran
 
-from spacectl import cli
 from spacectl.control import controller_types
 from spacectl.files.yamlio import MAX_NODES, load_yaml
 from spacectl.scenario.resolve import scenario_json_schema
@@ -69,11 +68,7 @@ def files(tmp_path: Path) -> dict[str, Path]:
     return {"base": write(tmp_path / "base.yaml", BASE), "child": write(tmp_path / "sub" / "child.yaml", CHILD)}
 
 
-def run(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
-
-
-def assert_problems(result: Result, *expected: str) -> None:
+def assert_problems(result: Ran, *expected: str) -> None:
     """Exit 2, nothing on stdout, and exactly these 'file:line:column: field: message' lines on stderr."""
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
@@ -85,49 +80,49 @@ def assert_problems(result: Result, *expected: str) -> None:
 
 
 @pytest.mark.parametrize("path", PAPER, ids=lambda p: p.name)
-def test_paper_scenarios_validate(path: Path) -> None:
-    result = run("validate", path)
+def test_paper_scenarios_validate(cli: Cli, path: Path) -> None:
+    result = cli("validate", path)
     assert result.exit_code == 0, result.output
     assert result.stdout == f"{path}: ok\n"
 
 
-def test_a_chain_validates(files: dict[str, Path]) -> None:
-    result = run("validate", files["child"], files["base"])
+def test_a_chain_validates(cli: Cli, files: dict[str, Path]) -> None:
+    result = cli("validate", files["child"], files["base"])
     assert result.exit_code == 0, result.output
     assert result.stdout == f"{files['child']}: ok\n{files['base']}: ok\n"
 
 
 @pytest.mark.parametrize("name", ["case_d.yaml", "case_a_ctc_1ms.yaml"])
-def test_show_output_validates_on_its_own(name: str, tmp_path: Path) -> None:
-    shown = run("show", REPO / "scenarios" / "paper" / name)
+def test_show_output_validates_on_its_own(cli: Cli, name: str, tmp_path: Path) -> None:
+    shown = cli("show", REPO / "scenarios" / "paper" / name)
     assert shown.exit_code == 0, shown.output
     saved = write(tmp_path / "elsewhere" / name, shown.stdout)
     assert "extends" not in load_yaml(saved).data
-    result = run("validate", saved)
+    result = cli("validate", saved)
     assert result.exit_code == 0, result.output
 
 
-def test_show_to_a_file_carries_the_robot_inline(files: dict[str, Path]) -> None:
+def test_show_to_a_file_carries_the_robot_inline(cli: Cli, files: dict[str, Path]) -> None:
     out = files["base"].parent / "out" / "resolved.yaml"
     out.parent.mkdir()
-    result = run("show", files["child"], "-o", out)
+    result = cli("show", files["child"], "-o", out)
     assert result.exit_code == 0, result.output
     data = load_yaml(out).data
     assert data["robot"] == load_yaml(files["base"].parent / "robots" / "robot.yaml").data
     assert data["name"] == "child" and len(data["disturbances"]) == 1 and "ctc" in data["controllers"]
-    assert run("validate", out).exit_code == 0
+    assert cli("validate", out).exit_code == 0
 
 
-def test_schema_scenario() -> None:
-    result = run("schema", "scenario")
+def test_schema_scenario(cli: Cli) -> None:
+    result = cli("schema", "scenario")
     assert result.exit_code == 0, result.output
     document = json.loads(result.stdout)
     assert document == scenario_json_schema()
     assert document["properties"].keys() == ScenarioFile.model_json_schema()["properties"].keys()
 
 
-def test_list_names_every_controller_type_and_disturbance_kind() -> None:
-    result = run("list")
+def test_list_names_every_controller_type_and_disturbance_kind(cli: Cli) -> None:
+    result = cli("list")
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
     for name, ctype in controller_types().items():
@@ -138,14 +133,6 @@ def test_list_names_every_controller_type_and_disturbance_kind() -> None:
         assert any(line.startswith(kind) for line in lines)
     assert any(line.split()[:3] == ["period", "float", "(>"] and "sampling period" in line for line in lines)
     assert any(line.split()[:3] == ["omega", "float", "required"] for line in lines)
-
-
-@pytest.mark.parametrize("command", ["show", "list"])
-def test_help_has_an_example(command: str) -> None:
-    result = run(command, "--help")
-    assert result.exit_code == 0
-    assert f"spacectl {command}" in result.output
-    assert "Example" in result.output
 
 
 # -- bad files: the exact file, line, column and field of each problem ----------------------------------
@@ -264,39 +251,39 @@ def apply_edits(files: dict[str, Path], edits: list[tuple[str, str | None, str]]
 
 
 @pytest.mark.parametrize(("edits", "expected"), SCENARIO_CASES)
-def test_scenario_problem_located(files: dict[str, Path], edits: list, expected: list[str]) -> None:
+def test_scenario_problem_located(cli: Cli, files: dict[str, Path], edits: list, expected: list[str]) -> None:
     paths = apply_edits(files, edits)
-    assert_problems(run("validate", files["child"]), *(e.format(**paths) for e in expected))
+    assert_problems(cli("validate", files["child"]), *(e.format(**paths) for e in expected))
     assert not (Path.cwd() / "pwned").exists()  # a tag never runs anything
 
 
-def test_unreachable_grasp_target(files: dict[str, Path]) -> None:
+def test_unreachable_grasp_target(cli: Cli, files: dict[str, Path]) -> None:
     write(files["child"], CHILD + "trajectory:\n  goals:\n    arm1: {tip: [30.0, 1.4]}\n")
-    result = run("validate", files["child"])
+    result = cli("validate", files["child"])
     assert result.exit_code == 2
     [line] = result.stderr.splitlines()  # the message goes on with distances
     assert line.startswith(f"{files['child']}:8:11: trajectory.goals.arm1: target out of reach: wrist 28.")
 
 
-def test_missing_scenario_file(tmp_path: Path) -> None:
+def test_missing_scenario_file(cli: Cli, tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
-    assert_problems(run("validate", path), f"{path}:1:1: <root>: file not found")
-    assert_problems(run("show", path), f"{path}:1:1: <root>: file not found")
+    assert_problems(cli("validate", path), f"{path}:1:1: <root>: file not found")
+    assert_problems(cli("show", path), f"{path}:1:1: <root>: file not found")
 
 
-def test_show_reports_problems_like_validate(files: dict[str, Path]) -> None:
+def test_show_reports_problems_like_validate(cli: Cli, files: dict[str, Path]) -> None:
     write(files["child"], CHILD + "simulation: {duration: .inf}\n")
-    assert_problems(run("show", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number")
+    assert_problems(cli("show", files["child"]), f"{files['child']}:6:24: simulation.duration: must be a finite number")
 
 
 @pytest.mark.parametrize("name", ["case_a", "case_b", "case_c", "case_d", "case_a_ctc_1ms"])
-def test_json_schema_validates_the_resolved_paper_scenarios(name: str) -> None:
+def test_json_schema_validates_the_resolved_paper_scenarios(cli: Cli, name: str) -> None:
     """`spacectl schema scenario` accepts every paper scenario after extends, controllers included."""
     import jsonschema
 
     from spacectl.scenario.load import resolved_document
 
-    result = CliRunner().invoke(cli.app, ["schema", "scenario"])
+    result = cli("schema", "scenario")
     schema = json.loads(result.stdout)
     document = resolved_document(REPO / "scenarios" / "paper" / f"{name}.yaml")
     jsonschema.validate(document, schema)
@@ -305,9 +292,9 @@ def test_json_schema_validates_the_resolved_paper_scenarios(name: str) -> None:
         jsonschema.validate(broken, schema)
 
 
-def test_json_schema_validates_the_robot_files() -> None:
+def test_json_schema_validates_the_robot_files(cli: Cli) -> None:
     import jsonschema
 
-    schema = json.loads(CliRunner().invoke(cli.app, ["schema", "robot"]).stdout)
+    schema = json.loads(cli("schema", "robot").stdout)
     for path in (REPO / "scenarios" / "robots").glob("*.yaml"):
         jsonschema.validate(load_yaml(path).data, schema)

@@ -4,17 +4,14 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 from typing import Annotated, Literal
 
 import pytest
 from pydantic import BaseModel, ConfigDict, Field
-from typer.testing import CliRunner, Result
+from support.cli import Cli, Ran
 
-from spacectl import cli
 from spacectl.cli import files as cli_files
 from spacectl.files.errors import SpacectlFileError, validate_model
 from spacectl.files.yamlio import MAX_NODES, parse_yaml
@@ -50,11 +47,7 @@ def bad_robot(tmp_path: Path, old: str, new: str) -> Path:
     return robot(tmp_path, GOOD.replace(old, new, 1))
 
 
-def run(*args: str | Path, env: dict[str, str] | None = None) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args], env=env)
-
-
-def assert_problems(result: Result, path: Path, *expected: str) -> None:
+def assert_problems(result: Ran, path: Path, *expected: str) -> None:
     """Exit 2, nothing on stdout, and exactly these 'line:column: field: message' problems on stderr."""
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
@@ -65,16 +58,16 @@ def assert_problems(result: Result, path: Path, *expected: str) -> None:
 # -- good files ---------------------------------------------------------------------------------------
 
 
-def test_good_robot_validates(tmp_path: Path) -> None:
+def test_good_robot_validates(cli: Cli, tmp_path: Path) -> None:
     path = robot(tmp_path, GOOD)
-    result = run("validate", path)
+    result = cli("validate", path)
     assert result.exit_code == 0, result.output
     assert result.stdout == f"{path}: ok\n"
 
 
 @pytest.mark.parametrize("path", SHIPPED_ROBOTS, ids=lambda p: p.name)
-def test_shipped_robots_validate(path: Path) -> None:
-    result = run("validate", path)
+def test_shipped_robots_validate(cli: Cli, path: Path) -> None:
+    result = cli("validate", path)
     assert result.exit_code == 0, result.output
     assert result.stdout == f"{path}: ok\n"
 
@@ -158,9 +151,9 @@ ROBOT_CASES = [
 
 
 @pytest.mark.parametrize(("old", "new", "expected"), ROBOT_CASES)
-def test_bad_robot_file_problem_located(tmp_path: Path, old: str, new: str, expected: list[str]) -> None:
+def test_bad_robot_file_problem_located(cli: Cli, tmp_path: Path, old: str, new: str, expected: list[str]) -> None:
     path = bad_robot(tmp_path, old, new)
-    assert_problems(run("validate", path), path, *expected)
+    assert_problems(cli("validate", path), path, *expected)
     assert not (Path.cwd() / "pwned").exists()  # a tag never runs anything
 
 
@@ -194,21 +187,21 @@ WHOLE_FILE_CASES = [
 
 
 @pytest.mark.parametrize(("text", "expected"), WHOLE_FILE_CASES)
-def test_bad_file_problem_located(tmp_path: Path, text: str, expected: list[str]) -> None:
+def test_bad_file_problem_located(cli: Cli, tmp_path: Path, text: str, expected: list[str]) -> None:
     path = robot(tmp_path, text)
-    assert_problems(run("validate", path), path, *expected)
+    assert_problems(cli("validate", path), path, *expected)
 
 
-def test_missing_file(tmp_path: Path) -> None:
+def test_missing_file(cli: Cli, tmp_path: Path) -> None:
     path = tmp_path / "nope.yaml"
-    assert_problems(run("validate", path), path, "1:1: <root>: file not found")
+    assert_problems(cli("validate", path), path, "1:1: <root>: file not found")
 
 
-def test_directory(tmp_path: Path) -> None:
-    assert_problems(run("validate", tmp_path), tmp_path, "1:1: <root>: file not found (it is a directory)")
+def test_directory(cli: Cli, tmp_path: Path) -> None:
+    assert_problems(cli("validate", tmp_path), tmp_path, "1:1: <root>: file not found (it is a directory)")
 
 
-def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
+def test_every_problem_in_a_file_is_reported(cli: Cli, tmp_path: Path) -> None:
     path = robot(
         tmp_path,
         """\
@@ -227,7 +220,7 @@ def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
         """,
     )
     assert_problems(
-        run("validate", path),
+        cli("validate", path),
         path,
         "1:7: name: must match the pattern '^[A-Za-z0-9][A-Za-z0-9_.-]*$' (got '')",
         "2:1: colour: unknown field",
@@ -241,10 +234,10 @@ def test_every_problem_in_a_file_is_reported(tmp_path: Path) -> None:
     )
 
 
-def test_several_files_good_and_bad(tmp_path: Path) -> None:
+def test_several_files_good_and_bad(cli: Cli, tmp_path: Path) -> None:
     good = robot(tmp_path, GOOD, "good.yaml")
     bad = robot(tmp_path, GOOD.replace("mass: 4.0", "mass: -4.0"), "bad.yaml")
-    result = run("validate", bad, good, tmp_path / "gone.yaml")
+    result = cli("validate", bad, good, tmp_path / "gone.yaml")
     assert result.exit_code == 2
     assert result.stdout == f"{good}: ok\n"
     assert result.stderr.splitlines() == [
@@ -260,26 +253,26 @@ def _boom(path: Path) -> None:
     raise RuntimeError("something\nbroke")
 
 
-def test_unexpected_error_is_one_line_and_exit_1(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_unexpected_error_is_one_line_and_exit_1(cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(cli_files, "_validate_file", _boom)
-    result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": ""})
+    result = cli("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": ""})
     assert result.exit_code == 1
     assert "Traceback" not in result.output
     assert result.stderr == "error: RuntimeError: something broke (SPACECTL_DEBUG=1 shows a traceback)\n"
 
 
-def test_unexpected_error_propagates_with_debug(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_unexpected_error_propagates_with_debug(cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(cli_files, "_validate_file", _boom)
-    result = run("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": "1"})
+    result = cli("validate", robot(tmp_path, GOOD), env={"SPACECTL_DEBUG": "1"})
     assert isinstance(result.exception, RuntimeError)
 
 
-# -- schema, urdf, help ---------------------------------------------------------------------------------
+# -- schema, urdf -------------------------------------------------------------------------------------------
 
 
 @pytest.mark.parametrize("args", [("schema", "robot"), ("schema",)])
-def test_schema_prints_json_schema(args: tuple[str, ...]) -> None:
-    result = run(*args)
+def test_schema_prints_json_schema(cli: Cli, args: tuple[str, ...]) -> None:
+    result = cli(*args)
     assert result.exit_code == 0, result.output
     schema = json.loads(result.stdout)
     assert schema == RobotFile.model_json_schema()
@@ -287,54 +280,38 @@ def test_schema_prints_json_schema(args: tuple[str, ...]) -> None:
     assert {"name", "base", "arms"} <= set(schema["properties"])
 
 
-def test_schema_rejects_unknown_kind() -> None:
-    result = run("schema", "spaceship")
+def test_schema_rejects_unknown_kind(cli: Cli) -> None:
+    result = cli("schema", "spaceship")
     assert result.exit_code == 2
     assert "Traceback" not in result.output
 
 
-def test_urdf_of_invalid_robot_exits_2(tmp_path: Path) -> None:
+def test_urdf_of_invalid_robot_exits_2(cli: Cli, tmp_path: Path) -> None:
     path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
     out = tmp_path / "out.urdf"
     assert_problems(
-        run("urdf", path, "-o", out), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
+        cli("urdf", path, "-o", out), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
     )
     assert not out.exists()
 
 
-def test_urdf_writes_the_file_atomically(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_urdf_writes_the_file_atomically(cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     urdf = pytest.importorskip("spacectl.formats.urdf")
     monkeypatch.setattr(urdf, "robot_to_urdf", lambda spec: f"<robot name='{spec.name}'/>\n")
     out = tmp_path / "out.urdf"
     out.write_text("old")
-    result = run("urdf", robot(tmp_path, GOOD), "-o", out)
+    result = cli("urdf", robot(tmp_path, GOOD), "-o", out)
     assert result.exit_code == 0, result.output
     assert out.read_text() == "<robot name='tiny'/>\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out.urdf", "robot.yaml"]  # no temp file left
 
 
-@pytest.mark.parametrize("command", ["validate", "schema", "urdf", "mjcf"])
-def test_help_has_an_example(command: str) -> None:
-    result = run(command, "--help")
-    assert result.exit_code == 0
-    assert f"spacectl {command}" in result.output
-    assert "Example" in result.output
-
-
 @pytest.mark.slow
-def test_module_entry_point_never_shows_a_traceback(tmp_path: Path) -> None:
+def test_module_entry_point_never_shows_a_traceback(cli: Cli, tmp_path: Path) -> None:
     path = bad_robot(tmp_path, "name: tiny", "name: !!python/object/apply:os.system ['echo pwned']")
     env = {**os.environ, "PYTHONPATH": str(REPO), "SPACECTL_DEBUG": ""}
-    proc = subprocess.run(
-        [sys.executable, "-m", "spacectl.cli", "validate", str(path)],
-        capture_output=True,
-        text=True,
-        env=env,
-        cwd=tmp_path,
-        timeout=120,
-        check=False,
-    )
-    assert proc.returncode == 2
+    proc = cli.process("validate", path, env=env, cwd=tmp_path, timeout=120, module=True)
+    assert proc.exit_code == 2
     assert "Traceback" not in proc.stderr
     assert "pwned" not in proc.stdout
     assert proc.stderr.startswith(f"{path}:1:7: name: explicit YAML tags are not allowed")

@@ -5,26 +5,24 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from support.cli import Cli
 
 from spacectl.run.interrupts import StopRequest
 from spacectl.store.runs import RUN_FILES
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
-SPACECTL = Path(sys.executable).parent / "spacectl"
 
 
-def start(tmp_path: Path, *scenarios: Path, duration: float = 200.0) -> tuple[subprocess.Popen, Path]:
+def start(cli: Cli, tmp_path: Path, *scenarios: Path, duration: float = 200.0) -> tuple[subprocess.Popen, Path]:
     """`spacectl run` of long versions of ``scenarios``: each run takes seconds, the signals come while they run."""
     out = tmp_path / "runs"
     longer = ("--set", f"simulation.duration={duration}")
-    command = [SPACECTL, "run", *map(str, scenarios), *longer, "--out", str(out), "-j", "2"]
-    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = cli.popen("run", *scenarios, *longer, "--out", out, "-j", "2")
     first = proc.stderr.readline()  # the kernels' load (or compile) notice: the runs have started
     assert "kernels" in first, first
     time.sleep(0.5)
@@ -38,8 +36,8 @@ def assert_only_complete_runs(out: Path) -> None:
 
 
 @pytest.mark.slow
-def test_two_quick_sigints_exit_130_cleanly(tmp_path: Path) -> None:
-    proc, out = start(tmp_path, PAPER / "case_a.yaml", PAPER / "case_b.yaml")
+def test_two_quick_sigints_exit_130_cleanly(cli: Cli, tmp_path: Path) -> None:
+    proc, out = start(cli, tmp_path, PAPER / "case_a.yaml", PAPER / "case_b.yaml")
     proc.send_signal(signal.SIGINT)
     time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
@@ -51,8 +49,8 @@ def test_two_quick_sigints_exit_130_cleanly(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_sigterm_lets_runs_in_progress_finish_and_exits_143(tmp_path: Path) -> None:
-    proc, out = start(tmp_path, PAPER / "case_d.yaml", duration=40.0)  # four TDE-SMC runs of about a second
+def test_sigterm_lets_runs_in_progress_finish_and_exits_143(cli: Cli, tmp_path: Path) -> None:
+    proc, out = start(cli, tmp_path, PAPER / "case_d.yaml", duration=40.0)  # four TDE-SMC runs of about a second
     proc.send_signal(signal.SIGTERM)
     _, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 143, stderr

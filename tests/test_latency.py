@@ -12,10 +12,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from support.cli import Cli
 from support.golden import assert_matches_recorded, recorded
-from typer.testing import CliRunner
 
-from spacectl import cli
 from spacectl.control import Controller
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.metrics import metrics
@@ -82,10 +81,10 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
 
 
 @pytest.mark.parametrize("value", ["-0.001", ".inf", "fast"])
-def test_reference_latency_is_validated_with_its_location(tmp_path: Path, value: str) -> None:
+def test_reference_latency_is_validated_with_its_location(cli: Cli, tmp_path: Path, value: str) -> None:
     path = tmp_path / "lat.yaml"
     path.write_text(f"extends: {PAPER / 'case_a.yaml'}\nname: lat\ntrajectory:\n  reference_latency: {value}\n")
-    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+    result = cli("validate", path)
     assert result.exit_code == 2, result.output
     line = result.stderr.strip()
     assert line.startswith(f"{path}:4:22: trajectory.reference_latency: "), line

@@ -3,17 +3,15 @@ before anything runs: a located line per problem, exit 2, nothing written, and q
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from support.cli import Cli
 
 from spacectl.schema.robot import MAX_NAME_LENGTH
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_A = REPO / "scenarios" / "paper" / "case_a.yaml"
-SPACECTL = Path(sys.executable).parent / "spacectl"
 TIMEOUT = 60.0  # a generous bound: each of these is refused in about a second
 
 NOISE = "disturbances:\n  - dofs: [base_x]\n    noise: {std: 0.1, dt: %s}\n"
@@ -43,15 +41,13 @@ CASES = [
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("what", "extra", "field", "words"), CASES, ids=[c[0] for c in CASES])
-def test_refused_before_running(tmp_path: Path, what: str, extra: str, field: str, words: str) -> None:
+def test_refused_before_running(cli: Cli, tmp_path: Path, what: str, extra: str, field: str, words: str) -> None:
     scenario = tmp_path / "s.yaml"
     scenario.write_text(f"extends: {CASE_A}\n{extra}")
     out = tmp_path / "runs"
     for command in (["validate", scenario], ["run", scenario, "--out", out, "--quiet"]):
-        done = subprocess.run(
-            [SPACECTL, *map(str, command)], capture_output=True, text=True, timeout=TIMEOUT, check=False
-        )
-        assert done.returncode == 2, (what, done.stdout, done.stderr)
+        done = cli.process(*command, timeout=TIMEOUT)
+        assert done.exit_code == 2, (what, done.stdout, done.stderr)
         lines = done.stderr.strip().splitlines()  # one line per problem, all at the field to change
         assert lines and all(line.startswith(f"{scenario}:") and f": {field}: " in line for line in lines), lines
         assert any(words in line for line in lines), lines
@@ -61,29 +57,24 @@ def test_refused_before_running(tmp_path: Path, what: str, extra: str, field: st
 
 
 @pytest.mark.slow
-def test_raised_limit_is_honoured(tmp_path: Path) -> None:
+def test_raised_limit_is_honoured(cli: Cli, tmp_path: Path) -> None:
     """A user who means it raises the limit in the scenario; the check then passes."""
     scenario = tmp_path / "s.yaml"
     scenario.write_text(
         f"extends: {CASE_A}\nsimulation: {{max_step: 1.0e-8, limits: {{substeps: 100000, steps: 1000000000000}}}}\n"
     )
-    done = subprocess.run(
-        [SPACECTL, "validate", scenario], capture_output=True, text=True, timeout=TIMEOUT, check=False
-    )
-    assert done.returncode == 0, done.stderr  # up to 1e5 substeps per period and 4e9 RK4 steps: allowed
+    done = cli.process("validate", scenario, timeout=TIMEOUT)
+    assert done.exit_code == 0, done.stderr  # up to 1e5 substeps per period and 4e9 RK4 steps: allowed
     assert done.stdout.strip() == f"{scenario}: ok"
 
 
-def test_validate_reads_each_file_once(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_validate_reads_each_file_once(cli: Cli, monkeypatch: pytest.MonkeyPatch) -> None:
     """The scenario, each file it extends and its robot are read and parsed once each."""
-    from typer.testing import CliRunner
-
-    from spacectl import cli
     from spacectl.files import yamlio
 
     reads: list[str] = []
     read = yamlio._read_text
     monkeypatch.setattr(yamlio, "_read_text", lambda path, shown: reads.append(shown) or read(path, shown))
     case_c = REPO / "scenarios" / "paper" / "case_c.yaml"
-    assert CliRunner().invoke(cli.app, ["validate", str(case_c)]).exit_code == 0
+    assert cli("validate", case_c).exit_code == 0
     assert sorted(Path(r).name for r in reads) == ["case_a.yaml", "case_b.yaml", "case_c.yaml", "paper_dual_arm.yaml"]

@@ -16,10 +16,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from support.cli import Cli
 from support.robots import ROBOTS, random_state
-from typer.testing import CliRunner
 
-from spacectl import Robot, cli
+from spacectl import Robot
 from spacectl.formats.mjcf import robot_to_mjcf
 from spacectl.model.spatial import quat_to_rot
 from spacectl.sim.integrators import reference_solution
@@ -181,11 +181,9 @@ def test_well_formed_xml(any_robot):
 # -- the command line ------------------------------------------------------------------------------------
 
 
-def test_cli_writes_mjcf_that_mujoco_loads(tmp_path: Path) -> None:
+def test_cli_writes_mjcf_that_mujoco_loads(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "robot.xml"
-    result = CliRunner().invoke(
-        cli.app, ["mjcf", str(ROBOTS / "paper_dual_arm.yaml"), "-o", str(out), "--timestep", "0.002"]
-    )
+    result = cli("mjcf", ROBOTS / "paper_dual_arm.yaml", "-o", out, "--timestep", "0.002")
     assert result.exit_code == 0, result.output
     assert result.stdout == f"wrote {out}\n"
     model = mujoco.MjModel.from_xml_path(str(out))
@@ -198,14 +196,14 @@ BAD_NAMES = [('name: "a\\x01b"', "'a\\x01b'"), ("name: a<b>", "'a<b>'"), ("name:
 
 @pytest.mark.parametrize("command", ["urdf", "mjcf"])
 @pytest.mark.parametrize(("line", "shown"), BAD_NAMES)
-def test_names_that_xml_cannot_hold_are_refused(tmp_path: Path, command: str, line: str, shown: str) -> None:
+def test_names_that_xml_cannot_hold_are_refused(cli: Cli, tmp_path: Path, command: str, line: str, shown: str) -> None:
     """Robot names become XML names (issue 11: a control character made the URDF ill-formed)."""
     text = (ROBOTS / "paper_dual_arm.yaml").read_text().replace("name: paper_dual_arm", line, 1)
     path = tmp_path / "robot.yaml"
     path.write_text(text)
     row = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("name:"))
     out = tmp_path / "out.xml"
-    result = CliRunner().invoke(cli.app, [command, str(path), "-o", str(out)])
+    result = cli(command, path, "-o", out)
     assert result.exit_code == 2, result.output
     pattern = "'^[A-Za-z0-9][A-Za-z0-9_.-]*$'"
     assert result.stderr.splitlines() == [f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"]

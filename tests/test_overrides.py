@@ -6,10 +6,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
+from support.cli import Cli
 
 import spacectl
-from spacectl import cli
 from spacectl.files.errors import SpacectlFileError
 from spacectl.scenario.load import dump_yaml
 from spacectl.scenario.overrides import parse_assignment
@@ -96,20 +95,20 @@ def short(tmp_path: Path) -> Path:
 
 
 @pytest.mark.slow
-def test_run_set_stores_the_overridden_scenario(tmp_path: Path) -> None:
+def test_run_set_stores_the_overridden_scenario(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "runs"
     args = ["run", str(short(tmp_path)), "-c", "tde_smc", "--out", str(out), "--quiet"]
-    result = CliRunner().invoke(cli.app, [*args, "--set", "controllers.tde_smc.period=0.002"])
+    result = cli(*args, "--set", "controllers.tde_smc.period=0.002")
     assert result.exit_code == 0, result.output
     stored = spacectl.load_scenario(out / "short" / "tde_smc" / "scenario.yaml")
     assert stored.controllers["tde_smc"].period == 0.002
     assert stored.document["controllers"]["tde_smc"]["period"] == 0.002
 
 
-def test_run_set_with_a_bad_value_exits_2_and_writes_nothing(tmp_path: Path) -> None:
+def test_run_set_with_a_bad_value_exits_2_and_writes_nothing(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "runs"
     bad = ["--set", "controllers.tde_smc.period=abc", "--set", "plant.links.arm1.3.mass=12"]
-    result = CliRunner().invoke(cli.app, ["run", str(short(tmp_path)), "--out", str(out), *bad])
+    result = cli("run", short(tmp_path), "--out", out, *bad)
     assert result.exit_code == 2
     assert result.stderr.splitlines() == [
         "--set controllers.tde_smc.period=abc: controllers.tde_smc.period: must be a number, not text (got 'abc')"
@@ -122,8 +121,8 @@ def test_the_overridden_document_round_trips() -> None:
     assert "gain: [0.4, 0.4" in dump_yaml(scenario.document)
 
 
-def test_show_set_prints_the_overridden_document(tmp_path: Path) -> None:
-    result = CliRunner().invoke(cli.app, ["show", str(CASE_C), "--set", "plant.links.arm1.2.mass=8"])
+def test_show_set_prints_the_overridden_document(cli: Cli, tmp_path: Path) -> None:
+    result = cli("show", CASE_C, "--set", "plant.links.arm1.2.mass=8")
     assert result.exit_code == 0, result.output
     shown = tmp_path / "shown.yaml"
     shown.write_text(result.stdout)

@@ -13,12 +13,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from support.cli import Cli
 from support.golden import assert_matches_recorded
 from support.pinocchio_frames import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from support.robots import packed
-from typer.testing import CliRunner
 
-from spacectl import cli
 from spacectl.formats.urdf import robot_to_urdf
 from spacectl.model.payload import RigidBody, combine
 from spacectl.model.spatial import rot_rpy
@@ -172,9 +171,9 @@ def test_payload_adds_to_a_link_override(tmp_path: Path) -> None:
         ("  arm1: {plant: {mass: 1.0, com: [0, 0]}}\n", "4:34: payload.arm1.plant.com: "),
     ],
 )
-def test_payload_problems_are_located(tmp_path: Path, payload: str, expected: str) -> None:
+def test_payload_problems_are_located(cli: Cli, tmp_path: Path, payload: str, expected: str) -> None:
     path = write_scenario(tmp_path, payload)
-    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+    result = cli("validate", path)
     assert result.exit_code == 2, result.output
     assert len(result.stderr.splitlines()) >= 1
     assert any(line.startswith(f"{path}:{expected}") for line in result.stderr.splitlines()), result.stderr

@@ -10,10 +10,9 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from support.cli import Cli
 from support.report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
-from typer.testing import CliRunner
 
-from spacectl import cli
 from spacectl.scenario.load import resolved_document
 from spacectl.sim.metrics import sci
 from spacectl.store.provenance import scenario_digest
@@ -41,10 +40,6 @@ def reports(store: ReportStore, tmp_path_factory: pytest.TempPathFactory) -> dic
     write_report(paths, html, title="Title <b>bold</b>", scenarios_dir=store.scenarios)
     write_report(paths, md, scenarios_dir=store.scenarios)
     return {"html": html, "md": md}
-
-
-def spacectl(*args: str | Path):
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
 
 
 @pytest.mark.slow
@@ -156,9 +151,11 @@ def test_no_nan_or_inf_anywhere(reports: dict[str, Path]) -> None:
 
 
 @pytest.mark.slow
-def test_non_paper_store_gives_a_full_report_without_paper_section(store: ReportStore, tmp_path: Path) -> None:
+def test_non_paper_store_gives_a_full_report_without_paper_section(
+    cli: Cli, store: ReportStore, tmp_path: Path
+) -> None:
     out = tmp_path / "study.html"
-    result = spacectl("report", store.study, "-o", out)
+    result = cli("report", store.study, "-o", out)
     assert result.exit_code == 0, result.output
     text = out.read_text()
     assert 'id="paper"' not in text and "Table 4" not in text
@@ -245,30 +242,30 @@ def test_report_is_deterministic(store: ReportStore, tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_missing_timeseries_is_a_clear_error(store: ReportStore, tmp_path: Path) -> None:
+def test_missing_timeseries_is_a_clear_error(cli: Cli, store: ReportStore, tmp_path: Path) -> None:
     copy = copy_store(store.study, tmp_path / "runs")
     victim = copy / "my_study" / "ctc" / TIMESERIES_FILE
     victim.unlink()
     out = tmp_path / "r.html"
-    result = spacectl("report", copy, "-o", out)
+    result = cli("report", copy, "-o", out)
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert result.stderr.strip() == f"error: {victim}: missing (a report needs the time series)"
     assert not out.exists()
     damaged = copy_store(store.study, tmp_path / "runs2")
     (damaged / "my_study" / "ctc" / TIMESERIES_FILE).write_bytes(b"not parquet")
-    result = spacectl("report", damaged, "-o", out)
+    result = cli("report", damaged, "-o", out)
     assert result.exit_code == 2 and f"{damaged / 'my_study' / 'ctc' / TIMESERIES_FILE}:" in result.stderr
     assert not out.exists()
 
 
 @pytest.mark.slow
-def test_cli_format_from_the_suffix(store: ReportStore, tmp_path: Path) -> None:
-    bad = spacectl("report", store.study, "-o", tmp_path / "r.pdf")
+def test_cli_format_from_the_suffix(cli: Cli, store: ReportStore, tmp_path: Path) -> None:
+    bad = cli("report", store.study, "-o", tmp_path / "r.pdf")
     assert bad.exit_code == 2 and "must end in .html or .md" in bad.stderr
-    nothing = spacectl("report", tmp_path / "none", "-o", tmp_path / "r.md")
+    nothing = cli("report", tmp_path / "none", "-o", tmp_path / "r.md")
     assert nothing.exit_code == 2 and "no such run or store" in nothing.stderr
     run_dir = store.study / "my_study" / "ctc"
-    ok = spacectl("report", run_dir, store.impostor, "-o", tmp_path / "r.md", "--title", "Mine")
+    ok = cli("report", run_dir, store.impostor, "-o", tmp_path / "r.md", "--title", "Mine")
     assert ok.exit_code == 0, ok.output
     text = (tmp_path / "r.md").read_text()
     assert text.startswith("# Mine\n") and (tmp_path / "r_figures").is_dir()

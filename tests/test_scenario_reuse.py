@@ -7,9 +7,8 @@ import textwrap
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
+from support.cli import Cli
 
-from spacectl import cli
 from spacectl.scenario.load import load_scenario, resolved_document
 
 REPO = Path(__file__).resolve().parents[1]
@@ -25,14 +24,14 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def problems(path: Path) -> list[str]:
-    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+def problems(cli: Cli, path: Path) -> list[str]:
+    result = cli("validate", path)
     assert result.exit_code == 2, result.output
     assert "Traceback" not in result.output
     return [line.removeprefix(f"{path}:") for line in result.stderr.splitlines()]
 
 
-def test_from_and_scale_give_the_copied_out_scenario(tmp_path: Path) -> None:
+def test_from_and_scale_give_the_copied_out_scenario(cli: Cli, tmp_path: Path) -> None:
     reused = write(
         tmp_path / "reused.yaml",
         """\
@@ -79,7 +78,7 @@ def test_from_and_scale_give_the_copied_out_scenario(tmp_path: Path) -> None:
     assert sa.spec == sb.spec
     assert (sa.disturbance[0] == sb.disturbance[0]).all()
     assert list(sa.controllers) == ["ctc_smc", "tde_smc", "tde_smc_2ms", "smc_soft"]
-    show = CliRunner().invoke(cli.app, ["show", str(reused)])
+    show = cli("show", reused)
     assert show.exit_code == 0 and "from:" not in show.stdout and "scale:" not in show.stdout
 
 
@@ -125,7 +124,7 @@ def test_entry_scale_and_inherited_scale_multiply(tmp_path: Path) -> None:
     assert (entry["constant"], entry["sines"][0]["amplitude"], entry["noise"]["std"]) == (3.0, 6.0, 1.5)
 
 
-def test_from_problems_are_located(tmp_path: Path) -> None:
+def test_from_problems_are_located(cli: Cli, tmp_path: Path) -> None:
     path = write(
         tmp_path / "bad.yaml",
         """\
@@ -139,7 +138,7 @@ def test_from_problems_are_located(tmp_path: Path) -> None:
           e: {from: 3}
         """,
     )
-    assert problems(path) == [
+    assert problems(cli, path) == [
         "5:13: controllers.b.from: circular from: a -> b -> a",
         "6:13: controllers.c.from: unknown controller 'nowhere' (controllers: a, b, ctc, ctc_smc, d, e, tde_smc)",
         "7:13: controllers.d.from: circular from: d -> d",
@@ -165,14 +164,16 @@ def test_from_problems_are_located(tmp_path: Path) -> None:
         ),
     ],
 )
-def test_scale_problems_are_located(tmp_path: Path, text: str, expected: list[str]) -> None:
-    assert problems(write(tmp_path / "bad.yaml", text)) == expected
+def test_scale_problems_are_located(cli: Cli, tmp_path: Path, text: str, expected: list[str]) -> None:
+    assert problems(cli, write(tmp_path / "bad.yaml", text)) == expected
 
 
-def test_scaling_without_inherited_disturbances_is_a_problem(tmp_path: Path) -> None:
+def test_scaling_without_inherited_disturbances_is_a_problem(cli: Cli, tmp_path: Path) -> None:
     root = write(tmp_path / "root.yaml", (PAPER / "case_a.yaml").read_text().replace(
         "../robots", str(REPO / "scenarios" / "robots")) + "disturbances: {scale: 2.0}\n")  # fmt: skip
-    assert [p.split(": ", 1)[1] for p in problems(root)] == ["disturbances.scale: no inherited disturbances to scale"]
+    assert [p.split(": ", 1)[1] for p in problems(cli, root)] == [
+        "disturbances.scale: no inherited disturbances to scale"
+    ]
 
 
 def test_the_readme_example_validates(tmp_path: Path) -> None:

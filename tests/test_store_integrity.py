@@ -12,18 +12,13 @@ import sys
 from pathlib import Path
 
 import pytest
+from support.cli import Cli, Ran
 from support.fake_runs import DOC, fake_run, prov
-from typer.testing import CliRunner, Result
 
-from spacectl import cli
 from spacectl.store import runs as store
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
 
 CONTROLLERS = ("ctc", "ctc_smc", "tde_smc")
-
-
-def spacectl(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
 
 
 def strict_json(text: str) -> object:
@@ -48,7 +43,7 @@ def edit_metrics(run: Path, **changes: object) -> None:
     (run / METRICS_FILE).write_text(json.dumps(doc, indent=2))
 
 
-def stderr_lines(result: Result) -> list[str]:
+def stderr_lines(result: Ran) -> list[str]:
     return result.stderr.splitlines()
 
 
@@ -118,11 +113,11 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_compare_names_the_broken_run_and_compares_the_others(root: Path, case: str) -> None:
+def test_compare_names_the_broken_run_and_compares_the_others(cli: Cli, root: Path, case: str) -> None:
     breaks, file = CASES[case]
     victim = root / "synthetic" / "ctc"
     reason = breaks(victim)
-    result = spacectl("compare", root, "--format", "json")
+    result = cli("compare", root, "--format", "json")
     assert result.exit_code == 2, result.output
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: {victim / file}") and line.endswith(reason), line
@@ -130,32 +125,32 @@ def test_compare_names_the_broken_run_and_compares_the_others(root: Path, case: 
         assert re.match(rf"error: {re.escape(str(victim / file))}:\d+:\d+: ", line), line
     doc = strict_json(result.stdout)
     assert [r["controller"] for r in doc["runs"]] == ["ctc_smc", "tde_smc"]  # the others, still compared
-    skipped = spacectl("compare", root, "--skip-broken", "--format", "json")
+    skipped = cli("compare", root, "--skip-broken", "--format", "json")
     assert skipped.exit_code == 0, skipped.output
     assert stderr_lines(skipped) == [line.replace("error: ", "skipped: ", 1)]
     assert skipped.stdout == result.stdout
 
 
-def test_every_broken_run_is_listed_once_in_one_pass(root: Path) -> None:
+def test_every_broken_run_is_listed_once_in_one_pass(cli: Cli, root: Path) -> None:
     _identity(root / "synthetic" / "ctc")
     _nan(root / "synthetic" / "tde_smc")
-    result = spacectl("compare", root)
+    result = cli("compare", root)
     assert result.exit_code == 2
     assert [line.split(": ")[1].split("/")[-2] for line in stderr_lines(result)] == ["ctc", "tde_smc"]
     assert "ctc_smc" in result.stdout and "Traceback" not in result.output
 
 
-def test_only_broken_runs_give_no_table_and_exit_2(root: Path) -> None:
+def test_only_broken_runs_give_no_table_and_exit_2(cli: Cli, root: Path) -> None:
     victim = root / "synthetic" / "ctc"
     _missing(victim)
-    result = spacectl("compare", victim)
+    result = cli("compare", victim)
     assert (result.exit_code, result.stdout) == (2, "")
     assert stderr_lines(result) == [f"error: {victim / PROVENANCE_FILE}: missing (the run is incomplete)"]
 
 
-def test_a_broken_reference_is_an_error(root: Path) -> None:
+def test_a_broken_reference_is_an_error(cli: Cli, root: Path) -> None:
     _nan(root / "synthetic" / "ctc")
-    result = spacectl("compare", root / "synthetic" / "tde_smc", "--reference", root / "synthetic" / "ctc")
+    result = cli("compare", root / "synthetic" / "tde_smc", "--reference", root / "synthetic" / "ctc")
     assert result.exit_code == 2 and result.stdout == ""
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: --reference: {root / 'synthetic' / 'ctc' / METRICS_FILE}:")
@@ -169,14 +164,14 @@ def test_a_copied_run_keeps_its_place_as_its_name(root: Path, tmp_path: Path) ->
     assert [r.controller for r in find_runs(root, skip_broken=True)] == ["ctc_smc", "tde_smc"]
 
 
-def test_json_output_is_strict_even_for_extreme_ratios(tmp_path: Path) -> None:
+def test_json_output_is_strict_even_for_extreme_ratios(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "runs"
     tiny, huge = fake_run(), fake_run()
     object.__setattr__(tiny, "e", tiny.e * 1e-300)
     object.__setattr__(huge, "e", huge.e * 1e150)
     write_run(out, "synthetic", "tiny", tiny, DOC, prov())
     write_run(out, "synthetic", "huge", huge, DOC, prov())
-    result = spacectl("compare", out, "--format", "json", "--reference", out / "synthetic" / "tiny")
+    result = cli("compare", out, "--format", "json", "--reference", out / "synthetic" / "tiny")
     assert result.exit_code == 0, result.output
     doc = strict_json(result.stdout)
     ratios = {r["controller"]: r["ratio"] for r in doc["runs"]}  # type: ignore[index]
@@ -187,40 +182,40 @@ def test_json_output_is_strict_even_for_extreme_ratios(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_report_writes_nothing_for_a_broken_store_unless_skip_broken(root: Path, tmp_path: Path) -> None:
+def test_report_writes_nothing_for_a_broken_store_unless_skip_broken(cli: Cli, root: Path, tmp_path: Path) -> None:
     victim = root / "synthetic" / "ctc"
     reason = _identity(victim)
     out = tmp_path / "r.md"
-    result = spacectl("report", root, "-o", out)
+    result = cli("report", root, "-o", out)
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert stderr_lines(result) == [f"error: {victim / METRICS_FILE}: {reason}"]
     assert not out.exists() and not (tmp_path / "r_figures").exists()
-    skipped = spacectl("report", root, "-o", out, "--skip-broken")
+    skipped = cli("report", root, "-o", out, "--skip-broken")
     assert skipped.exit_code == 0, skipped.output
     assert stderr_lines(skipped) == [f"skipped: {victim / METRICS_FILE}: {reason}"]
     text = out.read_text()
     assert f"Not reported, the run is broken: {victim / METRICS_FILE}" in text  # the report says so too
 
 
-def test_baseline_writes_nothing_and_check_names_the_broken_run(root: Path, tmp_path: Path) -> None:
+def test_baseline_writes_nothing_and_check_names_the_broken_run(cli: Cli, root: Path, tmp_path: Path) -> None:
     good = tmp_path / "baseline.json"
-    assert spacectl("baseline", root, "-o", good).exit_code == 0
+    assert cli("baseline", root, "-o", good).exit_code == 0
     _negative(root / "synthetic" / "tde_smc")
     out = tmp_path / "b.json"
-    result = spacectl("baseline", root, "-o", out)
+    result = cli("baseline", root, "-o", out)
     assert result.exit_code == 2 and not out.exists()
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: {root / 'synthetic' / 'tde_smc' / METRICS_FILE}: rms_error.arm1_j1")
-    skipped = spacectl("baseline", root, "-o", out, "--skip-broken")
+    skipped = cli("baseline", root, "-o", out, "--skip-broken")
     assert skipped.exit_code == 0 and sorted(json.loads(out.read_text())["runs"]) == [
         "synthetic/ctc",
         "synthetic/ctc_smc",
     ]
-    check = spacectl("check", root, "--baseline", good, "--format", "json")
+    check = cli("check", root, "--baseline", good, "--format", "json")
     assert check.exit_code == 2 and stderr_lines(check) == [line]
     verdict = strict_json(check.stdout)
     assert [r["run"] for r in verdict["runs"] if not r["passed"]] == ["synthetic/tde_smc"]  # type: ignore[index]
-    assert spacectl("check", root, "--baseline", good, "--skip-broken").exit_code == 1  # a skipped run is missing
+    assert cli("check", root, "--baseline", good, "--skip-broken").exit_code == 1  # a skipped run is missing
 
 
 # -- sweep stores ---------------------------------------------------------------------------------------
@@ -247,15 +242,15 @@ def _sweep_store(root: Path) -> Path:
 
 
 @pytest.mark.slow
-def test_sweep_report_names_a_corrupt_run(tmp_path: Path) -> None:
+def test_sweep_report_names_a_corrupt_run(cli: Cli, tmp_path: Path) -> None:
     sweep = _sweep_store(tmp_path / "sweeps" / "tiny")
     _nan(sweep / "s1" / "ctl")
     out = tmp_path / "sweep.md"
-    result = spacectl("report", sweep, "-o", out)
+    result = cli("report", sweep, "-o", out)
     assert result.exit_code == 2 and not out.exists()
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: {sweep / 's1' / 'ctl' / METRICS_FILE}:") and "NaN is not a JSON number" in line
-    skipped = spacectl("report", sweep, "-o", out, "--skip-broken")
+    skipped = cli("report", sweep, "-o", out, "--skip-broken")
     assert skipped.exit_code == 0, skipped.output
     assert stderr_lines(skipped) == [line.replace("error: ", "skipped: ", 1)]
     text = out.read_text()
@@ -302,13 +297,13 @@ def test_dead_writers_leftovers_are_removed_at_the_next_write(tmp_path: Path) ->
 
 
 @pytest.mark.slow
-def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(root: Path, tmp_path: Path) -> None:
+def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(cli: Cli, root: Path, tmp_path: Path) -> None:
     damaged = root / "synthetic" / "ctc" / TIMESERIES_FILE
     damaged.write_bytes(b"not parquet")
     moved = (root / "synthetic" / "tde_smc").rename(root / "synthetic" / "tde_smc_copy")
     edit_metrics(moved, controller="tde_smc_copy")  # metrics.json agrees with the new place, the series not
     out = tmp_path / "r.md"
-    result = spacectl("report", root, "-o", out)
+    result = cli("report", root, "-o", out)
     assert result.exit_code == 2 and not out.exists()
     first, second = stderr_lines(result)
     assert first.startswith(f"error: {damaged}: not a readable time series (")
@@ -316,43 +311,47 @@ def test_report_skips_a_damaged_or_misnamed_time_series_when_asked(root: Path, t
         f"error: {moved / TIMESERIES_FILE}: its metadata names synthetic/tde_smc, not its place in the store "
         "(synthetic/tde_smc_copy)"
     )
-    skipped = spacectl("report", root, "-o", out, "--skip-broken")
+    skipped = cli("report", root, "-o", out, "--skip-broken")
     assert skipped.exit_code == 0 and len(stderr_lines(skipped)) == 2 and out.is_file()
 
 
-def test_an_oversized_metrics_file_is_broken_without_being_parsed(root: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_oversized_metrics_file_is_broken_without_being_parsed(
+    cli: Cli, root: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     monkeypatch.setattr(store, "MAX_JSON_BYTES", 1 << 20)
     victim = root / "synthetic" / "ctc"
     (victim / METRICS_FILE).write_text("[" * (2 << 20))  # would also nest beyond any recursion limit
-    result = spacectl("compare", root)
+    result = cli("compare", root)
     assert result.exit_code == 2
     assert stderr_lines(result) == [
         f"error: {victim / METRICS_FILE}: {2 << 20} bytes, more than the 1 MiB a run's JSON file may have"
     ]
 
 
-def test_deeply_nested_json_is_broken_not_a_crash(root: Path) -> None:
+def test_deeply_nested_json_is_broken_not_a_crash(cli: Cli, root: Path) -> None:
     victim = root / "synthetic" / "ctc"
     (victim / METRICS_FILE).write_text("[" * 100_000 + "]" * 100_000)
-    result = spacectl("compare", root)
+    result = cli("compare", root)
     assert result.exit_code == 2 and "Traceback" not in result.output
     assert stderr_lines(result) == [f"error: {victim / METRICS_FILE}: invalid JSON: nested too deeply"]
 
 
-def test_report_names_a_time_series_whose_length_disagrees_with_the_samples(root: Path, tmp_path: Path) -> None:
+def test_report_names_a_time_series_whose_length_disagrees_with_the_samples(
+    cli: Cli, root: Path, tmp_path: Path
+) -> None:
     victim = root / "synthetic" / "ctc"
     edit_metrics(victim, samples=41)
-    result = spacectl("report", root, "-o", tmp_path / "r.md")
+    result = cli("report", root, "-o", tmp_path / "r.md")
     assert result.exit_code == 2
     assert stderr_lines(result) == [f"error: {victim / TIMESERIES_FILE}: 40 rows, but metrics.json has 41 samples"]
 
 
 @pytest.mark.slow
-def test_report_names_an_unreadable_stored_scenario(root: Path, tmp_path: Path) -> None:
+def test_report_names_an_unreadable_stored_scenario(cli: Cli, root: Path, tmp_path: Path) -> None:
     victim = root / "synthetic" / "ctc" / "scenario.yaml"
     victim.write_text("name: [unclosed\n")
-    result = spacectl("report", root, "-o", tmp_path / "r.md")
+    result = cli("report", root, "-o", tmp_path / "r.md")
     assert result.exit_code == 2 and not (tmp_path / "r.md").exists()
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: {victim}:2:1: <root>: invalid YAML: "), line
-    assert spacectl("report", root, "-o", tmp_path / "r.md", "--skip-broken").exit_code == 0
+    assert cli("report", root, "-o", tmp_path / "r.md", "--skip-broken").exit_code == 0

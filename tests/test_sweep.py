@@ -13,9 +13,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from typer.testing import CliRunner, Result
+from support.cli import Cli
 
-from spacectl import cli
 from spacectl.files.errors import SpacectlFileError
 from spacectl.run.execute import run_sweep
 from spacectl.run.executors import DaskExecutor, ProcessExecutor, ThreadExecutor
@@ -28,11 +27,6 @@ from spacectl.store.sweep import MANIFEST, read_manifest
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
-SPACECTL = Path(sys.executable).parent / "spacectl"
-
-
-def spacectl(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
 
 
 def base(tmp_path: Path, duration: float = 0.2, case: str = "case_c") -> Path:
@@ -126,9 +120,11 @@ def test_the_same_sweep_gives_the_same_draws_and_another_seed_others(tmp_path: P
         ),
     ],
 )
-def test_bad_axes_are_located_in_the_sweep_file_before_anything_runs(tmp_path: Path, body: str, expected: str) -> None:
+def test_bad_axes_are_located_in_the_sweep_file_before_anything_runs(
+    cli: Cli, tmp_path: Path, body: str, expected: str
+) -> None:
     path = sweep_file(tmp_path, body)
-    result = spacectl("sweep", path, "--out", tmp_path / "out")
+    result = cli("sweep", path, "--out", tmp_path / "out")
     assert result.exit_code == 2, result.output
     assert expected in result.stderr.splitlines()[0], result.stderr
     assert result.stderr.splitlines()[0].startswith(str(path))
@@ -139,11 +135,11 @@ def test_bad_axes_are_located_in_the_sweep_file_before_anything_runs(tmp_path: P
 
 
 @pytest.mark.slow
-def test_sweep_store_summary_and_report(tmp_path: Path) -> None:
+def test_sweep_store_summary_and_report(cli: Cli, tmp_path: Path) -> None:
     body = "controllers: [ctc, tde_smc]\ngrid:\n  controllers.ctc.period: [0.00025, 0.001]\n"
     path = sweep_file(tmp_path, body, case="case_a")  # the paper's CTC diverges when held for 1 ms
     out = tmp_path / "out"
-    result = spacectl("sweep", path, "--out", out, "--workers", "2")
+    result = cli("sweep", path, "--out", out, "--workers", "2")
     assert result.exit_code == 1, result.output  # a run diverged
     root = out / "tiny"
     man = read_manifest(root)
@@ -163,12 +159,12 @@ def test_sweep_store_summary_and_report(tmp_path: Path) -> None:
     assert pd.isna(diverged["max_rms_error"]) and pd.isna(diverged["rms_error.base_x"])
     assert "diverged at t=" in (root / "summary.md").read_text()
     report = tmp_path / "report.html"
-    assert spacectl("report", root, "-o", report).exit_code == 0
+    assert cli("report", root, "-o", report).exit_code == 0
     page = report.read_text()
     assert page.count("<svg") == 3  # box plots, RMS vs the period, failure rates, inline: nothing external
     assert "diverged" in page and "src=" not in page and 'href="http' not in page
     md = tmp_path / "report.md"
-    assert spacectl("report", root, "-o", md).exit_code == 0
+    assert cli("report", root, "-o", md).exit_code == 0
     assert {p.name for p in (tmp_path / "report_figures").iterdir()} == {
         "rms_box.svg",
         "rms_vs_0.svg",
@@ -191,15 +187,15 @@ def test_store_full_keeps_every_nth_sample(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(tmp_path: Path) -> None:
+def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(cli: Cli, tmp_path: Path) -> None:
     path = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
     out = tmp_path / "out"
-    assert spacectl("sweep", path, "--out", out, "-q").exit_code == 0
-    again = spacectl("sweep", path, "--out", out, "-q")
+    assert cli("sweep", path, "--out", out, "-q").exit_code == 0
+    again = cli("sweep", path, "--out", out, "-q")
     assert again.exit_code == 2 and "already holds the sweep 'tiny' (1 of 1 runs stored): --resume" in again.stderr
-    assert spacectl("sweep", path, "--out", out, "-q", "--resume").exit_code == 0  # nothing left to do
+    assert cli("sweep", path, "--out", out, "-q", "--resume").exit_code == 0  # nothing left to do
     path.write_text(path.read_text().replace("[0.001]", "[0.001, 0.002]"))
-    changed = spacectl("sweep", path, "--out", out, "-q", "--resume")
+    changed = cli("sweep", path, "--out", out, "-q", "--resume")
     assert changed.exit_code == 2
     assert "cannot resume, the sweep file changed since the sweep was started" in changed.stderr
 
@@ -250,13 +246,12 @@ def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> 
 
 
 @pytest.mark.slow
-def test_resume_after_a_kill_runs_exactly_the_missing_runs(tmp_path: Path) -> None:
+def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: Path) -> None:
     body = "controllers: [tde_smc]\nsamples: 40\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
     path = sweep_file(tmp_path, body, duration=2.0)
     out = tmp_path / "out"
     root = out / "tiny"
-    command = [str(SPACECTL), "sweep", str(path), "--out", str(out), "--workers", "1", "-q"]
-    proc = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = cli.popen("sweep", path, "--out", out, "--workers", "1", "-q", start_new_session=True)
     deadline = time.monotonic() + 120
     try:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -275,7 +270,7 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(tmp_path: Path) -> No
         for entry in sample.iterdir():
             assert entry.name.startswith(".tmp-") or is_run_dir(entry), entry
     resumed_at = utc_now()
-    resumed = spacectl("sweep", path, "--out", out, "--resume", "-q")
+    resumed = cli("sweep", path, "--out", out, "--resume", "-q")
     assert resumed.exit_code == 0, resumed.output
     after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
     assert len(after) == 40
@@ -339,16 +334,16 @@ def test_case_d_as_a_sweep_equals_the_runs_written_out_by_hand(tmp_path: Path) -
         assert (result.root / sample.id / "tde_smc" / TIMESERIES_FILE).is_file()  # store: full
 
 
-def test_validate_and_schema_know_sweep_files(tmp_path: Path) -> None:
+def test_validate_and_schema_know_sweep_files(cli: Cli, tmp_path: Path) -> None:
     good = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [0.001]\n")
-    result = spacectl("validate", good, *sorted((REPO / "scenarios" / "sweeps").glob("*.yaml")))
+    result = cli("validate", good, *sorted((REPO / "scenarios" / "sweeps").glob("*.yaml")))
     assert result.exit_code == 0, result.output
     assert result.stdout.count(": ok") == 3
     bad = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [-1.0]\n", name="bad")
-    result = spacectl("validate", bad)
+    result = cli("validate", bad)
     assert result.exit_code == 2
     assert result.stderr.startswith(f"{bad}:5:32: controllers.tde_smc.period: must be greater than 0")
-    schema = json.loads(spacectl("schema", "sweep").stdout)
+    schema = json.loads(cli("schema", "sweep").stdout)
     assert set(schema["properties"]) >= {"scenario", "grid", "draws", "samples", "seed", "store"}
 
 

@@ -10,9 +10,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner, Result
-
-from spacectl import cli
+from support.cli import Cli
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -44,10 +42,6 @@ controllers:
 """
 
 
-def run(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
-
-
 def edit(text: str, *changes: tuple[str, str]) -> str:
     for old, new in changes:
         assert old in text, old
@@ -60,15 +54,15 @@ def robot(tmp_path: Path) -> Path:
     return Path(shutil.copy(REPO / "scenarios" / "robots" / "paper_dual_arm.yaml", tmp_path / "robot.yaml"))
 
 
-def assert_refused(path: Path, expected: list[str], out: Path) -> None:
+def assert_refused(cli: Cli, path: Path, expected: list[str], out: Path) -> None:
     """validate and run: exit 2, exactly ``expected`` ('line:column: field: message' in ``path``), nothing written."""
-    assert_refused_lines(path, [f"{path}:{line}" for line in expected], out)
+    assert_refused_lines(cli, path, [f"{path}:{line}" for line in expected], out)
 
 
-def assert_refused_lines(path: Path, expected: list[str], out: Path) -> None:
+def assert_refused_lines(cli: Cli, path: Path, expected: list[str], out: Path) -> None:
     """validate and run: exit 2, exactly the ``expected`` lines on stderr, nothing written."""
     for args in (["validate", path], ["run", path, "--out", out]):
-        result = run(*args)
+        result = cli(*args)
         assert result.exit_code == 2, result.output
         assert "Traceback" not in result.output
         assert result.stdout == ""
@@ -76,17 +70,19 @@ def assert_refused_lines(path: Path, expected: list[str], out: Path) -> None:
         assert not out.exists()
 
 
-def test_the_probe_scenario_is_valid(tmp_path: Path, robot: Path) -> None:
+def test_the_probe_scenario_is_valid(cli: Cli, tmp_path: Path, robot: Path) -> None:
     path = tmp_path / "probe.yaml"
     path.write_text(SCENARIO)
-    result = run("validate", path)
+    result = cli("validate", path)
     assert result.exit_code == 0, result.output
 
 
 # -- every problem in one pass ----------------------------------------------------------------------------
 
 
-def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(tmp_path: Path, robot: Path) -> None:
+def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(
+    cli: Cli, tmp_path: Path, robot: Path
+) -> None:
     """Issue 10 item 5: an unknown field used to hide the rest until it was fixed (the shape check stopped
     before the checks against the robot and the controller settings)."""
     text = edit(
@@ -101,6 +97,7 @@ def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(tmp_pa
     path = tmp_path / "probe.yaml"
     path.write_text(text)
     assert_refused(
+        cli,
         path,
         [
             "2:1: colour: unknown field",
@@ -115,7 +112,7 @@ def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(tmp_pa
     )
 
 
-def test_a_broken_section_does_not_hide_the_others(tmp_path: Path, robot: Path) -> None:
+def test_a_broken_section_does_not_hide_the_others(cli: Cli, tmp_path: Path, robot: Path) -> None:
     """A section that fails its shape check is skipped; the other sections are still checked against the robot."""
     text = edit(
         SCENARIO,
@@ -126,6 +123,7 @@ def test_a_broken_section_does_not_hide_the_others(tmp_path: Path, robot: Path) 
     path = tmp_path / "probe.yaml"
     path.write_text(text)
     assert_refused(
+        cli,
         path,
         [
             "9:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no arm 'arm9'",
@@ -136,7 +134,7 @@ def test_a_broken_section_does_not_hide_the_others(tmp_path: Path, robot: Path) 
     )
 
 
-def test_an_invalid_robot_does_not_hide_the_controller_settings(tmp_path: Path, robot: Path) -> None:
+def test_an_invalid_robot_does_not_hide_the_controller_settings(cli: Cli, tmp_path: Path, robot: Path) -> None:
     """Without a valid robot, the checks against it cannot run; the settings that need no robot still do."""
     robot.write_text(edit(robot.read_text(), ("mass: 400.0", "mass: -400.0")))
     path = tmp_path / "probe.yaml"
@@ -144,6 +142,7 @@ def test_an_invalid_robot_does_not_hide_the_controller_settings(tmp_path: Path, 
         edit(SCENARIO, ("    lambda: 5.0", "    lambda: -5.0"), ("name: probe\n", "name: probe\ncolour: red\n"))
     )
     assert_refused_lines(
+        cli,
         path,
         [
             f"{path}:2:1: colour: unknown field",
@@ -154,7 +153,7 @@ def test_an_invalid_robot_does_not_hide_the_controller_settings(tmp_path: Path, 
     )
 
 
-def test_robot_file_unknown_field_and_semantic_problem_in_one_pass(tmp_path: Path, robot: Path) -> None:
+def test_robot_file_unknown_field_and_semantic_problem_in_one_pass(cli: Cli, tmp_path: Path, robot: Path) -> None:
     """The planar-axis check used to wait until the unknown field was fixed."""
     text = edit(
         robot.read_text(),
@@ -162,7 +161,7 @@ def test_robot_file_unknown_field_and_semantic_problem_in_one_pass(tmp_path: Pat
         ("rpy_deg: [0.0, 0.0, 45.0]", "rpy_deg: [90.0, 0.0, 45.0]"),  # line 15
     )
     robot.write_text(text)
-    result = run("validate", robot)
+    result = cli("validate", robot)
     assert result.exit_code == 2
     assert result.stderr.splitlines() == [
         f"{robot}:7:1: colour: unknown field",
@@ -173,8 +172,8 @@ def test_robot_file_unknown_field_and_semantic_problem_in_one_pass(tmp_path: Pat
 # -- file kinds -------------------------------------------------------------------------------------------
 
 
-def test_a_robot_file_given_to_run_is_said_to_be_one(tmp_path: Path, robot: Path) -> None:
-    result = run("run", robot, "--out", tmp_path / "runs")
+def test_a_robot_file_given_to_run_is_said_to_be_one(cli: Cli, tmp_path: Path, robot: Path) -> None:
+    result = cli("run", robot, "--out", tmp_path / "runs")
     assert result.exit_code == 2
     line = next(i for i, row in enumerate(robot.read_text().splitlines(), 1) if row.startswith("name:"))
     assert result.stderr.splitlines() == [
@@ -185,10 +184,10 @@ def test_a_robot_file_given_to_run_is_said_to_be_one(tmp_path: Path, robot: Path
 
 
 @pytest.mark.parametrize("command", ["urdf", "mjcf"])
-def test_a_scenario_given_as_a_robot_is_said_to_be_one(tmp_path: Path, robot: Path, command: str) -> None:
+def test_a_scenario_given_as_a_robot_is_said_to_be_one(cli: Cli, tmp_path: Path, robot: Path, command: str) -> None:
     path = tmp_path / "probe.yaml"
     path.write_text(SCENARIO)
-    result = run(command, path, "-o", tmp_path / "out.xml")
+    result = cli(command, path, "-o", tmp_path / "out.xml")
     assert result.exit_code == 2
     assert result.stderr.splitlines() == [
         f"{path}:1:1: <root>: this is a scenario file (it has controllers, trajectory), not a robot file: its robot "
@@ -197,10 +196,11 @@ def test_a_scenario_given_as_a_robot_is_said_to_be_one(tmp_path: Path, robot: Pa
     assert not (tmp_path / "out.xml").exists()
 
 
-def test_extending_a_robot_file_is_said_to_be_wrong(tmp_path: Path, robot: Path) -> None:
+def test_extending_a_robot_file_is_said_to_be_wrong(cli: Cli, tmp_path: Path, robot: Path) -> None:
     path = tmp_path / "probe.yaml"
     path.write_text("name: probe\nextends: robot.yaml\n")
     assert_refused(
+        cli,
         path,
         ["2:10: extends: 'robot.yaml' is a robot file, not a scenario: a scenario names its robot file in 'robot:'"],
         tmp_path / "runs",
@@ -273,11 +273,11 @@ SCENARIO_CASES = [
 
 @pytest.mark.parametrize(("old", "new", "expected"), SCENARIO_CASES, ids=[c[1].strip() for c in SCENARIO_CASES])
 def test_scenario_values_refused_with_their_location(
-    tmp_path: Path, robot: Path, old: str, new: str, expected: str
+    cli: Cli, tmp_path: Path, robot: Path, old: str, new: str, expected: str
 ) -> None:
     path = tmp_path / "probe.yaml"
     path.write_text(edit(SCENARIO, (old, new)))
-    assert_refused(path, [expected], tmp_path / "runs")
+    assert_refused(cli, path, [expected], tmp_path / "runs")
 
 
 ROBOT_CASES = [
@@ -289,7 +289,7 @@ ROBOT_CASES = [
 
 @pytest.mark.parametrize(("old", "new", "expected"), ROBOT_CASES, ids=[c[1] for c in ROBOT_CASES])
 def test_robot_values_refused_with_their_location(
-    tmp_path: Path, robot: Path, old: str, new: str, expected: str
+    cli: Cli, tmp_path: Path, robot: Path, old: str, new: str, expected: str
 ) -> None:
     text = robot.read_text()
     row = next(i for i, line in enumerate(text.splitlines(), 1) if old in line)
@@ -297,17 +297,17 @@ def test_robot_values_refused_with_their_location(
     robot.write_text(edit(text, (old, new)))
     out = tmp_path / "out.xml"
     for args in (["validate", robot], ["mjcf", robot, "-o", out]):
-        result = run(*args)
+        result = cli(*args)
         assert result.exit_code == 2, result.output
         assert result.stderr.splitlines() == [f"{robot}:{row}:{column}: {expected}"]
         assert not out.exists()
 
 
-def test_integers_stay_accepted_where_floats_are_expected(tmp_path: Path, robot: Path) -> None:
+def test_integers_stay_accepted_where_floats_are_expected(cli: Cli, tmp_path: Path, robot: Path) -> None:
     robot.write_text(edit(robot.read_text(), ("mass: 400.0", "mass: 400")))
     path = tmp_path / "probe.yaml"
     path.write_text(
         edit(SCENARIO, ("  duration: 10.0\n  max_step", "  duration: 10\n  max_step"), ("gain: 0.3", "gain: 1"))
     )
-    result = run("validate", path, robot)
+    result = cli("validate", path, robot)
     assert result.exit_code == 0, result.output

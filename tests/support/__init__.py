@@ -2,6 +2,8 @@
 pytest's ``pythonpath``, pyproject.toml). Fixtures live in tests/conftest.py; test modules never import each
 other nor conftest.
 
+- :mod:`support.cli`: running ``spacectl ARGS`` in-process or as a real process (the ``cli`` fixture's
+  machinery), the list of commands.
 - :mod:`support.robots`: the shipped robots, the paper's initial configuration, random states, a Model's
   per-body table.
 - :mod:`support.golden`: the paper's recorded metrics (baselines/paper.json, ``make baseline``) and the
