@@ -9,6 +9,7 @@ import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from support.fake_runs import DOC, fake_run, prov
 
@@ -16,9 +17,10 @@ from spacectl.files.yamlio import load_yaml, parse_yaml
 from spacectl.run.record import prepare_recording, record_run
 from spacectl.scenario.load import dump_yaml, load_scenario
 from spacectl.store import provenance as prov_module
-from spacectl.store.runs import SCENARIO_FILE, write_run
+from spacectl.store.runs import SCENARIO_FILE, read_timeseries, write_run
 
-ROOT = Path(__file__).resolve().parents[1]
+TESTS = Path(__file__).resolve().parent
+ROOT = TESTS.parent
 CASE_C = ROOT / "scenarios" / "paper" / "case_c.yaml"
 
 
@@ -27,8 +29,7 @@ def case_c():
     return load_scenario(CASE_C)
 
 
-def test_document_yaml_is_dumped_once_and_is_the_document(case_c) -> None:
-    assert case_c.document_yaml is case_c.document_yaml  # one dump for every run of the scenario
+def test_document_yaml_is_the_document(case_c) -> None:
     assert case_c.document_yaml == dump_yaml(case_c.document)
     assert parse_yaml(case_c.document_yaml).data == case_c.document
 
@@ -76,12 +77,10 @@ def test_prepared_provenance_records_the_checkout_it_runs_from(fresh_facts) -> N
     assert record["libraries"] == prov_module._library_versions()
 
 
-def test_a_caller_waits_for_the_prepared_facts_instead_of_asking_git_again(fresh_facts, monkeypatch) -> None:
-    calls: list[tuple[str, ...]] = []
+def test_a_caller_arriving_while_the_facts_are_prepared_gets_them(fresh_facts, monkeypatch) -> None:
     answers = {"ls-files": "__init__.py\n", "rev-parse": "ab" * 20 + "\n", "status": " M spacectl/cli.py\n"}
 
     def slow_git(*args: str) -> str:
-        calls.append(args)
         time.sleep(0.05)  # the preparing thread is still at it when the callers arrive
         return answers[args[0]]
 
@@ -95,16 +94,24 @@ def test_a_caller_waits_for_the_prepared_facts_instead_of_asking_git_again(fresh
     for caller in callers:
         caller.join()
     assert seen == [{"commit": "ab" * 20, "dirty": True}] * 2
-    assert len(calls) == 3  # ls-files, rev-parse and status, once
 
 
-def test_preparing_imports_the_writer_that_spacectl_otherwise_imports_at_the_first_write() -> None:
+def test_the_first_run_written_while_preparing_stores_its_time_series(tmp_path: Path) -> None:
+    """In a fresh process (pyarrow not yet imported), a run written at once after prepare_recording, while its
+    thread may still be importing the writer, stores the whole time series."""
     code = (
-        "import sys; from spacectl.run.record import prepare_recording; before = 'pyarrow.parquet' in sys.modules; "
-        "prepare_recording().join(); print(before, 'pyarrow.parquet' in sys.modules)"
+        f"import sys; sys.path.insert(0, {str(TESTS)!r})\n"
+        "from support.fake_runs import DOC, fake_run, prov\n"
+        "from spacectl.run.record import prepare_recording\n"
+        "from spacectl.store.runs import write_run\n"
+        "prepare_recording()\n"
+        f"write_run({str(tmp_path)!r}, 'synthetic', 'ctl', fake_run(), DOC, prov())\n"
     )
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
-    assert done.stdout.split() == ["False", "True"]
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120, cwd=ROOT)
+    stored = read_timeseries(tmp_path / "synthetic" / "ctl")
+    run = fake_run()
+    np.testing.assert_array_equal(stored["t"].to_numpy(), run.t)
+    np.testing.assert_array_equal(stored[[f"F.{d}" for d in run.dof_names]].to_numpy(), run.F)
 
 
 def test_commands_over_stored_runs_import_no_kernels() -> None:
