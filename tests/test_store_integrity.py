@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 from support.cli import Cli, Ran
-from support.fake_runs import DOC, fake_run, prov
+from support.fake_runs import DOC, dead_pid, fake_run, prov
 
 from spacectl.store import runs as store
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
@@ -260,12 +260,6 @@ def test_sweep_report_names_a_corrupt_run(cli: Cli, tmp_path: Path) -> None:
 # -- leftovers --------------------------------------------------------------------------------------------
 
 
-def _dead_pid() -> int:
-    child = subprocess.Popen([sys.executable, "-c", "pass"])
-    child.wait()
-    return child.pid
-
-
 def test_dead_writers_leftovers_are_removed_at_the_next_write(tmp_path: Path) -> None:
     out = tmp_path / "runs"
     write_run(out, "synthetic", "ctc", fake_run(), DOC, prov())
@@ -275,7 +269,7 @@ def test_dead_writers_leftovers_are_removed_at_the_next_write(tmp_path: Path) ->
         host = store.tmp_prefix().split("-")[1]
         old = store.PROCESS_START - 3600
         leftovers = {
-            f".tmp-{host}-{_dead_pid()}-a1b2": True,  # a writer of this host that died: removed
+            f".tmp-{host}-{dead_pid()}-a1b2": True,  # a writer of this host that died: removed
             f".tmp-{host}-{sleeper.pid}-c3d4": False,  # a live writer of this host: never touched, even old
             ".tmp-otherhost-123-e5f6": True,  # another host's, last touched before this process started
             ".tmp-otherhost-456-a7b8": False,  # another host's, touched since: perhaps writing now

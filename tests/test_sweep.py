@@ -6,14 +6,13 @@ import json
 import os
 import shutil
 import signal
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from support.cli import Cli
+from support.fake_runs import dead_pid
 
 from spacectl.files.errors import SpacectlFileError
 from spacectl.run.execute import run_sweep
@@ -202,9 +201,7 @@ def test_resume_refuses_a_changed_sweep_and_a_second_run_without_it(cli: Cli, tm
 
 def _dead_writer_prefix() -> str:
     """This host's temporary-name prefix for a writer process that has exited (its leftovers are stale)."""
-    child = subprocess.Popen([sys.executable, "-c", "pass"])
-    child.wait()
-    return tmp_prefix().replace(f"-{os.getpid()}-", f"-{child.pid}-")
+    return tmp_prefix().replace(f"-{os.getpid()}-", f"-{dead_pid()}-")
 
 
 def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> None:

@@ -1,7 +1,10 @@
 """Synthetic runs for the store tests: a RunResult with seeded random series (as the closed loop returns it),
-the scenario document it is stored with, and a provenance record."""
+the scenario document it is stored with, a provenance record, and the pid of a writer that has died."""
 
 from __future__ import annotations
+
+import subprocess
+import sys
 
 import numpy as np
 
@@ -45,3 +48,10 @@ def fake_run(dofs=PLANAR_DOFS, nq: int | None = None, n: int = 40, diverged_at: 
 def prov() -> dict:
     """The provenance of a synthetic run of :data:`DOC`, stored by ``spacectl run``."""
     return provenance(DOC, wall_time=0.5, started_at=utc_now(), command=["spacectl", "run"])
+
+
+def dead_pid() -> int:
+    """The pid of a process of this host that has exited: a writer whose leftovers in a store are stale."""
+    child = subprocess.Popen([sys.executable, "-c", "pass"])
+    child.wait()
+    return child.pid
