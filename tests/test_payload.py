@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import assert_matches_recorded, packed
-from test_pinocchio import assert_close, load, pin_forward_dynamics, pin_h_c, states
-from typer.testing import CliRunner
+from support.cli import Cli
+from support.golden import assert_matches_recorded
+from support.pinocchio_frames import assert_close, load, pin_forward_dynamics, pin_h_c, states
+from support.robots import packed
 
 import spacectl
-from spacectl import cli
 from spacectl.formats.urdf import robot_to_urdf
 from spacectl.model.payload import RigidBody, combine
 from spacectl.model.spatial import rot_rpy
@@ -113,7 +113,7 @@ def test_payload_dynamics_equal_pinocchio_with_a_separate_body(held) -> None:
 @pytest.mark.slow
 def test_case_c_payload_is_the_old_link_override() -> None:
     """Same bodies to 1e-15, same metrics to 1e-9 for every controller; the old form still gives the metrics
-    recorded on main (tests/data/paper_metrics_main.json, to 1e-9 relative or 1e-12 absolute)."""
+    recorded in baselines/paper.json (to 1e-9 relative or 1e-12 absolute, support/golden.py)."""
     new, old = load_scenario(PAPER / "case_c.yaml"), load_scenario(DATA / "case_c_link_override.yaml")
     assert new.spec.payload and not new.spec.plant.links and old.spec.plant.links and not old.spec.payload
     np.testing.assert_array_equal(packed(new.robot.model), packed(old.robot.model))  # the controllers' model
@@ -172,9 +172,9 @@ def test_payload_adds_to_a_link_override(tmp_path: Path) -> None:
         ("  arm1: {plant: {mass: 1.0, com: [0, 0]}}\n", "4:34: payload.arm1.plant.com: "),
     ],
 )
-def test_payload_problems_are_located(tmp_path: Path, payload: str, expected: str) -> None:
+def test_payload_problems_are_located(cli: Cli, tmp_path: Path, payload: str, expected: str) -> None:
     path = write_scenario(tmp_path, payload)
-    result = CliRunner().invoke(cli.app, ["validate", str(path)])
+    result = cli("validate", path)
     assert result.exit_code == 2, result.output
     assert len(result.stderr.splitlines()) >= 1
     assert any(line.startswith(f"{path}:{expected}") for line in result.stderr.splitlines()), result.stderr
