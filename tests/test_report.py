@@ -233,6 +233,7 @@ def test_markdown_figures_are_sibling_files(reports: dict[str, Path]) -> None:
     for link in links:
         svg = (md.parent / link).read_text()
         assert svg.startswith("<?xml") and "<svg" in svg and "Date" not in svg
+        assert not re.search(r' d="[^"]*\d\.\d{3}', svg), f"{link}: coordinates beyond 1/100 pt"
     assert len(links) == len(list((md.parent / "all_figures").glob("*.svg")))
 
 
@@ -242,6 +243,26 @@ def test_report_is_deterministic(store: ReportStore, tmp_path: Path) -> None:
     write_report([store.study], a, scenarios_dir=store.scenarios)
     write_report([store.study], b, scenarios_dir=store.scenarios)
     assert a.read_bytes() == b.read_bytes()
+
+
+@pytest.mark.slow
+def test_markdown_changes_only_with_the_numbers(store: ReportStore, tmp_path: Path) -> None:
+    """The same runs made again, at another time from another commit: the Markdown report and its figures
+    are the same bytes (it can be committed), while the HTML page shows the new provenance."""
+    runs = copy_store(store.study, tmp_path / "runs")
+    write_report([runs], tmp_path / "before.md", scenarios_dir=store.scenarios)
+    later = {"started_at": "2031-02-03T04:05:06.000000Z", "wall_time": 99.0, "git_commit": "f" * 40, "git_dirty": True}
+    for path in runs.rglob("provenance.json"):
+        path.write_text(json.dumps({**json.loads(path.read_text()), **later}))
+    write_report([runs], tmp_path / "after.md", scenarios_dir=store.scenarios)
+    write_report([runs], tmp_path / "after.html", scenarios_dir=store.scenarios)
+    before, after = (tmp_path / "before.md").read_text(), (tmp_path / "after.md").read_text()
+    assert after == before.replace("before_figures/", "after_figures/")
+    figures = sorted((tmp_path / "before_figures").iterdir())
+    assert figures and [f.read_bytes() for f in figures] == [
+        (tmp_path / "after_figures" / f.name).read_bytes() for f in figures
+    ]
+    assert "2031-02-03T04:05:06" in (tmp_path / "after.html").read_text()
 
 
 @pytest.mark.slow

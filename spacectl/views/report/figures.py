@@ -31,6 +31,10 @@ if TYPE_CHECKING:
 __all__ = ["BUCKETS", "Figure", "decimate", "delta_figure", "dof_groups", "pyplot", "scenario_figures", "to_svg"]
 
 BUCKETS = 300  # points per plotted line: 2 per bucket
+DECIMALS = 2  # places of a point (1/72 in) kept in the SVG's coordinates: 1/7200 in, far below a pixel
+# the attributes that hold coordinates (a transform only as a translation or rotation: never a scale)
+_GEOMETRY = re.compile(r' (d|x|y|width|height|transform)="((?:(?!scale|matrix)[^"])*)"')
+_NUMBER = re.compile(rf"-?\d+\.\d{{{DECIMALS + 1},}}")
 WIDTH = 9.0  # inches
 _STYLE = {
     "svg.hashsalt": "spacectl",
@@ -73,12 +77,21 @@ def pyplot():
     return plt
 
 
+def _rounded(match: re.Match[str]) -> str:
+    text = f"{float(match.group(0)):.{DECIMALS}f}".rstrip("0").rstrip(".")
+    return "0" if text == "-0" else text
+
+
 def to_svg(fig: MplFigure) -> str:
+    """The figure as an SVG document: no date, ids from the fixed hash salt, and the coordinates of paths
+    and placements rounded to ``DECIMALS`` places of a point (matplotlib writes six), a third less text,
+    and a change at round-off level that moves no drawn point changes no byte."""
     plt = pyplot()
     out = io.StringIO()
     fig.savefig(out, format="svg", metadata={"Date": None})
     plt.close(fig)
-    return re.sub(r"\n\s*\n", "\n", out.getvalue())
+    svg = re.sub(r"\n\s*\n", "\n", out.getvalue())
+    return _GEOMETRY.sub(lambda m: f' {m.group(1)}="{_NUMBER.sub(_rounded, m.group(2))}"', svg)
 
 
 def _adjust(fig: MplFigure, rows: int = 1) -> None:

@@ -2,8 +2,10 @@
 self-contained HTML page (SVG and CSS inline, nothing fetched) or Markdown with the figures as sibling SVG
 files in ``<stem>_figures/``. Writing is atomic: nothing is left half-written.
 
-The output is deterministic for the same store: everything in sorted order, SVG without dates, no time
-stamps but the provenance's own.
+The output is deterministic for the same store: everything in sorted order, SVG without dates. The HTML
+page shows each run's whole provenance (commit, start, wall time); the Markdown, made to be committed, only
+what follows from the runs' content (status, version, scenario hash), so that it changes with the numbers
+and not with when or where they were made.
 """
 
 from __future__ import annotations
