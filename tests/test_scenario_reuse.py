@@ -175,9 +175,9 @@ def test_scaling_without_inherited_disturbances_is_a_problem(tmp_path: Path) -> 
     assert [p.split(": ", 1)[1] for p in problems(root)] == ["disturbances.scale: no inherited disturbances to scale"]
 
 
-def test_the_readme_example_validates(tmp_path: Path) -> None:
-    readme = (REPO / "README.md").read_text()
-    example = readme.split("## Scenario files", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+def test_the_documented_example_validates(tmp_path: Path) -> None:
+    page = (REPO / "docs" / "scenarios.md").read_text()
+    example = page.split("## Reuse", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
     path = write(tmp_path / "example.yaml", "name: example\n" + example.replace("../paper/case_c.yaml", "CASE_C"))
     s = load_scenario(path)
     assert s.controllers["tde_smc_2ms"].period == 0.002
