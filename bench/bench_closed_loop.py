@@ -88,7 +88,7 @@ def pinocchio_baseline(controller: str) -> float:
         models = []
         for robot in (scenario.robot, scenario.plant):
             path = Path(tmp) / f"{len(models)}.urdf"
-            path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+            path.write_text(robot_to_urdf(robot.description, robot.overrides))
             model = pin.buildModelFromUrdf(str(path))
             model.gravity.setZero()
             models.append((model, model.createData()))
@@ -138,8 +138,10 @@ def mujoco_baseline(controller: str) -> float:
     delta, n = scenario.controllers[controller].period, scenario.robot.nv
     substeps = scenario.spec.simulation.substeps_for(delta)
     h = delta / substeps
-    plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=h))
-    nominal = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.robot.spec, scenario.robot.overrides))
+    plant = mujoco.MjModel.from_xml_string(
+        robot_to_mjcf(scenario.plant.description, scenario.plant.overrides, timestep=h)
+    )
+    nominal = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.robot.description, scenario.robot.overrides))
     pd, nd = mujoco.MjData(plant), mujoco.MjData(nominal)
     terms, noise = scenario.disturbance
     pd.qpos[:] = scenario.q0
@@ -243,7 +245,9 @@ def mujoco_c_step_us() -> float:
     from spacectl.scenario.load import load_scenario
 
     scenario = load_scenario(CASE_C)
-    plant = mujoco.MjModel.from_xml_string(robot_to_mjcf(scenario.plant.spec, scenario.plant.overrides, timestep=1e-3))
+    plant = mujoco.MjModel.from_xml_string(
+        robot_to_mjcf(scenario.plant.description, scenario.plant.overrides, timestep=1e-3)
+    )
     data = mujoco.MjData(plant)
     data.qpos[:] = scenario.q0
     mujoco.mj_step(plant, data, nstep=100)

@@ -43,7 +43,7 @@ def load(path: Path) -> Robot:
 def pinocchio_model(robot: Robot) -> tuple[pin.Model, pin.Data]:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / f"{robot.name}.urdf"
-        path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+        path.write_text(robot_to_urdf(robot.description, robot.overrides))
         model = pin.buildModelFromUrdf(str(path))
     model.gravity.setZero()
     return model, model.createData()
@@ -54,7 +54,7 @@ def state(robot: Robot, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarr
     rng = np.random.default_rng(seed)
     quat = rng.normal(size=4)
     attitude = rng.uniform(-np.pi, np.pi) if robot.kind == "planar" else quat / np.linalg.norm(quat)
-    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.spec.arms[arm].links)) for arm in robot.arm_names}
+    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.description.arm(arm).links)) for arm in robot.arm_names}
     q = robot.configuration(rng.normal(size=3), attitude, joints)
     return q, rng.normal(size=robot.nv), 10.0 * rng.normal(size=robot.nv)
 
@@ -109,13 +109,13 @@ def _in_loop(part: int, model, data, q, dq, F) -> None:
         elif part == 3:
             dynamics.body_state(model, data, q)
         elif part == 4:
-            dynamics.composite_inertia(model, data)
+            dynamics.crba(model, data)
         else:
-            dynamics.newton_euler(model, data, dq)
+            dynamics.rnea_bias(model, data, dq)
 
 
 COMPILED = ("mass_matrix_and_bias", "forward_dynamics", "  frames", "  body_state (frames, CoMs, I_w)",
-            "  composite_inertia (H)", "  newton_euler (C)")  # fmt: skip
+            "  crba (H)", "  rnea_bias (C)")  # fmt: skip
 
 
 def compiled_rows(robot: Robot) -> list[tuple[str, float]]:

@@ -21,12 +21,13 @@ from typer.testing import CliRunner
 
 from spacectl import Robot, cli
 from spacectl.formats.mjcf import robot_to_mjcf
+from spacectl.formats.robot_yaml import load_robot_file
 from spacectl.model.spatial import quat_to_rot
 from spacectl.sim.integrators import reference_solution
 
 
 def load(robot: Robot) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(robot.spec))
+    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(robot.description))
     return model, mujoco.MjData(model)
 
 
@@ -66,7 +67,7 @@ def test_loads_with_spacectl_dof_order(any_robot):
     assert joints == base + list(any_robot.dof_names[any_robot.n_base :])
     masses = [model.body(i).mass[0] for i in range(1, model.nbody)]
     assert min(masses) > 0.0  # no massless moving body (MuJoCo refuses those)
-    spec = any_robot.spec
+    spec = load_robot_file(ROBOTS / f"{any_robot.name}.yaml")
     assert sum(masses) == pytest.approx(spec.base.mass + sum(lk.mass for a in spec.arms.values() for lk in a.links))
 
 
@@ -174,7 +175,7 @@ def test_motors_drive_every_slide_and_hinge(any_robot):
 
 
 def test_well_formed_xml(any_robot):
-    root = ET.fromstring(robot_to_mjcf(any_robot.spec))
+    root = ET.fromstring(robot_to_mjcf(any_robot.description))
     assert root.tag == "mujoco" and root.get("model") == any_robot.name
 
 

@@ -70,7 +70,7 @@ def test_moving_a_body_to_another_frame_keeps_its_kinetic_energy() -> None:
 # -- against Pinocchio, the payload a separate link ---------------------------------------------------------
 def urdf_with_payloads(robot, payloads: dict[str, RigidBody]) -> str:
     """Our URDF export of the bare robot plus one link per payload, fixed to ``<arm>_tip`` (identity origin)."""
-    root = ET.fromstring(robot_to_urdf(robot.spec, robot.overrides))
+    root = ET.fromstring(robot_to_urdf(robot.description, robot.overrides))
     names = {"ixx": (0, 0), "ixy": (0, 1), "ixz": (0, 2), "iyy": (1, 1), "iyz": (1, 2), "izz": (2, 2)}
     for arm, body in payloads.items():
         link = ET.SubElement(root, "link", name=f"{arm}_payload")
@@ -144,7 +144,7 @@ def test_plant_and_model_payloads_go_to_the_plant_and_to_the_controllers_model(t
     assert s.robot.model.mass[[3, 6]].tolist() == [12.0, 11.0]
     expected = bare.robot.with_payloads({"arm1": RigidBody(2.0, np.zeros(3), np.diag([0.1, 0.1, 0.2]))})
     np.testing.assert_array_equal(packed(s.robot.model)[:6], packed(expected.model)[:6])
-    assert s.robot.spec == bare.robot.spec  # the robot file itself is untouched
+    assert s.robot.description == bare.robot.description  # the robot file itself is untouched
     run = s.simulate("tde_smc")  # the controllers run on the model that holds the believed payloads
     assert run.status == "ok"
 

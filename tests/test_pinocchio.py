@@ -35,7 +35,7 @@ def load(name: str) -> Robot:
 def pin_model(robot: Robot, tmp_path: Path) -> tuple[pin.Model, pin.Data]:
     """Pinocchio's model of the exported URDF, without gravity."""
     path = tmp_path / f"{robot.name}.urdf"
-    path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+    path.write_text(robot_to_urdf(robot.description, robot.overrides))
     model = pin.buildModelFromUrdf(str(path))
     model.gravity.setZero()
     return model, model.createData()
@@ -45,7 +45,7 @@ def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np
     """(q, dq, F): random base pose (unit quaternion), joint angles, velocities and forces of order 1."""
     quat = rng.normal(size=4)
     attitude = rng.uniform(-np.pi, np.pi) if robot.kind == "planar" else quat / np.linalg.norm(quat)
-    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.spec.arms[arm].links)) for arm in robot.arm_names}
+    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.description.arm(arm).links)) for arm in robot.arm_names}
     q = robot.configuration(rng.normal(size=3), attitude, joints)
     return q, rng.normal(size=robot.nv), 10.0 * rng.normal(size=robot.nv)
 

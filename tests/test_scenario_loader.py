@@ -12,6 +12,7 @@ import pytest
 import spacectl
 from spacectl.files.errors import SpacectlFileError
 from spacectl.files.yamlio import load_yaml, parse_yaml
+from spacectl.formats.robot_yaml import robot_description
 from spacectl.scenario.load import dump_yaml, load_scenario, resolved_document
 from spacectl.scenario.resolve import Scenario
 from spacectl.store.provenance import scenario_digest
@@ -51,7 +52,7 @@ def test_case_c_plant_differs_from_its_nominal_robot(paper: dict[str, Scenario])
     assert nominal[[3, 6]].tolist() == [10.0, 10.0]
     assert plant[[3, 6]].tolist() == [13.0, 13.0]
     np.testing.assert_array_equal(np.delete(plant, [3, 6]), np.delete(nominal, [3, 6]))
-    assert c.robot.spec.arms["arm1"].links[2].mass == 10.0
+    assert c.robot.description.arm("arm1").links[2].inertial.mass == 10.0
     mine, theirs = c.controllers["ctc"].params, paper["case_a"].controllers["ctc"].params
     assert all(np.array_equal(a, b) for a, b in zip(mine, theirs, strict=True))
 
@@ -81,7 +82,7 @@ def test_resolved_document_is_self_contained(name: str, tmp_path: Path) -> None:
     assert parse_yaml(out.read_text()).data == doc
     again, original = load_scenario(out), load_scenario(PAPER / f"{name}.yaml")
     assert again.spec.model_dump(exclude={"robot", "extends"}) == original.spec.model_dump(exclude={"robot", "extends"})
-    assert again.spec.robot == again.robot.spec == original.robot.spec
+    assert robot_description(again.spec.robot) == again.robot.description == original.robot.description
     assert again.documents == (out,)
     assert again.robot_file is None and original.robot_file == ROBOT
     assert resolved_document(out) == doc  # resolving a resolved document changes nothing
@@ -99,7 +100,7 @@ def test_an_inline_robot_is_validated_in_the_scenario_file(tmp_path: Path) -> No
     robot = textwrap.indent((REPO / "scenarios" / "robots" / "paper_dual_arm.yaml").read_text(), "  ")
     text = (PAPER / "case_a.yaml").read_text().replace("robot: ../robots/paper_dual_arm.yaml", "robot:\n" + robot)
     good = _write(tmp_path / "inline.yaml", text)
-    assert load_scenario(good).robot.spec == load_scenario(PAPER / "case_a.yaml").robot.spec
+    assert load_scenario(good).robot.description == load_scenario(PAPER / "case_a.yaml").robot.description
     bad = _write(tmp_path / "bad.yaml", text.replace("mass: 400.0", "mass: -400.0", 1))
     line = next(i for i, ln in enumerate(bad.read_text().splitlines(), 1) if "mass: -400.0" in ln)
     with pytest.raises(SpacectlFileError) as caught:

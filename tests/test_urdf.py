@@ -11,6 +11,7 @@ import pytest
 
 from spacectl import load_robot
 from spacectl.files.yamlio import load_yaml
+from spacectl.formats.robot_yaml import load_robot_file
 from spacectl.formats.urdf import robot_to_urdf, urdf_rpy
 from spacectl.model.spatial import rot_rpy
 from spacectl.scenario.load import dump_yaml
@@ -22,7 +23,7 @@ NAMES = ["paper_dual_arm", "spatial_three_arm"]
 
 def load_spec(name: str) -> RobotFile:
     """The validated robot file of scenarios/robots, through the production loader."""
-    return load_robot(ROBOTS / f"{name}.yaml").spec
+    return load_robot_file(ROBOTS / f"{name}.yaml")
 
 
 def build(text: str, tmp_path: Path, root_joint=None) -> pin.Model:
@@ -38,7 +39,7 @@ def movable_joints(root: ET.Element) -> list[str]:
 @pytest.mark.parametrize("name", NAMES)
 def test_well_formed_with_expected_joints(name):
     robot = load_robot(ROBOTS / f"{name}.yaml")
-    spec = robot.spec
+    spec = load_spec(name)
     root = ET.fromstring(robot_to_urdf(spec))
     assert root.tag == "robot" and root.get("name") == spec.name
     n_links = sum(len(arm.links) for arm in spec.arms.values())
@@ -55,7 +56,7 @@ def test_well_formed_with_expected_joints(name):
 @pytest.mark.parametrize("name", NAMES)
 def test_pinocchio_sizes(name, tmp_path):
     robot = load_robot(ROBOTS / f"{name}.yaml")
-    spec = robot.spec
+    spec = load_spec(name)
     model = build(robot_to_urdf(spec), tmp_path)
     assert (model.nq, model.nv) == (robot.nq, robot.nv)
     total = sum(model.inertias[i].mass for i in range(model.njoints))
@@ -69,7 +70,7 @@ def test_dof_order_kept_for_unsorted_arm_names(tmp_path):
     path = tmp_path / "renamed.yaml"
     path.write_text(dump_yaml(raw))
     robot = load_robot(path)
-    model = build(robot_to_urdf(robot.spec), tmp_path)
+    model = build(robot_to_urdf(robot.description), tmp_path)
     assert list(model.names)[2:] == list(robot.dof_names[6:])
 
 

@@ -8,12 +8,12 @@ Tree (body names; joint names in parentheses), DH frames and inertials as in :mo
   which MuJoCo refuses). A spatial base is a free joint ``base_free``: qpos = [x, y, z, qw, qx, qy, qz]
   (spacectl: [x, y, z, qx, qy, qz, qw]) and qvel = [v0, R^T w0] (linear velocity of the base origin = CoM,
   inertial; angular velocity in the base frame; spacectl's w0 is inertial).
-* each arm: ``<arm>_link<i>`` bodies, one hinge ``<arm>_j<i>`` about its z axis each, the first placed by
-  the mount and DH step 1; sites ``<arm>_link0`` (DH frame 0, in ``base``) and ``<arm>_tip`` (the
-  end-effector frame, in the last link).
+* each arm: ``<arm>_link<i>`` bodies, one joint ``<arm>_j<i>`` each (a hinge about the link's joint axis,
+  z for a DH joint, or a slide along it), the first placed by the mount and DH step 1; sites
+  ``<arm>_link0`` (DH frame 0, in ``base``) and ``<arm>_tip`` (the end-effector frame, in the last link).
 * actuators: a ``motor`` per slide and hinge joint (gear 1, unlimited), so ``ctrl`` is F for a planar robot
-  and tau for the arms. A spatial base's F_B (force at the CoM and moment about it, inertial) is
-  ``xfrc_applied`` of body ``base``.
+  and tau (a force for a slide) for the arms. A spatial base's F_B (force at the CoM and moment about it,
+  inertial) is ``xfrc_applied`` of body ``base``.
 
 Settings for exact rigid-body dynamics: zero gravity, contacts disabled and visual geoms that collide with
 nothing (``contype = conaffinity = 0``) and add no mass (``inertiafromgeom="false"``), no armature, damping,
@@ -27,9 +27,10 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from ..model.description import ArmDescription, Overrides, RobotDescription
 from ..model.spatial import rot_to_quat
-from ..schema.robot import ArmSpec, RobotFile
-from .urdf import dh_step, link_inertial, mount_transform, xml_number, xml_vector
+from ..schema.robot import RobotFile
+from .urdf import description_of, link_inertial, xml_number, xml_vector
 
 __all__ = ["DEFAULT_TIMESTEP", "robot_to_mjcf"]
 
@@ -61,51 +62,56 @@ def _segment(body: ET.Element, end: np.ndarray) -> None:
         )
 
 
-def _base(worldbody: ET.Element, spec: RobotFile) -> tuple[ET.Element, list[str]]:
+def _base(worldbody: ET.Element, robot: RobotDescription) -> tuple[ET.Element, list[str]]:
     """The base body and its joints; returns the body and the names of the joints that get a motor."""
     base = ET.SubElement(worldbody, "body", name="base", pos="0.0 0.0 0.0")
-    if spec.base.kind == "planar":
+    if robot.kind == "planar":
         motors = ["base_x", "base_y", "base_yaw"]
         for name, kind, axis in zip(motors, ("slide", "slide", "hinge"), ("1 0 0", "0 1 0", "0 0 1"), strict=True):
             ET.SubElement(base, "joint", name=name, type=kind, axis=axis, pos="0 0 0")
     else:
         motors = []
         ET.SubElement(base, "freejoint", name="base_free")
-    _inertial(base, spec.base.mass, np.zeros(3), spec.base.inertia.matrix())
+    _inertial(base, robot.base.mass, robot.base.com, robot.base.inertia)
     ET.SubElement(base, "geom", type="sphere", size=xml_number(2 * _GEOM_RADIUS))
     return base, motors
 
 
-def _arm(base: ET.Element, name: str, arm: ArmSpec, overrides: dict[tuple[str, int], dict]) -> list[str]:
-    """An arm's link bodies, hinges and sites; returns its joint names."""
-    mount = mount_transform(arm)
-    ET.SubElement(base, "site", name=f"{name}_link0", **_pose(mount))
-    parent, T = base, mount
+_MJCF_JOINT = {"revolute": "hinge", "prismatic": "slide"}
+
+
+def _arm(base: ET.Element, arm: ArmDescription, overrides: Overrides) -> list[str]:
+    """An arm's link bodies, joints and sites; returns its joint names."""
+    name = arm.name
+    ET.SubElement(base, "site", name=f"{name}_link0", **_pose(arm.mount))
+    parent, T = base, arm.mount
     joints = []
     for i, link in enumerate(arm.links, start=1):
-        T = T @ dh_step(link)
+        T = T @ link.placement
         _segment(parent, T[:3, 3])
         body = ET.SubElement(parent, "body", name=f"{name}_link{i}", **_pose(T))
         joints.append(f"{name}_j{i}")
-        ET.SubElement(body, "joint", name=joints[-1], type="hinge", axis="0 0 1", pos="0 0 0")
-        _inertial(body, *link_inertial(name, i, link, overrides))
+        kind, axis = _MJCF_JOINT[link.joint], xml_vector(link.axis)
+        ET.SubElement(body, "joint", name=joints[-1], type=kind, axis=axis, pos="0 0 0")
+        _inertial(body, *link_inertial(arm, i, overrides))
         parent, T = body, np.eye(4)
-    tip = dh_step(arm.tip)
+    tip = arm.tip
     _segment(parent, tip[:3, 3])
     ET.SubElement(parent, "site", name=f"{name}_tip", **_pose(tip))
     return joints
 
 
 def robot_to_mjcf(
-    spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None, *, timestep: float = DEFAULT_TIMESTEP
+    robot: RobotDescription | RobotFile, overrides: Overrides | None = None, *, timestep: float = DEFAULT_TIMESTEP
 ) -> str:
-    """The MJCF text of a robot file (see the module docstring for the tree and the settings).
+    """The MJCF text of a robot (see the module docstring for the tree and the settings).
 
     ``overrides`` maps (arm, 1-based link) to replacement ``mass`` / ``com`` / ``inertia``, as in ``pack``;
     ``timestep`` is MuJoCo's RK4 step (s).
     """
     overrides = overrides or {}
-    root = ET.Element("mujoco", model=spec.name)
+    robot = description_of(robot)
+    root = ET.Element("mujoco", model=robot.name)
     compiler = {"angle": "radian", "autolimits": "true", "inertiafromgeom": "false", "balanceinertia": "false"}
     ET.SubElement(root, "compiler", compiler, boundmass="0", boundinertia="0")
     option = ET.SubElement(root, "option", timestep=xml_number(timestep), integrator="RK4", gravity="0 0 0")
@@ -114,9 +120,9 @@ def robot_to_mjcf(
     ET.SubElement(default, "joint", armature="0", damping="0", frictionloss="0", stiffness="0", limited="false")
     ET.SubElement(default, "geom", contype="0", conaffinity="0", group="1", density="0")
     ET.SubElement(default, "motor", ctrllimited="false", forcelimited="false", gear="1")
-    base, motors = _base(ET.SubElement(root, "worldbody"), spec)
-    for name, arm in spec.arms.items():
-        motors += _arm(base, name, arm, overrides)
+    base, motors = _base(ET.SubElement(root, "worldbody"), robot)
+    for arm in robot.arms:
+        motors += _arm(base, arm, overrides)
     actuator = ET.SubElement(root, "actuator")
     for joint in motors:
         ET.SubElement(actuator, "motor", name=joint, joint=joint)

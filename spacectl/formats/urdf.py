@@ -15,10 +15,12 @@ Tree (link names; joint names in parentheses):
 * each arm: ``base`` -(``mount<k>_<arm>``, fixed = the mount)-> ``<arm>_link0`` (DH frame 0)
   -(``<arm>_j1``)-> ``<arm>_link1`` -> ... -> ``<arm>_link<n>`` -(``<arm>_tip_joint``, fixed)-> ``<arm>_tip``.
 
-The frame of ``<arm>_link<i>`` is DH frame i. Joint i is revolute about its child's z axis and its
-``<origin>`` is the fixed part of the modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (Rz(offset) and
-Tz(d) commute with the joint's Rz(theta)), as in :func:`spacectl.model.tree.pack`. Inertials sit at the CoM with
-the inertia about the CoM in the link frame (:meth:`InertiaSpec.matrix`, ``overrides`` as in ``pack``).
+The frame of ``<arm>_link<i>`` is DH frame i. Joint i's ``<origin>`` is the link's placement, for a robot
+file the fixed part of the modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (Rz(offset) and Tz(d) commute
+with a DH joint's Rz(theta)), and its type and ``<axis>`` are the link's joint (revolute about z unless the
+file says otherwise), as in :func:`spacectl.model.tree.pack`. Inertials sit at the CoM with the inertia about
+the CoM in the link frame (``overrides`` as in ``pack``). The writers take the model's
+:class:`~spacectl.model.description.RobotDescription` (``robot.description``) or a validated robot file.
 
 DOF order: urdfdom visits a link's children sorted by joint *name*, so the fixed mount joints carry the
 arm's index, zero-padded (``mount0_arm1``, ``mount1_arm2``, ...): Pinocchio's joint order is then spacectl's
@@ -33,11 +35,12 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
+from ..model.description import ArmDescription, Overrides, RobotDescription
 from ..model.spatial import rot_rpy
-from ..model.tree import dh_transform
-from ..schema.robot import ArmSpec, LinkSpec, RobotFile, TipSpec
+from ..schema.robot import RobotFile
+from .robot_yaml import robot_description
 
-__all__ = ["dh_step", "link_inertial", "mount_transform", "robot_to_urdf", "urdf_rpy", "xml_number", "xml_vector"]
+__all__ = ["description_of", "link_inertial", "robot_to_urdf", "urdf_rpy", "xml_number", "xml_vector"]
 
 _POSITION_LIMIT = 1e4
 _EFFORT_LIMIT = 1e9
@@ -105,10 +108,15 @@ def _joint(
         ET.SubElement(joint, "limit", {k: xml_number(v) for k, v in lim.items()}, velocity=xml_number(_VELOCITY_LIMIT))
 
 
-def _base(root: ET.Element, spec: RobotFile, floating_joint: bool) -> None:
+def description_of(robot: RobotDescription | RobotFile) -> RobotDescription:
+    """The model's description of what the writers are given."""
+    return robot if isinstance(robot, RobotDescription) else robot_description(robot)
+
+
+def _base(root: ET.Element, robot: RobotDescription, floating_joint: bool) -> None:
     """The base link and the joints that carry it (planar: x, y, yaw; spatial: floating)."""
-    inertial = (spec.base.mass, np.zeros(3), spec.base.inertia.matrix())
-    if spec.base.kind == "planar":
+    inertial = (robot.base.mass, robot.base.com, robot.base.inertia)
+    if robot.kind == "planar":
         _link(root, "world")
         _joint(root, "base_x", "prismatic", "world", "base_x_link", axis=(1.0, 0.0, 0.0))
         _link(root, "base_x_link")
@@ -121,38 +129,24 @@ def _base(root: ET.Element, spec: RobotFile, floating_joint: bool) -> None:
     _link(root, "base", inertial)
 
 
-def mount_transform(arm: ArmSpec) -> np.ndarray:
-    """Pose of DH frame 0 in the base frame, R = Rz(y) Ry(p) Rx(r)."""
-    T = np.eye(4)
-    T[:3, :3] = rot_rpy(*np.radians(arm.mount.rpy_deg))
-    T[:3, 3] = arm.mount.position
-    return T
-
-
-def dh_step(step: LinkSpec | TipSpec) -> np.ndarray:
-    """The fixed part of a modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (joint angle zero)."""
-    return dh_transform(math.radians(step.alpha_deg), step.a, step.d, math.radians(step.offset_deg))
-
-
-def link_inertial(
-    arm: str, i: int, link: LinkSpec, overrides: dict[tuple[str, int], dict]
-) -> tuple[float, np.ndarray, np.ndarray]:
+def link_inertial(arm: ArmDescription, i: int, overrides: Overrides) -> tuple[float, np.ndarray, np.ndarray]:
     """(mass, CoM in the link frame, inertia about the CoM in the link frame) of link ``i`` (1-based) of
     ``arm``, with ``overrides`` as in :func:`spacectl.model.tree.pack`."""
-    o = overrides.get((arm, i), {})
-    inertia = np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float)
-    return float(o.get("mass", link.mass)), np.asarray(o.get("com", link.com), dtype=float), inertia
+    body = arm.links[i - 1].inertial.replaced(overrides.get((arm.name, i), {}))
+    return body.mass, body.com, body.inertia
 
 
-def _arm(root: ET.Element, tag: str, name: str, arm: ArmSpec, overrides: dict[tuple[str, int], dict]) -> None:
-    """An arm: mount, one revolute joint and link per DH row, and the fixed tip."""
-    _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", mount_transform(arm))
+def _arm(root: ET.Element, tag: str, arm: ArmDescription, overrides: Overrides) -> None:
+    """An arm: mount, one joint and link per link, and the fixed tip."""
+    name = arm.name
+    _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", arm.mount)
     _link(root, f"{name}_link0")
     for i, link in enumerate(arm.links, start=1):
-        _joint(root, f"{name}_j{i}", "revolute", f"{name}_link{i - 1}", f"{name}_link{i}", dh_step(link))
-        _link(root, f"{name}_link{i}", link_inertial(name, i, link, overrides))
+        parent, child = f"{name}_link{i - 1}", f"{name}_link{i}"
+        _joint(root, f"{name}_j{i}", link.joint, parent, child, link.placement, axis=tuple(link.axis))
+        _link(root, f"{name}_link{i}", link_inertial(arm, i, overrides))
     tip_joint = f"{name}_tip_joint"
-    _joint(root, tip_joint, "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", dh_step(arm.tip))
+    _joint(root, tip_joint, "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", arm.tip)
     _link(root, f"{name}_tip")
 
 
@@ -165,19 +159,20 @@ def _check_unique(root: ET.Element) -> None:
 
 
 def robot_to_urdf(
-    spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None, *, floating_joint: bool = True
+    robot: RobotDescription | RobotFile, overrides: Overrides | None = None, *, floating_joint: bool = True
 ) -> str:
-    """The URDF text of a robot file (see the module docstring for the tree and the conventions).
+    """The URDF text of a robot (see the module docstring for the tree and the conventions).
 
     ``overrides`` maps (arm, 1-based link) to replacement ``mass`` / ``com`` / ``inertia``, as in ``pack``.
     ``floating_joint=False`` leaves a spatial base unattached (for a free-flyer root joint given at load).
     """
     overrides = overrides or {}
-    root = ET.Element("robot", name=spec.name)
-    _base(root, spec, floating_joint)
-    width = len(str(len(spec.arms) - 1))
-    for k, (name, arm) in enumerate(spec.arms.items()):
-        _arm(root, f"{k:0{width}d}", name, arm, overrides)
+    robot = description_of(robot)
+    root = ET.Element("robot", name=robot.name)
+    _base(root, robot, floating_joint)
+    width = len(str(len(robot.arms) - 1))
+    for k, arm in enumerate(robot.arms):
+        _arm(root, f"{k:0{width}d}", arm, overrides)
     _check_unique(root)
     ET.indent(root)
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"

@@ -1,12 +1,20 @@
 """Composite-rigid-body dynamics of a base with N serial arms: H q'' + C = F (paper Section 2.3, Eq. 4).
 
-Every kernel is called as ``kernel(model, data, ...)`` with a :class:`~spacectl.model.tree.Model` (as its
-:class:`~spacectl.model.tree.ModelRef`, ``robot.kernel_model``) and its :class:`~spacectl.model.tree.Data` (in the
-manner of Pinocchio's ``crba(model, data, q)``), writes into data and returns data's result array (H, C
-or ddq: overwritten by the next call). They are one loop over the bodies with ``parent[b]``, work in the
-inertial frame on the full velocity [v_0, omega_0, dtheta] and then take the robot's own coordinates (for
-a planar robot the rows and columns of v_x, v_y and omega_z: all its joint axes are normal to the plane,
-so the planar motion is exact).
+Every kernel is called as ``kernel(model, data, ...)`` with a :class:`~spacectl.model.tree.Model` as its
+:class:`~spacectl.model.tree.ModelRef` (``robot.kernel_model``) and its :class:`~spacectl.model.tree.Data`
+(in the manner of Pinocchio's ``crba(model, data, q)``), writes into data and returns data's result array
+(H, C or ddq: overwritten by the next call). H is the composite-rigid-body algorithm (:func:`crba`) and C the
+recursive Newton-Euler algorithm with zero acceleration (:func:`rnea_bias`), both in spatial (6-vector)
+algebra as Featherstone writes them, one loop over the bodies with ``parent[b]``. They work with inertial
+axes about the base CoM r_0 (no coordinate transform between bodies, and the base's own coordinates
+[v_0, omega_0] are its spatial velocity there), on the full velocity [v_0, omega_0, dtheta], and then take
+the robot's own coordinates (for a planar robot the rows and columns of v_x, v_y and omega_z: all its joint
+axes are normal to the plane and its prismatic axes in it, so the planar motion is exact).
+
+Spatial vectors are (angular; linear): a motion (omega; v_O), v_O the velocity of the body point at r_0, and
+a force (n; f), n the moment about r_0. A body's spatial inertia is (m, h = m c, I_O), c its CoM from r_0 and
+I_O = I_c + m (|c|^2 1 - c c^T) its rotational inertia about r_0; it maps (omega; v) to
+(I_O omega + h x v; m v - h x omega).
 """
 
 from __future__ import annotations
@@ -14,27 +22,33 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import base_twist, body_coms, frames, velocities
-from .spatial import add, at, cross, dot, jit, matvec_at, put, scale, sub, z_axis
-from .tree import PLANAR, Data, Model
+from .spatial import add, at, cross, dot, jit, matvec_at, put, scale, sub
+from .tree import BASE_DOF, NOT_POSITIVE_DEFINITE, PLANAR, PLANAR_BASE_DOF, PRISMATIC, Data, ModelRef, full_column
 
 __all__ = [
     "base_wrench_into",
     "bias_forces",
     "body_state",
+    "cholesky_solve_into",
+    "crba",
     "forward_dynamics",
     "kinetic_energy",
     "mass_matrix",
     "mass_matrix_and_bias",
     "momentum",
+    "rnea_bias",
 ]
 
 
 @jit
-def body_state(model: Model, data: Data, q: np.ndarray) -> None:
-    """Fill data with the frames R, origins o, CoMs r and inertial-frame inertias I_w = R I R^T at q."""
+def body_state(model: ModelRef, data: Data, q: np.ndarray) -> None:
+    """Fill data with the frames R, origins o, joint axes z, CoMs r, inertial-frame inertias I_w = R I R^T,
+    the bodies' spatial inertias (I_h, I_O) and the joints' motion subspaces S at q: S_i = (z_i; (P_i - r_0)
+    x z_i) for a revolute joint, (0; z_i) for a prismatic one."""
     frames(model, data, q)
     body_coms(model, data)
     R, I, Iw = data.R, model.inertia, data.I_w
+    r0 = at(data.o, 0)
     for b in range(model.parent.shape[0]):
         for i in range(3):
             t0 = R[b, i, 0] * I[b, 0, 0] + R[b, i, 1] * I[b, 1, 0] + R[b, i, 2] * I[b, 2, 0]  # row i of R_b I_b
@@ -42,168 +56,200 @@ def body_state(model: Model, data: Data, q: np.ndarray) -> None:
             t2 = R[b, i, 0] * I[b, 0, 2] + R[b, i, 1] * I[b, 1, 2] + R[b, i, 2] * I[b, 2, 2]
             for j in range(3):
                 Iw[b, i, j] = t0 * R[b, j, 0] + t1 * R[b, j, 1] + t2 * R[b, j, 2]
+        m = model.mass[b]
+        c = sub(at(data.r, b), r0)
+        put(data.I_h, b, scale(m, c))
+        cc = dot(c, c)
+        for i in range(3):
+            for j in range(3):
+                data.I_O[b, i, j] = Iw[b, i, j] - m * c[i] * c[j]
+            data.I_O[b, i, i] += m * cc
+        if b > 0:
+            z = at(data.axis_w, b)
+            if model.joint_type[b] == PRISMATIC:
+                w, u = (0.0, 0.0, 0.0), z
+            else:
+                w, u = z, cross(sub(at(data.o, b), r0), z)
+            for i in range(3):
+                data.S[b, i] = w[i]
+                data.S[b, 3 + i] = u[i]
 
 
 @jit
-def composite_inertia(model: Model, data: Data) -> np.ndarray:
-    """H from the body state in data (Eqs. 6-9), built from each body's Jacobians J_Ti and J_Ri."""
-    R, o, r, Iw, JT, H = data.R, data.o, data.r, data.I_w, data.J_T, data.H_full
-    parent, nb = model.parent, model.parent.shape[0]
-    nfull = 5 + nb
-    H[:, :] = 0.0
-    for a in range(3):  # H_omega, Eq. 8c, starts from I_0
-        for c in range(3):
-            H[3 + a, 3 + c] = Iw[0, a, c]
-    r0 = (o[0, 0], o[0, 1], o[0, 2])
-    M = model.mass[0]
-    mr0S = (0.0, 0.0, 0.0)  # M r_0S = sum_i m_i r_0i (Eqs. 8b, 9a)
-    for i in range(1, nb):
-        m = model.mass[i]
-        ri = at(r, i)
-        r0i = sub(ri, r0)  # Eq. 9b
-        M += m
-        mr0S = add(mr0S, scale(m, r0i))
-        rr = dot(r0i, r0i)
-        for a in range(3):  # I_i + m r~0i^T r~0i, Eq. 8c
-            for c in range(3):
-                H[3 + a, 3 + c] += Iw[i, a, c] - m * r0i[a] * r0i[c]
-            H[3 + a, 3 + a] += m * rr
-        j = i  # JT[j] holds the column z_j x (r_i - P_j) of J_Ti (Eq. 9c), j over i's ancestors
-        while j > 0:
-            put(JT, j, cross(z_axis(R, j), sub(ri, at(o, j))))
-            j = parent[j]
-        j = i
-        while j > 0:
-            tj = at(JT, j)
-            col = 5 + j
-            Iz = matvec_at(Iw, i, z_axis(R, j))
-            rt = cross(r0i, tj)
-            for a in range(3):
-                H[a, col] += m * tj[a]  # J_Tw, Eq. 8d
-                H[3 + a, col] += Iz[a] + m * rt[a]  # H_wphi, Eq. 8e
-            l = j
-            while l > 0:  # H_M, Eq. 8f (lower triangle: l an ancestor of j, or j)
-                H[col, 5 + l] += dot(z_axis(R, l), Iz) + m * (tj[0] * JT[l, 0] + tj[1] * JT[l, 1] + tj[2] * JT[l, 2])
-                l = parent[l]
-            j = parent[j]
-    for a in range(3):  # H_B, Eq. 7
-        H[a, a] = M
-    H[0, 4], H[0, 5], H[1, 5] = mr0S[2], -mr0S[1], mr0S[0]  # -M r~0S
-    H[1, 3], H[2, 3], H[2, 4] = -mr0S[2], mr0S[1], -mr0S[0]
-    for a in range(nfull):  # H is symmetric: the base rows were built above the diagonal, H_M below it
-        for c in range(a + 1, nfull):
-            if a < 6:
-                H[c, a] = H[a, c]
-            else:
-                H[a, c] = H[c, a]
-    idx, Hsel = model.v_index, data.H
+def _inertia_times(m: float, h, I_O, b: int, w, u):
+    """The spatial inertia (m, h, I_O[b]) times the motion (w; u), as the force (n; f)."""
+    n = add(matvec_at(I_O, b, w), cross(h, u))
+    f = sub(scale(m, u), cross(h, w))
+    return n, f
+
+
+@jit
+def _subspace(data: Data, b: int):
+    """S_b as (angular, linear) 3-tuples."""
+    S = data.S
+    return (S[b, 0], S[b, 1], S[b, 2]), (S[b, 3], S[b, 4], S[b, 5])
+
+
+@jit
+def _select_vector(model: ModelRef, full: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """The robot's own entries of a full-velocity vector, into out."""
+    idx = model.v_index
+    for a in range(idx.shape[0]):
+        out[a] = full[idx[a]]
+    return out
+
+
+@jit
+def _select_matrix(model: ModelRef, full: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """The robot's own rows and columns of a full-velocity matrix, into out."""
+    idx = model.v_index
     n = idx.shape[0]
     for a in range(n):
         for c in range(n):
-            Hsel[a, c] = H[idx[a], idx[c]]
-    return Hsel
+            out[a, c] = full[idx[a], idx[c]]
+    return out
 
 
 @jit
-def newton_euler(model: Model, data: Data, v: np.ndarray) -> np.ndarray:
-    """C from the body state in data: the Newton-Euler recursion of Eqs. 10-22 with q'' = 0.
+def crba(model: ModelRef, data: Data) -> np.ndarray:
+    """H of Eqs. 6-9 from the body state in data: the composite-rigid-body algorithm (Featherstone, Rigid Body
+    Dynamics Algorithms, Table 6.2) with inertial axes about r_0, where no transform is needed between bodies.
 
-    The inward moment balance is taken about joint i: n_i = n_Ri + sum_c (n_c + b_i x f_c) + a_i x f_i over
-    the children c of body i, and the base collects those of its children, n_0 = n_R0 + sum_c (n_c + b_0 x f_c).
-    (Eq. 19 as printed flips the sign of the b_i term and Eq. 21 omits b_0 x f_1; both checked here against
-    the Christoffel form of H and against Pinocchio.)
+    The composite inertias Ic_i = I_i + sum over i's children of Ic_c are accumulated inward over parent[];
+    then for each joint i, F = Ic_i S_i gives H_ii = S_i^T F, H_ij = S_j^T F for every ancestor joint j of
+    i, and the base's coupling S_0^T F = (f; n) (the base's own block is Ic_0 itself: H_B of Eq. 7, M the
+    total mass, and H_omega of Eq. 8c the composite rotational inertia about r_0). The entries of two joints
+    on different branches are never written: zero since :func:`~spacectl.model.tree.make_data`.
     """
-    R, o, r, Iw = data.R, data.o, data.r, data.I_w
-    w, dw, dv, fR, nR = data.omega, data.domega, data.dv_c, data.f_R, data.n_R
-    f, n, bxf, Cfull = data.f, data.n, data.bxf, data.C_full
     parent, nb = model.parent, model.parent.shape[0]
-    velocities(model, data, v)
-    nv0 = 3 if model.kind == PLANAR else 6
-    zero = (0.0, 0.0, 0.0)
-    put(dw, 0, zero)
-    put(dv, 0, zero)
-    for i in range(nb):
-        put(f, i, zero)
-        put(n, i, zero)
-        put(bxf, i, zero)
-    for i in range(1, nb):  # outward accelerations, Eqs. 12-13
+    Icm, Ich, IcO, H = data.Ic_m, data.Ic_h, data.Ic_O, data.H_full
+    for b in range(nb):
+        Icm[b] = model.mass[b]
+        for i in range(3):
+            Ich[b, i] = data.I_h[b, i]
+            for j in range(3):
+                IcO[b, i, j] = data.I_O[b, i, j]
+    for i in range(nb - 1, 0, -1):  # inward: Ic_parent += Ic_i
         p = parent[i]
-        z = z_axis(R, i)
-        dth = v[nv0 + i - 1]
-        bp = sub(at(o, i), at(r, p))
-        ai = sub(at(r, i), at(o, i))
-        wp, wi, dwp = at(w, p), at(w, i), at(dw, p)
-        dwi = add(dwp, scale(dth, cross(wp, z)))
-        put(dw, i, dwi)
-        acc = add(at(dv, p), cross(dwp, bp))
-        acc = add(acc, cross(wp, cross(wp, bp)))
-        acc = add(acc, cross(dwi, ai))
-        dvi = add(acc, cross(wi, cross(wi, ai)))
-        put(dv, i, dvi)
-        put(fR, i, scale(model.mass[i], dvi))  # Eq. 16
-        put(nR, i, add(matvec_at(Iw, i, dwi), cross(wi, matvec_at(Iw, i, wi))))  # Eq. 17
-    for i in range(nb - 1, 0, -1):  # inward forces, Eqs. 18-19, 22
-        fi = add(at(fR, i), at(f, i))
-        ai = sub(at(r, i), at(o, i))
-        ni = add(add(at(nR, i), at(n, i)), add(cross(ai, fi), at(bxf, i)))
-        Cfull[5 + i] = dot(ni, z_axis(R, i))
-        put(f, i, fi)
-        put(n, i, ni)
-        p = parent[i]
-        if p > 0:  # the base's children are summed below, in body order (Eqs. 20-21)
-            put(f, p, add(at(f, p), fi))
-            put(n, p, add(at(n, p), ni))
-            put(bxf, p, add(at(bxf, p), cross(sub(at(o, i), at(r, p)), fi)))
-    _, w0 = base_twist(model.kind, v)
-    n0 = cross(w0, matvec_at(Iw, 0, w0))  # Eq. 15 with omega_0' = 0; f_R0 = 0 (Eq. 14)
-    f0 = zero
-    o0 = at(o, 0)
-    for c in range(1, nb):
-        if parent[c] == 0:
-            fc = at(f, c)
-            f0 = add(f0, fc)  # Eq. 20
-            n0 = add(n0, add(at(n, c), cross(sub(at(o, c), o0), fc)))  # Eq. 21
+        Icm[p] += Icm[i]
+        for a in range(3):
+            Ich[p, a] += Ich[i, a]
+            for c in range(3):
+                IcO[p, a, c] += IcO[i, a, c]
+    for i in range(1, nb):
+        w, u = _subspace(data, i)
+        n, f = _inertia_times(Icm[i], at(Ich, i), IcO, i, w, u)  # F = Ic_i S_i
+        ci = full_column(i)
+        H[ci, ci] = dot(w, n) + dot(u, f)
+        j = parent[i]
+        while j > 0:
+            wj, uj = _subspace(data, j)
+            cj = full_column(j)
+            H[ci, cj] = H[cj, ci] = dot(wj, n) + dot(uj, f)
+            j = parent[j]
+        for a in range(3):  # S_0^T F: the base's velocity [v_0, omega_0] is its spatial velocity (omega_0; v_0)
+            H[a, ci] = H[ci, a] = f[a]
+            H[3 + a, ci] = H[ci, 3 + a] = n[a]
+    M, h = Icm[0], at(Ich, 0)
+    for a in range(3):  # Ic_0 in the base's coordinates: [[M 1, -h~], [h~, I_O]]
+        for c in range(3):
+            H[a, c] = 0.0
+            H[3 + a, 3 + c] = IcO[0, a, c]
+        H[a, a] = M
+    H[0, 4], H[0, 5], H[1, 5] = h[2], -h[1], h[0]
+    H[1, 3], H[2, 3], H[2, 4] = -h[2], h[1], -h[0]
+    H[0, 3] = H[1, 4] = H[2, 5] = 0.0
     for a in range(3):
-        Cfull[a] = f0[a]
-        Cfull[3 + a] = n0[a]
-    for c in range(model.v_index.shape[0]):
-        data.C[c] = Cfull[model.v_index[c]]
-    return data.C
+        for c in range(3):
+            H[3 + c, a] = H[a, 3 + c]
+    return _select_matrix(model, H, data.H)
 
 
 @jit
-def mass_matrix(model: Model, data: Data, q: np.ndarray) -> np.ndarray:
-    """The inertia matrix H(q) of Eqs. 6-9 (data.H)."""
+def rnea_bias(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
+    """C(q, v) of Eqs. 10-23 from the body state in data: the recursive Newton-Euler algorithm (Featherstone,
+    Rigid Body Dynamics Algorithms, Table 5.1) with every acceleration coordinate zero, inertial axes about r_0.
+
+    Outward: V_i = V_p + S_i dtheta_i, A_i = A_p + V_i x S_i dtheta_i, f_i = I_i A_i + V_i x* I_i V_i, the base
+    starting from V_0 = (omega_0; v_0) and A_0 = (0; -omega_0 x v_0) (the spatial acceleration of v_0' = 0
+    about the moving point r_0). Inward: f_p += f_i, C_i = S_i^T f_i, and the base's C_B = (f_0; n_0): the
+    force and the moment about r_0 of Eqs. 20-21.
+    """
+    parent, nb = model.parent, model.parent.shape[0]
+    V, A, fs, Cfull = data.V, data.A, data.f, data.C_full
+    nv0 = PLANAR_BASE_DOF if model.kind == PLANAR else BASE_DOF
+    v0, w0 = base_twist(model.kind, v)
+    zero = (0.0, 0.0, 0.0)
+    a0 = scale(-1.0, cross(w0, v0))
+    for b in range(nb):
+        if b == 0:
+            w, u, dw, du = w0, v0, zero, a0
+        else:
+            p = parent[b]
+            sw, su = _subspace(data, b)
+            dth = v[nv0 + b - 1]
+            sw, su = scale(dth, sw), scale(dth, su)
+            w = add((V[p, 0], V[p, 1], V[p, 2]), sw)
+            u = add((V[p, 3], V[p, 4], V[p, 5]), su)
+            dw = add((A[p, 0], A[p, 1], A[p, 2]), cross(w, sw))  # V_i x (S_i dtheta): (w x sw; w x su + u x sw)
+            du = add((A[p, 3], A[p, 4], A[p, 5]), add(cross(w, su), cross(u, sw)))
+        h = at(data.I_h, b)
+        m = model.mass[b]
+        na, fa = _inertia_times(m, h, data.I_O, b, dw, du)  # I_i A_i
+        nv, fv = _inertia_times(m, h, data.I_O, b, w, u)  # I_i V_i
+        n = add(na, add(cross(w, nv), cross(u, fv)))  # + V_i x* I_i V_i: (w x n + u x f; w x f)
+        f = add(fa, cross(w, fv))
+        for a in range(3):
+            V[b, a], V[b, 3 + a], A[b, a], A[b, 3 + a] = w[a], u[a], dw[a], du[a]
+            fs[b, a], fs[b, 3 + a] = n[a], f[a]
+    for i in range(nb - 1, 0, -1):  # inward
+        p = parent[i]
+        sw, su = _subspace(data, i)
+        Cfull[full_column(i)] = dot(sw, (fs[i, 0], fs[i, 1], fs[i, 2])) + dot(su, (fs[i, 3], fs[i, 4], fs[i, 5]))
+        for a in range(6):
+            fs[p, a] += fs[i, a]
+    for a in range(3):
+        Cfull[a] = fs[0, 3 + a]
+        Cfull[3 + a] = fs[0, a]
+    return _select_vector(model, Cfull, data.C)
+
+
+@jit
+def mass_matrix(model: ModelRef, data: Data, q: np.ndarray) -> np.ndarray:
+    """The inertia matrix H(q) of Eqs. 6-9 by the CRBA (data.H)."""
     body_state(model, data, q)
-    return composite_inertia(model, data)
+    return crba(model, data)
 
 
 @jit
-def bias_forces(model: Model, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C(q, v) = f_NE(q'' = 0), Eqs. 10-23 (data.C)."""
+def bias_forces(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """C(q, v) = f_NE(q'' = 0), Eqs. 10-23, by the RNEA (data.C)."""
     body_state(model, data, q)
-    return newton_euler(model, data, v)
+    return rnea_bias(model, data, v)
 
 
 @jit
-def mass_matrix_and_bias(model: Model, data: Data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def mass_matrix_and_bias(
+    model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample."""
     body_state(model, data, q)
-    return composite_inertia(model, data), newton_euler(model, data, v)
+    return crba(model, data), rnea_bias(model, data, v)
 
 
 @jit
-def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """x = A^-1 b for a symmetric positive-definite A (NaN if it is not), the Cholesky factor L and the
-    solution x in given arrays (x is returned)."""
+def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> bool:
+    """x = A^-1 b for a symmetric positive-definite A, the Cholesky factor L and the solution x in given
+    arrays. False, and x NaN, if A is not positive definite (a pivot not positive); True otherwise."""
     n = b.shape[0]
     for j in range(n):  # A = L L^T, column by column (only the lower triangle of A is read)
         s = A[j, j]
         for k in range(j):
             s -= L[j, k] * L[j, k]
-        if s <= 0.0:
-            x[:] = np.nan
-            return x
+        if not s > 0.0:
+            for i in range(n):
+                x[i] = np.nan
+            return False
         d = np.sqrt(s)
         L[j, j] = d
         inv = 1.0 / d
@@ -222,22 +268,27 @@ def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarr
         for k in range(i + 1, n):
             s -= L[k, i] * x[k]
         x[i] = s / L[i, i]
-    return x
+    return True
 
 
 @jit
-def forward_dynamics(model: Model, data: Data, q: np.ndarray, v: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28): data.ddq."""
+def forward_dynamics(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray, F: np.ndarray) -> np.ndarray:
+    """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28): data.ddq.
+
+    If H is not positive definite, ddq is NaN and data.status[0] is set to NOT_POSITIVE_DEFINITE (it stays
+    set until the caller clears it)."""
     body_state(model, data, q)
-    H = composite_inertia(model, data)
-    C = newton_euler(model, data, v)
+    H = crba(model, data)
+    C = rnea_bias(model, data, v)
     for i in range(C.shape[0]):
         C[i] = F[i] - C[i]
-    return cholesky_solve_into(H, C, data.L, data.ddq)
+    if not cholesky_solve_into(H, C, data.L, data.ddq):
+        data.status[0] = NOT_POSITIVE_DEFINITE
+    return data.ddq
 
 
 @jit
-def momentum(model: Model, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+def momentum(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """[P, L]: linear momentum and angular momentum about the inertial origin, summed over the bodies."""
     body_state(model, data, q)
     velocities(model, data, v)
@@ -252,7 +303,7 @@ def momentum(model: Model, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarr
 
 
 @jit
-def kinetic_energy(model: Model, data: Data, q: np.ndarray, v: np.ndarray) -> float:
+def kinetic_energy(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> float:
     """T of Eq. 1, summed over the bodies from their velocities (Eqs. 2-3)."""
     body_state(model, data, q)
     velocities(model, data, v)

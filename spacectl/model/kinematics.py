@@ -2,7 +2,8 @@
 
 Everything is expressed in the inertial frame. For body b the kernels give its frame rotation R_b, its
 frame origin o_b (the base CoM r_0 for the base, the joint position P_i for a link), its CoM r_b and, for a
-link, the joint axis z_i = R_b e_z. Coordinates: q = [r_0, attitude, theta], the attitude being the yaw
+link, the joint axis z_i = R_b axis_b (R_b e_z for the paper's DH joints), which a revolute joint turns
+about and a prismatic one slides along. Coordinates: q = [r_0, attitude, theta], the attitude being the yaw
 angle for a planar base and the unit quaternion [x, y, z, w] for a spatial one; the velocity is
 v = [v_0, omega_0, dtheta] with v_0 and omega_0 inertial (only v_x, v_y, omega_z for a planar base).
 """
@@ -13,8 +14,18 @@ import math
 
 import numpy as np
 
-from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rot_mul_T, rotation_vector, sub, z_axis
-from .tree import PLANAR, Data, Model
+from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rot_mul_T, rotation_vector, scale, sub
+from .tree import (
+    BASE_DOF,
+    PLANAR,
+    PLANAR_BASE_DOF,
+    PLANAR_BASE_NQ,
+    PRISMATIC,
+    SPATIAL_BASE_NQ,
+    Data,
+    ModelRef,
+    full_column,
+)
 
 __all__ = [
     "base_pose",
@@ -34,12 +45,14 @@ __all__ = [
 
 @jit
 def n_base_q(kind: int) -> int:
-    return 3 if kind == PLANAR else 7
+    """The base's configuration coordinates in q."""
+    return PLANAR_BASE_NQ if kind == PLANAR else SPATIAL_BASE_NQ
 
 
 @jit
 def n_base_v(kind: int) -> int:
-    return 3 if kind == PLANAR else 6
+    """The base's velocity coordinates in the robot's own velocity."""
+    return PLANAR_BASE_DOF if kind == PLANAR else BASE_DOF
 
 
 @jit
@@ -68,55 +81,72 @@ def base_twist(kind: int, v: np.ndarray):
 
 
 @jit
-def frames(model: Model, data: Data, q: np.ndarray) -> None:
-    """Rotations R_b and origins o_b of every body frame into data, outward over the tree:
-    R_b = R_p R_fix Rz(theta_b), o_b = o_p + R_p p_fix (p = parent[b])."""
-    R, o, R_fix, p_fix = data.R, data.o, model.R_fix, model.p_fix
+def frames(model: ModelRef, data: Data, q: np.ndarray) -> None:
+    """Rotations R_b, origins o_b and joint axes z_b of every body into data, outward over the tree
+    (p = parent[b], a the unit axis in b's frame, theta its joint's coordinate):
+    revolute R_b = R_p R_fix E(a, theta), o_b = o_p + R_p p_fix; prismatic R_b = R_p R_fix,
+    o_b = o_p + R_p p_fix + theta R_b a; z_b = R_b a. E is Rodrigues' rotation, Rz(theta) for a = e_z."""
+    R, o, z, R_fix, p_fix = data.R, data.o, data.axis_w, model.R_fix, model.p_fix
     base_pose(model.kind, q, R[0], o[0])
     nq0 = n_base_q(model.kind)
     for b in range(1, model.parent.shape[0]):
         p = model.parent[b]
         th = q[nq0 + b - 1]
-        c, s = math.cos(th), math.sin(th)
+        ax, ay, az = model.axis[b, 0], model.axis[b, 1], model.axis[b, 2]
+        revolute = model.joint_type[b] != PRISMATIC
+        c, s = (math.cos(th), math.sin(th)) if revolute else (1.0, 0.0)
+        t = 1.0 - c
+        E00, E11, E22 = c + t * ax * ax, c + t * ay * ay, c + t * az * az
+        E01, E10 = t * ax * ay - s * az, t * ax * ay + s * az
+        E02, E20 = t * ax * az + s * ay, t * ax * az - s * ay
+        E12, E21 = t * ay * az - s * ax, t * ay * az + s * ax
         for i in range(3):
             a0 = R[p, i, 0] * R_fix[b, 0, 0] + R[p, i, 1] * R_fix[b, 1, 0] + R[p, i, 2] * R_fix[b, 2, 0]
             a1 = R[p, i, 0] * R_fix[b, 0, 1] + R[p, i, 1] * R_fix[b, 1, 1] + R[p, i, 2] * R_fix[b, 2, 1]
             a2 = R[p, i, 0] * R_fix[b, 0, 2] + R[p, i, 1] * R_fix[b, 1, 2] + R[p, i, 2] * R_fix[b, 2, 2]
-            R[b, i, 0] = a0 * c + a1 * s
-            R[b, i, 1] = -a0 * s + a1 * c
-            R[b, i, 2] = a2
+            R[b, i, 0] = a0 * E00 + a1 * E10 + a2 * E20
+            R[b, i, 1] = a0 * E01 + a1 * E11 + a2 * E21
+            R[b, i, 2] = a0 * E02 + a1 * E12 + a2 * E22
             o[b, i] = o[p, i] + R[p, i, 0] * p_fix[b, 0] + R[p, i, 1] * p_fix[b, 1] + R[p, i, 2] * p_fix[b, 2]
+        put(z, b, matvec_at(R, b, at(model.axis, b)))
+        if not revolute:
+            put(o, b, add(at(o, b), scale(th, at(z, b))))
 
 
 @jit
-def body_coms(model: Model, data: Data) -> None:
+def body_coms(model: ModelRef, data: Data) -> None:
     """CoM positions r_b = o_b + R_b c_b (r_0 and r_i of Table 1) into data.r, from data.R and data.o."""
     for b in range(model.parent.shape[0]):
         put(data.r, b, add(at(data.o, b), matvec_at(data.R, b, at(model.com, b))))
 
 
 @jit
-def velocities(model: Model, data: Data, v: np.ndarray) -> None:
-    """Angular velocities omega_b and CoM velocities v_c,b into data: the outward recursion, Eqs. 10-11."""
-    R, o, r, w, vc = data.R, data.o, data.r, data.omega, data.v_c
+def velocities(model: ModelRef, data: Data, v: np.ndarray) -> None:
+    """Angular velocities omega_b and CoM velocities v_c,b into data: the outward recursion, Eqs. 10-11
+    (a prismatic joint adds z_i dtheta_i to the velocity of P_i instead of to omega_i)."""
+    o, r, w, vc, z = data.o, data.r, data.omega, data.v_c, data.axis_w
     v0, w0 = base_twist(model.kind, v)
     put(w, 0, w0)
     put(vc, 0, v0)
     nv0 = n_base_v(model.kind)
     for b in range(1, model.parent.shape[0]):
         p = model.parent[b]
-        dth = v[nv0 + b - 1]
-        z = z_axis(R, b)
+        zb = scale(v[nv0 + b - 1], at(z, b))
         b_prev = sub(at(o, b), at(r, p))  # b_{i-1}: CoM of the parent to joint i
         a_i = sub(at(r, b), at(o, b))  # a_i: joint i to CoM i
         wp = at(w, p)
-        wi = (wp[0] + z[0] * dth, wp[1] + z[1] * dth, wp[2] + z[2] * dth)
+        dP = add(at(vc, p), cross(wp, b_prev))  # the velocity of P_i
+        if model.joint_type[b] == PRISMATIC:
+            wi = wp
+            dP = add(dP, zb)
+        else:
+            wi = add(wp, zb)
         put(w, b, wi)
-        put(vc, b, add(add(at(vc, p), cross(wp, b_prev)), cross(wi, a_i)))
+        put(vc, b, add(dP, cross(wi, a_i)))
 
 
 @jit
-def tip_poses(model: Model, data: Data):
+def tip_poses(model: ModelRef, data: Data):
     """End-effector rotations (N, 3, 3) and positions P_E (N, 3) from data.R and data.o."""
     R, o = data.R, data.o
     n = model.tip_body.shape[0]
@@ -133,17 +163,17 @@ def tip_poses(model: Model, data: Data):
 
 
 @jit
-def forward_kinematics(model: Model, data: Data, q: np.ndarray):
-    """(R, o, r, R_E, P_E): body frames, origins, CoMs (data's arrays) and end-effector poses (new arrays),
-    in one compiled call (one entry point to load from the cache, not three)."""
+def forward_kinematics(model: ModelRef, data: Data, q: np.ndarray):
+    """(R, o, r, z, R_E, P_E): body frames, origins, CoMs, joint axes (data's arrays) and end-effector poses
+    (new arrays), in one compiled call (one entry point to load from the cache, not three)."""
     frames(model, data, q)
     body_coms(model, data)
     Rt, pt = tip_poses(model, data)
-    return data.R, data.o, data.r, Rt, pt
+    return data.R, data.o, data.r, data.axis_w, Rt, pt
 
 
 @jit
-def tip_jacobian(model: Model, data: Data, q: np.ndarray, k: int):
+def tip_jacobian(model: ModelRef, data: Data, q: np.ndarray, k: int):
     """The 6 x nv Jacobian [J_T; J_R] of end effector k's point in the robot's velocity coordinates."""
     frames(model, data, q)
     _, pt = tip_poses(model, data)
@@ -158,14 +188,15 @@ def tip_jacobian(model: Model, data: Data, q: np.ndarray, k: int):
 
 
 @jit
-def point_jacobian(model: Model, data: Data, b: int, point):
+def point_jacobian(model: ModelRef, data: Data, b: int, point):
     """Translational (3, 6 + n_A) and rotational (3, 6 + n_A) Jacobians of a point fixed on body b (Eq. 9c-d).
 
     Columns follow the full velocity [v_0, omega_0, dtheta]: v_point = v_0 + omega_0 x (point - r_0)
-    + sum_j z_j x (point - P_j) dtheta_j, omega_b = omega_0 + sum_j z_j dtheta_j, j over b's ancestors.
+    + sum_j z_j x (point - P_j) dtheta_j, omega_b = omega_0 + sum_j z_j dtheta_j, j over b's revolute
+    ancestors; a prismatic ancestor j adds z_j dtheta_j to v_point alone.
     """
-    R, o = data.R, data.o
-    nfull = 5 + model.parent.shape[0]
+    o, z = data.o, data.axis_w
+    nfull = BASE_DOF + model.parent.shape[0] - 1
     JT = np.zeros((3, nfull))
     JR = np.zeros((3, nfull))
     d0 = sub(point, o[0])
@@ -178,17 +209,22 @@ def point_jacobian(model: Model, data: Data, b: int, point):
     JT[2, 3], JT[2, 4] = d0[1], -d0[0]
     j = b
     while j > 0:
-        z = (R[j, 0, 2], R[j, 1, 2], R[j, 2, 2])
-        t = cross(z, sub(point, o[j]))
-        for i in range(3):
-            JT[i, 5 + j] = t[i]
-            JR[i, 5 + j] = z[i]
+        zj = at(z, j)
+        col = full_column(j)
+        if model.joint_type[j] == PRISMATIC:
+            for i in range(3):
+                JT[i, col] = zj[i]
+        else:
+            t = cross(zj, sub(point, at(o, j)))
+            for i in range(3):
+                JT[i, col] = t[i]
+                JR[i, col] = zj[i]
         j = model.parent[j]
     return JT, JR
 
 
 @jit
-def body_jacobians(model: Model, data: Data, q: np.ndarray):
+def body_jacobians(model: ModelRef, data: Data, q: np.ndarray):
     """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body, in the robot's velocity coordinates."""
     frames(model, data, q)
     body_coms(model, data)

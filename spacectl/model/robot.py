@@ -3,7 +3,9 @@
 DOF names: ``base_x, base_y, base_yaw`` (planar) or ``base_x, base_y, base_z, base_rx, base_ry, base_rz``
 (spatial), then ``<arm>_j<i>``. Coordinates q = [r_0, yaw | quaternion [x, y, z, w], theta]; velocity
 dq = [v_0, omega_0, dtheta], inertial, at the base CoM; forces F = [F_B, tau]: the force at the base CoM
-and the moment about it, inertial, then the joint torques.
+and the moment about it, inertial, then the joint forces (a torque for a revolute joint, a force for a
+prismatic one). A Robot is built from a :class:`~spacectl.model.description.RobotDescription`, whatever
+file that came from (:func:`spacectl.load_robot` reads a robot file).
 """
 
 from __future__ import annotations
@@ -16,14 +18,18 @@ from functools import cached_property
 import numba
 import numpy as np
 
-from ..schema.robot import RobotFile
 from . import dynamics, kinematics
 from .coordinates import PLANAR_BASE, SPATIAL_BASE
+from .description import Overrides, RobotDescription
 from .entry import entry_for
 from .payload import RigidBody, combine
-from .tree import PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
+from .tree import NOT_POSITIVE_DEFINITE, PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
 
-__all__ = ["Kinematics", "Robot"]
+__all__ = ["Kinematics", "NotPositiveDefiniteError", "Robot"]
+
+
+class NotPositiveDefiniteError(ValueError):
+    """The mass matrix H has no Cholesky factor at the given configuration (a body's inertia not physical)."""
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,7 @@ class Kinematics:
     body_rotations: np.ndarray
     body_origins: np.ndarray
     coms: np.ndarray
+    body_axes: np.ndarray
     tip_rotations: np.ndarray
     tip_positions: np.ndarray
     arm_names: tuple[str, ...]
@@ -47,7 +54,8 @@ class Kinematics:
 
     @property
     def joint_axes(self) -> np.ndarray:
-        return self.body_rotations[1:, :, 2]
+        """The joints' unit axes z_i (turned about if revolute, slid along if prismatic)."""
+        return self.body_axes[1:]
 
     def tip(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
         """(R_E, P_E) of an arm's end effector."""
@@ -74,16 +82,16 @@ class Robot:
     Its methods call the compiled kernels on ``model`` and a per-thread :class:`~spacectl.model.tree.Data`.
     """
 
-    def __init__(self, spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None):
-        self.spec = spec
+    def __init__(self, description: RobotDescription, overrides: Overrides | None = None):
+        self.description = description
         self.overrides = dict(overrides or {})
-        self.model: Model = pack(spec, self.overrides)
+        self.model: Model = pack(description, self.overrides)
         m = self.model
         self._local = threading.local()
         self._entries: dict[tuple[Callable, str | None], Callable] = {}
-        self.name = spec.name
-        self.kind = spec.base.kind
-        self.arm_names: tuple[str, ...] = tuple(spec.arms)
+        self.name = description.name
+        self.kind = description.kind
+        self.arm_names: tuple[str, ...] = description.arm_names
         self.n_base = m.n_base
         self.n_joints = m.n_joints
         self.nv = self.n_base + self.n_joints
@@ -93,14 +101,14 @@ class Robot:
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
         base = PLANAR_BASE if self.model.kind == PLANAR else SPATIAL_BASE
-        joints = [f"{arm}_j{i}" for arm, spec in self.spec.arms.items() for i in range(1, len(spec.links) + 1)]
+        joints = [f"{arm.name}_j{i}" for arm in self.description.arms for i in range(1, len(arm.links) + 1)]
         return (*base, *joints)
 
     def arm_dofs(self, arm: str) -> slice:
         """Where an arm's joints sit in the velocity vector (add nq - nv for the configuration vector)."""
         start = self.n_base
-        for name, spec in self.spec.arms.items():
-            if name == arm:
+        for spec in self.description.arms:
+            if spec.name == arm:
                 return slice(start, start + len(spec.links))
             start += len(spec.links)
         raise KeyError(f"robot {self.name!r} has no arm {arm!r} (arms: {', '.join(self.arm_names)})")
@@ -167,11 +175,17 @@ class Robot:
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
     ) -> np.ndarray:
-        """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D)."""
+        """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D); raises
+        :class:`NotPositiveDefiniteError` if H(q) is not positive definite."""
         F = _f64(F)
         if f_ext is not None:
             F = F - _f64(f_ext)
-        return self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F, into="ddq")
+        status = self._workspace()[1]["status"]
+        status[0] = 0
+        ddq = self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F, into="ddq")
+        if status[0] == NOT_POSITIVE_DEFINITE:
+            raise NotPositiveDefiniteError(f"robot {self.name!r}: the mass matrix is not positive definite at q = {q}")
+        return ddq
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
@@ -183,8 +197,8 @@ class Robot:
 
     # -- kinematics -----------------------------------------------------------------------------------
     def forward_kinematics(self, q: np.ndarray) -> Kinematics:
-        R, o, r, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q))
-        return Kinematics(R.copy(), o.copy(), r.copy(), Rt, pt, self.arm_names)
+        R, o, r, z, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q))
+        return Kinematics(R.copy(), o.copy(), r.copy(), z.copy(), Rt, pt, self.arm_names)
 
     def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
@@ -195,12 +209,12 @@ class Robot:
         return self._call(kinematics.tip_jacobian, _f64(q), self.arm_names.index(arm))
 
     # -- variants -------------------------------------------------------------------------------------
-    def with_links(self, overrides: dict[tuple[str, int], dict]) -> Robot:
+    def with_links(self, overrides: Overrides) -> Robot:
         """A copy whose links (arm, 1-based number) take new mass / com / inertia: the true plant."""
         for arm, i in overrides:
-            if arm not in self.spec.arms or not 1 <= i <= len(self.spec.arms[arm].links):
+            if arm not in self.arm_names or not 1 <= i <= len(self.description.arm(arm).links):
                 raise KeyError(f"robot {self.name!r} has no link {arm}.{i}")
-        return Robot(self.spec, {**self.overrides, **overrides})
+        return Robot(self.description, {**self.overrides, **overrides})
 
     def with_payloads(self, payloads: dict[str, RigidBody]) -> Robot:
         """A copy with a rigid body fixed to each named arm's end-effector frame (CoM and inertia given in
@@ -208,7 +222,7 @@ class Robot:
         links = {}
         for arm, payload in payloads.items():
             k = self.arm_names.index(arm)
-            n = len(self.spec.arms[arm].links)
+            n = len(self.description.arm(arm).links)
             m, b = self.model, self.model.tip_body[k]
             link = RigidBody(m.mass[b], m.com[b], m.inertia[b])
             held = payload.moved(m.tip_R[k], m.tip_p[k])

@@ -1,8 +1,10 @@
 """The multibody tree as the compiled kernels read it: a named Model (the robot, constant) and Data (the
 workspace the kernels write), in the manner of Pinocchio's ``Model``/``Data`` and spatial_v2's ``model``.
 
-Body 0 is the base; body b >= 1 is a link, turned by joint b - 1 of the joint vector theta about the z
-axis of its own frame (a revolute DH joint, so the joint axis z_b of Table 1 is R_b e_z). ``parent[b] < b``
+Body 0 is the base; body b >= 1 is a link, moved by joint b - 1 of the joint vector theta: a revolute joint
+turns the body's frame about ``axis[b]`` (a unit vector in that frame; e_z for the paper's DH joints, so
+the joint axis z_b of Table 1 is R_b e_z), a prismatic one slides it along ``axis[b]``, from the frame's
+placement (R_fix, p_fix) in its parent's frame at zero joint value. ``parent[b] < b``
 names the body it hangs from (``parent[0] = -1``): the kernels are one loop over the bodies in this order,
 outward for positions and velocities and inward for forces, so a branched or longer tree needs no new
 code. The arms of a robot file are packed arm after arm, each link's parent the one before it and an
@@ -12,31 +14,54 @@ behind one pointer); Python reads the Model, a named tuple.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 from numba.core import types as nbtypes
 from numba.experimental import structref
 
-from ..schema.robot import RobotFile
-from .spatial import jit, rot_rpy
+from .description import Overrides, RobotDescription
+from .spatial import jit
 
 __all__ = [
+    "BASE_DOF",
+    "NOT_POSITIVE_DEFINITE",
     "PLANAR",
+    "PLANAR_BASE_DOF",
+    "PLANAR_BASE_NQ",
+    "PRISMATIC",
+    "REVOLUTE",
     "SPATIAL",
+    "SPATIAL_BASE_NQ",
     "Data",
     "Model",
     "ModelRef",
-    "dh_transform",
     "make_data",
     "make_workspace",
     "model_ref",
     "pack",
+    "velocity_index",
 ]
 
 PLANAR = 0
 SPATIAL = 1
+
+REVOLUTE = 0
+PRISMATIC = 1
+"""Joint types (``Model.joint_type``): a rotation about the body's ``axis``, a translation along it."""
+
+BASE_DOF = 6
+"""The base's coordinates in the full velocity [v_0 (3), omega_0 (3), dtheta]: joint b - 1's column of H_full
+is BASE_DOF + b - 1 (:func:`full_column`)."""
+PLANAR_BASE_DOF = 3
+"""A planar base's own velocity coordinates: v_x, v_y, omega_z."""
+SPATIAL_BASE_NQ = 7
+"""A spatial base's configuration coordinates: r_0 (3) and the unit quaternion (4)."""
+PLANAR_BASE_NQ = 3
+"""A planar base's configuration coordinates: x, y, yaw."""
+
+NOT_POSITIVE_DEFINITE = 1
+"""``data.status[0]`` after a forward dynamics whose H had no Cholesky factor (0: every solve succeeded)."""
 
 
 class Model(NamedTuple):
@@ -44,8 +69,10 @@ class Model(NamedTuple):
 
     kind: int
     parent: np.ndarray  # (nb,) int64: the parent body of body b, -1 for the base
-    R_fix: np.ndarray  # (nb, 3, 3): rotation from the parent frame to body b's frame before its joint turns
-    p_fix: np.ndarray  # (nb, 3): origin of body b's frame in the parent frame (an arm's mount folded in)
+    R_fix: np.ndarray  # (nb, 3, 3): rotation from the parent frame to body b's frame before its joint moves
+    p_fix: np.ndarray  # (nb, 3): origin of body b's frame in the parent frame at zero joint value (mount folded in)
+    joint_type: np.ndarray  # (nb,) int64: REVOLUTE or PRISMATIC (the base's entry unused)
+    axis: np.ndarray  # (nb, 3): unit joint axis in body b's frame
     mass: np.ndarray  # (nb,): m_b
     com: np.ndarray  # (nb, 3): CoM c_b in the body frame
     inertia: np.ndarray  # (nb, 3, 3): I_b about the CoM, in the body frame
@@ -65,10 +92,16 @@ class Model(NamedTuple):
     @property
     def n_base(self) -> int:
         """Number of base velocity coordinates: 3 (x, y, yaw) planar, 6 spatial."""
-        return 3 if self.kind == PLANAR else 6
+        return PLANAR_BASE_DOF if self.kind == PLANAR else BASE_DOF
+
+    @property
+    def n_full(self) -> int:
+        """Size of the full velocity [v_0, omega_0, dtheta] the kernels work in."""
+        return BASE_DOF + self.n_joints
 
 
 _MODEL_ARRAYS = {"parent": (nbtypes.int64, 1), "R_fix": (nbtypes.float64, 3), "p_fix": (nbtypes.float64, 2),
+                 "joint_type": (nbtypes.int64, 1), "axis": (nbtypes.float64, 2),
                  "mass": (nbtypes.float64, 1), "com": (nbtypes.float64, 2), "inertia": (nbtypes.float64, 3),
                  "tip_body": (nbtypes.int64, 1), "tip_R": (nbtypes.float64, 3), "tip_p": (nbtypes.float64, 2),
                  "v_index": (nbtypes.int64, 1)}  # fmt: skip
@@ -97,10 +130,19 @@ MODEL_REF_TYPE = ModelRefType(
 
 
 @jit
-def _new_model_ref(kind, parent, R_fix, p_fix, mass, com, inertia, tip_body, tip_R, tip_p, v_index) -> ModelRef:
+def full_column(b: int) -> int:
+    """The column of body b's joint in the full velocity [v_0, omega_0, dtheta] (b >= 1)."""
+    return BASE_DOF + b - 1
+
+
+@jit
+def _new_model_ref(
+    kind, parent, R_fix, p_fix, joint_type, axis, mass, com, inertia, tip_body, tip_R, tip_p, v_index
+) -> ModelRef:
     """A ModelRef holding the given arrays (compiled and cached, as :func:`_new_data`)."""
     m = structref.new(MODEL_REF_TYPE)
     m.kind, m.parent, m.R_fix, m.p_fix, m.mass, m.com = kind, parent, R_fix, p_fix, mass, com
+    m.joint_type, m.axis = joint_type, axis
     m.inertia, m.tip_body, m.tip_R, m.tip_p, m.v_index = inertia, tip_body, tip_R, tip_p, v_index
     return m
 
@@ -112,8 +154,8 @@ def model_ref(model: Model) -> ModelRef:
 
 DATA_FIELDS = (
     "model",
-    *("R", "o", "r", "I_w", "omega", "v_c", "domega", "dv_c", "f_R", "n_R", "f", "n", "bxf", "J_T"),
-    *("H_full", "C_full", "H", "C", "L", "ddq"),
+    *("R", "o", "r", "I_w", "axis_w", "omega", "v_c", "S", "I_h", "I_O", "Ic_m", "Ic_h", "Ic_O", "V", "A", "f"),
+    *("H_full", "C_full", "H", "C", "L", "ddq", "status"),
     *("k_q", "k_v", "k_p", "q_s", "v_s", "F_net", "w_B", "R_B", "r_B"),
 )
 
@@ -130,38 +172,45 @@ class Data(structref.StructRefProxy):
     """The kernels' workspace for one Model (:func:`make_data`); every array is overwritten by each call.
 
     Per body (inertial frame): R, o (frame origin: r_0 for the base, joint position P_i for a link),
-    r (CoM), I_w = R I R^T, omega and v_c (Eqs. 10-11), domega and dv_c (Eqs. 12-13 with q'' = 0), f_R and
-    n_R (Eqs. 16-17), f and n (the joint force and moment, Eqs. 18-19; while the inward pass runs, the sums
-    over the children), bxf (sum over the children c of b_b x f_c), J_T (one Jacobian column per ancestor).
-    H_full, C_full on the full velocity [v_0, omega_0, dtheta]; H, C on the robot's own (``v_index``);
-    L (Cholesky factor) and ddq (the solution) for the forward dynamics. The integrator's scratch, so that
-    a step allocates nothing: k_q, k_v, k_p (the four RK4 stage rates of q, v and the momentum), q_s, v_s
-    (a stage's state), F_net (F - f_D), and the disturbance's base wrench w_B with R_B, r_B. ``model`` is
-    the ModelRef of the Model it was made for: a call from Python (:mod:`spacectl.model.entry`) passes the Data
-    alone, one pointer for numba to unbox.
+    r (CoM), I_w = R I R^T, axis_w (the joint axis z_i = R_i axis_i), omega and v_c (Eqs. 10-11). Spatial
+    quantities (angular part first) are taken about the base CoM r_0 with inertial axes: S (the joint's
+    motion subspace), the body's spatial inertia (mass, I_h = m (r - r_0), I_O = the rotational inertia about
+    r_0), the composite inertias Ic_m, Ic_h, Ic_O of the CRBA, and V, A, f (spatial velocity, bias
+    acceleration and force) of the RNEA. H_full, C_full on the full velocity [v_0, omega_0, dtheta]; H, C on
+    the robot's own (``v_index``); L (Cholesky factor) and ddq (the solution) for the forward dynamics, and
+    status[0] (NOT_POSITIVE_DEFINITE once a factorisation failed; 0 otherwise, set back by the caller). The
+    integrator's scratch, so that a step allocates nothing: k_q, k_v, k_p (the four RK4 stage rates of q, v
+    and the momentum), q_s, v_s (a stage's state), F_net (F - f_D), and the disturbance's base wrench w_B with
+    R_B, r_B. ``model`` is the ModelRef of the Model it was made for: a call from Python
+    (:mod:`spacectl.model.entry`) passes the Data alone, one pointer for numba to unbox.
     """
 
 
 structref.define_proxy(Data, DataType, list(DATA_FIELDS))
-_NDIM = {"R": 3, "I_w": 3, "C_full": 1, "C": 1, "ddq": 1, "q_s": 1, "v_s": 1, "F_net": 1, "w_B": 1, "r_B": 1}
+_NDIM = {"R": 3, "I_w": 3, "I_O": 3, "Ic_O": 3, "Ic_m": 1, "C_full": 1, "C": 1, "ddq": 1, "status": 1}
+_NDIM.update(q_s=1, v_s=1, F_net=1, w_B=1, r_B=1)
+_INTEGER = ("status",)
 _DATA_TYPE = DataType(
     [("model", MODEL_REF_TYPE)]
-    + [(name, nbtypes.Array(nbtypes.float64, _NDIM.get(name, 2), "C")) for name in DATA_FIELDS[1:]]
+    + [
+        (name, nbtypes.Array(nbtypes.int64 if name in _INTEGER else nbtypes.float64, _NDIM.get(name, 2), "C"))
+        for name in DATA_FIELDS[1:]
+    ]
 )
 
 
 @jit
 def _new_data(
-    model, R, o, r, I_w, omega, v_c, domega, dv_c, f_R, n_R, f, n, bxf, J_T, H_full, C_full, H, C, L, ddq,
-    k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B,
+    model, R, o, r, I_w, axis_w, omega, v_c, S, I_h, I_O, Ic_m, Ic_h, Ic_O, V, A, f, H_full, C_full, H, C, L, ddq,
+    status, k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B,
 ) -> Data:  # fmt: skip
     """A Data for ``model`` holding the given arrays (compiled and cached: the proxy's own constructor
     compiles anew in every process)."""
     d = structref.new(_DATA_TYPE)
     d.model = model
-    d.R, d.o, d.r, d.I_w, d.omega, d.v_c, d.domega, d.dv_c = R, o, r, I_w, omega, v_c, domega, dv_c
-    d.f_R, d.n_R, d.f, d.n, d.bxf, d.J_T = f_R, n_R, f, n, bxf, J_T
-    d.H_full, d.C_full, d.H, d.C, d.L, d.ddq = H_full, C_full, H, C, L, ddq
+    d.R, d.o, d.r, d.I_w, d.axis_w, d.omega, d.v_c = R, o, r, I_w, axis_w, omega, v_c
+    d.S, d.I_h, d.I_O, d.Ic_m, d.Ic_h, d.Ic_O, d.V, d.A, d.f = S, I_h, I_O, Ic_m, Ic_h, Ic_O, V, A, f
+    d.H_full, d.C_full, d.H, d.C, d.L, d.ddq, d.status = H_full, C_full, H, C, L, ddq, status
     d.k_q, d.k_v, d.k_p, d.q_s, d.v_s, d.F_net, d.w_B, d.R_B, d.r_B = k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B
     return d
 
@@ -174,67 +223,58 @@ def make_data(model: Model, ref: ModelRef | None = None) -> Data:
 def make_workspace(model: Model, ref: ModelRef | None = None) -> tuple[Data, dict[str, np.ndarray]]:
     """(Data, its arrays by field name): the arrays are the Data's own buffers, so that Python reads a
     kernel's result (``H``, ``C``, ``ddq``) in place. The Data carries ``ref`` (made if not given)."""
-    nb, n = model.n_bodies, model.v_index.shape[0]
-    nfull = 5 + nb
-    shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "H_full": (nfull, nfull), "C_full": nfull}
-    shapes.update(H=(n, n), C=n, L=(n, n), ddq=n)
+    nb, n, nfull = model.n_bodies, model.v_index.shape[0], model.n_full
+    shapes = {"R": (nb, 3, 3), "I_w": (nb, 3, 3), "S": (nb, 6), "I_O": (nb, 3, 3), "Ic_m": nb, "Ic_O": (nb, 3, 3)}
+    shapes.update(V=(nb, 6), A=(nb, 6), f=(nb, 6), H_full=(nfull, nfull), C_full=nfull)
+    shapes.update(H=(n, n), C=n, L=(n, n), ddq=n, status=1)
     nq = n + (0 if model.kind == PLANAR else 1)
     shapes.update(k_q=(4, nq), k_v=(4, n), k_p=(4, 6), q_s=nq, v_s=n, F_net=n, w_B=6, R_B=(3, 3), r_B=3)
-    arrays = {name: np.zeros(shapes.get(name, (nb, 3))) for name in DATA_FIELDS[1:]}
+    arrays = {
+        name: np.zeros(shapes.get(name, (nb, 3)), dtype=np.int64 if name in _INTEGER else np.float64)
+        for name in DATA_FIELDS[1:]
+    }
     return _new_data(model_ref(model) if ref is None else ref, *arrays.values()), arrays
 
 
 def velocity_index(kind: int, n_joints: int) -> np.ndarray:
     """Positions of the robot's velocity coordinates inside the full [v_0 (3), omega_0 (3), dtheta] vector."""
-    base = [0, 1, 5] if kind == PLANAR else [0, 1, 2, 3, 4, 5]
-    return np.array(base + [6 + j for j in range(n_joints)], dtype=np.int64)
+    base = [0, 1, 5] if kind == PLANAR else list(range(BASE_DOF))
+    return np.array(base + [BASE_DOF + j for j in range(n_joints)], dtype=np.int64)
 
 
-def dh_transform(alpha: float, a: float, d: float, theta: float) -> np.ndarray:
-    """Modified (Craig) DH: Rx(alpha) Tx(a) Rz(theta) Tz(d), as a 4x4 homogeneous transform."""
-    ca, sa, ct, st = math.cos(alpha), math.sin(alpha), math.cos(theta), math.sin(theta)
-    return np.array(
-        [
-            [ct, -st, 0.0, a],
-            [st * ca, ct * ca, -sa, -sa * d],
-            [st * sa, ct * sa, ca, ca * d],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
+def pack(description: RobotDescription, overrides: Overrides | None = None) -> Model:
+    """The kernels' Model of a robot: the base as body 0, then the arms' links arm after arm, each link's parent
+    the one before it and an arm's first link hanging from the base (its mount folded into its placement).
 
-
-def pack(spec: RobotFile, overrides: dict[tuple[str, int], dict] | None = None) -> Model:
-    """Pack a robot file into a Model.
-
-    ``overrides`` maps (arm name, 1-based link number) to replacements of ``mass``, ``com`` (3-vector) or
-    ``inertia`` (3x3 matrix): the true plant of a scenario with an unknown payload.
+    ``overrides`` maps (arm name, 1-based link number) to replacements of ``mass``, ``com`` or ``inertia``:
+    the true plant of a scenario with an unknown payload.
     """
     overrides = overrides or {}
-    parent, T_fix = [-1], [np.eye(4)]
-    mass, com, inertia = [spec.base.mass], [np.zeros(3)], [spec.base.inertia.matrix()]
+    base = description.base
+    parent, T_fix, joint_type, axis = [-1], [np.eye(4)], [REVOLUTE], [np.array([0.0, 0.0, 1.0])]
+    mass, com, inertia = [base.mass], [np.zeros(3)], [base.inertia]
     tip_body, tip_T = [], []
-    for arm_name, arm in spec.arms.items():
-        mount = np.eye(4)
-        mount[:3, :3] = rot_rpy(*np.radians(arm.mount.rpy_deg))
-        mount[:3, 3] = arm.mount.position
+    for arm in description.arms:
         for i, link in enumerate(arm.links, start=1):
-            T = dh_transform(math.radians(link.alpha_deg), link.a, link.d, math.radians(link.offset_deg))
             parent.append(0 if i == 1 else len(parent) - 1)
-            T_fix.append(mount @ T if i == 1 else T)
-            o = overrides.get((arm_name, i), {})
-            mass.append(o.get("mass", link.mass))
-            com.append(np.asarray(o.get("com", link.com), dtype=float))
-            inertia.append(np.asarray(o.get("inertia", link.inertia.matrix()), dtype=float))
-        tip = arm.tip
+            T_fix.append(arm.mount @ link.placement if i == 1 else link.placement)
+            joint_type.append(PRISMATIC if link.joint == "prismatic" else REVOLUTE)
+            axis.append(link.axis)
+            body = link.inertial.replaced(overrides.get((arm.name, i), {}))
+            mass.append(body.mass)
+            com.append(body.com)
+            inertia.append(body.inertia)
         tip_body.append(len(parent) - 1)
-        tip_T.append(dh_transform(math.radians(tip.alpha_deg), tip.a, tip.d, math.radians(tip.offset_deg)))
+        tip_T.append(arm.tip)
     T_fix, tip_T = np.array(T_fix), np.array(tip_T).reshape(-1, 4, 4)
-    kind = PLANAR if spec.base.kind == "planar" else SPATIAL
+    kind = PLANAR if description.kind == "planar" else SPATIAL
     return Model(
         kind=kind,
         parent=np.array(parent, dtype=np.int64),
         R_fix=np.ascontiguousarray(T_fix[:, :3, :3]),
         p_fix=np.ascontiguousarray(T_fix[:, :3, 3]),
+        joint_type=np.array(joint_type, dtype=np.int64),
+        axis=np.ascontiguousarray(axis, dtype=np.float64),
         mass=np.array(mass, dtype=np.float64),
         com=np.ascontiguousarray(com, dtype=np.float64),
         inertia=np.ascontiguousarray(inertia, dtype=np.float64),

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from ..files.errors import Problem, SpacectlFileError
 from ..files.yamlio import dump_yaml
+from ..formats.robot_yaml import robot_description
 from ..model.robot import Robot
 from .chain import MAX_EXTENDS, Merged, Overrides, ScenarioChain, resolved_document, sorted_problems
 from .resolve import Scenario, controller_problems, resolve
@@ -41,7 +42,7 @@ class ScenarioSource(ScenarioChain):
         spec, robot_spec, problems = self.checked(merged)
         scenario = None
         if spec is not None and robot_spec is not None:
-            scenario, more = resolve(spec, Robot(robot_spec))
+            scenario, more = resolve(spec, Robot(robot_description(robot_spec)), robot_spec)
             problems += [_resolve_problem(merged, loc, msg) for loc, msg in more]
         elif spec is not None and spec.controllers is not None:  # an invalid robot: the settings still checked
             problems += [_resolve_problem(merged, loc, msg) for loc, msg in controller_problems(spec)]

@@ -23,7 +23,7 @@ from ..model.ik import IKError, solve_ik
 from ..model.payload import RigidBody
 from ..model.robot import Robot
 from ..model.spatial import rot_rpy, rot_to_quat
-from ..schema.robot import InertiaSpec
+from ..schema.robot import InertiaSpec, RobotFile
 from ..schema.scenario import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from ..sim import disturbances as dist
 from ..sim.limits import noise_problems, position_problems, run_problems
@@ -92,8 +92,8 @@ class Scenario:
         )
 
 
-def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems]:
-    """Build the scenario against its robot, or report every problem found.
+def resolve(spec: ScenarioFile, robot: Robot, robot_file: RobotFile) -> tuple[Scenario | None, Problems]:
+    """Build the scenario against its robot (read from ``robot_file``), or report every problem found.
 
     A section that failed the shape check is None (:func:`spacectl.files.errors.check_data`): the others are
     still checked against the robot, so that one pass reports every problem, and no scenario is built.
@@ -101,7 +101,7 @@ def resolve(spec: ScenarioFile, robot: Robot) -> tuple[Scenario | None, Problems
     """
     too_far, too_much_noise = position_problems(spec), noise_problems(spec)
     problems: Problems = [*too_far, *too_much_noise]
-    plant = robot if spec.plant is None else _plant(spec, robot, problems)
+    plant = robot if spec.plant is None else _plant(spec, robot, robot_file, problems)
     nominal = robot
     if spec.payload is not None:
         plant = _with_payloads(spec, plant, "plant", problems)
@@ -128,7 +128,7 @@ def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Probl
     reported once, with the plant."""
     bodies = {}
     for arm, entry in spec.payload.items():
-        if arm not in robot.spec.arms:
+        if arm not in robot.arm_names:
             if which == "plant":
                 msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
                 problems.append((("payload", arm), msg))
@@ -148,15 +148,15 @@ def _broken_sections(spec: ScenarioFile) -> list[str]:
     ]
 
 
-def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
+def _plant(spec: ScenarioFile, robot: Robot, robot_file: RobotFile, problems: Problems) -> Robot:
     overrides = {}
     for key, link in spec.plant.links.items():
         arm, _, number = key.rpartition(".")
         i = int(number)
-        if arm not in robot.spec.arms or i > len(robot.spec.arms[arm].links):
+        if arm not in robot.arm_names or i > len(robot.description.arm(arm).links):
             where = (
-                f"arm {arm!r} has {len(robot.spec.arms[arm].links)} links"
-                if arm in robot.spec.arms
+                f"arm {arm!r} has {len(robot.description.arm(arm).links)} links"
+                if arm in robot.arm_names
                 else (f"no arm {arm!r} (arms: {', '.join(robot.arm_names)})")
             )
             problems.append((("plant", "links", key), f"robot {robot.name!r} has no link {key}: {where}"))
@@ -167,7 +167,7 @@ def _plant(spec: ScenarioFile, robot: Robot, problems: Problems) -> Robot:
         if link.com is not None:
             o["com"] = link.com
         if link.inertia is not None:  # the fields given replace the nominal ones, the others are kept
-            nominal = robot.spec.arms[arm].links[i - 1].inertia.model_dump(exclude_none=True)
+            nominal = robot_file.arms[arm].links[i - 1].inertia.model_dump(exclude_none=True)
             given = {f: getattr(link.inertia, f) for f in link.inertia.model_fields_set}
             try:
                 o["inertia"] = InertiaSpec.model_validate({**nominal, **given}).matrix()
@@ -204,10 +204,10 @@ def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
     joints = {}
     given = spec.initial.joints_deg
     for arm in given:
-        if arm not in robot.spec.arms:
+        if arm not in robot.arm_names:
             problems.append((("initial", "joints_deg", arm), f"robot {robot.name!r} has no arm {arm!r}"))
     for arm in robot.arm_names:
-        n = len(robot.spec.arms[arm].links)
+        n = len(robot.description.arm(arm).links)
         if arm not in given:
             problems.append((("initial", "joints_deg"), f"missing the joint angles of arm {arm!r}"))
         elif len(given[arm]) != n:
@@ -244,7 +244,7 @@ def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Probl
     n0 = len(problems)
     for arm, goal in spec.trajectory.goals.items():
         loc = ("trajectory", "goals", arm)
-        if arm not in robot.spec.arms:
+        if arm not in robot.arm_names:
             problems.append((loc, f"robot {robot.name!r} has no arm {arm!r}"))
             continue
         s = robot.arm_dofs(arm)

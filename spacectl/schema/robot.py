@@ -3,7 +3,9 @@
 Lengths in metres, masses in kg, inertias in kg m^2 about the body's CoM in the body frame, angles in
 degrees in fields named ``*_deg``. Arms use modified (Craig) DH parameters, as in the paper's Table 2:
 frame i is frame i-1 rotated by alpha_{i-1} about x, shifted by a_{i-1} along x, then rotated by
-theta_i + offset about z and shifted by d_i along z.
+theta_i + offset about z and shifted by d_i along z. A link may name another joint (``joint: {type:
+prismatic, axis: [1, 0, 0]}``): the DH step with theta_i = 0 then places frame i, and the joint turns frame
+i about ``axis`` (revolute) or slides it along ``axis`` (prismatic, theta_i in m), the axis given in frame i.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ __all__ = [
     "ArmSpec",
     "BaseSpec",
     "InertiaSpec",
+    "JointSpec",
     "LinkSpec",
     "MountSpec",
     "RobotFile",
@@ -105,9 +108,28 @@ class _DH(Strict):
     offset_deg: Finite = 0.0
 
 
+class JointSpec(Strict):
+    """The joint that moves a link: revolute about ``axis`` or prismatic along it, a vector in the link's frame
+    (normalised)."""
+
+    type: Literal["revolute", "prismatic"] = "revolute"
+    axis: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 1.0])
+
+    @model_validator(mode="after")
+    def _nonzero_axis(self) -> JointSpec:
+        if not math.hypot(*self.axis) > 1e-12:
+            raise ValueError("the joint axis must not be the zero vector")
+        return self
+
+    def unit_axis(self) -> np.ndarray:
+        axis = np.asarray(self.axis, dtype=float)
+        return axis / np.linalg.norm(axis)
+
+
 class LinkSpec(_DH):
     """Link i of an arm: the DH step from frame i-1 to frame i (joint i) and the link's inertial data."""
 
+    joint: JointSpec | None = Field(default=None, description="default: revolute about z (the DH joint)")
     mass: PositiveFinite
     inertia: InertiaSpec
     com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)")
@@ -144,12 +166,28 @@ class RobotFile(Strict):
             if not (_is_multiple(roll, 180.0) and _is_multiple(pitch, 180.0)):
                 loc = ("arms", arm_name, "mount", "rpy_deg")
                 problems.append((loc, "a planar robot's arm mount may only rotate about z"))
+            for i, link in enumerate(arm.links):
+                problem = _planar_joint_problem(link.joint)
+                if problem:
+                    problems.append((("arms", arm_name, "links", i, "joint", "axis"), problem))
             dh_steps = [("links", i, link) for i, link in enumerate(arm.links)] + [("tip", None, arm.tip)]
             for where, i, step in dh_steps:
                 if not _is_multiple(step.alpha_deg, 180.0):
                     loc = ("arms", arm_name, where, *(() if i is None else (i,)), "alpha_deg")
                     problems.append((loc, "a planar robot needs alpha in {0, 180} deg"))
         return problems
+
+
+def _planar_joint_problem(joint: JointSpec | None) -> str | None:
+    """Why a joint cannot move a planar robot in its plane (None if it can)."""
+    if joint is None:
+        return None
+    x, y, z = joint.unit_axis()
+    if joint.type == "revolute" and math.hypot(x, y) > 1e-9:
+        return "a planar robot's revolute joints turn about z"
+    if joint.type == "prismatic" and abs(z) > 1e-9:
+        return "a planar robot's prismatic joints slide in the x-y plane (axis z = 0)"
+    return None
 
 
 def _is_multiple(x: float, step: float) -> bool:

@@ -146,15 +146,15 @@ class ScenarioGroup:
     @cached_property
     def robot(self) -> Robot | str:
         """The robot of the stored scenario, or why it cannot be built (a message)."""
-        from ...formats.robot_yaml import load_robot_file
+        from ...formats.robot_yaml import load_robot_file, robot_description
         from ...model.robot import Robot
         from ...schema.robot import RobotFile
 
         robot = self.document.get("robot")
         try:
             if isinstance(robot, dict):
-                return Robot(RobotFile.model_validate(robot))
-            return Robot(load_robot_file(str(robot)))
+                return Robot(robot_description(RobotFile.model_validate(robot)))
+            return Robot(robot_description(load_robot_file(str(robot))))
         except (SpacectlFileError, OSError, ValueError) as exc:
             return f"robot {robot if isinstance(robot, str) else '(inline)'} cannot be loaded: {str(exc)[:200]}"
 
