@@ -229,9 +229,7 @@ def bias_forces(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> np
 
 
 @jit
-def mass_matrix_and_bias(
-    model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+def mass_matrix_and_bias(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample."""
     body_state(model, data, q)
     return crba(model, data), rnea_bias(model, data, v)
