@@ -20,7 +20,7 @@ import spacectl
 PACKAGE = Path(spacectl.__file__).resolve().parent
 ROOT = "spacectl"
 
-LAYERS = ("files", "schema", "model", "formats", "control", "sim", "scenario", "store", "run", "views", "cli")
+LAYERS = ("files", "model", "schema", "formats", "control", "sim", "scenario", "store", "run", "views", "cli")
 """The subpackages, bottom to top: a module may import its own subpackage and those below it, never one above.
 A module at the package root (``_version``) is below them all."""
 
@@ -164,6 +164,24 @@ def test_no_import_cycles() -> None:
 def test_no_module_imports_a_higher_layer() -> None:
     found = upward_imports(import_graph())
     assert found == [], "upward imports:\n" + "\n".join(found)
+
+
+def test_the_model_imports_no_file_schema_and_no_yaml() -> None:
+    """The model is below the schemas: it is built from its own plain description, whatever file that came from."""
+    assert LAYERS.index("model") < LAYERS.index("schema") < LAYERS.index("formats")
+    graph = import_graph()
+    model = {m: deps for m, deps in graph.items() if layer_of(m) == "model"}
+    assert model, "the model layer has modules"
+    assert not [(m, d) for m, deps in model.items() for d in deps if layer_of(d) not in ("model", "files")]
+    third_party = set()
+    for name, path in package_modules().items():
+        if layer_of(name) == "model":
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.Import):
+                    third_party |= {alias.name.split(".")[0] for alias in node.names}
+                elif isinstance(node, ast.ImportFrom) and not node.level:
+                    third_party.add((node.module or "").split(".")[0])
+    assert not third_party & {"pydantic", "yaml", "ruamel"}
 
 
 def _write(root: Path, files: dict[str, str]) -> Path:

@@ -22,14 +22,16 @@ from spacectl.formats.urdf import robot_to_urdf
 from spacectl.model.spatial import quat_to_rot
 
 ROBOTS = Path(__file__).resolve().parents[1] / "scenarios" / "robots"
-NAMES = ["paper_dual_arm", "spatial_three_arm"]
+JOINT_ROBOTS = Path(__file__).resolve().parent / "data" / "robots"  # prismatic joints, axes other than z
+NAMES = ["paper_dual_arm", "spatial_three_arm", "spatial_joints", "planar_prismatic"]
 N_STATES = 20
 RTOL = 1e-9
 
 
 def load(name: str) -> Robot:
-    """A robot of scenarios/robots, through the production loader."""
-    return load_robot(ROBOTS / f"{name}.yaml")
+    """A robot of scenarios/robots (or of tests/data/robots), through the production loader."""
+    path = ROBOTS / f"{name}.yaml"
+    return load_robot(path if path.is_file() else JOINT_ROBOTS / f"{name}.yaml")
 
 
 def pin_model(robot: Robot, tmp_path: Path) -> tuple[pin.Model, pin.Data]:

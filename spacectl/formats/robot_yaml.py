@@ -12,8 +12,7 @@ import numpy as np
 
 from ..files.errors import expect_kind, validate_model
 from ..files.yamlio import Located, load_yaml
-from ..model.description import ArmDescription, Inertial, LinkDescription, RobotDescription, dh_transform
-from ..model.spatial import rot_rpy
+from ..model.description import ArmDescription, Inertial, LinkDescription, RobotDescription, dh_transform, rot_rpy
 
 if TYPE_CHECKING:
     from ..model.robot import Robot

@@ -1,6 +1,6 @@
 """The robot as the model takes it: a plain, frozen description of a base and its serial arms, whatever file it
-came from (a robot file through :mod:`spacectl.formats.robot_yaml`; URDF or MJCF later), and :func:`pack`, which
-:func:`spacectl.model.tree.pack` turns it into the kernels' Model. Plain Python and numpy: reading a robot file
+came from (a robot file through :mod:`spacectl.formats.robot_yaml`; URDF or MJCF later), which
+:func:`spacectl.model.tree.pack` turns into the kernels' Model. Plain Python and numpy: reading a robot file
 into a description compiles and imports no kernels.
 
 Each link carries its joint: a placement (the 4 x 4 pose of the link's frame in the previous frame at zero
@@ -26,6 +26,7 @@ __all__ = [
     "Overrides",
     "RobotDescription",
     "dh_transform",
+    "rot_rpy",
 ]
 
 JointType = Literal["revolute", "prismatic"]
@@ -170,3 +171,13 @@ def dh_transform(alpha: float, a: float, d: float, theta: float) -> np.ndarray:
             [0.0, 0.0, 0.0, 1.0],
         ]
     )
+
+
+def rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R = Rz(yaw) Ry(pitch) Rx(roll), fixed-axis roll-pitch-yaw as in URDF."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return Rz @ Ry @ Rx

@@ -16,6 +16,7 @@ import numpy as np
 from numba import njit
 
 from . import jitcache as _jitcache  # noqa: F401  (numba's cache folder set before any kernel is compiled or loaded)
+from .description import rot_rpy  # plain numpy, with the description that reads angles without numba
 
 __all__ = [
     "add",
@@ -172,16 +173,6 @@ def rotation_vector(E: np.ndarray):
     skew = (ax, ay, az)
     sign = 1.0 if u[0] * skew[0] + u[1] * skew[1] + u[2] * skew[2] >= 0.0 else -1.0
     return (sign * angle * u[0], sign * angle * u[1], sign * angle * u[2])
-
-
-def rot_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """R = Rz(yaw) Ry(pitch) Rx(roll), fixed-axis roll-pitch-yaw as in URDF."""
-    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return Rz @ Ry @ Rx
 
 
 def rot_to_quat(R: np.ndarray) -> np.ndarray:

@@ -4,7 +4,8 @@ At each sampling instant t_k = k delta the controller reads the measured (q, dq)
 memory and returns F_k; the plant (the true model, not the controllers' nominal one) is integrated over
 [t_k, t_k + delta] by ``substeps`` RK4 steps with F_k held and the disturbance f_D(t, q) evaluated at every
 stage. The run stops, with status ``diverged`` and the time, as soon as the state is not finite or the
-tracking error leaves the scenario's bound. The loop is one compiled function per control law, built-in or
+tracking error leaves the scenario's bound, or at the RK4 step in which the plant's mass matrix had no
+Cholesky factor (the result's ``reason`` says so). The loop is one compiled function per control law, built-in or
 third-party (:func:`loop_for`: once per process, then from numba's cache); a plain-Python law runs the same
 loop source uncompiled.
 """
@@ -32,7 +33,7 @@ from ..control.base import Controller
 from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
-from ..model.tree import make_data
+from ..model.tree import NOT_POSITIVE_DEFINITE, make_data, make_workspace
 from .integrators import rk4_step_into
 from .result import DIVERGED, OK, RunResult
 from .trajectory import QuinticReference, quintic_sample
@@ -87,6 +88,8 @@ def _run(
             break
         for j in range(substeps):
             rk4_step_into(plant, plant_data, terms, noise, values, t + j * h, h, qk, vk, F, impulse)
+            if plant_data.status[0] != 0:  # H had no Cholesky factor in this step (NOT_POSITIVE_DEFINITE)
+                return k + 1, t + j * h
     copy_into(q, qk)
     copy_into(v, vk)
     return k_end, -1.0
@@ -189,7 +192,7 @@ def closed_loop(
     q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
     memory, impulse = controller.new_memory(), np.zeros(6)
     nominal_data = make_data(nominal.model, nominal.kernel_model)
-    plant_data = make_data(plant.model, plant.kernel_model)
+    plant_data, plant_arrays = make_workspace(plant.model, plant.kernel_model)
     # the compiled loop takes the models as the kernels do; a plain-Python law gets the named tuples it can read
     nominal_model, plant_model = (
         (nominal.kernel_model, plant.kernel_model) if is_jitted(loop) else (nominal.model, plant.model)
@@ -224,6 +227,9 @@ def closed_loop(
     residual = plant.momentum(q, v) - M0 - impulse
     t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
     diverged = diverged_at >= 0.0
+    reason = None
+    if diverged and plant_arrays["status"][0] == NOT_POSITIVE_DEFINITE:
+        reason = f"mass matrix not positive definite at t={diverged_at:g} s"
     return RunResult(
         scenario=scenario,
         controller=controller.name,
@@ -232,6 +238,7 @@ def closed_loop(
         substeps=int(substeps),
         status=DIVERGED if diverged else OK,
         diverged_at=float(diverged_at) if diverged else None,
+        reason=reason,
         t=t,
         q=q_,
         dq=dq,

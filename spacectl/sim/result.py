@@ -37,6 +37,7 @@ class RunResult:
     momentum_residual: np.ndarray
     wall_time: float  # the simulation itself
     compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
+    reason: str | None = None  # why a diverged run stopped, when the loop knows more than the time
 
     @property
     def de(self) -> np.ndarray:
