@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import PAPER_Q0, random_state
 
+from spacectl import load_robot
 from spacectl.model.ik import IKError, solve_ik
 from spacectl.model.kinematics import configuration_rate
 
@@ -106,3 +109,24 @@ def test_rotation_vector_is_the_log_map_also_near_pi():
         got = np.array(rotation_vector(R))
         assert np.linalg.norm(got) == pytest.approx(angle, abs=1e-7)
         np.testing.assert_allclose(Rotation.from_rotvec(got).as_matrix(), R, atol=1e-7)
+
+
+@pytest.mark.parametrize(("name", "arm"), [("planar_prismatic", "arm"), ("spatial_joints", "slider")])
+def test_ik_with_prismatic_joints_and_tilted_axes(name, arm):
+    """Damped least squares through the tip Jacobian of prismatic and tilted revolute joints (the planar
+    3R closed form is not taken: the arm has a prismatic joint)."""
+    robot = load_robot(Path(__file__).parent / "data" / "robots" / f"{name}.yaml")
+    rng = np.random.default_rng(14)
+    q, _ = random_state(robot, rng)
+    s, shift = robot.arm_dofs(arm), robot.nq - robot.nv
+    q[s.start + shift : s.stop + shift] = rng.uniform(-0.5, 0.5, s.stop - s.start)
+    target_q = q.copy()
+    target_q[s.start + shift : s.stop + shift] += rng.normal(scale=0.1, size=s.stop - s.start)
+    R_goal, p_goal = robot.forward_kinematics(target_q).tip(arm)
+    attitude = float(np.arctan2(R_goal[1, 0], R_goal[0, 0])) if robot.kind == "planar" else None
+    theta = solve_ik(robot, q, arm, p_goal[:2] if robot.kind == "planar" else p_goal, attitude)
+    q[s.start + shift : s.stop + shift] = theta
+    R, p = robot.forward_kinematics(q).tip(arm)
+    np.testing.assert_allclose(p, p_goal, atol=1e-9)
+    if attitude is not None:
+        np.testing.assert_allclose(R, R_goal, atol=1e-9)

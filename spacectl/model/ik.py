@@ -1,6 +1,6 @@
 """Inverse kinematics of one arm to an end-effector pose with the base held (Section 4: grasp targets).
 
-Planar arms of three joints whose axes all point along +z have a closed form that keeps the elbow sign of
+Planar arms of three revolute joints whose axes all point along +z have a closed form that keeps the elbow sign of
 the starting pose; every other arm uses damped least squares on the pose error, started from that pose.
 """
 
@@ -12,6 +12,7 @@ import numpy as np
 
 from .robot import Robot
 from .spatial import rotation_vector
+from .tree import REVOLUTE
 
 __all__ = ["IKError", "solve_ik"]
 
@@ -50,6 +51,9 @@ def _arm_q(robot: Robot, arm: str) -> slice:
 def _planar_3r(robot: Robot, q: np.ndarray, arm: str) -> bool:
     sl = robot.arm_dofs(arm)
     if sl.stop - sl.start != 3:
+        return False
+    links = slice(sl.start - robot.n_base + 1, sl.stop - robot.n_base + 1)  # the arm's bodies
+    if np.any(robot.model.joint_type[links] != REVOLUTE):
         return False
     axes = robot.forward_kinematics(q).joint_axes[sl.start - robot.n_base : sl.stop - robot.n_base]
     return bool(np.allclose(axes, [0.0, 0.0, 1.0], atol=1e-12))

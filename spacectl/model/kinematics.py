@@ -95,6 +95,17 @@ def frames(model: ModelRef, data: Data, q: np.ndarray) -> None:
         ax, ay, az = model.axis[b, 0], model.axis[b, 1], model.axis[b, 2]
         revolute = model.joint_type[b] != PRISMATIC
         c, s = (math.cos(th), math.sin(th)) if revolute else (1.0, 0.0)
+        if revolute and ax == 0.0 and ay == 0.0 and az == 1.0:  # a DH joint: E = Rz(theta), z_b = R_b e_z
+            for i in range(3):
+                a0 = R[p, i, 0] * R_fix[b, 0, 0] + R[p, i, 1] * R_fix[b, 1, 0] + R[p, i, 2] * R_fix[b, 2, 0]
+                a1 = R[p, i, 0] * R_fix[b, 0, 1] + R[p, i, 1] * R_fix[b, 1, 1] + R[p, i, 2] * R_fix[b, 2, 1]
+                R[b, i, 2] = z[b, i] = (
+                    R[p, i, 0] * R_fix[b, 0, 2] + R[p, i, 1] * R_fix[b, 1, 2] + R[p, i, 2] * R_fix[b, 2, 2]
+                )
+                R[b, i, 0] = a0 * c + a1 * s
+                R[b, i, 1] = -a0 * s + a1 * c
+                o[b, i] = o[p, i] + R[p, i, 0] * p_fix[b, 0] + R[p, i, 1] * p_fix[b, 1] + R[p, i, 2] * p_fix[b, 2]
+            continue
         t = 1.0 - c
         E00, E11, E22 = c + t * ax * ax, c + t * ay * ay, c + t * az * az
         E01, E10 = t * ax * ay - s * az, t * ax * ay + s * az
