@@ -165,11 +165,11 @@ class Robot:
 
     # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """H(q), Eqs. 6-9."""
+        """H(q), Eqs. 6-9, by the composite-rigid-body algorithm (:func:`spacectl.model.dynamics.crba`)."""
         return self._call(dynamics.mass_matrix, _f64(q), into="H")
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """C(q, dq), Eqs. 10-23."""
+        """C(q, dq), Eqs. 10-23, by the recursive Newton-Euler algorithm (:func:`spacectl.model.dynamics.rnea_bias`)."""
         return self._call(dynamics.bias_forces, _f64(q), _f64(dq), into="C")
 
     def forward_dynamics(

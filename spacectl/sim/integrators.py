@@ -14,7 +14,7 @@ import numpy as np
 from ..model.dynamics import base_wrench_into, forward_dynamics
 from ..model.kinematics import configuration_rate_into, normalize_configuration
 from ..model.spatial import jit
-from ..model.tree import Data, Model, make_data
+from ..model.tree import Data, ModelRef, make_data
 from . import disturbances
 
 if TYPE_CHECKING:
@@ -25,7 +25,7 @@ __all__ = ["reference_solution", "rk4_step", "rk4_step_into", "state_rate"]
 
 @jit
 def state_rate(
-    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, v: np.ndarray,
+    model: ModelRef, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, q: np.ndarray, v: np.ndarray,
     F: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench."""
@@ -38,7 +38,7 @@ def state_rate(
 
 @jit
 def state_rate_into(
-    model: Model, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
+    model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
     dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
 ) -> None:  # fmt: skip
     """:func:`state_rate` writing into dq, dv and dp, the disturbance's signals at the stage's time given
@@ -56,7 +56,7 @@ def state_rate_into(
 
 @jit
 def rk4_step(
-    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, dt: float, q: np.ndarray,
+    model: ModelRef, data: Data, terms: np.ndarray, noise: np.ndarray, t: float, dt: float, q: np.ndarray,
     v: np.ndarray, F: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """One classical RK4 step of length dt from (q, v) at time t with the input F held.
@@ -71,7 +71,7 @@ def rk4_step(
 
 @jit
 def rk4_step_into(
-    model: Model, data: Data, terms: np.ndarray, noise: np.ndarray, values: np.ndarray, t: float, dt: float,
+    model: ModelRef, data: Data, terms: np.ndarray, noise: np.ndarray, values: np.ndarray, t: float, dt: float,
     q: np.ndarray, v: np.ndarray, F: np.ndarray, impulse: np.ndarray,
 ) -> None:  # fmt: skip
     """:func:`rk4_step` in place, allocating nothing: (q, v) advanced to t + dt, the step's momentum impulse
