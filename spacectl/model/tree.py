@@ -36,6 +36,7 @@ __all__ = [
     "Data",
     "Model",
     "ModelRef",
+    "failed",
     "make_data",
     "make_workspace",
     "model_ref",
@@ -213,6 +214,13 @@ def _new_data(
     d.H_full, d.C_full, d.H, d.C, d.L, d.ddq, d.status = H_full, C_full, H, C, L, ddq, status
     d.k_q, d.k_v, d.k_p, d.q_s, d.v_s, d.F_net, d.w_B, d.R_B, d.r_B = k_q, k_v, k_p, q_s, v_s, F_net, w_B, R_B, r_B
     return d
+
+
+@jit
+def failed(data: Data) -> bool:
+    """Whether a kernel reported a failure in data.status (a forward dynamics whose H had no Cholesky
+    factor): a function, so that the loop reads it the same way compiled and in plain Python."""
+    return data.status[0] != 0
 
 
 def make_data(model: Model, ref: ModelRef | None = None) -> Data:

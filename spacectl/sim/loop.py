@@ -33,7 +33,7 @@ from ..control.base import Controller
 from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
-from ..model.tree import NOT_POSITIVE_DEFINITE, make_data, make_workspace
+from ..model.tree import NOT_POSITIVE_DEFINITE, failed, make_data, make_workspace
 from .integrators import rk4_step_into
 from .result import DIVERGED, OK, RunResult
 from .trajectory import QuinticReference, quintic_sample
@@ -88,7 +88,7 @@ def _run(
             break
         for j in range(substeps):
             rk4_step_into(plant, plant_data, terms, noise, values, t + j * h, h, qk, vk, F, impulse)
-            if plant_data.status[0] != 0:  # H had no Cholesky factor in this step (NOT_POSITIVE_DEFINITE)
+            if failed(plant_data):  # H had no Cholesky factor in this step (NOT_POSITIVE_DEFINITE)
                 return k + 1, t + j * h
     copy_into(q, qk)
     copy_into(v, vk)

@@ -10,7 +10,17 @@ import numpy as np
 from spacectl.model.dynamics import body_state
 from spacectl.model.kinematics import base_twist, velocities
 from spacectl.model.spatial import add, at, cross, dot, jit, matvec_at, put, scale, sub
-from spacectl.model.tree import BASE_DOF, PLANAR, PRISMATIC, Data, Model, ModelRef, make_data, model_ref
+from spacectl.model.tree import (
+    BASE_DOF,
+    PLANAR,
+    PLANAR_BASE_DOF,
+    PRISMATIC,
+    Data,
+    Model,
+    ModelRef,
+    make_data,
+    model_ref,
+)
 
 __all__ = ["oracle_bias_forces", "oracle_mass_matrix"]
 
@@ -91,7 +101,7 @@ def newton_euler(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
     f, n, bxf = np.zeros((nb, 3)), np.zeros((nb, 3)), np.zeros((nb, 3))
     Cfull = np.zeros(BASE_DOF + nb - 1)
     velocities(model, data, v)
-    nv0 = 3 if model.kind == PLANAR else 6
+    nv0 = PLANAR_BASE_DOF if model.kind == PLANAR else BASE_DOF
     for i in range(1, nb):  # outward accelerations, Eqs. 12-13
         p = parent[i]
         zi = at(z, i)
