@@ -47,8 +47,19 @@ def body_state(model: ModelRef, data: Data, q: np.ndarray) -> None:
     x z_i) for a revolute joint, (0; z_i) for a prismatic one."""
     frames(model, data, q)
     body_coms(model, data)
-    R, I, Iw = data.R, model.inertia, data.I_w
-    r0 = at(data.o, 0)
+    R, I, Iw, o, r, z, Ih, IO, S = (
+        data.R,
+        model.inertia,
+        data.I_w,
+        data.o,
+        data.r,
+        data.axis_w,
+        data.I_h,
+        data.I_O,
+        data.S,
+    )
+    mass, joint_type = model.mass, model.joint_type
+    r0 = at(o, 0)
     for b in range(model.parent.shape[0]):
         for i in range(3):
             t0 = R[b, i, 0] * I[b, 0, 0] + R[b, i, 1] * I[b, 1, 0] + R[b, i, 2] * I[b, 2, 0]  # row i of R_b I_b
@@ -56,23 +67,23 @@ def body_state(model: ModelRef, data: Data, q: np.ndarray) -> None:
             t2 = R[b, i, 0] * I[b, 0, 2] + R[b, i, 1] * I[b, 1, 2] + R[b, i, 2] * I[b, 2, 2]
             for j in range(3):
                 Iw[b, i, j] = t0 * R[b, j, 0] + t1 * R[b, j, 1] + t2 * R[b, j, 2]
-        m = model.mass[b]
-        c = sub(at(data.r, b), r0)
-        put(data.I_h, b, scale(m, c))
+        m = mass[b]
+        c = sub(at(r, b), r0)
+        put(Ih, b, scale(m, c))
         cc = dot(c, c)
         for i in range(3):
             for j in range(3):
-                data.I_O[b, i, j] = Iw[b, i, j] - m * c[i] * c[j]
-            data.I_O[b, i, i] += m * cc
+                IO[b, i, j] = Iw[b, i, j] - m * c[i] * c[j]
+            IO[b, i, i] += m * cc
         if b > 0:
-            z = at(data.axis_w, b)
-            if model.joint_type[b] == PRISMATIC:
-                w, u = (0.0, 0.0, 0.0), z
+            zb = at(z, b)
+            if joint_type[b] == PRISMATIC:
+                w, u = (0.0, 0.0, 0.0), zb
             else:
-                w, u = z, cross(sub(at(data.o, b), r0), z)
+                w, u = zb, cross(sub(at(o, b), r0), zb)
             for i in range(3):
-                data.S[b, i] = w[i]
-                data.S[b, 3 + i] = u[i]
+                S[b, i] = w[i]
+                S[b, 3 + i] = u[i]
 
 
 @jit
@@ -84,9 +95,8 @@ def _inertia_times(m: float, h, I_O, b: int, w, u):
 
 
 @jit
-def _subspace(data: Data, b: int):
-    """S_b as (angular, linear) 3-tuples."""
-    S = data.S
+def _subspace(S: np.ndarray, b: int):
+    """S_b (row b of data.S) as (angular, linear) 3-tuples."""
     return (S[b, 0], S[b, 1], S[b, 2]), (S[b, 3], S[b, 4], S[b, 5])
 
 
@@ -122,13 +132,13 @@ def crba(model: ModelRef, data: Data) -> np.ndarray:
     on different branches are never written: zero since :func:`~spacectl.model.tree.make_data`.
     """
     parent, nb = model.parent, model.parent.shape[0]
-    Icm, Ich, IcO, H = data.Ic_m, data.Ic_h, data.Ic_O, data.H_full
+    Icm, Ich, IcO, H, S, Ih, IO = data.Ic_m, data.Ic_h, data.Ic_O, data.H_full, data.S, data.I_h, data.I_O
     for b in range(nb):
         Icm[b] = model.mass[b]
         for i in range(3):
-            Ich[b, i] = data.I_h[b, i]
+            Ich[b, i] = Ih[b, i]
             for j in range(3):
-                IcO[b, i, j] = data.I_O[b, i, j]
+                IcO[b, i, j] = IO[b, i, j]
     for i in range(nb - 1, 0, -1):  # inward: Ic_parent += Ic_i
         p = parent[i]
         Icm[p] += Icm[i]
@@ -137,13 +147,13 @@ def crba(model: ModelRef, data: Data) -> np.ndarray:
             for c in range(3):
                 IcO[p, a, c] += IcO[i, a, c]
     for i in range(1, nb):
-        w, u = _subspace(data, i)
+        w, u = _subspace(S, i)
         n, f = _inertia_times(Icm[i], at(Ich, i), IcO, i, w, u)  # F = Ic_i S_i
         ci = full_column(i)
         H[ci, ci] = dot(w, n) + dot(u, f)
         j = parent[i]
         while j > 0:
-            wj, uj = _subspace(data, j)
+            wj, uj = _subspace(S, j)
             cj = full_column(j)
             H[ci, cj] = H[cj, ci] = dot(wj, n) + dot(uj, f)
             j = parent[j]
@@ -176,7 +186,7 @@ def rnea_bias(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
     force and the moment about r_0 of Eqs. 20-21.
     """
     parent, nb = model.parent, model.parent.shape[0]
-    V, A, fs, Cfull = data.V, data.A, data.f, data.C_full
+    V, A, fs, Cfull, S, Ih, IO, mass = data.V, data.A, data.f, data.C_full, data.S, data.I_h, data.I_O, model.mass
     nv0 = PLANAR_BASE_DOF if model.kind == PLANAR else BASE_DOF
     v0, w0 = base_twist(model.kind, v)
     zero = (0.0, 0.0, 0.0)
@@ -186,17 +196,17 @@ def rnea_bias(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
             w, u, dw, du = w0, v0, zero, a0
         else:
             p = parent[b]
-            sw, su = _subspace(data, b)
+            sw, su = _subspace(S, b)
             dth = v[nv0 + b - 1]
             sw, su = scale(dth, sw), scale(dth, su)
             w = add((V[p, 0], V[p, 1], V[p, 2]), sw)
             u = add((V[p, 3], V[p, 4], V[p, 5]), su)
             dw = add((A[p, 0], A[p, 1], A[p, 2]), cross(w, sw))  # V_i x (S_i dtheta): (w x sw; w x su + u x sw)
             du = add((A[p, 3], A[p, 4], A[p, 5]), add(cross(w, su), cross(u, sw)))
-        h = at(data.I_h, b)
-        m = model.mass[b]
-        na, fa = _inertia_times(m, h, data.I_O, b, dw, du)  # I_i A_i
-        nv, fv = _inertia_times(m, h, data.I_O, b, w, u)  # I_i V_i
+        h = at(Ih, b)
+        m = mass[b]
+        na, fa = _inertia_times(m, h, IO, b, dw, du)  # I_i A_i
+        nv, fv = _inertia_times(m, h, IO, b, w, u)  # I_i V_i
         n = add(na, add(cross(w, nv), cross(u, fv)))  # + V_i x* I_i V_i: (w x n + u x f; w x f)
         f = add(fa, cross(w, fv))
         for a in range(3):
@@ -204,7 +214,7 @@ def rnea_bias(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
             fs[b, a], fs[b, 3 + a] = n[a], f[a]
     for i in range(nb - 1, 0, -1):  # inward
         p = parent[i]
-        sw, su = _subspace(data, i)
+        sw, su = _subspace(S, i)
         Cfull[full_column(i)] = dot(sw, (fs[i, 0], fs[i, 1], fs[i, 2])) + dot(su, (fs[i, 3], fs[i, 4], fs[i, 5]))
         for a in range(6):
             fs[p, a] += fs[i, a]

@@ -87,13 +87,14 @@ def frames(model: ModelRef, data: Data, q: np.ndarray) -> None:
     revolute R_b = R_p R_fix E(a, theta), o_b = o_p + R_p p_fix; prismatic R_b = R_p R_fix,
     o_b = o_p + R_p p_fix + theta R_b a; z_b = R_b a. E is Rodrigues' rotation, Rz(theta) for a = e_z."""
     R, o, z, R_fix, p_fix = data.R, data.o, data.axis_w, model.R_fix, model.p_fix
+    parent, axis, joint_type = model.parent, model.axis, model.joint_type
     base_pose(model.kind, q, R[0], o[0])
     nq0 = n_base_q(model.kind)
-    for b in range(1, model.parent.shape[0]):
-        p = model.parent[b]
+    for b in range(1, parent.shape[0]):
+        p = parent[b]
         th = q[nq0 + b - 1]
-        ax, ay, az = model.axis[b, 0], model.axis[b, 1], model.axis[b, 2]
-        revolute = model.joint_type[b] != PRISMATIC
+        ax, ay, az = axis[b, 0], axis[b, 1], axis[b, 2]
+        revolute = joint_type[b] != PRISMATIC
         c, s = (math.cos(th), math.sin(th)) if revolute else (1.0, 0.0)
         if revolute and ax == 0.0 and ay == 0.0 and az == 1.0:  # a DH joint: E = Rz(theta), z_b = R_b e_z
             for i in range(3):
@@ -119,7 +120,7 @@ def frames(model: ModelRef, data: Data, q: np.ndarray) -> None:
             R[b, i, 1] = a0 * E01 + a1 * E11 + a2 * E21
             R[b, i, 2] = a0 * E02 + a1 * E12 + a2 * E22
             o[b, i] = o[p, i] + R[p, i, 0] * p_fix[b, 0] + R[p, i, 1] * p_fix[b, 1] + R[p, i, 2] * p_fix[b, 2]
-        put(z, b, matvec_at(R, b, at(model.axis, b)))
+        put(z, b, matvec_at(R, b, at(axis, b)))
         if not revolute:
             put(o, b, add(at(o, b), scale(th, at(z, b))))
 
@@ -136,18 +137,19 @@ def velocities(model: ModelRef, data: Data, v: np.ndarray) -> None:
     """Angular velocities omega_b and CoM velocities v_c,b into data: the outward recursion, Eqs. 10-11
     (a prismatic joint adds z_i dtheta_i to the velocity of P_i instead of to omega_i)."""
     o, r, w, vc, z = data.o, data.r, data.omega, data.v_c, data.axis_w
+    parent, joint_type = model.parent, model.joint_type
     v0, w0 = base_twist(model.kind, v)
     put(w, 0, w0)
     put(vc, 0, v0)
     nv0 = n_base_v(model.kind)
-    for b in range(1, model.parent.shape[0]):
-        p = model.parent[b]
+    for b in range(1, parent.shape[0]):
+        p = parent[b]
         zb = scale(v[nv0 + b - 1], at(z, b))
         b_prev = sub(at(o, b), at(r, p))  # b_{i-1}: CoM of the parent to joint i
         a_i = sub(at(r, b), at(o, b))  # a_i: joint i to CoM i
         wp = at(w, p)
         dP = add(at(vc, p), cross(wp, b_prev))  # the velocity of P_i
-        if model.joint_type[b] == PRISMATIC:
+        if joint_type[b] == PRISMATIC:
             wi = wp
             dP = add(dP, zb)
         else:
