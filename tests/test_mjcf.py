@@ -19,7 +19,7 @@ import pytest
 from conftest import ROBOTS, random_state
 from typer.testing import CliRunner
 
-from spacectl import Robot, cli
+from spacectl import Robot, cli, load_robot
 from spacectl.formats.mjcf import robot_to_mjcf
 from spacectl.formats.robot_yaml import load_robot_file
 from spacectl.model.spatial import quat_to_rot
@@ -211,3 +211,20 @@ def test_names_that_xml_cannot_hold_are_refused(tmp_path: Path, command: str, li
     pattern = "'^[A-Za-z0-9][A-Za-z0-9_.-]*$'"
     assert result.stderr.splitlines() == [f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["spatial_joints", "planar_prismatic"])
+def test_slides_and_tilted_hinges_equal_spacectl(name):
+    """The per-link joint field becomes a slide or a hinge about the link's axis, with spacectl's H and C."""
+    robot = load_robot(Path(__file__).parent / "data" / "robots" / f"{name}.yaml")
+    model, data = load(robot)
+    kinds = [int(model.jnt_type[model.joint(n).id]) for n in robot.dof_names[robot.n_base :]]
+    assert mujoco.mjtJoint.mjJNT_SLIDE in kinds
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q, v = random_state(robot, rng, 1.0)
+        qpos, qvel, T = to_mujoco(robot, q, v)
+        H_mj, c_mj = mujoco_dynamics(model, data, qpos, qvel)
+        np.testing.assert_allclose(robot.mass_matrix(q), T.T @ H_mj @ T, rtol=0, atol=1e-9)
+        C = T.T @ (c_mj + H_mj @ dT_times_v(robot, q, v))
+        np.testing.assert_allclose(robot.bias_forces(q, v), C, rtol=0, atol=1e-9)
