@@ -19,14 +19,15 @@ import pytest
 from support.cli import Cli
 from support.robots import ROBOTS, random_state
 
-from spacectl import Robot
+from spacectl import Robot, load_robot
 from spacectl.formats.mjcf import robot_to_mjcf
+from spacectl.formats.robot_yaml import load_robot_file
 from spacectl.model.spatial import quat_to_rot
 from spacectl.sim.integrators import reference_solution
 
 
 def load(robot: Robot) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(robot.spec))
+    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(robot.description))
     return model, mujoco.MjData(model)
 
 
@@ -66,7 +67,7 @@ def test_loads_with_spacectl_dof_order(any_robot):
     assert joints == base + list(any_robot.dof_names[any_robot.n_base :])
     masses = [model.body(i).mass[0] for i in range(1, model.nbody)]
     assert min(masses) > 0.0  # no massless moving body (MuJoCo refuses those)
-    spec = any_robot.spec
+    spec = load_robot_file(ROBOTS / f"{any_robot.name}.yaml")
     assert sum(masses) == pytest.approx(spec.base.mass + sum(lk.mass for a in spec.arms.values() for lk in a.links))
 
 
@@ -174,7 +175,7 @@ def test_motors_drive_every_slide_and_hinge(any_robot):
 
 
 def test_well_formed_xml(any_robot):
-    root = ET.fromstring(robot_to_mjcf(any_robot.spec))
+    root = ET.fromstring(robot_to_mjcf(any_robot.description))
     assert root.tag == "mujoco" and root.get("model") == any_robot.name
 
 
@@ -208,3 +209,20 @@ def test_names_that_xml_cannot_hold_are_refused(cli: Cli, tmp_path: Path, comman
     pattern = "'^[A-Za-z0-9][A-Za-z0-9_.-]*$'"
     assert result.stderr.splitlines() == [f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["spatial_joints", "planar_prismatic"])
+def test_slides_and_tilted_hinges_equal_spacectl(name):
+    """The per-link joint field becomes a slide or a hinge about the link's axis, with spacectl's H and C."""
+    robot = load_robot(Path(__file__).parent / "data" / "robots" / f"{name}.yaml")
+    model, data = load(robot)
+    kinds = [int(model.jnt_type[model.joint(n).id]) for n in robot.dof_names[robot.n_base :]]
+    assert mujoco.mjtJoint.mjJNT_SLIDE in kinds
+    rng = np.random.default_rng(8)
+    for _ in range(10):
+        q, v = random_state(robot, rng, 1.0)
+        qpos, qvel, T = to_mujoco(robot, q, v)
+        H_mj, c_mj = mujoco_dynamics(model, data, qpos, qvel)
+        np.testing.assert_allclose(robot.mass_matrix(q), T.T @ H_mj @ T, rtol=0, atol=1e-9)
+        C = T.T @ (c_mj + H_mj @ dT_times_v(robot, q, v))
+        np.testing.assert_allclose(robot.bias_forces(q, v), C, rtol=0, atol=1e-9)

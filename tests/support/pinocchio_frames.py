@@ -21,20 +21,22 @@ from spacectl.formats.urdf import robot_to_urdf
 from spacectl.model.spatial import quat_to_rot
 
 ROBOTS = Path(__file__).resolve().parents[2] / "scenarios" / "robots"
-NAMES = ["paper_dual_arm", "spatial_three_arm"]
+JOINT_ROBOTS = Path(__file__).resolve().parents[1] / "data" / "robots"  # prismatic joints, axes other than z
+NAMES = ["paper_dual_arm", "spatial_three_arm", "spatial_joints", "planar_prismatic"]
 N_STATES = 20
 RTOL = 1e-9
 
 
 def load(name: str) -> Robot:
-    """A robot of scenarios/robots, through the production loader."""
-    return load_robot(ROBOTS / f"{name}.yaml")
+    """A robot of scenarios/robots (or of tests/data/robots), through the production loader."""
+    path = ROBOTS / f"{name}.yaml"
+    return load_robot(path if path.is_file() else JOINT_ROBOTS / f"{name}.yaml")
 
 
 def pin_model(robot: Robot, tmp_path: Path) -> tuple[pin.Model, pin.Data]:
     """Pinocchio's model of the exported URDF, without gravity."""
     path = tmp_path / f"{robot.name}.urdf"
-    path.write_text(robot_to_urdf(robot.spec, robot.overrides))
+    path.write_text(robot_to_urdf(robot.description, robot.overrides))
     model = pin.buildModelFromUrdf(str(path))
     model.gravity.setZero()
     return model, model.createData()
@@ -44,7 +46,7 @@ def random_state(robot: Robot, rng: np.random.Generator) -> tuple[np.ndarray, np
     """(q, dq, F): random base pose (unit quaternion), joint angles, velocities and forces of order 1."""
     quat = rng.normal(size=4)
     attitude = rng.uniform(-np.pi, np.pi) if robot.kind == "planar" else quat / np.linalg.norm(quat)
-    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.spec.arms[arm].links)) for arm in robot.arm_names}
+    joints = {arm: rng.uniform(-np.pi, np.pi, len(robot.description.arm(arm).links)) for arm in robot.arm_names}
     q = robot.configuration(rng.normal(size=3), attitude, joints)
     return q, rng.normal(size=robot.nv), 10.0 * rng.normal(size=robot.nv)
 
