@@ -3,8 +3,9 @@
 :mod:`spacectl.cli.app` makes the one typer app and the exit codes (0 success, 1 a run failed or an
 unexpected internal error, 2 invalid input, 3 a run already stored, 128 + signal interrupted); each command
 module registers its commands on it: :mod:`~spacectl.cli.files` (validate, show, list, schema, urdf, mjcf),
-:mod:`~spacectl.cli.runs` (run, compare, report), :mod:`~spacectl.cli.sweep` (sweep) and
-:mod:`~spacectl.cli.check` (baseline, check). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
+:mod:`~spacectl.cli.runs` (run, compare, report), :mod:`~spacectl.cli.sweep` (sweep), :mod:`~spacectl.cli.check`
+(baseline, check) and :mod:`~spacectl.cli.examples` (examples); :mod:`~spacectl.cli.shipped` lets every file
+argument be a shipped name (``paper:case_c``). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from .app import app
 
 # Each module registers its commands on app; the order of the imports is their order in --help.
 # isort: off
-from . import files, runs, sweep, check  # noqa: F401
+from . import files, runs, sweep, check, examples  # noqa: F401
 # isort: on
 
 __all__ = ["app", "main"]

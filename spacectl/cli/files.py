@@ -21,6 +21,7 @@ from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
 from .app import app, guarded, print_problems
+from .shipped import FILE_HELP, shipped_path, shipped_paths
 
 __all__ = ["list_", "mjcf", "schema", "show", "urdf", "validate"]
 
@@ -75,7 +76,12 @@ def _validate_file(path: Path) -> object:
 def validate(
     files: Annotated[
         list[Path],
-        typer.Argument(metavar="FILE", help="Scenario, robot or sweep files to check.", show_default=False),
+        typer.Argument(
+            metavar="FILE",
+            help=f"Scenario, robot or sweep files to check: {FILE_HELP}.",
+            callback=shipped_paths,
+            show_default=False,
+        ),
     ],
 ) -> None:
     """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
@@ -105,7 +111,12 @@ def validate(
 @app.command()
 @guarded
 def show(
-    scenario: Annotated[Path, typer.Argument(metavar="SCENARIO", help="Scenario file.", show_default=False)],
+    scenario: Annotated[
+        Path,
+        typer.Argument(
+            metavar="SCENARIO", help=f"Scenario file: {FILE_HELP}.", callback=shipped_path, show_default=False
+        ),
+    ],
     output: Annotated[
         Path | None,
         typer.Option("--out", "-o", metavar="FILE", help="Write to FILE instead of printing.", show_default=False),
@@ -213,7 +224,10 @@ def schema(
 # -- urdf, mjcf ---------------------------------------------------------------------------------------
 # The exporters (spacectl/formats/urdf.py, spacectl/formats/mjcf.py) are imported lazily: only these commands need them.
 
-_RobotArg = Annotated[Path, typer.Argument(metavar="ROBOT.yaml", help="Robot file.", show_default=False)]
+_RobotArg = Annotated[
+    Path,
+    typer.Argument(metavar="ROBOT.yaml", help=f"Robot file: {FILE_HELP}.", callback=shipped_path, show_default=False),
+]
 _ExportOut = Annotated[Path, typer.Option("--out", "-o", metavar="FILE", help="File to write.", show_default=False)]
 
 

@@ -27,6 +27,7 @@ from ..sim.result import OK
 from ..store.runs import NotARunError, RunExists, StoredRun, find_runs, run_dir, store_root_problem
 from .app import app, console, guarded, usage_error
 from .progress import RunProgress
+from .shipped import FILE_HELP, shipped_paths
 from .stored import BROKEN_HELP, EXIT_BROKEN, SkipBroken, collect_runs, say_broken
 
 if TYPE_CHECKING:
@@ -224,7 +225,7 @@ _RUN_HELP = "\n\n".join(
         "finish; a second one abandons them; only complete runs are ever stored. Exits 0 when every run is ok, 1 "
         "when any diverged or failed, 2 on invalid input, 3 when runs were already stored (and nothing else went "
         "wrong), 130 (143 for SIGTERM) when interrupted.",
-        "Example:  spacectl run scenarios/paper/case_a.yaml scenarios/paper/case_b.yaml -c tde_smc --out runs -j 2",
+        "Example:  spacectl run paper:case_a scenarios/paper/case_b.yaml -c tde_smc --out runs -j 2",
     ]
 )
 
@@ -233,7 +234,10 @@ _RUN_HELP = "\n\n".join(
 @guarded
 def run(
     scenarios: Annotated[
-        list[Path], typer.Argument(metavar="SCENARIO", help="Scenario files to run.", show_default=False)
+        list[Path],
+        typer.Argument(
+            metavar="SCENARIO", help=f"Scenario files to run: {FILE_HELP}.", callback=shipped_paths, show_default=False
+        ),
     ],
     controller: Annotated[
         list[str] | None,

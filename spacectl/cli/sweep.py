@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from .app import app, guarded
+from .shipped import FILE_HELP, shipped_path
 
 if TYPE_CHECKING:
     from ..run.executors import Executor
@@ -117,7 +118,12 @@ def _print_summary(frame, root: Path) -> None:
 @app.command(help=_SWEEP_HELP)
 @guarded
 def sweep(
-    sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP", help="The sweep file.", show_default=False)],
+    sweep_file: Annotated[
+        Path,
+        typer.Argument(
+            metavar="SWEEP", help=f"The sweep file: {FILE_HELP}.", callback=shipped_path, show_default=False
+        ),
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", metavar="DIR", help="Where the sweep's directory goes.")] = Path(
         "sweeps"
     ),
