@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+from html import escape
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -14,6 +15,7 @@ from report_store import REPO, ReportStore, copy_store, make_report_store, store
 from typer.testing import CliRunner
 
 from spacectl import cli
+from spacectl.files.shipped import paper_text
 from spacectl.scenario.load import resolved_document
 from spacectl.sim.metrics import sci
 from spacectl.store.provenance import scenario_digest
@@ -201,6 +203,32 @@ def test_paper_cases_are_identified_by_the_shipped_files_hash(tmp_path: Path) ->
     assert group.digest == expected and group.paper_case == "case_a" and group.warning is None
     missing = collect([tmp_path / "runs"], tmp_path / "nowhere")
     assert missing.groups[0].paper_case is None and "not found" in (missing.paper.missing or "")
+
+
+@pytest.mark.slow
+def test_claims_find_the_paper_laws_by_type_whatever_the_controllers_are_called(
+    store: ReportStore, tmp_path: Path
+) -> None:
+    shipped = tmp_path / "scenarios" / "paper"
+    shipped.mkdir(parents=True)
+    renamed = {"ctc": "computed_torque", "ctc_smc": "sliding_ctc", "tde_smc": "sliding_tde"}
+    (shipped / "case_a.yaml").write_text(
+        f"name: case_a\nextends: {store.scenarios / 'paper' / 'case_a.yaml'}\ncontrollers:\n"
+        + "".join(f"  {old}: null\n  {new}: {{from: {old}}}\n" for old, new in renamed.items())
+    )
+    store_runs(tmp_path / "runs", shipped / "case_a.yaml")
+    (claim,) = claims(collect([tmp_path / "runs"], tmp_path / "scenarios"))
+    original = next(c for c in claims(collect([store.paper], store.scenarios)) if c.number == 1)
+    assert (claim.number, claim.evidence, claim.verdicts) == (1, original.evidence, original.verdicts)
+
+
+@pytest.mark.slow
+def test_the_paper_section_carries_the_paper_as_spacectl_reads_it(reports: dict[str, Path]) -> None:
+    headings = [line.lstrip("# ") for line in paper_text().splitlines() if line.startswith("#")]
+    html, md = reports["html"].read_text(), reports["md"].read_text()
+    paper = html[html.index('id="paper"') : html.index('id="indicators"')]
+    assert len(headings) > 3 and all(escape(h) in paper for h in headings)
+    assert all(f"#### {h}" in md for h in headings)
 
 
 @pytest.mark.slow

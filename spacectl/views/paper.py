@@ -7,9 +7,17 @@ reads these to compute a result: they are only printed next to ours.
 
 from __future__ import annotations
 
-__all__ = ["CASE_OF_SCENARIO", "TABLE4_RMS_ERROR", "TABLE5_RMS_INPUT"]
+__all__ = ["CASE_OF_SCENARIO", "CTC", "CTC_SMC", "LAWS", "TABLE4_RMS_ERROR", "TABLE5_RMS_INPUT", "TDE_SMC"]
 
 CASE_OF_SCENARIO = {"case_a": "A", "case_b": "B", "case_c": "C"}
+"""The shipped paper scenarios (file stems) of the paper's Cases A-C; Case D is ``case_d``."""
+
+CTC, CTC_SMC, TDE_SMC = "ctc", "ctc_smc", "tde_smc"
+"""The paper's three control laws as spacectl's controller types: CTC (Eq. 25), CTC-SMC (Eqs. 29-35) and
+TDE-SMC (Eqs. 36-40). A shipped scenario's controller is the paper's law by its ``type``, whatever its name."""
+
+LAWS = {CTC: "CTC", CTC_SMC: "CTC-SMC", TDE_SMC: "TDE-SMC"}
+"""The paper's name of each law."""
 
 TABLE4_RMS_ERROR: dict[tuple[str, str], tuple[float, ...]] = {
     ("A", "ctc"): (4.09e-4, 1.53e-4, 1.30e-3, 4.67e-2, 3.19e-2, 1.15e-2, 3.29e-2, 4.48e-2, 3.09e-2),

@@ -4,8 +4,9 @@ diagnostics.
 
 A run is the paper's Case X only when the ``scenario_sha256`` of its provenance equals the digest of the
 resolved shipped ``scenarios/paper/case_x.yaml`` (:func:`spacectl.store.provenance.scenario_digest` of
-:func:`spacectl.scenario.load.resolved_document`), computed afresh for every report; a run that carries a
-shipped name with another hash is its own scenario, with a warning.
+:func:`spacectl.scenario.load.resolved_document`), computed afresh for every report from the files the package
+carries (:mod:`spacectl.files.shipped`), so an installed spacectl recognises them as a checkout does; a run
+that carries a shipped name with another hash is its own scenario, with a warning.
 
 A broken run (:class:`spacectl.store.runs.BrokenRun`, or one stored without its time series, which a report
 needs) is never left out silently: :func:`collect` raises :class:`BrokenRunsError` naming every one, or,
@@ -22,6 +23,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ...files.errors import SpacectlFileError
+from ...files.shipped import scenarios_root
 from ...sim.result import OK
 from ...store.runs import (
     TIMESERIES_FILE,
@@ -50,8 +52,8 @@ __all__ = [
     "shipped_digests",
 ]
 
-SCENARIOS_DIR = Path(__file__).resolve().parents[3] / "scenarios"
-"""Where the shipped scenarios sit in a checkout: ``<package>/../scenarios``."""
+SCENARIOS_DIR = scenarios_root()
+"""The shipped scenarios the package carries (``spacectl/_data/scenarios``, the checkout's ``scenarios/``)."""
 PAPER_DIR, DIAGNOSTICS_DIR = "paper", "diagnostics"
 
 
@@ -77,9 +79,9 @@ class Shipped:
 
 
 def _shown(directory: Path) -> str:
-    """A shipped folder as the report names it: relative to the checkout when inside it."""
+    """A shipped folder as the report names it: ``scenarios/<folder>`` when it is the package's."""
     try:
-        return Path(directory).resolve().relative_to(SCENARIOS_DIR.parent).as_posix()
+        return (Path("scenarios") / Path(directory).relative_to(SCENARIOS_DIR)).as_posix()
     except ValueError:
         return str(directory)
 

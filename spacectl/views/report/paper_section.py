@@ -3,15 +3,18 @@
 It holds ours beside Table 4 and the legible row of Table 5 with the ratio ours / paper, the Case D sweep
 as RMS against delta (Fig. 13), the claims of Section 4.5 judged on our numbers, the reference-latency
 diagnostic (a fitted hypothesis for the gap in the SMC rows, from the shipped diagnostic scenarios, never
-the paper's own set-up) and the departures from the paper, which ``docs/paper.md`` documents.
+the paper's own set-up) and the departures from the paper, which ``docs/paper.md`` documents: the section
+carries that text as the package does (:func:`spacectl.files.shipped.paper_text`), so a report made by an
+installed spacectl holds it as one made in a checkout.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from ...files.shipped import paper_text
 from ..compare import diverged_text
-from ..paper import TABLE4_RMS_ERROR
+from ..paper import CASE_OF_SCENARIO, TABLE4_RMS_ERROR
 from .claims import Claim, claims
 from .collect import Collection, ScenarioGroup
 from .figures import Figure, delta_figure
@@ -41,11 +44,21 @@ class PaperSection:
     latency: Latency
     departures: list[str]
     diverged: list[str]
+    doc: str = ""  # docs/paper.md as the package carries it (Markdown), or why it is not there
+
+    @property
+    def doc_md(self) -> str:
+        """:attr:`doc` for a Markdown report: its headings moved below the section's (level 4 on), outside code."""
+        lines, code = [], False
+        for line in self.doc.splitlines():
+            code ^= line.startswith("```")
+            lines.append("###" + line if line.startswith("#") and not code else line)
+        return "\n".join(lines)
 
 
 def _periods(collection: Collection) -> str:
     periods: dict[str, set[float]] = {}
-    for stem in ("case_a", "case_b", "case_c"):
+    for stem in CASE_OF_SCENARIO:
         group = collection.paper_group(stem)
         for run in group.runs if group else []:
             if run.metrics.get("period") is not None:
@@ -88,7 +101,7 @@ def _latency(collection: Collection) -> Latency:
         where = collection.diagnostics.missing or "no latency_case_*.yaml in it"
         return Latency(
             f"The reference-latency diagnostic was not run: its scenarios (scenarios/diagnostics/"
-            f"{LATENCY_PREFIX}*.yaml) are not in this checkout ({where})."
+            f"{LATENCY_PREFIX}*.yaml) are not among the shipped files ({where})."
         )
     groups = [g for g in collection.diagnostic_groups() if (g.diagnostic or "").startswith(LATENCY_PREFIX)]
     if not groups:
@@ -145,7 +158,16 @@ LATENCY_FIT = (0.8, 1.25)
 
 
 def _case_line(collection: Collection, group: ScenarioGroup) -> str:
-    return f"{group.name}: the shipped scenarios/paper/{group.paper_case}.yaml (hash {group.digest[:12]})"
+    where = f"paper:{group.paper_case}, scenarios/paper/{group.paper_case}.yaml"
+    return f"{group.name}: the shipped {where} (hash {group.digest[:12]})"
+
+
+def _doc() -> str:
+    """The text of docs/paper.md the package carries (or why there is none)."""
+    try:
+        return paper_text().strip()
+    except OSError as exc:
+        return f"{DOC} is not carried by this installation of spacectl ({exc.strerror or exc})."
 
 
 def paper_section(collection: Collection) -> PaperSection | None:
@@ -168,4 +190,5 @@ def paper_section(collection: Collection) -> PaperSection | None:
         latency=_latency(collection),
         departures=_departures(collection),
         diverged=diverged,
+        doc=_doc(),
     )
