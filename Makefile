@@ -84,6 +84,12 @@ baseline: $(RUNTIME)
 	$(BIN)/spacectl baseline $(CHECK_STORE) --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json
 	$(BIN)/spacectl check $(CHECK_STORE) --baseline baselines/paper.json
 
+# The wheel test (tests/test_wheel.py): build a wheel, install it into a fresh venv outside the checkout (pip
+# fetches its dependencies, from its cache when it can), run a shipped paper case there and report it.
+.PHONY: wheel-test
+wheel-test: $(STAMP)
+	SPACECTL_WHEEL_TEST=1 $(BIN)/python -m pytest -q tests/test_wheel.py
+
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
 	find . -name __pycache__ -prune -exec rm -rf {} +
