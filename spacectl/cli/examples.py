@@ -30,10 +30,10 @@ _EXAMPLES_HELP = "\n\n".join(
     [
         "List the files spacectl ships: the paper's cases and their robot, the reference-latency diagnostics, "
         "the other scenarios, robots and sweeps, each with its description.",
-        "Every command that reads a file takes one of them by name instead of a path: FOLDER:NAME is the "
-        "package's scenarios/FOLDER/NAME.yaml (the repository's scenarios/ folder), so spacectl run paper:case_c "
-        "runs Case C with no checkout at hand. A path that looks like a name is read as a path when written "
-        "./FOLDER:NAME.",
+        "The commands that read a scenario, robot or sweep file (run, validate, show, sweep, urdf, mjcf) take "
+        "one of them by name instead of a path: FOLDER:NAME is the package's scenarios/FOLDER/NAME.yaml (the "
+        "repository's scenarios/ folder), so spacectl run paper:case_c runs Case C with no checkout at hand. A "
+        "file whose path looks like a name is read as a path when written ./FOLDER:NAME.",
         "With --out DIR, copy them all into DIR (a new or empty folder, written whole or not at all) to edit "
         "them: their folders are kept, so extends, robot and sweep paths resolve among the copies.",
         "Example:  spacectl examples -o my_scenarios && spacectl run my_scenarios/paper/case_a.yaml",

@@ -10,7 +10,7 @@ from .app import usage_error
 
 __all__ = ["FILE_HELP", "shipped_path", "shipped_paths"]
 
-FILE_HELP = f"a path, or a shipped file by name: {NAME_HELP}"
+FILE_HELP = f"a path or a shipped name, {NAME_HELP}"
 """What a file argument is, for the commands' help."""
 
 

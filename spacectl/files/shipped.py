@@ -34,7 +34,7 @@ __all__ = [
     "shipped_files",
 ]
 
-NAME_HELP = "FOLDER:NAME names the shipped scenarios/FOLDER/NAME.yaml, e.g. paper:case_c (spacectl examples lists them)"
+NAME_HELP = "FOLDER:NAME for the shipped scenarios/FOLDER/NAME.yaml, e.g. paper:case_c (spacectl examples lists them)"
 """How the commands' help says what a shipped name is."""
 
 _NAME = re.compile(r"(?P<folder>[A-Za-z][\w-]+):(?P<stem>[^/\\]*)")
@@ -79,7 +79,7 @@ def shipped_file(name: str) -> Path:
     for a name that is not shipped, saying which folders, or which files of the folder, are."""
     match = _NAME.fullmatch(name)
     if match is None:
-        raise ShippedNameError(f"{name}: not a shipped name; {NAME_HELP}")
+        raise ShippedNameError(f"{name}: not a shipped name (a name is {NAME_HELP})")
     folder, stem = match["folder"], match["stem"].removesuffix(".yaml")
     shipped = shipped_files()
     if f"{folder}:{stem}" in shipped:
