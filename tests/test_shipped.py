@@ -28,7 +28,8 @@ def spacectl(*args: str | Path) -> Result:
 
 
 def test_every_file_of_the_checkout_is_shipped_by_its_name() -> None:
-    in_checkout = {f"{p.parent.name}:{p.stem}": p for p in (REPO / "scenarios").glob("*/*.yaml")}
+    # every YAML file, at any depth: one the names (FOLDER:NAME, one level down) leave out fails here
+    in_checkout = {f"{p.parent.name}:{p.stem}": p for p in (REPO / "scenarios").rglob("*.yaml")}
     shipped = shipped_files()
     assert shipped.keys() == in_checkout.keys()
     for name, path in shipped.items():

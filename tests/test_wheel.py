@@ -30,6 +30,10 @@ OFFLINE = (
 """What pip says when it cannot fetch a package: the test is then skipped, not failed."""
 NOT_SOURCES = (".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "runs", "sweeps", "reports")
 """What the copy of the checkout that the wheel is built from leaves out: generated, not sources."""
+WHERE = (
+    "import spacectl.files.shipped as s; print(s.__file__); print(s.data_root()); print(*s.shipped_files(), sep='\\n')"
+)
+"""Where the installed spacectl imports from, its data folder, and the shipped names it has, a line each."""
 
 pytestmark = [
     pytest.mark.slow,
@@ -67,15 +71,15 @@ def test_the_installed_wheel_runs_a_paper_case_and_reports_it(tmp_path: Path) ->
     install = ["install", "--quiet", "--no-compile", wheel]  # this pip, working for the new environment
     _pip([sys.executable, "-m", "pip", "--python", venv / "bin" / "python", *install], elsewhere, env)
 
-    where = _run(
-        [venv / "bin" / "python", "-c", "import spacectl.files.shipped as s; print(s.__file__); print(s.data_root())"],
-        elsewhere,
-        env,
-    )
-    module, data = (Path(line) for line in where.stdout.splitlines())
+    where = _run([venv / "bin" / "python", "-c", WHERE], elsewhere, env)
+    assert where.returncode == 0, where.stderr
+    module, data, *names = where.stdout.splitlines()
+    module, data = Path(module), Path(data)
     site = venv / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}" / "site-packages"
     assert module.is_relative_to(site) and not module.resolve().is_relative_to(REPO), module
     assert data == site / "spacectl" / "_data" and not data.is_symlink()  # copies, not the checkout's links
+    assert sorted(names) == sorted(f"{p.parent.name}:{p.stem}" for p in (REPO / "scenarios").glob("*/*.yaml"))
+    assert (data / "paper.md").read_text() == (REPO / "docs" / "paper.md").read_text()
 
     spacectl = venv / "bin" / "spacectl"
     ran = _run([spacectl, "run", "paper:case_a", "--out", "runs", "--quiet"], elsewhere, env)
@@ -88,3 +92,5 @@ def test_the_installed_wheel_runs_a_paper_case_and_reports_it(tmp_path: Path) ->
     assert '<section id="paper">' in html and case in html and "Ours beside the paper&#39;s Table 4" in html
     assert "## The paper's cases" in md and case in md and "#### The paper, as spacectl reads it" in md
     assert "The paper, as spacectl reads it" in html  # docs/paper.md, from the wheel
+    claim = "Case A: both SMCs are 1-2 orders of magnitude more accurate than CTC."  # its controllers found
+    assert claim in html and claim in md

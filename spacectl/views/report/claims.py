@@ -94,13 +94,13 @@ def _claim_3(c: Collection) -> Claim | None:
     ratios = [v[1] / v[0], v[2] / v[1]]
     verdicts = [(f"{_ms(periods[0])} as accurate as {_ms(periods[1])} (within 1.3x)", ratios[0] < 1.3)]
     evidence = (
-        f"Largest RMS error at {', '.join(_ms(p) for p in periods)}: "
+        f"Largest RMS error at {', '.join(f'{p * 1e3:g}' for p in periods)} ms: "
         + ", ".join(f"{x:.2e}" for x in v)
         + f"; each doubling of delta multiplies it by {ratios[0]:.2f}, {ratios[1]:.2f}."
     )
     yaw_1, yaw_2 = rms[1].get("base_yaw"), rms[2].get("base_yaw")
     if yaw_1 and yaw_2 is not None:
-        evidence += f" base_yaw RMS from {_ms(periods[1])} to {_ms(periods[2])}: x{yaw_2 / yaw_1:.2f}."
+        evidence += f" base_yaw RMS from {periods[1] * 1e3:g} to {_ms(periods[2])}: x{yaw_2 / yaw_1:.2f}."
         verdicts.append((f"{_ms(periods[2])} an order worse in base attitude (base_yaw x5 or more)", yaw_2 / yaw_1 > 5))
     smc_c, ctc_c = _max_rms(c, "case_c", CTC_SMC), _max_rms(c, "case_c", CTC)
     if smc_c is not None and ctc_c is not None:
