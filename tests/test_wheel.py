@@ -28,8 +28,15 @@ OFFLINE = (
     "Network is unreachable",
 )
 """What pip says when it cannot fetch a package: the test is then skipped, not failed."""
-NOT_SOURCES = (".git", ".venv", "build", "dist", "*.egg-info", "__pycache__", ".*_cache", "runs", "sweeps", "reports")
-"""What the copy of the checkout that the wheel is built from leaves out: generated, not sources."""
+NOT_SOURCES = {".git", ".venv", "build", "dist", "spacectl.egg-info", ".pytest_cache", ".ruff_cache", "runs", "sweeps"}
+"""What the copy of the checkout that the wheel is built from leaves out at its top: generated, not sources."""
+
+
+def _not_sources(folder: str, names: list[str]) -> set[str]:
+    """For :func:`shutil.copytree`: :data:`NOT_SOURCES` at the top of the checkout, ``__pycache__`` anywhere."""
+    return ({"__pycache__"} | (NOT_SOURCES if Path(folder) == REPO else set())) & set(names)
+
+
 WHERE = (
     "import spacectl.files.shipped as s; print(s.__file__); print(s.data_root()); print(*s.shipped_files(), sep='\\n')"
 )
@@ -64,7 +71,7 @@ def test_the_installed_wheel_runs_a_paper_case_and_reports_it(tmp_path: Path) ->
     elsewhere.mkdir()
     # built from a copy of the sources: setuptools' build/ in the checkout may hold modules deleted since
     source = tmp_path / "source"
-    shutil.copytree(REPO, source, symlinks=True, ignore=shutil.ignore_patterns(*NOT_SOURCES))
+    shutil.copytree(REPO, source, symlinks=True, ignore=_not_sources)
     _pip([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", wheels, source], elsewhere, env)
     (wheel,) = wheels.glob("spacectl-*.whl")
     assert _run([sys.executable, "-m", "venv", "--without-pip", venv], elsewhere, env).returncode == 0
