@@ -37,6 +37,15 @@ def test_every_file_of_the_checkout_is_shipped_by_its_name() -> None:
     assert paper_text() == (REPO / "docs" / "paper.md").read_text()
 
 
+def test_the_wheel_carries_every_shipped_file() -> None:
+    """pyproject.toml's package data covers what the names cover (make wheel-test checks the wheel itself)."""
+    tomllib = pytest.importorskip("tomllib")
+    globs = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["spacectl"]
+    package = REPO / "spacectl"
+    carried = {path for pattern in globs for path in package.glob(pattern)}
+    assert {package / "_data" / "paper.md", *shipped_files().values()} <= carried
+
+
 def test_names_and_paths() -> None:
     assert input_path("paper:case_c") == scenarios_root() / "paper" / "case_c.yaml"
     assert input_path("paper:case_c.yaml") == input_path("paper:case_c")
