@@ -9,10 +9,9 @@ import signal
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner, Result
+from support.cli import Cli
 
 import spacectl
-from spacectl import cli
 from spacectl.files.errors import SpacectlFileError
 from spacectl.run.exits import MEANING, Exit, for_runs, help_text, interrupted, table
 from spacectl.run.interrupts import StopRequest
@@ -25,10 +24,6 @@ PACKAGE = REPO / "spacectl"
 CASE_A = REPO / "scenarios" / "paper" / "case_a.yaml"
 
 
-def invoke(*args: str | Path) -> Result:
-    return CliRunner().invoke(cli.app, [str(a) for a in args])
-
-
 def short_case(tmp_path: Path, name: str = "short_a") -> Path:
     path = tmp_path / f"{name}.yaml"
     path.write_text(
@@ -37,7 +32,7 @@ def short_case(tmp_path: Path, name: str = "short_a") -> Path:
     return path
 
 
-def test_runs_from_python_are_a_store_that_report_and_compare_read(tmp_path: Path) -> None:
+def test_runs_from_python_are_a_store_that_report_and_compare_read(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "runs"
     outcomes = spacectl.run_scenarios(short_case(tmp_path), out=out, controllers=["tde_smc", "ctc"], jobs=2)
     assert [(o.name, o.controller, o.status) for o in outcomes] == [
@@ -51,10 +46,10 @@ def test_runs_from_python_are_a_store_that_report_and_compare_read(tmp_path: Pat
         assert o.metrics == read_metrics(path) and o.max_rms_error == max(o.metrics["rms_error"].values())
         assert o.error is None and o.wall_time is not None and o.wall_time > 0.0
 
-    report = invoke("report", out, "-o", tmp_path / "report.md")
+    report = cli("report", out, "-o", tmp_path / "report.md")
     assert report.exit_code == 0, report.output
     assert "short_a" in (tmp_path / "report.md").read_text()
-    compared = invoke("compare", out, "--format", "json")
+    compared = cli("compare", out, "--format", "json")
     assert compared.exit_code == 0, compared.output
     rows = json.loads(compared.stdout)["runs"]
     assert sorted((r["scenario"], r["controller"]) for r in rows) == [("short_a", "ctc"), ("short_a", "tde_smc")]
@@ -108,13 +103,13 @@ def test_exit_codes_are_the_table() -> None:
     assert stop.exit_code == interrupted(signal.SIGTERM) == 143
 
 
-def test_the_help_says_the_table() -> None:
-    shown = invoke("--help")
+def test_the_help_says_the_table(cli: Cli) -> None:
+    shown = cli("--help")
     assert shown.exit_code == 0
     assert " ".join(help_text().split()) in " ".join(shown.stdout.replace("│", " ").split())
     codes = {code for code, _ in table()} | {"130", "143"}
     for command in ("run", "sweep", "check"):
-        text = " ".join(invoke(command, "--help").stdout.replace("│", " ").split())
+        text = " ".join(cli(command, "--help").stdout.replace("│", " ").split())
         said = [w.strip(",();") for part in text.split("Exits ")[1:] for w in part.split(".")[0].split()]
         numbers = {w for w in said if w.isdigit()}
         assert numbers and numbers <= codes, (command, numbers)
