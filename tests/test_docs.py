@@ -23,6 +23,7 @@ import pytest
 from typer.testing import CliRunner
 
 from spacectl.cli import app
+from spacectl.run.exits import table
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
@@ -173,3 +174,11 @@ def test_every_command_runs(page: Path, tmp_path: Path) -> None:
             )
             assert done.returncode == expected, f"{command}\n{done.stdout}\n{done.stderr}"
             check_output(command, shown, done.stdout + done.stderr)
+
+
+def test_the_exit_table_is_the_code() -> None:
+    """docs/cli.md's exit statuses are those of spacectl/run/exits.py, row by row."""
+    section = (REPO / "docs" / "cli.md").read_text().split("## Exit status", 1)[1].split("\n## ", 1)[0]
+    documented = re.findall(r"^\| ([\d, ]+) \|", section, re.M)
+    codes = [code.replace(" (", ", ").rstrip(")") for code, _ in table()]
+    assert documented == codes
