@@ -1,69 +1,139 @@
-"""The numba cache key covers every module the compiled kernels depend on, and nothing else."""
+"""The numba cache key covers the modules the compiled code comes from (found, not listed), and nothing else;
+the generated modules that bind a loop to a law or an entry to a kernel are written once and cached."""
 
 from __future__ import annotations
 
-import ast
+import importlib
+import json
+import os
+import pkgutil
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
-from spacectl.model import jitcache as _jitcache
+import pytest
+from numba.extending import is_jitted
 
-PACKAGE = _jitcache.PACKAGE
+from spacectl.model import jitcache
 
-
-def _module_path(current: Path, level: int, module: str | None) -> Path:
-    """The package-relative file a relative import names (a module, or a package's ``__init__``)."""
-    base = current.parent
-    for _ in range(level - 1):
-        base = base.parent
-    target = base.joinpath(*(module.split(".") if module else []))
-    return target.with_suffix(".py") if target.with_suffix(".py").is_file() else target / "__init__.py"
+PACKAGE = jitcache.PACKAGE
 
 
-def _is_jitted(node: ast.FunctionDef) -> bool:
-    for dec in node.decorator_list:
-        call = dec.func if isinstance(dec, ast.Call) else dec
-        name = call.attr if isinstance(call, ast.Attribute) else getattr(call, "id", "")
-        if name in ("jit", "njit"):
-            return True
-    return False
+def _package_copy(tmp_path: Path, monkeypatch) -> Path:
+    copy = tmp_path / "spacectl"
+    shutil.copytree(PACKAGE, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(jitcache, "PACKAGE", copy)
+    return copy
 
 
-def _kernel_dependencies(path: Path) -> tuple[bool, set[Path]]:
-    """Whether a module defines compiled functions, and the spacectl files whose names those functions use."""
-    tree = ast.parse(path.read_text())
-    imported: dict[str, Path] = {}
-    for node in tree.body:
-        if isinstance(node, ast.ImportFrom) and node.level > 0:
-            source = _module_path(path, node.level, node.module)
-            for alias in node.names:
-                as_module = _module_path(path, node.level, f"{node.module}.{alias.name}" if node.module else alias.name)
-                imported[alias.asname or alias.name] = as_module if as_module.is_file() else source
-    jitted = [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef) and _is_jitted(n)]
-    used = {n.id for f in jitted for n in ast.walk(f) if isinstance(n, ast.Name)}
-    return bool(jitted), {imported[name] for name in used if name in imported}
+def test_kernel_files_follow_the_names_compiled_code_uses(tmp_path, monkeypatch):
+    """A module with a compiled function is a kernel file, and so is a module it takes a constant from
+    (numba freezes it into the machine code); a module it imports only for Python code is not."""
+    pkg = tmp_path / "pkg"
+    (pkg / "sub").mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    (pkg / "sub" / "__init__.py").write_text("")
+    (pkg / "sub" / "consts.py").write_text("K = 2.0\n")
+    (pkg / "python_only.py").write_text("def describe():\n    return 'no numba here'\n")
+    (pkg / "kernel.py").write_text(
+        "from numba import njit\n\nfrom .python_only import describe\nfrom .sub.consts import K\n\n\n"
+        "@njit(cache=True)\ndef f(x):\n    return K * x\n\n\ndef g():\n    return describe()\n"
+    )
+    monkeypatch.setattr(jitcache, "PACKAGE", pkg)
+    assert jitcache.kernel_files() == [pkg / "kernel.py", pkg / "sub" / "consts.py"]
 
 
-def test_kernel_modules_cover_every_compiled_function_and_what_it_uses():
-    listed = {PACKAGE / name for name in _jitcache.KERNEL_MODULES}
-    assert all(p.is_file() for p in listed)
-    for path in sorted(PACKAGE.rglob("*.py")):
-        has_kernels, deps = _kernel_dependencies(path)
-        rel = path.relative_to(PACKAGE)
-        if has_kernels:
-            assert path in listed, f"{rel} defines compiled functions but is not in KERNEL_MODULES"
-            missing = {d.relative_to(PACKAGE).as_posix() for d in deps - listed}
-            assert not missing, f"compiled code in {rel} uses names from {missing}, not in KERNEL_MODULES"
+def test_every_module_with_compiled_code_is_a_kernel_file():
+    """Seen from the imported package: each module that defines a numba function is in the key."""
+    files = set(jitcache.kernel_files())
+    defining = set()
+    for info in pkgutil.walk_packages([str(PACKAGE)], "spacectl."):
+        if info.name.endswith("__main__"):
+            continue
+        module = importlib.import_module(info.name)
+        for value in vars(module).values():
+            if is_jitted(value) and value.py_func.__module__ == module.__name__:
+                defining.add(Path(module.__file__))
+    assert PACKAGE / "model" / "dynamics.py" in defining
+    assert defining <= files, sorted(p.relative_to(PACKAGE).as_posix() for p in defining - files)
+    assert PACKAGE / "cli" / "app.py" not in files
 
 
 def test_cache_key_ignores_non_kernel_modules(tmp_path, monkeypatch):
-    """Editing the CLI or the report leaves the key alone; editing a kernel changes it."""
-    copy = tmp_path / "spacectl"
-    for name in (*_jitcache.KERNEL_MODULES, "cli/app.py"):
-        (copy / name).parent.mkdir(parents=True, exist_ok=True)
-        (copy / name).write_bytes((PACKAGE / name).read_bytes())
-    monkeypatch.setattr(_jitcache, "PACKAGE", copy)
-    before = _jitcache.kernel_digest()
-    (copy / "cli/app.py").write_text("# edited\n")
-    assert _jitcache.kernel_digest() == before
-    (copy / "model/dynamics.py").write_text((copy / "model/dynamics.py").read_text() + "\n# edited\n")
-    assert _jitcache.kernel_digest() != before
+    """Editing the CLI leaves the key alone; editing a kernel, or adding a module with compiled code,
+    changes it."""
+    copy = _package_copy(tmp_path, monkeypatch)
+    before = jitcache.kernel_digest()
+    (copy / "cli" / "app.py").write_text("# edited\n")
+    assert jitcache.kernel_digest() == before
+    dynamics = copy / "model" / "dynamics.py"
+    dynamics.write_text(dynamics.read_text() + "\n# edited\n")
+    edited = jitcache.kernel_digest()
+    assert edited != before
+    (copy / "sim" / "extra.py").write_text("from ..model.spatial import jit\n\n\n@jit\ndef one():\n    return 1.0\n")
+    assert jitcache.kernel_digest() != edited
+
+
+def test_the_remembered_kernel_files_follow_an_edit(tmp_path, monkeypatch):
+    copy = _package_copy(tmp_path, monkeypatch)
+    memo = tmp_path / "memo"
+    assert jitcache.kernel_digest(memo) == jitcache.kernel_digest()
+    assert len(list(memo.iterdir())) == 1
+    (copy / "sim" / "extra.py").write_text("from numba import njit\n\n\n@njit\ndef one():\n    return 1.0\n")
+    assert jitcache.kernel_digest(memo) == jitcache.kernel_digest()
+    assert copy / "sim" / "extra.py" in jitcache.kernel_files()
+
+
+def test_a_generated_module_is_written_once_and_imported_once(tmp_path, monkeypatch):
+    monkeypatch.setattr(jitcache, "CACHE_DIR", tmp_path)
+    source = "VALUE = 41 + 1\n"
+    module = jitcache.generated_module("test_once", source)
+    assert module.VALUE == 42 and jitcache.generated_module("test_once", source) is module
+    path = Path(module.__file__)
+    assert path.parent == tmp_path / "generated" and path.read_text() == source
+    assert path.stat().st_mtime == jitcache.GENERATED_MTIME  # the same numba stamp for every writer
+    other = jitcache.generated_module("test_once", "VALUE = 7\n")
+    assert other.VALUE == 7 and Path(other.__file__) != path  # another source, another module
+    assert [p.name for p in path.parent.iterdir() if p.name.startswith(".")] == []  # nothing half-written
+    for name in (module.__name__, other.__name__):
+        sys.modules.pop(name)
+
+
+PLUGIN = Path(__file__).parent / "plugin_pd"
+
+FRESH_RUN = """
+import dataclasses, json, sys
+from pathlib import Path
+from spacectl.scenario.load import load_scenario
+import spacectl_pd_plugin as plugin
+
+scenario = load_scenario(Path(sys.argv[1]))
+sim = scenario.spec.simulation.model_copy(update={"duration": 0.01})
+config = plugin.PDConfig(type="pd_jit", period=0.002, kp=100.0, kd=10.0)
+controllers = {"pd_jit": plugin.JIT_TYPE.build("pd_jit", config, scenario.robot)}
+spec = scenario.spec.model_copy(update={"simulation": sim})
+scenario = dataclasses.replace(scenario, spec=spec, controllers=controllers)
+phases = []
+for _ in range(2):
+    run = scenario.simulate("pd_jit", progress=lambda phase, t: phases.append(phase))
+print(json.dumps({"phases": [p for p in phases if p != "running"], "F": run.F[-1].tolist()}))
+"""
+
+
+@pytest.mark.slow
+def test_a_third_party_law_is_compiled_once_then_loaded_by_later_processes(tmp_path):
+    """The jitted plugin's loop: the first process compiles or loads it, a later process loads it from the
+    cache (numba's own cache, through the generated module) and computes the same forces."""
+    script = tmp_path / "fresh_run.py"
+    script.write_text(FRESH_RUN)
+    case_a = Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(PLUGIN), os.environ.get("PYTHONPATH", "")])}
+    runs = []
+    for _ in range(2):
+        out = subprocess.run([sys.executable, str(script), str(case_a)], env=env, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        runs.append(json.loads(out.stdout))
+    assert runs[0]["phases"] in (["compiling"], ["loading"])  # the second run of a process announces nothing
+    assert runs[1]["phases"] == ["loading"]
+    assert runs[1]["F"] == runs[0]["F"]
