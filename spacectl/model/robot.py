@@ -13,13 +13,13 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
 
-import numba
 import numpy as np
 
 from ..schema.robot import RobotFile
 from . import dynamics, kinematics
 from .coordinates import PLANAR_BASE, SPATIAL_BASE
 from .entry import entry_for
+from .numba_compat import resolved
 from .payload import RigidBody, combine
 from .tree import PLANAR, Data, Model, ModelRef, make_workspace, model_ref, pack
 
@@ -143,15 +143,15 @@ class Robot:
     def _call(self, kernel, *args, into: str | None = None):
         """kernel(model, data, *args) on this thread's workspace through the kernel's compiled entry
         (:func:`spacectl.model.entry.entry_for`) and its overload for these types, resolved (compiled or loaded
-        from the cache) at the first call: numba's per-call type dispatch costs more than H for 9 DOF.
+        from the cache) at the first call (:func:`spacectl.model.numba_compat.resolved`): numba's per-call
+        type dispatch costs more than H for 9 DOF.
         With ``into``, a copy of that field of the Data (where the kernel wrote its result) is returned."""
         data, arrays = self._workspace()
         compiled = self._entries.get((kernel, into))
         if compiled is None:
             entry = entry_for(kernel, result=into is None)
             entry(data, args)  # compiles, or loads from the cache
-            overload = entry.overloads.get((numba.typeof(data), numba.typeof(args)))
-            compiled = self._entries[(kernel, into)] = entry if overload is None else overload.entry_point
+            compiled = self._entries[(kernel, into)] = resolved(entry, data, args)
         result = compiled(data, args)
         return result if into is None else arrays[into].copy()
 
