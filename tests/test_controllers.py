@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from spacectl.control.registry import controller_types as cached_types
 from spacectl.control.switching import SAT, SGN, switch
 from spacectl.control.tde_smc import TYPE as TDE
 from spacectl.control.tde_smc import TDESMCConfig
+from spacectl.model.jitcache import CACHE_DIR
 
 PLUGIN = Path(__file__).parent / "plugin_pd"
 
@@ -143,7 +143,8 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
         loop = loop_for(controller.law)
         assert loop_for(controller.law) is loop  # once per law and process
         if name != "pd":
-            assert os.path.exists(loop._cache._cache_file._index_path), name  # numba's on-disk cache
+            generated = Path(sys.modules[loop.py_func.__module__].__file__)
+            assert generated.parent == CACHE_DIR / "generated", name  # numba caches it there, as any module
             again = scenario.simulate(name)
             np.testing.assert_array_equal(again.F, run.F)
             assert again.compile_time < 0.5, name  # the compiled loop is reused, not rebuilt
