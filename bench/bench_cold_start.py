@@ -1,5 +1,5 @@
 """Seconds from ``spacectl run`` to its first result with an empty compile cache, and after an edit to a
-module that is not a kernel (the CLI): the compile-once property of spacectl/_jitcache.py, measured.
+module that is not a kernel (the CLI): the compile-once property of spacectl/model/jitcache.py, measured.
 
 Run by ``make bench``. The package is copied (times kept) into a temporary folder with a fresh cache folder,
 so that neither the checkout nor the user's cache is touched. ``spacectl run`` of Case A (three controllers)
@@ -48,10 +48,10 @@ def main() -> int:
         print(f"cold start (empty cache), Case A --jobs 1: first result after {first:.1f} s, all three {total:.1f} s")
         first, total = timed_run(parent, cache, out)
         print(f"warm (cache filled):                       first result after {first:.1f} s, all three {total:.1f} s")
-        cli = parent / "spacectl" / "cli.py"
+        cli = parent / "spacectl" / "cli" / "app.py"
         cli.write_text(cli.read_text() + "\n# an edit to a module that is not a kernel\n")
         first, total = timed_run(parent, cache, out)
-        print(f"after an edit to spacectl/cli.py:          first result after {first:.1f} s, all three {total:.1f} s")
+        print(f"after an edit to spacectl/cli/app.py:      first result after {first:.1f} s, all three {total:.1f} s")
     return 0
 
 

@@ -12,6 +12,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from numba.extending import is_jitted
 
@@ -137,3 +138,51 @@ def test_a_third_party_law_is_compiled_once_then_loaded_by_later_processes(tmp_p
     assert runs[0]["phases"] in (["compiling"], ["loading"])  # the second run of a process announces nothing
     assert runs[1]["phases"] == ["loading"]
     assert runs[1]["F"] == runs[0]["F"]
+
+
+@pytest.fixture
+def pd_case_a(monkeypatch):
+    """Case A shortened to 10 ms, and the plugin's jitted PD controller for it."""
+    import dataclasses
+
+    from spacectl.scenario.load import load_scenario
+
+    monkeypatch.syspath_prepend(str(PLUGIN))
+    import spacectl_pd_plugin as plugin
+
+    scenario = load_scenario(Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml")
+    sim = scenario.spec.simulation.model_copy(update={"duration": 0.01})
+    scenario = dataclasses.replace(scenario, spec=scenario.spec.model_copy(update={"simulation": sim}))
+    config = plugin.PDConfig(type="pd_jit", period=0.002, kp=100.0, kd=10.0)
+    return scenario, plugin.JIT_TYPE.build("pd_jit", config, scenario.robot)
+
+
+def test_a_kernel_not_importable_by_name_gets_an_entry_compiled_in_the_process(paper_robot):
+    from numba import njit
+
+    from spacectl.model.entry import entry_for
+    from spacectl.model.tree import make_workspace
+
+    def scaled_mass(model, data, factor):
+        return factor * model.mass[0]
+
+    kernel = njit(scaled_mass)  # a local function: no module-level name to import it by
+    data, _ = make_workspace(paper_robot.model)
+    assert entry_for(kernel)(data, (2.0,)) == 2.0 * paper_robot.model.mass[0]
+
+
+@pytest.mark.slow
+def test_a_closure_law_runs_the_compiled_loop_uncached(pd_case_a):
+    """A jitted law without an importable name gets the loop compiled in the process, and the same forces
+    as the same law importable by name."""
+    import dataclasses
+
+    import spacectl_pd_plugin as plugin
+    from numba import njit
+
+    law = njit(plugin.pd_jit_law.py_func)  # the plugin's law, as a closure would be: no importable name
+    scenario, controller = pd_case_a
+    runs = []
+    for c in (controller, dataclasses.replace(controller, law=law)):
+        runs.append(dataclasses.replace(scenario, controllers={"pd_jit": c}).simulate("pd_jit"))
+    np.testing.assert_array_equal(runs[1].F, runs[0].F)

@@ -11,8 +11,11 @@ numba as an ordinary function.
 
 from __future__ import annotations
 
+import contextlib
 import threading
 from collections.abc import Callable
+
+from numba import njit
 
 from .jitcache import generated_module, import_path
 
@@ -34,17 +37,33 @@ _ENTRIES: dict[tuple[Callable, bool], Callable] = {}
 _LOCK = threading.Lock()
 
 
+def _closure_entry(kern: Callable, result: bool) -> Callable:
+    """The entry compiled in each process (a closure over the kernel, which numba does not cache)."""
+
+    def entry(data, args):
+        return kern(data.model, data, *args)
+
+    def entry_void(data, args) -> None:
+        kern(data.model, data, *args)
+
+    return njit(nogil=True)(entry if result else entry_void)
+
+
 def entry_for(kern: Callable, result: bool = True) -> Callable:
-    """The compiled ``(data, args) -> kern(data.model, data, *args)`` for a compiled kernel importable by its
-    name (None returned if not ``result``)."""
+    """The compiled ``(data, args) -> kern(data.model, data, *args)`` (None returned if not ``result``):
+    cached on disk for a kernel importable by its name, compiled in each process for another one or when
+    the cache folder cannot be written."""
     with _LOCK:
         entry = _ENTRIES.get((kern, result))
         if entry is None:
             where = import_path(kern)
-            if where is None:
-                raise ValueError(f"{kern} is not a module-level compiled function importable by its name")
-            module, name = where
-            source = _SOURCE.format(module=module, name=name, action="return " if result else "")
-            stem = f"entry_{module}_{name}{'' if result else '_void'}".replace(".", "_")
-            entry = _ENTRIES[(kern, result)] = generated_module(stem, source).entry
+            if where is not None:
+                module, name = where
+                source = _SOURCE.format(module=module, name=name, action="return " if result else "")
+                stem = f"entry_{module}_{name}{'' if result else '_void'}".replace(".", "_")
+                with contextlib.suppress(OSError):
+                    entry = generated_module(stem, source).entry
+            if entry is None:
+                entry = _closure_entry(kern, result)
+            _ENTRIES[(kern, result)] = entry
         return entry

@@ -31,7 +31,7 @@ from numba import njit
 from numba.extending import is_jitted
 
 from ..control.base import Controller
-from ..model.jitcache import generated_module, import_path, kernel_files, source_digest
+from ..model.jitcache import PACKAGE, generated_module, import_path, kernel_files, source_digest
 from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
@@ -58,8 +58,9 @@ def _run(
 ):  # fmt: skip
     """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
     impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
-    far, diverged_at or -1). Compiled once per law, in the law's own generated module (:func:`loop_for`),
-    which caches it; ``_run.py_func`` runs a plain-Python law.
+    far, diverged_at or -1). Compiled once per law, inlined into the law's own generated module
+    (:func:`loop_for`), which numba caches: inlined, the law argument folds away, where a call would pass
+    the law's dispatcher by value, a pointer numba does not cache. ``_run.py_func`` runs a plain-Python law.
 
     The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
     before t = latency), and its e, de against it; the recorded e and q_d, dq_d stay against q_d(t) (Eq. 43).
@@ -121,32 +122,37 @@ def loop_for(law: Callable) -> Callable:
     made once per law and process. A numba-compiled law importable by its name gets a generated module
     (:func:`~spacectl.model.jitcache.generated_module`) whose loop numba caches on disk, under a name that
     carries a digest of the law's sources, so that an edited plugin is recompiled; another compiled law
-    (a closure, say) a loop compiled in each process; a plain-Python law the loop's source, uncompiled."""
+    (a closure, say), or any when the cache folder cannot be written, a loop compiled in each process; a
+    plain-Python law the loop's source, uncompiled."""
     with _LOOPS_LOCK:
         loop = _LOOPS.get(law)
         if loop is None:
             where = import_path(law) if is_jitted(law) else None
+            loop = functools.partial(_run if is_jitted(law) else _run.py_func, law)
             if where is not None:
                 module, name = where
                 params = ", ".join(list(inspect.signature(_run.py_func).parameters)[1:])
                 digest = _law_digest(law)
                 source = _LOOP_SOURCE.format(module=module, name=name, params=params, digest=digest)
                 stem = re.sub(r"\W", "_", f"loop_{module}_{name}_{digest}")
-                loop = generated_module(stem, source).run
-            else:
-                loop = functools.partial(_run if is_jitted(law) else _run.py_func, law)
+                with contextlib.suppress(OSError):  # a cache folder that cannot be written: compiled per process
+                    loop = generated_module(stem, source).run
             _LOOPS[law] = loop
         return loop
 
 
 def _law_digest(law) -> str:
     """A digest of the sources a compiled law's machine code comes from: its module and the modules its
-    compiled functions take names from (:func:`~spacectl.model.jitcache.kernel_files`)."""
+    compiled functions take names from (:func:`~spacectl.model.jitcache.kernel_files`); "spacectl" for a
+    built-in law, whose sources already key the cache folder."""
     module = sys.modules.get(law.py_func.__module__)
     path = getattr(module, "__file__", None)
     if path is None or not os.path.isfile(path):
         return hashlib.sha256(law.py_func.__code__.co_code).hexdigest()[:12]
-    return source_digest(kernel_files([Path(path).resolve()]))[:12]
+    path = Path(path).resolve()
+    if path.is_relative_to(PACKAGE):
+        return "spacectl"
+    return source_digest(kernel_files([path]))[:12]
 
 
 class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the run)
