@@ -104,21 +104,26 @@ def test_a_generated_module_is_written_once_and_imported_once(tmp_path, monkeypa
 PLUGIN = Path(__file__).parent / "plugin_pd"
 
 FRESH_RUN = """
-import dataclasses, json, sys
+import dataclasses, json, logging, sys
 from pathlib import Path
+import spacectl
 from spacectl.scenario.load import load_scenario
 import spacectl_pd_plugin as plugin
 
+notices = []
+handler = logging.Handler(logging.INFO)
+handler.emit = lambda record: notices.append(record.getMessage().split()[0])  # "compiling" or "loading"
+logging.getLogger("spacectl").addHandler(handler)
+logging.getLogger("spacectl").setLevel(logging.INFO)
 scenario = load_scenario(Path(sys.argv[1]))
 sim = scenario.spec.simulation.model_copy(update={"duration": 0.01})
 config = plugin.PDConfig(type="pd_jit", period=0.002, kp=100.0, kd=10.0)
 controllers = {"pd_jit": plugin.JIT_TYPE.build("pd_jit", config, scenario.robot)}
 spec = scenario.spec.model_copy(update={"simulation": sim})
 scenario = dataclasses.replace(scenario, spec=spec, controllers=controllers)
-phases = []
 for _ in range(2):
-    run = scenario.simulate("pd_jit", progress=lambda phase, t: phases.append(phase))
-print(json.dumps({"phases": [p for p in phases if p != "running"], "F": run.F[-1].tolist()}))
+    run = spacectl.simulate(scenario, "pd_jit")
+print(json.dumps({"phases": [n for n in notices if n in ("compiling", "loading")], "F": run.F[-1].tolist()}))
 """
 
 
@@ -180,9 +185,11 @@ def test_a_closure_law_runs_the_compiled_loop_uncached(pd_case_a):
     import spacectl_pd_plugin as plugin
     from numba import njit
 
+    import spacectl
+
     law = njit(plugin.pd_jit_law.py_func)  # the plugin's law, as a closure would be: no importable name
     scenario, controller = pd_case_a
     runs = []
     for c in (controller, dataclasses.replace(controller, law=law)):
-        runs.append(dataclasses.replace(scenario, controllers={"pd_jit": c}).simulate("pd_jit"))
+        runs.append(spacectl.simulate(dataclasses.replace(scenario, controllers={"pd_jit": c}), "pd_jit"))
     np.testing.assert_array_equal(runs[1].F, runs[0].F)
