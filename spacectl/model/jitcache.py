@@ -107,9 +107,11 @@ def _package_kernel_files(memo_dir: Path) -> list[Path]:
     """:func:`kernel_files` of the package, remembered in ``memo_dir`` under a digest of every package
     module's path, size and modification time (parsing them costs tens of ms at every start)."""
     stamps = hashlib.sha256(str(PACKAGE).encode())
-    for path in sorted(PACKAGE.rglob("*.py")):
-        st = path.stat()
-        stamps.update(f"{path.relative_to(PACKAGE).as_posix()}:{st.st_size}:{st.st_mtime_ns};".encode())
+    for folder, subfolders, names in os.walk(PACKAGE):  # os.walk: a fifth of Path.rglob's time here
+        subfolders.sort()
+        for name in sorted(n for n in names if n.endswith(".py")):
+            st = os.stat(os.path.join(folder, name))
+            stamps.update(f"{folder}/{name}:{st.st_size}:{st.st_mtime_ns};".encode())
     memo = memo_dir / f"kernel-files-{stamps.hexdigest()[:16]}.txt"
     with contextlib.suppress(OSError):
         return [PACKAGE / name for name in memo.read_text(encoding="utf-8").split()]
