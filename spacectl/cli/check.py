@@ -20,18 +20,12 @@ from ..files.fileio import write_text_atomic
 from ..files.yamlio import load_yaml
 from ..run.exits import Exit
 from .app import app, console, guarded, usage_error
-from .stored import BROKEN_HELP, SkipBroken, collect_runs
+from .stored import BROKEN_HELP, RunPaths, SkipBroken, collect_runs
 
 if TYPE_CHECKING:  # spacectl.views.check is imported by these commands only, not by every spacectl command
     from ..views.check import CheckResult, Tolerances
 
 __all__ = ["baseline", "check_runs"]
-
-
-RunPaths = Annotated[
-    list[Path],
-    typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
-]
 
 
 class CheckFormat(str, Enum):

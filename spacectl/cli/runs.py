@@ -23,7 +23,7 @@ from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
 from .app import app, console, guarded, usage_error
 from .progress import RunProgress
 from .shipped import FILE_HELP, shipped_paths
-from .stored import BROKEN_HELP, SkipBroken, collect_runs, say_broken
+from .stored import BROKEN_HELP, RunPaths, SkipBroken, collect_runs, say_broken
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -211,10 +211,7 @@ _COMPARE_HELP = "\n\n".join(
 @app.command(help=_COMPARE_HELP)
 @guarded
 def compare(
-    runs: Annotated[
-        list[Path],
-        typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
-    ],
+    runs: RunPaths,
     metric: Annotated[Metric, typer.Option("--metric", help="Which indicator to tabulate.")] = Metric.rms_error,
     reference: Annotated[
         Path | None,
@@ -264,10 +261,7 @@ _REPORT_HELP = "\n\n".join(
 @app.command(help=_REPORT_HELP)
 @guarded
 def report(
-    runs: Annotated[
-        list[Path],
-        typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
-    ],
+    runs: RunPaths,
     out: Annotated[
         Path, typer.Option("--out", "-o", metavar="FILE", help="FILE.html or FILE.md to write.", show_default=False)
     ],

@@ -13,7 +13,7 @@ from ..run.exits import Exit
 from ..store.runs import BrokenRun, NotARunError, StoredRun, scan_runs
 from .app import usage_error
 
-__all__ = ["BROKEN_HELP", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
+__all__ = ["BROKEN_HELP", "RunPaths", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
 
 BROKEN_HELP = (
     "A run's identity is its place in the store (DIR/SCENARIO/CONTROLLER). A run whose files are missing, "
@@ -21,6 +21,11 @@ BROKEN_HELP = (
     "negative or non-finite indicators is broken: each is named on stderr with the reason, the others are still "
     "used, and the exit status is 2; --skip-broken says 'skipped:' instead and goes on (exit 0)."
 )
+RunPaths = Annotated[
+    list[Path],
+    typer.Argument(metavar="RUN", help="Run directories or run stores (every run under them).", show_default=False),
+]
+"""A command's stored runs: run directories or stores, as compare, report, baseline and check take them."""
 SkipBroken = Annotated[
     bool, typer.Option("--skip-broken", help="Skip broken runs (still named on stderr) instead of exiting 2.")
 ]
