@@ -4,11 +4,14 @@ section."""
 
 from __future__ import annotations
 
+import os
+import signal
+import subprocess
 from importlib import metadata
 from pathlib import Path
 
 import pytest
-from support.cli import COMMANDS, Cli
+from support.cli import COMMANDS, SPACECTL, Cli
 
 from spacectl.files.yamlio import parse_yaml
 from spacectl.scenario.load import load_scenario
@@ -72,3 +75,17 @@ def test_list_covers_every_section(cli: Cli) -> None:
         assert section in text, section
     for field in ScenarioFile.model_fields:
         assert f"\n    {field} " in text or field in ("robot", "controllers", "disturbances"), field
+
+
+@pytest.mark.slow
+def test_a_reader_that_leaves_stops_the_command_quietly(cli: Cli) -> None:
+    """``spacectl examples | head -1`` once head has gone: the pipe is closed under the command, which stops
+    without an error line, 128 + SIGPIPE as the shell's own tools do."""
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before the first write: every write meets a closed pipe
+    try:
+        done = subprocess.run([str(SPACECTL), "examples"], stdout=write, stderr=subprocess.PIPE, text=True, timeout=60)
+    finally:
+        os.close(write)
+    assert done.returncode == 128 + signal.SIGPIPE
+    assert done.stderr == ""

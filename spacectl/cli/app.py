@@ -91,6 +91,9 @@ def guarded(func: F) -> F:
             raise typer.Exit(Exit.INVALID) from None
         except (typer.Exit, typer.Abort, typer.TyperException):
             raise
+        except BrokenPipeError:  # the reader left (spacectl examples | head): stop quietly, as cat does
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more to flush at exit
+            raise typer.Exit(interrupted(signal.SIGPIPE)) from None
         except KeyboardInterrupt:  # before any run started (runs trap the signal: spacectl.run.interrupts)
             typer.echo("interrupted: nothing was written", err=True)
             raise typer.Exit(interrupted(signal.SIGINT)) from None
