@@ -68,11 +68,17 @@ class Kinematics:
         return float(np.arctan2(R[1, 0], R[0, 0]))
 
 
-def _f64(x) -> np.ndarray:
-    """x as the contiguous float64 vector the compiled kernels are typed for."""
-    a = np.ascontiguousarray(x, dtype=np.float64)
-    if a.ndim != 1:
-        raise ValueError(f"expected a vector, got an array of shape {a.shape}")
+_FLOAT64 = np.dtype(np.float64)
+_UNPICKLED = ("_local", "_entries", "_void_entries", "kernel_model")
+_contiguous = np.ascontiguousarray  # bound once: the per-call cost of H is counted in hundreds of ns
+
+
+def _f64(x, n: int) -> np.ndarray:
+    """x as the contiguous float64 vector of length n the compiled kernels are typed for (x itself if it is
+    one). The length is checked here because the kernels do not check bounds."""
+    a = _contiguous(x, _FLOAT64)
+    if a.ndim != 1 or len(a) != n:
+        raise ValueError(f"expected a vector of length {n}, got an array of shape {a.shape}")
     return a
 
 
@@ -88,7 +94,8 @@ class Robot:
         self.model: Model = pack(description, self.overrides)
         m = self.model
         self._local = threading.local()
-        self._entries: dict[tuple[Callable, str | None], Callable] = {}
+        self._entries: dict[Callable, Callable] = {}  # the resolved entries returning the kernel's result
+        self._void_entries: dict[Callable, Callable] = {}  # those of kernels writing it into the Data
         self.name = description.name
         self.kind = description.kind
         self.arm_names: tuple[str, ...] = description.arm_names
@@ -126,10 +133,10 @@ class Robot:
     def __getstate__(self) -> dict:
         """Pickled without its per-thread workspaces, kernel model and resolved entry points (made again on
         use)."""
-        return {k: v for k, v in self.__dict__.items() if k not in ("_local", "_entries", "kernel_model")}
+        return {k: v for k, v in self.__dict__.items() if k not in _UNPICKLED}
 
     def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state, _local=threading.local(), _entries={})
+        self.__dict__.update(state, _local=threading.local(), _entries={}, _void_entries={})
 
     # -- calling the kernels ----------------------------------------------------------------------------
     @cached_property
@@ -143,70 +150,87 @@ class Robot:
         return self._workspace()[0]
 
     def _workspace(self) -> tuple[Data, dict[str, np.ndarray]]:
-        workspace = getattr(self._local, "workspace", None)
-        if workspace is None:
+        try:
+            return self._local.workspace
+        except AttributeError:
             workspace = self._local.workspace = make_workspace(self.model, self.kernel_model)
-        return workspace
+            return workspace
 
-    def _call(self, kernel, *args, into: str | None = None):
-        """kernel(model, data, *args) on this thread's workspace through the kernel's compiled entry
-        (:func:`spacectl.model.entry.entry_for`) and its overload for these types, resolved (compiled or loaded
-        from the cache) at the first call (:func:`spacectl.model.numba_compat.resolved`): numba's per-call
-        type dispatch costs more than H for 9 DOF.
-        With ``into``, a copy of that field of the Data (where the kernel wrote its result) is returned."""
-        data, arrays = self._workspace()
-        compiled = self._entries.get((kernel, into))
+    def _entry(self, kernel: Callable, result: bool, data: Data, args: tuple) -> Callable:
+        """The kernel's compiled entry (:func:`spacectl.model.entry.entry_for`), its overload for these types
+        resolved (compiled or loaded from the cache) at the first call
+        (:func:`spacectl.model.numba_compat.resolved`): numba's per-call type dispatch costs more than H for 9
+        DOF."""
+        entries = self._entries if result else self._void_entries
+        compiled = entries.get(kernel)
         if compiled is None:
-            entry = entry_for(kernel, result=into is None)
+            entry = entry_for(kernel, result=result)
             entry(data, args)  # compiles, or loads from the cache
-            compiled = self._entries[(kernel, into)] = resolved(entry, data, args)
-        result = compiled(data, args)
-        return result if into is None else arrays[into].copy()
+            compiled = entries[kernel] = resolved(entry, data, args)
+        return compiled
+
+    def _call(self, kernel: Callable, *args):
+        """kernel(model, data, *args) on this thread's workspace, its result as the kernel returns it."""
+        data = self._workspace()[0]
+        return self._entry(kernel, True, data, args)(data, args)
+
+    def _into(self, field: str, kernel: Callable, *args) -> np.ndarray:
+        """kernel(model, data, *args) on this thread's workspace, for a kernel that writes its result into a
+        field of the Data: a copy of that field (the caller's own array, not the workspace's), made by
+        Python, which is cheaper than boxing an array returned by compiled code. The one path of H, C and
+        ddq, kept lean (the Python around the kernel is what Pinocchio's crba is compared on)."""
+        try:
+            data, arrays = self._local.workspace
+        except AttributeError:
+            data, arrays = self._workspace()
+        compiled = self._void_entries.get(kernel) or self._entry(kernel, False, data, args)
+        compiled(data, args)
+        return arrays[field].copy()
 
     # -- dynamics (Eqs. 4-23) -------------------------------------------------------------------------
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         """H(q), Eqs. 6-9, by the composite-rigid-body algorithm (:func:`spacectl.model.dynamics.crba`)."""
-        return self._call(dynamics.mass_matrix, _f64(q), into="H")
+        return self._into("H", dynamics.mass_matrix, _f64(q, self.nq))
 
     def bias_forces(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """C(q, dq), Eqs. 10-23, by the recursive Newton-Euler algorithm (:func:`spacectl.model.dynamics.rnea_bias`)."""
-        return self._call(dynamics.bias_forces, _f64(q), _f64(dq), into="C")
+        return self._into("C", dynamics.bias_forces, _f64(q, self.nq), _f64(dq, self.nv))
 
     def forward_dynamics(
         self, q: np.ndarray, dq: np.ndarray, F: np.ndarray, f_ext: np.ndarray | None = None
     ) -> np.ndarray:
         """ddq solving H ddq = F - C - f_ext (Eq. 28 with f_ext = f_D); raises
         :class:`NotPositiveDefiniteError` if H(q) is not positive definite."""
-        F = _f64(F)
+        F = _f64(F, self.nv)
         if f_ext is not None:
-            F = F - _f64(f_ext)
+            F = F - _f64(f_ext, self.nv)
         status = self._workspace()[1]["status"]
         status[0] = 0
-        ddq = self._call(dynamics.forward_dynamics, _f64(q), _f64(dq), F, into="ddq")
+        ddq = self._into("ddq", dynamics.forward_dynamics, _f64(q, self.nq), _f64(dq, self.nv), F)
         if status[0] == NOT_POSITIVE_DEFINITE:
             raise NotPositiveDefiniteError(f"robot {self.name!r}: the mass matrix is not positive definite at q = {q}")
         return ddq
 
     def momentum(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """[P, L]: linear momentum and angular momentum about the inertial origin."""
-        return self._call(dynamics.momentum, _f64(q), _f64(dq))
+        return self._call(dynamics.momentum, _f64(q, self.nq), _f64(dq, self.nv))
 
     def kinetic_energy(self, q: np.ndarray, dq: np.ndarray) -> float:
         """T of Eq. 1."""
-        return self._call(dynamics.kinetic_energy, _f64(q), _f64(dq))
+        return self._call(dynamics.kinetic_energy, _f64(q, self.nq), _f64(dq, self.nv))
 
     # -- kinematics -----------------------------------------------------------------------------------
     def forward_kinematics(self, q: np.ndarray) -> Kinematics:
-        R, o, r, z, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q))
+        R, o, r, z, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q, self.nq))
         return Kinematics(R.copy(), o.copy(), r.copy(), z.copy(), Rt, pt, self.arm_names)
 
     def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
-        return self._call(kinematics.body_jacobians, _f64(q))
+        return self._call(kinematics.body_jacobians, _f64(q, self.nq))
 
     def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
         """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
-        return self._call(kinematics.tip_jacobian, _f64(q), self.arm_names.index(arm))
+        return self._call(kinematics.tip_jacobian, _f64(q, self.nq), self.arm_names.index(arm))
 
     # -- variants -------------------------------------------------------------------------------------
     def with_links(self, overrides: Overrides) -> Robot:
