@@ -7,6 +7,10 @@ entry takes the Data alone (it carries its :class:`~spacectl.model.tree.ModelRef
 unbox instead of the Model's arrays. Each entry is a generated module importing its kernel by name
 (:func:`spacectl.model.jitcache.generated_module`), made once per kernel and process and cached on disk by
 numba as an ordinary function.
+
+The entries keep the GIL (no ``nogil``): releasing and taking it back costs about a tenth of H for 9 DOF,
+for calls of a few microseconds, most of them Python; the closed loop, which runs for seconds from threads,
+releases it (:mod:`spacectl.sim.loop`).
 """
 
 from __future__ import annotations
@@ -28,7 +32,7 @@ from numba import njit
 from {module} import {name} as kernel
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True)
 def entry(data, args):
     {action}kernel(data.model, data, *args)
 '''
@@ -46,7 +50,7 @@ def _closure_entry(kern: Callable, result: bool) -> Callable:
     def entry_void(data, args) -> None:
         kern(data.model, data, *args)
 
-    return njit(nogil=True)(entry if result else entry_void)
+    return njit(entry if result else entry_void)
 
 
 def entry_for(kern: Callable, result: bool = True) -> Callable:
