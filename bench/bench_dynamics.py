@@ -6,6 +6,11 @@ also compiles the numba kernels) on the same random state, Pinocchio on the
 URDF that :func:`spacectl.formats.urdf.robot_to_urdf` exports. The Pinocchio columns are in Pinocchio's own
 coordinates (no conversion): they time the algorithms, not the comparison of tests/test_pinocchio.py.
 
+Like for like: spacectl returns the caller's own array (a copy of its workspace; H full and symmetric),
+while ``pin.crba``, ``pin.rnea`` and ``pin.aba`` return a reference to ``data.M``, ``data.tau`` and
+``data.ddq`` (no copy; crba fills only the upper triangle of M). So each row gives two ratios: to the call
+alone, and to the call plus ``.copy()`` of what it returns (``+copy``).
+
 A second table times the kernels as the closed loop calls them, from compiled code (a numba loop of
 ``INNER`` calls on a moving state, so that nothing is hoisted out of it): ``mass_matrix_and_bias`` (what a
 model-based law calls each sample), ``forward_dynamics`` (four per RK4 step) and their parts.
@@ -68,8 +73,8 @@ def microseconds(fn: Callable[[], object]) -> float:
     return 1e6 * statistics.median(timer.repeat(repeat=REPEATS, number=number)) / number
 
 
-def rows(robot: Robot) -> list[tuple[str, float, str, float]]:
-    """(spacectl call, us, Pinocchio call, us) for H, C and forward dynamics."""
+def rows(robot: Robot) -> list[tuple[str, float, str, float, float]]:
+    """(spacectl call, us, Pinocchio call, us, us with a copy of its result) for H, C and forward dynamics."""
     model, data = pinocchio_model(robot)
     q, dq, F = state(robot)
     zero = np.zeros(robot.nv)
@@ -88,7 +93,10 @@ def rows(robot: Robot) -> list[tuple[str, float, str, float]]:
             lambda: pin.aba(model, data, q, dq, F),
         ),
     ]
-    return [(ours, microseconds(f), theirs, microseconds(g)) for ours, f, theirs, g in pairs]
+    return [
+        (ours, microseconds(f), theirs, microseconds(g), microseconds(lambda g=g: g().copy()))
+        for ours, f, theirs, g in pairs
+    ]
 
 
 INNER = 1000
@@ -130,15 +138,21 @@ def compiled_rows(robot: Robot) -> list[tuple[str, float]]:
 
 
 def main() -> int:
-    header = f"{'robot':<20} {'nv':>3}  {'spacectl':<17} {'us':>9}  {'pinocchio':<10} {'us':>9}  {'ratio':>6}"
+    header = (
+        f"{'robot':<20} {'nv':>3}  {'spacectl':<17} {'us':>9}  {'pinocchio':<10} {'us':>9}  {'ratio':>6}"
+        f"  {'+copy us':>9}  {'ratio':>6}"
+    )
     print(header)
     print("-" * len(header))
     for path in ROBOTS:
         robot = load(path)
-        for ours, t_ours, theirs, t_pin in rows(robot):
+        for ours, t_ours, theirs, t_pin, t_copy in rows(robot):
             line = f"{robot.name:<20} {robot.nv:>3}  {ours:<17} {t_ours:>9.2f}  {theirs:<10} {t_pin:>9.2f}"
-            print(f"{line}  {t_ours / t_pin:>6.1f}")
-    print(f"(median of {REPEATS} repeats; ratio = spacectl / Pinocchio)")
+            print(f"{line}  {t_ours / t_pin:>6.2f}  {t_copy:>9.2f}  {t_ours / t_copy:>6.2f}")
+    print(
+        f"(median of {REPEATS} repeats; ratio = spacectl / Pinocchio; spacectl returns a copy, Pinocchio a"
+        " reference to its data unless +copy)"
+    )
     print()
     print(f"{'robot':<20} {'nv':>3}  {'called from compiled code':<34} {'us':>7}")
     for path in ROBOTS:
