@@ -76,10 +76,12 @@ def test_diverged_run(paper_store: tuple[Path, Ran, Ran]) -> None:
 
 
 @pytest.mark.slow
-def test_existing_run_is_an_error_and_untouched(cli: Cli, paper_store: tuple[Path, Ran, Ran]) -> None:
+@pytest.mark.parametrize("quiet", [(), ("-q",)], ids=["", "quiet"])
+def test_existing_run_is_an_error_and_untouched(cli: Cli, paper_store: tuple[Path, Ran, Ran], quiet: tuple) -> None:
+    """-q silences progress and the summary, never the reason a run was not made."""
     root, _, _ = paper_store
     before = snapshot(root)
-    again = cli("run", CASE_A, "-c", "tde_smc", "--out", root)
+    again = cli("run", CASE_A, "-c", "tde_smc", "--out", root, *quiet)
     assert again.exit_code == 3  # a run already stored, nothing else wrong
     assert again.stderr.strip() == f"error: case_a/tde_smc: {root / 'case_a' / 'tde_smc'} exists, use --force"
     assert "Traceback" not in again.output

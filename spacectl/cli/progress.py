@@ -53,9 +53,12 @@ class RunProgress:
             self._bar.__exit__(kind, exc, tb)
 
     def note(self, text: str) -> None:
-        """A line above the live display (or on stderr)."""
-        if not self.show:
-            return
+        """A line of progress above the live display (or on stderr); none when not ``show``."""
+        if self.show:
+            self.say(text)
+
+    def say(self, text: str) -> None:
+        """A line that must be read, shown or not (an error): above the live display, or on stderr."""
         if self._bar is not None:
             self._bar.console.print(text, markup=False, highlight=False)
         else:

@@ -102,7 +102,9 @@ def run(
     jobs: Annotated[
         int, typer.Option("--jobs", "-j", min=0, metavar="N", help="Runs in parallel (threads); 0: one per CPU.")
     ] = 0,
-    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress and no summary table.")] = False,
+    quiet: Annotated[
+        bool, typer.Option("--quiet", "-q", help="No progress and no summary table (errors are still said).")
+    ] = False,
     assignments: Annotated[
         list[str] | None,
         typer.Option(
@@ -131,7 +133,7 @@ def run(
 
         def said(outcome: Outcome) -> None:
             if outcome.error:
-                display.note(f"error: {outcome.label}: {outcome.error}")
+                display.say(f"error: {outcome.label}: {outcome.error}")
 
         for outcome in plan.done.values():
             said(outcome)
