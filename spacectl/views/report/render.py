@@ -22,7 +22,7 @@ from ..._version import __version__
 from ...files.fileio import replacing_dir, write_text_atomic
 from ...files.yamlio import dump_yaml
 from ...store.runs import BrokenRun
-from .collect import SCENARIOS_DIR, Collection, ReportError, ScenarioGroup, collect
+from .collect import Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
 from .tables import indicator_tables
@@ -125,7 +125,7 @@ def _scenario(group: ScenarioGroup) -> dict[str, Any]:
     }
 
 
-def build_context(collection: Collection, title: str | None, doc_link: str) -> dict[str, Any]:
+def build_context(collection: Collection, title: str | None) -> dict[str, Any]:
     """Everything the templates show, computed from the collected runs."""
     notes = []
     if collection.paper.missing and not collection.paper.digests:
@@ -148,7 +148,6 @@ def build_context(collection: Collection, title: str | None, doc_link: str) -> d
         "notes": notes,
         "paper": paper,
         "doc": DOC,
-        "doc_link": doc_link,
         "tables": indicator_tables(collection),
         "scenarios": scenarios,
         "figures": figures,
@@ -197,13 +196,6 @@ def write_pages(out: Path, kind: str, context: dict[str, Any], page: str = "repo
     return [write_text_atomic(out, text), *files]
 
 
-def _doc_link(out: Path) -> str:
-    doc = SCENARIOS_DIR.parent / DOC
-    if not doc.is_file():
-        return DOC
-    return Path(os.path.relpath(doc, Path(out).resolve().parent)).as_posix()
-
-
 def write_figures(folder: Path, figures: Sequence[Figure]) -> list[Path]:
     """Write the figures as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
     (atomically: :func:`spacectl.files.fileio.replacing_dir`); returns the files as they are named once in place."""
@@ -231,6 +223,6 @@ def write_report(
     collection = collect(paths, scenarios_dir, skip_broken)
     for broken in collection.broken:
         skipped(broken)
-    context = build_context(collection, title, _doc_link(out))
+    context = build_context(collection, title)
     written = write_pages(out, kind, context)
     return written if kind == "html" else [out, out.with_name(f"{out.stem}_figures")]
