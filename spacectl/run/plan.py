@@ -19,7 +19,7 @@ from ..files.errors import SpacectlFileError
 from ..sim.result import Status
 from ..store.runs import run_dir
 from ..store.sweep import stored_runs
-from .worker import Job, Outcome, ScenarioRecipe
+from .worker import Job, Outcome, ScenarioRecipe, exists_error
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -108,7 +108,7 @@ def plan_runs(
             target = run_dir(root, scenario.name, controller)
             if not force and os.path.lexists(target):
                 plan.done[len(plan.jobs)] = Outcome(
-                    job.name, controller, Status.EXISTS, path=str(target), error=f"{target} exists, use --force"
+                    job.name, controller, Status.EXISTS, path=str(target), error=exists_error(target)
                 )
             plan.jobs.append(job)
     return plan

@@ -32,7 +32,7 @@ if TYPE_CHECKING:
     from ..sim.loop import Progress
     from .interrupts import StopRequest
 
-__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "make_run"]
+__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "exists_error", "make_run"]
 
 
 @dataclass(frozen=True)
@@ -114,6 +114,12 @@ class Watcher(Protocol):
         """The run of ``tracker`` is over."""
 
 
+def exists_error(path: str | os.PathLike[str]) -> str:
+    """Why a run already stored was not made again: the outcome's ``error``, whoever finds it (the plan, before
+    anything runs, or the store, when another process stored it since)."""
+    return f"{os.fspath(path)} exists, use --force"
+
+
 def make_run(job: Job, stop: StopRequest | None = None, watcher: Watcher | None = None) -> Outcome:
     """Make and store one run; never raises for a run that fails (the outcome says why). Asked to ``stop``
     before it starts, it does not start (not run); abandoned while it runs, nothing of it is stored."""
@@ -133,7 +139,7 @@ def make_run(job: Job, stop: StopRequest | None = None, watcher: Watcher | None 
     except Interrupted:
         outcome = failed(Status.ABANDONED)
     except RunExists as exc:
-        outcome = failed(Status.EXISTS, f"{exc.path} exists, use --force", os.fspath(exc.path))
+        outcome = failed(Status.EXISTS, exists_error(exc.path), os.fspath(exc.path))
     except SpacectlFileError as exc:
         outcome = failed(Status.ERROR, str(exc.problems[0]) if exc.problems else "invalid scenario")
     except Exception as exc:
