@@ -5,17 +5,25 @@ section."""
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
+from collections.abc import Iterator
 from importlib import metadata
 from pathlib import Path
+from typing import get_args
 
 import pytest
+from pydantic import BaseModel
 from support.cli import COMMANDS, SPACECTL, Cli
 
+from spacectl.cli.files import SchemaKind
+from spacectl.control import controller_types
 from spacectl.files.yamlio import parse_yaml
 from spacectl.scenario.load import load_scenario
-from spacectl.schema.scenario import ScenarioFile
+from spacectl.schema.robot import RobotFile
+from spacectl.schema.scenario import DisturbanceSpec, ScenarioFile
+from spacectl.schema.units import field_unit
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_D = REPO / "scenarios" / "paper" / "case_d.yaml"
@@ -68,13 +76,64 @@ def test_show_defaults_writes_every_field_and_still_validates(cli: Cli, tmp_path
     assert (again.q0 == original.q0).all() and (again.reference.q_goal == original.reference.q_goal).all()
 
 
-def test_list_covers_every_section(cli: Cli) -> None:
-    text = cli("list", env=WIDTH).stdout
-    for section in ("plant.links.<arm>.<link>", "payload.<arm>", "initial.base", "trajectory.goals.<arm>",
-                    "simulation.limits", "sines:", "noise:"):  # fmt: skip
-        assert section in text, section
-    for field in ScenarioFile.model_fields:
-        assert f"\n    {field} " in text or field in ("robot", "controllers", "disturbances"), field
+def _models_in(annotation: object) -> Iterator[type[BaseModel]]:
+    """Every pydantic model a field's type holds (list[SineSpec] | None -> SineSpec)."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        yield annotation
+    for arg in get_args(annotation):
+        yield from _models_in(arg)
+
+
+def _sections_of(model: type[BaseModel], found: dict[type[BaseModel], None]) -> dict[type[BaseModel], None]:
+    """``model`` and every model under it, in the order met (the schema walked, not spacectl list)."""
+    found[model] = None
+    for info in model.model_fields.values():
+        for nested in _models_in(info.annotation):
+            if nested not in found:
+                _sections_of(nested, found)
+    return found
+
+
+def _listed(text: str) -> dict[str, list[list[str]]]:
+    """spacectl list's scenario sections: header (``initial.base``) -> its rows, each split into columns."""
+    sections: dict[str, list[list[str]]] = {}
+    header = ""
+    for line in text.split("Controller types")[0].splitlines():
+        if line.startswith("    "):
+            sections[header].append(re.split(r"\s{2,}", line.strip()))
+        elif line.startswith("  "):
+            header = line.strip().split(":")[0]
+            sections[header] = []
+    return sections
+
+
+def test_list_covers_every_section_of_the_schema_with_units(cli: Cli) -> None:
+    """Every section a scenario can have, found by walking the schema (so that a new one is caught), is listed
+    with every one of its fields, each with its unit where the field has one; so is the top level, robot,
+    controllers and disturbances included, and every controller type's settings."""
+    text = cli("list", env={"COLUMNS": "250"}).stdout
+    sections = _listed(text)
+    assert [row[0] for row in sections["(top level)"]] == list(ScenarioFile.model_fields), sections["(top level)"]
+    assert {"robot", "disturbances[]", "controllers.<name>", "initial.base", "disturbances[].noise"} <= set(sections)
+    tables = {tuple(row[0] for row in rows): rows for rows in sections.values() if rows}
+    models = _sections_of(ScenarioFile, {})
+    assert RobotFile in models and DisturbanceSpec in models
+    for model in models:
+        names = tuple(info.alias or name for name, info in model.model_fields.items())
+        assert names in tables, f"{model.__name__} is not listed: {names}"
+        for name, row in zip(model.model_fields, tables[names], strict=True):
+            unit = field_unit(model, name)
+            assert unit is None or unit in row, (model.__name__, name, unit, row)
+    for name, ctype in controller_types().items():
+        block = text.split(f"\n{name}: ", 1)[1].split("\n\n")[0]
+        for field, info in ctype.config.model_fields.items():
+            row = next(line for line in block.splitlines()[1:] if line.split()[0] == (info.alias or field))
+            assert (unit := field_unit(ctype.config, field)) is None or unit in row, (name, field, row)
+
+
+def test_schema_help_lists_every_kind(cli: Cli) -> None:
+    text = " ".join(cli("schema", "-h", env=WIDTH).stdout.split())
+    assert f"Which file's schema: {', '.join(kind.value for kind in SchemaKind)}." in text, text
 
 
 @pytest.mark.slow

@@ -1,5 +1,6 @@
 """``spacectl list``'s catalog: every section of a scenario file with its fields (type and bounds, default,
-description), then the controller types (from the registry) and the disturbance kinds with theirs."""
+unit, description), down to the robot inline and each disturbance's terms, then the controller types (from
+the registry) with theirs. Units come from the fields themselves (:func:`spacectl.schema.units.field_unit`)."""
 
 from __future__ import annotations
 
@@ -11,71 +12,97 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
 from ..control import controller_types
-from ..schema.scenario import DisturbanceSpec, ScenarioFile
+from ..schema.scenario import ScenarioFile
+from ..schema.units import field_unit
 
-__all__ = ["catalog_lines"]
+__all__ = ["catalog_lines", "section_paths"]
 
-_DISTURBANCE_KINDS = ("sines", "constant", "steps", "noise")
+_KEY_NAMES = {"links": "<arm>.<link>", "payload": "<arm>", "goals": "<arm>", "arms": "<arm>"}
+"""What a mapping's keys are, by the mapping's field name (others: ``<name>``)."""
+
+_ELSEWHERE = {"controllers": "the fields of its type: see the controller types below"}
+"""Sections whose fields are not the schema's own (a controller's are its type's)."""
 
 
 def catalog_lines() -> list[str]:
     lines = ["Scenario file sections (spacectl schema scenario gives the same as JSON Schema):"]
-    lines += _section_lines(ScenarioFile, "", skip=frozenset({"robot", "controllers", "disturbances"}))
+    lines += _section_lines(ScenarioFile, "")
     lines += ["", "Controller types (controllers.<name>.type):"]
     for name, ctype in controller_types().items():
         lines += ["", f"{name}: {ctype.summary}" if ctype.summary else name]
-        lines += _table([_field_row(field, info) for field, info in ctype.config.model_fields.items()])
-    lines += ["", "(float | list[float]: one value for every DOF, or one value per DOF of the robot)"]
-    lines += ["", "Disturbances (each entry of disturbances: applies the sum of its terms to each of its DOFs):"]
-    fields = DisturbanceSpec.model_fields
-    common = [_field_row(f, info) for f, info in fields.items() if f not in _DISTURBANCE_KINDS]
-    lines += _table(common)
-    for kind in _DISTURBANCE_KINDS:
-        info = fields[kind]
-        lines += ["", f"{kind}: {_type_text(info.annotation)}, default {_default_text(info)}"]
-        nested = _model_in(info.annotation)
-        if nested is not None:
-            lines += _table([_field_row(f, sub) for f, sub in nested.model_fields.items()])
+        lines += _table([_field_row(ctype.config, field) for field in ctype.config.model_fields])
+    lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _UNITS_NOTE]
     return lines
 
 
-_KEY_NAMES = {"links": "<arm>.<link>", "payload": "<arm>", "goals": "<arm>"}  # what a mapping's keys are
+_UNITS_NOTE = (
+    "Units: SI; a | b: a on a DOF that is a length (the base's x, y, z, a prismatic joint), b on a rotation (the "
+    "base's attitude, a revolute joint)."
+)
 
 
-def _section_lines(
-    model: type[BaseModel], prefix: str, skip: frozenset[str] = frozenset(), seen: dict | None = None
-) -> list[str]:
-    """The fields of ``model`` as a table, then each nested section's (``initial.base``, ``payload.<arm>``);
-    a section met before is named, not repeated."""
-    seen = {} if seen is None else seen
+def section_paths(model: type[BaseModel] = ScenarioFile, prefix: str = "") -> list[str]:
+    """The path of every section under ``model`` as ``list`` names them (``initial.base``,
+    ``disturbances[].sines[]``, ``controllers.<name>``), each once, in the order listed."""
+    return [path for path, _, _ in _sections(model, prefix, {})]
+
+
+def _sections(
+    model: type[BaseModel], prefix: str, seen: dict[type[BaseModel], str]
+) -> list[tuple[str, type[BaseModel] | None, str]]:
+    """(path, model or None, what the section is when not listed again) of every section under ``model``,
+    depth first; a model met before is named (``the fields of robot.base.inertia``), not repeated."""
     seen[model] = prefix
-    fields = {name: info for name, info in model.model_fields.items() if name not in skip}
-    rows = _table([_field_row(n, i) for n, i in fields.items()])
-    lines = [f"  {prefix or '(top level)'}", *("  " + row for row in rows)]
-    for name, info in fields.items():
+    found: list[tuple[str, type[BaseModel] | None, str]] = []
+    for name, info in model.model_fields.items():
+        yaml_name = info.alias or name
         nested = _model_in(info.annotation)
-        if nested is None or nested is model:
+        origin = get_origin(_unwrapped(info.annotation))
+        key = _KEY_NAMES.get(name, "<name>") if origin is dict else "[]" if origin is list else ""
+        path = ".".join(p for p in (prefix, yaml_name) if p)
+        path = f"{path}{key}" if key == "[]" else ".".join(p for p in (path, key) if p)
+        if name in _ELSEWHERE and not prefix:
+            found.append((path, None, _ELSEWHERE[name]))
+        elif nested is None or nested is model:
             continue
-        key = _KEY_NAMES.get(name, "<name>") if get_origin(info.annotation) is dict else ""
-        path = ".".join(p for p in (prefix, name, key) if p)
-        if nested in seen:
-            lines += ["", f"  {path}: the fields of {seen[nested]}"]
+        elif nested in seen:
+            found.append((path, None, f"the fields of {seen[nested]}"))
         else:
-            lines += ["", *_section_lines(nested, path, seen=seen)]
+            found.append((path, nested, ""))
+            found += _sections(nested, path, seen)
+    return found
+
+
+def _section_lines(model: type[BaseModel], prefix: str) -> list[str]:
+    """The fields of ``model`` as a table, then each nested section's (``initial.base``, ``payload.<arm>``)."""
+    lines = ["  (top level)", *("  " + row for row in _table([_field_row(model, n) for n in model.model_fields]))]
+    for path, nested, what in _sections(model, prefix, {}):
+        if nested is None:
+            lines += ["", f"  {path}: {what}"]
+        else:
+            lines += ["", f"  {path}" + (f": {title}" if (title := _title(nested)) else "")]
+            lines += ["  " + row for row in _table([_field_row(nested, n) for n in nested.model_fields])]
     return lines
+
+
+def _title(model: type[BaseModel]) -> str:
+    """The first sentence of a section's docstring, on one line ("" for none)."""
+    doc = " ".join((model.__doc__ or "").split()) if model.__module__.startswith("spacectl") else ""
+    return doc.split(". ")[0].rstrip(".")
 
 
 def _table(rows: list[list[str]]) -> list[str]:
-    """Rows of (name, type, default, description) as aligned, indented columns."""
-    widths = [max(len(row[i]) for row in rows) for i in range(3)]
+    """Rows of (name, type, default, unit, description) as aligned, indented columns."""
+    widths = [max(len(row[i]) for row in rows) for i in range(4)]
     return ["  " + "  ".join(cell.ljust(w) for cell, w in zip(row, [*widths, 0], strict=True)).rstrip() for row in rows]
 
 
-def _field_row(name: str, info: FieldInfo) -> list[str]:
-    """(YAML name, type with bounds, default or "required", description) of one pydantic field."""
+def _field_row(model: type[BaseModel], name: str) -> list[str]:
+    """(YAML name, type with bounds, default or "required", unit, description) of one pydantic field."""
+    info = model.model_fields[name]
     bounds = [f"{_BOUNDS[type(m).__name__]} {_number_text(v)}" for m in info.metadata for v in _bound_values(m)]
     kind = _type_text(info.annotation) + (f" ({', '.join(bounds)})" if bounds else "")
-    return [info.alias or name, kind, _default_text(info), info.description or ""]
+    return [info.alias or name, kind, _default_text(info), field_unit(model, name) or "", info.description or ""]
 
 
 _BOUNDS = {"Gt": ">", "Ge": ">=", "Lt": "<", "Le": "<=", "MinLen": "length >=", "MaxLen": "length <="}
@@ -96,7 +123,7 @@ def _default_text(info: FieldInfo) -> str:
         return "required"
     value = info.get_default(call_default_factory=True)
     if isinstance(value, BaseModel):
-        value = value.model_dump(by_alias=True)
+        return "its defaults"  # each listed in its section
     return repr(value) if isinstance(value, str) else json.dumps(value, default=str)
 
 
@@ -114,6 +141,18 @@ def _type_text(annotation: Any) -> str:
     if origin is not None:
         return f"{getattr(origin, '__name__', str(origin))}[{', '.join(_type_text(a) for a in args)}]"
     return getattr(annotation, "__name__", str(annotation))
+
+
+def _unwrapped(annotation: Any) -> Any:
+    """A field's type without ``Annotated`` and ``| None`` (``list[SineSpec] | None`` -> ``list[SineSpec]``)."""
+    while True:
+        origin, args = get_origin(annotation), get_args(annotation)
+        if origin is Annotated:
+            annotation = args[0]
+        elif origin in (Union, UnionType) and type(None) in args and len(args) == 2:
+            annotation = next(a for a in args if a is not type(None))
+        else:
+            return annotation
 
 
 def _model_in(annotation: Any) -> type[BaseModel] | None:

@@ -173,12 +173,12 @@ def _with_defaults(document: dict) -> dict:
 @app.command(name="list")
 @guarded
 def list_() -> None:
-    """List every section of a scenario file with its fields, then the controller types and disturbance
-    kinds it can use with theirs.
+    """List every section of a scenario file with its fields, down to the inline robot and the disturbance
+    terms, then the controller types it can use with theirs.
 
-    Each field: name, type (with its bounds), default (or "required") and description (units in
-    parentheses). Controller types come from the registry: the built-ins and any installed through the
-    "spacectl.controllers" entry points.
+    Each field: name, type (with its bounds), default (or "required"), unit and description; "N | N m" is
+    N on a DOF that is a length, N m on a rotation. Controller types come from the registry: the built-ins
+    and any installed through the "spacectl.controllers" entry points.
 
     Example:  spacectl list
     """
@@ -187,7 +187,6 @@ def list_() -> None:
     typer.echo("\n".join(catalog_lines()))
 
 
-# The disturbance terms a `disturbances:` entry sums; its other fields (dofs, frame) are common to all.
 # -- schema -------------------------------------------------------------------------------------------
 
 
@@ -199,17 +198,21 @@ class SchemaKind(str, Enum):
     sweep = "sweep"
 
 
+_KINDS = ", ".join(kind.value for kind in SchemaKind)
 _SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
 
 
 @app.command()
 @guarded
 def schema(
-    kind: Annotated[SchemaKind, typer.Argument(help="Which file's schema.")] = SchemaKind.robot,
+    kind: Annotated[
+        SchemaKind, typer.Argument(metavar="KIND", help=f"Which file's schema: {_KINDS}.")
+    ] = SchemaKind.robot,
 ) -> None:
-    """Print the JSON Schema of a file kind (for editors and other tools).
+    """Print the JSON Schema of a file of kind KIND (for editors and other tools).
 
-    A scenario's schema is that of the document after every extends is applied (spacectl show).
+    A scenario's schema is that of the document after every extends is applied (spacectl show). Fields
+    with a unit carry it as "unit": a symbol, or {"linear": ..., "rotational": ...} for a value on DOFs.
 
     Example:  spacectl schema scenario > scenario.schema.json
     """

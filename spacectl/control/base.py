@@ -28,6 +28,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field
 
 from ..model.robot import Robot
+from ..schema.units import unit
 
 __all__ = [
     "Controller",
@@ -81,7 +82,7 @@ class ControllerConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True, strict=True)  # as robot_file.Strict
 
     type: str
-    period: float = Field(gt=0.0, allow_inf_nan=False, description="sampling period delta (s)")
+    period: float = Field(gt=0.0, allow_inf_nan=False, description="sampling period delta", json_schema_extra=unit("s"))
     description: str = ""
 
     codes: ClassVar[dict[str, dict[str, int]]] = {}

@@ -1,22 +1,30 @@
 """Computed-torque control, Eq. 25: F = H q''_d + C + K_P e + K_D e'.
 
 Force-level gains (parameters.md): the paper's K_P, K_D only make sense added to H q''_d + C; read as
-acceleration gains (F = H (q''_d + K_D e' + K_P e) + C) they would put the poles near -5e5 1/s.
+acceleration gains (F = H (q''_d + K_D e' + K_P e) + C) they would put the poles near -5e5 1/s. So K_P e is
+a force: K_P in N/m on a length DOF, N m/rad on a rotation, K_D in N s/m, N m s/rad.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
+from pydantic import Field
+
 from ..model.dynamics import mass_matrix_and_bias
 from ..model.spatial import jit, matvec_n
+from ..schema.units import per_dof
 from .base import ControllerConfig, ControllerType, PerDof
 
 
 class CTCConfig(ControllerConfig):
     type: Literal["ctc"] = "ctc"
-    kp: PerDof
-    kd: PerDof
+    kp: PerDof = Field(
+        description="K_P of Eq. 25, force-level: K_P e is a force", json_schema_extra=per_dof("N/m", "N m/rad")
+    )
+    kd: PerDof = Field(
+        description="K_D of Eq. 25, force-level: K_D e' is a force", json_schema_extra=per_dof("N s/m", "N m s/rad")
+    )
 
 
 @jit

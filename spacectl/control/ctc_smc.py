@@ -9,6 +9,7 @@ from pydantic import Field
 
 from ..model.dynamics import mass_matrix_and_bias
 from ..model.spatial import jit, matvec_n
+from ..schema.units import per_dof, unit
 from .base import ControllerConfig, ControllerType, FieldError, NonNegativePerDof, law_parameters
 from .switching import SAT, SGN, switch
 
@@ -16,9 +17,19 @@ from .switching import SAT, SGN, switch
 class SlidingConfig(ControllerConfig):
     """The sliding surface (Eq. 29) and the switching term (Eqs. 32, 35) shared by both SMCs."""
 
-    lambda_: NonNegativePerDof = Field(alias="lambda", description="sliding surface Lambda (1/s), each >= 0")
-    gain: NonNegativePerDof = Field(description="switching gain G (N, N m), each >= 0")
-    boundary_layer: NonNegativePerDof = Field(default=0.05, description="boundary layer width psi, each >= 0")
+    lambda_: NonNegativePerDof = Field(
+        alias="lambda",
+        description="Lambda of the sliding surface s = e' + Lambda e (Eq. 29), each >= 0",
+        json_schema_extra=unit("1/s"),
+    )
+    gain: NonNegativePerDof = Field(
+        description="switching gain G (Eq. 32), each >= 0", json_schema_extra=per_dof("N", "N m")
+    )
+    boundary_layer: NonNegativePerDof = Field(
+        default=0.05,
+        description="boundary layer width psi of sat(s, psi) (Eq. 35), each >= 0; s is a velocity",
+        json_schema_extra=per_dof("m/s", "rad/s"),
+    )
     switching: Literal["sat", "sgn"] = "sat"
 
     codes: ClassVar[dict[str, dict[str, int]]] = {"switching": {"sat": SAT, "sgn": SGN}}

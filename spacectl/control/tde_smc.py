@@ -15,13 +15,16 @@ import numpy as np
 from pydantic import Field
 
 from ..model.spatial import copy_into, jit
+from ..schema.units import per_dof
 from .base import ControllerType, PositivePerDof
 from .ctc_smc import SlidingConfig, sliding_terms
 
 
 class TDESMCConfig(SlidingConfig):
     type: Literal["tde_smc"] = "tde_smc"
-    h_bar: PositivePerDof = Field(description="constant diagonal Hbar of Eq. 36 (kg, kg m^2), each > 0")
+    h_bar: PositivePerDof = Field(
+        description="constant diagonal Hbar of Eq. 36, each > 0", json_schema_extra=per_dof("kg", "kg m^2")
+    )
 
 
 class TDEMemory(NamedTuple):

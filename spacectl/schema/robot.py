@@ -17,6 +17,7 @@ import numpy as np
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validator
 
 from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
+from .units import unit
 
 __all__ = [
     "ArmSpec",
@@ -59,12 +60,12 @@ class InertiaSpec(Strict):
     in the plane of motion), which never enter planar dynamics but make the tensor physical.
     """
 
-    xx: Finite | None = None
-    yy: Finite | None = None
-    zz: Finite
-    xy: Finite = 0.0
-    xz: Finite = 0.0
-    yz: Finite = 0.0
+    xx: Finite | None = Field(default=None, json_schema_extra=unit("kg m^2"))
+    yy: Finite | None = Field(default=None, json_schema_extra=unit("kg m^2"))
+    zz: Finite = Field(json_schema_extra=unit("kg m^2"))
+    xy: Finite = Field(default=0.0, json_schema_extra=unit("kg m^2"))
+    xz: Finite = Field(default=0.0, json_schema_extra=unit("kg m^2"))
+    yz: Finite = Field(default=0.0, json_schema_extra=unit("kg m^2"))
 
     def matrix(self) -> np.ndarray:
         xx = self.zz / 2.0 if self.xx is None else self.xx
@@ -88,22 +89,22 @@ class BaseSpec(Strict):
     """Body 0, the satellite base; its frame sits at its CoM (r_0 of Eq. 3)."""
 
     kind: Literal["planar", "spatial"]
-    mass: PositiveFinite
+    mass: PositiveFinite = Field(json_schema_extra=unit("kg"))
     inertia: InertiaSpec
 
 
 class MountSpec(Strict):
     """Pose of an arm's DH frame 0 in the base frame (roll-pitch-yaw, fixed axes x then y then z)."""
 
-    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0])
+    position: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], json_schema_extra=unit("m"))
+    rpy_deg: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], json_schema_extra=unit("deg"))
 
 
 class _DH(Strict):
-    alpha_deg: Finite = 0.0
-    a: Finite = 0.0
-    d: Finite = 0.0
-    offset_deg: Finite = 0.0
+    alpha_deg: Finite = Field(default=0.0, json_schema_extra=unit("deg"))
+    a: Finite = Field(default=0.0, json_schema_extra=unit("m"))
+    d: Finite = Field(default=0.0, json_schema_extra=unit("m"))
+    offset_deg: Finite = Field(default=0.0, json_schema_extra=unit("deg"))
 
 
 class JointSpec(Strict):
@@ -128,9 +129,13 @@ class LinkSpec(_DH):
     """Link i of an arm: the DH step from frame i-1 to frame i (joint i) and the link's inertial data."""
 
     joint: JointSpec | None = Field(default=None, description="default: revolute about z (the DH joint)")
-    mass: PositiveFinite
+    mass: PositiveFinite = Field(json_schema_extra=unit("kg"))
     inertia: InertiaSpec
-    com: Vec3 = Field(default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in link frame (a_i of Table 1)")
+    com: Vec3 = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        description="CoM in link frame (a_i of Table 1)",
+        json_schema_extra=unit("m"),
+    )
 
 
 class TipSpec(_DH):

@@ -24,6 +24,7 @@ from typing import Annotated, Any, Literal
 from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
 
 from .robot import Finite, InertiaSpec, PositiveFinite, RobotFile, RunName, Strict
+from .units import per_dof, unit
 
 __all__ = [
     "BaseState",
@@ -57,8 +58,10 @@ LinkKey = Annotated[str, AfterValidator(_link_key)]
 class LinkOverride(Strict):
     """The true inertial data of one link where it differs from the robot file (a payload, say)."""
 
-    mass: PositiveFinite | None = None
-    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    mass: PositiveFinite | None = Field(default=None, json_schema_extra=unit("kg"))
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
+        default=None, description="CoM in the link frame", json_schema_extra=unit("m")
+    )
     inertia: InertiaSpec | None = None
 
 
@@ -71,12 +74,14 @@ class PlantSpec(Strict):
 class PayloadBody(Strict):
     """A rigid body held in an arm's end-effector frame; folded exactly into the arm's last link."""
 
-    mass: PositiveFinite = Field(description="kg")
+    mass: PositiveFinite = Field(json_schema_extra=unit("kg"))
     com: Annotated[list[Finite], Field(min_length=3, max_length=3)] = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0], description="CoM in the end-effector frame (m)"
+        default_factory=lambda: [0.0, 0.0, 0.0],
+        description="CoM in the end-effector frame",
+        json_schema_extra=unit("m"),
     )
     inertia: InertiaSpec | None = Field(
-        default=None, description="about the payload's CoM, end-effector axes (kg m^2); omitted: a point mass"
+        default=None, description="about the payload's CoM, end-effector axes; omitted: a point mass"
     )
 
 
@@ -96,10 +101,12 @@ class PayloadSpec(Strict):
 
 class BaseState(Strict):
     position: Annotated[list[Finite], Field(min_length=2, max_length=3)] = Field(
-        default_factory=lambda: [0.0, 0.0, 0.0]
+        default_factory=lambda: [0.0, 0.0, 0.0], json_schema_extra=unit("m")
     )
-    yaw_deg: Finite | None = Field(default=None, description="planar base attitude")
-    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
+    yaw_deg: Finite | None = Field(default=None, description="planar base attitude", json_schema_extra=unit("deg"))
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
+        default=None, description="spatial base attitude, roll-pitch-yaw", json_schema_extra=unit("deg")
+    )
     quaternion: Annotated[list[Finite], Field(min_length=4, max_length=4)] | None = Field(
         default=None, description="spatial base attitude [x, y, z, w]"
     )
@@ -118,17 +125,25 @@ class InitialState(Strict):
     """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
 
     base: BaseState = Field(default_factory=BaseState)
-    joints_deg: dict[str, list[Finite]]
-    velocity: list[Finite] | None = Field(default=None, description="dq(0), one value per DOF; default 0")
+    joints_deg: dict[str, list[Finite]] = Field(description="arm -> its joint angles", json_schema_extra=unit("deg"))
+    velocity: list[Finite] | None = Field(
+        default=None, description="dq(0), one value per DOF; default 0", json_schema_extra=per_dof("m/s", "rad/s")
+    )
 
 
 class GoalSpec(Strict):
     """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
 
-    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = None
-    attitude_deg: Finite | None = Field(default=None, description="planar EE attitude, absolute")
-    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
-    joints_deg: list[Finite] | None = None
+    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = Field(
+        default=None, description="end-effector position, inertial", json_schema_extra=unit("m")
+    )
+    attitude_deg: Finite | None = Field(
+        default=None, description="planar EE attitude, absolute", json_schema_extra=unit("deg")
+    )
+    rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
+        default=None, description="spatial EE attitude, roll-pitch-yaw", json_schema_extra=unit("deg")
+    )
+    joints_deg: list[Finite] | None = Field(default=None, json_schema_extra=unit("deg"))
 
     @model_validator(mode="after")
     def _one_kind(self) -> GoalSpec:
@@ -141,30 +156,37 @@ class GoalSpec(Strict):
 
 class TrajectorySpec(Strict):
     kind: Literal["quintic"] = "quintic"
-    duration: PositiveFinite = Field(description="t_f: rest-to-rest time (s)")
+    duration: PositiveFinite = Field(description="t_f: rest-to-rest time", json_schema_extra=unit("s"))
     base: Literal["hold"] = "hold"
     goals: dict[str, GoalSpec] = Field(default_factory=dict)
     reference_latency: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(
         default=0.0,
-        description="tau (s): the controllers receive q_d(t - tau) (the reference at 0 before t = tau), a "
+        description="tau: the controllers receive q_d(t - tau) (the reference at 0 before t = tau), a "
         "planner-to-controller delay; the error e stays measured against q_d(t)",
+        json_schema_extra=unit("s"),
     )
 
 
+_FORCE = per_dof("N", "N m")
+"""The unit of a generalized force f_D on a DOF (Eq. 42): a force on a length, a moment on a rotation."""
+
+
 class SineSpec(Strict):
-    amplitude: Finite
-    omega: Finite = Field(description="rad/s")
-    phase_deg: Finite = 0.0
+    amplitude: Finite = Field(description="A of A sin(omega t + phase)", json_schema_extra=_FORCE)
+    omega: Finite = Field(description="angular frequency", json_schema_extra=unit("rad/s"))
+    phase_deg: Finite = Field(default=0.0, json_schema_extra=unit("deg"))
 
 
 class StepSpec(Strict):
-    amplitude: Finite
-    time: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+    amplitude: Finite = Field(description="added from its time on", json_schema_extra=_FORCE)
+    time: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(json_schema_extra=unit("s"))
 
 
 class NoiseSpec(Strict):
-    std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-    dt: PositiveFinite = Field(description="hold time of each sample (s): band limit 1/(2 dt)")
+    std: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(
+        description="standard deviation of the seeded samples, each held for dt", json_schema_extra=_FORCE
+    )
+    dt: PositiveFinite = Field(description="hold time of each sample: band limit 1/(2 dt)", json_schema_extra=unit("s"))
     seed: Annotated[int, Field(ge=0)] = 0
 
 
@@ -174,7 +196,7 @@ class DisturbanceSpec(Strict):
     dofs: list[str] = Field(min_length=1)
     frame: Literal["inertial", "base"] = "inertial"
     sines: list[SineSpec] = Field(default_factory=list)
-    constant: Finite = 0.0
+    constant: Finite = Field(default=0.0, json_schema_extra=_FORCE)
     steps: list[StepSpec] = Field(default_factory=list)
     noise: NoiseSpec | None = None
 
@@ -193,12 +215,14 @@ class SimulationSpec(Strict):
     """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
     i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
 
-    duration: PositiveFinite
+    duration: PositiveFinite = Field(description="simulated time, from t = 0", json_schema_extra=unit("s"))
     integrator: Literal["rk4"] = "rk4"
-    max_step: PositiveFinite = Field(default=1e-3, description="longest RK4 step (s)")
+    max_step: PositiveFinite = Field(default=1e-3, description="longest RK4 step", json_schema_extra=unit("s"))
     substeps: Annotated[int, Field(ge=1, le=10_000)] | None = None
     max_error: PositiveFinite = Field(
-        default=1.0, description="divergence bound on |q_d - q| (m, rad): beyond it the run is 'diverged'"
+        default=1.0,
+        description="divergence bound on |q_d - q|: beyond it the run is 'diverged'",
+        json_schema_extra=per_dof("m", "rad"),
     )
     limits: LimitsSpec = Field(default_factory=LimitsSpec)
 

@@ -1,0 +1,48 @@
+"""The unit of every file field that has one, written once on the field (``json_schema_extra``), read by
+``spacectl list``, the JSON Schemas (``"unit"``), the report and its plots through :func:`field_unit`.
+
+A field's unit is one symbol (``unit("s")``), or, for a value that acts on DOFs, a pair (``per_dof("N/m",
+"N m/rad")``): the first for a DOF that is a length (the base's translations), the second for a rotation
+(the base's attitude, the joints), as :func:`spacectl.model.coordinates.dof_units` tells them apart.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel
+
+from ..model.coordinates import dof_units
+
+__all__ = ["field_unit", "per_dof", "unit"]
+
+
+def unit(symbol: str) -> dict[str, Any]:
+    """The ``json_schema_extra`` of a field in ``symbol`` (SI, ``s^-1`` style: "kg m^2", "rad/s")."""
+    return {"unit": symbol}
+
+
+def per_dof(linear: str, rotational: str) -> dict[str, Any]:
+    """The ``json_schema_extra`` of a field that acts on DOFs: ``linear`` on a length DOF, ``rotational`` on a
+    rotation (a gain K_P: "N/m", "N m/rad")."""
+    return {"unit": {"linear": linear, "rotational": rotational}}
+
+
+def field_unit(model: type[BaseModel], name: str, dof: str | None = None) -> str | None:
+    """The unit of field ``name`` (its Python name or YAML alias) of ``model``, None for a field without one.
+
+    A per-DOF field's unit is that of ``dof`` (a DOF name: ``base_x``, ``arm1_j2``) when given, else both,
+    as ``"N/m | N m/rad"`` (length | rotation).
+    """
+    info = model.model_fields.get(name)
+    if info is None:
+        info = next((i for i in model.model_fields.values() if i.alias == name), None)
+    if info is None:
+        raise KeyError(f"{model.__name__} has no field {name!r}")
+    extra = info.json_schema_extra
+    found = extra.get("unit") if isinstance(extra, dict) else None
+    if found is None or isinstance(found, str):
+        return found
+    if dof is None:
+        return f"{found['linear']} | {found['rotational']}"
+    return found["linear"] if dof_units(dof)[0] == "m" else found["rotational"]
