@@ -20,7 +20,8 @@ from support.cli import Cli
 from support.robots import ROBOTS, random_state
 
 from spacectl import Robot, load_robot
-from spacectl.formats.mjcf import robot_to_mjcf
+from spacectl.formats import mjcf as mjcf_module
+from spacectl.formats.mjcf import MJMINVAL, MujocoLimitError, robot_to_mjcf
 from spacectl.formats.robot_yaml import load_robot_file
 from spacectl.model.spatial import quat_to_rot
 from spacectl.sim.integrators import reference_solution
@@ -226,3 +227,60 @@ def test_slides_and_tilted_hinges_equal_spacectl(name):
         np.testing.assert_allclose(robot.mass_matrix(q), T.T @ H_mj @ T, rtol=0, atol=1e-9)
         C = T.T @ (c_mj + H_mj @ dT_times_v(robot, q, v))
         np.testing.assert_allclose(robot.bias_forces(q, v), C, rtol=0, atol=1e-9)
+
+
+# -- what MuJoCo refuses: a moving body below mjMINVAL ------------------------------------------------------
+
+_LINK = "{a: 0.8, mass: 10.0, inertia: {zz: 1.0}"  # arm1's third link in paper_dual_arm.yaml
+
+
+def _tiny_link_robot(tmp_path: Path, mass: float, zz: float) -> Path:
+    text = (ROBOTS / "paper_dual_arm.yaml").read_text()
+    assert _LINK in text
+    path = tmp_path / "tiny.yaml"
+    path.write_text(text.replace(_LINK, f"{{a: 0.8, mass: {mass!r}, inertia: {{zz: {zz!r}}}", 1))
+    return path
+
+
+def _mujoco_loads(xml: str) -> bool:
+    try:
+        mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        assert "mass and inertia of moving bodies must be larger than mjMINVAL" in str(exc)
+        return False
+    return True
+
+
+def test_our_limit_is_mujocos() -> None:
+    assert mujoco.mjMINVAL == MJMINVAL
+
+
+# (link mass kg, zz kg m^2; a planar link's xx = yy = zz / 2): about mjMINVAL, on both sides of it
+TINY = [(1e-9, 1e-10), (1e-9, 1e-16), (1e-16, 1.0), (1e-15, 2e-15), (1e-15, 1.9e-15), (0.99e-15, 2e-15)]
+
+
+@pytest.mark.parametrize(("mass", "zz"), TINY)
+def test_a_tiny_link_is_written_exactly_when_mujoco_loads_it(
+    cli: Cli, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, mass: float, zz: float
+) -> None:
+    """What MuJoCo makes of the exact export (the check set aside) decides: written as it is and loaded, or
+    refused with one located line naming the link, the limit and the value, exit 2, nothing written."""
+    path = _tiny_link_robot(tmp_path, mass, zz)
+    with monkeypatch.context() as patched:
+        patched.setattr(mjcf_module, "mujoco_problems", lambda *args, **kwargs: [])
+        loads = _mujoco_loads(robot_to_mjcf(load_robot_file(path)))
+    out = tmp_path / "tiny.xml"
+    result = cli("mjcf", path, "-o", out)
+    if loads:
+        assert result.exit_code == 0, result.output
+        model = mujoco.MjModel.from_xml_path(str(out))
+        assert model.body("arm1_link3").mass[0] == mass  # written as given, not bounded
+        return
+    assert result.exit_code == 2 and not out.exists(), result.output
+    row = next(i for i, line in enumerate(path.read_text().splitlines(), 1) if f"mass: {mass!r}," in line)
+    (line,) = result.stderr.splitlines()
+    field = "mass" if mass < MJMINVAL else "inertia"
+    assert line.startswith(f"{path}:{row}:") and f": arms.arm1.links.2.{field}: MuJoCo refuses" in line, line
+    assert "'arm1_link3'" in line and "mjMINVAL = 1e-15" in line, line
+    with pytest.raises(MujocoLimitError, match="arm1_link3"):
+        robot_to_mjcf(load_robot_file(path))

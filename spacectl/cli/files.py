@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 from collections.abc import Callable
 from enum import Enum
@@ -257,13 +256,23 @@ def mjcf(
     """Export a robot file as MJCF for MuJoCo: zero gravity, no contacts, RK4, the dynamics spacectl computes.
 
     OUT is replaced atomically. A planar base moves on slide x, slide y and hinge z joints of its one body, a
-    spatial base on a free joint; each slide and hinge joint has a motor.
+    spatial base on a free joint; each slide and hinge joint has a motor. A body MuJoCo would refuse (a mass
+    or a principal moment of inertia below its mjMINVAL, 1e-15) is a problem of the robot file: exit 2,
+    nothing written.
 
     Example:  spacectl mjcf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.xml
     """
-    from ..formats.mjcf import robot_to_mjcf
+    from ..files.errors import located_where, problem_at
+    from ..formats.mjcf import mujoco_problems, robot_to_mjcf
+    from ..formats.robot_yaml import robot_from_located
 
-    _export(robot, output, functools.partial(robot_to_mjcf, timestep=timestep))
+    located = load_yaml(robot)
+    spec = robot_from_located(located, robot)
+    if problems := mujoco_problems(spec):  # said where the robot file has them, nothing written
+        where = located_where(located, robot)
+        raise SpacectlFileError([problem_at(where, loc, message) for loc, message in problems])
+    write_text_atomic(output, robot_to_mjcf(spec, timestep=timestep))
+    typer.echo(f"wrote {output}")
 
 
 def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:

@@ -19,6 +19,11 @@ Settings for exact rigid-body dynamics: zero gravity, contacts disabled and visu
 nothing (``contype = conaffinity = 0``) and add no mass (``inertiafromgeom="false"``), no armature, damping,
 friction loss, stiffness or joint limits, the RK4 integrator, inertias taken as given (no balancing or
 lower bounds). Angles in radians.
+
+MuJoCo refuses a model with a moving body (every body here: each has a joint) whose mass or a principal
+moment of inertia is below mjMINVAL (1e-15: "mass and inertia of moving bodies must be larger than
+mjMINVAL"). Such a robot is refused here, each body named (:func:`mujoco_problems`), rather than written
+with bounded masses that would change its dynamics.
 """
 
 from __future__ import annotations
@@ -32,10 +37,57 @@ from ..model.spatial import rot_to_quat
 from ..schema.robot import RobotFile
 from .urdf import description_of, link_inertial, xml_number, xml_vector
 
-__all__ = ["DEFAULT_TIMESTEP", "robot_to_mjcf"]
+__all__ = ["DEFAULT_TIMESTEP", "MJMINVAL", "MujocoLimitError", "mujoco_problems", "robot_to_mjcf"]
 
 DEFAULT_TIMESTEP = 0.001  # s; the paper's control period
 _GEOM_RADIUS = 0.02  # m, visual only
+MJMINVAL = 1e-15
+"""MuJoCo's mjMINVAL: the least mass (kg) and principal moment of inertia (kg m^2) of a moving body."""
+
+Location = tuple[str | int, ...]
+
+
+class MujocoLimitError(ValueError):
+    """A robot MuJoCo would not load; ``problems``: (location in the robot file, message) of each body."""
+
+    def __init__(self, problems: list[tuple[Location, str]]) -> None:
+        super().__init__("; ".join(f"{'.'.join(map(str, loc))}: {message}" for loc, message in problems))
+        self.problems = problems
+
+
+def _moments(inertia: np.ndarray) -> np.ndarray:
+    """The principal moments MuJoCo checks: a diagonal inertia's diagonal as written (``diaginertia``), else
+    the eigenvalues of the full tensor (``fullinertia``)."""
+    if np.count_nonzero(inertia - np.diag(np.diag(inertia))) == 0:
+        return np.diag(inertia).copy()
+    return np.linalg.eigvalsh(inertia)
+
+
+def mujoco_problems(
+    robot: RobotDescription | RobotFile, overrides: Overrides | None = None
+) -> list[tuple[Location, str]]:
+    """(location in the robot file, message) of each body whose mass or a principal moment of inertia is below
+    :data:`MJMINVAL`, which MuJoCo refuses in a moving body; none for a robot it loads."""
+    overrides = overrides or {}
+    robot = description_of(robot)
+    bodies: list[tuple[Location, str, float, np.ndarray]] = [(("base",), "base", robot.base.mass, robot.base.inertia)]
+    for arm in robot.arms:
+        for i in range(1, len(arm.links) + 1):
+            mass, _, inertia = link_inertial(arm, i, overrides)
+            bodies.append((("arms", arm.name, "links", i - 1), f"{arm.name}_link{i}", mass, inertia))
+    problems: list[tuple[Location, str]] = []
+    for loc, name, mass, inertia in bodies:
+        where = f"MuJoCo refuses a moving body (MJCF body {name!r})"
+        if mass < MJMINVAL:
+            problems.append(((*loc, "mass"), f"{where} lighter than mjMINVAL = {MJMINVAL:g} kg (got {mass:g} kg)"))
+        moments = _moments(inertia)
+        if moments.min() < MJMINVAL:
+            shown = ", ".join(f"{m:.3g}" for m in moments)
+            problems.append(
+                ((*loc, "inertia"), f"{where} with a principal moment of inertia below mjMINVAL = {MJMINVAL:g} "
+                 f"kg m^2 (its moments: {shown} kg m^2)")
+            )  # fmt: skip
+    return problems
 
 
 def _pose(T: np.ndarray) -> dict[str, str]:
@@ -107,10 +159,13 @@ def robot_to_mjcf(
     """The MJCF text of a robot (see the module docstring for the tree and the settings).
 
     ``overrides`` maps (arm, 1-based link) to replacement ``mass`` / ``com`` / ``inertia``, as in ``pack``;
-    ``timestep`` is MuJoCo's RK4 step (s).
+    ``timestep`` is MuJoCo's RK4 step (s). Raises :class:`MujocoLimitError` for a robot MuJoCo would not load
+    (:func:`mujoco_problems`).
     """
     overrides = overrides or {}
     robot = description_of(robot)
+    if problems := mujoco_problems(robot, overrides):
+        raise MujocoLimitError(problems)
     root = ET.Element("mujoco", model=robot.name)
     compiler = {"angle": "radian", "autolimits": "true", "inertiafromgeom": "false", "balanceinertia": "false"}
     ET.SubElement(root, "compiler", compiler, boundmass="0", boundinertia="0")
