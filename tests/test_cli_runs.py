@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 from support.cli import Cli, Ran
 
-from spacectl.cli.progress import COMPILE_NOTE
+from spacectl.cli.progress import LOADING_NOTE
 from spacectl.store.runs import RUN_FILES, iter_runs, read_metrics, read_run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -275,8 +275,8 @@ def test_progress_names_the_kernel_phase_and_quiet_is_silent(cli: Cli, tmp_path:
     shown = cli.process("run", short, "-c", "tde_smc", "--out", tmp_path / "a")
     assert shown.exit_code == 0, shown.stderr
     lines = shown.stderr.splitlines()
-    assert lines[0] in ("spacectl: loading the compiled kernels", "spacectl: " + COMPILE_NOTE["compiling"]), lines
-    assert lines[1].startswith("case_a/tde_smc: ok in "), lines
+    assert lines[0] == LOADING_NOTE or lines[0].startswith("spacectl: compiling "), lines  # cold: test_progress.py
+    assert lines[-1].startswith("case_a/tde_smc: ok in "), lines
     quiet = cli.process("run", short, "-c", "tde_smc", "--out", tmp_path / "b", "--quiet")
     assert (quiet.exit_code, quiet.stdout, quiet.stderr) == (0, "", "")
 

@@ -21,7 +21,7 @@ from ..sim.metrics import sci
 from ..sim.result import Status
 from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
 from .app import app, console, guarded, usage_error
-from .progress import RunProgress
+from .progress import CompileNotice, RunProgress
 from .shipped import FILE_HELP, shipped_paths
 from .stored import BROKEN_HELP, RunPaths, SkipBroken, collect_runs, say_broken
 
@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from rich.console import Console
 
     from ..run.interrupts import StopRequest
+    from ..run.plan import Plan
     from ..run.worker import Outcome
 
 __all__ = ["compare", "report", "run"]
@@ -119,17 +120,30 @@ def run(
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if (problem := store_root_problem(out)) is not None:
         raise usage_error(f"--out {out}: {problem}")
-    from ..run.execute import run_threads
-    from ..run.interrupts import trapped
     from ..run.plan import PlanError, load_scenarios, plan_runs
     from ..scenario.overrides import parse_assignments
 
-    loaded = load_scenarios(scenarios, parse_assignments(assignments or []))
-    try:
-        plan = plan_runs(list(loaded.values()), out, controller or [], force=force, command=sys.argv)
-    except PlanError as exc:
-        raise usage_error(str(exc)) from None
-    with RunProgress(len(plan.todo), show=not quiet) as display, trapped() as stop:
+    with CompileNotice(show=not quiet) as notice:  # the first run compiles, from the checks of the scenarios on
+        loaded = load_scenarios(scenarios, parse_assignments(assignments or []))
+        try:
+            plan = plan_runs(list(loaded.values()), out, controller or [], force=force, command=sys.argv)
+        except PlanError as exc:
+            raise usage_error(str(exc)) from None
+        outcomes, stop = _run_planned(plan, jobs, quiet, notice)
+    if not quiet:
+        _summary(outcomes, console())
+    if stop.signum is not None:
+        _interrupted(outcomes, stop)
+    if (code := for_runs(o.status for o in outcomes)) is not Exit.OK:
+        raise typer.Exit(code)
+
+
+def _run_planned(plan: Plan, jobs: int, quiet: bool, notice: CompileNotice) -> tuple[list[Outcome], StopRequest]:
+    """The planned runs made on threads, their progress shown (not with ``quiet``); an error always said."""
+    from ..run.execute import run_threads
+    from ..run.interrupts import trapped
+
+    with RunProgress(len(plan.todo), show=not quiet, notice=notice) as display, trapped() as stop:
 
         def said(outcome: Outcome) -> None:
             if outcome.error:
@@ -138,12 +152,7 @@ def run(
         for outcome in plan.done.values():
             said(outcome)
         outcomes = run_threads(plan, jobs, stop=stop, watcher=display, done=said)
-    if not quiet:
-        _summary(outcomes, console())
-    if stop.signum is not None:
-        _interrupted(outcomes, stop)
-    if (code := for_runs(o.status for o in outcomes)) is not Exit.OK:
-        raise typer.Exit(code)
+    return outcomes, stop
 
 
 def _interrupted(outcomes: list[Outcome], stop: StopRequest) -> None:
