@@ -129,8 +129,9 @@ def test_list_names_every_controller_type_and_disturbance_kind(cli: Cli) -> None
         assert any(line.startswith(f"{name}: ") for line in lines)
         for field, info in ctype.config.model_fields.items():
             assert any(line.split()[:1] == [info.alias or field] for line in lines)
-    for kind in ("sines:", "constant:", "steps:", "noise:"):
-        assert any(line.startswith(kind) for line in lines)
+    for section in ("disturbances[].sines[]", "disturbances[].steps[]", "disturbances[].noise"):  # the terms
+        assert f"  {section}" in lines
+    assert any(line.split()[:3] == ["constant", "float", "0.0"] for line in lines)
     assert any(line.split()[:3] == ["period", "float", "(>"] and "sampling period" in line for line in lines)
     assert any(line.split()[:3] == ["omega", "float", "required"] for line in lines)
 
