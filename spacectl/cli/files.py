@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 from collections.abc import Callable
 from enum import Enum
@@ -173,12 +172,12 @@ def _with_defaults(document: dict) -> dict:
 @app.command(name="list")
 @guarded
 def list_() -> None:
-    """List every section of a scenario file with its fields, then the controller types and disturbance
-    kinds it can use with theirs.
+    """List every section of a scenario file with its fields, down to the inline robot and the disturbance
+    terms, then the controller types it can use with theirs.
 
-    Each field: name, type (with its bounds), default (or "required") and description (units in
-    parentheses). Controller types come from the registry: the built-ins and any installed through the
-    "spacectl.controllers" entry points.
+    Each field: name, type (with its bounds), default (or "required"), unit and description; "N | N m" is
+    N on a DOF that is a length, N m on a rotation. Controller types come from the registry: the built-ins
+    and any installed through the "spacectl.controllers" entry points.
 
     Example:  spacectl list
     """
@@ -187,7 +186,6 @@ def list_() -> None:
     typer.echo("\n".join(catalog_lines()))
 
 
-# The disturbance terms a `disturbances:` entry sums; its other fields (dofs, frame) are common to all.
 # -- schema -------------------------------------------------------------------------------------------
 
 
@@ -199,17 +197,21 @@ class SchemaKind(str, Enum):
     sweep = "sweep"
 
 
+_KINDS = ", ".join(kind.value for kind in SchemaKind)
 _SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
 
 
 @app.command()
 @guarded
 def schema(
-    kind: Annotated[SchemaKind, typer.Argument(help="Which file's schema.")] = SchemaKind.robot,
+    kind: Annotated[
+        SchemaKind, typer.Argument(metavar="KIND", help=f"Which file's schema: {_KINDS}.")
+    ] = SchemaKind.robot,
 ) -> None:
-    """Print the JSON Schema of a file kind (for editors and other tools).
+    """Print the JSON Schema of a file of kind KIND (for editors and other tools).
 
-    A scenario's schema is that of the document after every extends is applied (spacectl show).
+    A scenario's schema is that of the document after every extends is applied (spacectl show). Fields
+    with a unit carry it as "unit": a symbol, or {"linear": ..., "rotational": ...} for a value on DOFs.
 
     Example:  spacectl schema scenario > scenario.schema.json
     """
@@ -254,13 +256,23 @@ def mjcf(
     """Export a robot file as MJCF for MuJoCo: zero gravity, no contacts, RK4, the dynamics spacectl computes.
 
     OUT is replaced atomically. A planar base moves on slide x, slide y and hinge z joints of its one body, a
-    spatial base on a free joint; each slide and hinge joint has a motor.
+    spatial base on a free joint; each slide and hinge joint has a motor. A body MuJoCo would refuse (a mass
+    or a principal moment of inertia below its mjMINVAL, 1e-15) is a problem of the robot file: exit 2,
+    nothing written.
 
     Example:  spacectl mjcf scenarios/robots/paper_dual_arm.yaml -o paper_dual_arm.xml
     """
-    from ..formats.mjcf import robot_to_mjcf
+    from ..files.errors import located_where, problem_at
+    from ..formats.mjcf import mujoco_problems, robot_to_mjcf
+    from ..formats.robot_yaml import robot_from_located
 
-    _export(robot, output, functools.partial(robot_to_mjcf, timestep=timestep))
+    located = load_yaml(robot)
+    spec = robot_from_located(located, robot)
+    if problems := mujoco_problems(spec):  # said where the robot file has them, nothing written
+        where = located_where(located, robot)
+        raise SpacectlFileError([problem_at(where, loc, message) for loc, message in problems])
+    write_text_atomic(output, robot_to_mjcf(spec, timestep=timestep))
+    typer.echo(f"wrote {output}")
 
 
 def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> None:
