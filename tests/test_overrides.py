@@ -134,3 +134,12 @@ def test_a_later_override_never_changes_the_callers_value() -> None:
     scenario = spacectl.load_scenario(CASE_C, overrides={"controllers.extra": extra, "controllers.extra.period": 0.002})
     assert scenario.controllers["extra"].period == 0.002
     assert extra["period"] == 0.001
+
+
+@pytest.mark.parametrize("path", ["controllers.tde\nsmc.period", "controllers.tde\x1b[2Jsmc.period", "a\rb\x07"])
+def test_an_override_with_control_characters_is_named_on_one_line(cli: Cli, path: str) -> None:
+    result = cli("show", CASE_C, "--set", f"{path}=1")
+    assert result.exit_code == 2
+    assert len(result.stderr.splitlines()) == 1, result.stderr
+    assert not any(c in result.stderr.rstrip("\n") for c in "\n\r\x1b\x07"), repr(result.stderr)
+    assert path.encode("unicode_escape").decode() in result.stderr

@@ -192,3 +192,78 @@ def test_a_resolved_document_has_no_anchors_or_aliases() -> None:
 
     text = dump_yaml(resolved_document(Path(__file__).parents[1] / "scenarios" / "paper" / "case_d.yaml"))
     assert "&" not in text and "*" not in text
+
+
+# -- overrides and from: ---------------------------------------------------------------------------------
+
+
+def test_an_override_reaches_the_copies_that_do_not_set_its_field(tmp_path: Path) -> None:
+    """--set acts as if the file said it: before from: is followed, so a copy takes the overridden field
+    unless it sets that field itself; the same as the edit written in the file."""
+    study = write(
+        tmp_path / "study.yaml",
+        """\
+        name: study
+        extends: CASE_C
+        controllers:
+          fast: {from: tde_smc, period: 0.0005}
+          faster: {from: fast, lambda: 6.0}
+        """,
+    )
+    overrides = {
+        "controllers.tde_smc.lambda": 7.0,
+        "controllers.tde_smc.period": 0.004,
+        "controllers.tde_smc.gain.0": 0.9,
+        "controllers.fast.h_bar.2": 30.0,  # a list fast only copies: written out in fast, one item changed
+    }
+    controllers = resolved_document(study, overrides)["controllers"]
+    assert [controllers[c]["lambda"] for c in ("tde_smc", "fast", "faster")] == [7.0, 7.0, 6.0]
+    assert [controllers[c]["period"] for c in ("tde_smc", "fast", "faster")] == [0.004, 0.0005, 0.0005]
+    assert [controllers[c]["gain"][0] for c in ("tde_smc", "fast", "faster")] == [0.9, 0.9, 0.9]
+    assert [controllers[c]["h_bar"][2] for c in ("tde_smc", "fast", "faster")] == [20.0, 30.0, 30.0]
+    edited = write(
+        tmp_path / "edited.yaml",
+        """\
+        name: study
+        extends: CASE_C
+        controllers:
+          tde_smc: {lambda: 7.0, period: 0.004, gain: [0.9, 0.5, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]}
+          fast: {from: tde_smc, period: 0.0005, h_bar: [10.0, 10.0, 30.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]}
+          faster: {from: fast, lambda: 6.0}
+        """,
+    )
+    assert resolved_document(edited)["controllers"] == controllers
+
+
+def test_a_bad_override_is_named_where_a_copy_takes_it(cli: Cli, tmp_path: Path) -> None:
+    study = write(tmp_path / "study.yaml", "name: s\nextends: CASE_C\ncontrollers:\n  fast: {from: tde_smc}\n")
+    result = cli("show", study, "--set", "controllers.tde_smc.lambda=abc")
+    assert result.exit_code == 2
+    assert result.stderr.splitlines() == [
+        f"--set controllers.tde_smc.lambda=abc: controllers.{c}.lambda: must be a number or a list, not text "
+        "(got 'abc')"
+        for c in ("tde_smc", "fast")
+    ]
+
+
+def test_a_controller_removed_by_an_override_is_still_a_source(tmp_path: Path) -> None:
+    study = write(tmp_path / "study.yaml", "name: s\nextends: CASE_C\ncontrollers:\n  fast: {from: tde_smc}\n")
+    scenario = load_scenario(study, {"controllers.tde_smc.lambda": 8.0, "controllers.tde_smc": None})
+    assert list(scenario.document["controllers"]) == ["ctc", "ctc_smc", "fast"]
+    assert scenario.document["controllers"]["fast"]["lambda"] == 8.0  # as it stood when it was removed
+
+
+def test_a_long_from_chain_resolves_and_its_cycle_is_named(cli: Cli, tmp_path: Path) -> None:
+    """1000 controllers chained by from:, in the order that made the recursive expansion the deepest."""
+    n = 1000
+    chain = "".join(f"  c{i}: {{from: c{i + 1}}}\n" for i in range(n)) + f"  c{n}: {{from: tde_smc, lambda: 9.0}}\n"
+    long = write(tmp_path / "long.yaml", f"name: long\nextends: CASE_C\ncontrollers:\n{chain}")
+    controllers = resolved_document(long)["controllers"]
+    assert all(controllers[f"c{i}"]["lambda"] == 9.0 for i in range(n + 1))
+    assert controllers["c0"]["period"] == controllers["tde_smc"]["period"]
+    looped = write(tmp_path / "looped.yaml", long.read_text().replace("{from: tde_smc, lambda: 9.0}", "{from: c0}"))
+    found = problems(cli, looped)
+    assert len(found) == 1
+    assert found[0].startswith(f"{n + 4}:")
+    assert f": controllers.c{n}.from: circular from: c0 -> c1 -> c2 -> " in found[0]
+    assert found[0].endswith(f" -> c{n} -> c0")

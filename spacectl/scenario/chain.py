@@ -13,8 +13,9 @@ all of them at once, as one :class:`~spacectl.files.errors.SpacectlFileError`. L
 scenario file at ``robot.<field>``). The resolved document always carries the robot inline, so it is
 self-contained and its hash does not depend on where the files sit.
 
-Overrides (:mod:`spacectl.scenario.overrides`) apply to the merged document, before it is checked; a problem with an
-overridden value is reported at the override. :class:`ScenarioChain` reads and merges a chain once and
+Overrides (:mod:`spacectl.scenario.overrides`) apply to the merged document, before it is checked and before the
+controllers' ``from:`` is followed (a copy takes an overridden field it does not set itself); a problem with an
+overridden value is reported at the override, in a copy too. :class:`ScenarioChain` reads and merges a chain once and
 checks it with different overrides as often as needed (a sweep). Resolving the document against its robot
 is :mod:`spacectl.scenario.load`'s.
 """
@@ -35,7 +36,7 @@ from ..formats.robot_yaml import robot_from_located
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
 from . import reuse
-from .overrides import Override, apply_overrides, as_overrides
+from .overrides import Override, as_overrides, resolve_path, set_at
 
 __all__ = ["MAX_EXTENDS", "Merged", "Overrides", "ScenarioChain", "resolved_document", "sorted_problems"]
 
@@ -54,7 +55,8 @@ class _Document:
 
 @dataclass(frozen=True)
 class _Origin:
-    """Which document of the chain supplied a merged value; ``children`` for a merged mapping's entries."""
+    """Which document of the chain supplied a merged value (``-k``: the k-th override of
+    :attr:`Merged.overrides`, from 1); ``children`` for a merged mapping's entries."""
 
     doc: int
     children: dict[Hashable, _Origin] | None = None
@@ -85,9 +87,12 @@ class Merged:
             return (override.origin, override.line, override.column)
         node = self.origin
         for part in loc:
-            if node.children is None or part not in node.children:
+            if node.children is None or node.children.get(part) is None:
                 break
             node = node.children[part]
+        if node.doc < 0:  # a value an override set, copied by a controller's from:
+            override = self.overrides[-node.doc - 1][1]
+            return (override.origin, override.line, override.column)
         doc = self.docs[node.doc]
         return (str(doc.path), *doc.located.position(loc, key=key))
 
@@ -118,16 +123,25 @@ class ScenarioChain:
     def __init__(self, path: str | os.PathLike[str], located: Located | None = None) -> None:
         """``located``: the named file already loaded (``spacectl validate`` reads a file once)."""
         self.path = Path(path)
-        self._merged = _merge_chain(self.path, located)
+        self._raw, self._removed = _merge_chain(self.path, located)
+        self._plain: Merged | None = None
         self._robots: dict[Path, tuple[RobotFile, dict]] = {}
 
     def merged(self, overrides: Overrides = None) -> Merged:
-        """The merged document with ``overrides`` applied (each problem with them raised)."""
+        """The merged document with ``overrides`` applied, then every controller's ``from:`` followed (each
+        problem with them raised)."""
         given = as_overrides(overrides)
         if not given:
-            return self._merged
-        data, applied = apply_overrides(self._merged.data, given, ScenarioFile)
-        return dataclasses.replace(self._merged, data=data, overrides=tuple(applied))
+            if self._plain is None:
+                self._plain = _expanded(self._raw, self._removed)
+            return self._plain
+        return _expanded(*_overridden(self._raw, self._removed, given))
+
+    def copies(self, name: str, key: str | None) -> set[str]:
+        """The controllers whose setting ``key`` (None: any) an override of controller ``name`` reaches:
+        ``name`` and those that copy it with ``from:`` without setting ``key`` themselves."""
+        controllers = self._raw.data.get("controllers")
+        return reuse.copies(controllers, self._removed, name, key) if isinstance(controllers, dict) else set()
 
     def document(self, overrides: Overrides = None) -> dict:
         """The merged, overridden document, its shape and robot file checked (not resolved: cheap)."""
@@ -168,11 +182,13 @@ def _document(merged: Merged, robots: RobotCache) -> dict:
 # -- the extends chain -----------------------------------------------------------------------------------
 
 
-def _merge_chain(path: Path, located: Located | None = None) -> Merged:
+def _merge_chain(path: Path, located: Located | None = None) -> tuple[Merged, Removed]:
+    """The chain merged, each disturbance entry's ``scale:`` applied (controllers' ``from:`` not yet: an
+    override reaches the copies, :func:`_overridden`), and the controllers removed on the way."""
     docs = _load_chain(path, located)
     data: Any = _own(docs[-1].located.data)
     origin = _origin_of(data, len(docs) - 1)
-    removed: dict[str, tuple[Any, _Origin]] = {}  # controllers set to null on the way: still from: sources
+    removed: Removed = {}  # controllers set to null on the way: still from: sources
     scaled = reuse.scaled_inherited(data, {}, origin, _reporter(docs[-1]))  # the root has nothing to scale
     problems = list(scaled[2]) if scaled else []
     for i in range(len(docs) - 2, -1, -1):
@@ -188,10 +204,81 @@ def _merge_chain(path: Path, located: Located | None = None) -> Merged:
             data["disturbances"], (origin.children or {})["disturbances"] = entries, where
         problems.extend(found)
     merged = Merged(tuple(docs), data, origin)
-    data, origin, found = reuse.expand(data, origin, removed, merged.problem)
-    if problems or found:
-        raise SpacectlFileError(sorted_problems(merged, [*problems, *found]))
-    return Merged(tuple(docs), data, origin)
+    data, found = reuse.expand_disturbances(data, merged.problem)
+    problems.extend(found)
+    if problems:  # with the controllers' problems, every one at once
+        problems.extend(reuse.expand_controllers(data, origin, removed, merged.problem)[2])
+        raise SpacectlFileError(sorted_problems(merged, problems))
+    return Merged(tuple(docs), data, origin), removed
+
+
+Removed = dict[str, tuple[Any, _Origin]]
+"""Controllers removed (by ``null`` in an extending file or an override), by name: their settings and
+origins as they stood, still sources of a ``from:``."""
+
+
+def _overridden(raw: Merged, removed: Removed, overrides: Sequence[Override]) -> tuple[Merged, Removed]:
+    """``raw`` (``from:`` not followed) with ``overrides`` applied, in order, as if the top file said them:
+    each path as the expanded document has it, a controller set to null still a source. An override of a
+    list item that a controller only copies with ``from:`` writes the copied list out in that controller."""
+    data, origin, removed = copy.deepcopy(raw.data), raw.origin, dict(removed)
+    applied: list[tuple[Loc, Override]] = []
+    problems: list[Problem] = []
+    for override in overrides:
+        view = reuse.expand_controllers(data, origin, removed, lambda loc, message: None)[0]
+        try:
+            loc = resolve_path(view, override.path, ScenarioFile)
+        except ValueError as exc:
+            problems.append(override.problem(override.path, str(exc)))
+            continue
+        controllers = data.get("controllers")
+        if loc[:1] == ("controllers",) and len(loc) > 1 and isinstance(controllers, dict):
+            own = controllers.get(loc[1])
+            if len(loc) == 2 and override.value is None and own is not None:
+                removed[loc[1]] = (own, _child(origin, loc))
+            elif len(loc) > 3 and isinstance(own, dict) and loc[2] not in own:
+                copied = view["controllers"].get(loc[1], {}).get(loc[2])
+                if isinstance(copied, list):
+                    own[loc[2]] = copy.deepcopy(copied)
+        applied.append((set_at(data, loc, override.value), override))
+        origin = _marked(origin, applied[-1][0], _value_at(data, applied[-1][0]), -len(applied))
+    if problems:
+        raise SpacectlFileError(problems)
+    return dataclasses.replace(raw, data=data, origin=origin, overrides=tuple(applied)), removed
+
+
+def _expanded(merged: Merged, removed: Removed) -> Merged:
+    """``merged`` with every controller's ``from:`` followed; raises the problems with them."""
+    data, origin, problems = reuse.expand_controllers(merged.data, merged.origin, removed, merged.problem)
+    if problems:
+        raise SpacectlFileError(sorted_problems(merged, problems))
+    return dataclasses.replace(merged, data=data, origin=origin)
+
+
+def _child(origin: _Origin, loc: Loc) -> _Origin | None:
+    for part in loc:
+        if origin.children is None or part not in origin.children:
+            return None
+        origin = origin.children[part]
+    return origin
+
+
+def _marked(origin: _Origin, loc: Loc, value: Any, doc: int) -> _Origin:
+    """``origin`` with ``value`` at ``loc`` supplied by ``doc`` (an override), the nodes on the way kept."""
+    if not loc:
+        return _origin_of(value, doc)
+    children = dict(origin.children or {})
+    children[loc[0]] = _marked(children.get(loc[0]) or _Origin(origin.doc), loc[1:], value, doc)
+    return dataclasses.replace(origin, children=children)
+
+
+def _value_at(data: Any, loc: Loc) -> Any:
+    for part in loc:
+        try:
+            data = data[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return data
 
 
 def _reporter(doc: _Document) -> reuse.Report:

@@ -5,7 +5,8 @@ A path names a field of the scenario document after every ``extends:`` is applie
 ``arm1.3``, controller names): each step takes the longest existing key the remaining segments spell, and
 where the key does not exist yet, the key the schema allows (a link key ends where a ``LinkOverride`` field
 begins). Integers index lists. The value replaces what is there (a mapping too: no merge); ``null``
-removes the field, as in an extending file. The overridden document is then validated like a file, and a
+removes the field, as in an extending file. Overrides apply before the controllers' ``from:`` is followed
+(:mod:`spacectl.scenario.chain`). The overridden document is then validated like a file, and a
 problem with an overridden value names the override (``--set x=abc: x: must be a number``) or, for a
 sweep, the line of the sweep file that set it.
 """
@@ -22,7 +23,7 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from ..files.errors import Problem, SpacectlFileError
+from ..files.errors import Problem, SpacectlFileError, one_line
 
 __all__ = [
     "Override",
@@ -32,6 +33,7 @@ __all__ = [
     "parse_assignment",
     "parse_assignments",
     "resolve_path",
+    "set_at",
 ]
 
 Loc = tuple[Hashable, ...]
@@ -62,7 +64,7 @@ class OverrideProblem(Problem):
     """A problem with an override given outside any file: ``<origin>: field: message``."""
 
     def __str__(self) -> str:
-        return f"{self.path}: {self.field}: {self.message}"
+        return one_line(f"{self.path}: {self.field}: {self.message}")
 
 
 def parse_assignment(text: str) -> Override:
@@ -118,8 +120,7 @@ def apply_overrides(data: dict, overrides: Sequence[Override], schema: type[Base
         except _PathError as exc:
             problems.append(override.problem(override.path, str(exc)))
             continue
-        applied.append((_first_new(data, loc), override))
-        _set(data, loc, override.value)
+        applied.append((set_at(data, loc, override.value), override))
     if problems:
         raise SpacectlFileError(problems)
     return data, applied
@@ -200,6 +201,14 @@ def _first_new(data: Any, loc: Loc) -> Loc:
             return loc[: depth + 1]
         node = node[part]
     return loc
+
+
+def set_at(data: dict, loc: Loc, value: Any) -> Loc:
+    """Set (``None``: remove) the value at ``loc`` in ``data``, in place; returns the part of ``loc`` the
+    override owns (from the first key it creates, or all of it)."""
+    owned = _first_new(data, loc)
+    _set(data, loc, value)
+    return owned
 
 
 def _set(data: dict, loc: Loc, value: Any) -> None:

@@ -1,14 +1,16 @@
 """Reuse without copying: controllers that start from another's settings, disturbance lists scaled.
 
 Both are expanded in the merged document (after every ``extends:``), so the resolved document that
-``spacectl show`` prints and the run store keeps has neither ``from:`` nor ``scale:``.
+``spacectl show`` prints and the run store keeps has neither ``from:`` nor ``scale:``. Overrides
+(``--set``, sweep axes) apply between the two, as if the top file said them: after ``scale:`` (an override
+sets the value a run uses) and before ``from:`` (a copy takes an overridden field it does not set itself).
 
 * ``controllers: {fast: {from: tde_smc, period: 0.0005}}``: ``fast`` is ``tde_smc``'s settings (as the
   whole chain resolves them) with the fields given over them, merged as ``extends:`` merges (mappings key
   by key, ``null`` removes a field, lists and scalars replace). The source is any controller of the file or
   of the files it extends, itself possibly a ``from:``; one removed with ``null`` in an extending file can
   still be a source, with its settings as they stood before the removal. Unknown sources and cycles are
-  problems located at the ``from:``.
+  problems located at the ``from:``; a chain is followed iteratively, of any length.
 * ``disturbances: [{..., scale: 2.0}]``: the entry's amplitudes (sine and step amplitudes, the constant,
   the noise std) multiplied by the factor (>= 0).
 * ``disturbances: {scale: 2.0}`` in an extending file: the inherited list, every entry scaled (a factor the
@@ -21,7 +23,7 @@ import dataclasses
 from collections.abc import Callable, Hashable
 from typing import Any
 
-__all__ = ["expand", "removed_controllers", "scaled_inherited"]
+__all__ = ["copies", "expand_controllers", "expand_disturbances", "removed_controllers", "scaled_inherited"]
 
 Loc = tuple[Hashable, ...]
 Report = Callable[[Loc, str], Any]  # (location, message) -> a problem
@@ -88,10 +90,12 @@ def _scale_entry(entry: dict, k: float) -> dict:
     return out
 
 
-def _expand_disturbances(data: dict, report: Report, problems: list) -> dict:
+def expand_disturbances(data: dict, report: Report) -> tuple[dict, list]:
+    """The merged document with each entry's ``scale:`` applied, and the problems found."""
+    problems: list = []
     entries = data.get("disturbances")
     if not isinstance(entries, list):
-        return data
+        return data, problems
     out = []
     for i, entry in enumerate(entries):
         if isinstance(entry, dict) and "scale" in entry:
@@ -101,7 +105,7 @@ def _expand_disturbances(data: dict, report: Report, problems: list) -> dict:
                 continue
             entry = _scale_entry(entry, entry["scale"])
         out.append(entry)
-    return {**data, "disturbances": out}
+    return {**data, "disturbances": out}, problems
 
 
 # -- controllers ------------------------------------------------------------------------------------------
@@ -138,12 +142,15 @@ def _overlay(own: Any, own_origin: Any, base: Any, base_origin: Any) -> tuple[An
     return data, (dataclasses.replace(own_origin, children=children) if own_origin else base_origin)
 
 
-def _expand_controllers(
-    data: dict, origin: Any, removed: dict[str, tuple[Any, Any]], report: Report, problems: list
-) -> tuple[dict, Any]:
+def expand_controllers(
+    data: dict, origin: Any, removed: dict[str, tuple[Any, Any]], report: Report
+) -> tuple[dict, Any, list]:
+    """The merged document with every controller's ``from:`` followed, its origins, and the problems found;
+    ``removed``: controllers removed on the way (by an extending file or an override), still sources."""
+    problems: list = []
     controllers = data.get("controllers")
     if not isinstance(controllers, dict):
-        return data, origin
+        return data, origin, problems
     top = origin.children or {}
     c_origin = top.get("controllers")
     origins = dict(c_origin.children or {}) if c_origin else {}
@@ -152,47 +159,61 @@ def _expand_controllers(
     def entry(name: str) -> tuple[Any, Any] | None:
         return (controllers[name], origins.get(name)) if name in controllers else removed.get(name)
 
-    def resolve(name: str, chain: tuple[str, ...]) -> tuple[Any, Any] | None:
-        """The expanded settings of ``name``; None (reported) if its from: cannot be followed."""
-        if name in done:
-            return done[name]
-        value, where = entry(name)
-        if not (isinstance(value, dict) and "from" in value):
-            done[name] = (value, where)
-            return done[name]
-        loc = ("controllers", name, "from")
-        source = value["from"]
-        if not isinstance(source, str) or not source:
-            problems.append(report(loc, "must be the name of a controller"))
-        elif source in (*chain, name):
-            cycle = [*chain[chain.index(source) :], name, source] if source in chain else [name, source]
-            problems.append(report(loc, f"circular from: {' -> '.join(cycle)}"))
-        elif entry(source) is None:
-            known = ", ".join(sorted({*controllers, *removed} - {name}))
-            problems.append(report(loc, f"unknown controller {source!r} (controllers: {known})"))
-        else:
-            base = resolve(source, (*chain, name))
-            if base is not None:
-                own = {k: v for k, v in value.items() if k != "from"}
-                done[name] = _overlay(own, where, *base)
-                return done[name]
-        done[name] = None
-        return None
+    def follow(name: str) -> None:
+        """Resolve ``name`` and the controllers its from: leads to, iteratively (a chain of any length)."""
+        chain: list[str] = []  # names whose from: is being followed, each one's source next
+        while name not in done:
+            value, _ = entry(name)
+            if not (isinstance(value, dict) and "from" in value):
+                done[name] = entry(name)
+                break
+            source, loc = value["from"], ("controllers", name, "from")
+            if not isinstance(source, str) or not source:
+                problems.append(report(loc, "must be the name of a controller"))
+            elif source == name or source in chain:
+                cycle = [*chain[chain.index(source) :], name, source] if source in chain else [name, source]
+                problems.append(report(loc, f"circular from: {' -> '.join(cycle)}"))
+            elif entry(source) is None:
+                known = ", ".join(sorted({*controllers, *removed} - {name}))
+                problems.append(report(loc, f"unknown controller {source!r} (controllers: {known})"))
+            else:
+                chain.append(name)
+                name = source
+                continue
+            done[name] = None  # reported: its from: cannot be followed
+            break
+        for name in reversed(chain):  # each over its source, the one nearest the end of the chain first
+            value, where = entry(name)
+            base = done[value["from"]]
+            own = {k: v for k, v in value.items() if k != "from"}
+            done[name] = None if base is None else _overlay(own, where, *base)
 
     expanded = {}
     for name in controllers:
-        result = resolve(name, ())
+        follow(name)
+        result = done[name]
         if result is not None:
             expanded[name], origins[name] = result
     if not c_origin:
-        return {**data, "controllers": expanded}, origin
+        return {**data, "controllers": expanded}, origin, problems
     c_origin = dataclasses.replace(c_origin, children=origins)
-    return {**data, "controllers": expanded}, dataclasses.replace(origin, children={**top, "controllers": c_origin})
+    origin = dataclasses.replace(origin, children={**top, "controllers": c_origin})
+    return {**data, "controllers": expanded}, origin, problems
 
 
-def expand(data: dict, origin: Any, removed: dict[str, tuple[Any, Any]], report: Report) -> tuple[dict, Any, list]:
-    """The merged document with ``from:`` and ``scale:`` applied, its origins, and the problems found."""
-    problems: list = []
-    data = _expand_disturbances(data, report, problems)
-    data, origin = _expand_controllers(data, origin, removed, report, problems)
-    return data, origin, problems
+def copies(controllers: dict, removed: dict[str, tuple[Any, Any]], name: str, key: str | None) -> set[str]:
+    """The controllers whose setting ``key`` (None: any) is ``name``'s: ``name`` itself and each whose
+    ``from:`` chain reaches it with no controller on the way that sets ``key`` itself."""
+    out = set()
+    for start in controllers:
+        current, seen = start, set()
+        while isinstance(current, str) and current not in seen:
+            if current == name:
+                out.add(start)
+                break
+            seen.add(current)
+            value = controllers[current] if current in controllers else removed.get(current, (None,))[0]
+            if not isinstance(value, dict) or (key is not None and key in value):
+                break
+            current = value.get("from")
+    return out
