@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 from pydantic import BaseModel
 
-from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, validate_model
+from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, one_line, validate_model
 from ..files.fileio import write_text_atomic
 from ..files.yamlio import Located, dump_yaml, load_yaml
 from ..formats.robot_yaml import load_robot_file
@@ -66,6 +66,29 @@ def _detect_kind(located: Located, path: Path) -> Callable[[Path, Located], obje
     raise SpacectlFileError([Problem(str(path), line, column, "<root>", f"unrecognised file ({known})")])
 
 
+def _sweep_size(checked: object) -> str:
+    """For a sweep: the runs it makes and about how much its store holds, from its first sample."""
+    from ..run.expand import Sweep
+
+    if not (isinstance(checked, tuple) and isinstance(checked[0], Sweep)):
+        return ""
+    sweep, source = checked
+    size = sweep.store_bytes(source.load(sweep.overrides(sweep.samples[0])))
+    samples, controllers = len(sweep.samples), len(sweep.controllers)
+    return (
+        f": {samples} sample{'s' * (samples != 1)} x {controllers} controller{'s' * (controllers != 1)} ="
+        f" {sweep.runs} run{'s' * (sweep.runs != 1)}, about {_bytes(size)} in the store (store: {sweep.spec.store})"
+    )
+
+
+def _bytes(n: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB"):
+        if n < 1000:
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} TB"
+
+
 def _validate_file(path: Path) -> object:
     """Load ``path``, recognise what kind of file it is and validate it (a scenario: with its robot)."""
     located = load_yaml(path)
@@ -88,20 +111,21 @@ def validate(
     """Check scenario and robot files, reporting every problem as FILE:LINE:COLUMN: FIELD: MESSAGE.
 
     A scenario is checked with everything it extends and its robot, down to the controller settings and
-    the reachability of its grasp targets. Prints "FILE: ok" for each valid file; exits 2 if any file has
-    problems.
+    the reachability of its grasp targets; a sweep with every sample's scenario. Prints "FILE: ok" for each
+    valid file (a sweep: with the runs it makes and about how much its store holds); exits 2 if any file
+    has problems.
 
     Example:  spacectl validate scenarios/paper/*.yaml scenarios/robots/*.yaml
     """
     failed = False
     for path in files:
         try:
-            _validate_file(path)
+            checked = _validate_file(path)
         except SpacectlFileError as exc:
             print_problems(exc.problems)
             failed = True
         else:
-            typer.echo(f"{path}: ok")
+            typer.echo(one_line(f"{path}: ok{_sweep_size(checked)}"))
     if failed:
         raise typer.Exit(Exit.INVALID)
 

@@ -6,16 +6,26 @@ by ``(seed, crc32(path))``: the same sweep gives the same draws, another seed ot
 reordering axes leaves an axis's draws unchanged. Every grid point shares the same draws (common random
 numbers, so grid points differ by their grid values only).
 
-Checks, all before anything runs, each problem located in the sweep file: the shape (pydantic), the base
-scenario and the controllers; each axis path against the scenario (schema and existing keys); then every
-sample's scenario is resolved as a run would resolve it (schema, robot, IK, controller settings: about a
-millisecond each). The first 20 distinct problems are reported.
+Checks, all before anything runs, each problem located in the sweep file: the shape (pydantic) and the
+number of samples against ``limits.samples`` (from the lengths, before a sample is built), the base
+scenario and the controllers; each axis path against the scenario (schema and existing keys); then the
+samples' scenarios are resolved as a run would resolve them (schema, robot, IK, controller settings: a few
+milliseconds each). Up to :data:`FULL_CHECK` samples, every one; beyond, in time proportional to the
+sweep's distinct structures rather than its samples (:func:`representatives`): the samples whose values
+differ only in numbers share a structure, and each structure is resolved at its first sample and at the
+samples that hold each axis's smallest and largest number, which covers every bound a field sets on its
+own value (its type, its sign, its range) for every sample between; every sample holding a number that is
+not finite is resolved too. A sample that fails only a check of the whole scenario elsewhere than there
+(an unreachable goal inside the range, say) fails as its run, with the located message, and the others
+run. The first 20 distinct problems are reported.
 """
 
 from __future__ import annotations
 
 import hashlib
 import itertools
+import json
+import math
 import os
 import zlib
 from collections.abc import Hashable, Sequence
@@ -29,11 +39,16 @@ from ..files.errors import Problem, SpacectlFileError, validate_model
 from ..files.yamlio import Located, load_yaml
 from ..scenario.load import ScenarioSource
 from ..scenario.overrides import Override
+from ..scenario.resolve import Scenario
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
+from ..sim.loop import sample_count
 from ..store.provenance import canonical_json, scenario_digest
 
-__all__ = ["Sample", "Sweep", "load_sweep"]
+__all__ = ["FULL_CHECK", "Sample", "Sweep", "load_sweep", "representatives"]
+
+FULL_CHECK = 1000
+"""Samples up to which every sample's scenario is resolved before any run (a few seconds at most)."""
 
 
 @dataclass(frozen=True)
@@ -73,7 +88,7 @@ class Sweep:
         out = []
         for path, value in sample.values.items():
             if path in self.spec.grid:
-                where = self.positions[("grid", path, self.spec.grid[path].index(value))]
+                where = self.positions[("grid", path, _value_key(value))]
             else:
                 where = self.positions[("draws", path)]
             out.append(Override(path, value, str(self.path), *where, base_dir=self.path.parent))
@@ -84,6 +99,29 @@ class Sweep:
     @property
     def sample_ids(self) -> tuple[str, ...]:
         return tuple(s.id for s in self.samples)
+
+    @property
+    def runs(self) -> int:
+        """The runs the sweep makes: each sample with each controller."""
+        return len(self.samples) * len(self.controllers)
+
+    def store_bytes(self, scenario: Scenario) -> int:
+        """About the bytes the sweep's store holds once every run is made, from one sample's ``scenario``:
+        each run's scenario document, metrics (about 180 bytes a DOF) and provenance (about 1.4 kB) and, with
+        ``store: full``, its time series at 8 bytes a value (uncompressed: Parquet holds about 2/3 of it),
+        for each sample's ``simulation.duration`` and controller ``period`` where the sample sets them."""
+        robot, duration = scenario.robot, scenario.spec.simulation.duration
+        fixed = (len(scenario.document_yaml.encode()) + 180 * robot.nv + 1400) * len(self.controllers)
+        if self.timeseries_every is None:
+            return fixed * len(self.samples)
+        row = 8 * (2 * robot.nq + 5 * robot.nv + 1)  # the recorded floats of one sampling instant
+        total = 0
+        for sample in self.samples:
+            t = sample.values.get("simulation.duration", duration)
+            for name in self.controllers:
+                period = sample.values.get(f"controllers.{name}.period", scenario.controllers[name].period)
+                total += -(-sample_count(t, period) // self.timeseries_every) * row
+        return fixed * len(self.samples) + total
 
     def describe(self) -> dict[str, Any]:
         """What the sweep store's manifest records of this sweep (:func:`spacectl.store.sweep.manifest`)."""
@@ -136,7 +174,7 @@ def load_sweep(path: str | os.PathLike[str]) -> tuple[Sweep, ScenarioSource]:
     source = ScenarioSource(scenario_path)
     base = source.document()
     controllers, dropped = _controllers(spec, base, problem)
-    _check_axes(spec, base, controllers, problem)
+    _check_axes(spec, base, source, controllers, problem)
     sweep = Sweep(
         path=path,
         spec=spec,
@@ -158,8 +196,8 @@ def _positions(located: Located, spec: SweepFile) -> dict[tuple[Hashable, ...], 
     out: dict[tuple[Hashable, ...], tuple[int, int]] = {("controllers",): located.position(("controllers",))}
     for path, values in spec.grid.items():
         out[("grid", path)] = located.position(("grid", path), key=True)
-        for i, value in enumerate(values):
-            out.setdefault(("grid", path, values.index(value)), located.position(("grid", path, i)))
+        for i, value in enumerate(values):  # a value given twice: at its first place
+            out.setdefault(("grid", path, _value_key(value)), located.position(("grid", path, i)))
     for path in spec.draws:
         out[("draws", path)] = located.position(("draws", path), key=True)
     return out
@@ -177,8 +215,9 @@ def _controllers(spec: SweepFile, base: dict, problem) -> tuple[tuple[str, ...],
     return tuple(spec.controllers), [c for c in have if c not in spec.controllers]
 
 
-def _check_axes(spec: SweepFile, base: dict, controllers: Sequence[str], problem) -> None:
-    """Each axis path names a field of the scenario, and not one of a controller the sweep leaves out."""
+def _check_axes(spec: SweepFile, base: dict, source: ScenarioSource, controllers: Sequence[str], problem) -> None:
+    """Each axis path names a field of the scenario, and not one of a controller the sweep leaves out (unless
+    one of the sweep's controllers copies that field from it with ``from:``)."""
     from ..scenario.overrides import resolve_path
 
     problems = []
@@ -189,8 +228,11 @@ def _check_axes(spec: SweepFile, base: dict, controllers: Sequence[str], problem
             except ValueError as exc:
                 problems.append(problem((section, path), str(exc)))
                 continue
-            if loc[0] == "controllers" and len(loc) > 1 and loc[1] not in controllers:
-                problems.append(problem((section, path), f"controller {loc[1]!r} is not among the sweep's controllers"))
+            if loc[0] != "controllers" or len(loc) < 2 or loc[1] in controllers:
+                continue
+            if not source.copies(str(loc[1]), str(loc[2]) if len(loc) > 2 else None) & set(controllers):
+                message = f"controller {loc[1]!r} is not among the sweep's controllers, nor copied by one of them"
+                problems.append(problem((section, path), message))
     if problems:
         raise SpacectlFileError(problems)
 
@@ -212,9 +254,12 @@ def _expand(spec: SweepFile) -> list[Sample]:
 
 
 def _check_samples(sweep: Sweep, source: ScenarioSource) -> None:
+    """Every sample's scenario resolved (up to :data:`FULL_CHECK` samples), or its structures'
+    (:func:`representatives`); raises the first 20 distinct problems."""
+    checked = sweep.samples if len(sweep.samples) <= FULL_CHECK else representatives(sweep.samples)
     problems: dict[tuple[str, int, str], Problem] = {}
     alike: dict[tuple[str, int, str], int] = {}
-    for sample in sweep.samples:
+    for sample in checked:
         try:
             source.load(sweep.overrides(sample))
         except SpacectlFileError as exc:
@@ -231,3 +276,41 @@ def _check_samples(sweep: Sweep, source: ScenarioSource) -> None:
             p.message += f"; {alike[key] - 1} more samples alike"
     if problems:
         raise SpacectlFileError(list(problems.values()))
+
+
+def representatives(samples: Sequence[Sample]) -> list[Sample]:
+    """The samples that stand for all, in order: per structure (each value's kind: a number by its type,
+    anything else by itself), its first sample and the samples with each numeric axis's smallest and
+    largest value; and every sample with a float that is not finite. A bound on a field's own value
+    (``> 0``, ``<= 1``, finite) that holds at an axis's extremes holds for every value between."""
+    if not samples:
+        return []
+    columns = [[s.values[path] for s in samples] for path in samples[0].values]
+    groups: dict[tuple[str, ...], list[int]] = {}
+    for i, structure in enumerate(zip(*([_kind(v) for v in column] for column in columns), strict=True)):
+        groups.setdefault(structure, []).append(i)
+    chosen: set[int] = set()
+    for structure, members in groups.items():
+        chosen.add(members[0])
+        for column, kind in zip(columns, structure, strict=True):
+            if kind == "float":
+                bad = [i for i in members if not math.isfinite(column[i])]
+                chosen.update(bad)
+                members = [i for i in members if math.isfinite(column[i])] if bad else members
+            if kind in ("int", "float") and members:
+                chosen.update((min(members, key=column.__getitem__), max(members, key=column.__getitem__)))
+    return [samples[i] for i in sorted(chosen)]
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _kind(value: Any) -> str:
+    """What a sample's value is for its structure: a number's type, or the value itself."""
+    return type(value).__name__ if _is_number(value) else _value_key(value)
+
+
+def _value_key(value: Any) -> str:
+    """A value as a key (values may be lists or mappings, numbers not finite: those are the checks' to refuse)."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), default=str)

@@ -225,7 +225,9 @@ def _overridden(raw: Merged, removed: Removed, overrides: Sequence[Override]) ->
     applied: list[tuple[Loc, Override]] = []
     problems: list[Problem] = []
     for override in overrides:
-        view = reuse.expand_controllers(data, origin, removed, lambda loc, message: None)[0]
+        view = data  # the paths of controllers as from: expands them; only they differ
+        if override.path.startswith("controllers"):
+            view = reuse.expand_controllers(data, origin, removed, lambda loc, message: None)[0]
         try:
             loc = resolve_path(view, override.path, ScenarioFile)
         except ValueError as exc:

@@ -12,7 +12,11 @@ samples: 200                            # draws per grid point
 seed: 7
 draws:                                  # uniform: [a, b], normal: [mu, sigma], loguniform: [a, b], choice: [...]
   plant.links.arm1.3.mass: {uniform: [10.0, 16.0]}
+limits: {samples: 100000}               # the default: raise it here when a sweep means more
 ```
+
+The number of samples (the grid's product times the draws per point) is checked against ``limits.samples``
+here, from the lengths alone, before a sample is built.
 
 Paths are those of :mod:`spacectl.scenario.overrides`. The shape is checked here; the paths and values against the
 scenario when the sweep is expanded (:mod:`spacectl.run.expand`).
@@ -29,7 +33,7 @@ from pydantic import Field, model_validator
 from ..files.names import NAME_PATTERN
 from .robot import Finite, Strict
 
-__all__ = ["DISTRIBUTIONS", "Distribution", "SweepFile"]
+__all__ = ["DISTRIBUTIONS", "MAX_SAMPLES", "Distribution", "SweepFile", "SweepLimits"]
 
 Pair = Annotated[list[Finite], Field(min_length=2, max_length=2)]
 Name = Annotated[str, Field(pattern=NAME_PATTERN)]
@@ -52,6 +56,8 @@ class Distribution(Strict):
             raise ValueError(f"give exactly one distribution: {', '.join(DISTRIBUTIONS)}")
         if self.uniform is not None and not self.uniform[0] <= self.uniform[1]:
             raise ValueError("uniform: [a, b] needs a <= b")
+        if self.uniform is not None and not math.isfinite(self.uniform[1] - self.uniform[0]):
+            raise ValueError("uniform: [a, b] needs a width b - a that is a finite number (this one overflows)")
         if self.normal is not None and self.normal[1] < 0.0:
             raise ValueError("normal: [mu, sigma] needs sigma >= 0")
         if self.loguniform is not None and not 0.0 < self.loguniform[0] <= self.loguniform[1]:
@@ -66,9 +72,22 @@ class Distribution(Strict):
             return [float(x) for x in rng.normal(*self.normal, size=n)]
         if self.loguniform is not None:
             low, high = (math.log(x) for x in self.loguniform)
-            return [float(math.exp(x)) for x in rng.uniform(low, high, size=n)]
+            return [float(x) for x in np.exp(rng.uniform(low, high, size=n))]
         assert self.choice is not None
         return [self.choice[int(i)] for i in rng.integers(0, len(self.choice), size=n)]
+
+
+MAX_SAMPLES = 100_000
+"""The default of ``limits.samples``: a sweep's samples, each run once per controller."""
+
+
+class SweepLimits(Strict):
+    """What one sweep may hold at most, checked before its samples are built; raise a limit here when a
+    sweep means it."""
+
+    samples: Annotated[int, Field(ge=1)] = Field(
+        default=MAX_SAMPLES, description="samples: the grid's points times the draws per point"
+    )
 
 
 class SweepFile(Strict):
@@ -86,8 +105,14 @@ class SweepFile(Strict):
     )
     grid: dict[str, Annotated[list[Any], Field(min_length=1)]] = Field(default_factory=dict)
     draws: dict[str, Distribution] = Field(default_factory=dict)
-    samples: Annotated[int, Field(ge=1, le=1_000_000)] | None = Field(default=None, description="draws per grid point")
+    samples: Annotated[int, Field(ge=1)] | None = Field(default=None, description="draws per grid point")
     seed: Annotated[int, Field(ge=0)] = 0
+    limits: SweepLimits = Field(default_factory=SweepLimits)
+
+    @property
+    def sample_count(self) -> int:
+        """The grid's points times the draws per point (1 without draws), from the lengths alone."""
+        return math.prod(len(values) for values in self.grid.values()) * ((self.samples or 1) if self.draws else 1)
 
     def semantic_problems(self) -> list[tuple[tuple[str, ...], str]]:
         problems: list[tuple[tuple[str, ...], str]] = []
@@ -101,6 +126,32 @@ class SweepFile(Strict):
             problems.append((("draws", path), "this path is a grid axis too"))
         if self.timeseries_every is not None and self.store != "full":
             problems.append((("timeseries_every",), "goes with store: full (store: metrics keeps no time series)"))
-        if self.controllers is not None and len(set(self.controllers)) != len(self.controllers):
-            problems.append((("controllers",), "lists a controller twice"))
+        problems.extend(self._limit_problems())
+        first: dict[str, int] = {}
+        for j, name in enumerate(self.controllers or []):
+            if name in first:  # at the repeated item, not at the list
+                problems.append((("controllers", j), f"{name!r} is listed twice (first as item {first[name]})"))
+            first.setdefault(name, j)
         return problems
+
+    def _limit_problems(self) -> list[tuple[tuple[str, ...], str]]:
+        """The samples over ``limits.samples``, at the grid when its product alone is over, else at ``samples``."""
+        limit, total = self.limits.samples, self.sample_count
+        if total <= limit:
+            return []
+        points = math.prod(len(values) for values in self.grid.values())
+        if points > limit or not self.draws:
+            lengths = [str(len(values)) for values in self.grid.values()]
+            shape = " x ".join(lengths if len(lengths) <= 8 else [*lengths[:8], "..."])
+            where, message = ("grid",), f"the grid's {len(lengths)} axes ({shape}) make {_amount(points)} points"
+        elif self.grid:
+            where = ("samples",)
+            message = f"{_amount(points)} grid points x {self.samples} draws make {_amount(total)} samples"
+        else:
+            where, message = ("samples",), f"{_amount(total)} samples"
+        return [(where, f"{message}, over the limit {limit} (raise limits.samples in the sweep file if you mean it)")]
+
+
+def _amount(n: int) -> str:
+    """A count as written, or its order of magnitude when it is astronomical."""
+    return str(n) if n < 10**15 else f"about 1e{int(math.log10(n))}"
