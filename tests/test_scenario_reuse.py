@@ -233,6 +233,9 @@ def test_an_override_reaches_the_copies_that_do_not_set_its_field(tmp_path: Path
         """,
     )
     assert resolved_document(edited)["controllers"] == controllers
+    removed = resolved_document(study, {"controllers.fast.boundary_layer": None, "controllers.fast.switching": "sgn"})
+    assert "boundary_layer" not in removed["controllers"]["fast"]  # null removes a copied field, as in a file
+    assert "boundary_layer" in removed["controllers"]["tde_smc"]
 
 
 def test_a_bad_override_is_named_where_a_copy_takes_it(cli: Cli, tmp_path: Path) -> None:

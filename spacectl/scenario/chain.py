@@ -238,6 +238,11 @@ def _overridden(raw: Merged, removed: Removed, overrides: Sequence[Override]) ->
             own = controllers.get(loc[1])
             if len(loc) == 2 and override.value is None and own is not None:
                 removed[loc[1]] = (own, _child(origin, loc))
+            elif len(loc) == 3 and override.value is None and isinstance(own, dict) and "from" in own:
+                own[loc[2]] = None  # as a file says it: the field removed from what from: copies
+                applied.append((loc, override))
+                origin = _marked(origin, loc, None, -len(applied))
+                continue
             elif len(loc) > 3 and isinstance(own, dict) and loc[2] not in own:
                 copied = view["controllers"].get(loc[1], {}).get(loc[2])
                 if isinstance(copied, list):
