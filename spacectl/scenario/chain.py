@@ -244,7 +244,8 @@ def _overridden(raw: Merged, removed: Removed, overrides: Sequence[Override]) ->
                 origin = _marked(origin, loc, None, -len(applied))
                 continue
             elif len(loc) > 3 and isinstance(own, dict) and loc[2] not in own:
-                copied = view["controllers"].get(loc[1], {}).get(loc[2])
+                expanded = view["controllers"].get(loc[1]) if isinstance(view.get("controllers"), dict) else None
+                copied = expanded.get(loc[2]) if isinstance(expanded, dict) else None
                 if isinstance(copied, list):
                     own[loc[2]] = copy.deepcopy(copied)
         applied.append((set_at(data, loc, override.value), override))
