@@ -272,7 +272,7 @@ def _check_samples(sweep: Sweep, source: ScenarioSource) -> None:
         if len(problems) >= 20:
             break
     for key, p in problems.items():
-        if alike[key] > 1:
+        if alike[key] > 1 and checked is sweep.samples:  # a count among representatives would understate it
             p.message += f"; {alike[key] - 1} more samples alike"
     if problems:
         raise SpacectlFileError(list(problems.values()))
