@@ -36,6 +36,20 @@ def test_a_grid_of_1e12_points_is_refused_before_it_is_built(cli: Cli, tmp_path:
     )
 
 
+@pytest.mark.slow
+def test_unbounded_sweeps_are_one_line_each_in_a_real_process(cli: Cli, tmp_path: Path) -> None:
+    """What ended in MemoryError after 2.7 GB, and what validated silently for 40 minutes."""
+    axes = "".join(f"  a{i}: [{', '.join(map(str, range(10)))}]\n" for i in range(12))
+    grid = sweep_file(tmp_path, f"grid:\n{axes}", name="grid")
+    draws = sweep_file(tmp_path, f"samples: 1000000\ndraws:\n  {MASS}: {{uniform: [10, 16]}}\n", name="draws")
+    result = cli.process("validate", grid, draws)
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.splitlines()
+    assert [line.split(": ", 2)[:2] for line in lines] == [[f"{grid}:4:3", "grid"], [f"{draws}:3:10", "samples"]]
+    assert all("raise limits.samples in the sweep file" in line for line in lines)
+    assert result.stdout == ""
+
+
 @pytest.mark.parametrize(
     ("body", "expected"),
     [
