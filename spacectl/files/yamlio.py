@@ -27,7 +27,16 @@ from ruamel.yaml.resolver import VersionedResolver
 
 from .errors import Problem, SpacectlFileError
 
-__all__ = ["MAX_DEPTH", "MAX_FILE_BYTES", "MAX_NODES", "Located", "dump_yaml", "load_yaml", "parse_yaml"]
+__all__ = [
+    "MAX_DEPTH",
+    "MAX_FILE_BYTES",
+    "MAX_NODES",
+    "Located",
+    "dump_yaml",
+    "load_yaml",
+    "parse_yaml",
+    "parse_yaml_bytes",
+]
 
 MAX_FILE_BYTES = 1024 * 1024  # a scenario is a few kB; the pure-Python scanner reads about 1 MB/s
 MAX_NODES = 20_000  # nodes composed, and nodes after alias expansion (an alias counted each time it is used)
@@ -93,6 +102,11 @@ def parse_yaml(text: str, path: str = "<string>") -> Located:
     return _Builder(path, tags, version).build(root)
 
 
+def parse_yaml_bytes(raw: bytes, path: str) -> Located:
+    """Parse a file's bytes (read already, up to ``MAX_FILE_BYTES + 1`` of them) as :func:`load_yaml` does."""
+    return parse_yaml(_decoded(raw, path), path)
+
+
 def dump_yaml(document: dict) -> str:
     """A document as YAML 1.2 that :func:`spacectl.files.yamlio.load_yaml` reads back to the same data."""
     yaml = YAML(typ="safe", pure=True)
@@ -122,6 +136,10 @@ def _read_text(path: Path, shown: str) -> str:
             raw = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise _fail(shown, (1, 1), _ROOT, f"cannot read file ({exc.strerror or exc})") from None
+    return _decoded(raw, shown)
+
+
+def _decoded(raw: bytes, shown: str) -> str:
     if len(raw) > MAX_FILE_BYTES:
         raise _fail(shown, (1, 1), _ROOT, f"file too large (limit {MAX_FILE_BYTES // 2**20} MiB)")
     try:
