@@ -8,10 +8,20 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import Enum
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["RunResult", "Status"]
+from ..model.coordinates import configuration_names, coordinate_unit, dof_units
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+__all__ = ["SERIES", "RunResult", "Status", "series_columns"]
+
+SERIES = ("q_d", "q", "dq_d", "dq", "F", "e")
+"""The time series of a run after ``t``, in the order of their columns: ``q_d.<c>``, ``q.<c>`` per
+configuration coordinate, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` per DOF."""
 
 
 class Status(str, Enum):
@@ -65,3 +75,41 @@ class RunResult:
     @property
     def de(self) -> np.ndarray:
         return self.dq_d - self.dq
+
+    @property
+    def configuration_names(self) -> list[str]:
+        """The coordinates of ``q`` and ``q_d``: the DOF names, a spatial base's rotation as its quaternion."""
+        return configuration_names(self.dof_names, self.q.shape[1])
+
+    def to_frame(self) -> pd.DataFrame:
+        """The time series as a pandas DataFrame, one row per sampling instant, its columns named as in the
+        stored ``timeseries.parquet``: ``t``, then ``q_d.<c>``, ``q.<c>``, ``dq_d.<d>``, ``dq.<d>``,
+        ``F.<d>``, ``e.<d>``; ``attrs["spacectl"]`` holds the DOF and coordinate names and every column's unit."""
+        import pandas as pd
+
+        columns = series_columns(self)
+        frame = pd.DataFrame({name: values for name, (values, _unit) in columns.items()})
+        frame.attrs["spacectl"] = {
+            "dof_names": list(self.dof_names),
+            "configuration_names": self.configuration_names,
+            "units": {name: unit for name, (_values, unit) in columns.items()},
+            "period": float(self.period),
+            "substeps": int(self.substeps),
+            "status": str(self.status),
+            "diverged_at": self.diverged_at,
+        }
+        return frame
+
+
+def series_columns(run: RunResult, every: int = 1) -> dict[str, tuple[np.ndarray, str]]:
+    """The run's time series by column name (as stored, see :data:`SERIES`), each with its unit (s, m, rad,
+    m/s, rad/s, N, N m, 1 for quaternion components); every ``every``-th sampling instant."""
+    columns: dict[str, tuple[np.ndarray, str]] = {"t": (run.t[::every], "s")}
+    coordinates = run.configuration_names
+    for prefix, values in (("q_d", run.q_d), ("q", run.q)):
+        for j, c in enumerate(coordinates):
+            columns[f"{prefix}.{c}"] = (values[::every, j], coordinate_unit(c))
+    for prefix, values, unit in (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0)):
+        for j, d in enumerate(run.dof_names):
+            columns[f"{prefix}.{d}"] = (values[::every, j], dof_units(d)[unit])
+    return columns

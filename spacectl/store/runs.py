@@ -12,13 +12,14 @@ A run directory holds exactly four files:
     configuration coordinates are the DOF names, except that a spatial base's rotation DOFs
     ``<p>rx, <p>ry, <p>rz`` become its unit quaternion ``<p>qx, <p>qy, <p>qz, <p>qw`` (scalar last), e.g.
     ``q.base_qw``. The schema metadata key ``spacectl`` holds JSON with the DOF and coordinate names, the
-    unit of every column, the period, substeps, status and diverged_at; every field also carries its
-    ``unit`` in its own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
+    unit of every column, the period, substeps, status, diverged_at, the write's ``run_id`` and the final
+    ``momentum_residual`` (6 numbers, null where not finite); every field also carries its ``unit`` in its
+    own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
 ``scenario.yaml``
     The resolved scenario document the run was made from (every ``extends:`` applied, the robot inline):
     ``spacectl run RUN_DIR/scenario.yaml`` redoes the run from this file alone, anywhere.
 ``provenance.json``
-    See :mod:`spacectl.store.provenance`.
+    See :mod:`spacectl.store.provenance`; and the write's ``run_id``.
 
 A run written with ``timeseries_every=None`` (a sweep's ``store: metrics``) has no ``timeseries.parquet``:
 it is a complete run of the three other files. With ``timeseries_every=k`` the time series keeps every
@@ -33,8 +34,18 @@ first write of a process to a store removes those of dead writers (:func:`remove
 Integrity: a run's identity is its place, ``<scenario>/<controller>``. Readers ignore names starting with
 ``.``; any other directory holding a run file is a run, sound or broken (:class:`BrokenRun`): a required
 file missing, JSON that is not strict JSON (NaN and Infinity refused), metrics.json disagreeing with the
-run's place, a status disagreeing with the numbers, or an indicator that is negative or not finite.
+run's place, a status disagreeing with the numbers, or an indicator that is negative or not finite; the
+time series, when read, also when it is not Parquet, names another place or another write, has other than
+``samples`` rows, or holds a value that is not finite (only a diverged run's last input may be).
 :func:`scan_runs` returns both; :func:`find_runs` raises :class:`CorruptRunError` unless ``skip_broken``.
+
+Readers see one write: every write stamps ``provenance.json`` and the time series' metadata with a random
+``run_id`` (:data:`RUN_ID`; metrics.json and scenario.yaml stay the same bytes for the same run). A reader
+opens the run directory once and reads each file through that handle (``openat``), so that a swap by
+``force`` cannot mix two writes' files; a file the swapped-out directory has lost by then, or a later read
+(:meth:`StoredRun.timeseries`) that finds another write's provenance, is read once more, then
+:class:`RunChangedError`: the files of two writes are never paired. :func:`load_run` gives a stored run as
+data, a :class:`LoadedRun` (a :class:`~spacectl.sim.result.RunResult`).
 """
 
 from __future__ import annotations
@@ -48,43 +59,46 @@ import os
 import re
 import secrets
 import shutil
+import stat
 import sys
 import threading
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
-from ..files.errors import one_line
+from ..files.errors import SpacectlFileError, one_line
 from ..files.fileio import HOST as _HOST
 from ..files.fileio import TMP_PREFIX, tmp_prefix
 from ..files.fileio import fsync as _fsync
 from ..files.fileio import write_synced as _write_text
 from ..files.names import is_plain_name
-from ..files.yamlio import dump_yaml, load_yaml
+from ..files.yamlio import MAX_FILE_BYTES, dump_yaml, parse_yaml_bytes
 from ..model.coordinates import configuration_names, dof_units
-from ..model.coordinates import coordinate_unit as _coordinate_unit
 from ..sim.metrics import Metrics, metrics
-from ..sim.result import Status
+from ..sim.result import SERIES, RunResult, Status, series_columns
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from ..sim.result import RunResult
-
 __all__ = [
+    "CHANGED",
     "METRICS_FILE",
     "PROVENANCE_FILE",
     "REQUIRED_FILES",
     "RUN_FILES",
+    "RUN_ID",
     "SCENARIO_FILE",
     "TIMESERIES_FILE",
     "BrokenRun",
     "CorruptRunError",
+    "LoadedRun",
+    "MetricsOnlyError",
     "NotARunError",
+    "RunChangedError",
     "RunExists",
     "StoreScan",
     "StoredRun",
@@ -97,6 +111,7 @@ __all__ = [
     "is_run_dir",
     "is_stale_tmp",
     "iter_runs",
+    "load_run",
     "load_strict_json",
     "metrics_problem",
     "read_metrics",
@@ -119,6 +134,7 @@ RUN_FILES = (METRICS_FILE, TIMESERIES_FILE, SCENARIO_FILE, PROVENANCE_FILE)
 REQUIRED_FILES = (METRICS_FILE, SCENARIO_FILE, PROVENANCE_FILE)  # a metrics-only run has no time series
 METADATA_KEY = b"spacectl"
 FORMAT_VERSION = 1
+RUN_ID = "run_id"  # the key of a write's stamp in provenance.json and in the time series' metadata
 
 
 class RunExists(FileExistsError):  # noqa: N818  (the name callers know)
@@ -136,20 +152,49 @@ class NotARunError(ValueError):
     """A path is not a complete run directory."""
 
 
+class MetricsOnlyError(NotARunError):
+    """A run stored without its time series (a sweep's ``store: metrics``) asked for its time series."""
+
+
 # -- layout ---------------------------------------------------------------------------------------------
 
 
 def store_root_problem(root: str | os.PathLike[str]) -> str | None:
     """Why runs could not be written under ``root`` (checked before anything is simulated), or None: it
-    must be a directory, or creatable in the nearest existing one, and writable."""
+    must be a directory, or creatable in the nearest existing one, and writable; a symbolic link that loops or
+    points nowhere, a NUL character or a name too long for the file system is said as such."""
     path = Path(root)
+    if "\0" in os.fspath(path):
+        return "not a usable path (it holds a NUL character)"
     existing = path
-    while not existing.exists() and existing != existing.parent:
+    while not os.path.lexists(existing) and existing != existing.parent:
         existing = existing.parent
-    if not existing.is_dir():
+    try:
+        info = os.stat(existing)  # through symbolic links: one that loops or dangles fails here
+    except OSError as exc:
+        kind = "a symbolic link that " if os.path.islink(existing) else ""
+        why = {errno.ELOOP: "loops", errno.ENOENT: "points to nothing"}.get(exc.errno, "")
+        said = f"{kind}{why}" if kind and why else (exc.strerror or str(exc)).lower()
+        return f"{existing} cannot be used: {said}"
+    if not stat.S_ISDIR(info.st_mode):
         return f"{existing} is not a directory" if existing == path else f"{existing} is a file, not a directory"
     if not os.access(existing, os.W_OK | os.X_OK):
         return f"{existing} is not writable"
+    return _name_problem(existing, path)
+
+
+def _name_problem(existing: Path, path: Path) -> str | None:
+    """Why the folders of ``path`` below ``existing`` could not be created for their names' lengths."""
+    try:
+        name_max = os.pathconf(existing, "PC_NAME_MAX")
+        path_max = os.pathconf(existing, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        name_max, path_max = 255, 4096
+    for part in path.relative_to(existing).parts if existing != path else ():
+        if len(os.fsencode(part)) > name_max:
+            return f"a name longer than the {name_max} bytes the file system allows ({part[:40]}...)"
+    if len(os.fsencode(os.path.abspath(path))) >= path_max:
+        return f"a path longer than the {path_max} bytes the system allows"
     return None
 
 
@@ -172,36 +217,30 @@ def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, 
     return {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
 
 
-def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, every: int = 1):
+def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, run_id: str, every: int = 1):
     import pyarrow as pa
 
-    dofs = list(run.dof_names)
-    coords = configuration_names(dofs, run.q.shape[1])
-    columns: dict[str, np.ndarray] = {"t": run.t[::every]}
-    units: dict[str, str] = {"t": "s"}
-    for prefix, values in (("q_d", run.q_d), ("q", run.q)):
-        for j, c in enumerate(coords):
-            columns[f"{prefix}.{c}"], units[f"{prefix}.{c}"] = values[::every, j], _coordinate_unit(c)
-    per_dof = (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0))
-    for prefix, values, unit in per_dof:
-        for j, d in enumerate(dofs):
-            columns[f"{prefix}.{d}"], units[f"{prefix}.{d}"] = values[::every, j], dof_units(d)[unit]
+    columns = series_columns(run, every)
+    units = {name: unit for name, (_values, unit) in columns.items()}
     fields = [pa.field(name, pa.float64(), nullable=False, metadata={"unit": units[name]}) for name in columns]
+    residual = np.asarray(run.momentum_residual, dtype=float).ravel()
     meta = {
         "format": FORMAT_VERSION,
         "scenario": scenario_name,
         "controller": controller_name,
-        "dof_names": dofs,
-        "configuration_names": coords,
+        "run_id": run_id,
+        "dof_names": list(run.dof_names),
+        "configuration_names": run.configuration_names,
         "units": units,
         "period": float(run.period),
         "substeps": int(run.substeps),
         "status": run.status,
         "diverged_at": run.diverged_at,
+        "momentum_residual": [float(x) if math.isfinite(x) else None for x in residual],
         **({"every": every} if every != 1 else {}),
     }
-    schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta).encode()})
-    arrays = [_float64_array(pa, v) for v in columns.values()]
+    schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta, allow_nan=False).encode()})
+    arrays = [_float64_array(pa, values) for values, _unit in columns.values()]
     return pa.Table.from_arrays(arrays, schema=schema)
 
 
@@ -235,12 +274,13 @@ def _write_files(
 ) -> None:  # fmt: skip
     # indicators that overflow make the run diverged, with the time (metrics.with_overflow)
     run = replace(run, status=found.status, diverged_at=found.diverged_at)
+    run_id = secrets.token_hex(8)  # this write's stamp, in provenance.json and the time series (see Reading)
     _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
     if every is not None:
-        _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, every))
+        _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, run_id, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
     _write_text(tmp / SCENARIO_FILE, header + doc_yaml)
-    _write_json(tmp / PROVENANCE_FILE, prov)
+    _write_json(tmp / PROVENANCE_FILE, {**prov, RUN_ID: run_id})
     _fsync(tmp)
 
 
@@ -472,18 +512,131 @@ def has_run_files(path: Path) -> bool:
     return not path.name.startswith(".") and path.is_dir() and any(os.path.lexists(path / f) for f in RUN_FILES)
 
 
-def _require_run(path: str | os.PathLike[str]) -> Path:
-    path = Path(path)
-    if not path.is_dir():
-        raise NotARunError(f"{path}: not a run directory (no such directory)")
+CHANGED = "changed while it was read (another write replaced the run, e.g. spacectl run --force): read it again"
+
+
+class RunChangedError(CorruptRunError):
+    """A run that another write replaced while it was read, twice (a reader retries once): nothing of it is
+    returned, so that no reader pairs the files of two writes (``spacectl run --force`` meanwhile)."""
+
+    def __init__(self, path: Path, file: str | None = None) -> None:
+        super().__init__([BrokenRun(path, file, CHANGED)])
+
+
+class _Changed(Exception):  # noqa: N818  (internal: what a read raises for its one retry)
+    """What is read is not of the write expected: the directory was swapped, or a later read of a run found
+    another write than the first read did."""
+
+    def __init__(self, file: str | None) -> None:
+        super().__init__(file)
+        self.file = file
+
+
+_O_DIRECTORY = getattr(os, "O_DIRECTORY", 0)
+_O_NONBLOCK = getattr(os, "O_NONBLOCK", 0)  # a FIFO named like a run file must not block the reader
+_O_CLOEXEC = getattr(os, "O_CLOEXEC", 0)
+
+
+class _OpenRun:
+    """A run directory opened once: each of its files read through that one handle (``openat``), so that a
+    read sees one write's files even while a writer swaps another directory in (the handle keeps the one it
+    opened; a file of it the writer has deleted since is missing: then :meth:`missing` says changed)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self.fd = os.open(path, os.O_RDONLY | _O_DIRECTORY | _O_CLOEXEC)
+
+    def __enter__(self) -> _OpenRun:
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        os.close(self.fd)
+
+    def kind(self, name: str) -> str:
+        """``file``, ``missing`` or ``other`` (a directory, a FIFO, a dangling or looping symlink)."""
+        try:
+            mode = os.stat(name, dir_fd=self.fd).st_mode
+        except FileNotFoundError:
+            return "other" if self._lexists(name) else "missing"
+        except OSError:
+            return "other"
+        return "file" if stat.S_ISREG(mode) else "other"
+
+    def _lexists(self, name: str) -> bool:
+        try:
+            os.stat(name, dir_fd=self.fd, follow_symlinks=False)
+        except OSError:
+            return False
+        return True
+
+    def replaced(self) -> bool:
+        """Whether the path no longer names the directory of this handle (swapped, removed)."""
+        try:
+            held, now = os.fstat(self.fd), os.stat(self.path)
+        except OSError:
+            return True
+        return held.st_nlink == 0 or (held.st_dev, held.st_ino) != (now.st_dev, now.st_ino)
+
+    def missing(self, name: str) -> Exception:
+        """The error for a file that is not there: changed (retried) if a writer swapped the directory, else
+        the run is incomplete."""
+        if self.replaced():
+            return _Changed(name)
+        return CorruptRunError([BrokenRun(self.path, name, "missing (the run is incomplete)")])
+
+    def require(self, name: str) -> None:
+        if self.kind(name) != "file":
+            raise self.missing(name)
+
+    def read(self, name: str, limit: int | None = None) -> bytes:
+        """The file's bytes, at most ``limit + 1`` of them."""
+        try:
+            fd = os.open(name, os.O_RDONLY | _O_NONBLOCK | _O_CLOEXEC, dir_fd=self.fd)
+        except FileNotFoundError:
+            raise self.missing(name) from None
+        except OSError as exc:
+            raise CorruptRunError([BrokenRun(self.path, name, f"cannot be read ({exc.strerror or exc})")]) from None
+        with os.fdopen(fd, "rb") as fh:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                raise CorruptRunError([BrokenRun(self.path, name, "not a file")])
+            try:
+                return fh.read() if limit is None else fh.read(limit + 1)
+            except OSError as exc:
+                raise CorruptRunError([BrokenRun(self.path, name, f"cannot be read ({exc.strerror or exc})")]) from None
+
+
+def _open(path: Path) -> _OpenRun:
     if path.name.startswith("."):
         raise NotARunError(f"{path}: not a run directory (hidden)")
-    for name in REQUIRED_FILES:
-        if not (path / name).is_file():
-            raise CorruptRunError([BrokenRun(path, name, "missing (the run is incomplete)")])
-    if os.path.lexists(path / TIMESERIES_FILE) and not (path / TIMESERIES_FILE).is_file():
-        raise CorruptRunError([BrokenRun(path, TIMESERIES_FILE, "not a file")])
-    return path
+    try:
+        return _OpenRun(path)
+    except (FileNotFoundError, NotADirectoryError):
+        raise NotARunError(f"{path}: not a run directory (no such directory)") from None
+    except OSError as exc:
+        raise NotARunError(f"{path}: not a run directory ({exc.strerror or exc})") from None
+
+
+_T = TypeVar("_T")
+
+
+def _read_once(path: str | os.PathLike[str], read: Callable[[_OpenRun], _T]) -> _T:
+    """``read(run)`` over the run directory opened once; if it finds the run replaced meanwhile, once more
+    over the directory then in place; if that finds it replaced again, :class:`RunChangedError`."""
+    path = Path(path)
+    for attempt in (1, 2):
+        try:
+            opened = _open(path)
+        except NotARunError:
+            if attempt == 2 or path.name.startswith("."):
+                raise
+            continue  # a writer without renameat2 leaves a moment with no run (see Atomicity)
+        with opened as run:
+            try:
+                return read(run)
+            except _Changed as exc:
+                if attempt == 2:
+                    raise RunChangedError(path, exc.file) from None
+    raise AssertionError("unreachable")
 
 
 class _NonFiniteError(ValueError):
@@ -498,31 +651,35 @@ _CONSTANT = re.compile(r"-?Infinity|NaN")
 MAX_JSON_BYTES = 64 << 20
 
 
-def load_strict_json(run: Path, name: str) -> Any:
-    """A run file's JSON, strictly: NaN and Infinity (which :func:`json.loads` accepts) are refused too.
-    Raises :class:`CorruptRunError` naming the file, line and column."""
+def _strict_json(run: _OpenRun, name: str) -> Any:
+    raw = run.read(name, MAX_JSON_BYTES)
+    if len(raw) > MAX_JSON_BYTES:  # bounded work for any input: spacectl writes a few kB per run
+        reason = f"more than the {MAX_JSON_BYTES >> 20} MiB a run's JSON file may have"
+        with contextlib.suppress(OSError):
+            reason = f"{os.stat(name, dir_fd=run.fd).st_size} bytes, {reason}"
+        raise CorruptRunError([BrokenRun(run.path, name, reason)])
     try:
-        size = (run / name).stat().st_size
-        if size > MAX_JSON_BYTES:  # bounded work for any input: spacectl writes a few kB per run
-            reason = f"{size} bytes, more than the {MAX_JSON_BYTES >> 20} MiB a run's JSON file may have"
-            raise CorruptRunError([BrokenRun(run, name, reason)])
-        text = (run / name).read_text(encoding="utf-8")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise CorruptRunError([BrokenRun(run, name, "not UTF-8 text")]) from None
-    except OSError as exc:
-        raise CorruptRunError([BrokenRun(run, name, f"cannot be read ({exc.strerror or exc})")]) from None
+        raise CorruptRunError([BrokenRun(run.path, name, "not UTF-8 text")]) from None
     try:
         return json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
-        raise CorruptRunError([BrokenRun(run, name, f"invalid JSON: {exc.msg}", exc.lineno, exc.colno)]) from None
+        raise CorruptRunError([BrokenRun(run.path, name, f"invalid JSON: {exc.msg}", exc.lineno, exc.colno)]) from None
     except _NonFiniteError as exc:
         match = next((m for m in _CONSTANT.finditer(text) if m.group() == str(exc)), None)
         pos = match.start() if match else 0
         line, column = text.count("\n", 0, pos) + 1, pos - text.rfind("\n", 0, pos)
         reason = f"invalid JSON: {exc} is not a JSON number (a stored value is not finite)"
-        raise CorruptRunError([BrokenRun(run, name, reason, line, column)]) from None
+        raise CorruptRunError([BrokenRun(run.path, name, reason, line, column)]) from None
     except RecursionError:
-        raise CorruptRunError([BrokenRun(run, name, "invalid JSON: nested too deeply")]) from None
+        raise CorruptRunError([BrokenRun(run.path, name, "invalid JSON: nested too deeply")]) from None
+
+
+def load_strict_json(run: Path, name: str) -> Any:
+    """A run file's JSON, strictly: NaN and Infinity (which :func:`json.loads` accepts) are refused too.
+    Raises :class:`CorruptRunError` naming the file, line and column."""
+    return _read_once(run, lambda opened: _strict_json(opened, name))
 
 
 def _number(x: object) -> bool:
@@ -594,12 +751,15 @@ def run_place(path: str | os.PathLike[str]) -> tuple[str, str]:
 
 @dataclass(frozen=True)
 class StoredRun:
-    """A sound run directory: its metrics and provenance (the time series is read on demand). Its scenario
-    and controller are its place in the store, which its metrics agree with."""
+    """A sound run directory: its metrics and provenance, read in one pass over the directory (one write's).
+    Its scenario and controller are its place in the store, which its metrics agree with. The time series is
+    read on demand, and checked to be of the same write (:data:`RUN_ID`); the stored scenario's text was read
+    with the metrics."""
 
     path: Path
     metrics: dict[str, Any] = field(repr=False)
     provenance: dict[str, Any] = field(repr=False)
+    scenario_bytes: bytes | None = field(default=None, repr=False, compare=False)
 
     @property
     def scenario(self) -> str:
@@ -613,74 +773,236 @@ class StoredRun:
     def status(self) -> str:
         return self.metrics["status"]
 
+    @property
+    def run_id(self) -> str | None:
+        """The stamp of the write it was read from (None for a run stored before stamps)."""
+        return self.provenance.get(RUN_ID)
+
     def timeseries(self) -> pd.DataFrame:
-        return read_timeseries(self.path)
+        """The time series of the write its metrics are of: :class:`RunChangedError` if another write has
+        replaced the run since (never another write's series), :class:`CorruptRunError` if it is damaged or
+        holds values that are not finite."""
+        table, meta = _read_once(self.path, lambda run: _series(self._same_write(run), self.metrics, self.provenance))
+        return _frame(table, meta)
 
     def scenario_document(self) -> dict:
-        return load_yaml(self.path / SCENARIO_FILE).data
+        """The stored ``scenario.yaml``, parsed (:class:`SpacectlFileError` for a damaged one)."""
+        shown = str(self.path / SCENARIO_FILE)
+        raw = self.scenario_bytes
+        if raw is None:
+            raw = _read_once(self.path, lambda run: self._same_write(run).read(SCENARIO_FILE, MAX_FILE_BYTES))
+        return parse_yaml_bytes(raw, shown).data
+
+    def _same_write(self, run: _OpenRun) -> _OpenRun:
+        """``run``, after checking it is still the write this was read from (provenance.json, its stamp)."""
+        if _provenance(run) != self.provenance:
+            raise _Changed(PROVENANCE_FILE)
+        return run
+
+
+def _metrics(run: _OpenRun) -> dict[str, Any]:
+    doc = _strict_json(run, METRICS_FILE)
+    problem = metrics_problem(doc, *run_place(run.path))
+    if problem:
+        raise CorruptRunError([BrokenRun(run.path, METRICS_FILE, problem)])
+    return doc
+
+
+def _provenance(run: _OpenRun) -> dict[str, Any]:
+    prov = _strict_json(run, PROVENANCE_FILE)
+    if not isinstance(prov, dict):
+        raise CorruptRunError([BrokenRun(run.path, PROVENANCE_FILE, "must be a JSON object")])
+    return prov
+
+
+def _has_series(run: _OpenRun) -> bool:
+    kind = run.kind(TIMESERIES_FILE)
+    if kind == "other":
+        raise CorruptRunError([BrokenRun(run.path, TIMESERIES_FILE, "not a file")])
+    return kind == "file"
+
+
+def _stored(run: _OpenRun, timeseries: bool = False) -> StoredRun:
+    for name in REQUIRED_FILES:
+        run.require(name)
+    _has_series(run)
+    metrics_doc, prov = _metrics(run), _provenance(run)
+    scenario_bytes = run.read(SCENARIO_FILE, MAX_FILE_BYTES)
+    if timeseries and _has_series(run):
+        _series(run, metrics_doc, prov)
+    return StoredRun(run.path, metrics_doc, prov, scenario_bytes)
+
+
+def read_run(path: str | os.PathLike[str], timeseries: bool = False) -> StoredRun:
+    """A sound run directory, its files read in one pass (one write's, see :class:`StoredRun`); with
+    ``timeseries`` its time series checked too (:func:`check_timeseries`: damaged, another write's, values
+    not finite). Raises :class:`CorruptRunError` for a broken one (:class:`RunChangedError` for one replaced
+    while read, twice), :class:`NotARunError` for anything else."""
+    return _read_once(path, lambda run: _stored(run, timeseries))
 
 
 def read_metrics(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The ``metrics.json`` of a run directory, checked (:func:`metrics_problem`); raises
     :class:`CorruptRunError` naming the file and the reason."""
-    path = _require_run(path)
-    doc = load_strict_json(path, METRICS_FILE)
-    problem = metrics_problem(doc, *run_place(path))
-    if problem:
-        raise CorruptRunError([BrokenRun(path, METRICS_FILE, problem)])
-    return doc
+    return read_run(path).metrics
 
 
-def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
-    """The time series of a run directory; ``df.attrs["spacectl"]`` holds the schema metadata (names, units)."""
+def _broken_series(run: _OpenRun, reason: str) -> CorruptRunError:
+    return CorruptRunError([BrokenRun(run.path, TIMESERIES_FILE, reason)])
+
+
+def _series(run: _OpenRun, metrics_doc: dict[str, Any], prov: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+    """The run's time series (a pyarrow Table) and its metadata, read through ``run``: it must be readable,
+    name the run's place, carry provenance.json's stamp, have the rows of ``samples`` and finite values
+    only (:func:`_not_finite`). Raises :class:`CorruptRunError` naming the file and what is wrong."""
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    path = _require_run(path)
-    if not (path / TIMESERIES_FILE).is_file():
-        raise NotARunError(f"{path}: a metrics-only run (stored without {TIMESERIES_FILE})")
-    table = pq.read_table(path / TIMESERIES_FILE)
-    frame = table.to_pandas()
-    frame.attrs["spacectl"] = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
-    return frame
-
-
-def check_timeseries(path: str | os.PathLike[str], samples: int | None = None) -> BrokenRun | None:
-    """Why a run's ``timeseries.parquet`` cannot be read as the run's (a damaged footer, metadata naming
-    another run, other than ``samples`` rows once decimated), from its footer alone; None when it reads,
-    or when the run has none (metrics-only)."""
-    import pyarrow.parquet as pq
-
-    path = Path(path)
-    if not (path / TIMESERIES_FILE).is_file():
-        return None
+    if not _has_series(run):
+        if run.replaced():
+            raise _Changed(TIMESERIES_FILE)
+        raise MetricsOnlyError(f"{run.path}: a metrics-only run (stored without {TIMESERIES_FILE})")
+    raw = run.read(TIMESERIES_FILE)
     try:
-        footer = pq.ParquetFile(path / TIMESERIES_FILE)
-        meta = json.loads((footer.schema_arrow.metadata or {}).get(METADATA_KEY, b"{}"))
-        rows = footer.metadata.num_rows
+        table = pq.read_table(pa.BufferReader(raw))
+        meta = json.loads((table.schema.metadata or {}).get(METADATA_KEY, b"{}"))
+        if not isinstance(meta, dict):
+            raise ValueError(f"its {METADATA_KEY.decode()} metadata is not a JSON object")
     except Exception as exc:  # pyarrow raises its own error types for a damaged file
-        return BrokenRun(path, TIMESERIES_FILE, f"not a readable time series ({type(exc).__name__}: {exc})")
-    scenario, controller = run_place(path)
+        raise _broken_series(run, f"not a readable time series ({type(exc).__name__}: {exc})") from None
+    scenario, controller = run_place(run.path)
     stored = (meta.get("scenario", scenario), meta.get("controller", controller))
     if stored != (scenario, controller):
         why = f"its metadata names {'/'.join(map(str, stored))}, not its place in the store ({scenario}/{controller})"
-        return BrokenRun(path, TIMESERIES_FILE, why)
-    every = meta.get("every", 1)
-    if samples is not None and isinstance(every, int) and every >= 1 and rows != -(-samples // every):
+        raise _broken_series(run, why)
+    if meta.get(RUN_ID) != prov.get(RUN_ID):
+        stamps = f"{meta.get(RUN_ID)} here, {prov.get(RUN_ID)} in {PROVENANCE_FILE}"
+        raise _broken_series(run, f"of another write than {PROVENANCE_FILE} (run_id {stamps})")
+    every, samples = meta.get("every", 1), metrics_doc["samples"]
+    if isinstance(every, int) and every >= 1 and table.num_rows != -(-samples // every):
         kept = f" (every {every}-th kept)" if every > 1 else ""
-        why = f"{rows} rows, but metrics.json has {samples} samples{kept}"
-        return BrokenRun(path, TIMESERIES_FILE, why)
+        raise _broken_series(run, f"{table.num_rows} rows, but metrics.json has {samples} samples{kept}")
+    problem = _not_finite(table, metrics_doc["status"])
+    if problem:
+        raise _broken_series(run, problem)
+    return table, meta
+
+
+def _not_finite(table: Any, status: str) -> str | None:
+    """Why a time series holds what no run stores, or None: every column a float64, every value finite,
+    except the input ``F`` of a diverged run's last row (the loop records the input that stopped it)."""
+    for name in table.column_names:
+        column = table.column(name)
+        if str(column.type) != "double":
+            return f"{name}: a column of {column.type}, not of float64"
+        values = column.to_numpy()
+        bad = ~np.isfinite(values)
+        if status == Status.DIVERGED and name.startswith("F.") and len(bad):
+            bad[-1] = False
+        if bad.any():
+            row = int(np.flatnonzero(bad)[0])
+            t = table.column("t")[row].as_py() if "t" in table.column_names and name != "t" else None
+            at = f" (t = {t:g} s)" if isinstance(t, float) and math.isfinite(t) else ""
+            return f"{name}: {values[row]} at row {row}{at}, a stored value is not finite"
     return None
 
 
-def read_run(path: str | os.PathLike[str]) -> StoredRun:
-    """A sound run directory; raises :class:`CorruptRunError` for a broken one, :class:`NotARunError` for
-    anything else."""
-    metrics_doc = read_metrics(path)
-    path = Path(path)
-    prov = load_strict_json(path, PROVENANCE_FILE)
-    if not isinstance(prov, dict):
-        raise CorruptRunError([BrokenRun(path, PROVENANCE_FILE, "must be a JSON object")])
-    return StoredRun(path, metrics_doc, prov)
+def _frame(table: Any, meta: dict[str, Any]) -> pd.DataFrame:
+    frame = table.to_pandas()
+    frame.attrs["spacectl"] = meta
+    return frame
+
+
+def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """The time series of a run directory, read in one pass with its metrics and provenance and checked
+    against them (see :func:`check_timeseries`); ``df.attrs["spacectl"]`` holds the schema metadata (names,
+    units). :class:`NotARunError` for a metrics-only run."""
+
+    def read(run: _OpenRun) -> tuple[Any, dict[str, Any]]:
+        stored = _stored(run)
+        return _series(run, stored.metrics, stored.provenance)
+
+    return _frame(*_read_once(path, read))
+
+
+def check_timeseries(run: StoredRun) -> BrokenRun | None:
+    """Why the time series of a run read by :func:`read_run` cannot be shown as that run's, or None (also
+    for a metrics-only run): not a readable Parquet file, metadata naming another run or another write (the
+    run replaced since it was read: :data:`CHANGED`), other than ``samples`` rows once decimated, a value
+    that is not finite."""
+    try:
+        _read_once(run.path, lambda opened: _series(run._same_write(opened), run.metrics, run.provenance))
+    except CorruptRunError as exc:
+        return exc.broken[0]
+    except MetricsOnlyError:
+        return None
+    except NotARunError:  # removed since it was read
+        return BrokenRun(run.path, None, "no longer there (removed since it was read)")
+    return None
+
+
+@dataclass(frozen=True, kw_only=True)
+class LoadedRun(RunResult):
+    """A stored run as data (:func:`load_run`): the :class:`~spacectl.sim.result.RunResult` of its time series,
+    with the directory, ``metrics.json``, ``provenance.json`` and the resolved scenario it was made from."""
+
+    path: Path
+    metrics: dict[str, Any] = field(repr=False)
+    provenance: dict[str, Any] = field(repr=False)
+    document: dict[str, Any] = field(repr=False)
+    every: int = 1  # the time series keeps every every-th sampling instant (a sweep's timeseries_every)
+
+
+def load_run(path: str | os.PathLike[str]) -> LoadedRun:
+    """A stored run as data: its time series as a :class:`~spacectl.sim.result.RunResult` (``to_frame()``
+    gives the stored columns), with its metrics, status, provenance and resolved scenario, every file read in
+    one pass over the directory and checked to be of one write. Raises :class:`CorruptRunError` for a broken
+    run (:class:`RunChangedError`: replaced while read, twice), :class:`NotARunError` for a path that is no
+    run or a metrics-only run (stored without its time series)."""
+
+    def read(run: _OpenRun) -> tuple[StoredRun, Any, dict[str, Any]]:
+        stored = _stored(run)
+        return (stored, *_series(run, stored.metrics, stored.provenance))
+
+    stored, table, meta = _read_once(path, read)
+    try:
+        document = stored.scenario_document()
+    except SpacectlFileError as exc:
+        first = exc.problems[0]
+        broken = BrokenRun(stored.path, SCENARIO_FILE, f"{first.field}: {first.message}", first.line, first.column)
+        raise CorruptRunError([broken]) from None
+    dofs = meta.get("dof_names")
+    coordinates = meta.get("configuration_names")
+    try:
+
+        def block(prefix: str, names: Sequence[str]) -> np.ndarray:
+            return np.column_stack([table.column(f"{prefix}.{n}").to_numpy() for n in names])
+
+        arrays = {p: block(p, coordinates if p in ("q_d", "q") else dofs) for p in SERIES}
+        residual = np.array([np.nan if x is None else x for x in meta.get("momentum_residual", [None] * 6)], float)
+    except (KeyError, TypeError, ValueError) as exc:
+        why = f"its columns disagree with its metadata's names ({type(exc).__name__}: {exc})"
+        raise CorruptRunError([BrokenRun(stored.path, TIMESERIES_FILE, why)]) from None
+    m, prov = stored.metrics, stored.provenance
+    return LoadedRun(
+        scenario=stored.scenario,
+        controller=stored.controller,
+        dof_names=tuple(dofs),
+        period=float(m.get("period", meta.get("period"))),
+        substeps=int(m.get("substeps", meta.get("substeps"))),
+        status=Status(m["status"]),
+        diverged_at=m["diverged_at"],
+        t=table.column("t").to_numpy(),
+        **arrays,
+        momentum_residual=residual,
+        wall_time=float(prov.get("wall_time") or 0.0),
+        compile_time=float(prov.get("compile_time") or 0.0),
+        path=stored.path,
+        metrics=m,
+        provenance=prov,
+        document=document,
+        every=int(meta.get("every", 1)),
+    )
 
 
 def _visible_dirs(path: Path) -> list[Path]:

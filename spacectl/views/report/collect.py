@@ -212,7 +212,7 @@ def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
         for stored in found.runs:
             if not (stored.path / TIMESERIES_FILE).is_file():
                 broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
-            elif (damaged := check_timeseries(stored.path, stored.metrics["samples"])) is not None:
+            elif (damaged := check_timeseries(stored)) is not None:
                 broken.append(damaged)
             elif (unreadable := _scenario_problem(stored)) is not None:
                 broken.append(unreadable)
