@@ -1,9 +1,10 @@
 """spacectl: decoupling control of multi-arm free-flying space robots (Zhang et al.).
 
-Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate`` (one run, in memory) and
+Public API: ``load_robot``, ``Robot``, ``load_scenario``, ``simulate`` (one run, in memory),
 ``run_scenarios`` (runs into a run store, as ``spacectl run`` makes them, for ``spacectl report`` and
-``spacectl compare`` to read). They are imported on first use (PEP 562), so that a command or a module that
-needs no kernels (reading, comparing and reporting stored runs, ``spacectl --help``) does not import numba.
+``spacectl compare`` to read) and ``load_run`` (a stored run as data). They are imported on first use
+(PEP 562), so that a command or a module that needs no kernels (reading, comparing and reporting stored
+runs, ``spacectl --help``) does not import numba.
 """
 
 from __future__ import annotations
@@ -20,13 +21,25 @@ if TYPE_CHECKING:
     from .run.simulation import simulate
     from .scenario.load import load_scenario
     from .sim.result import Status
+    from .store.runs import load_run
 
-__all__ = ["Kinematics", "Robot", "Status", "__version__", "load_robot", "load_scenario", "run_scenarios", "simulate"]
+__all__ = [
+    "Kinematics",
+    "Robot",
+    "Status",
+    "__version__",
+    "load_robot",
+    "load_run",
+    "load_scenario",
+    "run_scenarios",
+    "simulate",
+]
 
 _LAZY = {
     "Kinematics": "model.robot",
     "Robot": "model.robot",
     "load_robot": "formats.robot_yaml",
+    "load_run": "store.runs",
     "load_scenario": "scenario.load",
     "run_scenarios": "run.execute",
     "Status": "sim.result",
