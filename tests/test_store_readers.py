@@ -291,3 +291,26 @@ def test_an_out_that_cannot_be_used_is_one_line_and_exit_2(cli: Cli, tmp_path: P
     (line,) = result.stderr.splitlines()
     assert line.startswith(f"error: --out {out}: ") and said.format(p=out) in line, line
     assert "Traceback" not in result.output
+
+
+@pytest.mark.parametrize(
+    ("command", "name"), [("baseline", "b.json"), pytest.param("report", "r.html", marks=pytest.mark.slow)]
+)
+@pytest.mark.parametrize("case", ["a loop above it", "a dangling symlink", "a directory"])
+def test_an_output_file_that_cannot_be_written_is_one_line_and_exit_2(
+    cli: Cli, tmp_path: Path, command: str, name: str, case: str
+) -> None:
+    root = tmp_path / "runs"
+    write_run(root, "synthetic", "ctl", fake_run(), DOC, prov())
+    if case == "a directory":
+        out = tmp_path / name
+        out.mkdir()
+        said = "is a directory"
+    else:
+        folder = _loop(tmp_path) if case == "a loop above it" else _dangling(tmp_path)
+        out = folder / name
+        said = f"{folder} cannot be used: a symbolic link that {'loops' if 'loop' in case else 'points to nothing'}"
+    before = sorted(p.name for p in tmp_path.iterdir())
+    result = cli(command, root, "-o", out)
+    assert (result.exit_code, result.stderr.splitlines()) == (2, [f"error: {out}: {said}"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written

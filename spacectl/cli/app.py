@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Annotated, Any, TypeVar
 import typer
 
 from ..files.errors import Problem, SpacectlFileError, exception_line, one_line
+from ..files.fileio import UnusablePathError
 from ..run.exits import Exit, help_text, interrupted
 
 if TYPE_CHECKING:
@@ -79,8 +80,8 @@ def print_problems(problems: list[Problem]) -> None:
 
 
 def guarded(func: F) -> F:
-    """Turn input problems into exit 2, an interrupt outside the runs into exit 130 and unexpected errors into
-    one ``error:`` line and exit 1."""
+    """Turn input problems and outputs that cannot be written into exit 2, an interrupt outside the runs into
+    exit 130 and unexpected errors into one ``error:`` line and exit 1."""
 
     @functools.wraps(func)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -91,6 +92,8 @@ def guarded(func: F) -> F:
             raise typer.Exit(Exit.INVALID) from None
         except (typer.Exit, typer.Abort, typer.TyperException):
             raise
+        except UnusablePathError as exc:  # an output that cannot be written (--out loop/r.html): nothing was
+            raise usage_error(str(exc)) from None
         except BrokenPipeError:  # the reader left (spacectl examples | head): stop quietly, as cat does
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing more to flush at exit
             raise typer.Exit(interrupted(signal.SIGPIPE)) from None

@@ -9,17 +9,21 @@ usual 0o666 minus the umask. The run store's directories use the same names (:mo
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import re
 import secrets
 import shutil
 import socket
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 
 __all__ = [
     "HOST",
     "TMP_PREFIX",
+    "UnusablePathError",
+    "folder_problem",
     "fsync",
     "replacing",
     "replacing_dir",
@@ -31,6 +35,57 @@ __all__ = [
 TMP_PREFIX = ".tmp-"
 HOST = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())[:64] or "host"
 """This host's name as temporary names carry it (letters, digits, ``_`` and ``.``)."""
+
+
+class UnusablePathError(OSError):
+    """A path to write to that cannot be written (a folder that loops, dangles or is a file, a name too long):
+    ``str()`` is one line naming the path and why, which the command line says with exit 2."""
+
+
+def folder_problem(folder: str | os.PathLike[str]) -> str | None:
+    """Why files could not be written in ``folder``, or None: it must be a directory, or creatable in the
+    nearest existing one, and writable; a symbolic link that loops or points nowhere, a NUL character or a name
+    too long for the file system is said as such."""
+    path = Path(folder)
+    if "\0" in os.fspath(path):
+        return "not a usable path (it holds a NUL character)"
+    existing = path
+    while not os.path.lexists(existing) and existing != existing.parent:
+        existing = existing.parent
+    try:
+        info = os.stat(existing)  # through symbolic links: one that loops or dangles fails here
+    except OSError as exc:
+        why = {errno.ELOOP: "loops", errno.ENOENT: "points to nothing"}.get(exc.errno or 0)
+        said = f"a symbolic link that {why}" if why and os.path.islink(existing) else (exc.strerror or str(exc))
+        return f"{existing} cannot be used: {said}"
+    if not stat.S_ISDIR(info.st_mode):
+        return f"{existing} is not a directory" if existing == path else f"{existing} is a file, not a directory"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} is not writable"
+    return _length_problem(existing, path)
+
+
+def _length_problem(existing: Path, path: Path) -> str | None:
+    """Why the folders of ``path`` below ``existing`` could not be created for the length of their names."""
+    try:
+        name_max, path_max = os.pathconf(existing, "PC_NAME_MAX"), os.pathconf(existing, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        name_max, path_max = 255, 4096
+    for part in path.relative_to(existing).parts if existing != path else ():
+        if len(os.fsencode(part)) > name_max:
+            return f"a name longer than the {name_max} bytes the file system allows ({part[:40]}...)"
+    if len(os.fsencode(os.path.abspath(path))) >= path_max:
+        return f"a path longer than the {path_max} bytes the system allows"
+    return None
+
+
+def _writable(path: Path, folder: bool = False) -> None:
+    """Raise :class:`UnusablePathError` if ``path`` (a file, or a folder) cannot be written whole."""
+    problem = folder_problem(path.parent)
+    if problem is None and not folder and path.is_dir():
+        problem = "is a directory"
+    if problem is not None:
+        raise UnusablePathError(f"{path}: {problem}")
 
 
 def tmp_prefix() -> str:
@@ -64,6 +119,7 @@ def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
     """A temporary path beside ``path`` for the block to write (any writer: text, Parquet, ...); when the
     block ends without an error it is fsynced and renamed over ``path``, otherwise removed."""
     path = Path(path)
+    _writable(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     keep = path.stat().st_mode & 0o7777 if path.exists() else None
     tmp = _temporary(path)
@@ -92,6 +148,7 @@ def replacing_dir(folder: str | os.PathLike[str]) -> Iterator[Path]:
     """A fresh temporary folder beside ``folder`` for the block to fill; when the block ends without an
     error it takes the place of ``folder`` (the old one renamed aside, then removed), otherwise it is removed."""
     folder = Path(folder)
+    _writable(folder, folder=True)
     folder.parent.mkdir(parents=True, exist_ok=True)
     tmp = _temporary(folder)
     tmp.mkdir()

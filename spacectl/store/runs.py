@@ -72,7 +72,7 @@ import numpy as np
 
 from ..files.errors import SpacectlFileError, one_line
 from ..files.fileio import HOST as _HOST
-from ..files.fileio import TMP_PREFIX, tmp_prefix
+from ..files.fileio import TMP_PREFIX, folder_problem, tmp_prefix
 from ..files.fileio import fsync as _fsync
 from ..files.fileio import write_synced as _write_text
 from ..files.names import is_plain_name
@@ -160,42 +160,10 @@ class MetricsOnlyError(NotARunError):
 
 
 def store_root_problem(root: str | os.PathLike[str]) -> str | None:
-    """Why runs could not be written under ``root`` (checked before anything is simulated), or None: it
-    must be a directory, or creatable in the nearest existing one, and writable; a symbolic link that loops or
-    points nowhere, a NUL character or a name too long for the file system is said as such."""
-    path = Path(root)
-    if "\0" in os.fspath(path):
-        return "not a usable path (it holds a NUL character)"
-    existing = path
-    while not os.path.lexists(existing) and existing != existing.parent:
-        existing = existing.parent
-    try:
-        info = os.stat(existing)  # through symbolic links: one that loops or dangles fails here
-    except OSError as exc:
-        kind = "a symbolic link that " if os.path.islink(existing) else ""
-        why = {errno.ELOOP: "loops", errno.ENOENT: "points to nothing"}.get(exc.errno, "")
-        said = f"{kind}{why}" if kind and why else (exc.strerror or str(exc)).lower()
-        return f"{existing} cannot be used: {said}"
-    if not stat.S_ISDIR(info.st_mode):
-        return f"{existing} is not a directory" if existing == path else f"{existing} is a file, not a directory"
-    if not os.access(existing, os.W_OK | os.X_OK):
-        return f"{existing} is not writable"
-    return _name_problem(existing, path)
-
-
-def _name_problem(existing: Path, path: Path) -> str | None:
-    """Why the folders of ``path`` below ``existing`` could not be created for their names' lengths."""
-    try:
-        name_max = os.pathconf(existing, "PC_NAME_MAX")
-        path_max = os.pathconf(existing, "PC_PATH_MAX")
-    except (OSError, ValueError):
-        name_max, path_max = 255, 4096
-    for part in path.relative_to(existing).parts if existing != path else ():
-        if len(os.fsencode(part)) > name_max:
-            return f"a name longer than the {name_max} bytes the file system allows ({part[:40]}...)"
-    if len(os.fsencode(os.path.abspath(path))) >= path_max:
-        return f"a path longer than the {path_max} bytes the system allows"
-    return None
+    """Why runs could not be written under ``root`` (checked before anything is simulated), or None
+    (:func:`spacectl.files.fileio.folder_problem`: a directory, or creatable in the nearest existing one,
+    writable; a symbolic link that loops or points nowhere, or a name too long, said as such)."""
+    return folder_problem(root)
 
 
 def run_dir(root: str | os.PathLike[str], scenario_name: str, controller_name: str) -> Path:
