@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from dataclasses import replace
@@ -30,6 +31,7 @@ from spacectl.store.runs import (
     TIMESERIES_FILE,
     CorruptRunError,
     MetricsOnlyError,
+    NotARunError,
     RunChangedError,
     check_timeseries,
     load_run,
@@ -314,3 +316,20 @@ def test_an_output_file_that_cannot_be_written_is_one_line_and_exit_2(
     result = cli(command, root, "-o", out)
     assert (result.exit_code, result.stderr.splitlines()) == (2, [f"error: {out}: {said}"])
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+
+
+def test_check_timeseries_of_a_path_reads_the_run_with_it(tmp_path: Path) -> None:
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    assert check_timeseries(path) is None and check_timeseries(read_run(path)) is None
+    assert (
+        str(check_timeseries(path, samples=41)) == f"{path / TIMESERIES_FILE}: 40 rows, but metrics.json has 41 samples"
+    )
+    (path / PROVENANCE_FILE).write_text("[]")
+    assert str(check_timeseries(path)) == f"{path / PROVENANCE_FILE}: must be a JSON object"
+    lean = write_run(tmp_path, "synthetic", "lean", fake_run(), DOC, prov(), timeseries_every=None)
+    assert check_timeseries(lean) is None
+    stored = read_run(lean)
+    shutil.rmtree(lean)
+    assert check_timeseries(stored).reason.endswith("removed since it was read")
+    with pytest.raises(NotARunError, match="no such directory"):
+        check_timeseries(lean)

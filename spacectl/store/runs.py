@@ -728,6 +728,7 @@ class StoredRun:
     metrics: dict[str, Any] = field(repr=False)
     provenance: dict[str, Any] = field(repr=False)
     scenario_bytes: bytes | None = field(default=None, repr=False, compare=False)
+    series: pd.DataFrame | None = field(default=None, repr=False, compare=False)  # read_run(timeseries=True)
 
     @property
     def scenario(self) -> str:
@@ -749,7 +750,10 @@ class StoredRun:
     def timeseries(self) -> pd.DataFrame:
         """The time series of the write its metrics are of: :class:`RunChangedError` if another write has
         replaced the run since (never another write's series), :class:`CorruptRunError` if it is damaged or
-        holds values that are not finite."""
+        holds values that are not finite. A run read with its series (``read_run(path, timeseries=True)``)
+        gives the one read then (the same frame each time)."""
+        if self.series is not None:
+            return self.series
         table, meta = _read_once(self.path, lambda run: _series(self._same_write(run), self.metrics, self.provenance))
         return _frame(table, meta)
 
@@ -796,16 +800,16 @@ def _stored(run: _OpenRun, timeseries: bool = False) -> StoredRun:
     _has_series(run)
     metrics_doc, prov = _metrics(run), _provenance(run)
     scenario_bytes = run.read(SCENARIO_FILE, MAX_FILE_BYTES)
-    if timeseries and _has_series(run):
-        _series(run, metrics_doc, prov)
-    return StoredRun(run.path, metrics_doc, prov, scenario_bytes)
+    series = _frame(*_series(run, metrics_doc, prov)) if timeseries and _has_series(run) else None
+    return StoredRun(run.path, metrics_doc, prov, scenario_bytes, series)
 
 
 def read_run(path: str | os.PathLike[str], timeseries: bool = False) -> StoredRun:
     """A sound run directory, its files read in one pass (one write's, see :class:`StoredRun`); with
-    ``timeseries`` its time series checked too (:func:`check_timeseries`: damaged, another write's, values
-    not finite). Raises :class:`CorruptRunError` for a broken one (:class:`RunChangedError` for one replaced
-    while read, twice), :class:`NotARunError` for anything else."""
+    ``timeseries`` its time series too, in the same pass, checked (:func:`check_timeseries`: damaged, another
+    write's, values not finite) and kept: :meth:`StoredRun.timeseries` gives it without reading again.
+    Raises :class:`CorruptRunError` for a broken one (:class:`RunChangedError` for one replaced while read,
+    twice), :class:`NotARunError` for anything else."""
     return _read_once(path, lambda run: _stored(run, timeseries))
 
 
@@ -819,10 +823,13 @@ def _broken_series(run: _OpenRun, reason: str) -> CorruptRunError:
     return CorruptRunError([BrokenRun(run.path, TIMESERIES_FILE, reason)])
 
 
-def _series(run: _OpenRun, metrics_doc: dict[str, Any], prov: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
+def _series(
+    run: _OpenRun, metrics_doc: dict[str, Any], prov: dict[str, Any], samples: int | None = None
+) -> tuple[Any, dict[str, Any]]:
     """The run's time series (a pyarrow Table) and its metadata, read through ``run``: it must be readable,
-    name the run's place, carry provenance.json's stamp, have the rows of ``samples`` and finite values
-    only (:func:`_not_finite`). Raises :class:`CorruptRunError` naming the file and what is wrong."""
+    name the run's place, carry provenance.json's stamp, have the rows of ``samples`` (default: the metrics')
+    and finite values only (:func:`_not_finite`). Raises :class:`CorruptRunError` naming the file and what is
+    wrong."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -846,7 +853,7 @@ def _series(run: _OpenRun, metrics_doc: dict[str, Any], prov: dict[str, Any]) ->
     if meta.get(RUN_ID) != prov.get(RUN_ID):
         stamps = f"{meta.get(RUN_ID)} here, {prov.get(RUN_ID)} in {PROVENANCE_FILE}"
         raise _broken_series(run, f"of another write than {PROVENANCE_FILE} (run_id {stamps})")
-    every, samples = meta.get("every", 1), metrics_doc["samples"]
+    every, samples = meta.get("every", 1), metrics_doc["samples"] if samples is None else samples
     if isinstance(every, int) and every >= 1 and table.num_rows != -(-samples // every):
         kept = f" (every {every}-th kept)" if every > 1 else ""
         raise _broken_series(run, f"{table.num_rows} rows, but metrics.json has {samples} samples{kept}")
@@ -893,19 +900,31 @@ def read_timeseries(path: str | os.PathLike[str]) -> pd.DataFrame:
     return _frame(*_read_once(path, read))
 
 
-def check_timeseries(run: StoredRun) -> BrokenRun | None:
-    """Why the time series of a run read by :func:`read_run` cannot be shown as that run's, or None (also
-    for a metrics-only run): not a readable Parquet file, metadata naming another run or another write (the
-    run replaced since it was read: :data:`CHANGED`), other than ``samples`` rows once decimated, a value
-    that is not finite."""
+def check_timeseries(run: StoredRun | str | os.PathLike[str], samples: int | None = None) -> BrokenRun | None:
+    """Why the time series of a run cannot be shown as that run's, or None (also for a metrics-only run): not
+    a readable Parquet file, metadata naming another place or another write, other than ``samples`` rows
+    (default: metrics.json's) once decimated, a value that is not finite. Given a :class:`StoredRun` (read by
+    :func:`read_run`), the series must be of the write it was read from (else :data:`CHANGED`); given a path,
+    the run's files are read with it, and a broken metrics.json or provenance.json is the answer."""
+
+    def check(opened: _OpenRun) -> None:
+        if isinstance(run, StoredRun):
+            stored = run
+            run._same_write(opened)
+        else:
+            stored = _stored(opened)
+        _series(opened, stored.metrics, stored.provenance, samples)
+
     try:
-        _read_once(run.path, lambda opened: _series(run._same_write(opened), run.metrics, run.provenance))
+        _read_once(run.path if isinstance(run, StoredRun) else run, check)
     except CorruptRunError as exc:
         return exc.broken[0]
     except MetricsOnlyError:
         return None
-    except NotARunError:  # removed since it was read
-        return BrokenRun(run.path, None, "no longer there (removed since it was read)")
+    except NotARunError as exc:
+        if not isinstance(run, StoredRun):
+            raise
+        return BrokenRun(run.path, None, f"no longer there ({exc}), removed since it was read")
     return None
 
 
@@ -990,16 +1009,18 @@ def _candidates(path: Path) -> list[Path]:
     return runs or [run for child in children for run in _visible_dirs(child) if has_run_files(run)]
 
 
-def scan_runs(path: str | os.PathLike[str]) -> StoreScan:
+def scan_runs(path: str | os.PathLike[str], timeseries: bool = False) -> StoreScan:
     """Every run at ``path`` (a run directory, a scenario directory of a store, or a store root), sound or
-    broken, sorted by scenario, controller. Raises :class:`NotARunError` if ``path`` is no directory."""
+    broken, sorted by scenario, controller; with ``timeseries`` each read with its time series (see
+    :func:`read_run`: a damaged one makes the run broken). Raises :class:`NotARunError` if ``path`` is no
+    directory."""
     path = Path(path)
     if not path.is_dir():
         raise NotARunError(f"{path}: no such run or store")
     runs, broken = [], []
     for candidate in _candidates(path):
         try:
-            runs.append(read_run(candidate))
+            runs.append(read_run(candidate, timeseries))
         except CorruptRunError as exc:
             broken.extend(exc.broken)
         except NotARunError:  # removed while we looked

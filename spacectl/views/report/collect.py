@@ -31,7 +31,6 @@ from ...store.runs import (
     CorruptRunError,
     NotARunError,
     StoredRun,
-    check_timeseries,
     scan_runs,
 )
 from ..compare import scenario_key
@@ -203,17 +202,15 @@ def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
         if not path.exists():
             raise ReportError(f"{path}: no such run or store")
         try:
-            found = scan_runs(path)
+            found = scan_runs(path, timeseries=True)  # each run read once: its series of the same write
         except (NotARunError, OSError) as exc:
             raise ReportError(str(exc)) from None
         if not found.runs and not found.broken:
             raise ReportError(f"{path}: no runs found")
         broken += found.broken
         for stored in found.runs:
-            if not (stored.path / TIMESERIES_FILE).is_file():
+            if stored.series is None:  # a metrics-only run
                 broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
-            elif (damaged := check_timeseries(stored)) is not None:
-                broken.append(damaged)
             elif (unreadable := _scenario_problem(stored)) is not None:
                 broken.append(unreadable)
             else:
