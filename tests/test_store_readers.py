@@ -39,6 +39,7 @@ from spacectl.store.runs import (
     read_timeseries,
     write_run,
 )
+from spacectl.views.report.collect import BrokenRunsError, collect
 
 TESTS = Path(__file__).resolve().parent
 ROOT = TESTS.parent
@@ -213,7 +214,9 @@ for i in itertools.count():
     if stop.exists():
         break
     write_run(root, "synthetic", "ctl", versions[i % 2], DOC, prov(), force=True)
-    print(i, flush=True)
+    if i == 0:
+        print("replaced", flush=True)
+print(i, "writes", flush=True)
 """
 
 
@@ -229,16 +232,19 @@ def test_readers_racing_a_writer_in_a_loop_see_one_write_each_time(tmp_path: Pat
     try:
         assert writer.stdout is not None and writer.stdout.readline()  # it has replaced the run once
         reads, changed, seen = 0, 0, set()
-        for _ in range(20_000):
+        for i in range(20_000):
             try:
                 stored = read_run(path)
-                frame = stored.timeseries()
-            except RunChangedError:
+                assert _rms_error(stored.timeseries()) == stored.metrics["rms_error"], "two writes paired"
+                loaded = load_run(path)
+                assert _rms_error(loaded.to_frame()) == loaded.metrics["rms_error"], "two writes paired"
+                if i % 30 == 0:  # as a report reads it
+                    (group,) = collect([root]).groups
+                    assert _rms_error(group.timeseries(group.runs[0])) == group.runs[0].metrics["rms_error"]
+            except (RunChangedError, BrokenRunsError) as exc:
+                assert [b.reason for b in exc.broken] == [CHANGED]
                 changed += 1
                 continue
-            assert _rms_error(frame) == stored.metrics["rms_error"], "one write's metrics, another's series"
-            loaded = load_run(path)
-            assert _rms_error(loaded.to_frame()) == loaded.metrics["rms_error"]
             seen |= {stored.run_id, loaded.provenance["run_id"]}
             reads += 1
             if reads >= 150 and len(seen) >= 20:
@@ -246,8 +252,8 @@ def test_readers_racing_a_writer_in_a_loop_see_one_write_each_time(tmp_path: Pat
         assert reads >= 150 and len(seen) >= 20, (reads, changed, len(seen))  # the writer replaced it meanwhile
     finally:
         stop.touch()
-        writer.wait(timeout=60)
-    assert writer.returncode == 0
+        said, _ = writer.communicate(timeout=60)
+    assert writer.returncode == 0 and said.endswith(" writes\n"), said
     assert sorted(p.name for p in path.parent.iterdir()) == ["ctl"]  # nothing left of the swaps
 
 
