@@ -57,6 +57,12 @@ def test_standard_implicit_scalars() -> None:
     assert [type(x) for x in v[:5]] == [int] * 5
 
 
+def test_a_folded_scalar_is_its_text_only() -> None:
+    # ruamel's composer marks every fold of a ">" scalar with a BEL (U+0007): it must not reach the data
+    data = parse_yaml("why: >-\n  one\n  two\n\n  three\nlit: |\n  a\n  b\n").data
+    assert data == {"why": "one two\nthree", "lit": "a\nb\n"}
+
+
 def test_yaml_1_1_directive_is_honoured() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # 1.1's dot-less mantissa ('1e3') is read quietly, no warning shown

@@ -391,8 +391,8 @@ class _Scalars(SafeConstructor):
     def scalar(self, node: ScalarNode) -> Any:
         """The Python value of ``node``: None, bool, int or float by its resolved tag, else its text."""
         construct = _CONSTRUCTED.get(str(node.tag))
-        if construct is None:
-            return node.value
+        if construct is None:  # ruamel's composer marks each fold of a folded (>) scalar with a BEL: not text
+            return node.value.replace("\a", "") if node.style == ">" else node.value
         with warnings.catch_warnings():  # 1.1's '1e3' (no dot in the mantissa) is read as a float, quietly
             warnings.simplefilter("ignore", MantissaNoDotYAML1_1Warning)
             return construct(self, node)
