@@ -2,27 +2,37 @@
 
 from __future__ import annotations
 
+import atexit
 import copy
 import json
+import shutil
+import tempfile
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
 import pytest
 
+from spacectl.files.errors import SpacectlFileError
+from spacectl.files.yamlio import dump_yaml
 from spacectl.store.runs import StoredRun
+from spacectl.views.baseline import Size, byte_limit, dump_baseline, read_baseline
 from spacectl.views.check import (
     Baseline,
     Tolerances,
+    baseline_from_document,
     check,
     drift_cells,
     make_baseline,
     render_json,
     render_junit,
     render_markdown,
+    render_text,
 )
 
 DOFS = ("base_x", "arm1_j1")
+_ROOT = Path(tempfile.mkdtemp(prefix="spacectl-test-check-"))  # the runs' scenario.yaml files
+atexit.register(shutil.rmtree, _ROOT, True)
 
 
 def _metrics(scenario: str, controller: str, scale: float = 1.0, status: str = "ok") -> dict[str, Any]:
@@ -45,16 +55,28 @@ def _metrics(scenario: str, controller: str, scale: float = 1.0, status: str = "
     }
 
 
+def _document(scenario: str, sha: str) -> dict[str, Any]:
+    """The resolved scenario of hash ``sha``: s1 the first, s2 one gain changed, s3 a field more."""
+    gain = {"s2": 0.6}.get(sha, 0.5)
+    doc = {"name": scenario, "controllers": {"ctc": {"type": "ctc", "gain": [gain, 0.5]}}, "sim": {"dt": 0.001}}
+    if sha == "s3":
+        doc["sim"]["substeps"] = 4
+    return doc
+
+
 def _run(scenario: str, controller: str, sha: str = "s1", **kw: Any) -> StoredRun:
     prov = {"spacectl_version": "0.1.0", "git_commit": "c0ffee", "scenario_sha256": sha, "robot_sha256": "r"}
-    return StoredRun(Path(scenario, controller), _metrics(scenario, controller, **kw), prov)
+    path = _ROOT / sha / scenario / controller
+    path.mkdir(parents=True, exist_ok=True)
+    (path / "scenario.yaml").write_text(dump_yaml(_document(scenario, sha)), encoding="utf-8")
+    return StoredRun(path, _metrics(scenario, controller, **kw), prov)
 
 
 RUNS = [_run("a", "ctc"), _run("a", "smc"), _run("b", "ctc", status="diverged")]
 
 
 def _baseline(tolerances: Tolerances | None = None, runs: list[StoredRun] = RUNS) -> Baseline:
-    return Baseline.model_validate(make_baseline(runs, tolerances or Tolerances(), "test"))
+    return baseline_from_document(make_baseline(runs, tolerances or Tolerances(), "test"))
 
 
 def _moved(run: StoredRun, metric: str, dof: str, factor: float) -> StoredRun:
@@ -126,7 +148,9 @@ def test_per_metric_dof_and_run_tolerances(tolerances: dict, metric: str, dof: s
     result = check(base, runs)
     assert result.passed is passes
     if not passes:
-        assert [(d.run, d.metric, d.dof) for d in result.drifts] == [(runs[run].path.as_posix(), metric, dof)]
+        assert [(d.run, d.metric, d.dof) for d in result.drifts] == [
+            (runs[run].path.relative_to(_ROOT / "s1").as_posix(), metric, dof)
+        ]
 
 
 def test_status_changes_fail_both_ways() -> None:
@@ -166,13 +190,45 @@ def test_a_missing_dof_and_a_changed_sample_count_fail() -> None:
     assert [(d.metric, d.dof, d.now) for d in result.drifts] == [("rms_error", "arm1_j1", None), ("samples", "", 100)]
 
 
-def test_a_changed_scenario_hash_is_named_as_the_likely_cause() -> None:
+def test_the_cause_names_the_fields_of_the_scenario_that_changed() -> None:
     changed = _moved(_run("a", "ctc", sha="s2"), "rms_error", "base_x", 2.0)
     same = _moved(RUNS[1], "rms_error", "base_x", 2.0)
     result = check(_baseline(), [changed, same, RUNS[2]])
-    assert "its scenario changed since the baseline (sha256 s1 -> s2): the likely cause" in result.runs[0].cause()
-    assert "same scenario as the baseline: the code or the environment" in result.runs[1].cause()
+    assert result.runs[0].cause() == "a/ctc: scenario changed: controllers.ctc.gain.0 0.5 -> 0.6; 1 value moved"
+    assert result.runs[1].cause().startswith("a/smc: same scenario, so the code or the environment moved it")
     assert result.runs[2].cause() is None
+    added = check(_baseline(), [_moved(_run("a", "ctc", sha="s3"), "rms_error", "base_x", 2.0), *RUNS[1:]])
+    assert "scenario changed: sim.substeps (absent) -> 4" in added.runs[0].cause()
+    text = render_text(result)
+    assert text.splitlines()[0] == result.runs[0].cause()  # the cause first, the table after
+    assert text.splitlines()[-1].startswith("FAIL: 2 of 3 runs differ")
+
+
+def test_a_baseline_without_its_scenarios_still_says_the_hash_changed() -> None:
+    document = make_baseline(RUNS, Tolerances(), "test")
+    old = baseline_from_document(_format1(document))
+    assert old.format == 1
+    result = check(old, [_moved(_run("a", "ctc", sha="s2"), "rms_error", "base_x", 2.0), *RUNS[1:]])
+    assert (
+        result.runs[0]
+        .cause()
+        .startswith("a/ctc: scenario changed (sha256 s1 -> s2; which fields: the baseline holds no copy")
+    )
+
+
+def _format1(document: dict[str, Any]) -> dict[str, Any]:
+    """A format-2 document as the format-1 file of the same runs (what baselines/paper.json first was)."""
+    base = baseline_from_document(document)
+    runs = {}
+    for label, run in base.runs.items():
+        runs[label] = {
+            "status": run.status,
+            "diverged_at": run.diverged_at,
+            "samples": run.samples,
+            "metrics": run.metrics,
+            "provenance": run.provenance.model_dump(),
+        }
+    return {"format": 1, "why": document["why"], "tolerances": document["tolerances"], "runs": runs}
 
 
 def test_junit_has_one_case_per_run_and_one_failure_per_drifted_run() -> None:
@@ -211,3 +267,112 @@ def test_runs_given_twice_are_refused() -> None:
         make_baseline([RUNS[0], RUNS[0]], Tolerances(), "why")
     with pytest.raises(ValueError, match="given twice"):
         check(_baseline(), [RUNS[0], RUNS[0]])
+
+
+# -- the format: a compact layout whose reader's limits follow its declared size --------------------------
+
+NINE = ("base_x", "base_y", "base_yaw", "arm1_j1", "arm1_j2", "arm1_j3", "arm2_j1", "arm2_j2", "arm2_j3")
+
+
+def _many(n: int) -> list[StoredRun]:
+    """n runs of 9 DOFs over 5 scenarios, their values all different (a store of a sweep, in memory)."""
+    out = []
+    for i in range(n):  # the first run of each scenario has its scenario.yaml (the only one read)
+        sha = f"s{i % 5 + 1}"
+        run = (
+            _run(f"s{i:05d}", "ctc", sha=sha)
+            if i < 5
+            else StoredRun(_ROOT / sha / f"s{i:05d}" / "ctc", {}, out[0].provenance | {"scenario_sha256": sha})
+        )
+        m = copy.deepcopy(out[0].metrics if out else run.metrics)
+        for metric in ("rms_error", "rms_input", "peak_error", "final_error"):
+            m[metric] = {d: (i + 1) * (j + 1) * 1.000001e-5 for j, d in enumerate(NINE)}
+        out.append(StoredRun(run.path, m, run.provenance))
+    return out
+
+
+def test_five_thousand_runs_write_read_and_pass(tmp_path: Path) -> None:
+    runs = _many(5000)
+    document = make_baseline(runs, Tolerances(), "many")
+    path = tmp_path / "many.json"
+    path.write_text(dump_baseline(document), encoding="utf-8")
+    assert path.stat().st_size > 1 << 20  # more than format 1's reader could ever take
+    # the scenarios differ in their name (all four), one gain (s2), one field more (s3)
+    assert document["size"] == {"runs": 5000, "values": 5000 * (4 * 9 + 2), "scenarios": 5, "fields": 6}
+    assert len(document["layouts"]) == 1 and len(document["provenance"]) == 1
+    baseline = read_baseline(path)
+    assert len(baseline.runs) == 5000
+    assert check(baseline, runs).passed
+    moved = _moved(runs[4321], "rms_input", "arm2_j3", 1.01)
+    result = check(baseline, [*runs[:4321], moved, *runs[4322:]])
+    assert [(d.run, d.metric, d.dof) for d in result.drifts] == [("s04321/ctc", "rms_input", "arm2_j3")]
+
+
+def _written(tmp_path: Path, document: dict[str, Any], text: str | None = None) -> Path:
+    path = tmp_path / "b.json"
+    path.write_text(dump_baseline(document) if text is None else text, encoding="utf-8")
+    return path
+
+
+def _problems(path: Path) -> list[str]:
+    with pytest.raises(SpacectlFileError) as info:
+        read_baseline(path)
+    return [str(p) for p in info.value.problems]
+
+
+def test_the_reader_takes_what_the_declared_size_allows_and_no_more(tmp_path: Path) -> None:
+    document = make_baseline(RUNS, Tolerances(), "x" * (9 << 20))  # 9 MiB of why for 3 runs
+    [problem] = _problems(_written(tmp_path, document))
+    assert problem == f"{tmp_path / 'b.json'}:1:1: <root>: file too large (limit 8 MiB)"
+    assert byte_limit(Size(runs=100_000, values=3_800_000, scenarios=100_000, fields=200_000)) < 2 << 30
+    document["why"] = "x"
+    text = dump_baseline(document).replace('"format": 2,\n  "size"', '"why0": 1,\n  "format": 2,\n  "size"')
+    big = '{"pad": "' + "x" * (2 << 20) + '", ' + text[1:]
+    [problem] = _problems(_written(tmp_path, document, big))  # no size first: format 1's limit
+    assert problem.endswith("<root>: file too large (limit 1 MiB)")
+
+
+def test_declared_counts_and_references_are_checked(tmp_path: Path) -> None:
+    document = make_baseline(RUNS, Tolerances(), "x")
+    document["size"]["runs"] = 4
+    document["runs"][1][5] = 7  # no such provenance record
+    document["runs"][0][7] = document["runs"][0][7][:1]  # one rms_error for two DOFs
+    document["tolerances"]["dofs"] = {"base_q": {"rtol": 1.0}}
+    problems = _problems(_written(tmp_path, document))
+    fields = [p.split(": ")[1] for p in problems]
+    assert fields == ["size.runs", "size.values", "tolerances.dofs.base_q", "runs.0.7", "runs.1.5"]
+    assert "no DOF 'base_q' in any run (it has angular, arm1_j1, base_x, linear)" in problems[2]
+    assert "run a/ctc: rms_error needs 2 values (got 1)" in problems[3]
+
+
+def test_the_text_output_is_compact_at_100_columns() -> None:
+    dofs = [f"link_{i:03d}_with_a_long_name_j" for i in range(25)]
+    run = _run("a_scenario_with_a_rather_long_name", "tde_smc_variant")
+
+    def moved(scale: float) -> dict[str, Any]:
+        m = copy.deepcopy(run.metrics)
+        for metric in ("rms_error", "rms_input", "peak_error", "final_error"):
+            m[metric] = {d: (i + 1) * scale for i, d in enumerate(dofs)}
+        return m
+
+    base = StoredRun(run.path, moved(1.0), run.provenance)
+    now = StoredRun(run.path, moved(1.5), run.provenance)
+    text = render_text(check(_baseline(runs=[base]), [now]))
+    lines = text.splitlines()
+    assert max(map(len, lines)) <= 100
+    assert len(lines) < 15  # 100 values moved: the worst 5, then how many more
+    assert "  (and 95 more values of a_scenario_with_a_rather_long_name/tde_smc_variant)" in lines
+    assert " ".join(lines[:2]).endswith("100 values moved")
+
+
+def test_junit_holds_hostile_names_as_visible_escapes() -> None:
+    hostile = "arm1_j1\x1b[2J\x00\x08\ud800\ufffe"
+    m = copy.deepcopy(RUNS[0].metrics)
+    for metric in ("rms_error", "rms_input", "peak_error", "final_error"):
+        m[metric] = {hostile if d == "arm1_j1" else d: v for d, v in m[metric].items()}
+    result = check(_baseline(), [StoredRun(RUNS[0].path, m, RUNS[0].provenance), *RUNS[1:]], name="b\x01.json")
+    root = ET.fromstring(render_junit(result))
+    text = " ".join(root.itertext()) + " ".join(f.get("message") for f in root.iter("failure"))
+    assert "arm1_j1\\x1b[2J\\x00\\x08\\ud800\\ufffe" in text
+    assert root.find("./testsuite/properties/property").get("value") == "b\\x01.json"
+    assert "\x1b" not in render_text(result) and "\x1b" not in render_markdown(result)

@@ -7,23 +7,23 @@ message``, exit 2), like every other input file.
 
 from __future__ import annotations
 
-import json
+import math
 import os
+import shutil
 from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
 
-from ..files.errors import validate_model
-from ..files.fileio import write_text_atomic
-from ..files.yamlio import load_yaml
+from ..files.errors import SpacectlFileError, located_where, problem_at, validate_model
+from ..files.yamlio import Located, load_yaml
 from ..run.exits import Exit
-from .app import app, console, guarded, usage_error
+from .app import app, guarded, usage_error
 from .stored import BROKEN_HELP, RunPaths, SkipBroken, collect_runs
 
 if TYPE_CHECKING:  # spacectl.views.check is imported by these commands only, not by every spacectl command
-    from ..views.check import CheckResult, Tolerances
+    from ..views.check import Tolerances
 
 __all__ = ["baseline", "check_runs"]
 
@@ -37,19 +37,32 @@ class CheckFormat(str, Enum):
     json = "json"
 
 
-def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tuple[Tolerances, str]:
-    """The tolerances and their why: from ``path`` (a tolerances file), else the defaults; rtol/atol over them."""
+def _tolerances(path: Path | None, rtol: float | None, atol: float | None) -> tuple[Tolerances, str, Located | None]:
+    """The tolerances and their why: from ``path`` (a tolerances file, returned loaded), else the defaults;
+    rtol/atol over them."""
     from ..views.check import DEFAULT_WHY, Tolerances, TolerancesFile
 
+    located = None
     if path is None:
         tolerances, why = Tolerances(), DEFAULT_WHY
     else:
-        spec = validate_model(TolerancesFile, load_yaml(path), path)
+        located = load_yaml(path)
+        spec = validate_model(TolerancesFile, located, path)
         tolerances, why = Tolerances.model_validate(spec.model_dump(exclude={"why"})), spec.why
     given = [f"{name} {value:g}" for name, value in (("rtol", rtol), ("atol", atol)) if value is not None]
     if given:
         why += f" Default {' and '.join(given)} given on the command line of spacectl baseline."
-    return tolerances.with_defaults(rtol, atol), why
+    return tolerances.with_defaults(rtol, atol), why, located
+
+
+def _tolerance_options(rtol: float | None, atol: float | None) -> None:
+    """--rtol and --atol: finite and at least 0, else one line and exit 2."""
+    for name, value in (("--rtol", rtol), ("--atol", atol)):
+        if value is not None and not (math.isfinite(value) and value >= 0.0):
+            raise usage_error(f"{name} must be a finite number at least 0 (got {value:g})")
+
+
+_TOLERANCE_METAVAR = "X"
 
 
 _BASELINE_HELP = "\n\n".join(
@@ -78,23 +91,34 @@ def baseline(
         Path | None,
         typer.Option("--tolerances", metavar="FILE", help="Tolerances and their why.", show_default=False),
     ] = None,
-    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Default relative tolerance.")] = None,
-    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Default absolute tolerance.")] = None,
+    rtol: Annotated[
+        float | None, typer.Option("--rtol", metavar=_TOLERANCE_METAVAR, help="Default relative tolerance (>= 0).")
+    ] = None,
+    atol: Annotated[
+        float | None, typer.Option("--atol", metavar=_TOLERANCE_METAVAR, help="Default absolute tolerance (>= 0).")
+    ] = None,
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl baseline`: stored runs -> a baseline file (help text: _BASELINE_HELP)."""
-    from ..views.check import make_baseline
+    from ..views.baseline import make_baseline, run_keys, tolerance_problems, write_baseline
 
-    chosen, why = _tolerances(tolerances, rtol, atol)
+    _tolerance_options(rtol, atol)
+    chosen, why, located = _tolerances(tolerances, rtol, atol)
     stored, failed = collect_runs(runs, skip_broken)
     if failed:  # a baseline without some runs is written only when asked for
         raise typer.Exit(Exit.BROKEN)
+    if located is not None and tolerances is not None:  # runs and DOFs the file names must be among these
+        where = located_where(located, tolerances)
+        problems = tolerance_problems(chosen, run_keys(stored))
+        if problems:
+            raise SpacectlFileError([problem_at(where, loc, message, key=True) for loc, message in problems])
     try:
         document = make_baseline(stored, chosen, why)
     except ValueError as exc:
         raise usage_error(str(exc)) from None
-    write_text_atomic(output, json.dumps(document, indent=2, allow_nan=False) + "\n")
-    typer.echo(f"wrote {output} ({len(document['runs'])} runs)")
+    write_baseline(output, document)
+    size = document["size"]
+    typer.echo(f"wrote {output} ({size['runs']} runs, {size['scenarios']} scenarios)")
 
 
 _CHECK_HELP = "\n\n".join(
@@ -120,15 +144,20 @@ def check_runs(
     baseline_file: Annotated[
         Path, typer.Option("--baseline", metavar="FILE", help="Baseline file (spacectl baseline).", show_default=False)
     ],
-    rtol: Annotated[float | None, typer.Option("--rtol", min=0.0, help="Replace the default rtol.")] = None,
-    atol: Annotated[float | None, typer.Option("--atol", min=0.0, help="Replace the default atol.")] = None,
+    rtol: Annotated[
+        float | None, typer.Option("--rtol", metavar=_TOLERANCE_METAVAR, help="Replace the default rtol (>= 0).")
+    ] = None,
+    atol: Annotated[
+        float | None, typer.Option("--atol", metavar=_TOLERANCE_METAVAR, help="Replace the default atol (>= 0).")
+    ] = None,
     output: Annotated[CheckFormat, typer.Option("--format", help="Output format.")] = CheckFormat.table,
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl check`: stored runs against a baseline (help text: _CHECK_HELP)."""
-    from ..views.check import Baseline, check, render_json, render_junit, render_markdown
+    from ..views.check import check, read_baseline, render_json, render_junit, render_markdown, render_text
 
-    spec = validate_model(Baseline, load_yaml(baseline_file), baseline_file)
+    _tolerance_options(rtol, atol)
+    spec = read_baseline(baseline_file)
     stored, failed = collect_runs(runs, skip_broken)
     try:
         result = check(spec, stored, name=os.fspath(baseline_file), rtol=rtol, atol=atol)
@@ -141,30 +170,15 @@ def check_runs(
     elif output is CheckFormat.json:
         typer.echo(render_json(result), nl=False)
     else:
-        _print_table(result)
+        typer.echo(render_text(result, _width()), nl=False)
     if failed:
         raise typer.Exit(Exit.BROKEN)
     if not result.passed:
         raise typer.Exit(Exit.FAILED)
 
 
-def _print_table(result: CheckResult) -> None:
-    """The summary line; on failure, the drift table and the likely causes."""
-    from ..views.check import DRIFT_COLUMNS, drift_cells
-
-    typer.echo(result.summary())
-    if result.passed:
-        return
-    from rich.table import Table
-
-    table = Table()
-    for header in DRIFT_COLUMNS:
-        justify = "right" if header in ("baseline", "now", "relative change") else "left"
-        table.add_column(header, justify=justify, overflow="fold")
-    for drift in result.drifts:
-        table.add_row(*drift_cells(drift))
-    console().print(table)
-    for run in result.runs:
-        cause = run.cause()
-        if cause:
-            typer.echo(cause)
+def _width() -> int:
+    """The text table's width: the terminal's (COLUMNS, else the tty), at most 100 and at least 60."""
+    columns = os.environ.get("COLUMNS", "")
+    width = int(columns) if columns.isdigit() else shutil.get_terminal_size((100, 24)).columns
+    return max(60, min(100, width))
