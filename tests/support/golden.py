@@ -10,25 +10,27 @@ machine to the bit-level criterion below, against the same numbers.
 
 from __future__ import annotations
 
-import json
 from functools import cache
 from pathlib import Path
-from typing import Any
 
 import pytest
+
+from spacectl.views.baseline import Baseline, read_baseline
 
 GOLDEN = Path(__file__).resolve().parents[2] / "baselines" / "paper.json"
 RTOL, ATOL = 1e-9, 1e-12  # issue 12's criterion for "the same numbers": round-off of a reordered sum
 
 
 @cache
-def _runs() -> dict[str, Any]:
-    return json.loads(GOLDEN.read_text(encoding="utf-8"))["runs"]
+def _baseline() -> Baseline:
+    return read_baseline(GOLDEN)
 
 
 def recorded(run: str) -> dict[str, dict[str, float]]:
     """The recorded per-DOF indicators of a paper run ("case_c/ctc"): ``{"rms_error": {dof: value}, ...}``."""
-    return _runs()[run]["metrics"]
+    metrics = _baseline().runs[run].metrics
+    assert metrics is not None, f"{run} diverged in the baseline"
+    return metrics
 
 
 def assert_matches_recorded(m, run: str) -> None:
