@@ -68,11 +68,13 @@ _TOLERANCE_METAVAR = "X"
 _BASELINE_HELP = "\n\n".join(
     [
         "Write the metrics of stored runs (every indicator per DOF, each run's status, divergence time and "
-        "samples) and their provenance (version, commit, scenario hashes) as a baseline file for spacectl check. "
-        "RUN is a run directory or a run store.",
+        "samples), their provenance (version, commit, scenario hashes) and each distinct resolved scenario once "
+        "(as the fields where it differs from the first), as a baseline file for spacectl check. RUN is a run "
+        "directory or a run store (a sweep's: DIR/NAME). A row per run: 100,000 runs are about 70 MB.",
         "Tolerances: --tolerances FILE (YAML or JSON: why, rtol, atol, time_atol, and metrics / dofs / runs "
         "overrides, as in baselines/paper.tolerances.yaml), else spacectl's measured defaults; --rtol and --atol "
-        "replace the defaults. Written deliberately, never by CI. OUT is replaced atomically.",
+        "replace the defaults (finite, at least 0). A tolerance for a run or a DOF the runs do not have is an "
+        "error, located in the file. Written deliberately, never by CI. OUT is replaced atomically.",
         "A broken run (its files missing, not strict JSON, or disagreeing with its place in the store or with "
         "each other) is named on stderr and nothing is written, exit 2, unless --skip-broken.",
         "Example:  spacectl baseline runs/paper --tolerances baselines/paper.tolerances.yaml -o baselines/paper.json",
@@ -126,11 +128,14 @@ _CHECK_HELP = "\n\n".join(
         "Check stored runs against a baseline file: every indicator per DOF within |now - baseline| <= atol + "
         "rtol |baseline|, the same status (ok / diverged, the divergence time within time_atol) and samples, no "
         "missing and no extra run. RUN is a run directory or a run store.",
-        "Exits 0 with a one-line summary when everything is within tolerance; 1 with the table of what moved "
-        "(run, metric, DOF, baseline, now, relative change, tolerance) and, per run, the likely cause (its "
-        "scenario hash changed, or the code did); 2 for a bad or unreadable baseline. --rtol/--atol replace the "
-        "baseline's defaults (its per-metric, per-DOF and per-run tolerances still apply). --format junit gives "
-        "JUnit XML (one test case per run), markdown a summary for a CI job to post.",
+        "Exits 0 with a one-line summary when everything is within tolerance. Exits 1 with, first, one line per "
+        "failing run saying why: the fields of its scenario that changed since the baseline (controllers.tde_smc."
+        "gain.0 0.5 -> 0.6; runs with the same cause share a line), or that its scenario is the same (the code "
+        "or the environment moved it); then the worst values that moved (metric, DOF, baseline, now, relative "
+        "change, times the tolerance; 5 per run, 10 runs, in 100 columns); then the summary. 2 for a bad or "
+        "unreadable baseline. --rtol/--atol replace the baseline's defaults (finite, at least 0; its per-metric, "
+        "per-DOF and per-run tolerances still apply). --format junit gives JUnit XML (one test case per run; "
+        "characters XML cannot hold written as \\x1b), markdown a summary for a CI job to post, json every value.",
         BROKEN_HELP + " A skipped run is missing from the check (exit 1).",
         "Example:  spacectl check runs/paper --baseline baselines/paper.json --format junit > check.xml",
     ]
