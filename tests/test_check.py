@@ -216,6 +216,18 @@ def test_a_baseline_without_its_scenarios_still_says_the_hash_changed() -> None:
     )
 
 
+def test_a_format_1_file_is_still_read(tmp_path: Path) -> None:
+    path = tmp_path / "old.json"
+    path.write_text(json.dumps(_format1(make_baseline(RUNS, Tolerances(), "old")), indent=2), encoding="utf-8")
+    old = read_baseline(path)
+    assert (old.format, list(old.runs)) == (1, ["a/ctc", "a/smc", "b/ctc"])
+    assert check(old, RUNS).passed
+    text = path.read_text(encoding="utf-8").replace('"dofs": {}', '"dofs": {"base_q": {"rtol": 1.0}}', 1)
+    path.write_text(text, encoding="utf-8")
+    [problem] = _problems(path)
+    assert ": tolerances.dofs.base_q: no DOF 'base_q' in any run" in problem
+
+
 def _format1(document: dict[str, Any]) -> dict[str, Any]:
     """A format-2 document as the format-1 file of the same runs (what baselines/paper.json first was)."""
     base = baseline_from_document(document)
@@ -329,7 +341,10 @@ def test_the_reader_takes_what_the_declared_size_allows_and_no_more(tmp_path: Pa
     text = dump_baseline(document).replace('"format": 2,\n  "size"', '"why0": 1,\n  "format": 2,\n  "size"')
     big = '{"pad": "' + "x" * (2 << 20) + '", ' + text[1:]
     [problem] = _problems(_written(tmp_path, document, big))  # no size first: format 1's limit
-    assert problem.endswith("<root>: file too large (limit 1 MiB)")
+    assert problem.endswith(
+        "<root>: file too large (limit 1 MiB for a baseline that does not begin with its format 2 and size, "
+        "as spacectl baseline writes it)"
+    )
 
 
 def test_declared_counts_and_references_are_checked(tmp_path: Path) -> None:

@@ -37,7 +37,7 @@ from typing import Annotated, Any, Literal, get_args
 from pydantic import Field
 from pydantic import Strict as StrictType
 
-from ..files.errors import SpacectlFileError, located_where, problem_at, validate_model
+from ..files.errors import Problem, SpacectlFileError, located_where, problem_at, validate_model
 from ..files.jsonio import JsonLocated, load_json, parse_json, read_head
 from ..schema.robot import Finite, Strict
 from ..sim.result import Status
@@ -547,6 +547,12 @@ def read_baseline(path: str | os.PathLike[str]) -> Baseline:
     head = read_head(path, HEAD_BYTES).decode("utf-8", errors="replace")
     match = _HEAD.match(head)
     limit = FORMAT1_MAX_BYTES
+    if match is None and Path(path).stat().st_size > limit:
+        reason = (
+            f"file too large (limit {limit >> 20} MiB for a baseline that does not begin with its format 2 and "
+            "size, as spacectl baseline writes it)"
+        )
+        raise SpacectlFileError([Problem(shown, 1, 1, "<root>", reason)])
     if match is not None:
         located_head = JsonLocated(_head_data(match), head)
         size = validate_model(_SizeOnly, located_head, shown).size
