@@ -207,7 +207,7 @@ def test_baseline_writes_nothing_and_check_names_the_broken_run(cli: Cli, root: 
     (line,) = stderr_lines(result)
     assert line.startswith(f"error: {root / 'synthetic' / 'tde_smc' / METRICS_FILE}: rms_error.arm1_j1")
     skipped = cli("baseline", root, "-o", out, "--skip-broken")
-    assert skipped.exit_code == 0 and sorted(json.loads(out.read_text())["runs"]) == [
+    assert skipped.exit_code == 0 and [row[0] for row in json.loads(out.read_text())["runs"]] == [  # format 2
         "synthetic/ctc",
         "synthetic/ctc_smc",
     ]
