@@ -2,7 +2,8 @@
 Markdown, CSV and JSON.
 
 The terminal table has one row per run while it fits the terminal; when wider, it turns to one row per DOF
-and one column per run, in as many tables as it takes to fit. The smallest value of a DOF among the runs of
+and one column per run, in as many tables as it takes to fit (:func:`table_width`, :func:`split_columns`: the
+rule the HTML and Markdown reports lay their tables out by too). The smallest value of a DOF among the runs of
 one scenario is marked (bold and ``*``; Markdown: bold). CSV and JSON carry the exact numbers of
 ``metrics.json``.
 """
@@ -23,7 +24,15 @@ if TYPE_CHECKING:
 
     from ..store.runs import StoredRun
 
-__all__ = ["render_csv", "render_json", "render_markdown", "render_terminal"]
+__all__ = [
+    "render_csv",
+    "render_json",
+    "render_markdown",
+    "render_terminal",
+    "split_columns",
+    "table_width",
+    "text_width",
+]
 
 _FIXED = ("scenario", "controller", "status")
 _NO_VALUES = "—"
@@ -53,35 +62,44 @@ def _legend(c: Comparison, marker: str) -> str:
 # -- terminal -------------------------------------------------------------------------------------------
 
 
-def _wide_width(headers: list[str], rows: list[list[str]]) -> int:
+def text_width(text: str) -> int:
+    """The width of a cell's text: its longest line."""
+    return max(len(line) for line in text.split("\n"))
+
+
+def table_width(headers: list[str], rows: list[list[str]]) -> int:
     """The width rich's default box table needs: the widest cell of each column plus 3 (padding, rule)."""
-    widths = [max(len(h), *(len(r[k]) for r in rows)) if rows else len(h) for k, h in enumerate(headers)]
+    widths = [max([text_width(h), *(text_width(r[k]) for r in rows)]) for k, h in enumerate(headers)]
     return sum(w + 3 for w in widths) + 1
+
+
+def split_columns(first: int, needs: list[int], width: int) -> list[list[int]]:
+    """The columns (by index, each ``needs[k]`` wide) of each table when they are shared out, in order, among
+    as few tables as fit in ``width`` beside a first column ``first`` wide that each table repeats."""
+    parts: list[list[int]] = []
+    used = first + 1
+    for k, need in enumerate(needs):
+        if not parts or (parts[-1] and used + need > width):
+            parts.append([])
+            used = first + 1
+        parts[-1].append(k)
+        used += need
+    return parts
 
 
 def _grids(c: Comparison, title: str, cells: list[list[str]], width: int) -> list[tuple[str, list[str], list]]:
     """(title, headers, rows) of the tables to print: one per run if it fits ``width``, else transposed."""
     headers = [*_FIXED, *(c.header(d) for d in c.dofs)]
     rows = [[r.run.scenario, r.run.controller, r.status_text(), *cells[i]] for i, r in enumerate(c.rows)]
-    if _wide_width(headers, rows) <= width:
+    if table_width(headers, rows) <= width:
         return [(title, headers, rows)]
     first = max([len("DOF [unit]"), *(len(c.header(d)) for d in c.dofs)]) + 3
     columns = []  # (header, status, values) per run
     for i, r in enumerate(c.rows):
         status = Status.OK.value if r.values is not None else r.status_text().replace(" at ", "\nat ", 1)
         columns.append((f"{r.run.scenario}\n{r.run.controller}", status, cells[i]))
-    grids = []
-    chunk: list[tuple[str, str, list[str]]] = []
-    used = first + 1
-    for column in columns:
-        need = max(len(line) for text in (column[0], column[1], *column[2]) for line in text.split("\n")) + 3
-        if chunk and used + need > width:
-            grids.append(chunk)
-            chunk, used = [], first + 1
-        chunk.append(column)
-        used += need
-    if chunk:
-        grids.append(chunk)
+    needs = [max(text_width(text) for text in (col[0], col[1], *col[2])) + 3 for col in columns]
+    grids = [[columns[k] for k in part] for part in split_columns(first, needs, width)]
     out = []
     for k, part in enumerate(grids):
         part_title = title if len(grids) == 1 else f"{title}  ({k + 1}/{len(grids)})"
