@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Literal
 
+from pydantic import Field
+
 from ..model.dynamics import mass_matrix_and_bias
 from ..model.spatial import jit, matvec_n
 from .base import ControllerConfig, ControllerType, PerDof
@@ -15,8 +17,8 @@ from .base import ControllerConfig, ControllerType, PerDof
 
 class CTCConfig(ControllerConfig):
     type: Literal["ctc"] = "ctc"
-    kp: PerDof
-    kd: PerDof
+    kp: PerDof = Field(description="K_P of Eq. 25, force-level (N/m, N m/rad)")
+    kd: PerDof = Field(description="K_D of Eq. 25, force-level (N s/m, N m s/rad)")
 
 
 @jit

@@ -57,9 +57,11 @@ LinkKey = Annotated[str, AfterValidator(_link_key)]
 class LinkOverride(Strict):
     """The true inertial data of one link where it differs from the robot file (a payload, say)."""
 
-    mass: PositiveFinite | None = None
-    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
-    inertia: InertiaSpec | None = None
+    mass: PositiveFinite | None = Field(default=None, description="kg")
+    com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
+        default=None, description="CoM in the link frame (m)"
+    )
+    inertia: InertiaSpec | None = Field(default=None, description="about the link's CoM, link axes (kg m^2)")
 
 
 class PlantSpec(Strict):
@@ -125,7 +127,9 @@ class InitialState(Strict):
 class GoalSpec(Strict):
     """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
 
-    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = None
+    tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = Field(
+        default=None, description="end-effector position, inertial frame (m)"
+    )
     attitude_deg: Finite | None = Field(default=None, description="planar EE attitude, absolute")
     rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = None
     joints_deg: list[Finite] | None = None
@@ -193,7 +197,7 @@ class SimulationSpec(Strict):
     """How the plant is integrated: RK4 steps of at most ``max_step`` within each control period (F held),
     i.e. ceil(delta / max_step) substeps per period, unless ``substeps`` fixes the count for every controller."""
 
-    duration: PositiveFinite
+    duration: PositiveFinite = Field(description="simulated time (s)")
     integrator: Literal["rk4"] = "rk4"
     max_step: PositiveFinite = Field(default=1e-3, description="longest RK4 step (s)")
     substeps: Annotated[int, Field(ge=1, le=10_000)] | None = None
