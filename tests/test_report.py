@@ -164,8 +164,30 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     run = next(iter_runs(store.study))
     assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
     assert text.count("<svg") == 4  # error, input, reference, snapshots
-    assert "tde_smc_fast" in text and "period [ms]" in text and "Plant overrides" in text
+    assert "controllers.tde_smc_fast.period" in text and "sampling period delta (s)" in text
+    assert "link arm1.3: the plant&#39;s is {mass: 16}; the controllers&#39; model keeps the robot file&#39;s." in text
+    assert "payload of arm2 (at its end effector, folded into link arm2.3): in the plant 3 kg" in text
     assert "A heavier payload &lt;script&gt;" in text
+    assert "How the scenarios differ" not in text  # one scenario
+
+
+@pytest.mark.slow
+def test_the_differences_between_scenarios_in_one_table(store: ReportStore, reports: dict[str, Path]) -> None:
+    """One row per field whose value is not the same in every scenario, a column per scenario."""
+    collection = collect([store.paper, store.study, store.impostor], store.scenarios)
+    names = [g.anchor for g in collection.groups]
+    md = reports["md"].read_text()
+    section = md[md.index("## How the scenarios differ") : md.index("## Scenario ")]
+    header = next(line for line in section.splitlines() if line.startswith("| field |"))
+    assert [h.strip() for h in header.strip("| ").split("|")] == ["field", *names]
+    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]] for line in section.splitlines()
+            if line.startswith("| ") and not line.startswith("| field")}  # fmt: skip
+    column = {g.paper_case or g.name: i for i, g in enumerate(collection.groups) if g.warning is None}
+    mass = rows["payload.arm1.plant.mass"]
+    assert [mass[column[n]] for n in ("case_a", "case_b", "case_c", "my_study")] == ["—", "—", "3", "3"]
+    assert rows["plant.links.arm1.3.mass"][column["my_study"]] == "16"
+    assert "name" not in rows and "description" not in rows and "simulation.max_step" not in rows
+    assert "How the scenarios differ" in reports["html"].read_text()
 
 
 @pytest.mark.slow
@@ -378,14 +400,59 @@ def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> 
     assert overflow <= 0
 
 
-@pytest.mark.slow
-def test_spatial_robot_snapshots_in_3d(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def spatial(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The shipped spatial capture (23 DOFs), 0.05 s of it under its three controllers, with a payload on the
+    left arm that the plant has at 5 kg and the controllers' model at 2 kg: its store and both reports."""
+    tmp = tmp_path_factory.mktemp("spatial")
     source = REPO / "scenarios" / "spatial" / "three_arm_capture.yaml"
     text = source.read_text().replace("robot: ../robots/", f"robot: {REPO}/scenarios/robots/")
-    (tmp_path / "sp.yaml").write_text(text.replace("duration: 10.0", "duration: 0.05"))
-    store_runs(tmp_path / "runs", tmp_path / "sp.yaml", ("tde_smc",))
-    out = tmp_path / "sp.md"
-    write_report([tmp_path / "runs"], out)
-    snapshot = (tmp_path / "sp_figures" / "three_arm_capture_snapshots.svg").read_text()
+    payload = "payload:\n  left: {plant: {mass: 5.0, com: [0.0, 0.0, 0.05]}, model: {mass: 2.0}}\ninitial:\n"
+    (tmp / "sp.yaml").write_text(text.replace("duration: 10.0", "duration: 0.05").replace("initial:\n", payload, 1))
+    store_runs(tmp / "runs", tmp / "sp.yaml")
+    html, md = tmp / "sp.html", tmp / "sp.md"
+    write_report([tmp / "runs"], html)
+    write_report([tmp / "runs"], md)
+    return {"runs": tmp / "runs", "html": html, "md": md, "figures": tmp / "sp_figures"}
+
+
+@pytest.mark.slow
+def test_spatial_robot_snapshots_in_3d(spatial: dict[str, Path]) -> None:
+    snapshot = (spatial["figures"] / "three_arm_capture_snapshots.svg").read_text()
     assert "z [m]" in snapshot and "grasp targets" in snapshot  # a 3-D projection, targets marked
-    assert "base_rz \\[rad\\]" in out.read_text()  # Markdown-escaped brackets
+    assert "base_rz \\[rad\\]" in spatial["md"].read_text()  # Markdown-escaped brackets
+
+
+@pytest.mark.slow
+def test_settings_name_the_payloads_of_plant_and_model_and_the_goals(spatial: dict[str, Path]) -> None:
+    md, html = spatial["md"].read_text(), spatial["html"].read_text()
+    said = (
+        "payload of left (at its end effector, folded into link left.7): in the plant 5 kg, CoM [0, 0, 0.05] m,"
+        " a point mass; in the controllers' model 2 kg, CoM [0, 0, 0] m, a point mass."
+    )
+    assert escape(said, quote=False) in html
+    assert said.replace("[", "\\[").replace("]", "\\]") in md
+    for text in (md, html):
+        assert "No plant overrides" not in text and "link left.7: the plant's is {mass: 1.95" in text
+        assert "payload.left.model.mass" in text and "trajectory.goals.short.tip" in text
+        assert "controllers.ctc.kp" in text and "N/m, N m/rad" in text and "sampling period delta (s)" in text
+    assert "| payload.left.plant.mass | 5 | kg |" in md
+
+
+@pytest.mark.slow
+def test_no_table_overflows_at_1280_px_with_23_dofs(browser, spatial: dict[str, Path]) -> None:
+    """At 1280 px every table fits its box (turned or split as compare's are), each best-value mark is on
+    screen without scrolling, and the page itself does not scroll sideways."""
+    browser.set_window_size(1280, 900)
+    browser.get(spatial["html"].as_uri())
+    boxes = browser.execute_script(
+        "return [...document.querySelectorAll('.scroll')].map(s => [s.closest('section').id, s.scrollWidth,"
+        " s.clientWidth]);"
+    )
+    assert len(boxes) >= 10 and [b for b in boxes if b[1] > b[2]] == []
+    marks = browser.execute_script(
+        "return [...document.querySelectorAll('td.best')].map(td => [td.getBoundingClientRect().right,"
+        " td.closest('.scroll').getBoundingClientRect().right, window.innerWidth]);"
+    )
+    assert len(marks) >= 4 * 23 and all(right <= box <= width for right, box, width in marks), marks
+    assert browser.execute_script("return document.documentElement.scrollWidth - window.innerWidth;") <= 0

@@ -139,6 +139,7 @@ def _latency(collection: Collection) -> Latency:
         headers=[f"{d} [1]" for d in dofs or []],
         rows=rows,
         anchor="paper-latency",
+        turned_label="DOF [1]",
     )
     band = f"{LATENCY_FIT[0]:g}-{LATENCY_FIT[1]:g}x"
     verdict = f" Within {band} of the paper on every arm joint: {', '.join(fits) or 'none'}."

@@ -20,12 +20,12 @@ from markupsafe import Markup
 
 from ..._version import __version__
 from ...files.fileio import replacing_dir, write_text_atomic
-from ...files.yamlio import dump_yaml
 from ...store.runs import BrokenRun
 from .collect import Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
-from .tables import indicator_tables
+from .settings import ABSENT, Section, differences, plant_against_model, scenario_settings
+from .tables import Cell, Row, Table, indicator_tables
 
 __all__ = ["FORMATS", "build_context", "render", "report_format", "write_figures", "write_pages", "write_report"]
 
@@ -41,44 +41,54 @@ def report_format(path: Path) -> str:
     return kind
 
 
-def _number(value: Any) -> str:
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    if isinstance(value, list):
-        return "[" + ", ".join(_number(v) for v in value) + "]"
-    return str(value)
-
-
-def _controllers(document: dict) -> list[dict[str, str]]:
-    out = []
-    for name, spec in sorted((document.get("controllers") or {}).items()):
-        spec = dict(spec or {})
-        period = spec.pop("period", None)
-        kind = spec.pop("type", "")
-        params = "; ".join(f"{k} = {_number(v)}" for k, v in sorted(spec.items()))
-        shown = f"{period * 1e3:.4g}" if isinstance(period, int | float) else "-"
-        out.append({"name": name, "type": str(kind), "period": shown, "params": params})
-    return out
-
-
-def _yaml_block(value: Any) -> str:
-    return dump_yaml(value).rstrip() if value else ""
+def _settings_table(section: Section, anchor: str) -> Table:
+    rows = [
+        Row([r.path], [Cell(f"{r.value} (default)" if r.default else r.value), Cell(r.meaning)])
+        for r in section.settings
+    ]
+    return Table(
+        f"Settings: {section.key}", section.about, ["field"], ["value", "description (unit)"], rows, anchor, wrap=True
+    )
 
 
 def _settings(group: ScenarioGroup) -> dict[str, Any]:
+    """What the scenario's section says of its settings: the robot, where the plant differs from the
+    controllers' model, and every setting, section by section (:mod:`spacectl.views.report.settings`)."""
     doc = group.document
     robot = doc.get("robot")
-    simulation = doc.get("simulation") or {}
-    trajectory = doc.get("trajectory") or {}
+    name = robot.get("name", "(inline)") if isinstance(robot, dict) else os.path.basename(str(robot))
+    try:
+        dofs = group.dofs
+    except ReportError:
+        dofs = []
+    sections = scenario_settings(doc, dofs)
+    anchor = _slug(group.anchor)
     return {
         "description": str(doc.get("description") or ""),
-        "robot": robot.get("name", "(inline)") if isinstance(robot, dict) else os.path.basename(str(robot)),
-        "simulation": ", ".join(f"{k} = {_number(v)}" for k, v in sorted(simulation.items())),
-        "trajectory": ", ".join(f"{k} = {_number(v)}" for k, v in sorted(trajectory.items()) if k != "goals"),
-        "controllers": _controllers(doc),
-        "disturbances": _yaml_block(doc.get("disturbances")),
-        "plant": _yaml_block(doc.get("plant")),
+        "robot": f"{name} ({len(dofs)} DOFs: {', '.join(dofs)})" if dofs else name,
+        "plant": plant_against_model(doc),
+        "sections": [_settings_table(s, f"settings-{anchor}-{s.key}") for s in sections if s.settings],
     }
+
+
+def _differences(collection: Collection) -> Table | None:
+    """The fields whose values differ between the report's scenarios, a column per scenario (None: fewer
+    than two scenarios, or nothing differs but the name)."""
+    if len(collection.groups) < 2:
+        return None
+    rows = differences({g.anchor: g.document for g in collection.groups})
+    if not rows:
+        return None
+    return Table(
+        "Settings that differ between the scenarios",
+        f"Only the fields whose values are not the same in every scenario ({ABSENT}: not in that scenario's"
+        " document, the schema's default applies); the name and description left out.",
+        ["field"],
+        [g.anchor for g in collection.groups],
+        [Row([path], [Cell(v) for v in values]) for path, values in rows],
+        "differences",
+        wrap=True,
+    )
 
 
 def _provenance(group: ScenarioGroup) -> list[dict[str, str]]:
@@ -149,6 +159,7 @@ def build_context(collection: Collection, title: str | None) -> dict[str, Any]:
         "paper": paper,
         "doc": DOC,
         "tables": indicator_tables(collection),
+        "differences": _differences(collection),
         "scenarios": scenarios,
         "figures": figures,
     }
@@ -159,6 +170,16 @@ def _md(text: Any) -> Markup:
     as formatting or table structure backslash-escaped."""
     escaped = str(text).replace("&", "&amp;").replace("<", "&lt;")
     return Markup(re.sub(r"([\\`*\[\]|])", r"\\\1", escaped))
+
+
+def _lines(text: Any) -> Markup:
+    """HTML of a cell whose text has lines (a turned table's header): each escaped, joined by ``<br>``."""
+    return Markup("<br>").join(str(text).split("\n"))
+
+
+def _md_lines(text: Any) -> Markup:
+    """:func:`_md` of each line, joined by ``<br>`` (code hosts render it in a table cell)."""
+    return Markup("<br>").join(_md(line) for line in str(text).split("\n"))
 
 
 def _environment():
@@ -173,6 +194,8 @@ def _environment():
         keep_trailing_newline=True,
     )
     env.filters["md"] = _md
+    env.filters["lines"] = _lines
+    env.filters["md_lines"] = _md_lines
     return env
 
 

@@ -2,6 +2,12 @@
 store (one row per scenario and controller, units in the header, three significant digits, the best per
 column marked among the runs of one scenario, a diverged run as ``diverged at t = ...``) and the paper's
 tables beside ours with the ratio ours / paper.
+
+A table never runs past the page: laid out (:meth:`Table.parts`) by ``spacectl compare``'s rule
+(:func:`spacectl.views.compare_text.table_width`, :func:`~spacectl.views.compare_text.split_columns`), it keeps
+one row per run while it fits :data:`PAGE_COLUMNS` characters, and otherwise turns to one row per DOF and one
+column per run, in as many tables as it takes, each mark kept on its value. Headers and labels may wrap at
+their spaces (the HTML lets them), so their widest word counts, a value's whole text.
 """
 
 from __future__ import annotations
@@ -11,10 +17,16 @@ from dataclasses import dataclass, field
 from ...sim.metrics import sci
 from ...store.runs import StoredRun
 from ..compare import METRICS, Comparison, compare, diverged_text, metric_unit
+from ..compare_text import split_columns, table_width, text_width
 from ..paper import TABLE4_RMS_ERROR, TABLE5_RMS_INPUT
 from .collect import Collection, ScenarioGroup
 
-__all__ = ["Cell", "Row", "Table", "beside_paper", "indicator_tables", "ratio_text"]
+__all__ = ["PAGE_COLUMNS", "Cell", "Row", "Table", "beside_paper", "indicator_tables", "ratio_text"]
+
+PAGE_COLUMNS = 140
+"""The characters of table text that fit the 1280 px page (0.8 rem type, 0.3 rem padding: about 8.5 px a
+character, 3 characters a column for its padding and rule; measured in headless Chromium)."""
+NO_VALUES = "—"
 
 
 @dataclass(frozen=True)
@@ -41,10 +53,62 @@ class Table:
     headers: list[str]
     rows: list[Row]
     anchor: str = ""
+    turned_label: str = ""  # the header of the first column once turned: what the headers are ("DOF [unit]")
+    wrap: bool = False  # a table of text (settings): cells wrap at their spaces; split by columns, never turned
 
     @property
     def width(self) -> int:
         return len(self.label_headers) + len(self.headers)
+
+    def parts(self, columns: int = PAGE_COLUMNS) -> list[Table]:
+        """The table as it is laid out in ``columns`` characters: itself if it fits, else turned (one row per
+        header, one column per row, a ``status`` row when a row is a note) and split (titles ``(k/n)``)."""
+        words = [_words(h) for h in [*self.label_headers, *self.headers]]
+        value = _words if self.wrap else str
+        texts = [[*map(_words, r.labels), *(value(c.text) for c in r.cells)] for r in self.rows]
+        texts = [t + [""] * (len(words) - len(t)) for t in texts]
+        if not self.rows or table_width(words, texts) <= columns:
+            return [self]
+        if self.wrap:
+            return self._split(words, texts, columns)
+        noted = any(r.note is not None for r in self.rows)
+        turned = [_words(" ".join(r.labels)) for r in self.rows]
+        values = [r.cells or [Cell(NO_VALUES)] * len(self.headers) for r in self.rows]
+        first = max(map(text_width, [*(_words(h) for h in self.headers), _words(self.turned_label)])) + 3
+        needs = [
+            max(map(text_width, (turned[i], r.note or "", *(c.text for c in values[i])))) + 3
+            for i, r in enumerate(self.rows)
+        ]
+        split = split_columns(first, needs, columns)
+        out = []
+        for k, part in enumerate(split):
+            rows = [Row(["status"], [Cell(self.rows[i].note or "ok") for i in part])] if noted else []
+            rows += [Row([h], [values[i][j] for i in part]) for j, h in enumerate(self.headers)]
+            headers = ["\n".join(self.rows[i].labels) for i in part]
+            title = self.title if len(split) == 1 else f"{self.title} ({k + 1}/{len(split)})"
+            anchor = self.anchor if k == 0 else f"{self.anchor}-{k + 1}"
+            out.append(Table(title, self.caption, [self.turned_label], headers, rows, anchor, self.turned_label))
+        return out
+
+    def _split(self, words: list[str], texts: list[list[str]], columns: int) -> list[Table]:
+        """The table split by its value columns, the label columns repeated in each part."""
+        n = len(self.label_headers)
+        first = table_width(words[:n], [t[:n] for t in texts]) - 1
+        needs = [table_width([words[k]], [[t[k]] for t in texts]) - 1 for k in range(n, len(words))]
+        split = split_columns(first, needs, columns)
+        out = []
+        for k, part in enumerate(split):
+            rows = [Row(r.labels, [r.cells[j] for j in part if j < len(r.cells)], r.note, r.kind) for r in self.rows]
+            title = f"{self.title} ({k + 1}/{len(split)})"
+            anchor = self.anchor if k == 0 else f"{self.anchor}-{k + 1}"
+            headers = [self.headers[j] for j in part]
+            out.append(Table(title, self.caption, self.label_headers, headers, rows, anchor, wrap=True))
+        return out
+
+
+def _words(text: str) -> str:
+    """A header or label as it may wrap: one word a line."""
+    return "\n".join(text.split()) or " "
 
 
 def ratio_text(ratio: float) -> str:
@@ -84,6 +148,7 @@ def indicator_tables(collection: Collection) -> list[Table]:
                     headers=[f"{d} [{metric_unit(metric, d)}]" for d in dofs],
                     rows=_rows(c, labels, dofs),
                     anchor=f"table-{metric}-{k}",
+                    turned_label="DOF [unit]",
                 )
             )
     return tables
@@ -125,4 +190,5 @@ def beside_paper(collection: Collection, metric: str) -> Table | None:
         headers=[f"{d} [{metric_unit(metric, d)}]" for d in dofs],
         rows=rows,
         anchor=f"paper-{metric}",
+        turned_label="DOF [unit]",
     )
