@@ -1,11 +1,20 @@
-"""The report's settings listing, the differences between scenarios and the layout of wide tables: the parts
-that need no simulated run."""
+"""The report's settings listing, the differences between scenarios, the layout of wide tables and the limit
+on the runs of one report: the parts that need no simulated run."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
+import pytest
+from support.cli import Cli
+from support.fake_runs import DOC, fake_run, prov
+
 from spacectl.files.shipped import scenarios_root
 from spacectl.scenario.load import resolved_document
+from spacectl.store.runs import write_run
 from spacectl.views.compare_text import table_width
+from spacectl.views.report.collect import TooManyRunsError, collect
 from spacectl.views.report.settings import ABSENT, differences, plant_against_model, scenario_settings
 from spacectl.views.report.tables import PAGE_COLUMNS, Cell, Row, Table
 
@@ -121,3 +130,37 @@ def test_a_wrapping_table_splits_by_columns_never_turns() -> None:
     assert [h for p in parts for h in p.headers] == table.headers
     assert all([r.labels for r in p.rows] == [r.labels for r in rows] for p in parts)
     assert PAGE_COLUMNS >= 100
+
+
+def _fake_store(root: Path, runs: int) -> Path:
+    for i in range(runs):
+        run = fake_run()
+        write_run(root, f"s{i}", "ctl", run, {**DOC, "name": f"s{i}"}, prov())
+    return root
+
+
+def test_a_report_of_more_runs_than_its_limit_is_refused_before_reading_them(tmp_path: Path) -> None:
+    store = _fake_store(tmp_path / "runs", 3)
+    with pytest.raises(TooManyRunsError, match=r"3 runs, more than a report draws \(--max-runs 2"):
+        collect([store], max_runs=2)
+    assert len(collect([store], max_runs=3).groups) == 3
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    (sweep / "sweep.json").write_text(json.dumps({}))
+    inside = _fake_store(sweep / "s0", 2)
+    with pytest.raises(TooManyRunsError, match=f"spacectl report {sweep} -o FILE"):
+        collect([inside], max_runs=1)
+
+
+@pytest.mark.slow
+def test_cli_refuses_a_report_over_the_limit_and_writes_nothing(cli: Cli, tmp_path: Path) -> None:
+    store = _fake_store(tmp_path / "runs", 3)
+    out = tmp_path / "r.html"
+    refused = cli.process("report", store, "-o", out, "--max-runs", "2")
+    assert refused.exit_code == 2 and "Traceback" not in refused.output
+    lines = refused.stderr.strip().splitlines()
+    assert len(lines) == 1 and "3 runs" in lines[0] and "--max-runs" in lines[0], lines
+    assert "spacectl report SWEEP_DIR -o FILE" in lines[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == [store]
+    done = cli.process("report", store, "-o", out, "--max-runs", "3")
+    assert done.exit_code == 0 and out.is_file()

@@ -252,6 +252,8 @@ _REPORT_HELP = "\n\n".join(
         "a section puts them beside the paper's Tables 4-5 and judges the paper's claims on them.",
         "A sweep store (spacectl sweep) is reported on its own: box plots of RMS per controller, RMS against "
         "each swept field, and the divergence and failure rates.",
+        "More runs than --max-runs (default 200) are refused before any time series is read, exit 2: the "
+        "report draws every run (for a sweep, report its store).",
         "A broken run (see spacectl compare --help; here also one without its time series) is named on stderr "
         "and nothing is written, exit 2; with --skip-broken the report is written of the other runs and says "
         "which runs it skipped and why.",
@@ -269,6 +271,17 @@ def report(
     ],
     title: Annotated[str | None, typer.Option("--title", help="The report's title.", show_default=False)] = None,
     skip_broken: SkipBroken = False,
+    max_runs: Annotated[
+        int | None,
+        typer.Option(
+            "--max-runs",
+            metavar="N",
+            min=1,
+            help="Refuse to report more than N runs (default 200): a report draws every run; a sweep store's "
+            "report summarises any number.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """`spacectl report`: :func:`spacectl.views.report.write_report`, or :mod:`spacectl.views.report.sweep` for a sweep
     store (help text: _REPORT_HELP)."""
@@ -285,8 +298,9 @@ def report(
         for path in runs:
             if not path.exists():
                 raise ReportError(f"{path}: no such run or store")
+        limit = {} if max_runs is None else {"max_runs": max_runs}
         written = write_report(
-            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True)
+            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True), **limit
         )
     except BrokenRunsError as exc:
         say_broken(exc.broken, skip_broken=False)

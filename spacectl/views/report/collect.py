@@ -42,12 +42,14 @@ if TYPE_CHECKING:
     from ...model.robot import Robot
 
 __all__ = [
+    "MAX_RUNS",
     "SCENARIOS_DIR",
     "BrokenRunsError",
     "Collection",
     "ReportError",
     "ScenarioGroup",
     "Shipped",
+    "TooManyRunsError",
     "collect",
     "shipped_digests",
 ]
@@ -55,10 +57,18 @@ __all__ = [
 SCENARIOS_DIR = scenarios_root()
 """The shipped scenarios the package carries (``spacectl/_data/scenarios``, the checkout's ``scenarios/``)."""
 PAPER_DIR, DIAGNOSTICS_DIR = "paper", "diagnostics"
+MAX_RUNS = 200
+"""The most runs a report draws unless told otherwise (``--max-runs``): each has its figures, its settings and
+its provenance, about 0.1 s and 0.1 MB of HTML a run; a larger set of runs is a sweep's, whose report
+summarises any number."""
 
 
 class ReportError(Exception):
     """A report cannot be made from these runs; the message is one line naming the file."""
+
+
+class TooManyRunsError(ReportError):
+    """More runs than a report draws (``max_runs``); the message says what to do instead."""
 
 
 class BrokenRunsError(ReportError, CorruptRunError):
@@ -194,8 +204,31 @@ def _scenario_problem(run: StoredRun) -> BrokenRun | None:
     return None if isinstance(document, dict) else BrokenRun(run.path, SCENARIO_FILE, "must be a mapping")
 
 
-def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
-    """The runs under ``paths``, each once, and the broken ones (a report also needs the time series)."""
+def _sweep_of(path: Path) -> Path | None:
+    """The sweep store ``path`` is in or is (a folder with ``sweep.json`` at or above it), if any."""
+    from ...store.sweep import is_sweep_store
+
+    return next((p for p in (path, *path.resolve().parents) if is_sweep_store(p)), None)
+
+
+def too_many_runs(paths: Sequence[Path], count: int, max_runs: int) -> str:
+    """Why a report of ``count`` runs is refused: one line that says how to raise the limit and which report
+    a large set of runs has instead (a sweep's: its spread, whatever the number of runs)."""
+    sweeps = list(dict.fromkeys(s for s in map(_sweep_of, paths) if s is not None))
+    where = ", ".join(map(str, paths))
+    if sweeps:
+        instead = f"these runs are the sweep's: spacectl report {sweeps[0]} -o FILE reports them (RMS spread)"
+    else:
+        instead = "a sweep's runs have a report of their own: spacectl report SWEEP_DIR -o FILE (RMS spread)"
+    return (
+        f"{where}: {count} runs, more than a report draws (--max-runs {max_runs}: figures and settings of every"
+        f" run); {instead}, or raise --max-runs, or report fewer runs"
+    )
+
+
+def _read(paths: Sequence[Path], max_runs: int) -> tuple[list[StoredRun], list[BrokenRun]]:
+    """The runs under ``paths``, each once, and the broken ones (a report also needs the time series);
+    more than ``max_runs`` is a :class:`TooManyRunsError`, before any time series is opened."""
     seen: dict[Path, StoredRun] = {}
     broken: list[BrokenRun] = []
     for path in paths:
@@ -210,14 +243,19 @@ def _read(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
             raise ReportError(f"{path}: no runs found")
         broken += found.broken
         for stored in found.runs:
-            if not (stored.path / TIMESERIES_FILE).is_file():
-                broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
-            elif (damaged := check_timeseries(stored.path, stored.metrics["samples"])) is not None:
-                broken.append(damaged)
-            elif (unreadable := _scenario_problem(stored)) is not None:
-                broken.append(unreadable)
-            else:
-                seen.setdefault(stored.path.resolve(), stored)
+            seen.setdefault(stored.path.resolve(), stored)
+    if len(seen) > max_runs:
+        raise TooManyRunsError(too_many_runs(paths, len(seen), max_runs))
+    for key, stored in list(seen.items()):
+        if not (stored.path / TIMESERIES_FILE).is_file():
+            broken.append(BrokenRun(stored.path, TIMESERIES_FILE, "missing (a report needs the time series)"))
+        elif (damaged := check_timeseries(stored.path, stored.metrics["samples"])) is not None:
+            broken.append(damaged)
+        elif (unreadable := _scenario_problem(stored)) is not None:
+            broken.append(unreadable)
+        else:
+            continue
+        del seen[key]
     return list(seen.values()), broken
 
 
@@ -236,12 +274,16 @@ def _identify(group: ScenarioGroup, paper: Shipped, diagnostics: Shipped) -> Non
 
 
 def collect(
-    paths: Sequence[str | os.PathLike[str]], scenarios_dir: Path | None = None, skip_broken: bool = False
+    paths: Sequence[str | os.PathLike[str]],
+    scenarios_dir: Path | None = None,
+    skip_broken: bool = False,
+    max_runs: int = MAX_RUNS,
 ) -> Collection:
     """The runs under ``paths`` (stores or run directories), grouped by scenario, the shipped ones identified
     against the scenarios in ``scenarios_dir`` (default :data:`SCENARIOS_DIR`). Raises
-    :class:`BrokenRunsError` for broken runs unless ``skip_broken`` (then the collection lists them)."""
-    runs, broken = _read([Path(p) for p in paths])
+    :class:`BrokenRunsError` for broken runs unless ``skip_broken`` (then the collection lists them), and
+    :class:`TooManyRunsError` for more than ``max_runs`` runs."""
+    runs, broken = _read([Path(p) for p in paths], max_runs)
     if broken and not skip_broken:
         raise BrokenRunsError(broken)
     if not runs:

@@ -21,7 +21,7 @@ from markupsafe import Markup
 from ..._version import __version__
 from ...files.fileio import replacing_dir, write_text_atomic
 from ...store.runs import BrokenRun
-from .collect import Collection, ReportError, ScenarioGroup, collect
+from .collect import MAX_RUNS, Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, scenario_figures
 from .paper_section import DOC, paper_section
 from .settings import ABSENT, Section, differences, plant_against_model, scenario_settings
@@ -237,13 +237,15 @@ def write_report(
     scenarios_dir: Path | None = None,
     skip_broken: bool = False,
     skipped: Callable[[BrokenRun], None] = lambda _broken: None,
+    max_runs: int = MAX_RUNS,
 ) -> list[Path]:
     """Collect the runs under ``paths`` and write the report to ``out``; returns the paths written. Broken
     runs raise :class:`~spacectl.views.report.collect.BrokenRunsError` before anything is written, unless
-    ``skip_broken`` (then the report names them, and ``skipped`` is told each)."""
+    ``skip_broken`` (then the report names them, and ``skipped`` is told each); more than ``max_runs`` runs
+    raise :class:`~spacectl.views.report.collect.TooManyRunsError`, before any time series is read."""
     out = Path(out)
     kind = kind or report_format(out)
-    collection = collect(paths, scenarios_dir, skip_broken)
+    collection = collect(paths, scenarios_dir, skip_broken, max_runs)
     for broken in collection.broken:
         skipped(broken)
     context = build_context(collection, title)
