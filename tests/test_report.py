@@ -165,7 +165,7 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
     assert text.count("<svg") == 4  # error, input, reference, snapshots
     assert "controllers.tde_smc_fast.period" in text and "sampling period delta (s)" in text
-    assert "link arm1.3: the plant&#39;s is {mass: 16}; the controllers&#39; model keeps the robot file&#39;s." in text
+    assert "link arm1.3: in the plant {mass: 16}; in the controllers&#39; model the robot file&#39;s." in text
     assert "payload of arm2 (at its end effector, folded into link arm2.3): in the plant 3 kg" in text
     assert "A heavier payload &lt;script&gt;" in text
     assert "How the scenarios differ" not in text  # one scenario
@@ -433,7 +433,7 @@ def test_settings_name_the_payloads_of_plant_and_model_and_the_goals(spatial: di
     assert escape(said, quote=False) in html
     assert said.replace("[", "\\[").replace("]", "\\]") in md
     for text in (md, html):
-        assert "No plant overrides" not in text and "link left.7: the plant's is {mass: 1.95" in text
+        assert "No plant overrides" not in text and "link left.7: in the plant {mass: 1.95" in text
         assert "payload.left.model.mass" in text and "trajectory.goals.short.tip" in text
         assert "controllers.ctc.kp" in text and "N/m, N m/rad" in text and "sampling period delta (s)" in text
     assert "| payload.left.plant.mass | 5 | kg |" in md

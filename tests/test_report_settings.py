@@ -55,7 +55,7 @@ def test_a_mismatched_payload_and_a_link_override_are_both_said() -> None:
     doc["payload"] = {"arm2": {"plant": {"mass": 5.0}, "model": {"mass": 2.0, "com": [0.1, 0.0, 0.0]}}}
     doc["plant"] = {"links": {"arm1.2": {"mass": 16.5}}}
     said = plant_against_model(doc)
-    assert said[0].startswith("link arm1.2: the plant's is {mass: 16.5}")
+    assert said[0] == "link arm1.2: in the plant {mass: 16.5}; in the controllers' model the robot file's."
     assert "in the plant 5 kg, CoM [0, 0, 0] m, a point mass" in said[1]
     assert "in the controllers' model 2 kg, CoM [0.1, 0, 0] m" in said[1]
     rows = _rows(doc)

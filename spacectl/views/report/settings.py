@@ -244,9 +244,7 @@ def plant_against_model(document: Mapping[str, Any]) -> list[str]:
     plant = document.get("plant")
     links = plant.get("links") if isinstance(plant, Mapping) else None
     for key, override in (links or {}).items():
-        out.append(
-            f"link {key}: the plant's is {number_text(override)}; the controllers' model keeps the robot file's."
-        )
+        out.append(f"link {key}: in the plant {number_text(override)}; in the controllers' model the robot file's.")
     for arm, payload in (document.get("payload") or {}).items():
         if not isinstance(payload, Mapping):
             continue
