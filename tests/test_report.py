@@ -178,10 +178,15 @@ def test_the_differences_between_scenarios_in_one_table(store: ReportStore, repo
     names = [g.anchor for g in collection.groups]
     md = reports["md"].read_text()
     section = md[md.index("## How the scenarios differ") : md.index("## Scenario ")]
-    header = next(line for line in section.splitlines() if line.startswith("| field |"))
-    assert [h.strip() for h in header.strip("| ").split("|")] == ["field", *names]
-    rows = {line.split("|")[1].strip(): [c.strip() for c in line.split("|")[2:-1]] for line in section.splitlines()
-            if line.startswith("| ") and not line.startswith("| field")}  # fmt: skip
+    headers: list[str] = []
+    rows: dict[str, list[str]] = {}
+    for line in section.splitlines():  # the table, in as many parts as it takes to fit the page
+        cells = [c.strip() for c in line.split("|")[1:-1]]
+        if line.startswith("| field |"):
+            headers += cells[1:]
+        elif line.startswith("| ") and cells:
+            rows.setdefault(cells[0], []).extend(cells[1:])
+    assert headers == names and all(len(values) == len(names) for values in rows.values())
     column = {g.paper_case or g.name: i for i, g in enumerate(collection.groups) if g.warning is None}
     mass = rows["payload.arm1.plant.mass"]
     assert [mass[column[n]] for n in ("case_a", "case_b", "case_c", "my_study")] == ["—", "—", "3", "3"]

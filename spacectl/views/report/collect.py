@@ -58,9 +58,9 @@ SCENARIOS_DIR = scenarios_root()
 """The shipped scenarios the package carries (``spacectl/_data/scenarios``, the checkout's ``scenarios/``)."""
 PAPER_DIR, DIAGNOSTICS_DIR = "paper", "diagnostics"
 MAX_RUNS = 200
-"""The most runs a report draws unless told otherwise (``--max-runs``): each has its figures, its settings and
-its provenance, about 0.1 s and 0.1 MB of HTML a run; a larger set of runs is a sweep's, whose report
-summarises any number."""
+"""The most runs a report draws unless told otherwise (``--max-runs``): every run has its curves, its settings
+and its provenance, about 0.7 s and 0.1 MB of HTML a run with two runs a scenario (100 such runs: 70 s CPU,
+12 MB); a larger set of runs is a sweep's, whose report summarises any number."""
 
 
 class ReportError(Exception):

@@ -80,9 +80,9 @@ def _differences(collection: Collection) -> Table | None:
     if not rows:
         return None
     return Table(
-        "Settings that differ between the scenarios",
-        f"Only the fields whose values are not the same in every scenario ({ABSENT}: not in that scenario's"
-        " document, the schema's default applies); the name and description left out.",
+        "",
+        f"The fields whose values are not the same in every scenario, a column per scenario ({ABSENT}: not"
+        " in that scenario's document, the schema's default applies); the name and description left out.",
         ["field"],
         [g.anchor for g in collection.groups],
         [Row([path], [Cell(v) for v in values]) for path, values in rows],
@@ -177,6 +177,11 @@ def _lines(text: Any) -> Markup:
     return Markup("<br>").join(str(text).split("\n"))
 
 
+def _paths(text: Any) -> Markup:
+    """HTML of a field path that may break after each dot (``<wbr>``), never inside a name."""
+    return Markup(".<wbr>").join(str(text).split("."))
+
+
 def _md_lines(text: Any) -> Markup:
     """:func:`_md` of each line, joined by ``<br>`` (code hosts render it in a table cell)."""
     return Markup("<br>").join(_md(line) for line in str(text).split("\n"))
@@ -195,6 +200,7 @@ def _environment():
     )
     env.filters["md"] = _md
     env.filters["lines"] = _lines
+    env.filters["paths"] = _paths
     env.filters["md_lines"] = _md_lines
     return env
 

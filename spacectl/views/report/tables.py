@@ -54,7 +54,7 @@ class Table:
     rows: list[Row]
     anchor: str = ""
     turned_label: str = ""  # the header of the first column once turned: what the headers are ("DOF [unit]")
-    wrap: bool = False  # a table of text (settings): cells wrap at their spaces; split by columns, never turned
+    wrap: bool = False  # a table of text (settings): cells wrap at spaces, labels (paths) at dots; split, never turned
 
     @property
     def width(self) -> int:
@@ -65,7 +65,8 @@ class Table:
         header, one column per row, a ``status`` row when a row is a note) and split (titles ``(k/n)``)."""
         words = [_words(h) for h in [*self.label_headers, *self.headers]]
         value = _words if self.wrap else str
-        texts = [[*map(_words, r.labels), *(value(c.text) for c in r.cells)] for r in self.rows]
+        label = (lambda text: _words(text.replace(".", ". "))) if self.wrap else _words  # a path breaks at its dots
+        texts = [[*map(label, r.labels), *(value(c.text) for c in r.cells)] for r in self.rows]
         texts = [t + [""] * (len(words) - len(t)) for t in texts]
         if not self.rows or table_width(words, texts) <= columns:
             return [self]
@@ -99,7 +100,7 @@ class Table:
         out = []
         for k, part in enumerate(split):
             rows = [Row(r.labels, [r.cells[j] for j in part if j < len(r.cells)], r.note, r.kind) for r in self.rows]
-            title = f"{self.title} ({k + 1}/{len(split)})"
+            title = f"{self.title} ({k + 1}/{len(split)})".strip()
             anchor = self.anchor if k == 0 else f"{self.anchor}-{k + 1}"
             headers = [self.headers[j] for j in part]
             out.append(Table(title, self.caption, self.label_headers, headers, rows, anchor, wrap=True))
