@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from markupsafe import escape as markup_escape
 from support.cli import Cli
 from support.report_store import REPO, ReportStore, copy_store, make_report_store, store_runs
 
@@ -159,7 +160,7 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     out = tmp_path / "study.html"
     result = cli("report", store.study, "-o", out)
     assert result.exit_code == 0, result.output
-    text = out.read_text()
+    text = out.read_text().replace("<wbr>", "")  # a field path may break after its dots
     assert 'id="paper"' not in text and "Table 4" not in text
     run = next(iter_runs(store.study))
     assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
@@ -430,12 +431,12 @@ def test_spatial_robot_snapshots_in_3d(spatial: dict[str, Path]) -> None:
 
 @pytest.mark.slow
 def test_settings_name_the_payloads_of_plant_and_model_and_the_goals(spatial: dict[str, Path]) -> None:
-    md, html = spatial["md"].read_text(), spatial["html"].read_text()
+    md, html = spatial["md"].read_text(), spatial["html"].read_text().replace("<wbr>", "")
     said = (
         "payload of left (at its end effector, folded into link left.7): in the plant 5 kg, CoM [0, 0, 0.05] m,"
         " a point mass; in the controllers' model 2 kg, CoM [0, 0, 0] m, a point mass."
     )
-    assert escape(said, quote=False) in html
+    assert str(markup_escape(said)) in html
     assert said.replace("[", "\\[").replace("]", "\\]") in md
     for text in (md, html):
         assert "No plant overrides" not in text and "link left.7: in the plant {mass: 1.95" in text
