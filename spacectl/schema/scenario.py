@@ -62,7 +62,9 @@ class LinkOverride(Strict):
     com: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         default=None, description="CoM in the link frame", json_schema_extra=unit("m")
     )
-    inertia: InertiaSpec | None = None
+    inertia: InertiaSpec | None = Field(
+        default=None, description="about the link's CoM, in the link's axes", json_schema_extra=unit("kg m^2")
+    )
 
 
 class PlantSpec(Strict):
@@ -81,7 +83,9 @@ class PayloadBody(Strict):
         json_schema_extra=unit("m"),
     )
     inertia: InertiaSpec | None = Field(
-        default=None, description="about the payload's CoM, end-effector axes; omitted: a point mass"
+        default=None,
+        description="about the payload's CoM, end-effector axes; omitted: a point mass",
+        json_schema_extra=unit("kg m^2"),
     )
 
 

@@ -11,10 +11,11 @@ from __future__ import annotations
 from typing import Any
 
 from pydantic import BaseModel
+from pydantic.fields import FieldInfo
 
 from ..model.coordinates import dof_units
 
-__all__ = ["field_unit", "per_dof", "unit"]
+__all__ = ["field_unit", "info_unit", "per_dof", "unit"]
 
 
 def unit(symbol: str) -> dict[str, Any]:
@@ -39,6 +40,11 @@ def field_unit(model: type[BaseModel], name: str, dof: str | None = None) -> str
         info = next((i for i in model.model_fields.values() if i.alias == name), None)
     if info is None:
         raise KeyError(f"{model.__name__} has no field {name!r}")
+    return info_unit(info, dof)
+
+
+def info_unit(info: FieldInfo, dof: str | None = None) -> str | None:
+    """The unit a field's metadata states (see :func:`field_unit`), None for a field without one."""
     extra = info.json_schema_extra
     found = extra.get("unit") if isinstance(extra, dict) else None
     if found is None or isinstance(found, str):
