@@ -163,7 +163,8 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     assert 'id="paper"' not in text and "Table 4" not in text
     run = next(iter_runs(store.study))
     assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
-    assert text.count("<svg") == 4  # error, input, reference, snapshots
+    assert text.count("<figure") == 4  # error, input, reference, snapshots
+    assert text.count("<svg") == 3 * 4 + 1  # a panel per DOF group (base position, attitude, two arms) each
     assert "tde_smc_fast" in text and "period [ms]" in text and "Plant overrides" in text
     assert "A heavier payload &lt;script&gt;" in text
 
@@ -369,13 +370,45 @@ def test_html_report_in_headless_chromium(browser, reports: dict[str, Path]) -> 
         "return [...document.querySelectorAll('figure svg')].map(s => {const r = s.getBoundingClientRect();"
         " return [r.width, r.height];});"
     )
-    assert len(sizes) == reports["html"].read_text().count("<figure") and len(sizes) > 10
+    assert len(sizes) == reports["html"].read_text().count("<svg") and len(sizes) > 10
     assert all(w > 100 and h > 50 for w, h in sizes), sizes
     resources = browser.execute_script("return performance.getEntriesByType('resource').map(e => e.name);")
     assert resources == []  # nothing fetched
     browser.set_window_size(390, 844)
     overflow = browser.execute_script("return document.documentElement.scrollWidth - window.innerWidth;")
     assert overflow <= 0
+
+
+PANELS = """return [...document.querySelectorAll('figure')].map(f => {
+  const r = f.getBoundingClientRect();
+  const panels = [...f.querySelectorAll('.panel svg')].map(s => {
+    const b = s.getBoundingClientRect();
+    return [Math.round(b.left), Math.round(b.top), b.width, s.viewBox.baseVal.width * 4 / 3];
+  });
+  return {id: f.id, right: r.right, left: r.left, width: window.innerWidth, panels: panels};
+});"""  # each panel's place and size, and its size as drawn (pt -> px)
+
+
+@pytest.mark.slow
+def test_figures_fit_a_phone_and_fill_a_desktop(browser, reports: dict[str, Path]) -> None:
+    """At 390 px no figure or panel reaches past the page and each panel is one to a row, shown at no less
+    than 80 % of its drawn size (its 8.5 pt text at 9 px or more); at 1280 px a figure's panels share rows."""
+    browser.get(reports["html"].as_uri())
+    browser.set_window_size(390, 844)
+    phone = browser.execute_script(PANELS)
+    assert phone and all(f["left"] >= 0 and f["right"] <= f["width"] for f in phone), phone
+    for f in phone:
+        for left, _top, width, drawn in f["panels"]:
+            assert left >= 0 and left + width <= f["width"] and width >= 0.8 * drawn, f
+        assert len({top for _, top, _, _ in f["panels"]}) == len(f["panels"])  # one panel per row
+    browser.set_window_size(1280, 900)
+    desktop = browser.execute_script(PANELS)
+    grids = [f for f in desktop if len(f["panels"]) >= 3]
+    assert grids
+    for f in grids:
+        tops = [top for _, top, _, _ in f["panels"]]
+        assert tops.count(tops[0]) >= 3, f  # three to a row
+        assert all(0.9 * drawn <= width <= 1.1 * drawn for _, _, width, drawn in f["panels"]), f  # about its size
 
 
 @pytest.mark.slow

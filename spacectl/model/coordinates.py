@@ -3,9 +3,9 @@
 DOFs: ``base_x, base_y, base_yaw`` (planar) or ``base_x, base_y, base_z, base_rx, base_ry, base_rz``
 (spatial), then ``<arm>_j<i>``. The configuration q has a spatial base's attitude as a unit quaternion, so
 its coordinates are the DOF names with ``base_rx, base_ry, base_rz`` replaced by ``base_qx .. base_qw``
-(scalar last). The base's translations are lengths (m, m/s, N); every other DOF is a rotation (rad, rad/s,
-N m). The robot names its DOFs from here; the store, the comparison and the reports name and unit the
-stored columns from here.
+(scalar last). The base's translations and prismatic joints are lengths (m, m/s, N); every other DOF is a
+rotation (rad, rad/s, N m). The robot names its DOFs from here; the store, the comparison and the reports
+name and unit the stored columns from here.
 """
 
 from __future__ import annotations
@@ -34,9 +34,9 @@ def configuration_names(dof_names: Sequence[str], nq: int) -> list[str]:
     raise ValueError(f"cannot name {nq} configuration coordinates for the DOFs {', '.join(names)}")
 
 
-def dof_units(name: str) -> tuple[str, str, str]:
-    """(position, velocity, force) units of a DOF."""
-    return ("m", "m/s", "N") if name in _LINEAR else ("rad", "rad/s", "N m")
+def dof_units(name: str, joint: str = "revolute") -> tuple[str, str, str]:
+    """(position, velocity, force) units of a DOF; ``joint``: an arm joint's type (a prismatic one slides)."""
+    return ("m", "m/s", "N") if name in _LINEAR or joint == "prismatic" else ("rad", "rad/s", "N m")
 
 
 def coordinate_unit(name: str) -> str:

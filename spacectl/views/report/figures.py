@@ -1,18 +1,26 @@
 """The report's figures, drawn with matplotlib (Agg, no display) into SVG text.
 
-Per scenario: the tracking error |e| against time on a log scale (one row of panels per controller, the DOFs
-grouped base / each arm), the inputs against time, the reference joint trajectories (Fig. 8 style) and
-snapshots of the robot from forward kinematics of the stored q(t) (Fig. 9 style, grasp targets marked;
-planar robots in the plane, spatial ones in a 3-D projection). For the paper's Case D, RMS error against the
-sampling period, log-log (Fig. 13). Long series are decimated (min/max per bucket, so peaks survive).
-The SVG is deterministic: fixed hash salt, no date, text kept as text.
+A :class:`Figure` is a caption over one or more panels, each its own small SVG (:data:`PANEL_WIDTH` inches
+wide), which the page lays out as many to a row as its width holds: one at a phone's width, three at 1280 px.
+Per scenario: the tracking error |e| against time on a log scale and the inputs F against time, one panel
+per DOF group (base position, base attitude, each arm's joints: one unit each) with the controllers overlaid
+(the Euclidean norm over the group's DOFs, one line per controller, a controller's colour the same in every
+figure of a report: :func:`controller_styles`); the reference joint trajectories (Fig. 8 style), one panel
+per group; snapshots of the robot from forward kinematics of the stored q(t) (Fig. 9 style, grasp targets
+marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base drawn as
+a box). For the paper's Case D, RMS error against the sampling period, log-log (Fig. 13). Every axis
+carries its unit (the stored time series' units, which :mod:`spacectl.model.coordinates` names), legends
+sit above the axes, never over the curves, and a log axis has at least two labelled ticks
+(:func:`log_ticks`). Long series are decimated (min/max per bucket, so peaks survive). The SVG is
+deterministic: fixed hash salt, no date, text kept as text.
 """
 
 from __future__ import annotations
 
 import io
+import math
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -22,49 +30,105 @@ from ...sim.result import Status
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.axes import Axes
+    from matplotlib.axis import Axis
     from matplotlib.figure import Figure as MplFigure
 
     from ...model.robot import Robot
     from ...store.runs import StoredRun
     from .collect import ScenarioGroup
 
-__all__ = ["BUCKETS", "Figure", "decimate", "delta_figure", "dof_groups", "pyplot", "scenario_figures", "to_svg"]
+__all__ = [
+    "BUCKETS",
+    "PANEL_WIDTH",
+    "DofGroup",
+    "Figure",
+    "Panel",
+    "Style",
+    "base_box",
+    "column_units",
+    "controller_styles",
+    "decimate",
+    "delta_figure",
+    "delta_panels",
+    "dof_groups",
+    "figure_of",
+    "labelled",
+    "legend_above",
+    "log_ticks",
+    "new_panel",
+    "pyplot",
+    "scenario_figures",
+    "scenario_panels",
+    "short_name",
+    "to_svg",
+]
 
 BUCKETS = 300  # points per plotted line: 2 per bucket
 DECIMALS = 2  # places of a point (1/72 in) kept in the SVG's coordinates: 1/7200 in, far below a pixel
 # the attributes that hold coordinates (a transform only as a translation or rotation: never a scale)
 _GEOMETRY = re.compile(r' (d|x|y|width|height|transform)="((?:(?!scale|matrix)[^"])*)"')
 _NUMBER = re.compile(rf"-?\d+\.\d{{{DECIMALS + 1},}}")
-WIDTH = 9.0  # inches
+PANEL_WIDTH = 4.2  # inches (403 px): shown about at its size in a phone's column, three to a row at 1280 px
+PANEL_HEIGHT = 2.3  # inches of the axes' part of a panel, below its legend
 _STYLE = {
     "svg.hashsalt": "spacectl",
     "svg.fonttype": "none",
-    "font.size": 8.0,
+    "font.size": 8.5,
     "axes.grid": True,
     "grid.linewidth": 0.4,
     "grid.alpha": 0.5,
-    "lines.linewidth": 0.9,
-    "legend.fontsize": 7.0,
-    "legend.frameon": True,
-    "legend.framealpha": 0.75,
-    "legend.edgecolor": "none",
+    "lines.linewidth": 1.0,
+    "legend.fontsize": 7.5,
+    "legend.frameon": False,
     "axes.titlesize": 8.5,
+    "axes.titlelocation": "left",
     "figure.dpi": 100.0,
 }
+# tab10, then the same hues dashed: a controller's line is told apart from ten others
+_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22")
+_COLOURS += ("#17becf",)
+_DASHES = ("-", "--", ":", "-.")
 
 
 @dataclass(frozen=True)
-class Figure:
-    """A rendered figure: a file-name stem, a caption and the SVG document."""
+class Panel:
+    """One SVG of a figure: its file-name stem, a title (the image's alt text) and the SVG document."""
 
     name: str
-    caption: str
+    title: str
     svg: str
 
     @property
     def inline_svg(self) -> str:
         """The ``<svg>`` element alone, for embedding in HTML."""
         return self.svg[self.svg.index("<svg") :]
+
+
+@dataclass(frozen=True)
+class Figure:
+    """A rendered figure: a name, a caption and its panels (one or more SVG documents)."""
+
+    name: str
+    caption: str
+    panels: tuple[Panel, ...]
+
+
+@dataclass(frozen=True)
+class Style:
+    """How a controller is drawn in every figure of a report."""
+
+    color: str
+    linestyle: str = "-"
+
+
+def controller_styles(names: Iterable[str]) -> dict[str, Style]:
+    """One style per controller name, in sorted order: the ten tab10 colours, then the same dashed."""
+    ordered = sorted(set(names))
+    return {
+        n: Style(_COLOURS[i % len(_COLOURS)], _DASHES[(i // len(_COLOURS)) % len(_DASHES)])
+        for i, n in enumerate(ordered)
+    }
 
 
 def pyplot():
@@ -94,17 +158,81 @@ def to_svg(fig: MplFigure) -> str:
     return _GEOMETRY.sub(lambda m: f' {m.group(1)}="{_NUMBER.sub(_rounded, m.group(2))}"', svg)
 
 
-def _adjust(fig: MplFigure, rows: int = 1) -> None:
-    """Fixed margins in inches (a tight layout costs more than the drawing itself)."""
-    width, height = fig.get_size_inches()
+# -- layout ------------------------------------------------------------------------------------------
+
+_LEGEND_ROW = 0.17  # inches per row of legend entries
+_TITLE = 0.26  # inches for an axes title
+
+
+def _legend_rows(labels: Sequence[str], width: float) -> tuple[int, int]:
+    """(columns, rows) of a legend of ``labels`` across ``width`` inches (entries of the longest's width)."""
+    if not labels:
+        return 1, 0
+    entry = 0.45 + 0.056 * max(len(s) for s in labels)  # the line sample and the text at 7.5 pt
+    cols = max(1, min(len(labels), int((width - 0.2) // entry)))
+    return cols, -(-len(labels) // cols)
+
+
+def new_panel(labels: Sequence[str], width: float = PANEL_WIDTH, height: float = PANEL_HEIGHT, **kw):
+    """A figure of one axes, with room above it for an axes title and a legend of ``labels`` (fixed
+    margins in inches: a tight or constrained layout costs more than the drawing itself)."""
+    plt = pyplot()
+    _, rows = _legend_rows(labels, width)
+    top = 0.08 + rows * _LEGEND_ROW + _TITLE
+    bottom, left = 0.45, 0.92
+    fig = plt.figure(figsize=(width, height + top))
+    ax = fig.add_subplot(**kw)
     fig.subplots_adjust(
-        left=0.85 / width,
-        right=1 - 0.1 / width,
-        bottom=0.45 / height,
-        top=1 - 0.3 / height,
-        wspace=0.42,
-        hspace=0.55 if rows > 1 else 0.2,
+        left=left / width, right=1 - 0.12 / width, bottom=bottom / (height + top), top=1 - top / (height + top)
     )
+    return fig, ax
+
+
+def legend_above(
+    fig: MplFigure, ax: Axes, handles: Sequence | None = None, labels: Sequence[str] | None = None
+) -> None:
+    """The legend in the room :func:`new_panel` left above the axes' title: never over the curves."""
+    if handles is None:
+        handles, labels = ax.get_legend_handles_labels()
+    if not handles:
+        return
+    width, height = fig.get_size_inches()
+    cols, _ = _legend_rows(list(labels or []), width)
+    fig.legend(handles, labels, loc="upper left", bbox_to_anchor=(0.06 / width, 1 - 0.04 / height), ncol=cols,
+               borderaxespad=0.0, handlelength=1.6, columnspacing=1.0, borderpad=0.0)  # fmt: skip
+
+
+def labelled(fig: MplFigure, ax: Axes, title: str, xlabel: str, ylabel: str, **legend) -> MplFigure:
+    """The panel with its title, axis labels (each with its unit) and its legend above the axes."""
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    legend_above(fig, ax, **legend)
+    return fig
+
+
+def log_ticks(axis: Axis) -> None:
+    """At least two labelled ticks on a log ``axis``: decades when its view holds two or more; else
+    1-2-5 (or 1..9) times the decades; else the view widened to the ticks around it."""
+    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullLocator
+
+    lo, hi = sorted(axis.get_view_interval())
+    if not (lo > 0.0 and np.isfinite(hi)):
+        return
+    if math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) >= 1:
+        return  # two decades or more: matplotlib's own locator labels them
+    subs = (1.0, 2.0, 5.0) if hi / lo >= 5.0 else tuple(float(s) for s in range(1, 10))
+    ticks = [s * 10.0**k for k in range(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 2) for s in subs]
+    inside = [t for t in ticks if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
+    if len(inside) < 2:
+        below = max(t for t in ticks if t <= lo)
+        above = min(t for t in ticks if t >= hi)
+        if len(inside) == 1:  # one side is enough: the one that widens the view less
+            below, above = (below, hi) if lo / below < above / hi else (lo, above)
+        getattr(axis.axes, f"set_{axis.axis_name}lim")(below, above)
+    axis.set_major_locator(LogLocator(base=10.0, subs=subs))
+    axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(np.inf, np.inf)))
+    axis.set_minor_locator(NullLocator())
 
 
 def decimate(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.ndarray, np.ndarray]:
@@ -127,75 +255,126 @@ def decimate(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.n
     return t[idx], y[idx]
 
 
-def dof_groups(names: Sequence[str]) -> dict[str, list[str]]:
-    """DOF (or coordinate) names grouped: ``base`` first, then one group per arm (``<arm>_j<i>``)."""
-    groups: dict[str, list[str]] = {}
+# -- DOF groups --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DofGroup:
+    """DOFs (or configuration coordinates) drawn on one axis: ``key`` names its file, ``label`` its title."""
+
+    key: str
+    label: str
+    names: tuple[str, ...]
+    unit: str
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
+
+
+def dof_groups(names: Sequence[str], unit: Callable[[str], str]) -> list[DofGroup]:
+    """The names grouped so that each group has one unit: the base's position, its attitude, then each
+    arm's joints (``<arm>_j<i>``); an arm whose joints have two units (revolute and prismatic) is split."""
+    found: dict[tuple[str, str], list[str]] = {}
     for name in names:
-        group = "base" if name.startswith("base_") else name.rsplit("_j", 1)[0]
-        groups.setdefault(group, []).append(name)
+        u = unit(name)
+        if name.startswith("base_"):
+            part = "base position" if u == "m" else "base attitude"
+        else:
+            part = name.rsplit("_j", 1)[0]
+        found.setdefault((part, u), []).append(name)
+    parts = [part for part, _ in found]
+    groups = []
+    for (part, u), members in found.items():
+        label = part if part.startswith("base ") else f"{part} joints"
+        label = label if parts.count(part) == 1 else f"{label} ({u})"
+        groups.append(DofGroup(_slug(label), label, tuple(members), u))
     return groups
 
 
+def short_name(name: str) -> str:
+    """A DOF's name in its group's legend: an arm's joints by number (``j2``), the base's in full."""
+    return name if name.startswith("base_") else "j" + name.rsplit("_j", 1)[1]
+
+
 def _unit_label(names: Sequence[str], units: dict[str, str]) -> str:
-    found = list(dict.fromkeys(units.get(n, "?") for n in names))
-    return ", ".join(found)
+    return ", ".join(dict.fromkeys(units.get(n, "?") for n in names))
 
 
-def _time_panels(group: ScenarioGroup, runs: list[StoredRun], prefix: str, what: str, log: bool) -> MplFigure | None:
-    plt = pyplot()
-    if not runs:
-        return None
-    dof_sets = dof_groups(group.dofs)
-    fig, axes = plt.subplots(
-        len(runs), len(dof_sets), figsize=(WIDTH, 1.9 * len(runs) + 0.4), squeeze=False, sharex=True
-    )
-    for r, run in enumerate(runs):
-        df = group.timeseries(run)
-        units = df.attrs["spacectl"].get("units", {})
-        t = df["t"].to_numpy()
-        for c, (name, dofs) in enumerate(dof_sets.items()):
-            ax = axes[r][c]
-            for dof in dofs:
-                y = df[f"{prefix}.{dof}"].to_numpy()
-                if log:
-                    y = np.abs(y)
-                    y = np.where(y > 0.0, y, np.nan)
-                tt, yy = decimate(t, y)
-                ax.plot(tt, yy, label=dof.removeprefix(f"{name}_") if name != "base" else dof)
+# -- per scenario ------------------------------------------------------------------------------------
+
+Drawn = tuple[str, str, list[tuple[DofGroup | None, "MplFigure"]]]
+"""(name, caption, [(the DOF group of a panel or None, its matplotlib figure)])."""
+
+
+_UNIT_OF_PREFIX = {"q": 0, "q_d": 0, "e": 0, "dq": 1, "dq_d": 1, "F": 2}  # the index in dof_units' triple
+
+
+def column_units(group: ScenarioGroup, df: pd.DataFrame) -> dict[str, str]:
+    """The unit of each column of a run's time series: as stored, and for an arm joint from its type when the
+    robot loads (the store names units by the DOF's name alone: a prismatic joint's would say rad)."""
+    from ...model.coordinates import dof_units
+
+    units = dict(df.attrs["spacectl"].get("units", {}))
+    robot = group.robot
+    if isinstance(robot, str):
+        return units
+    joints = [link.joint for arm in robot.description.arms for link in arm.links]
+    for name, joint in zip(robot.dof_names[robot.n_base :], joints, strict=True):
+        for prefix, k in _UNIT_OF_PREFIX.items():
+            units[f"{prefix}.{name}"] = dof_units(name, joint)[k]
+    return units
+
+
+def _run_label(run: StoredRun) -> str:
+    at = run.metrics.get("diverged_at")
+    if run.status == Status.OK or at is None:
+        return run.controller if run.status == Status.OK else f"{run.controller} ({run.status})"
+    return f"{run.controller}: diverged at {at:.3g} s"
+
+
+def _time_panels(group: ScenarioGroup, styles: dict[str, Style], prefix: str, what: str, log: bool) -> list:
+    """One panel per DOF group: the norm of ``prefix`` over the group's DOFs against time, a line per run."""
+    series = [(run, group.timeseries(run)) for run in group.runs]
+    units = column_units(group, series[0][1])
+    labels = [_run_label(run) for run, _ in series]
+    panels = []
+    for g in dof_groups(group.dofs, lambda d: units.get(f"e.{d}", "?")):
+        fig, ax = new_panel(labels)
+        for (run, df), label in zip(series, labels, strict=True):
+            t = df["t"].to_numpy()
+            y = np.sqrt(sum(df[f"{prefix}.{d}"].to_numpy() ** 2 for d in g.names))
             if log:
-                ax.set_yscale("log")
-                top = ax.get_ylim()[1]
-                ax.set_ylim(bottom=max(ax.get_ylim()[0], top * 1e-7))  # round-off dips would set the scale
+                y = np.where(y > 0.0, y, np.nan)
+            style = styles[run.controller]
+            ax.plot(*decimate(t, y), color=style.color, linestyle=style.linestyle, label=label)
             if run.status != Status.OK and run.metrics.get("diverged_at") is not None:
-                ax.axvline(run.metrics["diverged_at"], color="crimson", linewidth=0.8, linestyle="--")
-            status = "" if run.status == Status.OK else f", diverged at t = {run.metrics.get('diverged_at'):.4g} s"
-            ax.set_title(f"{run.controller}: {name}{status}")
-            ax.set_ylabel(f"{what} [{_unit_label([f'{prefix}.{d}' for d in dofs], units)}]")
-            if r == len(runs) - 1:
-                ax.set_xlabel("t [s]")
-            ax.legend(loc="upper right", ncol=2 if len(dofs) > 4 else 1)
-    _adjust(fig, len(runs))
-    return fig
+                ax.axvline(run.metrics["diverged_at"], color=style.color, linewidth=0.7, linestyle=":")
+        if log:
+            ax.set_yscale("log")
+            bottom, top = ax.get_ylim()
+            ax.set_ylim(bottom=max(bottom, top * 1e-7))  # round-off dips would set the scale
+            log_ticks(ax.yaxis)
+        ylabel = f"{what} [{_unit_label([f'{prefix}.{d}' for d in g.names], units)}]"
+        panels.append((g, labelled(fig, ax, g.label, f"t [{units.get('t', 's')}]", ylabel)))
+    return panels
 
 
-def _reference_figure(group: ScenarioGroup, run: StoredRun) -> MplFigure:
-    plt = pyplot()
+def _reference_panels(group: ScenarioGroup, run: StoredRun) -> list:
     df = group.timeseries(run)
     meta = df.attrs["spacectl"]
-    coords = dof_groups(meta.get("configuration_names", group.dofs))
-    fig, axes = plt.subplots(1, len(coords), figsize=(WIDTH, 2.4), squeeze=False)
+    units = column_units(group, df)
     t = df["t"].to_numpy()
-    for c, (name, names) in enumerate(coords.items()):
-        ax = axes[0][c]
-        for coord in names:
-            tt, yy = decimate(t, df[f"q_d.{coord}"].to_numpy())
-            ax.plot(tt, yy, label=coord.removeprefix(f"{name}_") if name != "base" else coord)
-        ax.set_title(f"reference {name}")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(f"q_d [{_unit_label([f'q_d.{n}' for n in names], meta.get('units', {}))}]")
-        ax.legend(loc="upper right", ncol=2 if len(names) > 4 else 1)
-    _adjust(fig)
-    return fig
+    panels = []
+    for g in dof_groups(meta.get("configuration_names", group.dofs), lambda c: units.get(f"q_d.{c}", "?")):
+        labels = [short_name(c) for c in g.names]
+        fig, ax = new_panel(labels)
+        shades = pyplot().get_cmap("viridis")(np.linspace(0.0, 0.8, len(g.names)))
+        for coord, label, shade in zip(g.names, labels, shades, strict=True):
+            ax.plot(*decimate(t, df[f"q_d.{coord}"].to_numpy()), color=shade, label=label)
+        ylabel = f"q_d [{_unit_label([f'q_d.{c}' for c in g.names], units)}]"
+        panels.append((g, labelled(fig, ax, f"reference: {g.label}", f"t [{units.get('t', 's')}]", ylabel)))
+    return panels
 
 
 def _configuration(df: pd.DataFrame, prefix: str, i: int) -> np.ndarray:
@@ -203,8 +382,8 @@ def _configuration(df: pd.DataFrame, prefix: str, i: int) -> np.ndarray:
     return np.array([df[f"{prefix}.{c}"].iat[i] for c in names], dtype=float)
 
 
-def _arm_chains(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
-    """The base CoM and, per arm, the points base CoM -> joints -> tip, from forward kinematics."""
+def _arm_chains(robot: Robot, q: np.ndarray):
+    """The base (CoM, rotation) and, per arm, the points base CoM -> joints -> tip, from forward kinematics."""
     kin = robot.forward_kinematics(q)
     base = kin.body_origins[0]
     chains = []
@@ -212,7 +391,7 @@ def _arm_chains(robot: Robot, q: np.ndarray) -> tuple[np.ndarray, list[np.ndarra
         dofs = robot.arm_dofs(arm)
         joints = [kin.body_origins[1 + d - robot.n_base] for d in range(dofs.start, dofs.stop)]
         chains.append(np.array([base, *joints, kin.tip(arm)[1]]))
-    return base, chains
+    return base, kin.body_rotations[0], chains
 
 
 def _targets(group: ScenarioGroup, robot: Robot, df: pd.DataFrame) -> list[np.ndarray]:
@@ -235,7 +414,25 @@ def _base_outline(base: np.ndarray, chains: list[np.ndarray]) -> np.ndarray:
     return points[order]
 
 
-def _snapshot_figure(group: ScenarioGroup, run: StoredRun, instants: int = 5) -> MplFigure | None:
+def base_box(robot: Robot) -> np.ndarray:
+    """Half the sides of a spatial base's box, in its frame: enough to hold every arm's mount, and at least
+    the uniform box of the base's mass and inertia (a_k^2 = 6 (tr I - 2 I_kk) / m)."""
+    base = robot.description.base
+    inertia = np.asarray(base.inertia, dtype=float)
+    uniform = 0.5 * np.sqrt(np.maximum(6.0 * (np.trace(inertia) - 2.0 * np.diag(inertia)) / base.mass, 0.0))
+    mounts = np.array([np.abs(arm.mount[:3, 3]) for arm in robot.description.arms])
+    return np.maximum(uniform, mounts.max(axis=0))
+
+
+_CORNERS = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], dtype=float)
+_EDGES = [(a, b) for a in range(8) for b in range(a + 1, 8) if np.abs(_CORNERS[a] - _CORNERS[b]).sum() == 2]
+
+
+def _box_corners(centre: np.ndarray, rotation: np.ndarray, half: np.ndarray) -> np.ndarray:
+    return centre + (_CORNERS * half) @ rotation.T
+
+
+def _snapshot_panel(group: ScenarioGroup, run: StoredRun, instants: int = 5) -> MplFigure | None:
     robot = group.robot
     if isinstance(robot, str):
         return None
@@ -245,14 +442,20 @@ def _snapshot_figure(group: ScenarioGroup, run: StoredRun, instants: int = 5) ->
     picks = sorted({round(k * (n - 1) / (instants - 1)) for k in range(instants)})
     colours = plt.get_cmap("viridis")(np.linspace(0.0, 0.85, len(picks)))
     spatial = robot.kind == "spatial"
-    fig = plt.figure(figsize=(WIDTH * 0.66, 4.6))
-    ax = fig.add_subplot(projection="3d") if spatial else fig.add_subplot()
+    labels = [f"t = {df['t'].iat[i]:.3g} s" for i in picks] + ["grasp targets"]
+    fig, ax = new_panel(labels, PANEL_WIDTH, 3.8, **({"projection": "3d"} if spatial else {}))
     dims = 3 if spatial else 2
+    half = base_box(robot) if spatial else None
     every = []
-    for colour, i in zip(colours, picks, strict=True):
-        base, chains = _arm_chains(robot, _configuration(df, "q", i))
-        label = f"t = {df['t'].iat[i]:.3g} s"
-        if not spatial:
+    for colour, i, label in zip(colours, picks, labels, strict=False):
+        base, rotation, chains = _arm_chains(robot, _configuration(df, "q", i))
+        if half is not None:
+            from mpl_toolkits.mplot3d.art3d import Line3DCollection
+
+            corners = _box_corners(base, rotation, half)
+            ax.add_collection3d(Line3DCollection([corners[[a, b]] for a, b in _EDGES], colors=[colour], linewidths=0.7))
+            every.append(corners)
+        else:
             outline = _base_outline(base, chains)
             ax.fill(outline[:, 0], outline[:, 1], color=colour, alpha=0.15, linewidth=0)
             ax.plot(*np.vstack([outline, outline[:1]]).T, color=colour, linewidth=0.8)
@@ -263,63 +466,98 @@ def _snapshot_figure(group: ScenarioGroup, run: StoredRun, instants: int = 5) ->
     ax.scatter(*targets.T, marker="x", color="crimson", s=40, label="grasp targets", zorder=5)
     every.append(targets)
     pts = np.vstack(every)
-    if spatial:
-        span = np.maximum(np.ptp(pts, axis=0), 1e-3)
-        ax.set_box_aspect(span)
+    if spatial:  # equal axes: the same margin on each, the box's sides as the limits' spans
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        pad = 0.05 * max(float((hi - lo).max()), 1e-3)
+        lo, hi = lo - pad, hi + pad
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
+        ax.set_zlim(lo[2], hi[2])
+        ax.set_box_aspect(hi - lo, zoom=0.92)
         ax.set_zlabel("z [m]")
+        width, _ = fig.get_size_inches()
+        fig.subplots_adjust(left=0.0, right=1 - 0.25 / width, bottom=0.0)  # a 3-D axes labels outside its box
     else:
         ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.set_title(f"{run.controller}: the robot at {len(picks)} instants (q from the stored run)")
-    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))
-    fig.subplots_adjust(left=0.1, right=0.75, bottom=0.1, top=0.93)
+    ax.set_title(f"{run.controller}: the robot at {len(picks)} instants")
+    legend_above(fig, ax)
     return fig
 
 
-def scenario_figures(group: ScenarioGroup, prefix: str) -> tuple[list[Figure], list[str]]:
-    """The figures of one scenario and notes on any that could not be drawn."""
-    runs = group.runs
-    reference_run = (group.ok_runs or runs)[0]
-    out, notes = [], []
-    drawn = [
-        ("error", "Tracking error |e| against time, log scale, per controller (DOFs grouped base / arm).",
-         _time_panels(group, runs, "e", "|e|", log=True)),
-        ("input", "Inputs F against time, per controller.", _time_panels(group, runs, "F", "F", log=False)),
-        ("reference", "Reference trajectories q_d(t) (as Fig. 8).", _reference_figure(group, reference_run)),
-        ("snapshots", f"The robot from forward kinematics of the stored q(t) of {reference_run.controller}, "
-         "grasp targets marked (as Fig. 9).", _snapshot_figure(group, reference_run)),
-    ]  # fmt: skip
-    for name, caption, fig in drawn:
-        if fig is None:
-            notes.append(f"{name}: not drawn ({group.robot if isinstance(group.robot, str) else 'no runs'})")
-            continue
-        out.append(Figure(f"{prefix}{name}", caption, to_svg(fig)))
-    return out, notes
+def scenario_panels(group: ScenarioGroup, styles: dict[str, Style]) -> Iterator[Drawn]:
+    """The figures of one scenario as matplotlib figures (each panel with its DOF group), one figure at a
+    time (drawn when asked for: a caller turns each into SVG, which closes it, before the next is made); a
+    figure that cannot be drawn is ("<name>", why, [])."""
+    reference_run = (group.ok_runs or group.runs)[0]
+    yield ("error", "Tracking error |e| against time, log scale: the Euclidean norm over each group's DOFs, one"
+           " line per controller.", _time_panels(group, styles, "e", "|e|", log=True))  # fmt: skip
+    yield ("input", "Inputs |F| against time: the Euclidean norm over each group's DOFs, one line per controller.",
+           _time_panels(group, styles, "F", "|F|", log=False))  # fmt: skip
+    yield "reference", "Reference trajectories q_d(t) (as Fig. 8).", _reference_panels(group, reference_run)
+    snapshot = _snapshot_panel(group, reference_run)
+    if snapshot is None:
+        yield "snapshots", f"snapshots: not drawn ({group.robot})", []
+    else:
+        caption = (f"The robot from forward kinematics of the stored q(t) of {reference_run.controller}, grasp"
+                   " targets marked (as Fig. 9).")  # fmt: skip
+        yield "snapshots", caption, [(None, snapshot)]
+
+
+def figure_of(name: str, caption: str, panels: Sequence[tuple[DofGroup | None, MplFigure]], title: str) -> Figure:
+    """The panels as SVG: one is ``<name>``, several ``<name>_<group>``."""
+    out = []
+    for g, fig in panels:
+        stem = name if len(panels) == 1 or g is None else f"{name}_{g.key}"
+        out.append(Panel(stem, f"{title}: {g.label}" if g is not None else title, to_svg(fig)))
+    return Figure(name, caption, tuple(out))
+
+
+def scenario_figures(group: ScenarioGroup, prefix: str, styles: dict[str, Style] | None = None):
+    """The figures of one scenario (``styles``: the report's, else this scenario's controllers') and notes
+    on any that could not be drawn."""
+    styles = styles or controller_styles(r.controller for r in group.runs)
+    figures, notes = [], []
+    for name, caption, panels in scenario_panels(group, styles):
+        if panels:
+            figures.append(figure_of(f"{prefix}{name}", caption, panels, f"{group.name} {name}"))
+        else:
+            notes.append(caption)
+    return figures, notes
 
 
 def delta_figure(points: dict[str, tuple[float, dict[str, float]]], name: str) -> Figure | None:
-    """RMS error per DOF against the sampling period delta, log-log (Fig. 13); ``points``: controller ->
-    (delta in s, RMS error per DOF). A dashed line of slope 1 shows O(delta)."""
+    """RMS error per DOF against the sampling period delta, log-log (Fig. 13), one panel per DOF group;
+    ``points``: controller -> (delta in s, RMS error per DOF). A dashed line of slope 1 shows O(delta)."""
     if len(points) < 2:
         return None
-    plt = pyplot()
+    caption = "RMS tracking error against the sampling period delta, log-log, one panel per DOF group (as Fig. 13)."
+    return figure_of(name, caption, delta_panels(points), "Case D")
+
+
+def delta_panels(points: dict[str, tuple[float, dict[str, float]]]) -> list[tuple[DofGroup, MplFigure]]:
+    """:func:`delta_figure`'s panels as matplotlib figures."""
+    from matplotlib.ticker import FixedLocator, NullLocator
+
+    from ...model.coordinates import dof_units
+
     ordered = sorted(points.values(), key=lambda p: p[0])
     deltas = np.array([p[0] for p in ordered]) * 1e3
-    dofs = list(ordered[0][1])
-    fig, axes = plt.subplots(1, 2, figsize=(WIDTH, 3.2), squeeze=False)
-    for ax, (title, names) in zip(axes[0], (("base", dofs[:3]), ("arm joints", dofs[3:])), strict=True):
-        for dof in names:
-            ax.plot(deltas, [p[1][dof] for p in ordered], marker="o", markersize=3, label=dof)
-        top = max(p[1][d] for p in ordered for d in names)
+    panels = []
+    for g in dof_groups(list(ordered[0][1]), lambda d: dof_units(d)[0]):
+        labels = [short_name(d) for d in g.names] + ["slope 1"]
+        fig, ax = new_panel(labels)
+        shades = pyplot().get_cmap("viridis")(np.linspace(0.0, 0.8, len(g.names)))
+        for dof, label, shade in zip(g.names, labels, shades, strict=False):
+            ax.plot(deltas, [p[1][dof] for p in ordered], marker="o", markersize=3, color=shade, label=label)
+        top = max(p[1][d] for p in ordered for d in g.names)
         ax.plot(deltas, top * deltas / deltas[-1], color="gray", linestyle="--", linewidth=0.8, label="slope 1")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xticks(deltas, labels=[f"{d:g}" for d in deltas])
-        ax.minorticks_off()
-        ax.set_xlabel("delta [ms]")
-        ax.set_ylabel("RMS error [m, rad]" if title == "base" else "RMS error [rad]")
-        ax.set_title(f"Case D, TDE-SMC: {title}")
-        ax.legend(loc="upper left", ncol=2)  # the lines rise to the right: the upper left is free
-    _adjust(fig)
-    return Figure(name, "RMS tracking error against the sampling period delta, log-log (as Fig. 13).", to_svg(fig))
+        ax.xaxis.set_major_locator(FixedLocator(deltas))
+        ax.xaxis.set_major_formatter(lambda x, _pos: f"{x:g}")
+        ax.xaxis.set_minor_locator(NullLocator())
+        log_ticks(ax.yaxis)
+        panels.append((g, labelled(fig, ax, f"Case D, TDE-SMC: {g.label}", "delta [ms]", f"RMS error [{g.unit}]")))
+    return panels

@@ -23,7 +23,7 @@ from ...files.fileio import replacing_dir, write_text_atomic
 from ...files.yamlio import dump_yaml
 from ...store.runs import BrokenRun
 from .collect import Collection, ReportError, ScenarioGroup, collect
-from .figures import Figure, scenario_figures
+from .figures import Figure, Style, controller_styles, scenario_figures
 from .paper_section import DOC, paper_section
 from .tables import indicator_tables
 
@@ -105,8 +105,8 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text)
 
 
-def _scenario(group: ScenarioGroup) -> dict[str, Any]:
-    figures, notes = scenario_figures(group, f"{_slug(group.anchor)}_")
+def _scenario(group: ScenarioGroup, styles: dict[str, Style]) -> dict[str, Any]:
+    figures, notes = scenario_figures(group, f"{_slug(group.anchor)}_", styles)
     shipped = None
     if group.paper_case:
         shipped = f"the shipped scenarios/paper/{group.paper_case}.yaml"
@@ -135,7 +135,8 @@ def build_context(collection: Collection, title: str | None) -> dict[str, Any]:
         )
     paper = paper_section(collection)
     figures: list[Figure] = []
-    scenarios = [_scenario(g) for g in collection.groups]
+    styles = controller_styles(r.controller for g in collection.groups for r in g.runs)  # one per report
+    scenarios = [_scenario(g, styles) for g in collection.groups]
     for s in scenarios:
         figures.extend(s["figures"])
     if paper is not None and paper.case_d is not None:
@@ -197,12 +198,13 @@ def write_pages(out: Path, kind: str, context: dict[str, Any], page: str = "repo
 
 
 def write_figures(folder: Path, figures: Sequence[Figure]) -> list[Path]:
-    """Write the figures as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
+    """Write the figures' panels as ``<name>.svg`` into a fresh folder that then takes the place of ``folder``
     (atomically: :func:`spacectl.files.fileio.replacing_dir`); returns the files as they are named once in place."""
+    panels = [panel for figure in figures for panel in figure.panels]
     with replacing_dir(folder) as tmp:
-        for figure in figures:
-            (tmp / f"{figure.name}.svg").write_text(figure.svg, encoding="utf-8")
-    return [folder / f"{figure.name}.svg" for figure in figures]
+        for panel in panels:
+            (tmp / f"{panel.name}.svg").write_text(panel.svg, encoding="utf-8")
+    return [folder / f"{panel.name}.svg" for panel in panels]
 
 
 def write_report(

@@ -16,19 +16,32 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..._version import __version__
+from ...files.errors import SpacectlFileError
 from ...model.coordinates import dof_units
+from ...scenario.units import field_unit
 from ...sim.metrics import sci
 from ...sim.result import Status
+from ...store.runs import CorruptRunError, read_run
 from ...store.sweep import read_manifest
 from ...store.sweep_summary import CONTROLLER_COLUMNS, controller_table, summary_frame
-from .figures import Figure, pyplot, to_svg
+from .figures import (
+    Figure,
+    Style,
+    controller_styles,
+    dof_groups,
+    figure_of,
+    labelled,
+    log_ticks,
+    new_panel,
+    short_name,
+)
 from .render import write_pages
 from .tables import Cell, Row, Table
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["BrokenSweepError", "write_report"]
+__all__ = ["BrokenSweepError", "axis_panel", "box_panels", "rate_panel", "write_report"]
 
 
 class BrokenSweepError(ValueError):
@@ -52,29 +65,47 @@ def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str) -
 Block = str | Figure | Table  # a paragraph, a figure or a table
 
 
-def _box_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | None:
+def _box_figure(frame: pd.DataFrame, controllers: list[str], styles: dict[str, Style]) -> Figure | None:
+    panels = box_panels(frame, controllers, styles)
+    if not panels:
+        return None
+    caption = "RMS tracking error of each DOF per controller over the sweep's ok runs (box: 25-75 %, line: median)."
+    return figure_of("rms_box", caption, panels, "RMS error")
+
+
+def box_panels(frame: pd.DataFrame, controllers: list[str], styles: dict[str, Style]) -> list:
+    """Box plots of the RMS error of each DOF over the ok runs, one panel per DOF group (one unit each), the
+    controllers side by side at each DOF in their report colours; none without ok runs."""
+    from matplotlib.patches import Patch
+
     dofs = [c.removeprefix("rms_error.") for c in frame.columns if c.startswith("rms_error.")]
     ok = frame[frame["status"] == Status.OK]
     if not dofs or ok.empty:
-        return None
-    plt = pyplot()
-    cols = min(3, len(dofs))
-    rows = -(-len(dofs) // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.6 * rows), squeeze=False)
-    for ax, dof in zip(axes.flat, dofs, strict=False):
-        data = [
-            ok.loc[ok["controller"] == c, f"rms_error.{dof}"].dropna().astype(float).to_numpy() for c in controllers
-        ]
-        ax.boxplot(data, tick_labels=controllers, showfliers=True)
+        return []
+    width = 0.8 / len(controllers)
+    handles = [Patch(facecolor=styles[c].color, alpha=0.45, edgecolor=styles[c].color, label=c) for c in controllers]
+    panels = []
+    for g in dof_groups(dofs, lambda d: dof_units(d)[0]):
+        fig, ax = new_panel(controllers)
+        for k, c in enumerate(controllers):
+            rows = ok[ok["controller"] == c]
+            data = [rows[f"rms_error.{d}"].dropna().astype(float).to_numpy() for d in g.names]
+            at = [j + (k - (len(controllers) - 1) / 2) * width for j in range(len(g.names))]
+            kept = [(x, v) for x, v in zip(at, data, strict=True) if len(v)]
+            if not kept:
+                continue
+            colour = styles[c].color
+            ax.boxplot([v for _, v in kept], positions=[x for x, _ in kept], widths=0.85 * width, patch_artist=True,
+                       boxprops={"facecolor": colour, "alpha": 0.45, "edgecolor": colour},
+                       medianprops={"color": colour}, whiskerprops={"color": colour}, capprops={"color": colour},
+                       flierprops={"markeredgecolor": colour, "markersize": 2.5}, manage_ticks=False)  # fmt: skip
+        ax.set_xticks(range(len(g.names)), [short_name(d) for d in g.names])
+        ax.set_xlim(-0.5, len(g.names) - 0.5)
         ax.set_yscale("log")
-        ax.set_title(f"{dof} ({dof_units(dof)[0]})", fontsize=9)
-        ax.tick_params(labelsize=7)
-    for ax in list(axes.flat)[len(dofs) :]:
-        ax.set_visible(False)
-    fig.suptitle("RMS error per DOF (Eq. 43), ok runs", fontsize=10)
-    fig.tight_layout()
-    caption = "RMS tracking error of each DOF per controller over the sweep's ok runs (box: 25-75 %, line: median)."
-    return Figure("rms_box", caption, to_svg(fig))
+        log_ticks(ax.yaxis)
+        title = f"RMS error per DOF (Eq. 43): {g.label}"
+        panels.append((g, labelled(fig, ax, title, "", f"RMS error [{g.unit}]", handles=handles, labels=controllers)))
+    return panels
 
 
 def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
@@ -88,18 +119,29 @@ def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
     return [(float(x[bins == b].median()), x.index[bins == b]) for b in range(len(edges) - 1) if (bins == b).any()]
 
 
-def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[str], i: int) -> Figure | None:
+def _axis_figure(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, controllers: list[str],
+                 styles: dict[str, Style], i: int) -> Figure | None:  # fmt: skip
+    fig = axis_panel(frame, axis, unit, grid, controllers, styles)
+    if fig is None:
+        return None
+    how = "at each grid value" if grid else "in bins of equal counts (x: the bin's median)"
+    caption = f"Max RMS error against {axis}: median per controller {how}, band 25-75 %."
+    return figure_of(f"rms_vs_{i}", caption, [(None, fig)], f"Max RMS error against {axis}")
+
+
+def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, controllers: list[str],
+               styles: dict[str, Style]):  # fmt: skip
+    """The max RMS error against one swept field, one line per controller; the x label carries the field's
+    unit when the schema states one (:func:`spacectl.scenario.units.field_unit`), else none."""
     ok = frame[frame["status"] == Status.OK]
     if ok.empty:
         return None
-    plt = pyplot()
     numeric = frame[axis].map(lambda v: isinstance(v, int | float)).all()
-    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    drawn = [c for c in controllers if not ok[ok["controller"] == c].empty]
+    fig, ax = new_panel(drawn)
     labels: list[Any] = []
-    for c in controllers:
+    for c in drawn:
         runs = ok[ok["controller"] == c]
-        if runs.empty:
-            continue
         xs, med, lo, hi = [], [], [], []
         for pos, idx in _groups(runs[axis], bool(numeric), grid):
             y = runs.loc[idx, "max_rms_error"].astype(float)
@@ -111,39 +153,42 @@ def _axis_figure(frame: pd.DataFrame, axis: str, grid: bool, controllers: list[s
             med.append(y.median())
             lo.append(y.quantile(0.25))
             hi.append(y.quantile(0.75))
-        (line,) = ax.plot(xs, med, marker="o", markersize=3, label=c)
-        ax.fill_between(xs, lo, hi, alpha=0.2, color=line.get_color())
+        style = styles[c]
+        ax.plot(xs, med, marker="o", markersize=3, color=style.color, linestyle=style.linestyle, label=c)
+        ax.fill_between(xs, lo, hi, alpha=0.2, color=style.color, linewidth=0)
     if not numeric:
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
     ax.set_yscale("log")
-    ax.set_xlabel(axis)
-    ax.set_ylabel("max RMS error over the DOFs")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    how = "at each grid value" if grid else "in bins of equal counts (x: the bin's median)"
-    caption = f"Max RMS error against {axis}: median per controller {how}, band 25-75 %."
-    return Figure(f"rms_vs_{i}", caption, to_svg(fig))
+    log_ticks(ax.yaxis)
+    title = f"Max RMS error against {axis.rsplit('.', 1)[-1]}"
+    return labelled(fig, ax, title, f"{axis} [{unit}]" if unit else axis, "max RMS error over the DOFs [m or rad]")
 
 
-def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure:
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(5.0, 3.0))
+def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | str:
+    fig = rate_panel(frame, controllers)
+    if isinstance(fig, str):
+        return fig
+    return figure_of("failure_rate", "Divergence and failure rate per controller.", [(None, fig)], "Failure rate")
+
+
+def rate_panel(frame: pd.DataFrame, controllers: list[str]):
+    """The divergence and failure rates per controller, or the sentence that no run diverged or failed."""
     runs = frame.groupby("controller")["status"]
     diverged = [float((runs.get_group(c) == Status.DIVERGED).mean()) for c in controllers]
     failed = [float((runs.get_group(c) == Status.ERROR).mean()) for c in controllers]
-    ax.bar(controllers, diverged, label="diverged")
-    ax.bar(controllers, failed, bottom=diverged, label="failed (not stored)")
-    top = max(0.05, max(d + f for d, f in zip(diverged, failed, strict=True)) * 1.2)
+    if not any(diverged) and not any(failed):
+        return f"No run diverged or failed ({len(frame)} runs of {len(controllers)} controllers)."
+    labels = ["diverged", "failed (not stored)"]
+    fig, ax = new_panel(labels)
+    ax.bar(controllers, diverged, label=labels[0], color="#b2182b")
+    ax.bar(controllers, failed, bottom=diverged, label=labels[1], color="#7f7f7f")
+    top = max(d + f for d, f in zip(diverged, failed, strict=True)) * 1.25
     ax.set_ylim(0, top)
-    for i, c in enumerate(controllers):  # the counts, so that an empty chart reads as "none" at a glance
+    for i, c in enumerate(controllers):  # the counts, so that a bar of none reads as none at a glance
         n = len(runs.get_group(c))
         text = f"{round(diverged[i] * n)} diverged, {round(failed[i] * n)} failed\nof {n}"
         ax.text(i, diverged[i] + failed[i] + 0.02 * top, text, ha="center", va="bottom", fontsize=7)
-    ax.set_ylabel("fraction of runs")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    return Figure("failure_rate", "Divergence and failure rate per controller.", to_svg(fig))
+    return labelled(fig, ax, "Divergence and failure rate", "", "fraction of runs [1]")
 
 
 def _cell(value: Any) -> str:
@@ -162,6 +207,17 @@ def _axes_text(man: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _scenario_document(root: Path, frame: pd.DataFrame) -> dict[str, Any]:
+    """A stored sample's resolved scenario (the types of its controllers name their fields' units), or {}."""
+    for row in frame[frame["status"].isin([Status.OK.value, Status.DIVERGED.value])].to_dict("records"):
+        try:
+            document = read_run(root / row["sample"] / row["controller"]).scenario_document()
+        except (CorruptRunError, SpacectlFileError, OSError):
+            continue
+        return document if isinstance(document, dict) else {}
+    return {}
+
+
 def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
     man = read_manifest(root)
     controllers = list(man["controllers"])
@@ -174,11 +230,13 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         "Max RMS error: the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over the ok runs.",
         _table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")], 1, "controllers"),
     ]
-    for fig in (_box_figure(frame, controllers),):
-        if fig is not None:
-            blocks.append(fig)
+    styles = controller_styles(controllers)
+    box = _box_figure(frame, controllers, styles)
+    if box is not None:
+        blocks.append(box)
+    document = _scenario_document(root, frame)
     for i, axis in enumerate(frame.attrs["axes"]):
-        fig = _axis_figure(frame, axis, axis in man["grid"], controllers, i)
+        fig = _axis_figure(frame, axis, field_unit(axis, document), axis in man["grid"], controllers, styles, i)
         if fig is not None:
             blocks.append(fig)
     blocks.append(_rate_figure(frame, controllers))
