@@ -719,10 +719,10 @@ def run_place(path: str | os.PathLike[str]) -> tuple[str, str]:
 
 @dataclass(frozen=True)
 class StoredRun:
-    """A sound run directory: its metrics and provenance, read in one pass over the directory (one write's).
-    Its scenario and controller are its place in the store, which its metrics agree with. The time series is
-    read on demand, and checked to be of the same write (:data:`RUN_ID`); the stored scenario's text was read
-    with the metrics."""
+    """A sound run directory: its metrics, provenance and stored scenario's text, read in one pass over the
+    directory (one write's). Its scenario and controller are its place in the store, which its metrics agree
+    with. The time series was read in the same pass (``read_run(path, timeseries=True)``: ``series``) or is
+    read on demand, checked to be of the same write (:data:`RUN_ID`)."""
 
     path: Path
     metrics: dict[str, Any] = field(repr=False)
