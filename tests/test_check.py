@@ -69,6 +69,7 @@ def _run(scenario: str, controller: str, sha: str = "s1", **kw: Any) -> StoredRu
     path = _ROOT / sha / scenario / controller
     path.mkdir(parents=True, exist_ok=True)
     (path / "scenario.yaml").write_text(dump_yaml(_document(scenario, sha)), encoding="utf-8")
+    (path / "provenance.json").write_text(json.dumps(prov), encoding="utf-8")  # the write its scenario is of
     return StoredRun(path, _metrics(scenario, controller, **kw), prov)
 
 

@@ -43,12 +43,13 @@ def field_unit(model: type[BaseModel], name: str, dof: str | None = None) -> str
     return info_unit(info, dof)
 
 
-def info_unit(info: FieldInfo, dof: str | None = None) -> str | None:
-    """The unit a field's metadata states (see :func:`field_unit`), None for a field without one."""
+def info_unit(info: FieldInfo, dof: str | None = None, both: str = " | ") -> str | None:
+    """The unit a field's metadata states (see :func:`field_unit`), None for a field without one; a per-DOF
+    unit without ``dof`` is both, joined by ``both``."""
     extra = info.json_schema_extra
     found = extra.get("unit") if isinstance(extra, dict) else None
     if found is None or isinstance(found, str):
         return found
     if dof is None:
-        return f"{found['linear']} | {found['rotational']}"
+        return f"{found['linear']}{both}{found['rotational']}"
     return found["linear"] if dof_units(dof)[0] == "m" else found["rotational"]

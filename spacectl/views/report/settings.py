@@ -162,7 +162,7 @@ class _Lister:
 def _describe(info: FieldInfo, inherited: str) -> str:
     """A field's description with its unit (:func:`~spacectl.schema.units.info_unit`), or that of the field
     whose value its section is (an inertia's components)."""
-    found = info_unit(info)
+    found = info_unit(info, both=", ")
     if not info.description:
         return f"{inherited} ({found})" if found and inherited else (found or inherited)
     return f"{info.description} ({found})" if found else info.description
