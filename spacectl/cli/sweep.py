@@ -6,6 +6,7 @@ Importing this module registers the command on :data:`spacectl.cli.app.app`.
 from __future__ import annotations
 
 import contextlib
+import shlex
 import signal
 from collections.abc import Iterator
 from pathlib import Path
@@ -19,8 +20,10 @@ from .app import app, guarded, usage_error
 from .shipped import FILE_HELP, shipped_path
 
 if TYPE_CHECKING:
+    from ..run.execute import SweepResult
     from ..run.executors import Executor
-    from ..run.worker import Outcome
+    from ..run.expand import Sweep
+    from ..run.worker import Job, Outcome
 
 __all__ = ["sweep"]
 
@@ -31,9 +34,11 @@ _SWEEP_HELP = "\n\n".join(
         "Everything is checked before anything runs (exit 2, nothing written). Runs go to a local process pool "
         "(--workers, one per CPU by default) or, with --scheduler tcp://host:8786, to a Dask cluster "
         "(pip install 'spacectl\\[dask]'; --scheduler local starts a LocalCluster of --workers processes). "
-        "An interrupted sweep keeps every finished run: --resume runs exactly the missing ones, and refuses a "
-        "sweep file or scenario changed since. Exits 0 when every run is ok, 1 when any diverged or failed, "
-        "130 when interrupted. spacectl report DIR/NAME draws its figures.",
+        "Ctrl-C or SIGTERM lets the runs in progress finish (10 s at most; again to abandon them), writes the "
+        "summary and exits 130 (143). A run whose worker dies is made once more. --resume runs exactly the "
+        "runs not stored, and the damaged ones again, and refuses a sweep file or scenario changed since; one "
+        "sweep store is run by one spacectl at a time. Exits 0 when every run is ok, 1 when any diverged or "
+        "failed. spacectl report DIR/NAME draws its figures.",
         "Example:  spacectl sweep scenarios/sweeps/payload_mc.yaml --out sweeps --workers 2",
     ]
 )
@@ -81,36 +86,54 @@ class _Progress:
             name = f"sweep ({stored} stored before)" if stored else "sweep"
             self.job = self.bar.add_task(name, total=todo, failed=0, diverged=0)
 
+    def say(self, line: str) -> None:
+        """A line on stderr, above the bar when there is one (it stays at the bottom)."""
+        if self.bar is not None:
+            self.bar.console.print(line, markup=False, highlight=False)
+        else:
+            typer.echo(line, err=True)
+
+    def retrying(self, job: Job, why: str) -> None:
+        self.say(f"retrying {job.label}: {why}")
+
+    def redoing(self, damaged: dict[str, str]) -> None:
+        self.say(f"making {len(damaged)} damaged runs again:")
+        for label, why in damaged.items():
+            self.say(f"  {label}: {why}")
+
     def done(self, outcome: Outcome) -> None:
         self.failed += outcome.status == Status.ERROR
         self.diverged += outcome.status == Status.DIVERGED
         if outcome.error:
-            line = f"error: {outcome.label}: {outcome.error}"
-            if self.bar is not None:  # above the bar, which stays at the bottom
-                self.bar.console.print(line, markup=False, highlight=False)
-            else:
-                typer.echo(line, err=True)
+            self.say(f"error: {outcome.label}: {outcome.error}")
         if self.bar is not None and self.job is not None:
             self.bar.update(self.job, advance=1, failed=self.failed, diverged=self.diverged)
 
 
 def _executor(workers: int, scheduler: str | None) -> Executor:
-    from ..run.executors import DaskExecutor, ProcessExecutor
+    """The process pool, or the Dask cluster (refused as a usage error when it does not answer in time)."""
+    from ..run.executors import CONNECT_TIMEOUT, DaskExecutor, ProcessExecutor
 
     if scheduler is None:
         return ProcessExecutor(workers)
-    return DaskExecutor(scheduler, workers)
+    try:
+        return DaskExecutor(scheduler, workers)
+    except (OSError, TimeoutError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise usage_error(
+            f"--scheduler {scheduler}: no Dask scheduler answered within {CONNECT_TIMEOUT:g} s ({reason})"
+        ) from None
 
 
 def _print_summary(frame, root: Path) -> None:
     from rich.table import Table
 
     from ..sim.metrics import sci
-    from ..store.sweep_summary import controller_table
+    from ..store.sweep_summary import CONTROLLER_COLUMNS, controller_table
     from .app import console
 
     table = Table(title=f"{root}: max RMS error over the DOFs (ok runs)", title_justify="left")
-    columns = ("controller", "runs", "ok", "diverged", "failed", "missing", "median", "p25", "p75", "min", "max")
+    columns = CONTROLLER_COLUMNS
     for c in columns:
         table.add_column(c, justify="left" if c == "controller" else "right")
     for row in controller_table(frame).to_dict("records"):
@@ -148,32 +171,58 @@ def sweep(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no summary table.")] = False,
 ) -> None:
     """`spacectl sweep` (help text: _SWEEP_HELP)."""
-    from ..run.execute import run_prepared
+    from ..run.executors import scheduler_problem, stop_helpers
     from ..run.expand import load_sweep
     from ..store.runs import store_root_problem
-    from ..store.sweep import SweepStoreError, prepare
 
     if (problem := store_root_problem(out)) is not None:
         raise usage_error(f"--out {out}: {problem}")
+    if scheduler is not None and (problem := scheduler_problem(scheduler)) is not None:
+        raise usage_error(f"--scheduler {scheduler}: {problem}")
     loaded, _ = load_sweep(sweep_file)
-    try:
-        root = prepare(loaded, out, resume)
-    except SweepStoreError as exc:
-        raise usage_error(str(exc)) from None
+    again = shlex.join(["spacectl", "sweep", str(sweep_file), "--out", str(out), "--resume"])
     progress = _Progress(show=not quiet)
     try:
-        with _executor(workers, scheduler) as executor, progress.running():
-            result = run_prepared(loaded, root, executor, started=progress.started, done=progress.done)
-    except KeyboardInterrupt:
-        typer.echo(
-            f"interrupted: the finished runs are stored in {root}; "
-            f"spacectl sweep {sweep_file} --out {out} --resume runs the rest",
-            err=True,
-        )
-        raise typer.Exit(interrupted(signal.SIGINT)) from None
-    frame = result.frame
-    if not quiet and frame is not None:
-        _print_summary(frame, root)
-        typer.echo(f"wrote {root / 'summary.parquet'} and {root / 'summary.md'}")
-    if frame is not None and (frame["status"] != Status.OK).any():
+        _run(loaded, out, resume, _executor(workers, scheduler), progress, quiet, again)
+    finally:
+        stop_helpers()  # the forkserver and the resource tracker: no process outlives the command
+
+
+def _run(
+    loaded: Sweep, out: Path, resume: bool, executor: Executor, progress: _Progress, quiet: bool, again: str
+) -> None:
+    """The sweep on ``executor`` (already reached: before anything is written), then its summary and exit."""
+    from ..run.execute import SweepInterrupted, run_prepared
+    from ..store.sweep import SweepStoreError, open_sweep
+
+    with executor:
+        try:
+            with open_sweep(loaded, out, resume) as root, progress.running():
+                result = run_prepared(
+                    loaded, root, executor, started=progress.started, done=progress.done,
+                    retrying=progress.retrying, redoing=progress.redoing,
+                )  # fmt: skip
+        except SweepStoreError as exc:
+            raise usage_error(str(exc)) from None
+        except SweepInterrupted as exc:
+            _finish(exc.result, quiet)
+            stored = sum(o.status.stored for o in exc.result.outcomes)
+            name = signal.Signals(exc.signum).name
+            typer.echo(
+                f"interrupted ({name}): {stored} runs stored in this run, {len(exc.result.unstored)} not; "
+                f"the finished runs are in {exc.result.root}; {again} runs the rest",
+                err=True,
+            )
+            raise typer.Exit(interrupted(exc.signum)) from None
+    _finish(result, quiet)
+    if result.unstored:
+        typer.echo(f"{len(result.unstored)} runs not stored: {again} makes them again", err=True)
+    if result.frame is not None and (result.frame["status"] != Status.OK).any():
         raise typer.Exit(Exit.FAILED)
+
+
+def _finish(result: SweepResult, quiet: bool) -> None:
+    """The summary table (unless ``quiet``) and where the summary files are."""
+    if not quiet and result.frame is not None:
+        _print_summary(result.frame, result.root)
+        typer.echo(f"wrote {result.root / 'summary.parquet'} and {result.root / 'summary.md'}")

@@ -33,19 +33,23 @@ import contextlib
 import functools
 import os
 import sys
+import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ..files.errors import exception_line
+from ..sim.result import Status
 from ..store.runs import store_root_problem
-from ..store.sweep import prepare
+from ..store.sweep import open_sweep, read_manifest, store_state
 from ..store.sweep_summary import write_summary
-from .executors import Executor, ThreadExecutor, cpu_workers, run_all
-from .interrupts import StopRequest, trapped
+from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
+from .interrupts import HARD_STOP, StopRequest, trapped
 from .plan import Plan, PlanError, load_scenarios, plan_runs, plan_sweep
 from .record import prepare_recording
-from .worker import Outcome, Watcher, make_run
+from .worker import Job, Outcome, Watcher, make_remote_run, make_run
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -53,11 +57,24 @@ if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
     from .expand import Sweep
 
-__all__ = ["RunsInterrupted", "SweepResult", "execute", "run_prepared", "run_scenarios", "run_sweep", "run_threads"]
+__all__ = [
+    "RunsInterrupted",
+    "SweepInterrupted",
+    "SweepResult",
+    "execute",
+    "run_prepared",
+    "run_scenarios",
+    "run_sweep",
+    "run_threads",
+]
 
 
 def _nothing(_outcome: Outcome) -> None:
     pass
+
+
+POLL = 0.1  # s: how often the loop looks at the stop request while runs are in progress
+RETRIES = 1  # a run whose worker died is made again this many times, then left for --resume
 
 
 def execute(
@@ -67,12 +84,85 @@ def execute(
     stop: StopRequest | None = None,
     watcher: Watcher | None = None,
     done: Callable[[Outcome], None] = _nothing,
+    retrying: Callable[[Job, str], None] = lambda _job, _why: None,
 ) -> list[Outcome]:
     """Make the plan's runs to do on ``executor``, ``done(outcome)`` as each finishes; returns every job's
     outcome in the plan's order (those done before included). An executor in this process is given the
-    ``stop`` request and the ``watcher``; a pool or a cluster gets the jobs alone (pickled)."""
-    work = functools.partial(make_run, stop=stop, watcher=watcher) if executor.in_process else make_run
-    return plan.outcomes(run_all(executor, work, plan.todo, lambda _job, outcome: done(outcome)))
+    ``stop`` request and the ``watcher``; a pool or a cluster gets the jobs alone (pickled), and the loop
+    carries the request out for it (:func:`_drive`). ``retrying(job, why)``: a run lost with its worker is
+    made again."""
+    work = functools.partial(make_run, stop=stop, watcher=watcher) if executor.in_process else make_remote_run
+    return plan.outcomes(_drive(executor, work, plan.todo, stop, done, retrying))
+
+
+def _drive(
+    executor: Executor,
+    work: Callable[[Job], Outcome],
+    jobs: list[Job],
+    stop: StopRequest | None,
+    done: Callable[[Outcome], None],
+    retrying: Callable[[Job, str], None],
+) -> list[Outcome]:
+    """``work(job)`` of every job on ``executor``, as many at once as it has workers (so that a job
+    submitted is a job started). After a first signal no job is submitted (``not run``); once the runs in
+    progress are to be abandoned (a second signal, or the grace period over) the executor asks them to stop
+    between chunks, and after :data:`~spacectl.run.interrupts.HARD_STOP` more seconds ends them. A job whose
+    worker died is made again (:data:`RETRIES`), then fails with the reason; a job never raises here."""
+    outcomes: dict[int, Outcome] = {}
+    waiting = deque(range(len(jobs)))
+    running: dict[Any, tuple[int, int]] = {}  # future -> (job index, tries)
+    abandoned_at: float | None = None
+    ended = False
+
+    def record(i: int, outcome: Outcome) -> None:
+        outcomes[i] = outcome
+        done(outcome)
+
+    try:
+        while waiting or running:
+            if stop is not None and stop.no_new_runs():
+                while waiting:
+                    i = waiting.popleft()
+                    record(i, Outcome(jobs[i].name, jobs[i].controller, Status.NOT_RUN))
+            while waiting and len(running) < executor.workers:
+                i = waiting.popleft()
+                running[executor.submit(work, jobs[i])] = (i, 0)
+            if stop is not None and stop.abandon():
+                if abandoned_at is None:
+                    abandoned_at = time.monotonic()
+                    executor.abandon()
+                elif not ended and time.monotonic() - abandoned_at > HARD_STOP:
+                    executor.terminate(list(running))
+                    ended = True
+            if not running:
+                continue
+            for future in executor.finished(list(running), POLL):
+                i, tries = running.pop(future)
+                outcome, lost = _outcome(future, jobs[i], abandoned_at is not None)
+                if lost is not None and tries < RETRIES and not (stop is not None and stop.no_new_runs()):
+                    retrying(jobs[i], lost)
+                    running[executor.submit(work, jobs[i])] = (i, tries + 1)
+                    continue
+                record(i, outcome)
+    except BaseException:
+        executor.terminate(list(running))
+        raise
+    return [outcomes[i] for i in range(len(jobs))]
+
+
+def _outcome(future: Any, job: Job, abandoning: bool) -> tuple[Outcome, str | None]:
+    """The outcome of a finished future, and why its worker was lost (None: it was not)."""
+    if future.cancelled():
+        return Outcome(job.name, job.controller, Status.ABANDONED if abandoning else Status.NOT_RUN), None
+    try:
+        return future.result(), None
+    except WorkerLost as exc:
+        if abandoning:
+            return Outcome(job.name, job.controller, Status.ABANDONED), None
+        tried = f"{exc}, twice" if RETRIES else str(exc)
+        return Outcome(job.name, job.controller, Status.ERROR, error=tried), str(exc)
+    except Exception as exc:  # an executor's own failure (a Dask worker killed too often, ...): this run's
+        return Outcome(job.name, job.controller, Status.ERROR, error=exception_line(exc)), None
 
 
 def run_threads(
@@ -142,12 +232,28 @@ def run_scenarios(
 
 @dataclass
 class SweepResult:
-    """A sweep's directory, what this invocation ran, how many runs were already stored, and the summary."""
+    """A sweep's directory, what this invocation ran, how many runs were already stored, the damaged runs it
+    made again (``{"sample/controller": why}``), and the summary."""
 
     root: Path
     outcomes: list[Outcome] = field(default_factory=list)
     skipped: int = 0
+    damaged: dict[str, str] = field(default_factory=dict)
     frame: pd.DataFrame | None = None
+
+    @property
+    def unstored(self) -> list[Outcome]:
+        """The runs of this invocation that are not stored (failed, lost, abandoned, not run): --resume's."""
+        return [o for o in self.outcomes if not o.status.stored]
+
+
+class SweepInterrupted(RunsInterrupted):
+    """SIGINT or SIGTERM stopped :func:`run_sweep`: the runs in progress finished (or were abandoned), none
+    started after, the summary was written; ``result``: the sweep as it stands."""
+
+    def __init__(self, result: SweepResult, signum: int) -> None:
+        self.result = result
+        super().__init__(result.outcomes, signum)
 
 
 def run_sweep(
@@ -158,15 +264,22 @@ def run_sweep(
     resume: bool = False,
     started: Callable[[int, int], None] = lambda _todo, _stored: None,
     done: Callable[[Outcome], None] = _nothing,
+    retrying: Callable[[Job, str], None] = lambda _job, _why: None,
+    redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
 ) -> SweepResult:
-    """Run the sweep's missing runs on ``executor`` and write its summary (also when interrupted).
+    """Run the sweep's missing (and damaged) runs on ``executor`` and write its summary (also when interrupted).
 
-    ``started(todo, stored)`` is called once the plan is known, ``done(outcome)`` after each run.
-    Raises :class:`~spacectl.store.sweep.SweepStoreError` when ``out`` holds another or a changed sweep.
+    ``started(todo, stored)`` is called once the plan is known (after ``redoing({"sample/controller": why})``
+    when damaged runs are to be made again), ``done(outcome)`` after each run, ``retrying(job, why)`` when a
+    run lost with its worker is made again. The store
+    is locked while the sweep runs. Raises :class:`~spacectl.store.sweep.SweepStoreError` when ``out`` holds
+    another or a changed sweep (or another process runs it), :class:`SweepInterrupted` after SIGINT or SIGTERM.
     """
-    root = prepare(sweep, out, resume)
-    return run_prepared(sweep, root, executor, started=started, done=done, command=command)
+    with open_sweep(sweep, out, resume) as root:
+        return run_prepared(
+            sweep, root, executor, started=started, done=done, retrying=retrying, redoing=redoing, command=command
+        )
 
 
 def run_prepared(
@@ -176,11 +289,22 @@ def run_prepared(
     *,
     started: Callable[[int, int], None] = lambda _todo, _stored: None,
     done: Callable[[Outcome], None] = _nothing,
+    retrying: Callable[[Job, str], None] = lambda _job, _why: None,
+    redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
 ) -> SweepResult:
-    """:func:`run_sweep` in a directory :func:`~spacectl.store.sweep.prepare` has made ready."""
-    plan = plan_sweep(sweep, root, sys.argv if command is None else command)
-    result = SweepResult(root, skipped=len(plan.done))
+    """:func:`run_sweep` in a directory :func:`~spacectl.store.sweep.open_sweep` has made ready (and locks).
+
+    SIGINT and SIGTERM are requests while it runs (:mod:`spacectl.run.interrupts`): the runs in progress
+    finish (at most the grace period, then they are abandoned), none starts, the summary is written, then
+    :class:`SweepInterrupted` is raised."""
+    state = store_state(root, read_manifest(root))
+    plan = plan_sweep(sweep, root, sys.argv if command is None else command, state)
+    result = SweepResult(
+        root, skipped=len(plan.done), damaged={f"{s}/{c}": why for (s, c), why in state.damaged.items()}
+    )
+    if result.damaged:
+        redoing(result.damaged)
     started(len(plan.todo), len(plan.done))
 
     def finished(outcome: Outcome) -> None:
@@ -190,11 +314,14 @@ def run_prepared(
     def errors() -> dict[tuple[str, str], str]:
         return {(o.name, o.controller): o.error for o in result.outcomes if o.error}
 
-    try:
-        execute(plan, executor, done=finished)
-    except BaseException:
-        with contextlib.suppress(Exception):  # the summary of what is stored; never hides what stopped us
-            write_summary(root, errors())
-        raise
-    result.frame = write_summary(root, errors())
+    with trapped(hard_stop=False) as stop:
+        try:
+            execute(plan, executor, stop=stop, done=finished, retrying=retrying)
+        except BaseException:
+            with contextlib.suppress(Exception):  # the summary of what is stored; never hides what stopped us
+                write_summary(root, errors())
+            raise
+        result.frame = write_summary(root, errors())
+    if stop.signum is not None:
+        raise SweepInterrupted(result, stop.signum)
     return result

@@ -1,42 +1,67 @@
-"""Executors: where runs execute, behind one small interface (``submit``, ``as_completed``).
+"""Executors: where runs execute, behind one small interface (``submit``, ``finished``, ``cancel``, ``abandon``,
+``terminate``, ``close``).
 
 - :class:`ThreadExecutor`: threads of this process (``spacectl run``; the compiled loop releases the GIL,
   so runs use every core without new processes and share the scenarios already loaded);
-- :class:`ProcessExecutor`: a local process pool (sweeps; a ``forkserver`` context on Linux, ``spawn``
-  elsewhere: never a plain fork of a process that has numba's threads and caches loaded);
+- :class:`ProcessExecutor`: a local pool of worker processes (sweeps; started by ``forkserver`` on Linux,
+  ``spawn`` elsewhere: never a plain fork of a process that has numba's threads and caches loaded);
 - :class:`DaskExecutor`: a Dask cluster, by scheduler address or an in-process ``LocalCluster``
   (``pip install 'spacectl[dask]'``, the ``distributed`` package).
 
-:func:`run_all` is the one submit / as-completed loop every caller uses, whichever executor it is given.
-Work functions sent to the process pool or Dask must be importable module-level functions with
-picklable arguments and results.
+The process pool is spacectl's own, so that what happens to one worker costs its job only:
+
+- a worker that dies (killed, out of memory) fails its own future with :class:`WorkerLost` and is replaced;
+  the other workers' jobs go on (a :class:`concurrent.futures.ProcessPoolExecutor` marks itself broken and
+  kills every worker instead);
+- workers ignore SIGINT and SIGTERM (Ctrl-C reaches the whole process group, systemd signals the whole
+  cgroup): the parent decides what the signal means, asks the jobs to stop between two chunks of samples
+  (:meth:`~Executor.abandon`, a flag in shared memory) and kills the stragglers (:meth:`~Executor.terminate`);
+- each worker watches its parent (a pidfd on Linux) and exits at once when the parent is gone, so no
+  worker outlives a parent killed by SIGKILL.
+
+Work functions sent to the process pool or Dask must be importable module-level functions with picklable
+arguments and results.
 """
 
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import logging
 import multiprocessing
+import multiprocessing.connection
 import os
+import re
+import select
+import signal
 import sys
+import threading
+import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections import deque
+from collections.abc import Callable, Sequence
 from typing import Any, TypeVar
 
 __all__ = [
+    "CONNECT_TIMEOUT",
+    "LOCAL",
     "DaskExecutor",
     "Executor",
     "ProcessExecutor",
     "ThreadExecutor",
+    "WorkerLost",
+    "abandon_requested",
     "cpu_workers",
-    "run_all",
+    "scheduler_problem",
+    "stop_helpers",
 ]
 
-T = TypeVar("T")
 R = TypeVar("R")
 
 LOCAL = "local"  # DaskExecutor's address for a LocalCluster of its own, one process per worker
 PRELOAD = ("spacectl.run.worker",)  # imported once by the forkserver, so each worker starts warm
+CONNECT_TIMEOUT = 5.0  # s: a Dask scheduler that does not answer within this is refused
+STOP_WAIT = 5.0  # s: a worker asked to exit (idle) that has not exited by then is killed
 
 
 def cpu_workers(requested: int = 0) -> int:
@@ -49,8 +74,27 @@ def cpu_workers(requested: int = 0) -> int:
         return max(1, os.cpu_count() or 1)
 
 
+class WorkerLost(RuntimeError):  # noqa: N818  (it is what happened, not an error of the caller)
+    """The worker process making a job died before it answered (killed, out of memory, crashed)."""
+
+    def __init__(self, pid: int | None, exitcode: int | None) -> None:
+        self.pid, self.exitcode = pid, exitcode
+        if exitcode is not None and exitcode < 0:
+            how = f"killed by {_signal_name(-exitcode)}"
+        else:
+            how = f"exit status {exitcode}"
+        super().__init__(f"its worker process (pid {pid}) died ({how})")
+
+
+def _signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
 class Executor(ABC):
-    """Somewhere to run functions: ``submit(fn, *args)`` gives a future, ``as_completed`` yields them done."""
+    """Somewhere to run functions: ``submit(fn, *args)`` gives a future, ``finished`` the ones done."""
 
     workers: int
     in_process: bool = False  # whether the work runs in this process (and may share its objects)
@@ -59,14 +103,23 @@ class Executor(ABC):
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
         """Start ``fn(*args)``; returns a future whose ``result()`` is its value (or raises its exception)."""
 
-    @abstractmethod
-    def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]:
-        """The futures in the order they finish."""
+    def finished(self, futures: Sequence[Any], timeout: float) -> list[Any]:
+        """The futures of ``futures`` that are done, waiting up to ``timeout`` seconds for the first one."""
+        return list(cf.wait(futures, timeout=timeout, return_when=cf.FIRST_COMPLETED).done)
 
     def cancel(self, futures: Sequence[Any]) -> None:
         """Drop the futures not started yet (running ones finish or die with their worker)."""
         for future in futures:
             future.cancel()
+
+    def abandon(self) -> None:
+        """Ask the jobs in progress to stop between two chunks of samples (an executor in this process
+        has nothing to do: its jobs poll the stop request themselves)."""
+        return
+
+    def terminate(self, futures: Sequence[Any]) -> None:
+        """End the jobs of ``futures`` still running, at once (where the executor can)."""
+        return
 
     @abstractmethod
     def close(self) -> None:
@@ -79,22 +132,7 @@ class Executor(ABC):
         self.close()
 
 
-class _PoolExecutor(Executor):
-    """An executor over a :mod:`concurrent.futures` pool."""
-
-    pool: cf.Executor
-
-    def submit(self, fn: Callable[..., R], /, *args: Any) -> cf.Future[R]:
-        return self.pool.submit(fn, *args)
-
-    def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]:
-        return cf.as_completed(futures)
-
-    def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
-
-
-class ThreadExecutor(_PoolExecutor):
+class ThreadExecutor(Executor):
     """``workers`` threads of this process (0: one per CPU)."""
 
     in_process = True
@@ -103,30 +141,284 @@ class ThreadExecutor(_PoolExecutor):
         self.workers = cpu_workers(workers)
         self.pool = cf.ThreadPoolExecutor(max_workers=self.workers)
 
+    def submit(self, fn: Callable[..., R], /, *args: Any) -> cf.Future[R]:
+        return self.pool.submit(fn, *args)
 
-class ProcessExecutor(_PoolExecutor):
-    """A local pool of ``workers`` processes (0: one per CPU), started by forkserver (Linux) or spawn."""
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+# -- the process pool -------------------------------------------------------------------------------------
+
+
+_ABANDON: Any = None  # in a worker process: the pool's shared flag (abandon_requested)
+
+
+def abandon_requested() -> bool:
+    """In a worker of a :class:`ProcessExecutor`: whether the parent asked the job in progress to stop."""
+    return _ABANDON is not None and bool(_ABANDON.value)
+
+
+def _serve(conn: multiprocessing.connection.Connection, parent: int, abandon: Any) -> None:
+    """A worker process: jobs ``(fn, args)`` in, ``(True, result)`` or ``(False, exception)`` out, until
+    ``None``, the end of the pipe or the death of ``parent``."""
+    global _ABANDON
+    for s in (signal.SIGINT, signal.SIGTERM):  # the parent decides what a signal means
+        signal.signal(s, signal.SIG_IGN)
+    _ABANDON = abandon
+    _watch(parent)
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        fn, args = task
+        try:
+            reply: tuple[bool, Any] = (True, fn(*args))
+        except BaseException as exc:
+            reply = (False, exc)
+        try:
+            conn.send(reply)
+        except (EOFError, OSError):
+            return
+        except Exception as exc:  # a result or an exception that does not pickle
+            conn.send((False, RuntimeError(f"the result could not be sent back ({type(exc).__name__}: {exc})")))
+
+
+def _watch(parent: int) -> None:
+    """Exit this process at once when ``parent`` ends: a thread blocked on its pidfd (Linux), or, where
+    there is none, polling for this process's own parent to change (the parent itself under spawn; the
+    forkserver, which ends with the parent, under forkserver)."""
+    try:
+        fd: int | None = os.pidfd_open(parent)
+    except ProcessLookupError:
+        os._exit(1)
+    except (AttributeError, OSError):
+        fd = None
+    first = os.getppid()
+
+    def wait() -> None:
+        if fd is not None:
+            select.select([fd], [], [])
+        else:
+            while os.getppid() == first:
+                time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=wait, name="spacectl-watch-parent", daemon=True).start()
+
+
+class _Slot:
+    """One worker process, its end of the pipe, and the future of the job it is making (None: idle)."""
+
+    def __init__(self, process: Any, conn: multiprocessing.connection.Connection) -> None:
+        self.process, self.conn = process, conn
+        self.future: cf.Future[Any] | None = None
+
+
+class ProcessExecutor(Executor):
+    """A local pool of ``workers`` processes (0: one per CPU), started when there is work for them, each
+    replaced when it dies; a dead worker fails its own job only (:class:`WorkerLost`)."""
 
     def __init__(self, workers: int = 0) -> None:
         self.workers = cpu_workers(workers)
         method = "forkserver" if sys.platform.startswith("linux") else "spawn"
-        context = multiprocessing.get_context(method)
+        self._context = multiprocessing.get_context(method)
         if method == "forkserver":
-            context.set_forkserver_preload(list(PRELOAD))
-        self.pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=context)
+            self._context.set_forkserver_preload(list(PRELOAD))
+        self._abandon = self._context.RawValue("b", 0)
+        self._queue: deque[tuple[cf.Future[Any], Callable[..., Any], tuple[Any, ...]]] = deque()
+        self._slots: list[_Slot] = []
+        self._lock = threading.Lock()
+        self._wake_r, self._wake_w = multiprocessing.Pipe(duplex=False)
+        self._closing = False
+        self._manager: threading.Thread | None = None
+
+    def submit(self, fn: Callable[..., R], /, *args: Any) -> cf.Future[R]:
+        future: cf.Future[R] = cf.Future()
+        with self._lock:
+            if self._closing:
+                raise RuntimeError("the process pool is closed")
+            self._queue.append((future, fn, args))
+            if self._manager is None:
+                self._manager = threading.Thread(target=self._manage, name="spacectl-pool", daemon=True)
+                self._manager.start()
+        self._wake()
+        return future
+
+    def abandon(self) -> None:
+        self._abandon.value = 1
+
+    def terminate(self, futures: Sequence[Any] = ()) -> None:
+        """Kill every worker that is making a job (their futures fail with :class:`WorkerLost`)."""
+        with self._lock:
+            busy = [slot.process for slot in self._slots if slot.future is not None]
+        for process in busy:
+            _kill(process)
+
+    def close(self) -> None:
+        """Drop the jobs not started, wait for those in progress, then end every worker."""
+        with self._lock:
+            self._closing = True
+            for future, _fn, _args in self._queue:
+                future.cancel()
+            self._queue.clear()
+        self._wake()
+        try:
+            if self._manager is not None:
+                self._manager.join()
+        except BaseException:
+            self.terminate()
+            raise
+        finally:
+            self._stop_workers()
+
+    def _stop_workers(self) -> None:
+        with self._lock:
+            slots, self._slots = self._slots, []
+        for slot in slots:
+            with contextlib.suppress(OSError, ValueError):
+                slot.conn.send(None)
+        deadline = time.monotonic() + STOP_WAIT
+        for slot in slots:
+            slot.process.join(max(0.0, deadline - time.monotonic()))
+            if slot.process.exitcode is None:
+                _kill(slot.process)
+                slot.process.join()
+            slot.conn.close()
+
+    def _wake(self) -> None:
+        with contextlib.suppress(OSError, ValueError):
+            self._wake_w.send(None)
+
+    def _start(self) -> _Slot:
+        conn, child = self._context.Pipe()
+        process = self._context.Process(target=_serve, args=(child, os.getpid(), self._abandon), name="spacectl-worker")
+        process.start()
+        child.close()
+        slot = _Slot(process, conn)
+        self._slots.append(slot)
+        return slot
+
+    def _dispatch(self) -> None:
+        """Give the waiting jobs to idle workers, starting workers up to ``workers`` (under the lock)."""
+        while self._queue:
+            slot = next((s for s in self._slots if s.future is None), None)
+            if slot is None:
+                if len(self._slots) >= self.workers:
+                    return
+                slot = self._start()
+            future, fn, args = self._queue.popleft()
+            if not future.set_running_or_notify_cancel():
+                continue
+            slot.future = future
+            try:
+                slot.conn.send((fn, args))
+            except OSError:  # the worker died just now: its sentinel says so and fails the future
+                pass
+            except Exception as exc:  # the job does not pickle: nothing was sent
+                slot.future = None
+                future.set_exception(exc)
+
+    def _manage(self) -> None:
+        """The pool's thread: dispatches jobs, collects answers, notices dead workers."""
+        while True:
+            with self._lock:
+                self._dispatch()
+                if self._closing and not self._queue and all(s.future is None for s in self._slots):
+                    return
+                slots = list(self._slots)
+            waitables: list[Any] = [self._wake_r, *(s.conn for s in slots), *(s.process.sentinel for s in slots)]
+            ready = set(multiprocessing.connection.wait(waitables, timeout=1.0))
+            if self._wake_r in ready:
+                while self._wake_r.poll():
+                    self._wake_r.recv()
+            for slot in slots:
+                if slot.conn in ready or slot.process.sentinel in ready:
+                    self._collect(slot)
+
+    def _collect(self, slot: _Slot) -> None:
+        """An answer from ``slot``'s worker, or its death."""
+        try:
+            if slot.conn.poll():
+                ok, value = slot.conn.recv()
+                with self._lock:
+                    future, slot.future = slot.future, None
+                if future is not None:
+                    future.set_result(value) if ok else future.set_exception(value)
+                return
+        except (EOFError, OSError):
+            pass
+        except Exception as exc:  # an answer that does not unpickle
+            with self._lock:
+                future, slot.future = slot.future, None
+            if future is not None:
+                future.set_exception(RuntimeError(f"the answer could not be read ({type(exc).__name__}: {exc})"))
+            return
+        slot.process.join(1.0)
+        if slot.process.exitcode is None:
+            return  # the pipe closed but the process lives on: its sentinel comes next
+        with self._lock:
+            if slot in self._slots:
+                self._slots.remove(slot)
+            future, slot.future = slot.future, None
+        slot.conn.close()
+        if future is not None:
+            future.set_exception(WorkerLost(slot.process.pid, slot.process.exitcode))
+
+
+def stop_helpers() -> None:
+    """End this process's multiprocessing helpers (the forkserver, the resource tracker) and reap them, once
+    its pools are closed, so that a command leaves no process behind, not even for a moment; they start
+    again if a pool needs them (private ``_stop`` methods, present since Python 3.8: skipped if gone)."""
+    from multiprocessing import forkserver, resource_tracker
+
+    for helper in (getattr(forkserver, "_forkserver", None), getattr(resource_tracker, "_resource_tracker", None)):
+        stop = getattr(helper, "_stop", None)
+        if callable(stop):
+            with contextlib.suppress(Exception):
+                stop()
+
+
+def _kill(process: Any) -> None:
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        process.kill()
+
+
+# -- Dask -------------------------------------------------------------------------------------------------
+
+
+_ADDRESS = re.compile(r"tcp://(?P<host>\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9_.-]+):(?P<port>[0-9]{1,5})")
+
+
+def scheduler_problem(address: str) -> str | None:
+    """Why ``address`` is not one :class:`DaskExecutor` takes (``tcp://HOST:PORT`` or ``local``), or None."""
+    if address == LOCAL:
+        return None
+    match = _ADDRESS.fullmatch(address)
+    if match is None:
+        return "expected a Dask scheduler's address, tcp://HOST:PORT, or 'local' for a LocalCluster"
+    if not 0 < int(match["port"]) < 65536:
+        return f"port {match['port']} is not between 1 and 65535"
+    return None
 
 
 class DaskExecutor(Executor):
-    """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``), a cluster object (a
-    ``distributed.LocalCluster``, say) that this executor uses but does not close, or ``"local"``: a
-    LocalCluster of ``workers`` single-threaded processes (0: one per CPU) that it starts and closes."""
+    """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``, which must answer within
+    ``timeout`` seconds), a cluster object (a ``distributed.LocalCluster``, say) that this executor uses but
+    does not close, or ``"local"``: a LocalCluster of ``workers`` single-threaded processes (0: one per CPU)
+    that it starts and closes."""
 
-    def __init__(self, address: str | Any, workers: int = 0) -> None:
+    def __init__(self, address: str | Any, workers: int = 0, timeout: float = CONNECT_TIMEOUT) -> None:
         try:
             from distributed import Client, LocalCluster
         except ImportError:
             needs = "the Dask executor needs the distributed package: pip install 'spacectl[dask]'"
             raise RuntimeError(needs) from None
+        if isinstance(address, str) and (problem := scheduler_problem(address)) is not None:
+            raise ValueError(f"{address}: {problem}")
         self.cluster = None
         if address == LOCAL:
             self.cluster = LocalCluster(
@@ -137,47 +429,32 @@ class DaskExecutor(Executor):
                 silence_logs=logging.ERROR,
             )
             address = self.cluster
-        self.client = Client(address)
+        try:
+            self.client = Client(address, timeout=timeout)
+        except BaseException:
+            if self.cluster is not None:
+                self.cluster.close()
+            raise
         self.workers = max(1, sum(self.client.nthreads().values()))
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
         return self.client.submit(fn, *args, pure=False)
 
-    def as_completed(self, futures: Sequence[Any]) -> Iterator[Any]:
-        from distributed import as_completed
+    def finished(self, futures: Sequence[Any], timeout: float) -> list[Any]:
+        from distributed import wait
 
-        return iter(as_completed(futures))
+        with contextlib.suppress(TimeoutError):
+            wait(list(futures), timeout=timeout, return_when="FIRST_COMPLETED")
+        return [f for f in futures if f.done()]
 
     def cancel(self, futures: Sequence[Any]) -> None:
+        self.client.cancel(list(futures))
+
+    def terminate(self, futures: Sequence[Any]) -> None:
+        """Cancel the running jobs (a task already running on a worker may still finish and store its run)."""
         self.client.cancel(list(futures))
 
     def close(self) -> None:
         self.client.close()
         if self.cluster is not None:
             self.cluster.close()
-
-
-def run_all(
-    executor: Executor,
-    fn: Callable[[T], R],
-    items: Iterable[T],
-    done: Callable[[T, R], None] = lambda _item, _result: None,
-) -> list[R]:
-    """``fn(item)`` for every item on ``executor``; ``done(item, result)`` as each finishes; results in order.
-
-    ``fn`` must not raise for an item it could not do (return an outcome saying so): an exception
-    stops the whole batch, and an interrupt (Ctrl-C) cancels what has not started, then propagates.
-    """
-    items = list(items)
-    futures = [executor.submit(fn, item) for item in items]
-    index = {f: i for i, f in enumerate(futures)}
-    results: dict[int, R] = {}
-    try:
-        for future in executor.as_completed(futures):
-            i = index[future]
-            results[i] = future.result()
-            done(items[i], results[i])
-    except BaseException:
-        executor.cancel([f for i, f in enumerate(futures) if i not in results])
-        raise
-    return [results[i] for i in range(len(items))]

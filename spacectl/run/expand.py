@@ -31,7 +31,8 @@ from ..scenario.load import ScenarioSource
 from ..scenario.overrides import Override
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
-from ..store.provenance import canonical_json, scenario_digest
+from ..store.provenance import scenario_digest
+from ..store.sweep import sweep_fingerprint
 
 __all__ = ["Sample", "Sweep", "load_sweep"]
 
@@ -58,6 +59,8 @@ class Sweep:
     scenario_sha256: str
     robot_sha256: str | None
     positions: dict[tuple[Hashable, ...], tuple[int, int]]  # sweep-file positions of axes and values
+    document: dict | None = None  # the base scenario resolved as checked (robot inline): what the runs run
+    robot_file: Path | None = None  # the robot file the document's robot was read from (None: inline)
 
     @property
     def name(self) -> str:
@@ -109,14 +112,8 @@ class Sweep:
 
     def fingerprint(self) -> str:
         """sha256 of what the sweep will run: the sweep file, the base scenario and robot, the samples."""
-        plan = {
-            "sweep_sha256": self.file_sha256,
-            "scenario_sha256": self.scenario_sha256,
-            "robot_sha256": self.robot_sha256,
-            "controllers": list(self.controllers),
-            "samples": [{"id": s.id, "values": s.values} for s in self.samples],
-        }
-        return hashlib.sha256(canonical_json(plan).encode()).hexdigest()
+        samples = [{"id": s.id, "values": s.values} for s in self.samples]
+        return sweep_fingerprint(self.file_sha256, self.scenario_sha256, self.robot_sha256, self.controllers, samples)
 
 
 def load_sweep(path: str | os.PathLike[str]) -> tuple[Sweep, ScenarioSource]:
@@ -148,6 +145,8 @@ def load_sweep(path: str | os.PathLike[str]) -> tuple[Sweep, ScenarioSource]:
         scenario_sha256=scenario_digest(base),
         robot_sha256=scenario_digest(base["robot"]),  # the robot inline in the resolved document
         positions=positions,
+        document=base,
+        robot_file=source.merged().robot_path(),
     )
     _check_samples(sweep, source)
     return sweep, source

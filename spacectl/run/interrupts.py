@@ -12,6 +12,11 @@ The main thread therefore never unwinds while worker threads are inside compiled
 Ctrl-C end in a segmentation fault). Should the work not end within :data:`HARD_STOP` seconds of the
 second signal (numba compiling), the process exits at once. The exit status is 128 + the signal number:
 130 for SIGINT, 143 for SIGTERM.
+
+A sweep's worker processes ignore both signals (:mod:`spacectl.run.executors`): the parent's request is
+carried out for them by the execute loop (:func:`spacectl.run.execute.execute`), which stops submitting,
+asks the runs in progress to stop once they are to be abandoned (a flag the workers' runs poll between
+chunks) and kills the workers still busy :data:`HARD_STOP` seconds later; then the summary is written.
 """
 
 from __future__ import annotations
@@ -89,13 +94,14 @@ class StopRequest:
 
 
 @contextlib.contextmanager
-def trapped(grace: float = GRACE) -> Iterator[StopRequest]:
+def trapped(grace: float = GRACE, hard_stop: bool = True) -> Iterator[StopRequest]:
     """Record SIGINT and SIGTERM in a :class:`StopRequest` instead of raising (main thread only; elsewhere
-    the request is returned but no handler is installed)."""
+    the request is returned but no handler is installed). ``hard_stop``: exit :data:`HARD_STOP` seconds
+    after the second signal whatever the threads do (a sweep's loop ends its workers itself instead)."""
     if threading.current_thread() is not threading.main_thread():
         yield StopRequest(grace)
         return
-    request = StopRequest(grace, hard_stop=True)
+    request = StopRequest(grace, hard_stop=hard_stop)
     previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     for s in previous:
         signal.signal(s, lambda signum, _frame: request.receive(signum))

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 from ..files.errors import SpacectlFileError
 from ..sim.result import Status
 from ..store.runs import run_dir
-from ..store.sweep import stored_runs
+from ..store.sweep import StoreState, read_manifest, store_state
 from .worker import Job, Outcome, ScenarioRecipe, exists_error
 
 if TYPE_CHECKING:
@@ -114,21 +114,34 @@ def plan_runs(
     return plan
 
 
-def plan_sweep(sweep: Sweep, root: Path, command: Sequence[str] = ()) -> Plan:
-    """Every (sample, controller) of the sweep, stored as ``root/sample/controller``; those with a stored
-    run are done (``exists``), so that the plan makes exactly the missing runs."""
-    stored = stored_runs(root, sweep)
+def plan_sweep(sweep: Sweep, root: Path, command: Sequence[str] = (), state: StoreState | None = None) -> Plan:
+    """Every (sample, controller) of the sweep, stored as ``root/sample/controller``; those with a sound run
+    (``state``, read from the store when not given) are done (``exists``), so that the plan makes exactly
+    the missing and the damaged runs (replaced: a sweep's jobs are forced, since the sweep owns its store).
+
+    Each job carries the base scenario's document as the sweep checked it and the sample's overrides
+    (:class:`~spacectl.run.worker.ScenarioRecipe`): no worker reads the scenario files again."""
+    from ..files.yamlio import dump_yaml
+
+    if sweep.document is None:
+        raise PlanError(f"sweep {sweep.name!r} has no checked scenario document (load it with load_sweep)")
+    if state is None:
+        state = store_state(root, read_manifest(root))
     fingerprint = sweep.fingerprint()
+    text = dump_yaml(sweep.document)
+    robot_file = None if sweep.robot_file is None else os.path.abspath(sweep.robot_file)
     plan = Plan([])
     for sample in sweep.samples:
-        recipe = ScenarioRecipe(os.fspath(sweep.scenario_path), tuple(sweep.overrides(sample)), fingerprint)
+        recipe = ScenarioRecipe(
+            text, tuple(sweep.overrides(sample)), fingerprint, os.fspath(sweep.scenario_path), robot_file
+        )
         record = {"name": sweep.name, "sample": sample.id, "values": sample.values, "fingerprint": fingerprint}
         for controller in sweep.controllers:
             job = Job(
-                recipe, controller, os.fspath(root), sample.id, timeseries_every=sweep.timeseries_every,
+                recipe, controller, os.fspath(root), sample.id, force=True, timeseries_every=sweep.timeseries_every,
                 provenance={"sweep": record}, command=tuple(command),
             )  # fmt: skip
-            if (sample.id, controller) in stored:
+            if (sample.id, controller) in state.stored:
                 path = str(root / sample.id / controller)
                 plan.done[len(plan.jobs)] = Outcome(sample.id, controller, Status.EXISTS, path=path)
             plan.jobs.append(job)

@@ -3,28 +3,32 @@ an :class:`Outcome` out. ``spacectl run``, ``spacectl sweep`` and :func:`spacect
 their runs with :func:`make_run`.
 
 A job names its scenario either resolved (a :class:`~spacectl.scenario.resolve.Scenario`: threads of the
-process that loaded it) or as a :class:`ScenarioRecipe` (the file and the overrides: a worker process or
-machine loads it, each file's chain once). The worker writes the run directory itself and returns only the
-outcome (status and metrics), so nothing bigger than a metrics record crosses between processes or
-machines. A Dask worker on another machine needs the scenario files and the store at the same paths (a
-shared file system).
+process that loaded it) or as a :class:`ScenarioRecipe` (a sweep's checked document and the sample's
+overrides: a worker process or machine resolves it, never opening the scenario files). The worker writes
+the run directory itself and returns only the outcome (status and metrics), so nothing bigger than a
+metrics record crosses back between processes or machines. A Dask worker on another machine needs the
+store at the same path (a shared file system).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
 from ..files.errors import SpacectlFileError, exception_line
+from ..files.yamlio import parse_yaml
 from ..model import jitcache as _jitcache  # noqa: F401  (numba's cache location, before any kernel module)
 from ..scenario.load import ScenarioSource
 from ..scenario.overrides import Override
 from ..sim.loop import Interrupted
 from ..sim.result import Status
 from ..store.runs import RunExists
+from .executors import abandon_requested
 from .record import record_run
 
 if TYPE_CHECKING:
@@ -32,27 +36,37 @@ if TYPE_CHECKING:
     from ..sim.loop import Progress
     from .interrupts import StopRequest
 
-__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "exists_error", "make_run"]
+__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "exists_error", "make_remote_run", "make_run"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ScenarioRecipe:
-    """A scenario as a worker elsewhere gets it: the file, the overrides, and ``key`` (a sweep's fingerprint),
-    under which each worker process reads the file's extends chain once."""
+    """A scenario as a worker elsewhere gets it: the base scenario's resolved document as the sweep checked
+    it (``text``: every ``extends:`` applied, the robot inline, as YAML), the sample's overrides, and ``key``
+    (a sweep's fingerprint), under which each worker process parses the text once. A worker never opens the
+    scenario or robot files, so a file edited while the sweep runs changes nothing of it: its runs are those
+    of the documents the sweep checked, whose hashes its manifest records. ``source`` and ``robot_file``
+    (the files the document came from) are only recorded in the runs' provenance."""
 
-    path: str
+    text: str
     overrides: tuple[Override, ...] = ()
     key: str = ""
+    source: str = "<sweep>"
+    robot_file: str | None = None
 
     def load(self) -> Scenario:
         """The resolved scenario; raises :class:`SpacectlFileError` as :func:`spacectl.load_scenario` does."""
-        source = _SOURCES.get((self.path, self.key))
+        source = _SOURCES.get(self.key)
         if source is None:
-            source = _SOURCES[self.path, self.key] = ScenarioSource(self.path)
-        return source.load(self.overrides)
+            if len(_SOURCES) >= 8:  # a long-lived Dask worker serves sweep after sweep
+                _SOURCES.clear()
+            source = _SOURCES[self.key] = ScenarioSource(self.source, located=parse_yaml(self.text, self.source))
+        scenario = source.load(self.overrides)
+        robot_file = None if self.robot_file is None else Path(self.robot_file)
+        return dataclasses.replace(scenario, documents=(Path(self.source),), robot_file=robot_file)
 
 
-_SOURCES: dict[tuple[str, str], ScenarioSource] = {}  # per worker process: each chain read once per key
+_SOURCES: dict[str, ScenarioSource] = {}  # per worker process: each sweep's document parsed once
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,3 +180,21 @@ def _record(
         compile_time=recorded.result.compile_time,
         elapsed=time.perf_counter() - start,
     )
+
+
+class _RemoteStop:
+    """The stop request of a pool worker: never before a run (the parent submits no more), the job in
+    progress abandoned when the parent asks (:func:`spacectl.run.executors.abandon_requested`)."""
+
+    @staticmethod
+    def no_new_runs() -> bool:
+        return False
+
+    @staticmethod
+    def abandon() -> bool:
+        return abandon_requested()
+
+
+def make_remote_run(job: Job) -> Outcome:
+    """:func:`make_run` in a worker process or on a Dask worker: abandoned when the pool asks."""
+    return make_run(job, stop=_RemoteStop())  # type: ignore[arg-type]

@@ -6,6 +6,7 @@
                                 robot's sha256, the controllers, the store mode, the axes, every sample
                                 (id and axis values) and the fingerprint of all that
     sweep.yaml                  the sweep file as it was run
+    .lock                       held (flock) by the spacectl sweep running in it
     <sample id>/<controller>/   a run directory (spacectl.store.runs): metrics.json, scenario.yaml (the
                                 sample's resolved scenario), provenance.json (with a "sweep" record:
                                 name, sample, values, fingerprint), timeseries.parquet with store: full
@@ -14,43 +15,71 @@
 ```
 
 Run directories appear atomically (:func:`spacectl.store.runs.write_run`), so an interrupted sweep leaves only
-complete runs; a resumed sweep runs exactly the (sample, controller) pairs without one, after checking that
-the sweep's fingerprint is the manifest's.
+complete runs; a resumed sweep runs exactly the (sample, controller) pairs without a sound run (missing, or
+damaged: :class:`~spacectl.store.runs.BrokenRun`), after checking that the sweep's fingerprint is the
+manifest's. The manifest is written last and atomically: a folder where it is missing holds nothing that
+blocks a new start (at most the copy of the sweep file).
+
+The manifest is read like every input file (:func:`read_manifest`): at most :data:`MAX_MANIFEST_BYTES`,
+strict JSON, the shape checked by a pydantic model, every problem as ``sweep.json:line:column: field:
+message``; then its values are checked against each other (the fingerprint against what it covers, the
+axes against the samples) and, by :func:`run_problem`, against each run's provenance.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
+import hashlib
 import json
 import os
-import shutil
+from collections.abc import Hashable, Iterator, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Annotated, Any, Literal, Protocol
+
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 
 from .._version import __version__
+from ..files.errors import Problem, SpacectlFileError, validate_model
 from ..files.fileio import write_text_atomic
-from .provenance import utc_now
-from .runs import is_run_dir
+from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
+from .provenance import canonical_json, utc_now
+from .runs import PROVENANCE_FILE, BrokenRun, CorruptRunError, StoredRun, check_timeseries, has_run_files, read_run
 
 __all__ = [
+    "LOCK",
     "MANIFEST",
+    "MAX_MANIFEST_BYTES",
+    "Manifest",
+    "StoreState",
     "SweepPlan",
     "SweepStoreError",
+    "examine",
     "is_sweep_store",
+    "open_sweep",
     "prepare",
     "read_manifest",
-    "stored_runs",
+    "run_problem",
+    "store_state",
     "sweep_dir",
+    "sweep_fingerprint",
 ]
 
 MANIFEST = "sweep.json"
 SWEEP_COPY = "sweep.yaml"
+LOCK = ".lock"
 SUMMARY_PARQUET = "summary.parquet"
 SUMMARY_MARKDOWN = "summary.md"
 FORMAT_VERSION = 1
+MAX_MANIFEST_BYTES = 64 << 20
+"""The largest manifest read or written (about 400,000 samples of two axes)."""
 
 
 class SweepStoreError(ValueError):
-    """The output directory cannot take this sweep (another sweep's, changed since, not a sweep store)."""
+    """The output directory cannot take this sweep (another sweep's, changed since, not a sweep store,
+    another spacectl sweep running in it, not writable)."""
 
 
 def sweep_dir(out: str | os.PathLike[str], name: str) -> Path:
@@ -61,8 +90,218 @@ def is_sweep_store(path: str | os.PathLike[str]) -> bool:
     return (Path(path) / MANIFEST).is_file()
 
 
+def sweep_fingerprint(
+    sweep_sha256: str,
+    scenario_sha256: str,
+    robot_sha256: str | None,
+    controllers: Sequence[str],
+    samples: Sequence[dict[str, Any]],
+) -> str:
+    """sha256 of what a sweep runs: the sweep file's, base scenario's and robot's hashes, the controllers
+    and the samples (``{"id", "values"}``); the manifest records it and every run's provenance repeats it."""
+    plan = {
+        "sweep_sha256": sweep_sha256,
+        "scenario_sha256": scenario_sha256,
+        "robot_sha256": robot_sha256,
+        "controllers": list(controllers),
+        "samples": list(samples),
+    }
+    return hashlib.sha256(canonical_json(plan).encode()).hexdigest()
+
+
+# -- the manifest, as a file to read -----------------------------------------------------------------
+
+
+Sha256 = Annotated[str, StringConstraints(pattern=r"^[0-9a-f]{64}$")]
+Name = Annotated[str, StringConstraints(pattern=NAME_PATTERN, max_length=MAX_NAME_LENGTH)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+
+class ManifestSample(_Strict):
+    id: Name
+    values: dict[str, Any]
+
+
+class Manifest(_Strict):
+    """``sweep.json``: what :meth:`SweepPlan.describe` records, with the store's format and its making."""
+
+    format: Literal[1]
+    name: Name
+    description: str | None = None
+    fingerprint: Sha256
+    sweep_file: str
+    sweep_sha256: Sha256
+    scenario: str
+    scenario_sha256: Sha256
+    robot_sha256: Sha256 | None
+    controllers: Annotated[list[Name], Field(min_length=1)]
+    store: Literal["metrics", "full"]
+    timeseries_every: Annotated[int, Field(ge=1)] | None
+    grid: dict[str, Annotated[list[Any], Field(min_length=1)]]
+    draws: dict[str, dict[str, Any]]
+    seed: Annotated[int, Field(ge=0)]
+    samples_per_point: Annotated[int, Field(ge=1)] | None
+    samples: Annotated[list[ManifestSample], Field(min_length=1)]
+    created_at: str
+    spacectl_version: str
+
+    def semantic_problems(self) -> list[tuple[tuple[Hashable, ...], str]]:
+        """The values against each other: unique sample ids and controllers, each sample's values over
+        the axes, and the fingerprint of what it covers."""
+        problems: list[tuple[tuple[Hashable, ...], str]] = []
+        if len(set(self.controllers)) != len(self.controllers):
+            problems.append((("controllers",), "a controller is listed twice"))
+        axes = [*self.grid, *self.draws]
+        if set(self.grid) & set(self.draws):
+            problems.append((("draws",), "an axis is both a grid axis and a draw"))
+        seen: set[str] = set()
+        for i, sample in enumerate(self.samples):
+            if sample.id in seen:
+                problems.append((("samples", i, "id"), f"sample id {sample.id!r} repeats an earlier one"))
+            seen.add(sample.id)
+            if sorted(sample.values) != sorted(axes):
+                problems.append((("samples", i, "values"), f"the values must be those of the axes ({', '.join(axes)})"))
+            elif any(sample.values[a] not in self.grid[a] for a in self.grid):
+                problems.append((("samples", i, "values"), "a grid value is not among the grid's"))
+            if len(problems) >= 20:
+                return problems
+        if problems:
+            return problems
+        samples = [s.model_dump() for s in self.samples]
+        found = sweep_fingerprint(self.sweep_sha256, self.scenario_sha256, self.robot_sha256, self.controllers, samples)
+        if found != self.fingerprint:
+            why = f"does not match what it covers (sha256 {found[:12]}): edited since it was written?"
+            problems.append((("fingerprint",), why))
+        return problems
+
+
+class _JsonText:
+    """A JSON text and its data, with the (line, column) of any value: the :class:`~spacectl.files.errors.Positioned`
+    of a JSON file, found only when a problem needs a place (values skipped by the C decoder)."""
+
+    _decoder = json.JSONDecoder()
+
+    def __init__(self, text: str, data: Any) -> None:
+        self.text, self.data = text, data
+
+    def position(self, loc: Sequence[Hashable], *, key: bool = False) -> tuple[int, int]:
+        index = self._blank(0)
+        try:
+            for depth, part in enumerate(loc):
+                found = self._child(index, part)
+                if found is None:
+                    break
+                key_at, index = found
+                if key and depth == len(loc) - 1 and key_at is not None:
+                    index = key_at
+                    break
+        except (ValueError, IndexError):  # not where the decoder expected: the deepest place found
+            pass
+        line = self.text.count("\n", 0, index) + 1
+        return line, index - (self.text.rfind("\n", 0, index) + 1) + 1
+
+    def _blank(self, i: int) -> int:
+        while i < len(self.text) and self.text[i] in " \t\r\n":
+            i += 1
+        return i
+
+    def _child(self, i: int, part: Hashable) -> tuple[int | None, int] | None:
+        """(index of the key or None, index of the value) of ``part`` in the object or array at ``i``."""
+        opening = self.text[i]
+        if opening not in "{[" or (opening == "[" and not isinstance(part, int)):
+            return None
+        i = self._blank(i + 1)
+        n = 0
+        while self.text[i] not in "}]":
+            key_at = None
+            if opening == "{":
+                key_at = i
+                name, i = self._decoder.raw_decode(self.text, i)
+                i = self._blank(self._blank(i) + 1)  # past the ':'
+                if name == part:
+                    return key_at, i
+            elif n == part:
+                return None, i
+            _, i = self._decoder.raw_decode(self.text, i)
+            i = self._blank(i)
+            if self.text[i] == ",":
+                i = self._blank(i + 1)
+            n += 1
+        return None
+
+
+def _reject_constant(token: str) -> Any:
+    raise ValueError(f"{token} is not a JSON number")
+
+
 def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
-    return json.loads((Path(path) / MANIFEST).read_text(encoding="utf-8"))
+    """The manifest of the sweep store at ``path``, checked (see the module's docstring); raises
+    :class:`SpacectlFileError` with every problem found, each located in ``sweep.json``."""
+    file = Path(path) / MANIFEST
+    shown = str(file)
+
+    def fail(message: str, line: int = 1, column: int = 1) -> SpacectlFileError:
+        return SpacectlFileError([Problem(shown, line, column, "<root>", message)])
+
+    try:
+        size = file.stat().st_size
+        if size > MAX_MANIFEST_BYTES:
+            raise fail(f"{size} bytes, more than the {MAX_MANIFEST_BYTES >> 20} MiB a sweep manifest may have")
+        text = file.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise fail(f"missing: {path} is not a sweep store") from None
+    except UnicodeDecodeError as exc:
+        raise fail(f"not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise fail(f"cannot be read ({exc.strerror or exc})") from None
+    try:
+        data = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise fail(f"invalid JSON: {exc.msg}", exc.lineno, exc.colno) from None
+    except ValueError as exc:
+        raise fail(f"invalid JSON: {exc}") from None
+    except RecursionError:
+        raise fail("invalid JSON: nested too deeply") from None
+    validate_model(Manifest, _JsonText(text, data), shown)
+    return data
+
+
+def run_problem(manifest: dict[str, Any], sample: dict[str, Any], run: StoredRun) -> str | None:
+    """Why a sound run directory is not the manifest's run of ``sample`` (its provenance's ``sweep`` record
+    names another sweep, sample or values), or None."""
+    record = run.provenance.get("sweep")
+    if not isinstance(record, dict):
+        return "no sweep record (not a run of this sweep)"
+    expected = {"name": manifest["name"], "sample": sample["id"], "fingerprint": manifest["fingerprint"]}
+    for key, value in expected.items():
+        if record.get(key) != value:
+            shown = json.dumps(record.get(key))[:40]
+            return f"sweep.{key} {shown} disagrees with {MANIFEST} ({json.dumps(value)[:40]})"
+    if canonical_json(record.get("values")) != canonical_json(sample["values"]):
+        return f"sweep.values disagree with {MANIFEST}'s values of {sample['id']}"
+    return None
+
+
+def examine(path: Path, manifest: dict[str, Any], sample: dict[str, Any]) -> tuple[StoredRun | None, str | None]:
+    """A sweep's run directory: (the run, None) when it is a sound run of ``sample``, (None, why not, as one
+    located line) when it is damaged or another's, (None, None) when there is none."""
+    if not has_run_files(path):
+        return None, None
+    try:
+        run = read_run(path)
+    except CorruptRunError as exc:
+        return None, str(exc.broken[0])
+    if (problem := run_problem(manifest, sample, run)) is not None:
+        return None, str(BrokenRun(path, PROVENANCE_FILE, problem))
+    if (broken := check_timeseries(path, run.metrics["samples"])) is not None:
+        return None, str(broken)
+    return run, None
+
+
+# -- the store: its runs, its lock, its preparation ---------------------------------------------------
 
 
 class SweepPlan(Protocol):
@@ -90,31 +329,111 @@ def manifest(sweep: SweepPlan) -> dict[str, Any]:
     return {"format": FORMAT_VERSION, **sweep.describe(), "created_at": utc_now(), "spacectl_version": __version__}
 
 
-def stored_runs(root: Path, sweep: SweepPlan) -> set[tuple[str, str]]:
-    """The (sample id, controller) pairs with a complete run directory."""
-    return {(i, c) for i in sweep.sample_ids for c in sweep.controllers if is_run_dir(root / i / c)}
+@dataclass
+class StoreState:
+    """The sweep's runs as the store holds them: ``stored`` (sound), ``damaged`` (a run directory that is not
+    a sound run of this sweep, with the reason), the rest missing."""
+
+    stored: set[tuple[str, str]] = field(default_factory=set)
+    damaged: dict[tuple[str, str], str] = field(default_factory=dict)
+
+
+def store_state(root: Path, man: dict[str, Any]) -> StoreState:
+    """Every (sample id, controller) of the manifest ``man``: a sound run of it, a damaged one, or none."""
+    state = StoreState()
+    for sample in man["samples"]:
+        for controller in man["controllers"]:
+            run, problem = examine(root / sample["id"] / controller, man, sample)
+            if run is not None:
+                state.stored.add((sample["id"], controller))
+            elif problem is not None:
+                state.damaged[sample["id"], controller] = problem
+    return state
+
+
+@contextlib.contextmanager
+def _locked(root: Path) -> Iterator[None]:
+    """Hold ``root/.lock`` (flock, released by the OS when the process ends); another holder: refused."""
+    try:
+        fd = os.open(root / LOCK, os.O_RDWR | os.O_CREAT, 0o666)
+    except OSError as exc:
+        raise SweepStoreError(f"{root}: cannot take the sweep's lock ({exc.strerror or exc})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip()
+            by = f" (pid {holder})" if holder.isdigit() else ""
+            raise SweepStoreError(
+                f"{root} is being run by another spacectl sweep{by}: wait for it to end, or choose another --out"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        yield
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def open_sweep(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Iterator[Path]:
+    """The sweep's directory made ready (:func:`prepare`), locked for the block: a second ``spacectl sweep``
+    of the same store is refused at once while this one runs."""
+    root = sweep_dir(out, sweep.name)
+    created = not root.exists()
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SweepStoreError(f"{root}: cannot be created ({exc.strerror or exc})") from None
+    try:
+        with _locked(root):
+            prepare(sweep, out, resume)
+            created = False  # it is a sweep store now: kept whatever happens next
+            yield root
+    finally:
+        if created:  # refused before anything was written: the folder made for the lock goes too
+            with contextlib.suppress(OSError):
+                (root / LOCK).unlink()
+                root.rmdir()
 
 
 def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path:
-    """The sweep's directory, with its manifest: new, or (``resume``) the same sweep's, checked unchanged."""
+    """The sweep's directory, with its manifest: new, or (``resume``) the same sweep's, checked unchanged.
+    Callers that run the sweep hold its lock (:func:`open_sweep`)."""
     root = sweep_dir(out, sweep.name)
     if (root / MANIFEST).is_file():
         old = read_manifest(root)
         if not resume:
-            done = len(stored_runs(root, sweep))
-            total = len(sweep.sample_ids) * len(sweep.controllers)
+            done = len(store_state(root, old).stored)
+            total = len(old["samples"]) * len(old["controllers"])
             raise SweepStoreError(
-                f"{root} already holds the sweep {old.get('name')!r} ({done} of {total} runs stored): "
+                f"{root} already holds the sweep {old['name']!r} ({done} of {total} runs stored): "
                 "--resume runs the missing ones, or choose another --out"
             )
-        if old.get("fingerprint") != sweep.fingerprint():
+        if old["fingerprint"] != sweep.fingerprint():
             raise SweepStoreError(f"{root}: cannot resume, {_what_changed(old, sweep)}; run it to another --out")
+        if not os.access(root, os.W_OK | os.X_OK):
+            raise SweepStoreError(f"{root} is not writable")
         return root
-    if root.exists() and any(not p.name.startswith(".") for p in root.iterdir()):
+    if root.exists() and any(not p.name.startswith(".") and p.name != SWEEP_COPY for p in root.iterdir()):
         raise SweepStoreError(f"{root} exists and is not a sweep store (no {MANIFEST}); choose another --out")
-    root.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(sweep.path, root / SWEEP_COPY)
-    write_text_atomic(root / MANIFEST, json.dumps(manifest(sweep), indent=2, allow_nan=False) + "\n")
+    text = json.dumps(manifest(sweep), indent=2, allow_nan=False) + "\n"
+    if len(text.encode()) > MAX_MANIFEST_BYTES:
+        raise SweepStoreError(
+            f"the sweep's manifest would be {len(text.encode()) >> 20} MiB, more than the "
+            f"{MAX_MANIFEST_BYTES >> 20} MiB a sweep store's may have: split the sweep"
+        )
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+        copy = sweep.path.read_bytes()
+        if hashlib.sha256(copy).hexdigest() != sweep.file_sha256:
+            raise SweepStoreError(f"{sweep.path} changed while it was checked: run the sweep again")
+        write_text_atomic(root / SWEEP_COPY, copy.decode("utf-8"))
+        write_text_atomic(root / MANIFEST, text)  # last: a folder without it holds no sweep
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            (root / SWEEP_COPY).unlink()
+        why = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
+        raise SweepStoreError(f"{root}: cannot write the sweep's manifest ({why}); nothing of it was kept") from None
     return root
 
 

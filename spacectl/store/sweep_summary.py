@@ -19,8 +19,7 @@ from typing import TYPE_CHECKING, Any
 from ..files.fileio import replacing, write_text_atomic
 from ..sim.metrics import sci
 from ..sim.result import Status
-from .runs import CorruptRunError, has_run_files, read_run
-from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, read_manifest
+from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -45,7 +44,8 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
         for controller in man["controllers"]:
             row: dict[str, Any] = {"sample": sample["id"], "controller": controller}
             row.update({axis: sample["values"].get(axis) for axis in axes})
-            row.update(_run_columns(root / sample["id"] / controller, (errors or {}).get((sample["id"], controller))))
+            error = (errors or {}).get((sample["id"], controller))
+            row.update(_run_columns(root / sample["id"] / controller, error, man, sample))
             rows.append(row)
     frame = pd.DataFrame(rows)
     for axis in axes:  # numbers as floats; anything else (a list of gains, a string) as its YAML text
@@ -57,14 +57,13 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
     return frame
 
 
-def _run_columns(path: Path, error: str | None) -> dict[str, Any]:
+def _run_columns(path: Path, error: str | None, man: dict[str, Any], sample: dict[str, Any]) -> dict[str, Any]:
     none = {"diverged_at": None, "max_rms_error": None}
-    if not has_run_files(path):
+    stored, problem = examine(path, man, sample)
+    if problem is not None:
+        return {"status": Status.CORRUPT.value, "error": problem, **none}
+    if stored is None:
         return {"status": (Status.ERROR if error else Status.MISSING).value, "error": error, **none}
-    try:
-        stored = read_run(path)
-    except CorruptRunError as exc:
-        return {"status": Status.CORRUPT.value, "error": str(exc.broken[0]), **none}
     m, prov = stored.metrics, stored.provenance
     errors = m["rms_error"] or {}
     row: dict[str, Any] = {
