@@ -228,7 +228,7 @@ class ProcessExecutor(Executor):
         self._context = multiprocessing.get_context(method)
         if method == "forkserver":
             self._context.set_forkserver_preload(list(PRELOAD))
-        self._abandon = self._context.RawValue("b", 0)
+        self._abandon: Any = None  # the flag the workers' runs poll, in shared memory made with the first worker
         self._queue: deque[tuple[cf.Future[Any], Callable[..., Any], tuple[Any, ...]]] = deque()
         self._slots: list[_Slot] = []
         self._lock = threading.Lock()
@@ -249,7 +249,9 @@ class ProcessExecutor(Executor):
         return future
 
     def abandon(self) -> None:
-        self._abandon.value = 1
+        with self._lock:
+            if self._abandon is not None:
+                self._abandon.value = 1
 
     def terminate(self, futures: Sequence[Any] = ()) -> None:
         """Kill every worker that is making a job (their futures fail with :class:`WorkerLost`)."""
@@ -294,6 +296,8 @@ class ProcessExecutor(Executor):
             self._wake_w.send(None)
 
     def _start(self) -> _Slot:
+        if self._abandon is None:
+            self._abandon = self._context.RawValue("b", 0)
         conn, child = self._context.Pipe()
         process = self._context.Process(target=_serve, args=(child, os.getpid(), self._abandon), name="spacectl-worker")
         process.start()

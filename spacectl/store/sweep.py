@@ -265,6 +265,8 @@ def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise fail(f"invalid JSON: {exc}") from None
     except RecursionError:
         raise fail("invalid JSON: nested too deeply") from None
+    if isinstance(data, dict) and not {"format", "fingerprint", "samples"} & set(data):
+        raise fail("not a sweep manifest (it has none of format, fingerprint, samples)")
     validate_model(Manifest, _JsonText(text, data), shown)
     return data
 
