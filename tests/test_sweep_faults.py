@@ -11,16 +11,19 @@ import shutil
 import signal
 import subprocess
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
 import pytest
 from support.cli import Cli
 
-from spacectl.run.execute import run_sweep
+from spacectl.run.execute import _drive, run_sweep
 from spacectl.run.executors import ProcessExecutor, ThreadExecutor, WorkerLost, scheduler_problem
 from spacectl.run.expand import load_sweep
+from spacectl.run.worker import Outcome
 from spacectl.scenario.load import ScenarioSource
+from spacectl.sim.result import Status
 from spacectl.store.provenance import scenario_digest
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, is_run_dir, read_run
 from spacectl.store.sweep import LOCK, MANIFEST, MAX_MANIFEST_BYTES, read_manifest, sweep_fingerprint
@@ -136,6 +139,25 @@ def test_sigterm_finishes_the_runs_in_progress_writes_the_summary_and_leaves_no_
 
 
 @pytest.mark.slow
+def test_a_second_signal_abandons_the_runs_in_progress_and_stores_nothing_of_them(cli: Cli, tmp_path: Path) -> None:
+    path = sweep_file(tmp_path, samples=4, duration=60.0)  # runs of several seconds
+    out, root = tmp_path / "out", tmp_path / "out" / "tiny"
+    proc = cli.popen("sweep", path, "--out", out, "--workers", "2", "-q")
+    wait_for(lambda: len(workers_of(proc.pid)) == 2, proc, "two workers")
+    tree = descendants(proc.pid)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = close(proc)
+    assert proc.returncode == 130, stderr  # the first signal decides
+    assert "SIGTERM again: abandoning the runs in progress" in stderr and "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1].startswith("interrupted (SIGINT): 0 runs stored in this run, 4 not")
+    assert [p for p in tree if running(p)] == []
+    assert stored(root) == [] and not list(root.rglob(".tmp-*"))
+    assert set(pd.read_parquet(root / "summary.parquet")["status"]) == {"missing"}
+
+
+@pytest.mark.slow
 def test_a_killed_worker_costs_its_run_only_which_is_made_again(cli: Cli, tmp_path: Path) -> None:
     path = sweep_file(tmp_path, samples=6, duration=15.0)
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"
@@ -186,6 +208,28 @@ def test_the_process_pool_fails_the_dead_workers_job_alone() -> None:
                 results.append(str(exc))
     assert results[0] == 0 and results[2:] == [2, 3]
     assert "died (killed by SIGKILL)" in results[1]
+
+
+@dataclass(frozen=True)
+class _Job:
+    name: str
+    controller: str = "c"
+
+
+def _die_for(job: _Job) -> Outcome:
+    if job.name == "doomed":
+        os.kill(os.getpid(), signal.SIGKILL)
+    return Outcome(job.name, job.controller, Status.OK)
+
+
+def test_a_run_whose_worker_dies_twice_fails_with_the_reason_and_the_others_are_made() -> None:
+    jobs = [_Job("a"), _Job("doomed"), _Job("b"), _Job("c")]
+    retried: list[str] = []
+    with ProcessExecutor(2) as pool:
+        outcomes = _drive(pool, _die_for, jobs, None, lambda _o: None, lambda job, why: retried.append(job.name))
+    assert [(o.name, o.status) for o in outcomes] == [("a", "ok"), ("doomed", "error"), ("b", "ok"), ("c", "ok")]
+    assert retried == ["doomed"]
+    assert "died (killed by SIGKILL), twice" in outcomes[1].error
 
 
 # -- the documents the sweep checked -----------------------------------------------------------------------
@@ -389,3 +433,36 @@ def test_a_second_sweep_of_a_running_store_is_refused_at_once_and_the_lock_dies_
     resumed = cli.process("sweep", path, "--out", out, "--resume", "-q")
     assert resumed.exit_code == 0, resumed.output
     assert len(stored(root)) == 6
+
+
+def _namespaced(script: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """``sh -c script`` in a user and mount namespace of its own (a tmpfs it mounts is gone with it)."""
+    if shutil.which("unshare") is None:
+        pytest.skip("no unshare")
+    probe = subprocess.run(["unshare", "--user", "--map-root-user", "--mount", "true"], capture_output=True)
+    if probe.returncode != 0:
+        pytest.skip("user namespaces are not available here")
+    argv = ["unshare", "--user", "--map-root-user", "--mount", "sh", "-c", script]
+    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd, timeout=WAIT)
+
+
+@pytest.mark.slow
+def test_a_full_disk_then_a_read_only_one(cli: Cli, tmp_path: Path) -> None:
+    """On a real tmpfs: full while sweep.json is written (exit 2, nothing kept, the same folder takes the sweep
+    once there is room), then read-only for --resume (exit 2 before anything runs)."""
+    sweep_file(tmp_path, samples=3, duration=0.05)
+    (tmp_path / "disk").mkdir()
+    spacectl = f"{cli.script} sweep tiny.yaml -o disk/out -q"
+    done = _namespaced(
+        f"mount -t tmpfs -o size=8k tmpfs disk && {spacectl}; echo rc=$?; ls -A disk/out; "
+        f"mount -o remount,size=4m disk && {spacectl}; echo rc=$?; ls disk/out/tiny | wc -l; "
+        f"rm -r disk/out/tiny/s0001 && mount -o remount,ro disk && {spacectl} --resume; echo rc=$?",
+        tmp_path,
+    )
+    lines = (done.stdout + done.stderr).splitlines()
+    assert "error: disk/out/tiny: cannot write the sweep's manifest (the disk is full); nothing of it was kept" in lines
+    full, roomy, read_only = (i for i, line in enumerate(lines) if line.startswith("rc="))
+    assert lines[full] == "rc=2" and lines[full + 1] == "rc=0", lines  # nothing left in disk/out to block the rerun
+    assert lines[roomy] == "rc=0" and int(lines[roomy + 1]) >= 5, lines  # three samples, sweep.json, sweep.yaml, ...
+    assert lines[read_only] == "rc=2" and "error: --out disk/out: disk/out is not writable" in lines, lines
+    assert "Traceback" not in done.stderr
