@@ -17,6 +17,7 @@ from support.fake_runs import DOC, dead_pid, fake_run, prov
 
 from spacectl.store import runs as store
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, TIMESERIES_FILE, find_runs, scan_runs, write_run
+from spacectl.store.sweep import sweep_fingerprint
 
 CONTROLLERS = ("ctc", "ctc_smc", "tde_smc")
 
@@ -222,22 +223,35 @@ def test_baseline_writes_nothing_and_check_names_the_broken_run(cli: Cli, root: 
 
 
 def _sweep_store(root: Path) -> Path:
+    """A sweep store of two samples as spacectl sweep writes one: a manifest that holds together, and runs
+    whose provenance names it."""
+    samples = [{"id": "s0", "values": {"plant.mass": 1.0}}, {"id": "s1", "values": {"plant.mass": 2.0}}]
+    hashes = {"sweep_sha256": "0" * 64, "scenario_sha256": "1" * 64, "robot_sha256": None}
+    fingerprint = sweep_fingerprint(*hashes.values(), ["ctl"], samples)
     manifest = {
         "format": 1,
         "name": "tiny",
         "description": "two samples",
+        "fingerprint": fingerprint,
+        "sweep_file": "tiny.yaml",
         "scenario": "base.yaml",
+        **hashes,
         "controllers": ["ctl"],
         "store": "metrics",
+        "timeseries_every": None,
         "grid": {"plant.mass": [1.0, 2.0]},
         "draws": {},
         "seed": 0,
-        "samples": [{"id": "s0", "values": {"plant.mass": 1.0}}, {"id": "s1", "values": {"plant.mass": 2.0}}],
+        "samples_per_point": None,
+        "samples": samples,
+        "created_at": "2026-01-01T00:00:00.000000Z",
+        "spacectl_version": "0",
     }
     root.mkdir(parents=True)
     (root / "sweep.json").write_text(json.dumps(manifest))
-    for sample in ("s0", "s1"):
-        write_run(root, sample, "ctl", fake_run(), DOC, prov(), timeseries_every=None)
+    for sample in samples:
+        record = {"name": "tiny", "sample": sample["id"], "values": sample["values"], "fingerprint": fingerprint}
+        write_run(root, sample["id"], "ctl", fake_run(), DOC, {**prov(), "sweep": record}, timeseries_every=None)
     return root
 
 
