@@ -298,23 +298,22 @@ def run_prepared(
     SIGINT and SIGTERM are requests while it runs (:mod:`spacectl.run.interrupts`): the runs in progress
     finish (at most the grace period, then they are abandoned), none starts, the summary is written, then
     :class:`SweepInterrupted` is raised."""
-    state = store_state(root, read_manifest(root))
-    plan = plan_sweep(sweep, root, sys.argv if command is None else command, state)
-    result = SweepResult(
-        root, skipped=len(plan.done), damaged={f"{s}/{c}": why for (s, c), why in state.damaged.items()}
-    )
-    if result.damaged:
-        redoing(result.damaged)
-    started(len(plan.todo), len(plan.done))
+    with trapped(hard_stop=False) as stop:  # from the first look at the store: a signal while planning counts
+        state = store_state(root, read_manifest(root))
+        plan = plan_sweep(sweep, root, sys.argv if command is None else command, state)
+        damaged = {f"{s}/{c}": why for (s, c), why in state.damaged.items()}
+        result = SweepResult(root, skipped=len(plan.done), damaged=damaged)
+        if result.damaged:
+            redoing(result.damaged)
+        started(len(plan.todo), len(plan.done))
 
-    def finished(outcome: Outcome) -> None:
-        result.outcomes.append(outcome)
-        done(outcome)
+        def finished(outcome: Outcome) -> None:
+            result.outcomes.append(outcome)
+            done(outcome)
 
-    def errors() -> dict[tuple[str, str], str]:
-        return {(o.name, o.controller): o.error for o in result.outcomes if o.error}
+        def errors() -> dict[tuple[str, str], str]:
+            return {(o.name, o.controller): o.error for o in result.outcomes if o.error}
 
-    with trapped(hard_stop=False) as stop:
         try:
             execute(plan, executor, stop=stop, done=finished, retrying=retrying)
         except BaseException:
