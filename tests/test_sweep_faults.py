@@ -229,7 +229,7 @@ def test_a_run_whose_worker_dies_twice_fails_with_the_reason_and_the_others_are_
         outcomes = _drive(pool, _die_for, jobs, None, lambda _o: None, lambda job, why: retried.append(job.name))
     assert [(o.name, o.status) for o in outcomes] == [("a", "ok"), ("doomed", "error"), ("b", "ok"), ("c", "ok")]
     assert retried == ["doomed"]
-    assert "died (killed by SIGKILL), twice" in outcomes[1].error
+    assert "died (killed by SIGKILL), on each of 2 tries" in outcomes[1].error
 
 
 # -- the documents the sweep checked -----------------------------------------------------------------------
@@ -378,6 +378,11 @@ def test_a_bad_scheduler_is_refused_before_anything_is_written(cli: Cli, tmp_pat
     assert result.stderr.startswith(f"error: --scheduler {address}: "), result.stderr
     assert not (tmp_path / "out").exists()
     assert scheduler_problem(address) is not None
+
+
+def test_scheduler_addresses_that_are_taken() -> None:
+    assert [scheduler_problem(a) for a in ("local", "tcp://127.0.0.1:8786", "tcp://head-node.lan:8786")] == [None] * 3
+    assert scheduler_problem("tcp://[::1]:8786") is None
 
 
 @pytest.mark.slow

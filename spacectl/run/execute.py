@@ -30,6 +30,7 @@ each run made and stored by :func:`~spacectl.run.worker.make_run`.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import functools
 import os
 import sys
@@ -143,6 +144,8 @@ def _drive(
                     retrying(jobs[i], lost)
                     running[executor.submit(work, jobs[i])] = (i, tries + 1)
                     continue
+                if lost is not None and tries:
+                    outcome = dataclasses.replace(outcome, error=f"{lost}, on each of {tries + 1} tries")
                 record(i, outcome)
     except BaseException:
         executor.terminate(list(running))
@@ -159,8 +162,7 @@ def _outcome(future: Any, job: Job, abandoning: bool) -> tuple[Outcome, str | No
     except WorkerLost as exc:
         if abandoning:
             return Outcome(job.name, job.controller, Status.ABANDONED), None
-        tried = f"{exc}, twice" if RETRIES else str(exc)
-        return Outcome(job.name, job.controller, Status.ERROR, error=tried), str(exc)
+        return Outcome(job.name, job.controller, Status.ERROR, error=str(exc)), str(exc)
     except Exception as exc:  # an executor's own failure (a Dask worker killed too often, ...): this run's
         return Outcome(job.name, job.controller, Status.ERROR, error=exception_line(exc)), None
 
