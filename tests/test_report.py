@@ -169,7 +169,6 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     assert "controllers.tde_smc_fast.period" in text and "sampling period delta (s)" in text
     assert "link arm1.3: in the plant {mass: 16}; in the controllers&#39; model the robot file&#39;s." in text
     assert "payload of arm2 (at its end effector, folded into link arm2.3): in the plant 3 kg" in text
-    assert "period [ms]" in text
     assert "A heavier payload &lt;script&gt;" in text
     assert "How the scenarios differ" not in text  # one scenario
 

@@ -55,11 +55,11 @@ class BrokenSweepError(ValueError):
 _TABLE_HEAD = list(CONTROLLER_COLUMNS)
 
 
-def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str) -> Table:
+def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str, wrap: bool = False) -> Table:
     """A table of the report's kind (:class:`spacectl.views.report.tables.Table`): the first ``labels`` columns
-    name the row, the others hold its values."""
+    name the row, the others hold its values; ``wrap``: a list of records with text (split, never turned)."""
     body = [Row(labels=r[:labels], cells=[Cell(c) for c in r[labels:]]) for r in rows]
-    return Table("", "", header[:labels], header[labels:], body, anchor)
+    return Table("", "", header[:labels], header[labels:], body, anchor, wrap=wrap)
 
 
 Block = str | Figure | Table  # a paragraph, a figure or a table
@@ -177,7 +177,9 @@ def rate_panel(frame: pd.DataFrame, controllers: list[str]):
     diverged = [float((runs.get_group(c) == Status.DIVERGED).mean()) for c in controllers]
     failed = [float((runs.get_group(c) == Status.ERROR).mean()) for c in controllers]
     if not any(diverged) and not any(failed):
-        return f"No run diverged or failed ({len(frame)} runs of {len(controllers)} controllers)."
+        apart = ", ".join(f"{n} {s}" for s in (Status.MISSING, Status.CORRUPT) if (n := int((frame.status == s).sum())))
+        whole = f"{len(frame)} runs of {len(controllers)} controller{'s' * (len(controllers) != 1)}"
+        return f"No run diverged or failed ({whole}{f'; {apart}, listed below' if apart else ''})."
     labels = ["diverged", "failed (not stored)"]
     fig, ax = new_panel(labels)
     ax.bar(controllers, diverged, label=labels[0], color="#b2182b")
@@ -253,7 +255,10 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
             for r in bad.to_dict("records")
         ]
         head = ["sample", "controller", "status", "diverged at", "why (corrupt)"]
-        blocks += ["Runs that diverged, failed or are corrupt (not counted):", _table(head, rows, 2, "not-counted")]
+        blocks += [
+            "Runs that diverged, failed or are corrupt (not counted):",
+            _table(head, rows, 2, "not-counted", wrap=True),
+        ]
     return blocks
 
 
