@@ -97,6 +97,22 @@ def workers_of(pid: int) -> list[int]:
     return sorted(w for server in servers for w in descendants(server))
 
 
+def cpu_ticks(pid: int) -> int:
+    """The CPU time a process has used so far (user + system, clock ticks; from /proc)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return int(fields[11]) + int(fields[12])
+
+
+def busy_worker(pid: int) -> int:
+    """A pool worker of ``pid`` that is running a job now: one whose CPU time grows."""
+    while True:
+        before = {w: cpu_ticks(w) for w in workers_of(pid)}
+        time.sleep(0.2)
+        busy = [w for w, ticks in before.items() if cpu_ticks(w) > ticks]
+        if busy:
+            return busy[0]
+
+
 def close(proc: subprocess.Popen) -> tuple[str, str]:
     try:
         return proc.communicate(timeout=WAIT)
@@ -159,12 +175,11 @@ def test_a_second_signal_abandons_the_runs_in_progress_and_stores_nothing_of_the
 
 @pytest.mark.slow
 def test_a_killed_worker_costs_its_run_only_which_is_made_again(cli: Cli, tmp_path: Path) -> None:
-    path = sweep_file(tmp_path, samples=6, duration=15.0)
+    path = sweep_file(tmp_path, samples=6, duration=60.0)  # runs of a second or more, even on an idle machine
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"
     proc = cli.popen("sweep", path, "--out", out, "--workers", "2", "-q")
     wait_for(lambda: len(stored(root)) >= 1 and len(workers_of(proc.pid)) == 2, proc, "two workers")
-    time.sleep(0.5)  # the worker that stored the first run has its next one (a run takes seconds)
-    victim = workers_of(proc.pid)[0]
+    victim = busy_worker(proc.pid)  # four runs left: both workers have one; kill one that is computing
     os.kill(victim, signal.SIGKILL)
     _, stderr = close(proc)
     assert proc.returncode == 0, stderr  # the lost run made again, the other worker's run kept
