@@ -200,8 +200,8 @@ def _announce_compile(loop) -> str | None:
     marker = _compiled_marker(loop)
     if marker is None or not marker.exists():
         _log.warning(
-            "compiling spacectl's simulation kernels for this environment (once: about 15 s, and a few seconds "
-            "more for each further control law; later processes load them from %s)",
+            "compiling spacectl's simulation kernels for this environment (once per control law; later "
+            "processes load them from %s)",
             numba.config.CACHE_DIR,
         )
         return "compiling"
