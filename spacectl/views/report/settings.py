@@ -97,9 +97,9 @@ def _item_annotation(annotation: Any) -> Any:
 
 
 def _about(model: type[BaseModel] | None) -> str:
-    """The first paragraph of a model's docstring, on one line."""
+    """The first paragraph of a model's docstring, on one line, its reST literals (````x````) as plain text."""
     doc = (model.__doc__ or "") if model is not None else ""
-    return " ".join(doc.split("\n\n")[0].split())
+    return " ".join(doc.split("\n\n")[0].split()).replace("``", "")
 
 
 def _force_units(dofs: Any) -> str:
