@@ -163,9 +163,10 @@ def _describe(info: FieldInfo, inherited: str) -> str:
     """A field's description with its unit (:func:`~spacectl.schema.units.info_unit`), or that of the field
     whose value its section is (an inertia's components)."""
     found = info_unit(info, both=", ")
-    if not info.description:
-        return f"{inherited} ({found})" if found and inherited else (found or inherited)
-    return f"{info.description} ({found})" if found else info.description
+    text = info.description or inherited
+    if not found or text.endswith(f"({found})"):  # an inertia's components: their section said it already
+        return text or found or ""
+    return f"{text} ({found})" if text else found
 
 
 def _controllers(lister: _Lister, controllers: Mapping[str, Any]) -> None:
