@@ -23,6 +23,7 @@ from spacectl.views.check import (
     baseline_from_document,
     check,
     drift_cells,
+    field_changes,
     make_baseline,
     render_json,
     render_junit,
@@ -392,3 +393,23 @@ def test_junit_holds_hostile_names_as_visible_escapes() -> None:
     assert "arm1_j1\\x1b[2J\\x00\\x08\\ud800\\ufffe" in text
     assert root.find("./testsuite/properties/property").get("value") == "b\\x01.json"
     assert "\x1b" not in render_text(result) and "\x1b" not in render_markdown(result)
+
+
+def test_changed_values_come_first_and_a_section_removed_whole_is_one_change() -> None:
+    """A sweep that leaves two controllers out and changes a gain: the gain first, each removed controller
+    once with its count, a single removed or added field as itself."""
+    then = {
+        ("controllers", "ctc", "type"): "ctc",
+        ("controllers", "ctc", "kp", 0): 1.0,
+        ("controllers", "ctc", "kp", 1): 2.0,
+        ("controllers", "tde_smc", "gain", 0): 0.5,
+        ("controllers", "tde_smc", "lambda"): 6.0,
+        ("simulation", "substeps"): 4,
+    }
+    now = {("controllers", "tde_smc", "gain", 0): 0.6, ("controllers", "tde_smc", "lambda"): 6.0, ("sim", "x"): 1}
+    assert [str(c) for c in field_changes(then, now)] == [
+        "controllers.tde_smc.gain.0 0.5 -> 0.6",
+        "controllers.ctc (3 fields) -> (absent)",
+        "simulation.substeps 4 -> (absent)",
+        "sim.x (absent) -> 1",
+    ]

@@ -113,10 +113,15 @@ class FieldChange:
     now: Any
     absent_then: bool = False
     absent_now: bool = False
+    fields: int = 1  # a section added or removed whole: its fields, said as one change
+
+    def _side(self, absent: bool, value: Any) -> str:
+        if absent:
+            return "(absent)"
+        return f"({self.fields} fields)" if self.fields > 1 else _value_text(value)
 
     def __str__(self) -> str:
-        then = "(absent)" if self.absent_then else _value_text(self.baseline)
-        now = "(absent)" if self.absent_now else _value_text(self.now)
+        then, now = self._side(self.absent_then, self.baseline), self._side(self.absent_now, self.now)
         return f"{field_path_text(self.path)} {then} -> {now}"
 
 
@@ -131,14 +136,38 @@ def _value_text(value: Any, limit: int = 40) -> str:
 
 
 def field_changes(then: Mapping[FieldPath, Any], now: Mapping[FieldPath, Any]) -> tuple[FieldChange, ...]:
-    """The fields that differ between two flattened documents, in the baseline's order, added ones last."""
-    out = [
-        FieldChange(path, value, now.get(path), absent_now=path not in now)
+    """The fields that differ between two flattened documents: the values changed first (in the baseline's
+    order), then the sections and fields removed, then those added; a section removed or added whole is one
+    change (``controllers.ctc (9 fields) -> (absent)``)."""
+    changed = [
+        FieldChange(path, value, now[path])
         for path, value in then.items()
-        if path not in now or not same_value(value, now[path])
+        if path in now and not same_value(value, now[path])
     ]
-    out += [FieldChange(path, None, value, absent_then=True) for path, value in now.items() if path not in then]
-    return tuple(out)
+    removed = [_gone(top, paths, then, absent_now=True) for top, paths in _whole(then, now).items()]
+    added = [_gone(top, paths, now, absent_then=True) for top, paths in _whole(now, then).items()]
+    return (*changed, *removed, *added)
+
+
+def _whole(have: Mapping[FieldPath, Any], other: Mapping[FieldPath, Any]) -> dict[FieldPath, list[FieldPath]]:
+    """The paths of ``have`` that ``other`` lacks, grouped under the shortest prefix that ``other`` has
+    nothing under (in ``have``'s order)."""
+    present = {path[:k] for path in other for k in range(1, len(path) + 1)}
+    out: dict[FieldPath, list[FieldPath]] = {}
+    for path in have:
+        if path not in other:
+            top = next(path[:k] for k in range(1, len(path) + 1) if path[:k] not in present)
+            out.setdefault(top, []).append(path)
+    return out
+
+
+def _gone(top: FieldPath, paths: list[FieldPath], have: Mapping[FieldPath, Any], **absent: bool) -> FieldChange:
+    """One change for the fields under ``top`` that one side lacks (``have``: the side that has them): the
+    field itself when it is one, else the section with its count."""
+    if len(paths) == 1:
+        value = have[paths[0]]
+        return FieldChange(paths[0], value, value, **absent)
+    return FieldChange(top, None, None, fields=len(paths), **absent)
 
 
 SHOWN_FIELDS = 3  # changed fields named in a cause line, then "and N more fields"
@@ -638,6 +667,7 @@ def render_json(result: CheckResult) -> str:
                         "baseline": None if c.absent_then else c.baseline,
                         "now": None if c.absent_now else c.now,
                         "absent": "baseline" if c.absent_then else "now" if c.absent_now else None,
+                        "fields": c.fields,
                     }
                     for c in r.changes
                 ],
