@@ -269,7 +269,7 @@ def test_a_changed_gain_is_named_on_the_first_line(cli: Cli, store: Path, baseli
     doc = json.loads(cli("check", changed, "--baseline", baseline, "--format", "json").stdout)
     [tde] = [r for r in doc["runs"] if r["run"] == "case_b/tde_smc"]
     assert tde["changes"] == [
-        {"field": ["controllers", "tde_smc", "gain", 0], "baseline": 0.5, "now": 0.6, "absent": None}
+        {"field": ["controllers", "tde_smc", "gain", 0], "baseline": 0.5, "now": 0.6, "absent": None, "fields": 1}
     ]
     root = ET.fromstring(cli("check", changed, "--baseline", baseline, "--format", "junit").stdout)
     [failure] = [c.find("failure") for c in root.iter("testcase") if c.find("failure") is not None]
