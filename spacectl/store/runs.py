@@ -119,6 +119,7 @@ __all__ = [
     "read_timeseries",
     "remove_stale_tmp",
     "run_dir",
+    "run_dirs",
     "run_place",
     "scan_runs",
     "store_root_problem",
@@ -1009,16 +1010,22 @@ def _candidates(path: Path) -> list[Path]:
     return runs or [run for child in children for run in _visible_dirs(child) if has_run_files(run)]
 
 
+def run_dirs(path: str | os.PathLike[str]) -> list[Path]:
+    """The run directories at ``path`` (a run directory, a scenario directory of a store, or a store root),
+    found by their files, none read. Raises :class:`NotARunError` if ``path`` is no directory."""
+    path = Path(path)
+    if not path.is_dir():
+        raise NotARunError(f"{path}: no such run or store")
+    return _candidates(path)
+
+
 def scan_runs(path: str | os.PathLike[str], timeseries: bool = False) -> StoreScan:
     """Every run at ``path`` (a run directory, a scenario directory of a store, or a store root), sound or
     broken, sorted by scenario, controller; with ``timeseries`` each read with its time series (see
     :func:`read_run`: a damaged one makes the run broken). Raises :class:`NotARunError` if ``path`` is no
     directory."""
-    path = Path(path)
-    if not path.is_dir():
-        raise NotARunError(f"{path}: no such run or store")
     runs, broken = [], []
-    for candidate in _candidates(path):
+    for candidate in run_dirs(path):
         try:
             runs.append(read_run(candidate, timeseries))
         except CorruptRunError as exc:

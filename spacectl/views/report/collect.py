@@ -16,11 +16,11 @@ with ``skip_broken``, reports the others and says in the report which runs it sk
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, partial
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ...files.errors import SpacectlFileError
 from ...files.shipped import scenarios_root
@@ -32,6 +32,7 @@ from ...store.runs import (
     NotARunError,
     StoredRun,
     StoreScan,
+    run_dirs,
     scan_runs,
 )
 from ..compare import scenario_key
@@ -226,24 +227,33 @@ def too_many_runs(paths: Sequence[Path], count: int, max_runs: int) -> str:
     )
 
 
+_T = TypeVar("_T")
+
+
 def _scan(path: Path, timeseries: bool) -> StoreScan:
     """The runs under ``path`` (see :func:`scan_runs`), or a :class:`ReportError`."""
-    if not path.exists():
-        raise ReportError(f"{path}: no such run or store")
-    try:
-        found = scan_runs(path, timeseries=timeseries)
-    except (NotARunError, OSError) as exc:
-        raise ReportError(str(exc)) from None
+    found = _at(path, partial(scan_runs, path, timeseries))
     if not found.runs and not found.broken:
         raise ReportError(f"{path}: no runs found")
     return found
 
 
+def _at(path: Path, read: Callable[[], _T]) -> _T:
+    """What ``read`` finds under ``path``; a missing or unreadable path is a :class:`ReportError`."""
+    if not path.exists():
+        raise ReportError(f"{path}: no such run or store")
+    try:
+        return read()
+    except (NotARunError, OSError) as exc:
+        raise ReportError(str(exc)) from None
+
+
 def _read(paths: Sequence[Path], max_runs: int) -> tuple[list[StoredRun], list[BrokenRun]]:
     """The runs under ``paths``, each once, and the broken ones (a report also needs the time series);
-    more than ``max_runs`` is a :class:`TooManyRunsError`, before any time series is opened. Each run is
-    then read once with its series, so its metrics and its series come from the same write."""
-    counted = {run.path.resolve() for path in paths for run in _scan(Path(path), timeseries=False).runs}
+    more than ``max_runs`` run directories is a :class:`TooManyRunsError`, before any file of a run is
+    opened. Each run is then read once with its series, so its metrics and its series come from the same
+    write."""
+    counted = {run.resolve() for path in map(Path, paths) for run in _at(path, partial(run_dirs, path))}
     if len(counted) > max_runs:
         raise TooManyRunsError(too_many_runs(paths, len(counted), max_runs))
     seen: dict[Path, StoredRun] = {}
