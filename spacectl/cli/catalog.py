@@ -13,7 +13,7 @@ from pydantic.fields import FieldInfo
 
 from ..control import controller_types
 from ..schema.scenario import ScenarioFile
-from ..schema.units import field_unit
+from ..schema.units import factor_unit, field_unit
 
 __all__ = ["catalog_lines", "section_paths"]
 
@@ -31,8 +31,15 @@ def catalog_lines() -> list[str]:
     for name, ctype in controller_types().items():
         lines += ["", f"{name}: {ctype.summary}" if ctype.summary else name]
         lines += _table([_field_row(ctype.config, field) for field in ctype.config.model_fields])
-    lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _UNITS_NOTE]
+    lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _PER_INERTIA_NOTE]
+    lines += [_UNITS_NOTE]
     return lines
+
+
+_PER_INERTIA_NOTE = (
+    "PerInertia: {per_inertia: k}, a force-level gain relative to the inertia, K_i = k_i H_ii(q0) (k: one factor"
+    " or one per DOF, each > 0; H the controllers' model at the initial state; k's unit after 'per_inertia:')."
+)
 
 
 _UNITS_NOTE = (
@@ -102,7 +109,10 @@ def _field_row(model: type[BaseModel], name: str) -> list[str]:
     info = model.model_fields[name]
     bounds = [f"{_BOUNDS[type(m).__name__]} {_number_text(v)}" for m in info.metadata for v in _bound_values(m)]
     kind = _type_text(info.annotation) + (f" ({', '.join(bounds)})" if bounds else "")
-    return [info.alias or name, kind, _default_text(info), field_unit(model, name) or "", info.description or ""]
+    shown = field_unit(model, name) or ""
+    if (factor := factor_unit(info)) is not None:
+        shown += f" (per_inertia: {factor})"
+    return [info.alias or name, kind, _default_text(info), shown, info.description or ""]
 
 
 _BOUNDS = {"Gt": ">", "Ge": ">=", "Lt": "<", "Le": "<=", "MinLen": "length >=", "MaxLen": "length <="}

@@ -155,25 +155,53 @@ def show(
 ) -> None:
     """Print a scenario with every extends applied: one self-contained document that validates on its own.
 
-    Its robot is inline, so the document runs wherever it is put (FILE is written atomically). With
-    --defaults, every field the document leaves to its default is written out with that default.
+    Its robot is inline, so the document runs wherever it is put (FILE is written atomically). A gain given
+    {per_inertia: k} is written as its numbers, k H_ii(q0), with a comment line naming k. With --defaults,
+    every field the document leaves to its default is written out with that default.
 
     Example:  spacectl show scenarios/paper/case_d.yaml -o case_d_resolved.yaml
     """
-    from ..scenario.load import load_scenario, resolved_document
+    from ..scenario.load import load_scenario
     from ..scenario.overrides import parse_assignments
 
     overrides = parse_assignments(assignments or [])
-    load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
-    document = resolved_document(scenario, overrides)
+    loaded = load_scenario(scenario, overrides)  # every check of validate, so that what is shown runs
+    document = loaded.document or {}
     if defaults:
         document = _with_defaults(document)
-    text = f"# {scenario} with every extends applied (spacectl show)\n" + dump_yaml(document)
+    body = _with_gain_notes(dump_yaml(document), loaded.controllers)
+    text = f"# {scenario} with every extends applied (spacectl show)\n" + body
     if output is None:
         typer.echo(text, nl=False)
     else:
         write_text_atomic(output, text)
         typer.echo(f"wrote {output}")
+
+
+def _with_gain_notes(text: str, controllers: dict) -> str:
+    """``text`` (a dumped resolved document) with a comment line above each gain that was given
+    ``{per_inertia: k}``, naming k and its unit: the numbers below it are k H_ii(q0)."""
+    from ..control import controller_types
+    from ..files.yamlio import parse_yaml
+    from ..schema.units import factor_unit
+
+    notes: dict[int, str] = {}
+    located = parse_yaml(text)
+    for name, controller in controllers.items():
+        fields = {info.alias or n: info for n, info in controller_types()[controller.type].config.model_fields.items()}
+        for key, k in controller.per_inertia.items():
+            line, column = located.position(("controllers", name, key), key=True)
+            unit = factor_unit(fields[key])
+            in_unit = "" if unit is None else " dimensionless" if unit == "1" else f" in {unit}"
+            factor = json.dumps(k)
+            notes[line] = (
+                f"{' ' * (column - 1)}# {key} = {{per_inertia: {factor}}}: k x H_ii(q0), k{in_unit}, H the"
+                " controllers' model at the initial state"
+            )
+    lines = text.splitlines(keepends=True)
+    for line in sorted(notes, reverse=True):
+        lines.insert(line - 1, notes[line] + "\n")
+    return "".join(lines)
 
 
 def _with_defaults(document: dict) -> dict:

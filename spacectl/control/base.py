@@ -19,13 +19,13 @@ numba function; a plain-Python law runs in the same loop source, uncompiled.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cache
-from typing import Annotated, Any, ClassVar, NamedTuple
+from typing import Annotated, Any, ClassVar, NamedTuple, get_args
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Discriminator, Field, Tag
 
 from ..model.robot import Robot
 from ..schema.units import unit
@@ -38,7 +38,10 @@ __all__ = [
     "NoMemory",
     "NonNegativePerDof",
     "PerDof",
+    "PerDofOrInertia",
+    "PerInertia",
     "PositivePerDof",
+    "PositivePerDofOrInertia",
     "law_parameters",
     "per_dof",
 ]
@@ -51,8 +54,17 @@ def _finite_list(v: float | list[float]) -> float | list[float]:
     return v
 
 
-PerDof = Annotated[float | list[float], AfterValidator(_finite_list)]
-"""A gain given once for every DOF or as one value per DOF."""
+def _numbers_only(v: Any) -> Any:
+    if isinstance(v, dict) and "per_inertia" in v:
+        raise ValueError(
+            "takes numbers only: {per_inertia: k} is for the gains that are a force per unit of error"
+            " (CTC's kp and kd, the TDE-SMC's h_bar)"
+        )
+    return v
+
+
+PerDof = Annotated[float | list[float], BeforeValidator(_numbers_only), AfterValidator(_finite_list)]
+"""A gain given once for every DOF or as one value per DOF (numbers only)."""
 
 
 def _bounded(bound: str) -> Callable[[float | list[float]], float | list[float]]:
@@ -76,6 +88,38 @@ NonNegativePerDof = Annotated[PerDof, AfterValidator(_bounded("ge"))]
 """A per-DOF gain whose every value is >= 0."""
 
 
+class PerInertia(BaseModel):
+    """A force-level gain relative to the nominal model's inertia at the initial state: K_i = k_i H_ii(q0)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
+
+    per_inertia: PositivePerDof = Field(
+        description="the factor k, once for every DOF or one per DOF, each > 0: K_i = k_i H_ii(q0)"
+    )
+
+
+def _gain_form(value: Any) -> str:
+    """Which form a gain is written in: a mapping is ``{per_inertia: k}``, anything else numbers."""
+    return "per_inertia" if isinstance(value, dict | PerInertia) else "numbers"
+
+
+PerDofOrInertia = Annotated[
+    Annotated[PerDof, Tag("numbers")] | Annotated[PerInertia, Tag("per_inertia")], Discriminator(_gain_form)
+]
+"""A force-level per-DOF gain (a force per unit of error): numbers, or ``{per_inertia: k}``, k times the
+diagonal of the nominal H at the initial state (:meth:`ControllerConfig.with_inertia`). Its field states
+the factor's unit (``per_dof(..., per_inertia="1/s^2")``)."""
+PositivePerDofOrInertia = Annotated[
+    Annotated[PositivePerDof, Tag("numbers")] | Annotated[PerInertia, Tag("per_inertia")], Discriminator(_gain_form)
+]
+"""A :data:`PerDofOrInertia` whose every value is > 0."""
+
+
+def admits_per_inertia(annotation: Any) -> bool:
+    """Whether a field of this type may be given as ``{per_inertia: k}``."""
+    return annotation is PerInertia or any(admits_per_inertia(a) for a in get_args(annotation))
+
+
 class ControllerConfig(BaseModel):
     """Fields every controller has: its type and its sampling period delta (s)."""
 
@@ -91,6 +135,38 @@ class ControllerConfig(BaseModel):
     def law_parameters(self, n: int) -> tuple:
         """The law's named parameters for n DOFs (:func:`law_parameters`); a type checks its settings here."""
         return law_parameters(self, n)
+
+    def inertia_factors(self) -> dict[str, float | list[float]]:
+        """The factor k of each gain given as ``{per_inertia: k}``, by its name in the file."""
+        fields = type(self).model_fields.items()
+        return {
+            info.alias or name: value.per_inertia
+            for name, info in fields
+            if isinstance(value := getattr(self, name), PerInertia)
+        }
+
+    def with_inertia(self, h: np.ndarray, dofs: Sequence[str]) -> ControllerConfig:
+        """This config with every ``{per_inertia: k}`` gain as numbers, K_i = k_i h_i, where ``h`` is the
+        diagonal of the nominal H(q0) over the DOFs ``dofs``; FieldError where that cannot be."""
+        h = np.asarray(h, dtype=float)
+        numbers = {}
+        for key, k in self.inertia_factors().items():
+            factors = np.full(h.shape, float(k)) if np.isscalar(k) else np.asarray(k, dtype=float)
+            if factors.shape != h.shape:
+                given = f"got {factors.size}"
+                raise FieldError(key, f"per_inertia needs 1 or {h.size} factors (one per DOF of the robot), {given}")
+            if bad := [i for i, x in enumerate(h) if not x > 0.0]:
+                what = ", ".join(f"{dofs[i]} ({h[i]:.6g})" for i in bad)
+                raise FieldError(
+                    key, f"per_inertia scales H_ii(q0), which is not positive for {what}: a massless DOF; give numbers"
+                )
+            gains = factors * h
+            if not np.all(np.isfinite(gains)):
+                raise FieldError(key, f"per_inertia {k} x H_ii(q0) is not finite")
+            numbers[key] = gains.tolist()
+        if not numbers:
+            return self
+        return type(self).model_validate({**self.model_dump(by_alias=True), **numbers})
 
 
 class FieldError(ValueError):
@@ -140,9 +216,12 @@ def law_parameters(config: ControllerConfig, n: int) -> tuple:
         if name in CONFIG_ONLY:
             continue
         value = getattr(config, name)
+        if isinstance(value, PerInertia):
+            message = "per_inertia needs the nominal H at the initial state: give q0 to build(), or give numbers"
+            raise FieldError(info.alias or name, message)
         if name in config.codes:
             values.append(config.codes[name][value])
-        elif info.annotation == _PER_DOF:
+        elif info.annotation == _PER_DOF or admits_per_inertia(info.annotation):
             values.append(per_dof(value, n, info.alias or name))
         else:
             values.append(float(value))
@@ -160,6 +239,8 @@ class Controller:
     params: tuple
     memory: Callable[[], tuple] = NoMemory
     config: dict[str, Any] = field(default_factory=dict)
+    per_inertia: dict[str, float | list[float]] = field(default_factory=dict)
+    """The factor k of each gain given as ``{per_inertia: k}`` (``config`` holds its numbers, k H_ii(q0))."""
 
     def new_memory(self) -> tuple:
         """Fresh memory: the controller's state before its first sample."""
@@ -177,8 +258,13 @@ class ControllerType:
     summary: str = ""
     memory: Callable[[int], tuple] | None = None
 
-    def build(self, name: str, config: ControllerConfig, robot: Robot) -> Controller:
-        """The controller ``name`` of this type for a nominal robot (FieldError if a setting does not fit)."""
+    def build(self, name: str, config: ControllerConfig, robot: Robot, q0: np.ndarray | None = None) -> Controller:
+        """The controller ``name`` of this type for a nominal robot (FieldError if a setting does not fit);
+        a gain given ``{per_inertia: k}`` becomes k H_ii(q0), H the nominal robot's at ``q0``."""
+        factors = config.inertia_factors()
+        if factors and q0 is not None:
+            config = config.with_inertia(np.diag(robot.mass_matrix(q0)), robot.dof_names)
         params = config.law_parameters(robot.nv)
         memory = NoMemory if self.memory is None else (lambda: self.memory(robot.nv))
-        return Controller(name, self.name, config.period, self.law, params, memory, config.model_dump(by_alias=True))
+        settings = config.model_dump(by_alias=True)
+        return Controller(name, self.name, config.period, self.law, params, memory, settings, factors)

@@ -14,16 +14,18 @@ from pydantic import Field
 from ..model.dynamics import mass_matrix_and_bias
 from ..model.spatial import jit, matvec_n
 from ..schema.units import per_dof
-from .base import ControllerConfig, ControllerType, PerDof
+from .base import ControllerConfig, ControllerType, PerDofOrInertia
 
 
 class CTCConfig(ControllerConfig):
     type: Literal["ctc"] = "ctc"
-    kp: PerDof = Field(
-        description="K_P of Eq. 25, force-level: K_P e is a force", json_schema_extra=per_dof("N/m", "N m/rad")
+    kp: PerDofOrInertia = Field(
+        description="K_P of Eq. 25, force-level: K_P e is a force; {per_inertia: k}: K_P,i = k H_ii(q0)",
+        json_schema_extra=per_dof("N/m", "N m/rad", per_inertia="1/s^2"),
     )
-    kd: PerDof = Field(
-        description="K_D of Eq. 25, force-level: K_D e' is a force", json_schema_extra=per_dof("N s/m", "N m s/rad")
+    kd: PerDofOrInertia = Field(
+        description="K_D of Eq. 25, force-level: K_D e' is a force; {per_inertia: k}: K_D,i = k H_ii(q0)",
+        json_schema_extra=per_dof("N s/m", "N m s/rad", per_inertia="1/s"),
     )
 
 

@@ -16,14 +16,15 @@ from pydantic import Field
 
 from ..model.spatial import copy_into, jit
 from ..schema.units import per_dof
-from .base import ControllerType, PositivePerDof
+from .base import ControllerType, PositivePerDofOrInertia
 from .ctc_smc import SlidingConfig, sliding_terms
 
 
 class TDESMCConfig(SlidingConfig):
     type: Literal["tde_smc"] = "tde_smc"
-    h_bar: PositivePerDof = Field(
-        description="constant diagonal Hbar of Eq. 36, each > 0", json_schema_extra=per_dof("kg", "kg m^2")
+    h_bar: PositivePerDofOrInertia = Field(
+        description="constant diagonal Hbar of Eq. 36, each > 0; {per_inertia: k}: Hbar_ii = k H_ii(q0)",
+        json_schema_extra=per_dof("kg", "kg m^2", per_inertia="1"),
     )
 
 

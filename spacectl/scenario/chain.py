@@ -38,7 +38,7 @@ from ..schema.scenario import ScenarioFile
 from . import reuse
 from .overrides import Override, as_overrides, resolve_path, set_at
 
-__all__ = ["MAX_EXTENDS", "Merged", "Overrides", "ScenarioChain", "resolved_document", "sorted_problems"]
+__all__ = ["MAX_EXTENDS", "Merged", "Overrides", "ScenarioChain", "sorted_problems"]
 
 MAX_EXTENDS = 32  # files in one extends chain
 
@@ -156,17 +156,6 @@ class ScenarioChain:
     def resolved(self, merged: Merged) -> dict:
         """``merged`` self-contained: in the schema's field order, its robot file inline."""
         return _document(merged, self._robots)
-
-
-def resolved_document(path: str | os.PathLike[str], overrides: Overrides = None) -> dict:
-    """The scenario with every extends (then ``overrides``) applied, self-contained: no ``extends``, the robot
-    inline.
-
-    It depends only on the files' content, never on where they are. The document is checked as
-    :func:`spacectl.scenario.load.load_scenario` does, up to (not including) resolving it against the
-    robot: its shape and its robot.
-    """
-    return ScenarioChain(path).document(overrides)
 
 
 def _document(merged: Merged, robots: RobotCache) -> dict:

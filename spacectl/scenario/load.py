@@ -2,6 +2,10 @@
 (:mod:`spacectl.scenario.chain`), then resolved against the robot (:func:`spacectl.scenario.resolve`) into a
 runnable :class:`~spacectl.scenario.resolve.Scenario`, every problem located as ``file:line:column: field:
 message`` in the file that supplied the offending value, all of them at once. Loading never writes anything.
+
+A gain given relative to the inertia (``kp: {per_inertia: 400}``) is resolved here, against the nominal
+model at the initial state, and the resolved document holds its numbers: what ``spacectl show`` prints, a
+run stores and its provenance hashes, so that a run folder re-runs exactly without the form.
 """
 
 from __future__ import annotations
@@ -15,12 +19,36 @@ from ..files.errors import Problem, SpacectlFileError
 from ..files.yamlio import dump_yaml
 from ..formats.robot_yaml import robot_description
 from ..model.robot import Robot
-from .chain import MAX_EXTENDS, Merged, Overrides, ScenarioChain, resolved_document, sorted_problems
+from .chain import MAX_EXTENDS, Merged, Overrides, ScenarioChain, sorted_problems
 from .resolve import Scenario, controller_problems, resolve
 
 __all__ = ["MAX_EXTENDS", "ScenarioSource", "dump_yaml", "load_scenario", "resolved_document"]
 
 Loc = tuple[Hashable, ...]
+
+
+def resolved_document(path: str | os.PathLike[str], overrides: Overrides = None) -> dict:
+    """The scenario with every extends (then ``overrides``) applied, self-contained: no ``extends``, the robot
+    inline, each ``{per_inertia: k}`` gain as its numbers (as a run stores it).
+
+    It depends only on the files' content, never on where they are. Its shape and its robot are checked as
+    :func:`load_scenario` checks them; only a document with a gain relative to the inertia is resolved
+    against its robot (to compute H(q0)), the others are not.
+    """
+    source = ScenarioSource(path)
+    document = source.document(overrides)
+    return source.load(overrides).document if inertia_relative(document) else document
+
+
+def inertia_relative(document: dict) -> bool:
+    """Whether a scenario document gives a controller setting as ``{per_inertia: k}``."""
+    controllers = document.get("controllers")
+    return isinstance(controllers, dict) and any(
+        isinstance(value, dict) and "per_inertia" in value
+        for settings in controllers.values()
+        if isinstance(settings, dict)
+        for value in settings.values()
+    )
 
 
 def load_scenario(path: str | os.PathLike[str], overrides: Overrides = None) -> Scenario:
@@ -53,9 +81,20 @@ class ScenarioSource(ScenarioChain):
             scenario,
             source=self.path,
             documents=tuple(d.path for d in merged.docs),
-            document=self.resolved(merged),
+            document=_with_gains(self.resolved(merged), scenario),
             robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
         )
+
+
+def _with_gains(document: dict, scenario: Scenario) -> dict:
+    """The resolved document with each gain given ``{per_inertia: k}`` as the numbers its controller runs (the
+    controllers' settings copied: the merged document they came from is kept for the next load)."""
+    if not any(c.per_inertia for c in scenario.controllers.values()):
+        return document
+    controllers = {name: dict(settings) for name, settings in document["controllers"].items()}
+    for name, controller in scenario.controllers.items():
+        controllers[name].update({key: controller.config[key] for key in controller.per_inertia})
+    return {**document, "controllers": controllers}
 
 
 def _resolve_problem(merged: Merged, loc: Loc, message: str) -> Problem:

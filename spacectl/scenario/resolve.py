@@ -83,7 +83,7 @@ def resolve(spec: ScenarioFile, robot: Robot, robot_file: RobotFile) -> tuple[Sc
     q0, dq0 = (None, None) if spec.initial is None or too_far else _initial_state(spec, robot, problems)
     reference = _reference(spec, robot, q0, problems) if q0 is not None and spec.trajectory is not None else None
     disturbance = None if spec.disturbances is None or too_much_noise else _disturbance(spec, robot, problems)
-    controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems)
+    controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems, q0)
     if spec.simulation is not None and spec.trajectory is not None:
         problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
     if problems or _broken_sections(spec):
@@ -295,8 +295,12 @@ def controller_problems(spec: ScenarioFile) -> Problems:
     return problems
 
 
-def _controllers(spec: ScenarioFile, robot: Robot | None, problems: Problems) -> dict[str, Controller]:
-    """The controllers built for ``robot``; with ``robot`` None, their settings only checked."""
+def _controllers(
+    spec: ScenarioFile, robot: Robot | None, problems: Problems, q0: np.ndarray | None = None
+) -> dict[str, Controller]:
+    """The controllers built for ``robot`` (the nominal model), each ``{per_inertia: k}`` gain as k H_ii(q0);
+    with ``robot`` None, their settings only checked, and with ``q0`` None (the initial state has problems of
+    its own) those with such a gain too."""
     built = {}
     for name, raw in spec.controllers.items():
         loc: Loc = ("controllers", name)
@@ -308,8 +312,8 @@ def _controllers(spec: ScenarioFile, robot: Robot | None, problems: Problems) ->
             continue
         try:
             config = ctype.config.model_validate(raw)
-            if robot is not None:
-                built[name] = ctype.build(name, config, robot)
+            if robot is not None and (q0 is not None or not config.inertia_factors()):
+                built[name] = ctype.build(name, config, robot, q0)
         except ValidationError as exc:
             problems.extend(((*loc, *sub), msg) for sub, msg in error_locations(exc, raw))
         except FieldError as exc:

@@ -2,7 +2,8 @@
 (:func:`spacectl.schema.units.info_unit`): what a sweep axis or an override path measures. A per-DOF unit
 (``per_dof``: N on a length, N m on a rotation) gives none for a path, which does not say the DOF's kind:
 never a wrong one. A controller's fields are those of its type's config model (the ``type`` the document
-gives it).
+gives it); the factor of a gain given relative to the inertia (``controllers.ctc.kp.per_inertia``) has the
+unit its field states for it (1/s^2).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 from pydantic.fields import FieldInfo
 
 from ..schema.scenario import ScenarioFile
-from ..schema.units import info_unit
+from ..schema.units import factor_unit, info_unit
 from .overrides import _child_type, _model, _PathError, resolve_path
 
 __all__ = ["path_unit"]
@@ -50,7 +51,12 @@ def path_unit(path: str, document: Mapping[str, Any]) -> str | None:
     if keys[0] == "controllers" and len(keys) > 2:
         kind = ((document.get("controllers") or {}).get(keys[1]) or {}).get("type")
         ctype = controller_types().get(str(kind))
-        return None if ctype is None else _unit_or_none(_leaf(ctype.config, keys[2:]))
+        if ctype is None:
+            return None
+        info = _leaf(ctype.config, keys[2:])
+        if len(keys) > 3 and keys[3] == "per_inertia" and info is not None:
+            return factor_unit(info)
+        return _unit_or_none(info)
     return _unit_or_none(_leaf(ScenarioFile, keys))
 
 
