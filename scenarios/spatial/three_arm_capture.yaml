@@ -2,9 +2,11 @@
 # grasps three points of a target while the base keeps station, under the paper's three controllers,
 # Eq. 42-like disturbances on all six base DOFs and every joint, and a 30 % heavier last link on each arm.
 #
-# Gain rule (not tuned to any result): with H_ii the diagonal of H(q0), force-level CTC gains
-# KP = 400 H_ii, KD = 40 H_ii (omega_n = 20 rad/s, zeta = 1), and the TDE's Hbar = 0.05 H_ii, which puts the
-# spectral radius of H^-1 Hbar - E at 0.978 (the paper's own Hbar gives 0.982 on its robot).
+# Gain rule (not tuned to any result), written as gains relative to the inertia ({per_inertia: k}: k times
+# H_ii, the diagonal of the controllers' H at the initial state, resolved when the scenario is loaded;
+# spacectl show prints the numbers): force-level CTC gains KP = 400 s^-2 H_ii, KD = 40 s^-1 H_ii
+# (omega_n = 20 rad/s, zeta = 1), and the TDE's Hbar = 0.05 H_ii, which puts the spectral radius of
+# H^-1 Hbar - E at 0.978 (the paper's own Hbar gives 0.982 on its robot).
 # All controllers sample at 1 ms: delta H^-1 KD ~ 0.04, far from the ZOH limit.
 name: three_arm_capture
 description: "Spatial three-arm capture with disturbances and payload (beyond the paper)"
@@ -44,10 +46,8 @@ controllers:
   ctc:
     type: ctc
     period: 0.001
-    kp: [348800.0, 348800.0, 348800.0, 56250.5, 94583.0, 79270.7, 211.3, 2530.6, 466.4, 491.8, 14.9, 17.8, 1.6,
-         413.8, 4445.5, 1185.6, 9.4, 5.2, 1.2, 1058.0, 1121.5, 231.6, 14.0]
-    kd: [34880.0, 34880.0, 34880.0, 5625.05, 9458.3, 7927.07, 21.13, 253.06, 46.64, 49.18, 1.49, 1.78, 0.16,
-         41.38, 444.55, 118.56, 0.94, 0.52, 0.12, 105.8, 112.15, 23.16, 1.4]
+    kp: {per_inertia: 400.0}
+    kd: {per_inertia: 40.0}
   ctc_smc:
     type: ctc_smc
     period: 0.001
@@ -58,8 +58,7 @@ controllers:
   tde_smc:
     type: tde_smc
     period: 0.001
-    h_bar: [43.6, 43.6, 43.6, 7.0313, 11.8229, 9.9088, 0.0264, 0.3163, 0.0583, 0.0615, 0.0019, 0.0022, 0.0002,
-            0.0517, 0.5557, 0.1482, 0.0012, 0.0006, 0.0001, 0.1323, 0.1402, 0.0289, 0.0017]
+    h_bar: {per_inertia: 0.05}
     lambda: 5.0
     gain: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3,
            0.3, 0.3, 0.3, 0.3]

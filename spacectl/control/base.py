@@ -160,7 +160,8 @@ class ControllerConfig(BaseModel):
                 raise FieldError(
                     key, f"per_inertia scales H_ii(q0), which is not positive for {what}: a massless DOF; give numbers"
                 )
-            gains = factors * h
+            with np.errstate(over="ignore"):  # said below, as a problem of the setting
+                gains = factors * h
             if not np.all(np.isfinite(gains)):
                 raise FieldError(key, f"per_inertia {k} x H_ii(q0) is not finite")
             numbers[key] = gains.tolist()
