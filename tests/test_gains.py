@@ -157,10 +157,11 @@ def test_list_schema_and_path_unit_state_the_factors_unit(cli: Cli) -> None:
     schema = json.loads(cli("schema", "scenario").stdout)["$defs"]
     assert schema["controller_ctc"]["properties"]["kp"]["per_inertia_unit"] == "1/s^2"
     assert "per_inertia_unit" not in schema["controller_tde_smc"]["properties"]["lambda"]
-    document = load_yaml(SPATIAL).data
-    assert path_unit("controllers.ctc.kp.per_inertia", document) == "1/s^2"
-    assert path_unit("controllers.ctc.kd.per_inertia", document) == "1/s"
-    assert path_unit("controllers.ctc.kp", document) is None  # N/m or N m/rad: the path does not say which
+    for document in (load_yaml(SPATIAL).data, load_scenario(SPATIAL).document):  # the form, then its numbers
+        assert path_unit("controllers.ctc.kp.per_inertia", document) == "1/s^2"
+        assert path_unit("controllers.ctc.kd.per_inertia", document) == "1/s"
+        assert path_unit("controllers.ctc.kp", document) is None  # N/m or N m/rad: the path does not say which
+        assert path_unit("controllers.ctc_smc.lambda.per_inertia", document) is None
 
 
 # -- what cannot be resolved ------------------------------------------------------------------------------
@@ -272,3 +273,7 @@ def test_a_swept_factor_is_stored_as_each_samples_numbers(cli: Cli, tmp_path: Pa
     stored = [load_yaml(tmp_path / "out" / "factor" / s / "ctc" / "scenario.yaml").data for s in ("s0000", "s0001")]
     kp = [np.array(doc["controllers"]["ctc"]["kp"]) for doc in stored]
     np.testing.assert_allclose(kp[1], 4.0 * kp[0], rtol=1e-15)
+    report = tmp_path / "report.md"
+    assert cli("report", tmp_path / "out" / "factor", "-o", report).exit_code == 0
+    axis = (tmp_path / "report_figures" / "rms_vs_0.svg").read_text()
+    assert ">controllers.ctc.kp.per_inertia [1/s^2]<" in axis  # the factor's unit, from the stored numbers

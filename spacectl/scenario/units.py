@@ -41,7 +41,18 @@ def _leaf(tp: Any, keys: Sequence[Hashable]) -> FieldInfo | None:
 
 def path_unit(path: str, document: Mapping[str, Any]) -> str | None:
     """The unit of the field ``path`` names in a scenario ``document`` (e.g. ``controllers.tde_smc.period``:
-    s), or None when the schema states none or the path names no field."""
+    s), or None when the schema states none or the path names no field. ``<gain>.per_inertia`` is the
+    factor's unit, in a document that gives the gain as the form or (a stored run's) as its numbers."""
+    head, _, last = path.rpartition(".")
+    if last == "per_inertia" and head:
+        info = _field(head, document)
+        return None if info is None else factor_unit(info)
+    info = _field(path, document)
+    return None if info is None else _one_unit(info)
+
+
+def _field(path: str, document: Mapping[str, Any]) -> FieldInfo | None:
+    """The schema field ``path`` names in ``document`` (a controller's: of its type's config), if any."""
     from ..control import controller_types
 
     try:
@@ -51,14 +62,5 @@ def path_unit(path: str, document: Mapping[str, Any]) -> str | None:
     if keys[0] == "controllers" and len(keys) > 2:
         kind = ((document.get("controllers") or {}).get(keys[1]) or {}).get("type")
         ctype = controller_types().get(str(kind))
-        if ctype is None:
-            return None
-        info = _leaf(ctype.config, keys[2:])
-        if len(keys) > 3 and keys[3] == "per_inertia" and info is not None:
-            return factor_unit(info)
-        return _unit_or_none(info)
-    return _unit_or_none(_leaf(ScenarioFile, keys))
-
-
-def _unit_or_none(info: FieldInfo | None) -> str | None:
-    return None if info is None else _one_unit(info)
+        return None if ctype is None else _leaf(ctype.config, keys[2:])
+    return _leaf(ScenarioFile, keys)
