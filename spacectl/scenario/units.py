@@ -2,7 +2,8 @@
 (:func:`spacectl.schema.units.info_unit`): what a sweep axis or an override path measures. A per-DOF unit
 (``per_dof``: N on a length, N m on a rotation) gives none for a path, which does not say the DOF's kind:
 never a wrong one. A controller's fields are those of its type's config model (the ``type`` the document
-gives it).
+gives it); the factor of a gain given relative to the inertia (``controllers.ctc.kp.per_inertia``) has the
+unit its field states for it (1/s^2).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from typing import Any
 from pydantic.fields import FieldInfo
 
 from ..schema.scenario import ScenarioFile
-from ..schema.units import info_unit
+from ..schema.units import factor_unit, info_unit
 from .overrides import _child_type, _model, _PathError, resolve_path
 
 __all__ = ["path_unit"]
@@ -40,7 +41,18 @@ def _leaf(tp: Any, keys: Sequence[Hashable]) -> FieldInfo | None:
 
 def path_unit(path: str, document: Mapping[str, Any]) -> str | None:
     """The unit of the field ``path`` names in a scenario ``document`` (e.g. ``controllers.tde_smc.period``:
-    s), or None when the schema states none or the path names no field."""
+    s), or None when the schema states none or the path names no field. ``<gain>.per_inertia`` is the
+    factor's unit, in a document that gives the gain as the form or (a stored run's) as its numbers."""
+    head, _, last = path.rpartition(".")
+    if last == "per_inertia" and head:
+        info = _field(head, document)
+        return None if info is None else factor_unit(info)
+    info = _field(path, document)
+    return None if info is None else _one_unit(info)
+
+
+def _field(path: str, document: Mapping[str, Any]) -> FieldInfo | None:
+    """The schema field ``path`` names in ``document`` (a controller's: of its type's config), if any."""
     from ..control import controller_types
 
     try:
@@ -50,9 +62,5 @@ def path_unit(path: str, document: Mapping[str, Any]) -> str | None:
     if keys[0] == "controllers" and len(keys) > 2:
         kind = ((document.get("controllers") or {}).get(keys[1]) or {}).get("type")
         ctype = controller_types().get(str(kind))
-        return None if ctype is None else _unit_or_none(_leaf(ctype.config, keys[2:]))
-    return _unit_or_none(_leaf(ScenarioFile, keys))
-
-
-def _unit_or_none(info: FieldInfo | None) -> str | None:
-    return None if info is None else _one_unit(info)
+        return None if ctype is None else _leaf(ctype.config, keys[2:])
+    return _leaf(ScenarioFile, keys)
