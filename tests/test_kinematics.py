@@ -91,7 +91,7 @@ def test_spatial_ik_numeric(spatial_robot):
 
 def test_spatial_ik_unreachable(spatial_robot):
     q, _ = random_state(spatial_robot, np.random.default_rng(13))
-    with pytest.raises(IKError, match="short: target out of reach"):
+    with pytest.raises(IKError, match=r"short: not reached: the closest pose found is 8[0-9.]+ m from the goal.s"):
         solve_ik(spatial_robot, q, "short", q[:3] + 50.0, None)
 
 

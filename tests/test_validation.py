@@ -101,7 +101,8 @@ def test_unknown_missing_invalid_and_robot_dependent_problems_in_one_pass(
         path,
         [
             "2:1: colour: unknown field",
-            "10:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no arm 'arm9'",
+            "10:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no end effector 'arm9' "
+            "(end effectors: arm1, arm2)",
             "13:12: disturbances.0.dofs.0: unknown DOF 'base_q' (DOFs: base_x, base_y, base_yaw, arm1_j1, arm1_j2, "
             "arm1_j3, arm2_j1, arm2_j2, arm2_j3)",
             "18:3: simulation.substep: unknown field",
@@ -126,7 +127,8 @@ def test_a_broken_section_does_not_hide_the_others(cli: Cli, tmp_path: Path, rob
         cli,
         path,
         [
-            "9:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no arm 'arm9'",
+            "9:11: trajectory.goals.arm9: robot 'paper_dual_arm' has no end effector 'arm9' "
+            "(end effectors: arm1, arm2)",
             "15:13: simulation.duration: must be greater than 0 (got -1.0)",
             "21:12: controllers.tde_smc.h_bar: needs 1 or 9 values (one per DOF of the robot), got 2",
         ],

@@ -19,7 +19,7 @@ from pydantic import ValidationError
 from ..control import Controller, FieldError, get_type
 from ..files.errors import error_locations
 from ..files.yamlio import dump_yaml
-from ..model.ik import IKError, solve_ik
+from ..model.ik import Goal, IKError, path_dofs, solve_goals, tip_names
 from ..model.payload import RigidBody
 from ..model.robot import Robot
 from ..model.spatial import rot_rpy, rot_to_quat
@@ -201,37 +201,83 @@ def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
     return robot.configuration(position, attitude, joints), dq0
 
 
-def _goal_angles(robot: Robot, q0: np.ndarray, arm: str, goal: GoalSpec) -> np.ndarray:
-    """An arm's goal joint angles: given, or by IK to the end-effector target with the base held."""
-    if goal.joints_deg is not None:
-        return np.radians(goal.joints_deg)
+def _goal_joints(robot: Robot, key: str) -> np.ndarray | None:
+    """The velocity indices a goal's ``joints_deg`` sets: an arm's joints under an arm's name, the joints on
+    the path to an end effector under its name; None for a name that is neither."""
+    if key in robot.arm_names:
+        s = robot.arm_dofs(key)
+        return np.arange(s.start, s.stop)
+    if key in tip_names(robot):
+        return path_dofs(robot, key)
+    return None
+
+
+def _tip_goal(robot: Robot, key: str, goal: GoalSpec, loc: Loc, problems: Problems) -> Goal | None:
+    """A goal's end-effector target, its fields checked against the robot's kind."""
+    n0 = len(problems)
     if robot.kind == "planar":
+        if goal.rpy_deg is not None:
+            problems.append(((*loc, "rpy_deg"), "a planar robot's end-effector attitude is attitude_deg"))
+        if len(goal.tip) == 3 and goal.tip[2] != 0.0:
+            problems.append(((*loc, "tip"), "a planar robot's end effector moves in the x-y plane: z must be 0"))
         attitude = None if goal.attitude_deg is None else math.radians(goal.attitude_deg)
+        position = np.asarray(goal.tip[:2], float)
     else:
+        if goal.attitude_deg is not None:
+            problems.append(((*loc, "attitude_deg"), "a spatial robot's end-effector attitude is rpy_deg"))
+        if len(goal.tip) != 3:
+            problems.append(((*loc, "tip"), "a spatial robot's end effector needs [x, y, z]"))
         attitude = None if goal.rpy_deg is None else rot_rpy(*np.radians(goal.rpy_deg))
-    return solve_ik(robot, q0, arm, np.asarray(goal.tip, float), attitude)
+        position = np.asarray(goal.tip, float)
+    return Goal(key, position, attitude) if len(problems) == n0 else None
 
 
 def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Problems) -> QuinticReference | None:
+    """The quintic from q0 to the goals: joint angles as given, end-effector goals by IK with the base and the
+    given joints held (:func:`spacectl.model.ik.solve_goals`, every goal at once)."""
     q_goal = q0.copy()
     shift = robot.nq - robot.nv
     n0 = len(problems)
-    for arm, goal in spec.trajectory.goals.items():
-        loc = ("trajectory", "goals", arm)
-        if arm not in robot.arm_names:
-            problems.append((loc, f"robot {robot.name!r} has no arm {arm!r}"))
+    held: dict[int, str] = {}  # velocity index -> the goal that set it
+    targets: list[Goal] = []
+    for key, goal in spec.trajectory.goals.items():
+        loc = ("trajectory", "goals", key)
+        dofs = _goal_joints(robot, key) if goal.joints_deg is not None else None
+        if key not in tip_names(robot) and dofs is None:
+            kinds = "end effector or arm" if goal.joints_deg is not None else "end effector"
+            problems.append(
+                (loc, f"robot {robot.name!r} has no {kinds} {key!r} (end effectors: {', '.join(tip_names(robot))})")
+            )
             continue
-        s = robot.arm_dofs(arm)
-        try:
-            theta = _goal_angles(robot, q0, arm, goal)
-        except IKError as exc:
-            problems.append((loc, str(exc).removeprefix(f"{arm}: ")))
+        if goal.joints_deg is None:
+            target = _tip_goal(robot, key, goal, loc, problems)
+            if target is not None:
+                targets.append(target)
             continue
-        if theta.shape[0] != s.stop - s.start:
-            problems.append(((*loc, "joints_deg"), f"arm {arm!r} has {s.stop - s.start} joints"))
+        if len(goal.joints_deg) != dofs.shape[0]:
+            names = ", ".join(robot.dof_names[i] for i in dofs)
+            problems.append(
+                ((*loc, "joints_deg"), f"{key!r} has {dofs.shape[0]} joints ({names}), got {len(goal.joints_deg)}")
+            )
             continue
-        q_goal[s.start + shift : s.stop + shift] = theta
+        theta = np.radians(goal.joints_deg)
+        for i, value in zip(dofs, theta, strict=True):
+            if i in held and q_goal[i + shift] != value:
+                problems.append(
+                    (
+                        (*loc, "joints_deg"),
+                        f"joint {robot.dof_names[i]} is set by the goal of {held[i]} too, to another angle",
+                    )
+                )
+                break
+            held.setdefault(int(i), key)
+        q_goal[dofs + shift] = theta
     if len(problems) > n0:
+        return None
+    try:
+        q_goal = solve_goals(robot, q_goal, targets, held=held)
+    except IKError as exc:
+        problems.extend((("trajectory", "goals", tip), msg) for tip, msg in exc.problems)
         return None
     return QuinticReference(q0.copy(), q_goal, spec.trajectory.duration)
 

@@ -136,7 +136,9 @@ class InitialState(Strict):
 
 
 class GoalSpec(Strict):
-    """An arm's goal: an end-effector target (tip + attitude, reached by IK, base held) or joint angles."""
+    """An end effector's goal (keyed by its name; a single-tip arm's is named after the arm): a target (tip,
+    with attitude_deg or rpy_deg for a pose goal) reached by IK on the joints of its path, base held, the
+    posture nearest the initial one when the path has joints to spare; or joint angles."""
 
     tip: Annotated[list[Finite], Field(min_length=2, max_length=3)] | None = Field(
         default=None, description="end-effector position, inertial", json_schema_extra=unit("m")
@@ -147,7 +149,11 @@ class GoalSpec(Strict):
     rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         default=None, description="spatial EE attitude, roll-pitch-yaw", json_schema_extra=unit("deg")
     )
-    joints_deg: list[Finite] | None = Field(default=None, json_schema_extra=unit("deg"))
+    joints_deg: list[Finite] | None = Field(
+        default=None,
+        description="the joint angles instead: an arm's joints, or those on an end effector's path",
+        json_schema_extra=unit("deg"),
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> GoalSpec:
@@ -162,7 +168,10 @@ class TrajectorySpec(Strict):
     kind: Literal["quintic"] = "quintic"
     duration: PositiveFinite = Field(description="t_f: rest-to-rest time", json_schema_extra=unit("s"))
     base: Literal["hold"] = "hold"
-    goals: dict[str, GoalSpec] = Field(default_factory=dict)
+    goals: dict[str, GoalSpec] = Field(
+        default_factory=dict,
+        description="end effector (or arm, for joints_deg) -> its goal; joints in no goal keep their initial angles",
+    )
     reference_latency: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] = Field(
         default=0.0,
         description="tau: the controllers receive q_d(t - tau) (the reference at 0 before t = tau), a "
