@@ -17,7 +17,7 @@ from ..schema.units import field_unit
 
 __all__ = ["catalog_lines", "section_paths"]
 
-_KEY_NAMES = {"links": "<arm>.<link>", "payload": "<arm>", "goals": "<arm>", "arms": "<arm>"}
+_KEY_NAMES = {"links": "<arm>.<link>", "payload": "<arm>", "goals": "<tip>", "arms": "<arm>"}
 """What a mapping's keys are, by the mapping's field name (others: ``<name>``)."""
 
 _ELSEWHERE = {"controllers": "the fields of its type: see the controller types below"}
