@@ -6,8 +6,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from support.cli import Cli
+
+from spacectl import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOT = REPO / "scenarios" / "robots" / "spatial_three_arm.yaml"
@@ -168,3 +171,84 @@ def test_joint_goals_and_tip_goals_together(cli: Cli, tmp_path: Path) -> None:
     )
     result = cli("validate", path)
     assert result.exit_code == 0, result.output
+
+
+# A torso (waist) carrying two arms, one tip on each (the robot file's kinematic trees, issue 18): the goals'
+# paths share the waist (lines 27 and 28: the goals).
+TORSO = """\
+name: torso
+robot:
+  name: torso
+  base: {kind: spatial, mass: 100.0, inertia: {xx: 10.0, yy: 10.0, zz: 10.0}}
+  arms:
+    body:
+      mount: {position: [0.0, 0.0, 0.5]}
+      links:
+        - {name: waist, origin: {xyz: [0.0, 0.0, 0.2]}, mass: 5.0, inertia: {xx: 0.1, yy: 0.1, zz: 0.1}}
+        - {name: l1, parent: waist, origin: {xyz: [0.3, 0.0, 0.2]}, joint: {axis: [0.0, 1.0, 0.0]},
+           mass: 2.0, inertia: {xx: 0.02, yy: 0.02, zz: 0.01}}
+        - {name: l2, origin: {xyz: [0.0, 0.0, 0.3]}, joint: {axis: [0.0, 1.0, 0.0]},
+           mass: 1.0, inertia: {xx: 0.01, yy: 0.01, zz: 0.005}}
+        - {name: r1, parent: waist, origin: {xyz: [-0.3, 0.0, 0.2]}, joint: {axis: [0.0, 1.0, 0.0]},
+           mass: 2.0, inertia: {xx: 0.02, yy: 0.02, zz: 0.01}}
+        - {name: r2, origin: {xyz: [0.0, 0.0, 0.3]}, joint: {axis: [0.0, 1.0, 0.0]},
+           mass: 1.0, inertia: {xx: 0.01, yy: 0.01, zz: 0.005}}
+        - {name: r3, origin: {xyz: [0.0, 0.0, 0.3]}, joint: {axis: [1.0, 0.0, 0.0]},
+           mass: 0.5, inertia: {xx: 0.005, yy: 0.005, zz: 0.002}}
+      tips:
+        left_hand: {link: l2, origin: {xyz: [0.0, 0.0, 0.2]}}
+        right_hand: {link: r3, origin: {xyz: [0.0, 0.0, 0.2]}}
+initial: {joints_deg: {body: [0.0, 10.0, 20.0, -10.0, 20.0, 30.0]}}
+trajectory:
+  duration: 1.0
+  goals:
+    left_hand: {joints_deg: [10.0, 20.0, 30.0]}
+    right_hand: {tip: [0.08196834, -0.05500604, 1.54388305]}
+simulation: {duration: 0.01}
+controllers:
+  ctc: {type: ctc, period: 0.001, kp: 100.0, kd: 20.0}
+"""
+
+
+@pytest.fixture
+def torso(tmp_path: Path) -> Path:
+    from spacectl.model import description
+
+    if not hasattr(description, "TipDescription"):
+        pytest.skip("needs the kinematic-tree robot file (links with name, parent, origin; tips)")
+    return scenario(tmp_path, text=TORSO)
+
+
+def test_a_joint_goal_holds_the_joints_a_tip_goal_shares(torso: Path) -> None:
+    """left_hand's joints_deg sets the waist; right_hand's position goal moves only r1, r2, r3 to reach it."""
+    sc = load_scenario(torso)
+    dofs = sc.robot.dof_names
+    q_goal = sc.reference.q_goal
+    shift = sc.robot.nq - sc.robot.nv
+    angles = {name: np.degrees(q_goal[i + shift]) for i, name in enumerate(dofs) if i >= sc.robot.n_base}
+    assert [angles[j] for j in ("waist", "l1", "l2")] == pytest.approx([10.0, 20.0, 30.0], abs=1e-12)
+    _, p = sc.robot.forward_kinematics(q_goal).tip("right_hand")
+    np.testing.assert_allclose(p, [0.08196834, -0.05500604, 1.54388305], atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "expected"),
+    [
+        (
+            "left_hand: {joints_deg: [10.0, 20.0, 30.0]}",
+            "body: {joints_deg: [15.0, 20.0, 30.0, 0.0, 0.0, 0.0]}\n    left_hand: {joints_deg: [10.0, 20.0, 30.0]}",
+            "28:29: trajectory.goals.left_hand.joints_deg: joint waist is set by the goal of body too, to another "
+            "angle",
+        ),
+        (
+            "left_hand: {joints_deg: [10.0, 20.0, 30.0]}",
+            "body: {joints_deg: [15.0, 20.0, 30.0, 0.0, 0.0, 0.0]}",
+            "28:17: trajectory.goals.right_hand: the path to right_hand has 0 free joints (none; 4 more set by "
+            "joints_deg) and the goal asks for 3 task coordinates (a position in space): 0 joints cannot reach an "
+            "arbitrary point in space; give joints_deg",
+        ),
+    ],
+)
+def test_joint_goals_on_shared_joints(cli: Cli, torso: Path, old: str, new: str, expected: str) -> None:
+    path = scenario(torso.parent, old, new, text=TORSO)
+    assert problems(cli, path) == [f"{path}:{expected}"]

@@ -171,7 +171,10 @@ def test_too_few_joints_refused_before_iterating(spatial_robot, spatial_q0, monk
         "task coordinates (a position and an orientation): 4 joints cannot reach an arbitrary pose in space; "
         "give a position-only goal (leave out rpy_deg) or joints_deg"
     )
-    assert tip2 == "left" and msg2.startswith("the path to left has 5 free joints (left_j3, left_j4,")
+    assert tip2 == "left" and msg2.startswith(
+        "the path to left has 5 free joints (left_j3, left_j4, left_j5, left_j6, left_j7; 2 more set by joints_deg) "
+        "and the goal asks for 6"
+    )
 
 
 def test_unreachable_pose_says_the_closest_pose(spatial_robot, spatial_q0):

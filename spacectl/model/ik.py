@@ -116,7 +116,7 @@ def solve_goals(robot: Robot, q: np.ndarray, goals: Sequence[Goal], *, held: Ite
     held = frozenset(int(i) for i in held)
     planar = robot.kind == "planar"
     paths = {g.tip: [int(i) for i in path_dofs(robot, g.tip) if int(i) not in held] for g in goals}
-    problems = [(g.tip, msg) for g in goals if (msg := _too_few_joints(robot, g, paths[g.tip], planar))]
+    problems = [(g.tip, msg) for g in goals if (msg := _too_few_joints(robot, g, paths[g.tip], held, planar))]
     if problems:
         raise IKError(problems)
     x = q.copy()
@@ -146,13 +146,16 @@ def solve_goals(robot: Robot, q: np.ndarray, goals: Sequence[Goal], *, held: Ite
     return x
 
 
-def _too_few_joints(robot: Robot, goal: Goal, free: list[int], planar: bool) -> str | None:
+def _too_few_joints(robot: Robot, goal: Goal, free: list[int], held: frozenset[int], planar: bool) -> str | None:
     """Why a goal cannot be reached in general, said up front: more task coordinates than free joints."""
     m = len(goal.rows(planar))
     n = len(free)
     if n >= m:
         return None
     names = ", ".join(robot.dof_names[i] for i in free) or "none"
+    fixed = sum(1 for i in path_dofs(robot, goal.tip) if int(i) in held)
+    if fixed:
+        names += f"; {fixed} more set by joints_deg"
     n_pos = 2 if planar else 3
     where = "in the plane" if planar else "in space"
     what = "pose" if goal.attitude is not None else "point"
