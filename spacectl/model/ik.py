@@ -13,9 +13,10 @@ path from the base to the tip; the base and every other joint are held.
 - Redundancy (more free joints than task coordinates) is resolved by the posture nearest the starting one
   theta_0 in joint coordinates (rad, m for a prismatic joint): theta* minimises 1/2 |theta - theta_0|^2
   subject to the goals, so to first order (I - J^+ J)(theta* - theta_0) = 0, the null-space component of
-  the gradient vanishes. It does not depend on the solver's path or damping, is the smallest joint motion
-  the quintic reference has to make, and is found by damped least squares on the task error plus the
-  null-space step -(I - J^+ J)(theta - theta_0) (halved while it overshoots).
+  the gradient vanishes. It does not depend on the solver's damping, is the smallest joint motion the
+  quintic reference has to make, and is checkable. It is a local minimum: the nearest posture on the part
+  of the solution set the solver reaches from theta_0 (Levenberg-Marquardt on the task error, then steps
+  along the null space; :func:`_nearest_posture`). Revolute joints end within pi of theta_0.
 - Planar arms of three revolute joints about +z (the paper's) with an attitude goal keep their closed form,
   which keeps the elbow sign of the starting pose.
 """
