@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from support.conventions import ours, to_mujoco, to_pinocchio
+from support.conventions import ours, to_mujoco, to_mujoco_planar, to_pinocchio, to_pinocchio_planar
 from support.pinocchio_frames import pin_mass_matrix
 from support.robots import random_state
 
@@ -100,9 +100,11 @@ def test_every_field_of_the_schema_is_documented() -> None:
 
 
 # -- the conventions against Pinocchio and MuJoCo ------------------------------------------------------------
-SPATIAL = [
+ROBOTS = [
     REPO / "scenarios" / "robots" / "spatial_three_arm.yaml",
     REPO / "tests" / "data" / "robots" / "spatial_joints.yaml",
+    REPO / "scenarios" / "robots" / "paper_dual_arm.yaml",
+    REPO / "tests" / "data" / "robots" / "planar_prismatic.yaml",
 ]
 OFFSETS = [np.zeros(3), np.array([0.13, -0.27, 0.41])]
 """The base CoM in the root frame: 0 as spacectl exports, and a root frame away from the CoM, as a URDF's."""
@@ -125,26 +127,42 @@ def shifted(xml: str, c: np.ndarray, root: str) -> str:
     return ET.tostring(tree, encoding="unicode")
 
 
+def planar_joint(urdf: str) -> str:
+    """The exported planar base's slides and hinge (massless links between) as one URDF ``planar`` joint."""
+    tree = ET.fromstring(urdf)
+    for el in [*tree.findall("joint"), *tree.findall("link")]:
+        if el.get("name") in ("base_x", "base_y", "base_yaw", "base_x_link", "base_y_link"):
+            tree.remove(el)
+    joint = ET.SubElement(tree, "joint", name="base_planar", type="planar")
+    ET.SubElement(joint, "parent", link="world")
+    ET.SubElement(joint, "child", link="base")
+    ET.SubElement(joint, "axis", xyz="0 0 1")
+    return ET.tostring(tree, encoding="unicode")
+
+
 def close(actual: np.ndarray, expected: np.ndarray) -> None:
     np.testing.assert_allclose(actual, expected, rtol=1e-9, atol=1e-9 * np.max(np.abs(expected)))
 
 
-@pytest.fixture(params=SPATIAL, ids=lambda p: p.stem, scope="module")
+@pytest.fixture(params=ROBOTS, ids=lambda p: p.stem, scope="module")
 def robot(request) -> Robot:
     return load_robot(request.param)
 
 
 @pytest.mark.parametrize("c", OFFSETS, ids=["at_com", "offset"])
 def test_pinocchio_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray, tmp_path: Path) -> None:
+    """A spatial base as a free flyer, a planar one as a URDF planar joint (not the exported slides)."""
     path = tmp_path / "robot.urdf"
-    path.write_text(shifted(robot_to_urdf(robot.description), c, "urdf"))
+    urdf = shifted(robot_to_urdf(robot.description), c, "urdf")
+    path.write_text(urdf if robot.kind == "spatial" else planar_joint(urdf))
     model = pin.buildModelFromUrdf(str(path))
     model.gravity.setZero()
     data = model.createData()
+    to_lib = to_pinocchio if robot.kind == "spatial" else to_pinocchio_planar
     rng = np.random.default_rng(3)
     for _ in range(10):
         q, dq = random_state(robot, rng)
-        q_pin, v_pin, T, dT_dq = to_pinocchio(q, dq, c)
+        q_pin, v_pin, T, dT_dq = to_lib(q, dq, c)
         H_pin = pin_mass_matrix(model, data, q_pin)
         C_pin = pin.rnea(model, data, q_pin, v_pin, np.zeros(model.nv))
         H, C = ours(H_pin, C_pin, T, dT_dq)
@@ -159,10 +177,11 @@ def test_pinocchio_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray, tmp_p
 def test_mujoco_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray) -> None:
     model = mujoco.MjModel.from_xml_string(shifted(robot_to_mjcf(robot.description), c, "mjcf"))
     data = mujoco.MjData(model)
+    to_lib = to_mujoco if robot.kind == "spatial" else to_mujoco_planar
     rng = np.random.default_rng(4)
     for _ in range(10):
         q, dq = random_state(robot, rng)
-        data.qpos[:], data.qvel[:], T, dT_dq = to_mujoco(q, dq, c)
+        data.qpos[:], data.qvel[:], T, dT_dq = to_lib(q, dq, c)
         mujoco.mj_forward(model, data)
         H_mj = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, H_mj)
