@@ -33,23 +33,28 @@ ROW = re.compile(r"^\| `([^`]+)` \| [^|]* \| ([^|]*) \|", re.M)
 # -- every field of the schema, documented --------------------------------------------------------------
 def schema_fields() -> dict[str, str]:
     """Every field of the robot file's JSON Schema as a path (`arms.<arm>.links[i].mass`) and its unit ("-" if
-    none). An object the schema uses in more than one place (an inertia, an origin) is listed once, under
-    its own name (`<inertia>.xx`)."""
+    none). An object the schema uses in more than one place (an inertia, an origin: the same fields with the
+    same units) is listed once, under its own name (`<inertia>.xx`)."""
     schema = RobotFile.model_json_schema()
     defs = schema.get("$defs", {})
-    text = str(schema)
-    shared = {name for name in defs if text.count(f"'#/$defs/{name}'") > 1}
+
+    def shape(name: str) -> tuple:
+        return tuple(sorted((k, str(v.get("unit"))) for k, v in defs[name].get("properties", {}).items()))
+
+    refs = re.findall(r"'#/\$defs/(\w+)'", str(schema))
+    uses = {name: sum(shape(r) == shape(name) for r in refs) for name in defs}
+    alike = {name: min((n for n in defs if shape(n) == shape(name)), key=len) for name in defs}
     out: dict[str, str] = {}
     walked: set[str] = set()
 
     def walk(node: dict, path: str) -> None:
         if "$ref" in node:
             name = node["$ref"].rsplit("/", 1)[1]
-            if name not in shared:
+            if uses[name] < 2:
                 walk(defs[name], path)
-            elif name not in walked:
-                walked.add(name)
-                walk(defs[name], f"<{name.removesuffix('Spec').lower()}>")
+            elif alike[name] not in walked:
+                walked.add(alike[name])
+                walk(defs[name], f"<{alike[name].removesuffix('Spec').lower()}>")
             return
         for member in node.get("anyOf", []):
             walk(member, path)
@@ -69,16 +74,14 @@ def schema_fields() -> dict[str, str]:
 
 
 PENDING = {
+    "arms.<arm>.mount.origin",
     "arms.<arm>.links[i].name",
     "arms.<arm>.links[i].parent",
     "arms.<arm>.links[i].origin",
     "arms.<arm>.tip.origin",
     "arms.<arm>.tips",
-    "arms.<arm>.tips.<tip>.link",
-    "arms.<arm>.tips.<tip>.origin",
-    "<origin>.xyz",
-    "<origin>.rpy",
-    "<origin>.rpy_deg",
+    *(f"arms.<arm>.tips.<tip>.{key}" for key in ("link", "alpha_deg", "a", "d", "offset_deg", "origin")),
+    *(f"<origin>.{key}" for key in ("xyz", "rpy", "rpy_deg", "matrix")),
 }
 """Fields of issue 18 the page documents ahead of the schema (engineer "tree" adds them): the page may name
 them before the schema has them; once merged, this set goes and the check below is exact both ways."""
