@@ -153,7 +153,7 @@ def robot(request) -> Robot:
 
 
 @pytest.mark.parametrize("c", OFFSETS, ids=["at_com", "offset"])
-def test_pinocchio_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray, tmp_path: Path) -> None:
+def test_pinocchio_h_c_and_accelerations_are_ours_through_t(robot: Robot, c: np.ndarray, tmp_path: Path) -> None:
     """A spatial base as a free flyer, a planar one as a URDF planar joint (not the exported slides)."""
     path = tmp_path / "robot.urdf"
     urdf = shifted(robot_to_urdf(robot.description), c, "urdf")
@@ -177,7 +177,7 @@ def test_pinocchio_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray, tmp_p
 
 
 @pytest.mark.parametrize("c", OFFSETS, ids=["at_com", "offset"])
-def test_mujoco_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray) -> None:
+def test_mujoco_h_c_and_accelerations_are_ours_through_t(robot: Robot, c: np.ndarray) -> None:
     model = mujoco.MjModel.from_xml_string(shifted(robot_to_mjcf(robot.description), c, "mjcf"))
     data = mujoco.MjData(model)
     to_lib = to_mujoco if robot.kind == "spatial" else to_mujoco_planar
@@ -191,6 +191,10 @@ def test_mujoco_h_and_c_are_ours_through_t(robot: Robot, c: np.ndarray) -> None:
         H, C = ours(H_mj, data.qfrc_bias.copy(), T, dT_dq)
         close(H, robot.mass_matrix(q))
         close(C, robot.bias_forces(q, dq))
+        F = rng.normal(size=robot.nv)  # the forces: qfrc_applied = T^-T F, and qacc = T ddq + dT dq
+        data.qfrc_applied[:] = np.linalg.solve(T.T, F)
+        mujoco.mj_forward(model, data)
+        close(np.linalg.solve(T, data.qacc - dT_dq), robot.forward_dynamics(q, dq, F))
 
 
 # -- the figure of the frames ----------------------------------------------------------------------------
