@@ -53,7 +53,7 @@ def setup(ax, points: np.ndarray, elev: float, azim: float, title: str) -> None:
     ax.set_xlim(centre[0] - half, centre[0] + half)
     ax.set_ylim(centre[1] - half, centre[1] + half)
     ax.set_zlim(centre[2] - half, centre[2] + half)
-    ax.set_box_aspect((1, 1, 1), zoom=1.35)
+    ax.set_box_aspect((1, 1, 1), zoom=1.6)
     ax.set_proj_type("ortho")
     ax.view_init(elev=elev, azim=azim)
     ax.set_axis_off()
@@ -72,20 +72,22 @@ def robot_panel(ax) -> None:
     mount[:3, :3] = rot_rpy(0.0, math.radians(90.0), 0.0)  # z0 out of the +x face
     mount[:3, 3] = [s, 0.0, 0.25]
     line(ax, np.zeros(3), mount[:3, 3], linestyle="--")
-    ax.text(*(mount[:3, 3] / 2 + [0.0, 0.0, 0.1]), "mount", fontsize=7)
+    ax.text(*(mount[:3, 3] / 2 + [0.0, 0.0, -0.12]), "mount", fontsize=7)
     triad(ax, mount, "0", 0.3, where=(0.0, 0.0, -0.15))
     # (alpha_deg, a, d, theta_deg) of each DH step, and the link's com in its own frame
     steps = [(0.0, 0.0, 0.45, 0.0), (-90.0, 0.3, 0.0, -135.0), (0.0, 0.8, 0.0, 40.0)]
     coms = [np.array([0.0, 0.0, -0.15]), np.array([0.4, 0.0, 0.0]), np.array([0.3, 0.0, 0.0])]
+    labels = [(0.0, 0.0, 0.08), (0.06, 0.0, -0.1), (0.0, 0.0, 0.08)]  # where each frame's name goes
+    com_labels = [(0.0, 0.0, 0.05), (0.05, 0.0, -0.04), (0.0, 0.0, -0.12)]
     T, points = mount, [corners, mount[None, :3, 3]]
     for i, ((alpha, a, d, theta), com) in enumerate(zip(steps, coms, strict=True), start=1):
         T_next = T @ dh_transform(math.radians(alpha), a, d, math.radians(theta))
         line(ax, T[:3, 3], T_next[:3, 3], color="0.2", linewidth=3.0, alpha=0.3)
         T = T_next
-        triad(ax, T, str(i), 0.25, axes="xz", where=(0.0, 0.0, 0.06))
+        triad(ax, T, str(i), 0.25, axes="xz", where=labels[i - 1])
         c = T[:3, :3] @ com + T[:3, 3]
         ax.scatter(*c, color="black", s=10)
-        ax.text(*(c + np.array([0.0, 0.0, -0.12])), f"com of link {i}", fontsize=7)
+        ax.text(*(c + np.array(com_labels[i - 1])), f"com {i}", fontsize=7)
         points.append(T[None, :3, 3])
     tip = T @ dh_transform(0.0, 0.6, 0.0, 0.0)
     line(ax, T[:3, 3], tip[:3, 3], color="0.2", linewidth=3.0, alpha=0.3)
@@ -122,7 +124,7 @@ def dh_panel(ax) -> None:
 
 def main(out: Path = OUT) -> None:
     plt = pyplot()
-    fig = plt.figure(figsize=(9.0, 4.2))
+    fig = plt.figure(figsize=(9.0, 3.6))
     robot_panel(fig.add_subplot(1, 2, 1, projection="3d"))
     dh_panel(fig.add_subplot(1, 2, 2, projection="3d"))
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.93, wspace=0.02)
