@@ -1,5 +1,5 @@
 # A spatial free-flyer with three arms of different lengths and link counts (beyond the paper):
-# a 7-link redundant arm, a 6-link arm and a 4-link arm, mounted on three faces of a 1.2 m cube.
+# a 7-link redundant arm and a 6-link arm side by side on the +x face of a 1.2 m cube, a 4-link arm on its +z face.
 name: spatial_three_arm
 description: Spatial base with 7-, 6- and 4-link arms, for capture studies
 base:
