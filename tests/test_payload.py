@@ -162,7 +162,7 @@ def test_payload_adds_to_a_link_override(tmp_path: Path) -> None:
     [
         (
             "  arm3: {plant: {mass: 1.0}}\n",
-            "4:9: payload.arm3: robot 'paper_dual_arm' has no arm 'arm3' (arms: arm1, arm2)",
+            "4:9: payload.arm3: robot 'paper_dual_arm' has no tip 'arm3' (tips: arm1, arm2)",
         ),
         ("  arm1: {}\n", "4:9: payload.arm1: give plant, model or both"),
         ("  arm1: {plant: {mass: -1.0}}\n", "4:24: payload.arm1.plant.mass: "),

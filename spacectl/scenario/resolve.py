@@ -98,16 +98,16 @@ def _payload_body(body: PayloadBody) -> RigidBody:
 
 
 def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Problems) -> Robot:
-    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario; unknown arms are
-    reported once, with the plant."""
+    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario, keyed by tip (an arm's
+    name for its sole tip); unknown tips are reported once, with the plant."""
     bodies = {}
-    for arm, entry in spec.payload.items():
-        if arm not in robot.arm_names:
+    for tip, entry in spec.payload.items():
+        if tip not in robot.tip_names:
             if which == "plant":
-                msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
-                problems.append((("payload", arm), msg))
+                msg = f"robot {robot.name!r} has no tip {tip!r} (tips: {', '.join(robot.tip_names)})"
+                problems.append((("payload", tip), msg))
         elif getattr(entry, which) is not None:
-            bodies[arm] = _payload_body(getattr(entry, which))
+            bodies[tip] = _payload_body(getattr(entry, which))
     return robot.with_payloads(bodies)
 
 

@@ -1,10 +1,11 @@
 """The scenario file: robot, true plant, payloads, initial state, trajectory, disturbances, simulation,
 controllers.
 
-``payload: {<arm>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the arm's
-end-effector frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an arm's
-end effector in the true plant, in the controllers' model, or in both with different values; each is folded
-exactly into the arm's last link (:mod:`spacectl.model.payload`), after any ``plant.links`` override of it.
+``payload: {<tip>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the end-effector
+frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an end effector (a
+tip's name; an arm's name for its sole tip) in the true plant, in the controllers' model, or in both with
+different values; each is folded exactly into the link the tip is fixed to (:mod:`spacectl.model.payload`),
+after any ``plant.links`` override of it.
 ``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e stays against q_d(t).
 Before this schema sees a document, the loader has applied ``extends:`` and expanded the reuse forms
 (:mod:`spacectl.scenario.reuse`): ``controllers: {<name>: {from: <other>, <fields that differ>}}``, and
@@ -260,7 +261,8 @@ class ScenarioFile(Strict):
     )
     plant: PlantSpec = Field(default_factory=PlantSpec)
     payload: dict[str, PayloadSpec] = Field(
-        default_factory=dict, description="arm -> the body fixed to its end-effector frame (plant and/or model)"
+        default_factory=dict,
+        description="tip (an arm's name for its sole tip) -> the body fixed to its frame (plant and/or model)",
     )
     initial: InitialState
     trajectory: TrajectorySpec
