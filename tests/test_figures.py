@@ -363,3 +363,24 @@ def test_markdown_puts_a_figures_panels_on_one_line_and_its_caption_apart() -> N
     assert "![x: a](d/x_a.svg) ![x: b](d/x_b.svg)\n\n*A caption.*\n" in text
     html = render({"title": "t", "blocks": [figure], "figures": [figure], "version": "0"}, "html", page="sweep")
     assert html.count('<div class="panel" role="img" aria-label="x: ') == 2 and '<div class="panels">' in html
+
+
+def test_a_branched_robot_is_drawn_as_its_tree() -> None:
+    """A polyline per tip from the base CoM through the joints on its path (the fingers share the wrist's),
+    ending at the tip; no link left out."""
+    import spacectl
+    from spacectl.views.report.figures import _arm_chains
+
+    robot = spacectl.load_robot(REPO / "tests" / "data" / "robots" / "branched_spatial.yaml")
+    q = np.zeros(robot.nq)
+    q[6] = 1.0
+    q[7:] = np.linspace(0.1, 0.7, robot.n_joints)
+    base, _, chains = _arm_chains(robot, q)
+    kin = robot.forward_kinematics(q)
+    assert [len(c) for c in chains] == [6, 6, 4]  # base, shoulder, elbow, wrist, a finger, its tip; base, 2, tip
+    np.testing.assert_array_equal(chains[0][:4], chains[1][:4])
+    for chain, name in zip(chains, robot.tip_names, strict=True):
+        np.testing.assert_array_equal(chain[0], base)
+        np.testing.assert_array_equal(chain[-1], kin.tip(name)[1])
+    drawn = {tuple(p) for c in chains for p in c[1:-1]}
+    assert drawn == {tuple(p) for p in kin.joint_positions}

@@ -383,32 +383,41 @@ def _configuration(df: pd.DataFrame, prefix: str, i: int) -> np.ndarray:
 
 
 def _arm_chains(robot: Robot, q: np.ndarray):
-    """The base (CoM, rotation) and, per arm, the points base CoM -> joints -> tip, from forward kinematics."""
+    """The base (CoM, rotation) and the robot's tree as polylines from forward kinematics: per tip, the base
+    CoM -> the joints on its path (each link from its parent's joint) -> the tip, then any branch that ends
+    without a tip, base CoM -> its joints."""
     kin = robot.forward_kinematics(q)
     base = kin.body_origins[0]
-    chains = []
-    for arm in robot.arm_names:
-        dofs = robot.arm_dofs(arm)
-        joints = [kin.body_origins[1 + d - robot.n_base] for d in range(dofs.start, dofs.stop)]
-        chains.append(np.array([base, *joints, kin.tip(arm)[1]]))
+    parent = robot.model.parent
+    chains, drawn = [], set()
+    for name in robot.tip_names:
+        bodies = [int(d) - robot.n_base + 1 for d in robot.tip_dofs(name)]
+        drawn.update(bodies)
+        chains.append(np.array([base, *kin.body_origins[bodies], kin.tip(name)[1]]))
+    for leaf in sorted(set(range(1, len(parent))) - set(parent.tolist()) - drawn):
+        path = [leaf]
+        while parent[path[-1]] > 0:
+            path.append(int(parent[path[-1]]))
+        chains.append(np.array([base, *kin.body_origins[path[::-1]]]))
     return base, kin.body_rotations[0], chains
 
 
 def _targets(group: ScenarioGroup, robot: Robot, df: pd.DataFrame) -> list[np.ndarray]:
-    """The grasp targets: each arm's goal tip from the scenario, else the tip at the final reference."""
+    """The grasp targets: each tip's goal from the scenario (by tip name; an arm's name for its sole tip),
+    else the tip at the final reference."""
     goals = (group.document.get("trajectory") or {}).get("goals") or {}
     final = robot.forward_kinematics(_configuration(df, "q_d", len(df) - 1))
     out = []
-    for arm in robot.arm_names:
-        tip = (goals.get(arm) or {}).get("tip")
-        out.append(np.array(tip, dtype=float) if tip is not None else final.tip(arm)[1])
+    for name in robot.tip_names:
+        tip = (goals.get(name) or {}).get("tip")
+        out.append(np.array(tip, dtype=float) if tip is not None else final.tip(name)[1])
     return out
 
 
 def _base_outline(base: np.ndarray, chains: list[np.ndarray]) -> np.ndarray:
     """A planar base drawn as the hull of the mount points and their mirror images through the CoM."""
-    mounts = [chain[1][:2] for chain in chains]
-    points = np.array([*mounts, *(2 * base[:2] - m for m in mounts)])
+    mounts = list(dict.fromkeys(tuple(chain[1][:2]) for chain in chains))  # a joint shared by paths once
+    points = np.array([*mounts, *(2 * base[:2] - np.array(m) for m in mounts)])
     centre = points.mean(axis=0)
     order = np.argsort(np.arctan2(points[:, 1] - centre[1], points[:, 0] - centre[0]))
     return points[order]
