@@ -192,3 +192,20 @@ def test_tree_files_that_are_sound(tmp_path: Path, edit) -> None:
     path = tmp_path / "robot.yaml"
     path.write_text(TREE.replace(*PLANAR[0]).replace(*edit))
     load_robot_file(path)
+
+
+@pytest.mark.slow
+def test_a_scenario_on_a_branched_robot_runs_and_shows(cli: Cli, tmp_path: Path) -> None:
+    """tests/data/branched_hold.yaml: a payload on a named tip, DOFs named by the robot file, a prismatic
+    finger compared in m; its fully written-out document (``show --defaults``) validates on its own."""
+    scenario = DATA.parent / "branched_hold.yaml"
+    full = tmp_path / "full.yaml"
+    assert cli("show", "--defaults", scenario, "-o", full).exit_code == 0
+    shown = cli("validate", full)
+    assert shown.exit_code == 0, shown.output
+    ran = cli.process("run", scenario, "--out", tmp_path / "store", "--quiet")
+    assert ran.exit_code == 0, ran.output
+    compared = cli("compare", tmp_path / "store", "--format", "markdown")
+    assert compared.exit_code == 0, compared.output
+    header = next(line for line in compared.stdout.splitlines() if line.startswith("| scenario"))
+    assert "finger_right [m]" in header and "finger_left [rad]" in header and "probe_j2 [m]" in header

@@ -308,3 +308,25 @@ def test_provenance_record() -> None:
         assert re.fullmatch(r"[0-9a-f]{40}", record["git_commit"]) and isinstance(record["git_dirty"], bool)
     assert re.fullmatch(r"\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d\.\d{6}Z", utc_now())
     json.dumps(record, allow_nan=False)
+
+
+def test_a_prismatic_dof_is_stored_in_metres_and_newtons(tmp_path: Path) -> None:
+    """The units come from the robot's joint types (the run carries its prismatic DOFs): the time series' units,
+    metrics.json's ``prismatic`` and compare's headers say m and N for it, rad and N m for its neighbours; a
+    robot without one stores no such field (the paper's runs are unchanged)."""
+    from dataclasses import replace
+
+    from spacectl.views.compare import compare
+
+    run = replace(fake_run(), prismatic=("arm1_j2",))
+    path = store.write_run(tmp_path, "synthetic", "ctl", run, DOC, prov())
+    units = {f.name: f.metadata[b"unit"].decode() for f in pq.read_schema(path / "timeseries.parquet")}
+    assert [units[f"{p}.arm1_j2"] for p in ("q", "dq", "F", "e")] == ["m", "m/s", "N", "m"]
+    assert [units[f"{p}.arm1_j1"] for p in ("q", "dq", "F", "e")] == ["rad", "rad/s", "N m", "rad"]
+    assert json.loads((path / "metrics.json").read_text())["prismatic"] == ["arm1_j2"]
+    stored = read_run(path)
+    assert store.load_run(path).prismatic == ("arm1_j2",)
+    assert compare([stored], "rms_input").header("arm1_j2") == "arm1_j2 [N]"
+    assert compare([stored], "rms_error").header("arm1_j1") == "arm1_j1 [rad]"
+    plain = store.write_run(tmp_path / "plain", "synthetic", "ctl", fake_run(), DOC, prov())
+    assert "prismatic" not in json.loads((plain / "metrics.json").read_text())

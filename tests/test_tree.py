@@ -127,3 +127,10 @@ def _link(**kw) -> LinkDescription:
 def test_bad_trees_are_refused(make, message):
     with pytest.raises(ValueError, match=message):
         make()
+
+
+def test_dof_units_come_from_the_joint_types(hand):
+    assert hand.prismatic_dofs == ("right",)
+    assert hand.dof_units["right"] == ("m", "m/s", "N")
+    assert hand.dof_units["left"] == ("rad", "rad/s", "N m")
+    assert hand.dof_units["base_x"] == ("m", "m/s", "N") and hand.dof_units["base_rz"] == ("rad", "rad/s", "N m")

@@ -20,7 +20,7 @@ from functools import cached_property
 import numpy as np
 
 from . import dynamics, kinematics
-from .coordinates import PLANAR_BASE, SPATIAL_BASE
+from .coordinates import PLANAR_BASE, SPATIAL_BASE, dof_units, joint_of
 from .description import Overrides, RobotDescription
 from .entry import entry_for
 from .numba_compat import resolved
@@ -124,6 +124,16 @@ class Robot:
     def joint_types(self) -> tuple[str, ...]:
         """Each joint's type (``revolute`` or ``prismatic``), in DOF order after the base's."""
         return tuple(link.joint for arm in self.description.arms for link in arm.links)
+
+    @cached_property
+    def prismatic_dofs(self) -> tuple[str, ...]:
+        """The names of the prismatic joints' DOFs (lengths: m, m/s, N), the one source of DOF units."""
+        return tuple(n for n, t in zip(self.description.joint_names, self.joint_types, strict=True) if t == "prismatic")
+
+    @cached_property
+    def dof_units(self) -> dict[str, tuple[str, str, str]]:
+        """(position, velocity, force) units of each DOF (:func:`spacectl.model.coordinates.dof_units`)."""
+        return {n: dof_units(n, joint_of(n, self.prismatic_dofs)) for n in self.dof_names}
 
     def tip_link(self, name: str) -> tuple[str, int]:
         """(arm name, 1-based link number) of the link a tip is fixed to, as :meth:`with_links` keys it."""

@@ -166,7 +166,7 @@ class MountSpec(Strict):
 
     @model_validator(mode="after")
     def _one_form(self) -> MountSpec:
-        if self.origin is not None and {"position", "rpy_deg"} & self.model_fields_set:
+        if self.origin is not None and (any(self.position) or any(self.rpy_deg)):
             raise ValueError("give position and rpy_deg or an origin, not both")
         return self
 
@@ -184,8 +184,8 @@ class _Placed(Strict):
     origin: OriginSpec | None = Field(default=None, description="instead of the DH fields")
 
     def dh_given(self) -> list[str]:
-        """The DH fields the file gives."""
-        return [k for k in _DH_FIELDS if k in self.model_fields_set]
+        """The DH fields the file gives other than zero (``spacectl show --defaults`` writes out the zeros)."""
+        return [k for k in _DH_FIELDS if getattr(self, k) != 0.0]
 
 
 class JointSpec(Strict):
@@ -337,7 +337,7 @@ def _arm_problems(
             problems.append(((*at, "tip", "origin"), _both(arm.tip)))
         tips.setdefault(arm_name, at)
         return problems
-    if "tip" in arm.model_fields_set:
+    if arm.tip != TipSpec():  # given, and not as its defaults (which show --defaults writes out)
         problems.append(((*at, "tips"), "give tip (one end effector) or tips (named ones), not both"))
     for name, tip in arm.tips.items():
         loc = (*at, "tips", name)

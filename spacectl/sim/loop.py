@@ -291,6 +291,7 @@ def closed_loop(
         scenario=scenario,
         controller=controller.name,
         dof_names=nominal.dof_names,
+        prismatic=nominal.prismatic_dofs,
         period=controller.period,
         substeps=int(substeps),
         status=Status.DIVERGED if diverged else Status.OK,

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..model.coordinates import configuration_names, coordinate_unit, dof_units
+from ..model.coordinates import configuration_names, coordinate_unit, dof_units, joint_of
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -71,6 +71,11 @@ class RunResult:
     wall_time: float  # the simulation itself
     compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
     reason: str | None = None  # why a diverged run stopped, when the loop knows more than the time
+    prismatic: tuple[str, ...] = ()  # the robot's prismatic DOFs (m, m/s, N); every other joint turns
+
+    def dof_unit(self, name: str) -> tuple[str, str, str]:
+        """(position, velocity, force) units of a DOF, by the robot's joint types."""
+        return dof_units(name, joint_of(name, self.prismatic))
 
     @property
     def de(self) -> np.ndarray:
@@ -108,8 +113,8 @@ def series_columns(run: RunResult, every: int = 1) -> dict[str, tuple[np.ndarray
     coordinates = run.configuration_names
     for prefix, values in (("q_d", run.q_d), ("q", run.q)):
         for j, c in enumerate(coordinates):
-            columns[f"{prefix}.{c}"] = (values[::every, j], coordinate_unit(c))
+            columns[f"{prefix}.{c}"] = (values[::every, j], coordinate_unit(c, joint_of(c, run.prismatic)))
     for prefix, values, unit in (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0)):
         for j, d in enumerate(run.dof_names):
-            columns[f"{prefix}.{d}"] = (values[::every, j], dof_units(d)[unit])
+            columns[f"{prefix}.{d}"] = (values[::every, j], run.dof_unit(d)[unit])
     return columns

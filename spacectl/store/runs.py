@@ -183,7 +183,10 @@ def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, 
     m.update(scenario=scenario_name, controller=controller_name)
     keys = ("scenario", "controller", "status", "diverged_at", "rms_error", "rms_input", "peak_error")
     keys += ("final_error", "momentum_drift", "samples")
-    return {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
+    out = {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
+    if run.prismatic:  # the DOFs that are lengths (their indicators in m and N); absent: every joint turns
+        out["prismatic"] = list(run.prismatic)
+    return out
 
 
 def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, run_id: str, every: int = 1):
@@ -688,6 +691,9 @@ def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
     samples = doc["samples"]
     if not isinstance(samples, int) or isinstance(samples, bool) or samples < 0:
         return f"samples: must be a non-negative integer (got {json.dumps(samples)[:40]})"
+    prismatic = doc.get("prismatic", [])
+    if not isinstance(prismatic, list) or not all(isinstance(n, str) for n in prismatic):
+        return f"prismatic: must be a list of DOF names (got {json.dumps(prismatic)[:40]})"
     for key, kind in (("period", float), ("substeps", int)):
         value = doc.get(key, 1)
         if not _number(value) or not math.isfinite(value) or value <= 0 or (kind is int and not isinstance(value, int)):
@@ -976,6 +982,7 @@ def load_run(path: str | os.PathLike[str]) -> LoadedRun:
         scenario=stored.scenario,
         controller=stored.controller,
         dof_names=tuple(dofs),
+        prismatic=tuple(m.get("prismatic", ())),
         period=float(m.get("period", meta.get("period"))),
         substeps=int(m.get("substeps", meta.get("substeps"))),
         status=Status(m["status"]),

@@ -11,10 +11,10 @@ input it is only the smallest (:attr:`Comparison.mark_word`).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 
-from ..model.coordinates import dof_units
+from ..model.coordinates import dof_units, joint_of
 from ..sim.metrics import sci
 from ..sim.result import Status
 from ..store.runs import StoredRun
@@ -30,10 +30,16 @@ TITLES = {
 }
 
 
-def metric_unit(metric: str, dof: str) -> str:
-    """The unit of an indicator of a DOF: m or rad for the errors, N or N m for the input."""
-    position, _, force = dof_units(dof)
+def metric_unit(metric: str, dof: str, prismatic: Collection[str] = ()) -> str:
+    """The unit of an indicator of a DOF: m or rad for the errors, N or N m for the input (``prismatic``: the
+    robot's prismatic DOFs, as a run's metrics name them)."""
+    position, _, force = dof_units(dof, joint_of(dof, prismatic))
     return force if metric == "rms_input" else position
+
+
+def prismatic_dofs(runs: Iterable[StoredRun]) -> set[str]:
+    """The prismatic DOFs of stored runs (their metrics name them; a run without the field has none)."""
+    return {d for run in runs for d in run.metrics.get("prismatic", ())}
 
 
 def diverged_text(t: float | None) -> str:
@@ -90,7 +96,7 @@ class Comparison:
 
     def header(self, dof: str) -> str:
         """A DOF's column header with its unit: ``base_x [m]``."""
-        return f"{dof} [{metric_unit(self.metric, dof)}]"
+        return f"{dof} [{metric_unit(self.metric, dof, prismatic_dofs(r.run for r in self.rows))}]"
 
     def best_labels(self) -> dict[str, list[str]]:
         return {dof: [self.rows[i].label for i in sorted(rows)] for dof, rows in self.best.items()}

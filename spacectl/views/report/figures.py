@@ -311,18 +311,16 @@ _UNIT_OF_PREFIX = {"q": 0, "q_d": 0, "e": 0, "dq": 1, "dq_d": 1, "F": 2}  # the 
 
 
 def column_units(group: ScenarioGroup, df: pd.DataFrame) -> dict[str, str]:
-    """The unit of each column of a run's time series: as stored, and for an arm joint from its type when the
-    robot loads (the store names units by the DOF's name alone: a prismatic joint's would say rad)."""
-    from ...model.coordinates import dof_units
-
+    """The unit of each column of a run's time series: as stored, and for an arm joint from the robot's joint
+    types when the robot loads (:attr:`~spacectl.model.robot.Robot.dof_units`; a run stored before runs
+    carried them named units by the DOF's name alone, rad for a prismatic joint)."""
     units = dict(df.attrs["spacectl"].get("units", {}))
     robot = group.robot
     if isinstance(robot, str):
         return units
-    joints = [link.joint for arm in robot.description.arms for link in arm.links]
-    for name, joint in zip(robot.dof_names[robot.n_base :], joints, strict=True):
+    for name in robot.dof_names[robot.n_base :]:
         for prefix, k in _UNIT_OF_PREFIX.items():
-            units[f"{prefix}.{name}"] = dof_units(name, joint)[k]
+            units[f"{prefix}.{name}"] = robot.dof_units[name][k]
     return units
 
 

@@ -146,7 +146,7 @@ def indicator_tables(collection: Collection) -> list[Table]:
                     title=f"{c.title}{robot}",
                     caption=f"Units in the headers; bold: the {c.mark_word} per DOF among the runs of one scenario.",
                     label_headers=["scenario", "controller"],
-                    headers=[f"{d} [{metric_unit(metric, d)}]" for d in dofs],
+                    headers=[c.header(d) for d in dofs],
                     rows=_rows(c, labels, dofs),
                     anchor=f"table-{metric}-{k}",
                     turned_label="DOF [unit]",
