@@ -151,7 +151,7 @@ class _Lister:
                 about = "; ".join(t for t in (about, notes[key](sub)) if t)
             self.value(f"{path}.{key}", sub, info.annotation if info else None, about)
         for key, info in fields.items():
-            if key in document or info.is_required() or model is InertiaSpec:
+            if key in document or info.is_required() or issubclass(model, InertiaSpec):  # a link's too
                 continue
             default = info.get_default(call_default_factory=True)
             if default in (None, "", [], {}) or isinstance(default, BaseModel | Mapping):
