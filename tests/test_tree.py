@@ -134,3 +134,7 @@ def test_dof_units_come_from_the_joint_types(hand):
     assert hand.dof_units["right"] == ("m", "m/s", "N")
     assert hand.dof_units["left"] == ("rad", "rad/s", "N m")
     assert hand.dof_units["base_x"] == ("m", "m/s", "N") and hand.dof_units["base_rz"] == ("rad", "rad/s", "N m")
+
+
+def test_joints_deg_are_degrees_and_a_prismatic_joints_metres(hand):
+    np.testing.assert_array_equal(hand.joint_values("hand", [90.0, 0.0, 180.0, 0.25]), [np.pi / 2, 0.0, np.pi, 0.25])

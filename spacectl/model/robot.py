@@ -135,6 +135,17 @@ class Robot:
         """(position, velocity, force) units of each DOF (:func:`spacectl.model.coordinates.dof_units`)."""
         return {n: dof_units(n, joint_of(n, self.prismatic_dofs)) for n in self.dof_names}
 
+    def joint_values(self, arm: str, values) -> np.ndarray:
+        """An arm's joint coordinates from a file's ``joints_deg``: degrees for a revolute joint (to rad), metres
+        for a prismatic one (as given)."""
+        links = self.description.arm(arm).links
+        values = np.asarray(values, dtype=float)
+        if values.shape != (len(links),):  # the caller reports the count
+            return np.radians(values)
+        return np.array(
+            [np.radians(v) if link.joint == "revolute" else v for v, link in zip(values, links, strict=True)]
+        )
+
     def tip_link(self, name: str) -> tuple[str, int]:
         """(arm name, 1-based link number) of the link a tip is fixed to, as :meth:`with_links` keys it."""
         for arm in self.description.arms:

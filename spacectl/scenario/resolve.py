@@ -187,7 +187,7 @@ def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
         elif len(given[arm]) != n:
             problems.append((("initial", "joints_deg", arm), f"arm {arm!r} has {n} joints, got {len(given[arm])}"))
         else:
-            joints[arm] = np.radians(given[arm])
+            joints[arm] = robot.joint_values(arm, given[arm])
     dq0 = np.zeros(robot.nv)
     if spec.initial.velocity is not None:
         if len(spec.initial.velocity) != robot.nv:
@@ -204,7 +204,7 @@ def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
 def _goal_angles(robot: Robot, q0: np.ndarray, arm: str, goal: GoalSpec) -> np.ndarray:
     """An arm's goal joint angles: given, or by IK to the end-effector target with the base held."""
     if goal.joints_deg is not None:
-        return np.radians(goal.joints_deg)
+        return robot.joint_values(arm, goal.joints_deg)
     if robot.kind == "planar":
         attitude = None if goal.attitude_deg is None else math.radians(goal.attitude_deg)
     else:

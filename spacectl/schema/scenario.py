@@ -130,7 +130,9 @@ class InitialState(Strict):
     """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
 
     base: BaseState = Field(default_factory=BaseState)
-    joints_deg: dict[str, list[Finite]] = Field(description="arm -> its joint angles", json_schema_extra=unit("deg"))
+    joints_deg: dict[str, list[Finite]] = Field(
+        description="arm -> its joint angles (a prismatic joint's value in m)", json_schema_extra=unit("deg")
+    )
     velocity: list[Finite] | None = Field(
         default=None, description="dq(0), one value per DOF; default 0", json_schema_extra=per_dof("m/s", "rad/s")
     )
@@ -148,7 +150,9 @@ class GoalSpec(Strict):
     rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         default=None, description="spatial EE attitude, roll-pitch-yaw", json_schema_extra=unit("deg")
     )
-    joints_deg: list[Finite] | None = Field(default=None, json_schema_extra=unit("deg"))
+    joints_deg: list[Finite] | None = Field(
+        default=None, description="a prismatic joint's value in m", json_schema_extra=unit("deg")
+    )
 
     @model_validator(mode="after")
     def _one_kind(self) -> GoalSpec:
