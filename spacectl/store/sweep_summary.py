@@ -39,13 +39,13 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
     root = Path(root)
     man = read_manifest(root)
     axes = [*man["grid"], *man["draws"]]
-    rows = []
+    rows, prismatic = [], set()
     for sample in man["samples"]:
         for controller in man["controllers"]:
             row: dict[str, Any] = {"sample": sample["id"], "controller": controller}
             row.update({axis: sample["values"].get(axis) for axis in axes})
             error = (errors or {}).get((sample["id"], controller))
-            row.update(_run_columns(root / sample["id"] / controller, error, man, sample))
+            row.update(_run_columns(root / sample["id"] / controller, error, man, sample, prismatic))
             rows.append(row)
     frame = pd.DataFrame(rows)
     for axis in axes:  # numbers as floats; anything else (a list of gains, a string) as its YAML text
@@ -54,10 +54,14 @@ def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str],
             frame[axis] = [json.dumps(v) for v in values]
     frame.attrs["axes"] = axes
     frame.attrs["name"] = man["name"]
+    frame.attrs["prismatic"] = sorted(prismatic)  # DOFs that are lengths (m, N), as the runs' metrics name them
     return frame
 
 
-def _run_columns(path: Path, error: str | None, man: dict[str, Any], sample: dict[str, Any]) -> dict[str, Any]:
+def _run_columns(
+    path: Path, error: str | None, man: dict[str, Any], sample: dict[str, Any], prismatic: set[str]
+) -> dict[str, Any]:
+    """A run's row; ``prismatic`` collects the prismatic DOFs its metrics name."""
     none = {"diverged_at": None, "max_rms_error": None}
     stored, problem = examine(path, man, sample)
     if problem is not None:
@@ -65,6 +69,7 @@ def _run_columns(path: Path, error: str | None, man: dict[str, Any], sample: dic
     if stored is None:
         return {"status": (Status.ERROR if error else Status.MISSING).value, "error": error, **none}
     m, prov = stored.metrics, stored.provenance
+    prismatic.update(m.get("prismatic", ()))
     errors = m["rms_error"] or {}
     row: dict[str, Any] = {
         "status": m["status"],

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..._version import __version__
 from ...files.errors import SpacectlFileError
-from ...model.coordinates import dof_units
+from ...model.coordinates import dof_units, joint_of
 from ...scenario.units import path_unit
 from ...sim.metrics import sci
 from ...sim.result import Status
@@ -85,7 +85,8 @@ def box_panels(frame: pd.DataFrame, controllers: list[str], styles: dict[str, St
     width = 0.8 / len(controllers)
     handles = [Patch(facecolor=styles[c].color, alpha=0.45, edgecolor=styles[c].color, label=c) for c in controllers]
     panels = []
-    for g in dof_groups(dofs, lambda d: dof_units(d)[0]):
+    lengths = frame.attrs.get("prismatic", ())
+    for g in dof_groups(dofs, lambda d: dof_units(d, joint_of(d, lengths))[0]):
         fig, ax = new_panel(controllers)
         for k, c in enumerate(controllers):
             rows = ok[ok["controller"] == c]
