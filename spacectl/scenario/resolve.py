@@ -98,16 +98,16 @@ def _payload_body(body: PayloadBody) -> RigidBody:
 
 
 def _with_payloads(spec: ScenarioFile, robot: Robot, which: str, problems: Problems) -> Robot:
-    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario; unknown arms are
-    reported once, with the plant."""
+    """``robot`` holding the ``which`` ('plant' or 'model') payloads of the scenario, keyed by tip (an arm's
+    name for its sole tip); unknown tips are reported once, with the plant."""
     bodies = {}
-    for arm, entry in spec.payload.items():
-        if arm not in robot.arm_names:
+    for tip, entry in spec.payload.items():
+        if tip not in robot.tip_names:
             if which == "plant":
-                msg = f"robot {robot.name!r} has no arm {arm!r} (arms: {', '.join(robot.arm_names)})"
-                problems.append((("payload", arm), msg))
+                msg = f"robot {robot.name!r} has no tip {tip!r} (tips: {', '.join(robot.tip_names)})"
+                problems.append((("payload", tip), msg))
         elif getattr(entry, which) is not None:
-            bodies[arm] = _payload_body(getattr(entry, which))
+            bodies[tip] = _payload_body(getattr(entry, which))
     return robot.with_payloads(bodies)
 
 
@@ -187,7 +187,7 @@ def _initial_state(spec: ScenarioFile, robot: Robot, problems: Problems):
         elif len(given[arm]) != n:
             problems.append((("initial", "joints_deg", arm), f"arm {arm!r} has {n} joints, got {len(given[arm])}"))
         else:
-            joints[arm] = np.radians(given[arm])
+            joints[arm] = robot.joint_values(arm, given[arm])
     dq0 = np.zeros(robot.nv)
     if spec.initial.velocity is not None:
         if len(spec.initial.velocity) != robot.nv:
@@ -210,6 +210,15 @@ def _goal_joints(robot: Robot, key: str) -> np.ndarray | None:
     if key in tip_names(robot):
         return path_dofs(robot, key)
     return None
+
+
+def _joint_values(robot: Robot, dofs: np.ndarray, values: list[float]) -> np.ndarray:
+    """Joint coordinates from a goal's ``joints_deg`` at velocity indices ``dofs``: degrees for a revolute
+    joint (to rad), metres for a prismatic one (as given), as :meth:`~spacectl.model.robot.Robot.joint_values`."""
+    types = robot.joint_types
+    return np.array(
+        [v if types[i - robot.n_base] == "prismatic" else math.radians(v) for i, v in zip(dofs, values, strict=True)]
+    )
 
 
 def _tip_goal(robot: Robot, key: str, goal: GoalSpec, loc: Loc, problems: Problems) -> Goal | None:
@@ -260,7 +269,7 @@ def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Probl
                 ((*loc, "joints_deg"), f"{key!r} has {dofs.shape[0]} joints ({names}), got {len(goal.joints_deg)}")
             )
             continue
-        theta = np.radians(goal.joints_deg)
+        theta = _joint_values(robot, dofs, goal.joints_deg)
         for i, value in zip(dofs, theta, strict=True):
             if i in held and q_goal[i + shift] != value:
                 problems.append(

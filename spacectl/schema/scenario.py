@@ -1,10 +1,11 @@
 """The scenario file: robot, true plant, payloads, initial state, trajectory, disturbances, simulation,
 controllers.
 
-``payload: {<arm>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the arm's
-end-effector frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an arm's
-end effector in the true plant, in the controllers' model, or in both with different values; each is folded
-exactly into the arm's last link (:mod:`spacectl.model.payload`), after any ``plant.links`` override of it.
+``payload: {<tip>: {plant: BODY, model: BODY}}`` fixes a rigid body (``mass``, ``com`` in the end-effector
+frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point mass) to an end effector (a
+tip's name; an arm's name for its sole tip) in the true plant, in the controllers' model, or in both with
+different values; each is folded exactly into the link the tip is fixed to (:mod:`spacectl.model.payload`),
+after any ``plant.links`` override of it.
 ``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e stays against q_d(t).
 Before this schema sees a document, the loader has applied ``extends:`` and expanded the reuse forms
 (:mod:`spacectl.scenario.reuse`): ``controllers: {<name>: {from: <other>, <fields that differ>}}``, and
@@ -129,7 +130,9 @@ class InitialState(Strict):
     """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
 
     base: BaseState = Field(default_factory=BaseState)
-    joints_deg: dict[str, list[Finite]] = Field(description="arm -> its joint angles", json_schema_extra=unit("deg"))
+    joints_deg: dict[str, list[Finite]] = Field(
+        description="arm -> its joint angles (a prismatic joint's value in m)", json_schema_extra=unit("deg")
+    )
     velocity: list[Finite] | None = Field(
         default=None, description="dq(0), one value per DOF; default 0", json_schema_extra=per_dof("m/s", "rad/s")
     )
@@ -151,7 +154,7 @@ class GoalSpec(Strict):
     )
     joints_deg: list[Finite] | None = Field(
         default=None,
-        description="the joint angles instead: an arm's joints, or those on an end effector's path",
+        description="the joint values instead: an arm's joints, or those on an end effector's path (a prismatic joint's in m)",
         json_schema_extra=unit("deg"),
     )
 
@@ -269,7 +272,8 @@ class ScenarioFile(Strict):
     )
     plant: PlantSpec = Field(default_factory=PlantSpec)
     payload: dict[str, PayloadSpec] = Field(
-        default_factory=dict, description="arm -> the body fixed to its end-effector frame (plant and/or model)"
+        default_factory=dict,
+        description="tip (an arm's name for its sole tip) -> the body fixed to its frame (plant and/or model)",
     )
     initial: InitialState
     trajectory: TrajectorySpec
