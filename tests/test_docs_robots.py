@@ -73,19 +73,6 @@ def schema_fields() -> dict[str, str]:
     return out
 
 
-PENDING = {
-    "arms.<arm>.mount.origin",
-    "arms.<arm>.links[i].name",
-    "arms.<arm>.links[i].parent",
-    "arms.<arm>.links[i].origin",
-    "arms.<arm>.tip.origin",
-    "arms.<arm>.tips",
-    *(f"arms.<arm>.tips.<tip>.{key}" for key in ("link", "alpha_deg", "a", "d", "offset_deg", "origin")),
-    *(f"<origin>.{key}" for key in ("xyz", "rpy", "rpy_deg", "matrix")),
-}
-"""Fields of issue 18 the page documents ahead of the schema (engineer "tree" adds them): the page may name
-them before the schema has them; once merged, this set goes and the check below is exact both ways."""
-
 
 def documented_fields() -> dict[str, str]:
     """The page's field table: path and unit of each row."""
@@ -97,7 +84,7 @@ def test_every_field_of_the_schema_is_documented() -> None:
     schema, page = schema_fields(), documented_fields()
     assert len(schema) > 30  # the walk reached the nested sections
     assert sorted(set(schema) - set(page)) == [], "fields the page does not document"
-    assert sorted(set(page) - set(schema) - PENDING) == [], "documented fields the schema does not have"
+    assert sorted(set(page) - set(schema)) == [], "documented fields the schema does not have"
     wrong = {path: (page[path], unit) for path, unit in schema.items() if page[path] != unit}
     assert wrong == {}, "units on the page (left) other than the schema's (right)"
 

@@ -154,7 +154,7 @@ class GoalSpec(Strict):
     )
     joints_deg: list[Finite] | None = Field(
         default=None,
-        description="the joint values instead: an arm's joints, or those on an end effector's path (a prismatic joint's in m)",
+        description="the joint values instead: an arm's joints or an end effector's path's (prismatic in m)",
         json_schema_extra=unit("deg"),
     )
 
