@@ -6,6 +6,7 @@ written."""
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 import shutil
 import textwrap
@@ -112,13 +113,18 @@ def test_round_trip_through_spacectl_urdf(cli: Cli, tmp_path: Path) -> None:
         assert cli("urdf", yaml, "-o", urdf).exit_code == 0
         first, again = load_robot(yaml), Robot(description_from_tree(read_urdf(urdf)))
         assert (again.kind, again.nv) == (first.kind, first.nv)
-        rng = np.random.default_rng(1)
-        for _ in range(5):
-            quat = rng.normal(size=4)
-            q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat), rng.uniform(-3, 3, first.nv - 6)])
-            dq = rng.normal(size=first.nv)
-            assert_close(again.mass_matrix(q), first.mass_matrix(q))
-            assert_close(again.bias_forces(q, dq), first.bias_forces(q, dq))
+        assert_same_dynamics(again, first)
+
+
+def assert_same_dynamics(actual: Robot, expected: Robot, seed: int = 1) -> None:
+    """H and C of two spatial robots agree at random states (DOFs in the same order)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(5):
+        quat = rng.normal(size=4)
+        q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat), rng.uniform(-3, 3, expected.nv - 6)])
+        dq = rng.normal(size=expected.nv)
+        assert_close(actual.mass_matrix(q), expected.mass_matrix(q))
+        assert_close(actual.bias_forces(q, dq), expected.bias_forces(q, dq))
 
 
 SCENARIO = """\
@@ -194,3 +200,77 @@ def test_a_joint_named_like_a_base_coordinate_is_located(tmp_path: Path) -> None
     (problem,) = info.value.problems
     assert (problem.path, problem.line, problem.field) == (str(urdf), 4, "joint[base_x].name")
     assert "named like a base coordinate" in problem.message
+
+
+COMPOSED = """\
+name: two_arms
+base:
+  kind: spatial
+  mass: 500.0
+  inertia: {{xx: 80.0, yy: 70.0, zz: 60.0, xy: 1.0}}
+arms:
+  ur5:
+    file: {ur5}
+    mount: {{position: [0.6, 0.3, 0.5], rpy_deg: [10.0, -20.0, 30.0]}}
+  panda:
+    file: {panda}
+    lock: [panda_finger_joint1, panda_finger_joint2]
+    mount: {{position: [0.6, -0.3, 0.5]}}
+"""
+
+
+def _satellite_urdf(tmp_path: Path) -> Path:
+    """The UR5 and the Panda fixed to one satellite link, as one URDF file: what the composed robot file says."""
+    from spacectl.formats.urdf import urdf_rpy
+    from spacectl.model.description import rot_rpy
+
+    def body(path: Path, prefix: str) -> str:
+        text = path.read_text().split("?>", 1)[1]
+        text = re.sub(r"<robot [^>]*>|</robot>", "", text)
+        return re.sub(r' (link|name)="([^"]+)"', lambda m: f' {m.group(1)}="{prefix}{m.group(2)}"', text)
+
+    rpy = " ".join(repr(float(x)) for x in urdf_rpy(rot_rpy(*np.radians([10.0, -20.0, 30.0]))))
+    text = f"""<robot name="sat">
+      <link name="sat"><inertial><mass value="500"/>
+        <inertia ixx="80" iyy="70" izz="60" ixy="1" ixz="0" iyz="0"/></inertial></link>
+      <joint name="m1" type="fixed"><parent link="sat"/><child link="u_world"/>
+        <origin xyz="0.6 0.3 0.5" rpy="{rpy}"/></joint>
+      <joint name="m2" type="fixed"><parent link="sat"/><child link="p_panda_link0"/>
+        <origin xyz="0.6 -0.3 0.5"/></joint>
+      {body(UR5, "u_")}{body(PANDA, "p_")}
+    </robot>"""
+    out = tmp_path / "satellite.urdf"
+    out.write_text(text)
+    return out
+
+
+@pytest.mark.filterwarnings("ignore::spacectl.formats.file_tree.RobotFileWarning")
+def test_arms_composed_from_files_onto_a_base(tmp_path: Path) -> None:
+    """A robot file whose arms come from URDF files is the robot the same bodies make in one URDF file: the
+    root links join the base, the base frame moves to the combined CoM, the DOFs are prefixed by the key."""
+    robot_file = tmp_path / "two_arms.yaml"
+    robot_file.write_text(COMPOSED.format(ur5=os.path.relpath(UR5, tmp_path), panda=os.path.relpath(PANDA, tmp_path)))
+    composed = load_robot(robot_file)
+    assert composed.dof_names[6:9] == ("ur5_shoulder_pan_joint", "ur5_shoulder_lift_joint", "ur5_elbow_joint")
+    assert composed.dof_names[12] == "panda_joint1" and composed.tip_names == ("ur5", "panda")
+    lock = ("p_panda_finger_joint1", "p_panda_finger_joint2")
+    one = Robot(description_from_tree(read_urdf(_satellite_urdf(tmp_path)), lock=lock))
+    assert composed.description.base.mass == pytest.approx(one.description.base.mass, rel=1e-15)
+    assert_same_dynamics(composed, one, seed=2)
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "where", "words"),
+    [
+        ("panda_finger_joint2]", "panda_finger_joint3]", "two_arms.yaml:12:11: arms.panda.lock", "no joint named"),
+        ("ur5_robot.urdf", "ur5_gone.urdf", "two_arms.yaml:8:11: arms.ur5.file", "no such file"),
+        ("lock: [", "lokc: [", "two_arms.yaml:12:5: arms.panda.lokc", "unknown field"),
+        ("kind: spatial", "kind: planar", "ur5_robot.urdf:83:3: arms.ur5.links.1.joint.axis", "turn about z"),
+    ],
+)
+def test_composed_arms_problems_located(cli: Cli, tmp_path: Path, old: str, new: str, where: str, words: str) -> None:
+    robot_file = tmp_path / "two_arms.yaml"
+    robot_file.write_text(COMPOSED.format(ur5=UR5, panda=PANDA).replace(old, new))
+    ran = cli("validate", robot_file)
+    assert ran.exit_code == 2
+    assert any(f"{where}:" in line and words in line for line in ran.stderr.splitlines()), ran.stderr

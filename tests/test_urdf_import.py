@@ -92,7 +92,7 @@ def test_structure_of_the_imported_robots(tmp_path) -> None:
     locked = description_from_tree(read_urdf(PANDA), lock=PANDA_FINGERS)
     np.testing.assert_allclose(locked.arms[0].tip[:3, 3], [0, 0, 0.107 + 0.1034], atol=1e-12)  # panda_hand_tcp
     baxter = description_from_tree(read_urdf(BAXTER), lock=BAXTER_MIMICS)
-    assert baxter.arm_names == ("head_pan", "left_s0", "right_s0") and len(baxter.joint_names) == 17
+    assert baxter.arm_names == ("head_pan", "right_s0", "left_s0") and len(baxter.joint_names) == 17
 
 
 def test_panda_with_its_mimic_refused() -> None:

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 from pydantic import BaseModel
 
-from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, one_line, validate_model
+from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, one_line
 from ..files.fileio import write_text_atomic
 from ..files.yamlio import Located, dump_yaml, load_yaml
 from ..formats.robot_yaml import load_robot_file
@@ -39,7 +39,9 @@ def _check_scenario(path: Path, located: Located) -> object:
 
 
 def _check_robot(path: Path, located: Located) -> object:
-    return validate_model(RobotFile, located, path)
+    from ..formats.robot_yaml import robot_from_located
+
+    return robot_from_located(located, path)  # arms read from URDF or MJCF files expanded
 
 
 def _check_sweep(path: Path, located: Located) -> object:

@@ -21,11 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from ..files.errors import Problem, SpacectlFileError
-from ..model.description import RobotDescription
+from ..model.description import ArmDescription, RobotDescription
 from .file_tree import FileTree
 from .tree_import import description_from_tree, dof_name
 
-__all__ = ["TREE_SUFFIXES", "ImportedRobot", "file_sha256", "import_robot", "is_tree_file", "read_tree"]
+__all__ = ["TREE_SUFFIXES", "ImportedRobot", "arm_places", "file_sha256", "import_robot", "is_tree_file", "read_tree"]
 
 TREE_SUFFIXES = {".urdf": "URDF", ".xml": "MJCF"}
 """The file name endings read as another format's robot file, and the format's name."""
@@ -83,31 +83,38 @@ class ImportedRobot:
 
 
 def _places(tree: FileTree, description: RobotDescription) -> dict[tuple[Hashable, ...], Pos]:
-    """Where each part of the mapping comes from: a link from its joint, a tip from its frame's link, the base
-    from the root link (the base link of a floating or planar root is near it)."""
-    joints = {dof_name(joint.name): joint for joint in tree.joints}
-    links = {dof_name(name): link for name, link in tree.links.items()}
+    """Where each part of the mapping comes from: a link from its joint (its inertial from its link), a tip
+    from its frame's link, the base from the root link (the base link of a floating or planar root is near it)."""
     root = tree.links[tree.roots[0]]
     places: dict[tuple[Hashable, ...], Pos] = {(): (1, 1), ("base",): (root.line, root.column)}
     for arm in description.arms:
-        names = arm.joint_names
-        first = joints.get(names[0])
-        if first is not None:
-            places[("arms", arm.name)] = (first.line, first.column)
-        for i, name in enumerate(names):
-            joint = joints.get(name)
-            if joint is not None:
-                places[("arms", arm.name, "links", i)] = (joint.line, joint.column)
-                child = tree.links[joint.child]
-                for part in ("mass", "inertia", "com"):
-                    places[("arms", arm.name, "links", i, part)] = (child.line, child.column)
-        for tip in arm.tips:
-            link = links.get(tip.name) or tree.links.get(tip.name)
-            where = (link.line, link.column) if link is not None else places.get(("arms", arm.name, "links", tip.link))
-            if where is not None:
-                places[("arms", arm.name, "tips", tip.name)] = where
-                if tip.name == arm.name:
-                    places[("arms", arm.name, "tip")] = where
+        places |= arm_places(tree, arm)
+    return places
+
+
+def arm_places(tree: FileTree, arm: ArmDescription) -> dict[tuple[Hashable, ...], Pos]:
+    """Where each part of an arm's mapping (``("arms", arm.name, ...)``) comes from in the file."""
+    joints = {dof_name(joint.name): joint for joint in tree.joints}
+    links = {dof_name(name): link for name, link in tree.links.items()}
+    places: dict[tuple[Hashable, ...], Pos] = {}
+    names = arm.joint_names
+    first = joints.get(names[0])
+    if first is not None:
+        places[("arms", arm.name)] = (first.line, first.column)
+    for i, name in enumerate(names):
+        joint = joints.get(name)
+        if joint is not None:
+            places[("arms", arm.name, "links", i)] = (joint.line, joint.column)
+            child = tree.links[joint.child]
+            for part in ("mass", "inertia", "com"):
+                places[("arms", arm.name, "links", i, part)] = (child.line, child.column)
+    for tip in arm.tips:
+        link = links.get(tip.name)
+        where = (link.line, link.column) if link is not None else places.get(("arms", arm.name, "links", tip.link))
+        if where is not None:
+            places[("arms", arm.name, "tips", tip.name)] = where
+            if tip.name == arm.name:
+                places[("arms", arm.name, "tip")] = where
     return places
 
 

@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..files.errors import expect_kind, validate_model
+from ..files.errors import expect_kind, validate_data, validate_model
 from ..files.yamlio import Located, load_yaml
 from ..model.description import (
     ArmDescription,
@@ -26,7 +26,15 @@ if TYPE_CHECKING:
     from ..model.robot import Robot
 from ..schema.robot import ArmSpec, LinkSpec, NamedTipSpec, RobotFile, TipSpec
 
-__all__ = ["dh_step", "load_robot", "load_robot_file", "mount_transform", "robot_description", "robot_from_located"]
+__all__ = [
+    "dh_step",
+    "load_robot",
+    "load_robot_file",
+    "mount_transform",
+    "robot_description",
+    "robot_file_and_data",
+    "robot_from_located",
+]
 
 
 def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
@@ -41,8 +49,19 @@ def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
 
 def robot_from_located(located: Located, path: str | os.PathLike[str]) -> RobotFile:
     """A loaded robot file, validated (one line if it is another kind of file)."""
+    return robot_file_and_data(located, path)[0]
+
+
+def robot_file_and_data(located: Located, path: str | os.PathLike[str]) -> tuple[RobotFile, dict]:
+    """A loaded robot file, validated, and its data: with its arms read from URDF or MJCF files expanded
+    (:mod:`spacectl.formats.robot_compose`), which is what a scenario inlines."""
+    from .robot_compose import compose, has_file_arms
+
     expect_kind(located, path, "robot")
-    return validate_model(RobotFile, located, path)
+    if has_file_arms(located.data):
+        data, where = compose(located, path)
+        return validate_data(RobotFile, data, where), data
+    return validate_model(RobotFile, located, path), located.data
 
 
 def mount_transform(arm: ArmSpec) -> np.ndarray:

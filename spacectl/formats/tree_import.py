@@ -113,15 +113,14 @@ class _Converter:
         """The body whose frame is ``link``'s, and the moving joints that leave it, in depth-first file order."""
         members = {link: np.eye(4)}
         leaving: list[FileJoint] = []
-        stack = [link]
-        while stack:
-            parent = stack.pop()
-            for child in self.tree.child_joints(parent):
-                if self.rigid(child):
-                    members[child.child] = members[parent] @ child.origin
-                    stack.append(child.child)
-                else:
-                    leaving.append(child)
+        stack: list[FileJoint] = list(reversed(self.tree.child_joints(link)))
+        while stack:  # depth first, children in file order
+            child = stack.pop()
+            if self.rigid(child):
+                members[child.child] = members[child.parent] @ child.origin
+                stack.extend(reversed(self.tree.child_joints(child.child)))
+            else:
+                leaving.append(child)
         body = _Body(link, joint, members)
         body.inertial = self.combined(body)
         return body, leaving

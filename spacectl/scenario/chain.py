@@ -35,7 +35,7 @@ from typing import Any
 from ..files.errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at
 from ..files.yamlio import Located, load_yaml
 from ..formats.robot_import import import_robot, is_tree_file
-from ..formats.robot_yaml import robot_from_located
+from ..formats.robot_yaml import robot_file_and_data
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
 from . import reuse
@@ -423,8 +423,7 @@ def _robot_file(merged: Merged, spec: ScenarioFile | None, cache: RobotCache) ->
         imported = import_robot(path)
         cache[path] = (imported.spec, imported.data)
         return cache[path][0]
-    located = load_yaml(path)
-    cache[path] = (robot_from_located(located, path), located.data)
+    cache[path] = robot_file_and_data(load_yaml(path), path)  # arms read from files expanded
     return cache[path][0]
 
 

@@ -30,6 +30,7 @@ from .units import unit
 __all__ = [
     "ArmSpec",
     "BaseSpec",
+    "FileArmSpec",
     "InertiaSpec",
     "JointSpec",
     "LinkSpec",
@@ -262,6 +263,16 @@ class ArmSpec(Strict):
             return {arm: len(self.links) - 1}
         index = {name: i for i, name in enumerate(self.link_names(arm))}
         return {name: index.get(tip.link, len(self.links) - 1) for name, tip in self.tips.items()}
+
+
+class FileArmSpec(Strict):
+    """Arms read from a URDF or MJCF file (``file``, relative to the robot file), mounted on this base:
+    ``mount`` places the file's root link; the joints in ``lock`` are held at zero. The root link (with what
+    is fixed to it) joins the base, whose frame moves to the combined CoM (spacectl.formats.robot_compose)."""
+
+    file: Annotated[str, Field(min_length=1)]
+    lock: list[Annotated[str, Field(min_length=1)]] = Field(default_factory=list)
+    mount: MountSpec = Field(default_factory=MountSpec)
 
 
 class RobotFile(Strict):
