@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 from ._version import __version__
 
 if TYPE_CHECKING:
-    from .formats.robot_yaml import load_robot
+    from .formats.robots import load_robot
     from .model.robot import Kinematics, Robot
     from .run.execute import run_scenarios
     from .run.simulation import simulate
@@ -38,7 +38,7 @@ __all__ = [
 _LAZY = {
     "Kinematics": "model.robot",
     "Robot": "model.robot",
-    "load_robot": "formats.robot_yaml",
+    "load_robot": "formats.robots",
     "load_run": "store.runs",
     "load_scenario": "scenario.load",
     "run_scenarios": "run.execute",

@@ -274,3 +274,23 @@ def test_composed_arms_problems_located(cli: Cli, tmp_path: Path, old: str, new:
     ran = cli("validate", robot_file)
     assert ran.exit_code == 2
     assert any(f"{where}:" in line and words in line for line in ran.stderr.splitlines()), ran.stderr
+
+
+@pytest.mark.parametrize("name", ["paper_dual_arm", "spatial_three_arm"])
+def test_shipped_robots_read_back_from_their_urdf_export(tmp_path: Path, name: str) -> None:
+    """`spacectl urdf` of a shipped robot reads back to the same dynamics: the planar base through its prismatic
+    x, prismatic y, revolute z chain of massless links, the spatial one through its floating joint."""
+    from spacectl.formats.urdf import robot_to_urdf
+
+    robot = load_robot(REPO / "scenarios" / "robots" / f"{name}.yaml")
+    path = tmp_path / f"{name}.urdf"
+    path.write_text(robot_to_urdf(robot.description))
+    again = Robot(description_from_tree(read_urdf(path)))
+    assert (again.kind, again.nv, again.description.base) == (robot.kind, robot.nv, robot.description.base)
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        attitude = rng.uniform(-3, 3) if robot.kind == "planar" else rng.normal(size=4)
+        joints = {arm: rng.uniform(-3, 3, len(robot.description.arm(arm).links)) for arm in robot.arm_names}
+        q, dq = robot.configuration(rng.normal(size=3), attitude, joints), rng.normal(size=robot.nv)
+        assert_close(again.mass_matrix(q), robot.mass_matrix(q))
+        assert_close(again.bias_forces(q, dq), robot.bias_forces(q, dq))

@@ -87,6 +87,8 @@ def test_the_installed_wheel_runs_a_paper_case_and_reports_it(tmp_path: Path) ->
     assert data == site / "spacectl" / "_data" and not data.is_symlink()  # copies, not the checkout's links
     assert sorted(names) == sorted(f"{p.parent.name}:{p.stem}" for p in (REPO / "scenarios").glob("*/*.yaml"))
     assert (data / "paper.md").read_text() == (REPO / "docs" / "paper.md").read_text()
+    vendor = sorted(p.relative_to(REPO / "scenarios") for p in (REPO / "scenarios" / "robots" / "vendor").rglob("*"))
+    assert vendor and all((data / "scenarios" / p).exists() for p in vendor)  # the URDF files and their licenses
 
     spacectl = venv / "bin" / "spacectl"
     ran = _run([spacectl, "run", "paper:case_a", "--out", "runs", "--quiet"], elsewhere, env)

@@ -16,7 +16,7 @@ from pydantic import BaseModel
 from ..files.errors import FILE_MARKERS, Problem, SpacectlFileError, one_line
 from ..files.fileio import write_text_atomic
 from ..files.yamlio import Located, dump_yaml, load_yaml
-from ..formats.robot_yaml import load_robot_file
+from ..formats.robots import load_robot_file
 from ..run.exits import Exit
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
@@ -39,7 +39,7 @@ def _check_scenario(path: Path, located: Located) -> object:
 
 
 def _check_robot(path: Path, located: Located) -> object:
-    from ..formats.robot_yaml import robot_from_located
+    from ..formats.robots import robot_from_located
 
     return robot_from_located(located, path)  # arms read from URDF or MJCF files expanded
 
@@ -311,10 +311,11 @@ def mjcf(
     """
     from ..files.errors import located_where, problem_at
     from ..formats.mjcf import mujoco_problems, robot_to_mjcf
-    from ..formats.robot_yaml import robot_from_located
+    from ..formats.robot_import import import_robot, is_tree_file
+    from ..formats.robots import robot_from_located
 
-    located = load_yaml(robot)
-    spec = robot_from_located(located, robot)
+    located = import_robot(robot) if is_tree_file(robot) else load_yaml(robot)
+    spec = located.spec if is_tree_file(robot) else robot_from_located(located, robot)  # type: ignore[union-attr]
     if problems := mujoco_problems(spec):  # said where the robot file has them, nothing written
         where = located_where(located, robot)
         raise SpacectlFileError([problem_at(where, loc, message) for loc, message in problems])

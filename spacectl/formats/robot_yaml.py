@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..files.errors import expect_kind, validate_data, validate_model
+from ..files.errors import expect_kind, validate_model
 from ..files.yamlio import Located, load_yaml
 from ..model.description import (
     ArmDescription,
@@ -26,42 +26,18 @@ if TYPE_CHECKING:
     from ..model.robot import Robot
 from ..schema.robot import ArmSpec, LinkSpec, NamedTipSpec, RobotFile, TipSpec
 
-__all__ = [
-    "dh_step",
-    "load_robot",
-    "load_robot_file",
-    "mount_transform",
-    "robot_description",
-    "robot_file_and_data",
-    "robot_from_located",
-]
+__all__ = ["dh_step", "load_robot", "load_robot_file", "mount_transform", "robot_description", "robot_from_located"]
 
 
 def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
-    """Load and validate a robot file; a URDF (``.urdf``) or MJCF (``.xml``) file through the mapping it
-    converts to (:func:`spacectl.formats.robot_import.import_robot`), its problems at the file's lines."""
-    from .robot_import import import_robot, is_tree_file
-
-    if is_tree_file(path):
-        return import_robot(path).spec
+    """Load and validate a robot file."""
     return robot_from_located(load_yaml(path), path)
 
 
 def robot_from_located(located: Located, path: str | os.PathLike[str]) -> RobotFile:
     """A loaded robot file, validated (one line if it is another kind of file)."""
-    return robot_file_and_data(located, path)[0]
-
-
-def robot_file_and_data(located: Located, path: str | os.PathLike[str]) -> tuple[RobotFile, dict]:
-    """A loaded robot file, validated, and its data: with its arms read from URDF or MJCF files expanded
-    (:mod:`spacectl.formats.robot_compose`), which is what a scenario inlines."""
-    from .robot_compose import compose, has_file_arms
-
     expect_kind(located, path, "robot")
-    if has_file_arms(located.data):
-        data, where = compose(located, path)
-        return validate_data(RobotFile, data, where), data
-    return validate_model(RobotFile, located, path), located.data
+    return validate_model(RobotFile, located, path)
 
 
 def mount_transform(arm: ArmSpec) -> np.ndarray:
@@ -107,8 +83,8 @@ def robot_description(spec: RobotFile) -> RobotDescription:
 
 
 def load_robot(path: str | os.PathLike[str]) -> Robot:
-    """Load and validate a robot file (or a URDF or MJCF file) into a :class:`~spacectl.model.robot.Robot`
-    (errors name file:line:column and the field). The kernels are imported here, not by reading the file alone."""
+    """Load and validate a robot file into a :class:`~spacectl.model.robot.Robot` (errors name
+    file:line:column and the field). The kernels are imported here, not by reading the file alone."""
     from ..model.robot import Robot
 
     return Robot(robot_description(load_robot_file(path)))

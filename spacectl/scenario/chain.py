@@ -35,7 +35,7 @@ from typing import Any
 from ..files.errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at
 from ..files.yamlio import Located, load_yaml
 from ..formats.robot_import import import_robot, is_tree_file
-from ..formats.robot_yaml import robot_file_and_data
+from ..formats.robots import robot_file_and_data
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
 from . import reuse

@@ -159,7 +159,8 @@ class ScenarioGroup:
     @cached_property
     def robot(self) -> Robot | str:
         """The robot of the stored scenario, or why it cannot be built (a message)."""
-        from ...formats.robot_yaml import load_robot_file, robot_description
+        from ...formats.robot_yaml import robot_description
+        from ...formats.robots import load_robot_file
         from ...model.robot import Robot
         from ...schema.robot import RobotFile
 
