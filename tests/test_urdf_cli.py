@@ -106,13 +106,25 @@ def test_import_warns_once_per_leniency(cli: Cli, tmp_path: Path) -> None:
 
 def test_round_trip_through_spacectl_urdf(cli: Cli, tmp_path: Path) -> None:
     """An imported robot exported by `spacectl urdf` reads back (through the URDF reader) to the same dynamics."""
-    for source, lock in ((UR5, ()), (PANDA, FINGERS)):
+    branching = tmp_path / "panda_fingers.urdf"  # the Panda's mimic removed: two prismatic fingers on the hand
+    branching.write_text(re.sub(r"<mimic[^>]*/>", "", PANDA.read_text()))
+    baxter = ("--lock", "l_gripper_r_finger_joint", "--lock", "r_gripper_r_finger_joint")
+    for source, lock in (
+        (UR5, ()),
+        (PANDA, FINGERS),
+        (branching, ()),
+        (VENDOR / "baxter_description" / "baxter.urdf", baxter),
+    ):
         yaml = tmp_path / f"{source.stem}.yaml"
         urdf = tmp_path / f"{source.stem}_again.urdf"
         assert cli("import", source, *lock, "-o", yaml).exit_code == 0
         assert cli("urdf", yaml, "-o", urdf).exit_code == 0
         first, again = load_robot(yaml), Robot(description_from_tree(read_urdf(urdf)))
-        assert (again.kind, again.nv) == (first.kind, first.nv)
+        assert (again.kind, again.dof_names, len(again.tip_names)) == (
+            first.kind,
+            first.dof_names,
+            len(first.tip_names),
+        )
         assert_same_dynamics(again, first)
 
 
