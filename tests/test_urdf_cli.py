@@ -19,6 +19,7 @@ from support.pinocchio_frames import assert_close
 
 from spacectl import load_robot
 from spacectl.files.yamlio import load_yaml
+from spacectl.formats.file_tree import RobotFileWarning
 from spacectl.formats.robot_import import import_robot
 from spacectl.formats.tree_import import description_from_tree
 from spacectl.formats.urdf_read import read_urdf
@@ -306,3 +307,11 @@ def test_shipped_robots_read_back_from_their_urdf_export(tmp_path: Path, name: s
         q, dq = robot.configuration(rng.normal(size=3), attitude, joints), rng.normal(size=robot.nv)
         assert_close(again.mass_matrix(q), robot.mass_matrix(q))
         assert_close(again.bias_forces(q, dq), robot.bias_forces(q, dq))
+
+
+def test_a_joint_name_made_a_dof_name_is_warned(tmp_path: Path) -> None:
+    urdf = tmp_path / "ur5.urdf"
+    urdf.write_text(UR5.read_text().replace('"shoulder_pan_joint"', '"arm/shoulder pan"'))
+    with pytest.warns(RobotFileWarning, match=r"joint\[arm/shoulder pan\]\.name: the DOF is named 'arm_shoulder_pan'"):
+        robot = description_from_tree(read_urdf(urdf))
+    assert robot.arm_names == ("arm_shoulder_pan",) and robot.joint_names[0] == "arm_shoulder_pan"

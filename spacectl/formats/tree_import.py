@@ -299,6 +299,12 @@ class _Converter:
                 f" a body whose combined inertia is a rigid body's{more}"
             )
             warn_leniency(self.tree.link_problem(first, message, f"{self.tree.link_field(first)}.inertial"))
+        renamed = [joint for name, joint in self.dofs.items() if name != joint.name]
+        if renamed:
+            joint = renamed[0]
+            more = f" (and {len(renamed) - 1} more)" if len(renamed) > 1 else ""
+            message = f"the DOF is named {dof_name(joint.name)!r}: a DOF name has letters, digits, _ and - only{more}"
+            warn_leniency(self.tree.joint_problem(joint, message, f"joint[{joint.name}].name"))
 
 
 def _unique_arm_names(arms: tuple[ArmDescription, ...]) -> tuple[ArmDescription, ...]:
