@@ -130,12 +130,12 @@ def test_round_trip_through_spacectl_urdf(cli: Cli, tmp_path: Path) -> None:
 
 
 def assert_same_dynamics(actual: Robot, expected: Robot, seed: int = 1) -> None:
-    """H and C of two spatial robots agree at random states (DOFs in the same order)."""
+    """H and C of two robots agree at random states (DOFs in the same order)."""
     rng = np.random.default_rng(seed)
     for _ in range(5):
-        quat = rng.normal(size=4)
-        q = np.concatenate([rng.normal(size=3), quat / np.linalg.norm(quat), rng.uniform(-3, 3, expected.nv - 6)])
-        dq = rng.normal(size=expected.nv)
+        attitude = rng.uniform(-3, 3) if expected.kind == "planar" else rng.normal(size=4)
+        joints = {arm: rng.uniform(-3, 3, len(expected.description.arm(arm).links)) for arm in expected.arm_names}
+        q, dq = expected.configuration(rng.normal(size=3), attitude, joints), rng.normal(size=expected.nv)
         assert_close(actual.mass_matrix(q), expected.mass_matrix(q))
         assert_close(actual.bias_forces(q, dq), expected.bias_forces(q, dq))
 
@@ -300,13 +300,7 @@ def test_shipped_robots_read_back_from_their_urdf_export(tmp_path: Path, name: s
     path.write_text(robot_to_urdf(robot.description))
     again = Robot(description_from_tree(read_urdf(path)))
     assert (again.kind, again.nv, again.description.base) == (robot.kind, robot.nv, robot.description.base)
-    rng = np.random.default_rng(0)
-    for _ in range(5):
-        attitude = rng.uniform(-3, 3) if robot.kind == "planar" else rng.normal(size=4)
-        joints = {arm: rng.uniform(-3, 3, len(robot.description.arm(arm).links)) for arm in robot.arm_names}
-        q, dq = robot.configuration(rng.normal(size=3), attitude, joints), rng.normal(size=robot.nv)
-        assert_close(again.mass_matrix(q), robot.mass_matrix(q))
-        assert_close(again.bias_forces(q, dq), robot.bias_forces(q, dq))
+    assert_same_dynamics(again, robot, seed=0)
 
 
 def test_a_joint_name_made_a_dof_name_is_warned(tmp_path: Path) -> None:
@@ -315,3 +309,25 @@ def test_a_joint_name_made_a_dof_name_is_warned(tmp_path: Path) -> None:
     with pytest.warns(RobotFileWarning, match=r"joint\[arm/shoulder pan\]\.name: the DOF is named 'arm_shoulder_pan'"):
         robot = description_from_tree(read_urdf(urdf))
     assert robot.arm_names == ("arm_shoulder_pan",) and robot.joint_names[0] == "arm_shoulder_pan"
+
+
+def test_a_planar_joint_makes_a_planar_base(tmp_path: Path) -> None:
+    """A URDF ``planar`` joint (normal 0 0 1) from a massless root: the same planar robot as the slider chain."""
+    import xml.etree.ElementTree as ET
+
+    from spacectl.formats.urdf import robot_to_urdf
+
+    robot = load_robot(REPO / "scenarios" / "robots" / "paper_dual_arm.yaml")
+    root = ET.fromstring(robot_to_urdf(robot.description))
+    for element in list(root):
+        if element.get("name") in ("base_x", "base_y", "base_yaw", "base_x_link", "base_y_link"):
+            root.remove(element)
+    planar = ET.SubElement(root, "joint", name="base_plane", type="planar")
+    ET.SubElement(planar, "parent", link="world")
+    ET.SubElement(planar, "child", link="base")
+    ET.SubElement(planar, "axis", xyz="0 0 1")
+    path = tmp_path / "planar.urdf"
+    path.write_text(ET.tostring(root, encoding="unicode"))
+    again = Robot(description_from_tree(read_urdf(path)))
+    assert (again.kind, again.nv, again.description.base) == ("planar", robot.nv, robot.description.base)
+    assert_same_dynamics(again, robot)
