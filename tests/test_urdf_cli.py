@@ -18,8 +18,8 @@ from support.cli import Cli
 from support.pinocchio_frames import assert_close
 
 from spacectl import load_robot
+from spacectl.files.errors import Problem
 from spacectl.files.yamlio import load_yaml
-from spacectl.formats.file_tree import RobotFileWarning
 from spacectl.formats.robot_import import import_robot
 from spacectl.formats.tree_import import description_from_tree
 from spacectl.formats.urdf_read import read_urdf
@@ -303,12 +303,18 @@ def test_shipped_robots_read_back_from_their_urdf_export(tmp_path: Path, name: s
     assert_same_dynamics(again, robot, seed=0)
 
 
-def test_a_joint_name_made_a_dof_name_is_warned(tmp_path: Path) -> None:
+def test_a_joint_name_made_a_dof_name_is_warned(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from spacectl.formats import tree_import
+
+    warned: list[Problem] = []
+    monkeypatch.setattr(tree_import, "warn_leniency", warned.append)  # the warning itself, not the global filters
     urdf = tmp_path / "ur5.urdf"
     urdf.write_text(UR5.read_text().replace('"shoulder_pan_joint"', '"arm/shoulder pan"'))
-    with pytest.warns(RobotFileWarning, match=r"joint\[arm/shoulder pan\]\.name: the DOF is named 'arm_shoulder_pan'"):
-        robot = description_from_tree(read_urdf(urdf))
+    robot = description_from_tree(read_urdf(urdf))
     assert robot.arm_names == ("arm_shoulder_pan",) and robot.joint_names[0] == "arm_shoulder_pan"
+    (problem,) = warned
+    assert (problem.path, problem.line, problem.field) == (str(urdf), 58, "joint[arm/shoulder pan].name")
+    assert problem.message.startswith("the DOF is named 'arm_shoulder_pan'")
 
 
 def test_a_planar_joint_makes_a_planar_base(tmp_path: Path) -> None:
