@@ -106,3 +106,25 @@ def test_panda_with_its_mimic_refused() -> None:
 def test_a_lock_naming_no_joint_refused() -> None:
     with pytest.raises(SpacectlFileError, match="lock: no joint named 'gripper'"):
         description_from_tree(read_urdf(UR5), lock=("gripper",))
+
+
+@pytest.mark.parametrize(
+    ("path", "lock", "tip", "frame"),
+    [
+        (UR5, (), "shoulder_pan_joint", "tool0"),
+        (PANDA, PANDA_FINGERS, "panda_joint1", "panda_hand_tcp"),
+        (BAXTER, BAXTER_MIMICS, "left_s0", "l_gripper_l_finger"),  # the finger: its tip link has a mass
+    ],
+)
+def test_tips_are_the_files_frames(path: Path, lock: tuple[str, ...], tip: str, frame: str) -> None:
+    """A tip's pose is the pose Pinocchio gives the file's frame it sits at, at random states."""
+    import pinocchio as pin
+
+    robot, pin_import = imported(path, lock)
+    model, data = pin_import.model, pin_import.data
+    for q, _, _ in states(robot):
+        pin.framesForwardKinematics(model, data, pin_import.q(q))
+        R, p = robot.forward_kinematics(q).tip(tip)
+        expected = data.oMf[model.getFrameId(frame)]
+        np.testing.assert_allclose(p, expected.translation, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(R, expected.rotation, rtol=0, atol=1e-12)
