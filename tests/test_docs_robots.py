@@ -73,7 +73,6 @@ def schema_fields() -> dict[str, str]:
     return out
 
 
-
 def documented_fields() -> dict[str, str]:
     """The page's field table: path and unit of each row."""
     section = PAGE.read_text().split("\n## Fields\n", 1)[1].split("\n## ", 1)[0]
