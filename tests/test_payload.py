@@ -17,6 +17,7 @@ from support.cli import Cli
 from support.golden import assert_matches_recorded
 from support.pinocchio_frames import assert_close, load, pin_forward_dynamics, pin_h_c, states
 from support.robots import packed
+from support.trees import random_inertial
 
 import spacectl
 from spacectl.formats.urdf import robot_to_urdf
@@ -31,12 +32,9 @@ PAPER = REPO / "scenarios" / "paper"
 
 
 def random_body(rng: np.random.Generator) -> RigidBody:
-    """A physical rigid body: principal moments from three point-mass-like extents, rotated."""
-    extents = rng.uniform(0.05, 0.4, 3) ** 2
-    principal = np.array([extents[1] + extents[2], extents[0] + extents[2], extents[0] + extents[1]])
-    R = rot_rpy(*rng.uniform(-np.pi, np.pi, 3))
-    mass = rng.uniform(0.5, 5.0)
-    return RigidBody(mass, rng.normal(scale=0.3, size=3), mass * R @ np.diag(principal) @ R.T)
+    """A physical rigid body (:func:`support.trees.random_inertial`) as a payload."""
+    body = random_inertial(rng)
+    return RigidBody(body.mass, body.com, body.inertia)
 
 
 def kinetic_energy(body: RigidBody, v_origin: np.ndarray, omega: np.ndarray) -> float:

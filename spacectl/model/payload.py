@@ -1,4 +1,4 @@
-"""Rigid bodies fixed together: a payload held in an end-effector frame, folded into the arm's last link.
+"""Rigid bodies fixed together: a payload held in an end-effector frame, folded into the link the tip is on.
 
 A body is (m, c, I_c): mass, CoM and inertia about the CoM, both in some frame. Expressed in another frame
 whose pose (R, p) is given in the new one, c' = R c + p and I_c' = R I_c R^T. Two bodies fixed together are

@@ -1,11 +1,13 @@
-"""Robot: a base with N serial arms, its coordinates and its dynamics (the public face of the kernels).
+"""Robot: a base with N arms (kinematic trees), its coordinates and its dynamics (the public face of the kernels).
 
 DOF names: ``base_x, base_y, base_yaw`` (planar) or ``base_x, base_y, base_z, base_rx, base_ry, base_rz``
-(spatial), then ``<arm>_j<i>``. Coordinates q = [r_0, yaw | quaternion [x, y, z, w], theta]; velocity
-dq = [v_0, omega_0, dtheta], inertial, at the base CoM; forces F = [F_B, tau]: the force at the base CoM
-and the moment about it, inertial, then the joint forces (a torque for a revolute joint, a force for a
-prismatic one). A Robot is built from a :class:`~spacectl.model.description.RobotDescription`, whatever
-file that came from (:func:`spacectl.load_robot` reads a robot file).
+(spatial), then the joints' names (``<arm>_j<i>`` unless a link names its joint), arm after arm; end
+effectors (tips) are named too, a sole tip after its arm. Coordinates q = [r_0, yaw | quaternion
+[x, y, z, w], theta]; velocity dq = [v_0, omega_0, dtheta], inertial, at the base CoM; forces F = [F_B, tau]:
+the force at the base CoM and the moment about it, inertial, then the joint forces (a torque for a revolute
+joint, a force for a prismatic one). A Robot is built from a
+:class:`~spacectl.model.description.RobotDescription`, whatever file that came from
+(:func:`spacectl.load_robot` reads a robot file).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ class Kinematics:
     """Poses of every body and end effector at one configuration, inertial frame.
 
     Body 0 is the base; body b >= 1 is link b of the arms in DOF order; ``joint_positions`` are the P_i and
-    ``joint_axes`` the z_i of Table 1, ``coms`` the r_i.
+    ``joint_axes`` the z_i of Table 1, ``coms`` the r_i; tips in ``tip_names`` order.
     """
 
     body_rotations: np.ndarray
@@ -46,7 +48,7 @@ class Kinematics:
     body_axes: np.ndarray
     tip_rotations: np.ndarray
     tip_positions: np.ndarray
-    arm_names: tuple[str, ...]
+    tip_names: tuple[str, ...]
 
     @property
     def joint_positions(self) -> np.ndarray:
@@ -57,15 +59,22 @@ class Kinematics:
         """The joints' unit axes z_i (turned about if revolute, slid along if prismatic)."""
         return self.body_axes[1:]
 
-    def tip(self, arm: str) -> tuple[np.ndarray, np.ndarray]:
-        """(R_E, P_E) of an arm's end effector."""
-        k = self.arm_names.index(arm)
+    def tip(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """(R_E, P_E) of an end effector (a sole tip is named after its arm)."""
+        k = _tip_index(self.tip_names, name)
         return self.tip_rotations[k], self.tip_positions[k]
 
-    def tip_attitude(self, arm: str) -> float:
+    def tip_attitude(self, name: str) -> float:
         """Planar end-effector attitude angle (rad, absolute), the theta_T of Section 4."""
-        R, _ = self.tip(arm)
+        R, _ = self.tip(name)
         return float(np.arctan2(R[1, 0], R[0, 0]))
+
+
+def _tip_index(tip_names: tuple[str, ...], name: str) -> int:
+    try:
+        return tip_names.index(name)
+    except ValueError:
+        raise KeyError(f"no tip {name!r} (tips: {', '.join(tip_names)})") from None
 
 
 _FLOAT64 = np.dtype(np.float64)
@@ -83,7 +92,7 @@ def _f64(x, n: int) -> np.ndarray:
 
 
 class Robot:
-    """A base with N serial arms. Immutable; ``with_links`` gives a modified copy (a payload, say).
+    """A base with N arms. Immutable; ``with_links`` gives a modified copy (a payload, say).
 
     Its methods call the compiled kernels on ``model`` and a per-thread :class:`~spacectl.model.tree.Data`.
     """
@@ -99,6 +108,7 @@ class Robot:
         self.name = description.name
         self.kind = description.kind
         self.arm_names: tuple[str, ...] = description.arm_names
+        self.tip_names: tuple[str, ...] = description.tip_names
         self.n_base = m.n_base
         self.n_joints = m.n_joints
         self.nv = self.n_base + self.n_joints
@@ -108,8 +118,30 @@ class Robot:
     @cached_property
     def dof_names(self) -> tuple[str, ...]:
         base = PLANAR_BASE if self.model.kind == PLANAR else SPATIAL_BASE
-        joints = [f"{arm.name}_j{i}" for arm in self.description.arms for i in range(1, len(arm.links) + 1)]
-        return (*base, *joints)
+        return (*base, *self.description.joint_names)
+
+    @cached_property
+    def joint_types(self) -> tuple[str, ...]:
+        """Each joint's type (``revolute`` or ``prismatic``), in DOF order after the base's."""
+        return tuple(link.joint for arm in self.description.arms for link in arm.links)
+
+    def tip_link(self, name: str) -> tuple[str, int]:
+        """(arm name, 1-based link number) of the link a tip is fixed to, as :meth:`with_links` keys it."""
+        for arm in self.description.arms:
+            for tip in arm.tips:
+                if tip.name == name:
+                    return arm.name, tip.link + 1
+        raise KeyError(f"robot {self.name!r} has no tip {name!r} (tips: {', '.join(self.tip_names)})")
+
+    def tip_dofs(self, name: str) -> np.ndarray:
+        """The velocity indices of the joints on the path from the base to a tip, in DOF order (add nq - nv
+        for the configuration vector)."""
+        k = _tip_index(self.tip_names, name)
+        b, out = int(self.model.tip_body[k]), []
+        while b > 0:
+            out.append(self.n_base + b - 1)
+            b = int(self.model.parent[b])
+        return np.array(sorted(out), dtype=np.int64)
 
     def arm_dofs(self, arm: str) -> slice:
         """Where an arm's joints sit in the velocity vector (add nq - nv for the configuration vector)."""
@@ -222,15 +254,16 @@ class Robot:
     # -- kinematics -----------------------------------------------------------------------------------
     def forward_kinematics(self, q: np.ndarray) -> Kinematics:
         R, o, r, z, Rt, pt = self._call(kinematics.forward_kinematics, _f64(q, self.nq))
-        return Kinematics(R.copy(), o.copy(), r.copy(), z.copy(), Rt, pt, self.arm_names)
+        return Kinematics(R.copy(), o.copy(), r.copy(), z.copy(), Rt, pt, self.tip_names)
 
     def jacobians(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """J_T (nb, 3, nv) of every CoM and J_R (nb, 3, nv) of every body (Eq. 9c-d with the base columns)."""
         return self._call(kinematics.body_jacobians, _f64(q, self.nq))
 
-    def tip_jacobian(self, q: np.ndarray, arm: str) -> np.ndarray:
-        """The 6 x nv Jacobian [J_T; J_R] of an arm's end-effector point."""
-        return self._call(kinematics.tip_jacobian, _f64(q, self.nq), self.arm_names.index(arm))
+    def tip_jacobian(self, q: np.ndarray, name: str) -> np.ndarray:
+        """The 6 x nv Jacobian [J_T; J_R] of an end-effector point (Eq. 9c-d): the columns of joints off the
+        path to the tip (:meth:`tip_dofs`, a sibling branch's) are zero."""
+        return self._call(kinematics.tip_jacobian, _f64(q, self.nq), _tip_index(self.tip_names, name))
 
     # -- variants -------------------------------------------------------------------------------------
     def with_links(self, overrides: Overrides) -> Robot:
@@ -241,17 +274,16 @@ class Robot:
         return Robot(self.description, {**self.overrides, **overrides})
 
     def with_payloads(self, payloads: dict[str, RigidBody]) -> Robot:
-        """A copy with a rigid body fixed to each named arm's end-effector frame (CoM and inertia given in
-        that frame), folded exactly into the arm's last link (:func:`spacectl.model.payload.combine`)."""
-        links = {}
-        for arm, payload in payloads.items():
-            k = self.arm_names.index(arm)
-            n = len(self.description.arm(arm).links)
-            m, b = self.model, self.model.tip_body[k]
-            link = RigidBody(m.mass[b], m.com[b], m.inertia[b])
-            held = payload.moved(m.tip_R[k], m.tip_p[k])
-            both = combine(link, held)
-            links[(arm, n)] = {"mass": both.mass, "com": both.com.tolist(), "inertia": both.inertia}
+        """A copy with a rigid body fixed to each named end effector's frame (CoM and inertia given in that
+        frame; a sole tip is named after its arm), folded exactly into the link the tip is fixed to
+        (:func:`spacectl.model.payload.combine`; two payloads on one link both)."""
+        m, bodies = self.model, {}
+        for name, payload in payloads.items():
+            k = _tip_index(self.tip_names, name)
+            key, b = self.tip_link(name), m.tip_body[k]
+            link = bodies.get(key) or RigidBody(m.mass[b], m.com[b], m.inertia[b])
+            bodies[key] = combine(link, payload.moved(m.tip_R[k], m.tip_p[k]))
+        links = {key: {"mass": b.mass, "com": b.com.tolist(), "inertia": b.inertia} for key, b in bodies.items()}
         return self.with_links(links) if links else self
 
     def __repr__(self) -> str:

@@ -7,8 +7,8 @@ the joint axis z_b of Table 1 is R_b e_z), a prismatic one slides it along ``axi
 placement (R_fix, p_fix) in its parent's frame at zero joint value. ``parent[b] < b``
 names the body it hangs from (``parent[0] = -1``): the kernels are one loop over the bodies in this order,
 outward for positions and velocities and inward for forces, so a branched or longer tree needs no new
-code. The arms of a robot file are packed arm after arm, each link's parent the one before it and an
-arm's first link hanging from the base. The kernels take the Model as a :class:`ModelRef` (the same arrays
+code. The arms are packed arm after arm, each arm's links contiguous in list order, a link hanging from
+the base where it hangs from its arm's mount frame. The kernels take the Model as a :class:`ModelRef` (the same arrays
 behind one pointer); Python reads the Model, a named tuple.
 """
 
@@ -251,8 +251,9 @@ def velocity_index(kind: int, n_joints: int) -> np.ndarray:
 
 
 def pack(description: RobotDescription, overrides: Overrides | None = None) -> Model:
-    """The kernels' Model of a robot: the base as body 0, then the arms' links arm after arm, each link's parent
-    the one before it and an arm's first link hanging from the base (its mount folded into its placement).
+    """The kernels' Model of a robot: the base as body 0, then the arms' links arm after arm in list order, each
+    link's parent its arm's link ``parent`` (the base for a link on the mount frame, its mount folded into
+    its placement), and one end-effector entry per tip, arm after arm.
 
     ``overrides`` maps (arm name, 1-based link number) to replacements of ``mass``, ``com`` or ``inertia``:
     the true plant of a scenario with an unknown payload.
@@ -263,17 +264,19 @@ def pack(description: RobotDescription, overrides: Overrides | None = None) -> M
     mass, com, inertia = [base.mass], [np.zeros(3)], [base.inertia]
     tip_body, tip_T = [], []
     for arm in description.arms:
-        for i, link in enumerate(arm.links, start=1):
-            parent.append(0 if i == 1 else len(parent) - 1)
-            T_fix.append(arm.mount @ link.placement if i == 1 else link.placement)
+        first = len(parent)  # the body of the arm's link 0
+        for i, (link, p) in enumerate(zip(arm.links, arm.parents, strict=True)):
+            parent.append(0 if p < 0 else first + p)
+            T_fix.append(arm.mount @ link.placement if p < 0 else link.placement)
             joint_type.append(PRISMATIC if link.joint == "prismatic" else REVOLUTE)
             axis.append(link.axis)
-            body = link.inertial.replaced(overrides.get((arm.name, i), {}))
+            body = link.inertial.replaced(overrides.get((arm.name, i + 1), {}))
             mass.append(body.mass)
             com.append(body.com)
             inertia.append(body.inertia)
-        tip_body.append(len(parent) - 1)
-        tip_T.append(arm.tip)
+        for tip in arm.tips:
+            tip_body.append(first + tip.link)
+            tip_T.append(tip.pose)
     T_fix, tip_T = np.array(T_fix), np.array(tip_T).reshape(-1, 4, 4)
     kind = PLANAR if description.kind == "planar" else SPATIAL
     return Model(
