@@ -93,7 +93,7 @@ ROBOT_CASES = [
     pytest.param(
         "mass: 5.0",
         "mass: -5.0",
-        ["9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"],
+        ["9:24: arms.arm1.links.0.mass: must be at least 0 (got -5.0)"],
         id="negative mass",
     ),
     *(
@@ -241,7 +241,7 @@ def test_several_files_good_and_bad(cli: Cli, tmp_path: Path) -> None:
     assert result.exit_code == 2
     assert result.stdout == f"{good}: ok\n"
     assert result.stderr.splitlines() == [
-        f"{bad}:10:24: arms.arm1.links.1.mass: must be greater than 0 (got -4.0)",
+        f"{bad}:10:24: arms.arm1.links.1.mass: must be at least 0 (got -4.0)",
         f"{tmp_path / 'gone.yaml'}:1:1: <root>: file not found",
     ]
 
@@ -289,9 +289,7 @@ def test_schema_rejects_unknown_kind(cli: Cli) -> None:
 def test_urdf_of_invalid_robot_exits_2(cli: Cli, tmp_path: Path) -> None:
     path = bad_robot(tmp_path, "mass: 5.0", "mass: -5.0")
     out = tmp_path / "out.urdf"
-    assert_problems(
-        cli("urdf", path, "-o", out), path, "9:24: arms.arm1.links.0.mass: must be greater than 0 (got -5.0)"
-    )
+    assert_problems(cli("urdf", path, "-o", out), path, "9:24: arms.arm1.links.0.mass: must be at least 0 (got -5.0)")
     assert not out.exists()
 
 
