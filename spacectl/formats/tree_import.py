@@ -19,13 +19,9 @@ into the model's :class:`~spacectl.model.description.RobotDescription`, every pr
   tool flange), else at the leaf's own frame. An arm with one tip names it after the arm; several are
   named after their frames' links.
 
-A massless link moved by a joint that carries exactly one more joint and nothing else is accepted (a joint
-frame: an MJCF body with several joints reads in as a chain of them; H stays positive definite unless the
-joints are dependent, which forward dynamics reports).
-
-Refused, located: a moving body without mass (and no joint frame), an inertia of a moving body or of the
-base that is not a rigid body's (after combining), a mimic joint (unless locked), a floating, planar or ball
-joint below the base, a joint named in ``lock`` that the file does not have.
+Refused, located: a moving body without mass, an inertia of a moving body or of the base that is not a
+rigid body's (after combining), a mimic joint (unless locked), a floating, planar or ball joint below the
+base, a joint named in ``lock`` that the file does not have.
 """
 
 from __future__ import annotations
@@ -212,10 +208,7 @@ class _Converter:
             joint, parent, members = stack.pop()
             self.check_joint(joint)
             body, leaving = self.body(joint.child, joint)
-            if body.inertial is not None or len(leaving) != 1 or len(body.members) != 1:
-                # a massless link carrying one more joint and nothing else is a joint frame (an MJCF body with
-                # several joints): the mass after it moves with both joints
-                self.check_body(body, "the inertia of the link this joint moves")
+            self.check_body(body, "the inertia of the link this joint moves")
             index = len(links)
             placement = joint.origin if parent == -1 else members[joint.parent] @ joint.origin
             inertial = body.inertial or RigidBody(0.0, np.zeros(3), np.zeros((3, 3)))
