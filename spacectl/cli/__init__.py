@@ -3,7 +3,7 @@
 :mod:`spacectl.cli.app` makes the one typer app, exiting with the statuses of :mod:`spacectl.run.exits`
 (0 success, 1 a run failed or an unexpected internal error, 2 invalid input, 3 a run already stored, 128 +
 signal interrupted); each command module registers its commands on it: :mod:`~spacectl.cli.files`
-(validate, show, list, schema, urdf, mjcf), :mod:`~spacectl.cli.runs` (run, compare, report),
+(validate, show, list, schema, urdf, mjcf, import), :mod:`~spacectl.cli.runs` (run, compare, report),
 :mod:`~spacectl.cli.sweep` (sweep), :mod:`~spacectl.cli.check` (baseline, check) and
 :mod:`~spacectl.cli.examples` (examples); :mod:`~spacectl.cli.shipped` lets every file argument be a shipped
 name (``paper:case_c``). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
@@ -14,7 +14,7 @@ from __future__ import annotations
 import gc
 import logging
 
-from .app import app
+from .app import app, show_file_warnings
 
 # Each module registers its commands on app; the order of the imports is their order in --help.
 # isort: off
@@ -28,6 +28,7 @@ def main() -> None:
     """Console-script entry point (``spacectl = "spacectl.cli:main"``). The library's log records (the
     compile notice) are the API's; the commands say the same on stderr in their own words."""
     logging.getLogger("spacectl").addHandler(logging.NullHandler())
+    show_file_warnings()
     try:
         app(prog_name="spacectl")
     finally:

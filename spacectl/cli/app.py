@@ -26,7 +26,7 @@ from ..run.exits import Exit, help_text, interrupted
 if TYPE_CHECKING:
     from rich.console import Console
 
-__all__ = ["app", "console", "debug", "guarded", "print_problems", "usage_error"]
+__all__ = ["app", "console", "debug", "guarded", "print_problems", "show_file_warnings", "usage_error"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -77,6 +77,25 @@ def debug() -> bool:
 def print_problems(problems: list[Problem]) -> None:
     for problem in problems:
         typer.echo(str(problem), err=True)
+
+
+def show_file_warnings() -> None:
+    """Print an input file's warnings (a leniency of a URDF file, :class:`~spacectl.formats.file_tree.
+    RobotFileWarning`) as one ``warning: file:line:column: field: message`` line on stderr; others as Python
+    prints them."""
+    import warnings
+
+    from ..formats.file_tree import RobotFileWarning
+
+    shown = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        if issubclass(category, RobotFileWarning):
+            typer.echo(f"warning: {one_line(str(message))}", err=True)
+        else:
+            shown(message, category, filename, lineno, file, line)
+
+    warnings.showwarning = show
 
 
 def guarded(func: F) -> F:

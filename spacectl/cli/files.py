@@ -1,5 +1,6 @@
-"""``spacectl validate``, ``show``, ``list``, ``schema``, ``urdf`` and ``mjcf``: the commands over input files
-(scenario, robot and sweep files), registered on :data:`spacectl.cli.app.app` when this module is imported."""
+"""``spacectl validate``, ``show``, ``list``, ``schema``, ``urdf``, ``mjcf`` and ``import``: the commands over
+input files (scenario, robot and sweep files; URDF and MJCF robot files), registered on
+:data:`spacectl.cli.app.app` when this module is imported."""
 
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ from ..schema.sweep import SweepFile
 from .app import app, guarded, print_problems
 from .shipped import FILE_HELP, shipped_path, shipped_paths
 
-__all__ = ["list_", "mjcf", "schema", "show", "urdf", "validate"]
+__all__ = ["import_", "list_", "mjcf", "schema", "show", "urdf", "validate"]
 
 
 # -- validate -----------------------------------------------------------------------------------------
@@ -80,6 +81,21 @@ def _sweep_size(checked: object) -> str:
     )
 
 
+def _robot_summary(checked: object) -> str:
+    """For a URDF or MJCF file: what it converts to (base, arms, DOFs, tips)."""
+    from ..formats.robot_import import ImportedRobot
+
+    if not isinstance(checked, ImportedRobot):
+        return ""
+    robot = checked.description
+    arms = ", ".join(f"{arm.name} ({len(arm.links)})" for arm in robot.arms)
+    dofs = (3 if robot.kind == "planar" else 6) + len(robot.joint_names)
+    return (
+        f": {robot.kind} base of {robot.base.mass:.6g} kg, {len(robot.arms)} arm{'s' * (len(robot.arms) != 1)}"
+        f" [{arms}], {len(robot.joint_names)} joints ({dofs} DOFs with the base), tips {', '.join(robot.tip_names)}"
+    )
+
+
 def _bytes(n: float) -> str:
     for unit in ("bytes", "kB", "MB", "GB"):
         if n < 1000:
@@ -89,7 +105,12 @@ def _bytes(n: float) -> str:
 
 
 def _validate_file(path: Path) -> object:
-    """Load ``path``, recognise what kind of file it is and validate it (a scenario: with its robot)."""
+    """Load ``path``, recognise what kind of file it is and validate it (a scenario: with its robot; a URDF
+    or MJCF file: as the robot file it converts to)."""
+    from ..formats.robot_import import import_robot, is_tree_file
+
+    if is_tree_file(path):
+        return import_robot(path)
     located = load_yaml(path)
     return _detect_kind(located, path)(path, located)
 
@@ -124,7 +145,7 @@ def validate(
             print_problems(exc.problems)
             failed = True
         else:
-            typer.echo(one_line(f"{path}: ok{_sweep_size(checked)}"))
+            typer.echo(one_line(f"{path}: ok{_sweep_size(checked)}{_robot_summary(checked)}"))
     if failed:
         raise typer.Exit(Exit.INVALID)
 
@@ -303,3 +324,47 @@ def _export(robot: Path, output: Path, render: Callable[[RobotFile], str]) -> No
     """Validate a robot file, render it and write OUT atomically."""
     write_text_atomic(output, render(load_robot_file(robot)))
     typer.echo(f"wrote {output}")
+
+
+# -- import -------------------------------------------------------------------------------------------
+
+
+@app.command(name="import")
+@guarded
+def import_(
+    source: Annotated[
+        Path,
+        typer.Argument(metavar="FILE", help="URDF (.urdf) or MJCF (.xml) file.", show_default=False),
+    ],
+    output: Annotated[
+        Path | None,
+        typer.Option("--out", "-o", metavar="FILE", help="Write to FILE instead of printing.", show_default=False),
+    ] = None,
+    lock: Annotated[
+        list[str] | None,
+        typer.Option("--lock", metavar="JOINT", help="Hold a joint at zero, fixed (repeatable).", show_default=False),
+    ] = None,
+) -> None:
+    """Convert a URDF or MJCF file into the equivalent robot file (YAML), so that a study can pin it.
+
+    The file's root link is the base (or the child of a floating joint; a planar joint about z makes a planar
+    base), every chain leaving it an arm named after its first joint, fixed joints (and --lock'ed ones) are
+    merged exactly, DOF names are the file's joint names. The output starts with a comment naming FILE and
+    its sha256; it is written atomically, and nothing at all on a problem (exit 2, each problem at its line
+    of FILE). docs/robots-urdf.md has the mapping.
+
+    Example:  spacectl import ur5_robot.urdf -o ur5.yaml
+    """
+    from ..formats.robot_import import import_robot
+
+    locked = tuple(lock or ())
+    imported = import_robot(source, lock=locked)
+    header = f"# spacectl import of {source} (sha256 {imported.sha256})"
+    if locked:
+        header += f", locked at zero: {', '.join(locked)}"
+    text = one_line(header) + "\n" + dump_yaml(imported.data)
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        write_text_atomic(output, text)
+        typer.echo(one_line(f"wrote {output}{_robot_summary(imported)}"))

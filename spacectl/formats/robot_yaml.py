@@ -30,7 +30,12 @@ __all__ = ["dh_step", "load_robot", "load_robot_file", "mount_transform", "robot
 
 
 def load_robot_file(path: str | os.PathLike[str]) -> RobotFile:
-    """Load and validate a robot file."""
+    """Load and validate a robot file; a URDF (``.urdf``) or MJCF (``.xml``) file through the mapping it
+    converts to (:func:`spacectl.formats.robot_import.import_robot`), its problems at the file's lines."""
+    from .robot_import import import_robot, is_tree_file
+
+    if is_tree_file(path):
+        return import_robot(path).spec
     return robot_from_located(load_yaml(path), path)
 
 
@@ -83,8 +88,8 @@ def robot_description(spec: RobotFile) -> RobotDescription:
 
 
 def load_robot(path: str | os.PathLike[str]) -> Robot:
-    """Load and validate a robot file into a :class:`~spacectl.model.robot.Robot` (errors name
-    file:line:column and the field). The kernels are imported here, not by reading the file alone."""
+    """Load and validate a robot file (or a URDF or MJCF file) into a :class:`~spacectl.model.robot.Robot`
+    (errors name file:line:column and the field). The kernels are imported here, not by reading the file alone."""
     from ..model.robot import Robot
 
     return Robot(robot_description(load_robot_file(path)))

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..files.errors import Problem, SpacectlFileError
+from ..model.coordinates import PLANAR_BASE, SPATIAL_BASE, configuration_names
 from ..model.description import ArmDescription, Inertial, LinkDescription, RobotDescription, TipDescription
 from ..model.payload import RigidBody, combine
 from .file_tree import MOVING_JOINT_TYPES, FileJoint, FileTree, warn_leniency
@@ -41,6 +42,9 @@ from .urdf_read import inertia_problem
 __all__ = ["FileArms", "arm_name", "arms_from_tree", "base_frame", "description_from_tree", "dof_name"]
 
 _TOOL_FRAME = "tool0"
+_BASE_NAMES = frozenset(
+    {*PLANAR_BASE, *SPATIAL_BASE, *configuration_names(PLANAR_BASE, 3), *configuration_names(SPATIAL_BASE, 7)}
+)
 _NAME_START = re.compile(r"^[A-Za-z_]")
 _ROBOT_NAME = re.compile(r"[^A-Za-z0-9_.-]")
 
@@ -97,6 +101,7 @@ class _Converter:
                 message = f"no joint named {name!r} in {tree.path} (its moving joints: {', '.join(moving) or 'none'})"
                 self.problems.append(Problem(tree.path, 1, 1, "lock", message))
         self.locked = set(self.lock)
+        self.dofs: dict[str, FileJoint] = {}
         self.lenient: list[str] = []
 
     def rigid(self, joint: FileJoint) -> bool:
@@ -130,7 +135,9 @@ class _Converter:
                 continue
             part = RigidBody(inertial.mass, inertial.com, inertial.inertia).moved(T[:3, :3], T[:3, 3])
             total = part if total is None else combine(total, part)
-        return total
+        if total is None:
+            return None
+        return RigidBody(total.mass, total.com, (total.inertia + total.inertia.T) / 2.0)  # R I R^T rounds unevenly
 
     def check_body(self, body: _Body, what: str) -> None:
         """A moving body (or the base) has mass and an inertia a rigid body can have."""
@@ -151,9 +158,8 @@ class _Converter:
         if problem:
             if fixed:
                 problem += f" (combined with the links fixed to it: {', '.join(fixed)})"
-            self.problems.append(
-                tree.link_problem(body.link, f"{what}: {problem}", f"{tree.link_field(body.link)}.inertial")
-            )
+            message = problem if joint is not None else f"{what}: {problem}"
+            self.problems.append(tree.link_problem(body.link, message, f"{tree.link_field(body.link)}.inertial"))
             return
         for name in body.members:
             inertial = tree.links[name].inertial
@@ -208,7 +214,7 @@ class _Converter:
             joint, parent, members = stack.pop()
             self.check_joint(joint)
             body, leaving = self.body(joint.child, joint)
-            self.check_body(body, "the inertia of the link this joint moves")
+            self.check_body(body, "a moving link's inertia")
             index = len(links)
             placement = joint.origin if parent == -1 else members[joint.parent] @ joint.origin
             inertial = body.inertial or RigidBody(0.0, np.zeros(3), np.zeros((3, 3)))
@@ -235,6 +241,15 @@ class _Converter:
 
     def check_joint(self, joint: FileJoint) -> None:
         tree = self.tree
+        name = dof_name(joint.name)
+        if name in _BASE_NAMES:
+            message = f"a joint may not be named like a base coordinate ({name}): rename it in the file"
+            self.problems.append(tree.joint_problem(joint, message, f"joint[{joint.name}].name"))
+        elif name in self.dofs:
+            other = self.dofs[name]
+            message = f"joint names {other.name!r} (line {other.line}) and {joint.name!r} both become the DOF {name!r}"
+            self.problems.append(tree.joint_problem(joint, message, f"joint[{joint.name}].name"))
+        self.dofs.setdefault(name, joint)
         if joint.type not in MOVING_JOINT_TYPES:
             message = f"a {joint.type} joint below the base is not supported (only the base may move freely)"
             self.problems.append(tree.joint_problem(joint, message, f"joint[{joint.name}].type"))
@@ -285,7 +300,21 @@ class _Converter:
 
 
 def _unique_arm_names(arms: tuple[ArmDescription, ...]) -> tuple[ArmDescription, ...]:
-    """Arms whose names collide after :func:`arm_name` get ``_2``, ``_3``, ... (their tips follow)."""
+    """Arms whose names collide after :func:`arm_name` get ``_2``, ``_3``, ... (their tips follow); a tip
+    named like another arm gets ``_tip``."""
+    arms = _renamed_arms(arms)
+    names = {arm.name for arm in arms}
+    out = []
+    for arm in arms:
+        tips = tuple(
+            TipDescription(f"{t.name}_tip", t.link, t.pose) if t.name in names and t.name != arm.name else t
+            for t in arm.tips
+        )
+        out.append(ArmDescription(arm.name, arm.mount, arm.links, tips))
+    return tuple(out)
+
+
+def _renamed_arms(arms: tuple[ArmDescription, ...]) -> tuple[ArmDescription, ...]:
     seen: dict[str, int] = {}
     out = []
     for arm in arms:

@@ -10,8 +10,10 @@ offending value (a missing field: in the file whose mapping lacks it, the top fi
 all of them at once, as one :class:`~spacectl.files.errors.SpacectlFileError`. Loading never writes anything.
 
 ``robot:`` may also be the robot itself, inline (the robot file's schema; its problems are located in the
-scenario file at ``robot.<field>``). The resolved document always carries the robot inline, so it is
-self-contained and its hash does not depend on where the files sit.
+scenario file at ``robot.<field>``), or a URDF (``.urdf``) or MJCF (``.xml``) file, read as the robot-file
+mapping it converts to (:mod:`spacectl.formats.robot_import`). The resolved document always carries the
+robot inline (a URDF's as that mapping), so it is self-contained and its hash does not depend on where the
+files sit.
 
 Overrides (:mod:`spacectl.scenario.overrides`) apply to the merged document, before it is checked and before the
 controllers' ``from:`` is followed (a copy takes an overridden field it does not set itself); a problem with an
@@ -32,6 +34,7 @@ from typing import Any
 
 from ..files.errors import Problem, SpacectlFileError, check_data, expect_kind, file_kind, problem_at
 from ..files.yamlio import Located, load_yaml
+from ..formats.robot_import import import_robot, is_tree_file
 from ..formats.robot_yaml import robot_from_located
 from ..schema.robot import RobotFile
 from ..schema.scenario import ScenarioFile
@@ -416,6 +419,10 @@ def _robot_file(merged: Merged, spec: ScenarioFile | None, cache: RobotCache) ->
     if not path.is_file():
         reason = "is a directory" if path.is_dir() else "not found"
         raise SpacectlFileError([merged.problem(("robot",), f"robot file {reason} (looked for {path})")])
+    if is_tree_file(path):  # a URDF or MJCF file: the robot-file mapping it converts to is inlined
+        imported = import_robot(path)
+        cache[path] = (imported.spec, imported.data)
+        return cache[path][0]
     located = load_yaml(path)
     cache[path] = (robot_from_located(located, path), located.data)
     return cache[path][0]
