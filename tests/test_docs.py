@@ -33,7 +33,7 @@ ATTRIBUTE = re.compile(r"(\w+)=\"([^\"]*)\"")
 EXIT = re.compile(r"\s+# exits (\d+)$")
 LINK = re.compile(r"\]\(([^)\s]+)\)")
 COMMENT = re.compile(r"<!--.*?-->", re.S)
-READ_ONLY = frozenset({"validate", "show", "list", "schema", "urdf", "mjcf"})
+READ_ONLY = frozenset({"validate", "show", "list", "schema", "urdf", "mjcf", "import"})
 """The commands that read input files and write at most a file: no simulation, no store."""
 COPIED = ("scenarios", "baselines")
 TIMEOUT = 600.0
