@@ -69,7 +69,7 @@ def test_payloads_fold_into_the_tips_link(hand):
         want = combine(RigidBody(m.mass[b], m.com[b], m.inertia[b]), bodies[name].moved(m.tip_R[k], m.tip_p[k]))
         assert held.model.mass[b] == want.mass
         np.testing.assert_array_equal(held.model.com[b], want.com)
-        np.testing.assert_array_equal(held.model.inertia[b], want.inertia)
+        np.testing.assert_allclose(held.model.inertia[b], want.inertia, rtol=1e-15, atol=0.0)  # made symmetric
     untouched = [b for b in range(m.n_bodies) if b not in m.tip_body]
     np.testing.assert_array_equal(held.model.mass[untouched], m.mass[untouched])
 

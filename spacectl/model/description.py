@@ -36,6 +36,7 @@ __all__ = [
     "TipDescription",
     "dh_transform",
     "rot_rpy",
+    "unit_vector",
 ]
 
 JointType = Literal["revolute", "prismatic"]
@@ -67,6 +68,14 @@ def _same(a, b) -> bool:
     return a == b
 
 
+def unit_vector(a: np.ndarray) -> np.ndarray:
+    """``a`` scaled to unit length; ``a`` itself if its length is 1 to a few ulps, so that a unit vector
+    written out and read back stays the same numbers (its norm is rarely 1.0 exactly)."""
+    a = np.asarray(a, dtype=np.float64)
+    norm = float(np.linalg.norm(a))
+    return a if abs(norm - 1.0) <= 4 * np.finfo(float).eps else a / norm
+
+
 def _array(x, shape: tuple[int, ...]) -> np.ndarray:
     a = np.array(x, dtype=np.float64)
     if a.shape != shape:
@@ -77,7 +86,8 @@ def _array(x, shape: tuple[int, ...]) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Inertial(_Equal):
-    """Mass (kg), CoM (m, in the body frame) and inertia about the CoM (kg m^2, in the body frame)."""
+    """Mass (kg), CoM (m, in the body frame) and inertia about the CoM (kg m^2, in the body frame; made exactly
+    symmetric, which it is to rounding, so that a robot file's six components give it back)."""
 
     mass: float
     com: np.ndarray
@@ -86,7 +96,10 @@ class Inertial(_Equal):
     def __post_init__(self) -> None:
         object.__setattr__(self, "mass", float(self.mass))
         object.__setattr__(self, "com", _array(self.com, (3,)))
-        object.__setattr__(self, "inertia", _array(self.inertia, (3, 3)))
+        inertia = _array(self.inertia, (3, 3))
+        if not np.array_equal(inertia, inertia.T):  # R I R^T rounds each triangle its own way
+            inertia = _array((inertia + inertia.T) / 2.0, (3, 3))
+        object.__setattr__(self, "inertia", inertia)
 
     def replaced(self, override: dict) -> Inertial:
         """This body with ``mass``, ``com`` or ``inertia`` replaced by those ``override`` gives."""
@@ -119,7 +132,7 @@ class LinkDescription(_Equal):
         if not norm > 0.0:
             raise ValueError("a joint axis must not be zero")
         object.__setattr__(self, "placement", _array(self.placement, (4, 4)))
-        object.__setattr__(self, "axis", axis if norm == 1.0 else _array(axis / norm, (3,)))
+        object.__setattr__(self, "axis", _array(unit_vector(axis), (3,)))
 
 
 def _check_name(name: object, what: str) -> None:
@@ -221,6 +234,9 @@ class RobotDescription(_Equal):
         if self.kind not in ("planar", "spatial"):
             raise ValueError(f"unknown base kind {self.kind!r} (planar or spatial)")
         object.__setattr__(self, "arms", tuple(self.arms))
+        if self.base.com.any():
+            raise ValueError(f"robot {self.name!r}: the base frame sits at the base's CoM (r_0), so its com must be "
+                             f"zero, got {self.base.com.tolist()}")  # fmt: skip
         names = [arm.name for arm in self.arms]
         if len(set(names)) != len(names) or not names:
             raise ValueError(f"a robot needs one or more arms with distinct names, got {names}")

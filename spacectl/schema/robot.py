@@ -24,7 +24,7 @@ from pydantic import AfterValidator, BaseModel, ConfigDict, Field, model_validat
 from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
 from ..model.coordinates import PLANAR_BASE, SPATIAL_BASE, configuration_names
 from ..model.description import NAME_PATTERN as JOINT_NAME_PATTERN
-from ..model.description import rot_rpy
+from ..model.description import rot_rpy, unit_vector
 from .units import unit
 
 __all__ = [
@@ -202,8 +202,7 @@ class JointSpec(Strict):
         return self
 
     def unit_axis(self) -> np.ndarray:
-        axis = np.asarray(self.axis, dtype=float)
-        return axis / np.linalg.norm(axis)
+        return unit_vector(self.axis)
 
 
 class LinkSpec(_Placed):
