@@ -11,7 +11,6 @@ A planar base has T = I.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import replace
 from pathlib import Path
 
 import mujoco
@@ -19,13 +18,11 @@ import numpy as np
 import pytest
 from support.cli import Cli
 from support.robots import ROBOTS, random_state
-from support.trees import gripper, random_tree
 
 from spacectl import Robot, load_robot
 from spacectl.formats import mjcf as mjcf_module
 from spacectl.formats.mjcf import MJMINVAL, MujocoLimitError, robot_to_mjcf
 from spacectl.formats.robot_yaml import load_robot_file
-from spacectl.model.description import Inertial, RobotDescription
 from spacectl.model.spatial import quat_to_rot
 from spacectl.sim.integrators import reference_solution
 
@@ -287,59 +284,3 @@ def test_a_tiny_link_is_written_exactly_when_mujoco_loads_it(
     assert "'arm1_link3'" in line and "mjMINVAL = 1e-15" in line, line
     with pytest.raises(MujocoLimitError, match="arm1_link3"):
         robot_to_mjcf(load_robot_file(path))
-
-
-# -- kinematic trees ---------------------------------------------------------------------------------------
-
-
-def massless_chain_tree() -> RobotDescription:
-    """A random tree in which every link with one child and no tip is massless (as an MJCF body with several
-    joints reads in), so that the export must put its joint into its child's body."""
-    robot = random_tree(np.random.default_rng(21), arms=2, links=6)
-    arms = []
-    for arm in robot.arms:
-        parents, tipped = arm.parents, {tip.link for tip in arm.tips}
-        links = tuple(
-            replace(link, inertial=Inertial(0.0, np.zeros(3), np.zeros((3, 3))))
-            if parents.count(i) == 1 and i not in tipped
-            else link
-            for i, link in enumerate(arm.links)
-        )
-        arms.append(replace(arm, links=links))
-    return replace(robot, arms=tuple(arms))
-
-
-@pytest.mark.parametrize("make", [lambda: random_tree(np.random.default_rng(4)), massless_chain_tree, gripper])
-def test_a_tree_exports_with_its_dynamics(make) -> None:
-    """Branches, prismatic joints, named joints, several tips and massless links (their joints moved into the
-    child's body, about R_S^T a through S^-1 0): H and C equal MuJoCo's, joints matched by name, every tip a
-    site at the tip's frame."""
-    description = make()
-    robot = Robot(description)
-    massless = sum(link.inertial.mass == 0.0 for arm in description.arms for link in arm.links)
-    assert massless > 0 or make is not massless_chain_tree
-    model = mujoco.MjModel.from_xml_string(robot_to_mjcf(description))
-    data = mujoco.MjData(model)
-    assert model.nbody == 2 + sum(len(arm.links) for arm in description.arms) - massless
-    n = robot.n_base
-    dof = [model.joint(name).dofadr[0] for name in robot.dof_names[n:]]
-    qadr = [model.joint(name).qposadr[0] for name in robot.dof_names[n:]]
-    rng = np.random.default_rng(8)
-    for _ in range(5):
-        q, v = random_state(robot, rng)
-        R = quat_to_rot(*q[3:7])
-        qpos, qvel = np.zeros(model.nq), np.zeros(model.nv)
-        qpos[:7] = [*q[:3], q[6], *q[3:6]]
-        qpos[qadr] = q[7:]
-        T = np.zeros((model.nv, robot.nv))
-        T[:3, :3], T[3:6, 3:6] = np.eye(3), R.T
-        T[dof, np.arange(n, robot.nv)] = 1.0
-        qvel[:] = T @ v
-        H_mj, c_mj = mujoco_dynamics(model, data, qpos, qvel)
-        np.testing.assert_allclose(T.T @ H_mj @ T, robot.mass_matrix(q), rtol=0, atol=1e-9)
-        np.testing.assert_allclose(T.T @ c_mj, robot.bias_forces(q, v), rtol=0, atol=1e-9)
-        kin = robot.forward_kinematics(q)
-        for name in robot.tip_names:
-            R_tip, p_tip = kin.tip(name)
-            np.testing.assert_allclose(data.site(f"{name}_tip").xpos, p_tip, rtol=0, atol=1e-12)
-            np.testing.assert_allclose(data.site(f"{name}_tip").xmat.reshape(3, 3), R_tip, rtol=0, atol=1e-12)

@@ -8,16 +8,9 @@ Tree (body names; joint names in parentheses), DH frames and inertials as in :mo
   which MuJoCo refuses). A spatial base is a free joint ``base_free``: qpos = [x, y, z, qw, qx, qy, qz]
   (spacectl: [x, y, z, qx, qy, qz, qw]) and qvel = [v0, R^T w0] (linear velocity of the base origin = CoM,
   inertial; angular velocity in the base frame; spacectl's w0 is inertial).
-* each arm: ``<arm>_link<i>`` bodies, each under its parent link's body (an arm may branch: MuJoCo's DOFs
-  are then in depth-first order, match them by name), one joint each, named as spacectl names the DOF (a
-  hinge about the link's joint axis, z for a DH joint, or a slide along it), the first placed by the mount
-  and DH step 1; sites ``<arm>_link0`` (the mount frame, in ``base``) and
-  ``<tip>_tip`` for every end effector (in its link's body; ``<arm>_tip`` for an arm's sole tip).
-* a massless link (mass and inertia exactly zero: an MJCF body with several joints, read back) with one child
-  link and no tip is no body of its own: MuJoCo refuses massless moving bodies, so its joint goes into its
-  child's body, as MuJoCo writes several joints in one body. With S the child's frame in the massless link's
-  frame (the product of the placements after it), the joint turns the body about ``R_S^T a`` through the
-  anchor ``pos = S^-1 0`` (body frame), which is the same motion (``tests/test_mjcf_read.py``).
+* each arm: ``<arm>_link<i>`` bodies, one joint ``<arm>_j<i>`` each (a hinge about the link's joint axis,
+  z for a DH joint, or a slide along it), the first placed by the mount and DH step 1; sites
+  ``<arm>_link0`` (DH frame 0, in ``base``) and ``<arm>_tip`` (the end-effector frame, in the last link).
 * actuators: a ``motor`` per slide and hinge joint (gear 1, unlimited), so ``ctrl`` is F for a planar robot
   and tau (a force for a slide) for the arms. A spatial base's F_B (force at the CoM and moment about it,
   inertial) is ``xfrc_applied`` of body ``base``.
@@ -70,18 +63,6 @@ def _moments(inertia: np.ndarray) -> np.ndarray:
     return np.linalg.eigvalsh(inertia)
 
 
-def _folded(arm: ArmDescription) -> set[int]:
-    """The links (0-based) whose joint goes into their child's body: massless (mass and inertia exactly zero),
-    one child link, no tip on them."""
-    parents = arm.parents
-    tipped = {tip.link for tip in arm.tips}
-    return {
-        i
-        for i, link in enumerate(arm.links)
-        if link.inertial.mass == 0.0 and not np.any(link.inertial.inertia) and parents.count(i) == 1 and i not in tipped
-    }
-
-
 def mujoco_problems(
     robot: RobotDescription | RobotFile, overrides: Overrides | None = None
 ) -> list[tuple[Location, str]]:
@@ -91,10 +72,7 @@ def mujoco_problems(
     robot = description_of(robot)
     bodies: list[tuple[Location, str, float, np.ndarray]] = [(("base",), "base", robot.base.mass, robot.base.inertia)]
     for arm in robot.arms:
-        folded = _folded(arm)
         for i in range(1, len(arm.links) + 1):
-            if i - 1 in folded and (arm.name, i) not in overrides:
-                continue
             mass, _, inertia = link_inertial(arm, i, overrides)
             bodies.append((("arms", arm.name, "links", i - 1), f"{arm.name}_link{i}", mass, inertia))
     problems: list[tuple[Location, str]] = []
@@ -155,41 +133,24 @@ _MJCF_JOINT = {"revolute": "hinge", "prismatic": "slide"}
 
 
 def _arm(base: ET.Element, arm: ArmDescription, overrides: Overrides) -> list[str]:
-    """An arm's link bodies (each in its parent's; a massless link's joint in its child's body), joints and
-    sites; returns its joint names in link order."""
-    name, names, parents = arm.name, arm.joint_names, arm.parents
-    folded = {i for i in _folded(arm) if (name, i + 1) not in overrides}
+    """An arm's link bodies, joints and sites; returns its joint names."""
+    name = arm.name
     ET.SubElement(base, "site", name=f"{name}_link0", **_pose(arm.mount))
-    bodies: dict[int, ET.Element] = {}  # link -> its body
-    above: dict[int, list[int]] = {}  # link -> the folded links whose joints go into its body, top first
-    for i in range(len(arm.links)):
-        chain = [*above.pop(i, []), i]
-        if i in folded:
-            above[parents.index(i)] = chain
-            continue
-        placement = np.eye(4)
-        for j in chain:
-            placement = placement @ arm.links[j].placement
-        parent = parents[chain[0]]
-        parent_body = base if parent == -1 else bodies[parent]
-        if parent == -1:
-            placement = arm.mount @ placement
-        _segment(parent_body, placement[:3, 3])
-        body = ET.SubElement(parent_body, "body", name=f"{name}_link{i + 1}", **_pose(placement))
-        S = np.eye(4)  # link i's frame in the frame of joint j's link: the placements after j
-        joints = []
-        for j in reversed(chain):
-            joints.append((j, S[:3, :3].T @ arm.links[j].axis, -S[:3, :3].T @ S[:3, 3]))
-            S = arm.links[j].placement @ S
-        for j, axis, anchor in reversed(joints):
-            kind = _MJCF_JOINT[arm.links[j].joint]
-            ET.SubElement(body, "joint", name=names[j], type=kind, axis=xml_vector(axis), pos=xml_vector(anchor))
-        _inertial(body, *link_inertial(arm, i + 1, overrides))
-        bodies[i] = body
-    for tip in arm.tips:
-        _segment(bodies[tip.link], tip.pose[:3, 3])
-        ET.SubElement(bodies[tip.link], "site", name=f"{tip.name}_tip", **_pose(tip.pose))
-    return list(names)
+    parent, T = base, arm.mount
+    joints = []
+    for i, link in enumerate(arm.links, start=1):
+        T = T @ link.placement
+        _segment(parent, T[:3, 3])
+        body = ET.SubElement(parent, "body", name=f"{name}_link{i}", **_pose(T))
+        joints.append(f"{name}_j{i}")
+        kind, axis = _MJCF_JOINT[link.joint], xml_vector(link.axis)
+        ET.SubElement(body, "joint", name=joints[-1], type=kind, axis=axis, pos="0 0 0")
+        _inertial(body, *link_inertial(arm, i, overrides))
+        parent, T = body, np.eye(4)
+    tip = arm.tip
+    _segment(parent, tip[:3, 3])
+    ET.SubElement(parent, "site", name=f"{name}_tip", **_pose(tip))
+    return joints
 
 
 def robot_to_mjcf(
