@@ -214,7 +214,10 @@ class _Converter:
             joint, parent, members = stack.pop()
             self.check_joint(joint)
             body, leaving = self.body(joint.child, joint)
-            self.check_body(body, "a moving link's inertia")
+            if body.inertial is not None or len(leaving) != 1 or len(body.members) != 1:
+                # a massless link carrying one more joint and nothing else is a joint frame (an MJCF body with
+                # several joints): the mass after it moves with both joints
+                self.check_body(body, "a moving link's inertia")
             index = len(links)
             placement = joint.origin if parent == -1 else members[joint.parent] @ joint.origin
             inertial = body.inertial or RigidBody(0.0, np.zeros(3), np.zeros((3, 3)))
