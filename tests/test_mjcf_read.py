@@ -420,29 +420,64 @@ def test_a_syntax_error_is_located(tmp_path: Path) -> None:
     assert caught.value.problems[0].line == 3
 
 
-# --- without MuJoCo ----------------------------------------------------------------------------------------
+# --- through the command line -------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
+def test_bad_file_refused_by_the_cli_located_nothing_written(cli: Cli, tmp_path: Path, path: Path) -> None:
+    line, field, message = EXPECTED[path.stem]
+    out = tmp_path / "robot.yaml"
+    for args in (("import", path, "-o", out), ("validate", path)):
+        ran = cli.process(*args)
+        assert ran.exit_code == 2, ran.output
+        (problem,) = ran.stderr.splitlines()
+        assert problem.startswith(f"{path}:{line}:") and f": {field}: " in problem and message in problem
+        assert "Traceback" not in ran.output and not out.exists()
+
+
+def test_bad_files_through_the_cli_in_process(cli: Cli, tmp_path: Path) -> None:
+    out = tmp_path / "robot.yaml"
+    for path in BAD:
+        line, field, _ = EXPECTED[path.stem]
+        ran = cli("import", path, "-o", out)
+        assert ran.exit_code == 2, ran.output
+        assert ran.stderr.startswith(f"{path}:{line}:") and f": {field}: " in ran.stderr
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_import_humanoid_end_to_end(cli: Cli, tmp_path: Path) -> None:
+    """`spacectl import humanoid.xml -o x.yaml`: the robot file reads back to the robot the MJCF file gives,
+    with one warning line for what is left out; `validate` takes the MJCF file too."""
+    from spacectl import load_robot
+    from spacectl.formats.tree_import import description_from_tree
+
+    source, out = GYM / "humanoid.xml", tmp_path / "humanoid.yaml"
+    ran = cli.process("import", source, "-o", out)
+    assert ran.exit_code == 0, ran.output
+    assert "3 arms [abdomen_z (11), right_shoulder1 (3), left_shoulder1 (3)], 17 joints (23 DOFs" in ran.stdout
+    (warning,) = [line for line in ran.stderr.splitlines() if line.startswith("warning:")]
+    assert warning.startswith(f"warning: {source}:1:1: mujoco: not in spacectl's model, left out: joint armature")
+    assert load_robot(out).description == description_from_tree(read(source))
+    ran = cli.process("validate", source)
+    assert ran.exit_code == 0, ran.output
+
+
+@pytest.mark.slow
 def test_without_mujoco_one_located_line(cli: Cli, tmp_path: Path) -> None:
-    """In a process where ``import mujoco`` fails (a shim package first on the path): one located line, exit 2."""
+    """In a process where ``import mujoco`` fails (a shim package first on the path): one located line, exit 2,
+    nothing written."""
     shim = tmp_path / "shim" / "mujoco"
     shim.mkdir(parents=True)
     (shim / "__init__.py").write_text("raise ImportError('mujoco is not installed (test shim)')\n")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(shim.parent), os.environ.get("PYTHONPATH", "")])}
-    code = (
-        "import sys\n"
-        "from spacectl.formats.mjcf_read import read_mjcf\n"
-        "from spacectl.files.errors import SpacectlFileError\n"
-        "try:\n    read_mjcf(sys.argv[1])\n"
-        "except SpacectlFileError as exc:\n    print(*exc.problems, sep='\\n'); sys.exit(2)\n"
-    )
-    import subprocess
-    import sys
-
-    path = GYM / "swimmer.xml"
-    ran = subprocess.run([sys.executable, "-c", code, str(path)], env=env, capture_output=True, text=True, timeout=120)
-    assert ran.returncode == 2, ran.stderr
-    assert ran.stdout == f"{path}:1:1: <root>: {MJCF_NEEDS_MUJOCO}\n"
+    path, out = GYM / "swimmer.xml", tmp_path / "swimmer.yaml"
+    for args in (("import", path, "-o", out), ("validate", path)):
+        ran = cli.process(*args, env=env)
+        assert ran.exit_code == 2, ran.output
+        assert ran.stderr == f"{path}:1:1: <root>: {MJCF_NEEDS_MUJOCO}\n"
+        assert not out.exists()
 
 
 # --- the round trip -----------------------------------------------------------------------------------------
