@@ -8,9 +8,15 @@ Tree (body names; joint names in parentheses), DH frames and inertials as in :mo
   which MuJoCo refuses). A spatial base is a free joint ``base_free``: qpos = [x, y, z, qw, qx, qy, qz]
   (spacectl: [x, y, z, qx, qy, qz, qw]) and qvel = [v0, R^T w0] (linear velocity of the base origin = CoM,
   inertial; angular velocity in the base frame; spacectl's w0 is inertial).
-* each arm: ``<arm>_link<i>`` bodies, one joint ``<arm>_j<i>`` each (a hinge about the link's joint axis,
-  z for a DH joint, or a slide along it), the first placed by the mount and DH step 1; sites
-  ``<arm>_link0`` (DH frame 0, in ``base``) and ``<arm>_tip`` (the end-effector frame, in the last link).
+* each arm: ``<arm>_link<i>`` bodies, each inside its parent link's body (in ``base`` for a link on the
+  mount, placed by the mount and its placement), so a branched arm is an MJCF tree; one joint each, named
+  as its DOF (``<arm>_j<i>`` unless the link names it): a hinge about the link's joint axis, z for a DH
+  joint, or a slide along it. A massless link (zero mass and inertia) with one child and no tip is no body:
+  its joint goes first into its child's body (several joints in one body, as MuJoCo allows and refuses a
+  massless moving body). Sites ``<arm>_link0`` (the mount frame, in ``base``) and ``<tip>_tip`` for each
+  end effector, in its link (``<arm>_tip`` for an arm's sole tip). MuJoCo's joints go depth first through
+  the bodies, which for a branched arm need not be the arm's list order: match them by name (the
+  actuators are in spacectl's DOF order).
 * actuators: a ``motor`` per slide and hinge joint (gear 1, unlimited), so ``ctrl`` is F for a planar robot
   and tau (a force for a slide) for the arms. A spatial base's F_B (force at the CoM and moment about it,
   inertial) is ``xfrc_applied`` of body ``base``.
@@ -72,9 +78,10 @@ def mujoco_problems(
     robot = description_of(robot)
     bodies: list[tuple[Location, str, float, np.ndarray]] = [(("base",), "base", robot.base.mass, robot.base.inertia)]
     for arm in robot.arms:
-        for i in range(1, len(arm.links) + 1):
-            mass, _, inertia = link_inertial(arm, i, overrides)
-            bodies.append((("arms", arm.name, "links", i - 1), f"{arm.name}_link{i}", mass, inertia))
+        for i, host in enumerate(_hosts(arm, overrides)):
+            if host == i:  # a massless link between two joints is no body of its own
+                mass, _, inertia = link_inertial(arm, i + 1, overrides)
+                bodies.append((("arms", arm.name, "links", i), f"{arm.name}_link{i + 1}", mass, inertia))
     problems: list[tuple[Location, str]] = []
     for loc, name, mass, inertia in bodies:
         where = f"MuJoCo refuses a moving body (MJCF body {name!r})"
@@ -132,25 +139,55 @@ def _base(worldbody: ET.Element, robot: RobotDescription) -> tuple[ET.Element, l
 _MJCF_JOINT = {"revolute": "hinge", "prismatic": "slide"}
 
 
+def _hosts(arm: ArmDescription, overrides: Overrides) -> list[int]:
+    """The link whose MJCF body carries each link's joint: itself, or, for a massless link (zero mass and
+    inertia) with one child and no tip, its child's host (MuJoCo refuses a massless moving body, and several
+    joints in one body are the same motion: the form an MJCF body with several joints is imported in)."""
+    parents, n = arm.parents, len(arm.links)
+    children = [[c for c in range(n) if parents[c] == i] for i in range(n)]
+    on_tips = {tip.link for tip in arm.tips}
+    host = list(range(n))
+    for i in range(n - 1, -1, -1):
+        mass, _, inertia = link_inertial(arm, i + 1, overrides)
+        if mass == 0.0 and not inertia.any() and len(children[i]) == 1 and i not in on_tips:
+            host[i] = host[children[i][0]]
+    return host
+
+
 def _arm(base: ET.Element, arm: ArmDescription, overrides: Overrides) -> list[str]:
-    """An arm's link bodies, joints and sites; returns its joint names."""
-    name = arm.name
+    """An arm's link bodies (each in its parent's body), joints and sites; returns its joint names (DOF order).
+
+    A massless link's joint goes into its host's body (:func:`_hosts`), placed and turned into that body's
+    frame: with M the host frame's pose in the link's frame, the joint sits at M^-1 0 about R_M^T axis, and
+    the host body at the chain's placements multiplied out; MuJoCo applies a body's joints in order, each in
+    the frame the ones before it moved, which is the chain's motion."""
+    name, parents, names = arm.name, arm.parents, arm.joint_names
     ET.SubElement(base, "site", name=f"{name}_link0", **_pose(arm.mount))
-    parent, T = base, arm.mount
-    joints = []
-    for i, link in enumerate(arm.links, start=1):
-        T = T @ link.placement
+    host = _hosts(arm, overrides)
+    bodies: dict[int, ET.Element] = {}
+    in_host: dict[int, np.ndarray] = {}  # M: the host's frame in link i's frame
+    for i in range(len(arm.links) - 1, -1, -1):
+        child = next((c for c in range(len(arm.links)) if parents[c] == i), None)
+        in_host[i] = np.eye(4) if host[i] == i else arm.links[child].placement @ in_host[child]
+    for i, link in enumerate(arm.links):
+        p = parents[i]
+        if p >= 0 and host[p] == host[i]:
+            continue  # the body was made at the top of the chain
+        parent = base if p < 0 else bodies[host[p]]
+        T = (arm.mount @ link.placement if p < 0 else link.placement) @ in_host[i]
         _segment(parent, T[:3, 3])
-        body = ET.SubElement(parent, "body", name=f"{name}_link{i}", **_pose(T))
-        joints.append(f"{name}_j{i}")
-        kind, axis = _MJCF_JOINT[link.joint], xml_vector(link.axis)
-        ET.SubElement(body, "joint", name=joints[-1], type=kind, axis=axis, pos="0 0 0")
-        _inertial(body, *link_inertial(arm, i, overrides))
-        parent, T = body, np.eye(4)
-    tip = arm.tip
-    _segment(parent, tip[:3, 3])
-    ET.SubElement(parent, "site", name=f"{name}_tip", **_pose(tip))
-    return joints
+        bodies[host[i]] = ET.SubElement(parent, "body", name=f"{name}_link{host[i] + 1}", **_pose(T))
+    for i, link in enumerate(arm.links):
+        M = in_host[i]
+        pos, axis = -M[:3, :3].T @ M[:3, 3], M[:3, :3].T @ link.axis
+        attrs = {"name": names[i], "type": _MJCF_JOINT[link.joint], "axis": xml_vector(axis)}
+        ET.SubElement(bodies[host[i]], "joint", attrs, pos=xml_vector(pos) if host[i] != i else "0 0 0")
+    for i in sorted(set(host)):
+        _inertial(bodies[i], *link_inertial(arm, i + 1, overrides))
+    for tip in arm.tips:
+        _segment(bodies[tip.link], tip.pose[:3, 3])
+        ET.SubElement(bodies[tip.link], "site", name=f"{tip.name}_tip", **_pose(tip.pose))
+    return list(names)
 
 
 def robot_to_mjcf(

@@ -12,20 +12,25 @@ Tree (link names; joint names in parentheses):
   in spacectl; v = [R^T v0, R^T w0, dtheta], body frame). With ``floating_joint=False`` the ``world`` link and
   the floating joint are left out and the base is the root: load that with
   ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``.
-* each arm: ``base`` -(``mount<k>_<arm>``, fixed = the mount)-> ``<arm>_link0`` (DH frame 0)
-  -(``<arm>_j1``)-> ``<arm>_link1`` -> ... -> ``<arm>_link<n>`` -(``<arm>_tip_joint``, fixed)-> ``<arm>_tip``.
+* each arm: ``base`` -(``mount<k>_<arm>``, fixed = the mount)-> ``<arm>_link0`` (the mount frame, DH frame
+  0), then link i (1-based) is ``<arm>_link<i>``, moved by a joint named as its DOF (``<arm>_j<i>`` unless
+  the link names it) from its parent's link (``<arm>_link0`` for a link on the mount), so a branched arm is
+  a URDF tree; each tip is ``<tip>_tip``, fixed (``<tip>_tip_joint``) to its link (a sole tip is named after
+  its arm: ``<arm>_tip``).
 
-The frame of ``<arm>_link<i>`` is DH frame i. Joint i's ``<origin>`` is the link's placement, for a robot
-file the fixed part of the modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (Rz(offset) and Tz(d) commute
-with a DH joint's Rz(theta)), and its type and ``<axis>`` are the link's joint (revolute about z unless the
-file says otherwise), as in :func:`spacectl.model.tree.pack`. Inertials sit at the CoM with the inertia about
-the CoM in the link frame (``overrides`` as in ``pack``). The writers take the model's
+The frame of ``<arm>_link<i>`` is link i's frame (DH frame i). Joint i's ``<origin>`` is the link's placement,
+for a DH link the fixed part of the modified DH step, Rx(alpha) Tx(a) Rz(offset) Tz(d) (Rz(offset) and Tz(d)
+commute with a DH joint's Rz(theta)), and its type and ``<axis>`` are the link's joint (revolute about z
+unless the file says otherwise), as in :func:`spacectl.model.tree.pack`. Inertials sit at the CoM with the
+inertia about the CoM in the link frame (``overrides`` as in ``pack``). The writers take the model's
 :class:`~spacectl.model.description.RobotDescription` (``robot.description``) or a validated robot file.
 
-DOF order: urdfdom visits a link's children sorted by joint *name*, so the fixed mount joints carry the
-arm's index, zero-padded (``mount0_arm1``, ``mount1_arm2``, ...): Pinocchio's joint order is then spacectl's
-DOF order whatever the arm names. Joints get wide position limits (+-1e4 rad or m), effort and velocity
-limits of 1e9 and no damping or friction, so only the rigid-body dynamics remain.
+DOF order: urdfdom visits a link's children sorted by joint *name*, so the fixed mount joints carry the arm's
+index, zero-padded (``mount0_arm1``, ``mount1_arm2``, ...): Pinocchio's joint order is then spacectl's DOF
+order whatever the arm names, for serial arms. Within a branched arm Pinocchio goes depth first, the children
+of a link by joint name, which need not be the arm's list order: match its joints by name. Joints get wide
+position limits (+-1e4 rad or m), effort and velocity limits of 1e9 and no damping or friction, so only the
+rigid-body dynamics remain.
 """
 
 from __future__ import annotations
@@ -137,17 +142,19 @@ def link_inertial(arm: ArmDescription, i: int, overrides: Overrides) -> tuple[fl
 
 
 def _arm(root: ET.Element, tag: str, arm: ArmDescription, overrides: Overrides) -> None:
-    """An arm: mount, one joint and link per link, and the fixed tip."""
+    """An arm: mount, one joint (named as the DOF) and link per link, each from its parent's link, and a fixed
+    frame per tip."""
     name = arm.name
     _joint(root, f"mount{tag}_{name}", "fixed", "base", f"{name}_link0", arm.mount)
     _link(root, f"{name}_link0")
-    for i, link in enumerate(arm.links, start=1):
-        parent, child = f"{name}_link{i - 1}", f"{name}_link{i}"
-        _joint(root, f"{name}_j{i}", link.joint, parent, child, link.placement, axis=tuple(link.axis))
-        _link(root, f"{name}_link{i}", link_inertial(arm, i, overrides))
-    tip_joint = f"{name}_tip_joint"
-    _joint(root, tip_joint, "fixed", f"{name}_link{len(arm.links)}", f"{name}_tip", arm.tip)
-    _link(root, f"{name}_tip")
+    frames = [f"{name}_link{i}" for i in range(1, len(arm.links) + 1)]
+    for i, (link, p, joint) in enumerate(zip(arm.links, arm.parents, arm.joint_names, strict=True)):
+        parent = f"{name}_link0" if p < 0 else frames[p]
+        _joint(root, joint, link.joint, parent, frames[i], link.placement, axis=tuple(link.axis))
+        _link(root, frames[i], link_inertial(arm, i + 1, overrides))
+    for tip in arm.tips:
+        _joint(root, f"{tip.name}_tip_joint", "fixed", frames[tip.link], f"{tip.name}_tip", tip.pose)
+        _link(root, f"{tip.name}_tip")
 
 
 def _check_unique(root: ET.Element) -> None:
