@@ -483,31 +483,18 @@ def test_without_mujoco_one_located_line(cli: Cli, tmp_path: Path) -> None:
 # --- the round trip -----------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("path", FILES, ids=IDS)
-def test_exported_robot_reads_back_to_the_same_dynamics(path: Path, tmp_path: Path) -> None:
-    """``robot_to_mjcf`` (what ``spacectl mjcf`` writes) of an imported robot, read again: the same H and C
-    at random states, joints matched by name. The multi-joint bodies go out as multi-joint bodies (a massless
-    link's joint in its child's body) and come back as massless links."""
-    from spacectl import Robot
-    from spacectl.formats.mjcf import robot_to_mjcf
-
-    robot = imported(path)
-    out = tmp_path / "exported.xml"
-    out.write_text(robot_to_mjcf(robot.description))
-    again = imported(out)
+def assert_same_dynamics(robot, again) -> None:
+    """Two robots with the same DOF names (in any order) and base: the same H and C at random states."""
     n = robot.n_base
     assert sorted(again.dof_names) == sorted(robot.dof_names) and again.kind == robot.kind
     order = np.array([*range(n), *(again.dof_names.index(name) for name in robot.dof_names[n:])])
-    exported = mujoco.MjModel.from_xml_path(str(out))
-    massless = [i for arm in robot.description.arms for i, link in enumerate(arm.links) if link.inertial.mass == 0]
-    assert exported.nbody == 2 + sum(len(arm.links) for arm in robot.description.arms) - len(massless)
+    nq_base = robot.nq - (robot.nv - n)
     rng = np.random.default_rng(5)
     for _ in range(5):
         q = rng.uniform(-1.0, 1.0, robot.nq)
         if robot.kind == "spatial":
             q[3:7] /= np.linalg.norm(q[3:7])
         v = rng.normal(size=robot.nv)
-        nq_base = robot.nq - (robot.nv - n)
         q_again = np.concatenate([q[:nq_base], np.empty(robot.nv - n)])
         q_again[nq_base + order[n:] - n] = q[nq_base:]
         v_again = np.empty(robot.nv)
@@ -516,4 +503,36 @@ def test_exported_robot_reads_back_to_the_same_dynamics(path: Path, tmp_path: Pa
         C, C_again = robot.bias_forces(q, v), again.bias_forces(q_again, v_again)[order]
         assert np.max(np.abs(H_again - H)) <= 1e-9 * np.max(np.abs(H))
         assert np.max(np.abs(C_again - C)) <= 1e-9 * np.max(np.abs(C))
-    assert isinstance(again, Robot)
+
+
+@pytest.mark.parametrize("path", FILES, ids=IDS)
+def test_exported_robot_reads_back_to_the_same_dynamics(path: Path, tmp_path: Path) -> None:
+    """``robot_to_mjcf`` (what ``spacectl mjcf`` writes) of an imported robot, read again: the same H and C
+    at random states, joints matched by name. The multi-joint bodies go out as multi-joint bodies (a massless
+    link's joint in its child's body) and come back as massless links."""
+    from spacectl.formats.mjcf import robot_to_mjcf
+
+    robot = imported(path)
+    out = tmp_path / "exported.xml"
+    out.write_text(robot_to_mjcf(robot.description))
+    exported = mujoco.MjModel.from_xml_path(str(out))
+    massless = [i for arm in robot.description.arms for i, link in enumerate(arm.links) if link.inertial.mass == 0]
+    assert exported.nbody == 2 + sum(len(arm.links) for arm in robot.description.arms) - len(massless)
+    assert_same_dynamics(robot, imported(out))
+
+
+@pytest.mark.slow
+def test_round_trip_through_spacectl_mjcf(cli: Cli, tmp_path: Path) -> None:
+    """`spacectl import humanoid.xml`, `spacectl mjcf` of the robot file, `spacectl import` of that: the same
+    dynamics as the humanoid read directly."""
+    from spacectl import load_robot
+
+    first, xml, second = tmp_path / "humanoid.yaml", tmp_path / "again.xml", tmp_path / "again.yaml"
+    for args in (
+        ("import", GYM / "humanoid.xml", "-o", first),
+        ("mjcf", first, "-o", xml),
+        ("import", xml, "-o", second),
+    ):
+        ran = cli.process(*args)
+        assert ran.exit_code == 0, ran.output
+    assert_same_dynamics(imported(GYM / "humanoid.xml"), load_robot(second))
