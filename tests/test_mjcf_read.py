@@ -123,6 +123,22 @@ def tree_frames(tree: FileTree, m: mujoco.MjModel, qpos: np.ndarray) -> dict[str
     return frames
 
 
+def body_in_link(m: mujoco.MjModel, b: int) -> np.ndarray:
+    """X: MuJoCo's frame of body b in its link's frame: Tr(-p_n) (p_n: the anchor of its last joint), or for a
+    planar root [R_B, -R_B p_h] (the link world-aligned at the hinge's anchor p_h)."""
+    X = np.eye(4)
+    n = m.body_jntnum[b]
+    if n == 0 or m.jnt_type[m.body_jntadr[b]] == mujoco.mjtJoint.mjJNT_FREE:
+        return X
+    last = m.body_jntadr[b] + n - 1
+    if m.body_parentid[b] == 0 and sorted(m.jnt_type[m.body_jntadr[b] : last + 1]) == [2, 2, 3]:
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, m.body_quat[b])
+        X[:3, :3] = R.reshape(3, 3)
+    X[:3, 3] = -X[:3, :3] @ m.jnt_pos[last]
+    return X
+
+
 @pytest.mark.parametrize("path", FILES, ids=IDS)
 def test_every_body_frame_equals_mujoco(path: Path) -> None:
     """The composition of several joints in one body at their anchors, rotated bodies, a joint's ref and an
@@ -138,8 +154,9 @@ def test_every_body_frame_equals_mujoco(path: Path) -> None:
         mujoco.mj_kinematics(m, d)
         frames = tree_frames(tree, m, d.qpos)
         for name, b in bodies.items():
-            np.testing.assert_allclose(frames[name][:3, :3], d.xmat[b].reshape(3, 3), rtol=0, atol=1e-12)
-            np.testing.assert_allclose(frames[name][:3, 3], d.xpos[b], rtol=0, atol=1e-12)
+            frame = frames[name] @ body_in_link(m, b)
+            np.testing.assert_allclose(frame[:3, :3], d.xmat[b].reshape(3, 3), rtol=0, atol=1e-12)
+            np.testing.assert_allclose(frame[:3, 3], d.xpos[b], rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize("path", FILES, ids=IDS)
@@ -158,8 +175,10 @@ def test_inertials_are_the_compiled_ones(path: Path) -> None:
         mujoco.mju_quat2Mat(R, m.body_iquat[b])
         R = R.reshape(3, 3)
         assert link.inertial.mass == m.body_mass[b]
-        np.testing.assert_array_equal(link.inertial.com, m.body_ipos[b])
-        expected = R @ np.diag(m.body_inertia[b]) @ R.T
+        X = body_in_link(m, b)
+        np.testing.assert_allclose(link.inertial.com, X[:3, :3] @ m.body_ipos[b] + X[:3, 3], rtol=0, atol=1e-15)
+        X = body_in_link(m, b)
+        expected = X[:3, :3] @ R @ np.diag(m.body_inertia[b]) @ R.T @ X[:3, :3].T
         np.testing.assert_allclose(link.inertial.inertia, expected, rtol=0, atol=1e-14 * np.abs(expected).max())
         massive += 1
     static = [b for b in range(1, m.nbody) if m.body_weldid[b] == 0]  # left out
@@ -172,8 +191,14 @@ def test_humanoid_maps_as_documented() -> None:
     assert joints["root"].type == "floating" and joints["root"].parent == "world"
     # lwaist: abdomen_z and abdomen_y at the anchor (0, 0, 0.065), then the body fixed back from it
     assert (joints["abdomen_z"].child, joints["abdomen_y"].parent) == ("lwaist:abdomen_z", "lwaist:abdomen_z")
+    assert joints["abdomen_y"].child == "lwaist"  # the body's own link, its frame at the anchor
     np.testing.assert_array_equal(joints["abdomen_y"].origin, np.eye(4))  # the same anchor
-    np.testing.assert_array_equal(joints["lwaist_anchor"].origin[:3, 3], [0.0, 0.0, -0.065])
+    np.testing.assert_array_equal(tree.links["lwaist"].inertial.com, [0.0, 0.0, -0.065])  # the body origin: 0
+    # pelvis's joint from lwaist's link: Tr(-p_lwaist) B_pelvis Tr(p_abdomen_x), B_pelvis turned about y
+    turn = np.zeros(9)
+    mujoco.mju_quat2Mat(turn, mujoco.MjModel.from_xml_path(str(GYM / "humanoid.xml")).body("pelvis").quat)
+    expected = np.array([0.0, 0.0, -0.065 - 0.165]) + turn.reshape(3, 3) @ [0.0, 0.0, 0.1]
+    np.testing.assert_allclose(joints["abdomen_x"].origin[:3, 3], expected, rtol=0, atol=1e-15)
     assert joints["right_foot_weld"].type == "fixed"  # a body without joints is welded to its parent
     assert tree.links["lwaist:abdomen_z"].inertial is None
     assert joints["right_elbow"].line == 73  # the line of its <joint> element

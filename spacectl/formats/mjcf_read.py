@@ -23,9 +23,10 @@ Mapping (``docs/robots.md``, MJCF section):
   joints is ``fixed`` to its parent; joint values are measured from MuJoCo's ``qpos0`` (a joint's ``ref``);
 * several joints in one body: MuJoCo turns the body about each joint's axis through its anchor (``pos``),
   in order, so the body's pose is ``B Tr(p1) J1(q1) Tr(-p1) Tr(p2) J2(q2) Tr(-p2) ...`` (B: the body's pose
-  in its parent); they become a chain of massless links ``<body>:<joint>``, link k placed ``Tr(p_k -
-  p_{k-1})`` from the previous one (``B Tr(p_1)`` for the first), the body itself fixed ``Tr(-p_n)`` from
-  the last (merged exactly by the converter), so the body's inertia ends on the last joint's link;
+  in its parent); joints 1 to n-1 move massless links ``<body>:<joint>``, link k placed ``Tr(p_k -
+  p_{k-1})`` from the previous one (``B Tr(p_1)`` for the first), and joint n the body's own link, placed
+  likewise: that link's frame is at the anchor p_n, the body's frame at ``Tr(-p_n)`` in it (its inertial and
+  its children's placements moved by that), so the body's inertia is on the last joint's link;
 * static bodies welded to the world (a floor, a target) are left out, named in one warning; unnamed
   bodies are named ``body<id>`` (MuJoCo's body id), unnamed joints ``<body>_<k>`` (k from 1 in the body),
   each said in one warning; what MuJoCo simulates and
@@ -211,6 +212,7 @@ class _Reader:
         self.nbody = int(model.nbody)
         self.parent = [int(p) for p in model.body_parentid]
         self.links: dict[str, FileLink] = {}
+        self.frame: dict[int, np.ndarray] = {}  # body -> its MuJoCo frame in its link's frame, where they differ
         self.joints: list[FileJoint] = []
         self.problems: list[Problem] = []
         self.unnamed: list[str] = []
@@ -413,8 +415,21 @@ class _Reader:
 
     # links and joints
 
-    def link(self, b: int) -> FileLink:
-        return FileLink(self.body_names[b], self.inertial(b), *self.doc.at(self.body_place(b)))
+    def link(self, b: int, X: np.ndarray | None = None) -> FileLink:
+        """Body ``b`` as a link whose frame has the body's frame at ``X`` (None: the body's frame itself)."""
+        if X is not None:
+            self.frame[b] = X
+        inertial = self.inertial(b)
+        if X is not None:
+            R, t = X[:3, :3], X[:3, 3]
+            inertia = R @ inertial.inertia @ R.T
+            inertial = Inertial(inertial.mass, R @ inertial.com + t, (inertia + inertia.T) / 2)
+        return FileLink(self.body_names[b], inertial, *self.doc.at(self.body_place(b)))
+
+    def placement(self, b: int) -> np.ndarray:
+        """Body ``b``'s pose in its parent's link frame at ``qpos0``."""
+        X = self.frame.get(self.parent[b])
+        return self.body_pose(b) if X is None else X @ self.body_pose(b)
 
     def massless(self, name: str, at: tuple[int, int]) -> str:
         name = self._name(name)
@@ -438,44 +453,38 @@ class _Reader:
 
     def planar_root(self, b: int, x: int, y: int, hinge: int) -> None:
         """The planar base: world pose Tr(A) Planar(x, y, yaw) [R_B, -R_B p_h], A = P_B + R_B p_h (p_h: the
-        hinge's anchor; the slides move the body along world x and y before it turns)."""
+        hinge's anchor; the slides move the body along world x and y before it turns). The base link's frame
+        is world-aligned at the anchor, the body's frame at [R_B, -R_B p_h] in it."""
         R_B, P_B = _quat_matrix(self.m.body_quat[b]), np.array(self.m.body_pos[b], dtype=float)
         p_h = np.array(self.m.jnt_pos[hinge], dtype=float)
-        name, line = self.body_names[b], self.doc.at(self.joint_place(hinge))
-        self.links[WORLD] = FileLink(WORLD, None, *line)
-        self.links[name] = self.link(b)
-        origin = _translation(P_B + R_B @ p_h)
-        if np.array_equal(R_B, np.eye(3)) and not p_h.any():
-            self.add_joint(self.joint_names[hinge], "planar", WORLD, name, origin, [0, 0, 1], line)
-            return
-        anchor = self.massless(f"{name}:{self.joint_names[hinge]}", line)
-        self.add_joint(self.joint_names[hinge], "planar", WORLD, anchor, origin, [0, 0, 1], line)
-        self.add_joint(self._name(f"{name}_anchor"), "fixed", anchor, name, _pose(R_B, -R_B @ p_h), [0, 0, 1], line)
+        name, at = self.body_names[b], self.doc.at(self.joint_place(hinge))
+        self.links[WORLD] = FileLink(WORLD, None, *at)
+        offset = np.array_equal(R_B, np.eye(3)) and not p_h.any()
+        self.links[name] = self.link(b, None if offset else _pose(R_B, -R_B @ p_h))
+        self.add_joint(self.joint_names[hinge], "planar", WORLD, name, _translation(P_B + R_B @ p_h), [0, 0, 1], at)
 
     def body(self, b: int) -> None:
-        """Body ``b`` and the joints that move it from its parent (see the module docstring)."""
+        """Body ``b`` and the joints that move it from its parent (see the module docstring): its link's frame
+        is at its last joint's anchor p_n, the body's frame at Tr(-p_n) in it."""
         name = self.body_names[b]
         parent = self.body_names[self.parent[b]]
-        link = self.link(b)
-        self.links[name] = link
         joints = self.body_joints(b)
+        last = np.array(self.m.jnt_pos[joints[-1]], dtype=float) if joints else np.zeros(3)
+        link = self.link(b, _translation(-last) if last.any() else None)
+        self.links[name] = link
         if not joints:
             at = (link.line, link.column)
-            self.add_joint(self._name(f"{name}_weld"), "fixed", parent, name, self.body_pose(b), [0, 0, 1], at)
+            self.add_joint(self._name(f"{name}_weld"), "fixed", parent, name, self.placement(b), [0, 0, 1], at)
             return
-        previous, origin, anchor = parent, self.body_pose(b), np.zeros(3)
+        previous, origin, anchor = parent, self.placement(b), np.zeros(3)
         for k, j in enumerate(joints):
             p = np.array(self.m.jnt_pos[j], dtype=float)
             origin = origin @ _translation(p - anchor)
-            line = self.doc.at(self.joint_place(j))
-            last = k == len(joints) - 1
-            child = name if last and not p.any() else self.massless(f"{name}:{self.joint_names[j]}", line)
+            at = self.doc.at(self.joint_place(j))
+            child = name if k == len(joints) - 1 else self.massless(f"{name}:{self.joint_names[j]}", at)
             kind = _TYPES[int(self.m.jnt_type[j])]
-            self.add_joint(self.joint_names[j], kind, previous, child, origin, self.m.jnt_axis[j], line)
+            self.add_joint(self.joint_names[j], kind, previous, child, origin, self.m.jnt_axis[j], at)
             previous, origin, anchor = child, np.eye(4), p
-        if previous != name:
-            at = (link.line, link.column)
-            self.add_joint(self._name(f"{name}_anchor"), "fixed", previous, name, _translation(-anchor), [0, 0, 1], at)
 
     # what is left out
 
