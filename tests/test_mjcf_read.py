@@ -561,3 +561,15 @@ def test_round_trip_through_spacectl_mjcf(cli: Cli, tmp_path: Path) -> None:
         ran = cli.process(*args)
         assert ran.exit_code == 0, ran.output
     assert_same_dynamics(imported(GYM / "humanoid.xml"), load_robot(second))
+
+
+def test_load_robot_takes_an_mjcf_file() -> None:
+    """``spacectl.load_robot`` (and a scenario's ``robot:``) reads an ``.xml`` file through the same reader."""
+    from spacectl import load_robot
+    from spacectl.formats.tree_import import description_from_tree
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RobotFileWarning)
+        robot = load_robot(GYM / "swimmer.xml")
+    assert robot.kind == "planar" and robot.dof_names[robot.n_base :] == ("motor1_rot", "motor2_rot")
+    assert robot.description == description_from_tree(read(GYM / "swimmer.xml"))
