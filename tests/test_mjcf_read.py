@@ -573,3 +573,19 @@ def test_load_robot_takes_an_mjcf_file() -> None:
         robot = load_robot(GYM / "swimmer.xml")
     assert robot.kind == "planar" and robot.dof_names[robot.n_base :] == ("motor1_rot", "motor2_rot")
     assert robot.description == description_from_tree(read(GYM / "swimmer.xml"))
+
+
+def test_a_free_joint_below_the_top_level_is_refused_where_mujoco_says(tmp_path: Path) -> None:
+    path = write(
+        tmp_path,
+        "nested_free.xml",
+        """<mujoco><worldbody>
+  <body name="base"><freejoint/><geom size="0.3"/>
+    <body name="loose" pos="1 0 0"><freejoint name="loose_free"/><geom size="0.1"/></body>
+  </body></worldbody></mujoco>""",
+    )
+    with pytest.raises(SpacectlFileError) as caught:
+        read(path)
+    (problem,) = caught.value.problems
+    assert (problem.line, problem.column, problem.field) == (3, 5, "body[loose]")
+    assert problem.message == "MuJoCo refuses the model: free joint can only be used on top level"
