@@ -589,3 +589,23 @@ def test_a_free_joint_below_the_top_level_is_refused_where_mujoco_says(tmp_path:
     (problem,) = caught.value.problems
     assert (problem.line, problem.column, problem.field) == (3, 5, "body[loose]")
     assert problem.message == "MuJoCo refuses the model: free joint can only be used on top level"
+
+
+@pytest.mark.parametrize(
+    ("text", "where", "message"),
+    [
+        ('<mujoco>\n  <worldbody>\n    <include file="nothere.xml"/>\n  </worldbody>\n</mujoco>\n', (3, 5, "include"),
+         "Error opening file 'nothere.xml'"),
+        ('<mujoco>\n  <worldbody>\n    <body name="b"><joint type="hinge" axis="0 0 0"/><geom size="1"/></body>\n'
+         "  </worldbody>\n</mujoco>\n", (3, 20, "joint"), "axis too small in joint"),
+    ],
+    ids=["missing_include", "unnamed_element"],
+)  # fmt: skip
+def test_mujoco_errors_located_at_the_element_it_means(tmp_path: Path, text: str, where: tuple, message: str) -> None:
+    """MuJoCo names an element by its tag and line, or by an empty name and its line: found by line and tag."""
+    path = write(tmp_path, "model.xml", text)
+    with pytest.raises(SpacectlFileError) as caught:
+        read(path)
+    (problem,) = caught.value.problems
+    assert (problem.line, problem.column) == where[:2] and problem.field.startswith(where[2])
+    assert problem.message == f"MuJoCo refuses the model: {message}"

@@ -115,6 +115,7 @@ class _Document:
     def _walk(self, element: Element, path: str, via: Element | None, *, in_world: bool, depth: int) -> None:
         for child in element.children:
             if child.tag == "include" and child.get("file") and depth < 20:
+                self.everything.append(_Placed(child, path, via))
                 included = os.path.join(os.path.dirname(self.path), child.get("file") or "")
                 if os.path.isfile(included):  # else MuJoCo says so, located at this element
                     self._walk(load_xml(included), included, via or child, in_world=in_world, depth=depth + 1)
@@ -155,27 +156,30 @@ class _Document:
 
     def mujoco_problem(self, text: str) -> Problem:
         """MuJoCo's compiler error as a located problem: at the element it names (``Element name 'a', id 2,
-        line 4``), at the element that names the file it could not open, else at the top of the file."""
+        line 4``, ``Element 'include', line 3``: by name, else by its line and tag), at the element that names
+        the file it could not open, else at the top of the file."""
         lines = [line.strip() for line in text.strip().splitlines() if line.strip()]
-        message = lines[0].removeprefix("Error:").strip() if lines else "MuJoCo could not load the file"
-        message = f"MuJoCo refuses the model: {message}"
-        where = re.search(r"Element name '([^']*)', id \d+, line (\d+)", text)
+        first = re.sub(r"^(XML )?Error:\s*", "", lines[0]) if lines else "MuJoCo could not load the file"
+        message = f"MuJoCo refuses the model: {first}"
+        where = re.search(r"Element (?:name '([^']*)', id \d+|'([^']*)'), line (\d+)", text)
+        candidates: list[_Placed] = []
         if where:
-            name, line = where.group(1), int(where.group(2))
-            matches = [p for p in self.everything if p.element.get("name") == name] if name else []
-            exact = [p for p in matches if p.element.line == line]
-            if exact or matches:
-                placed = (exact or matches)[0]
-                return self.problem(placed, f"{placed.element.tag}[{name}]", message)
-            return Problem(self.path, line, 1, _ROOT, message)
-        opened = re.search(r"(?:file|File) '([^']+)'", text)
-        if opened:
+            name, tag, line = where.group(1), where.group(2), int(where.group(3))
+            named = [p for p in self.everything if name and p.element.get("name") == name]
+            on_line = [p for p in self.everything if p.path == self.path and p.element.line == line]
+            mentioned = [p for p in on_line if p.element.tag == tag or p.element.tag in first.split()]
+            candidates = [p for p in named if p.element.line == line] or named or mentioned or on_line[-1:]
+            if not candidates:
+                return Problem(self.path, line, 1, _ROOT, message)
+        opened = re.search(r"[Ff]ile '([^']+)'", first)
+        if opened and not candidates:
             wanted = Path(opened.group(1)).name
-            for placed in self.everything:
-                file = placed.element.get("file")
-                if file and Path(file).name == wanted:
-                    return self.problem(placed, f"{placed.element.tag}[{placed.element.get('name') or file}]", message)
-        return Problem(self.path, 1, 1, _ROOT, message)
+            candidates = [p for p in self.everything if Path(p.element.get("file") or "").name == wanted]
+        if not candidates:
+            return Problem(self.path, 1, 1, _ROOT, message)
+        element = candidates[0].element
+        label = element.get("name") or element.get("file") or ""
+        return self.problem(candidates[0], f"{element.tag}[{label}]" if label else element.tag, message)
 
 
 # --- the compiled model as a tree ---------------------------------------------------------------------------
