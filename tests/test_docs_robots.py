@@ -22,7 +22,7 @@ from support.robots import random_state
 from spacectl import Robot, load_robot
 from spacectl.formats.mjcf import robot_to_mjcf
 from spacectl.formats.urdf import robot_to_urdf, xml_vector
-from spacectl.schema.robot import RobotFile
+from spacectl.schema.robot import RobotFileOnDisk
 
 REPO = Path(__file__).resolve().parents[1]
 PAGE = REPO / "docs" / "robots.md"
@@ -35,7 +35,7 @@ def schema_fields() -> dict[str, str]:
     """Every field of the robot file's JSON Schema as a path (`arms.<arm>.links[i].mass`) and its unit ("-" if
     none). An object the schema uses in more than one place (an inertia, an origin: the same fields with the
     same units) is listed once, under its own name (`<inertia>.xx`)."""
-    schema = RobotFile.model_json_schema()
+    schema = RobotFileOnDisk.model_json_schema()
     defs = schema.get("$defs", {})
 
     def shape(name: str) -> tuple:

@@ -18,7 +18,7 @@ from ..files.fileio import write_text_atomic
 from ..files.yamlio import Located, dump_yaml, load_yaml
 from ..formats.robots import load_robot_file
 from ..run.exits import Exit
-from ..schema.robot import RobotFile
+from ..schema.robot import RobotFile, RobotFileOnDisk
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
 from .app import app, guarded, print_problems
@@ -273,7 +273,7 @@ class SchemaKind(str, Enum):
 
 
 _KINDS = ", ".join(kind.value for kind in SchemaKind)
-_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFile, SchemaKind.sweep: SweepFile}
+_SCHEMA_MODELS: dict[SchemaKind, type[BaseModel]] = {SchemaKind.robot: RobotFileOnDisk, SchemaKind.sweep: SweepFile}
 
 
 @app.command()

@@ -38,6 +38,7 @@ __all__ = [
     "NamedTipSpec",
     "OriginSpec",
     "RobotFile",
+    "RobotFileOnDisk",
     "RunName",
     "Strict",
     "TipSpec",
@@ -274,16 +275,16 @@ class FileArmSpec(Strict):
     mount: MountSpec = Field(default_factory=MountSpec)
 
 
+ArmName = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
+
+
 class RobotFile(Strict):
     """A robot: a base and any number of named serial arms."""
 
     name: Annotated[str, Field(pattern=NAME_PATTERN, description="also the URDF robot and MJCF model name")]
     description: str = ""
     base: BaseSpec
-    arms: dict[
-        Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")],
-        ArmSpec,
-    ] = Field(min_length=1)
+    arms: dict[ArmName, ArmSpec] = Field(min_length=1)
 
     def semantic_problems(self) -> list[tuple[tuple[str | int, ...], str]]:
         """Cross-field checks as (location, message): names unique across the robot, parents that exist and
@@ -416,3 +417,13 @@ def _planar_joint_problem(joint: JointSpec | None) -> str | None:
 def _is_multiple(x: float, step: float) -> bool:
     r = math.remainder(x, step)
     return abs(r) < 1e-9
+
+
+class RobotFileOnDisk(RobotFile):
+    """The robot file as written, for its JSON Schema (``spacectl schema robot``): an arm may also come from
+    a URDF or MJCF file (:class:`FileArmSpec`), which :mod:`spacectl.formats.robot_compose` expands into an
+    :class:`ArmSpec` before the file is validated as a :class:`RobotFile`."""
+
+    model_config = ConfigDict(title="RobotFile")
+
+    arms: dict[ArmName, ArmSpec | FileArmSpec] = Field(min_length=1)  # type: ignore[assignment]

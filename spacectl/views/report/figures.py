@@ -20,7 +20,7 @@ from __future__ import annotations
 import io
 import math
 import re
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -53,6 +53,7 @@ __all__ = [
     "delta_panels",
     "dof_groups",
     "figure_of",
+    "joint_arms",
     "labelled",
     "legend_above",
     "log_ticks",
@@ -272,29 +273,58 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_")
 
 
-def dof_groups(names: Sequence[str], unit: Callable[[str], str]) -> list[DofGroup]:
+def dof_groups(
+    names: Sequence[str], unit: Callable[[str], str], arms: Mapping[str, str] | None = None
+) -> list[DofGroup]:
     """The names grouped so that each group has one unit: the base's position, its attitude, then each
-    arm's joints (``<arm>_j<i>``); an arm whose joints have two units (revolute and prismatic) is split."""
+    arm's joints; an arm whose joints have two units (revolute and prismatic) is split. ``arms`` maps a
+    joint's DOF name to its arm (:func:`joint_arms`); without it, a name ``<arm>_j<i>`` names its arm and
+    any other joint falls in one group, ``joints``."""
     found: dict[tuple[str, str], list[str]] = {}
     for name in names:
         u = unit(name)
-        if name.startswith("base_"):
-            part = "base position" if u == "m" else "base attitude"
-        else:
-            part = name.rsplit("_j", 1)[0]
+        base = "base position" if u == "m" else "base attitude"
+        part = base if name.startswith("base_") else _arm_of(name, arms)
         found.setdefault((part, u), []).append(name)
     parts = [part for part, _ in found]
     groups = []
     for (part, u), members in found.items():
-        label = part if part.startswith("base ") else f"{part} joints"
+        label = part if part.startswith("base ") or part == _JOINTS else f"{part} joints"
         label = label if parts.count(part) == 1 else f"{label} ({u})"
         groups.append(DofGroup(_slug(label), label, tuple(members), u))
     return groups
 
 
-def short_name(name: str) -> str:
-    """A DOF's name in its group's legend: an arm's joints by number (``j2``), the base's in full."""
-    return name if name.startswith("base_") else "j" + name.rsplit("_j", 1)[1]
+_JOINTS = "joints"
+_NUMBERED = re.compile(r"^(?P<arm>.+)_j(?P<i>[0-9]+)$")
+
+
+def _arm_of(name: str, arms: Mapping[str, str] | None) -> str:
+    if arms and name in arms:
+        return arms[name]
+    numbered = _NUMBERED.match(name)
+    return numbered["arm"] if numbered else _JOINTS
+
+
+def joint_arms(robot: Robot) -> dict[str, str]:
+    """Each joint's DOF name -> the name of the arm it belongs to (a file's joint names need not say)."""
+    return {
+        robot.dof_names[i]: arm
+        for arm in robot.arm_names
+        for i in range(robot.arm_dofs(arm).start, robot.arm_dofs(arm).stop)
+    }
+
+
+def short_name(name: str, arms: Mapping[str, str] | None = None) -> str:
+    """A DOF's name in its group's legend: an arm's numbered joints by number (``j2``), a named joint without
+    its arm's prefix (``ur5_elbow_joint`` in arm ``ur5``: ``elbow_joint``), the base's in full."""
+    if name.startswith("base_"):
+        return name
+    arm = _arm_of(name, arms)
+    numbered = _NUMBERED.match(name)
+    if numbered and numbered["arm"] == arm:
+        return "j" + numbered["i"]
+    return name.removeprefix(f"{arm}_") if arm != _JOINTS else name
 
 
 def _unit_label(names: Sequence[str], units: dict[str, str]) -> str:
@@ -308,6 +338,11 @@ Drawn = tuple[str, str, list[tuple[DofGroup | None, "MplFigure"]]]
 
 
 _UNIT_OF_PREFIX = {"q": 0, "q_d": 0, "e": 0, "dq": 1, "dq_d": 1, "F": 2}  # the index in dof_units' triple
+
+
+def _group_arms(group: ScenarioGroup) -> dict[str, str]:
+    """The arm of each joint of the group's robot (none when the robot does not load: names then tell)."""
+    return {} if isinstance(group.robot, str) else joint_arms(group.robot)
 
 
 def column_units(group: ScenarioGroup, df: pd.DataFrame) -> dict[str, str]:
@@ -337,7 +372,7 @@ def _time_panels(group: ScenarioGroup, styles: dict[str, Style], prefix: str, wh
     units = column_units(group, series[0][1])
     labels = [_run_label(run) for run, _ in series]
     panels = []
-    for g in dof_groups(group.dofs, lambda d: units.get(f"e.{d}", "?")):
+    for g in dof_groups(group.dofs, lambda d: units.get(f"e.{d}", "?"), _group_arms(group)):
         fig, ax = new_panel(labels)
         for (run, df), label in zip(series, labels, strict=True):
             t = df["t"].to_numpy()
@@ -364,8 +399,9 @@ def _reference_panels(group: ScenarioGroup, run: StoredRun) -> list:
     units = column_units(group, df)
     t = df["t"].to_numpy()
     panels = []
-    for g in dof_groups(meta.get("configuration_names", group.dofs), lambda c: units.get(f"q_d.{c}", "?")):
-        labels = [short_name(c) for c in g.names]
+    arms = _group_arms(group)
+    for g in dof_groups(meta.get("configuration_names", group.dofs), lambda c: units.get(f"q_d.{c}", "?"), arms):
+        labels = [short_name(c, arms) for c in g.names]
         fig, ax = new_panel(labels)
         shades = pyplot().get_cmap("viridis")(np.linspace(0.0, 0.8, len(g.names)))
         for coord, label, shade in zip(g.names, labels, shades, strict=True):
