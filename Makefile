@@ -1,4 +1,5 @@
-# spacectl: make report (install + run the paper's scenarios + write reports/paper.html and .md), make test,
+# spacectl: make report (install + run the paper's scenarios + write reports/paper.html and .md, and the
+# servicer study on imported URDF arms: reports/servicer_capture.html and .md), make test,
 # make test-fast, make bench, make check (the paper's scenarios against baselines/paper.json), make baseline.
 PY ?= python3
 VENV := .venv
@@ -59,6 +60,8 @@ PAPER_DIVERGING := scenarios/paper/case_a_ctc_1ms.yaml
 # the reference-latency diagnostics, when the checkout has them (the report explains the gap with them)
 DIAGNOSTIC_SCENARIOS := $(sort $(wildcard scenarios/diagnostics/latency_case_*.yaml))
 REPORT_SCENARIOS := $(PAPER_SCENARIOS) $(DIAGNOSTIC_SCENARIOS)
+# beyond the paper: a UR5 and a Panda read from their vendored URDF files on a servicer (issue 18)
+STUDY_SCENARIOS := scenarios/studies/servicer_capture.yaml
 
 report: $(RUNTIME)
 	$(BIN)/spacectl run $(REPORT_SCENARIOS) --out runs/paper --force --jobs 2
@@ -68,6 +71,9 @@ report: $(RUNTIME)
 	$(BIN)/spacectl compare runs/paper --metric rms_input --format markdown > reports/rms_input.md
 	$(BIN)/spacectl report runs/paper -o reports/paper.html --title "spacectl: the paper's cases"
 	$(BIN)/spacectl report runs/paper -o reports/paper.md --title "spacectl: the paper's cases"
+	$(BIN)/spacectl run $(STUDY_SCENARIOS) --out runs/servicer --force --jobs 2
+	$(BIN)/spacectl report runs/servicer -o reports/servicer_capture.html --title "spacectl: a UR5 and a Panda on a servicer"
+	$(BIN)/spacectl report runs/servicer -o reports/servicer_capture.md --title "spacectl: a UR5 and a Panda on a servicer"
 
 # The paper's scenarios for the regression check; the 1 ms CTC case must diverge (its status is in the baseline).
 CHECK_OK := $(PAPER_SCENARIOS)

@@ -46,11 +46,8 @@ def read_tree(path: str | os.PathLike[str]) -> FileTree:
 
         return read_urdf(path)
     if suffix == ".xml":
-        try:
-            from .mjcf_read import read_mjcf  # type: ignore[import-not-found]
-        except ImportError as exc:  # pragma: no cover - the MJCF reader is another module's
-            message = f"MJCF files cannot be read by this installation ({exc})"
-            raise SpacectlFileError([Problem(os.fspath(path), 1, 1, "<root>", message)]) from None
+        from .mjcf_read import read_mjcf  # MuJoCo, imported there: an optional extra
+
         return read_mjcf(path)
     known = ", ".join(f"{s} ({f})" for s, f in TREE_SUFFIXES.items())
     raise SpacectlFileError([Problem(os.fspath(path), 1, 1, "<root>", f"not a URDF or MJCF file name ({known})")])

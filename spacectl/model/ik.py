@@ -33,7 +33,7 @@ from .robot import Robot
 from .spatial import rotation_vector
 from .tree import REVOLUTE
 
-__all__ = ["Goal", "IKError", "path_dofs", "solve_goals", "solve_ik", "tip_names"]
+__all__ = ["Goal", "IKError", "path_dofs", "solve_goals", "solve_ik"]
 
 TASK_TOL = 1e-12
 """|e| at which the goals are reached (m and rad, stacked)."""
@@ -81,18 +81,9 @@ class Goal:
 
 
 # -- the robot's end effectors (named after their arm until the tree API gives tips of their own) ----------
-def tip_names(robot: Robot) -> tuple[str, ...]:
-    """Every end effector's name."""
-    return tuple(getattr(robot, "tip_names", robot.arm_names))
-
-
 def path_dofs(robot: Robot, tip: str) -> np.ndarray:
     """The velocity indices of the joints on the path from the base to ``tip``, base to tip."""
-    dofs = getattr(robot, "tip_dofs", None)
-    if dofs is not None:
-        return np.asarray(dofs(tip), dtype=int)
-    s = robot.arm_dofs(tip)
-    return np.arange(s.start, s.stop)
+    return np.asarray(robot.tip_dofs(tip), dtype=int)
 
 
 # -- solving -------------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ from pydantic import ValidationError
 from ..control import Controller, FieldError, get_type
 from ..files.errors import error_locations
 from ..files.yamlio import dump_yaml
-from ..model.ik import Goal, IKError, path_dofs, solve_goals, tip_names
+from ..model.ik import Goal, IKError, path_dofs, solve_goals
 from ..model.payload import RigidBody
 from ..model.robot import Robot
 from ..model.spatial import rot_rpy, rot_to_quat
@@ -207,7 +207,7 @@ def _goal_joints(robot: Robot, key: str) -> np.ndarray | None:
     if key in robot.arm_names:
         s = robot.arm_dofs(key)
         return np.arange(s.start, s.stop)
-    if key in tip_names(robot):
+    if key in robot.tip_names:
         return path_dofs(robot, key)
     return None
 
@@ -252,10 +252,10 @@ def _reference(spec: ScenarioFile, robot: Robot, q0: np.ndarray, problems: Probl
     for key, goal in spec.trajectory.goals.items():
         loc = ("trajectory", "goals", key)
         dofs = _goal_joints(robot, key) if goal.joints_deg is not None else None
-        if key not in tip_names(robot) and dofs is None:
+        if key not in robot.tip_names and dofs is None:
             kinds = "end effector or arm" if goal.joints_deg is not None else "end effector"
             problems.append(
-                (loc, f"robot {robot.name!r} has no {kinds} {key!r} (end effectors: {', '.join(tip_names(robot))})")
+                (loc, f"robot {robot.name!r} has no {kinds} {key!r} (end effectors: {', '.join(robot.tip_names)})")
             )
             continue
         if goal.joints_deg is None:
