@@ -209,3 +209,21 @@ def test_a_scenario_on_a_branched_robot_runs_and_shows(cli: Cli, tmp_path: Path)
     assert compared.exit_code == 0, compared.output
     header = next(line for line in compared.stdout.splitlines() if line.startswith("| scenario"))
     assert "finger_right [m]" in header and "finger_left [rad]" in header and "probe_j2 [m]" in header
+
+
+@pytest.mark.slow
+def test_a_sweep_on_a_branched_robot_names_its_prismatic_dofs(cli: Cli, tmp_path: Path) -> None:
+    """A sweep of a payload on a named tip; its summary names the DOFs that are lengths (the box plots'
+    groups in m)."""
+    from spacectl.store.sweep_summary import summary_frame
+
+    sweep = tmp_path / "sweep.yaml"
+    sweep.write_text(
+        f"name: tiny_tree\nscenario: {DATA.parent / 'branched_hold.yaml'}\ncontrollers: [ctc]\nsamples: 2\n"
+        "seed: 3\ndraws:\n  payload.left_tip.plant.mass: {uniform: [0.1, 0.3]}\n"
+    )
+    result = cli.process("sweep", sweep, "--out", tmp_path / "out", "-q")
+    assert result.exit_code == 0, result.output
+    frame = summary_frame(tmp_path / "out" / "tiny_tree")
+    assert frame["status"].tolist() == ["ok", "ok"]
+    assert frame.attrs["prismatic"] == ["finger_right", "probe_j2"]
