@@ -164,3 +164,16 @@ def test_cli_refuses_a_report_over_the_limit_and_writes_nothing(cli: Cli, tmp_pa
     assert not out.exists() and list(tmp_path.iterdir()) == [store]
     done = cli.process("report", store, "-o", out, "--max-runs", "3")
     assert done.exit_code == 0 and out.is_file()
+
+
+def test_a_disturbance_on_a_prismatic_dof_is_in_newtons() -> None:
+    """The note on a disturbance's DOFs takes each DOF's force unit from the robot's joint types."""
+    from spacectl.scenario.chain import resolved_document
+    from spacectl.views.report.settings import scenario_settings
+
+    path = Path(__file__).parent / "data" / "branched_hold.yaml"
+    document = resolved_document(path)
+    document["disturbances"] = [{"dofs": ["finger_right", "finger_left"], "terms": [{"constant": 0.1}]}]
+    rows = [s for section in scenario_settings(document) for s in section.settings]
+    note = next(s.meaning for s in rows if s.path == "disturbances.0.dofs")
+    assert "N on finger_right; N m on finger_left" in note, note

@@ -6,7 +6,9 @@ frame, ``inertia`` about its own CoM in end-effector axes; no inertia: a point m
 tip's name; an arm's name for its sole tip) in the true plant, in the controllers' model, or in both with
 different values; each is folded exactly into the link the tip is fixed to (:mod:`spacectl.model.payload`),
 after any ``plant.links`` override of it.
-``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e stays against q_d(t).
+``joints_deg`` (initial and goal) gives a revolute joint's angle in degrees and a prismatic joint's
+displacement in metres. ``trajectory.reference_latency`` (tau, s) hands the controllers q_d(t - tau) while e
+stays against q_d(t).
 Before this schema sees a document, the loader has applied ``extends:`` and expanded the reuse forms
 (:mod:`spacectl.scenario.reuse`): ``controllers: {<name>: {from: <other>, <fields that differ>}}``, and
 ``scale: k`` on a disturbance entry or, in an extending file, ``disturbances: {scale: k}`` for the inherited
@@ -130,9 +132,7 @@ class InitialState(Strict):
     """Initial state; the paper starts at rest on the trajectory (q(0) = q_d(0), dq(0) = 0)."""
 
     base: BaseState = Field(default_factory=BaseState)
-    joints_deg: dict[str, list[Finite]] = Field(
-        description="arm -> its joint angles (a prismatic joint's value in m)", json_schema_extra=unit("deg")
-    )
+    joints_deg: dict[str, list[Finite]] = Field(description="arm -> its joint angles", json_schema_extra=unit("deg"))
     velocity: list[Finite] | None = Field(
         default=None, description="dq(0), one value per DOF; default 0", json_schema_extra=per_dof("m/s", "rad/s")
     )
@@ -150,9 +150,7 @@ class GoalSpec(Strict):
     rpy_deg: Annotated[list[Finite], Field(min_length=3, max_length=3)] | None = Field(
         default=None, description="spatial EE attitude, roll-pitch-yaw", json_schema_extra=unit("deg")
     )
-    joints_deg: list[Finite] | None = Field(
-        default=None, description="a prismatic joint's value in m", json_schema_extra=unit("deg")
-    )
+    joints_deg: list[Finite] | None = Field(default=None, json_schema_extra=unit("deg"))
 
     @model_validator(mode="after")
     def _one_kind(self) -> GoalSpec:

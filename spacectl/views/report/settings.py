@@ -14,7 +14,7 @@ line says.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from types import UnionType
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -22,8 +22,9 @@ from typing import Annotated, Any, Union, get_args, get_origin
 from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 
-from ...model.coordinates import dof_units
-from ...schema.robot import InertiaSpec
+from ...formats.robot_yaml import robot_description
+from ...model.coordinates import dof_units, joint_of
+from ...schema.robot import InertiaSpec, RobotFile
 from ...schema.scenario import DisturbanceSpec, PayloadBody, ScenarioFile
 from ...schema.units import field_unit, info_unit
 
@@ -102,24 +103,28 @@ def _about(model: type[BaseModel] | None) -> str:
     return " ".join(doc.split("\n\n")[0].split()).replace("``", "")
 
 
-def _force_units(dofs: Any) -> str:
-    """What a disturbance's amplitudes are in: the force unit of each of its DOFs."""
+def _force_units(dofs: Any, prismatic: Collection[str] = ()) -> str:
+    """What a disturbance's amplitudes are in: the force unit of each of its DOFs (``prismatic``: the robot's
+    prismatic DOFs, in N)."""
     if not isinstance(dofs, list) or not all(isinstance(d, str) for d in dofs):
         return ""
     by_unit: dict[str, list[str]] = {}
     for dof in dofs:
-        by_unit.setdefault(dof_units(dof)[2], []).append(dof)
+        by_unit.setdefault(dof_units(dof, joint_of(dof, prismatic))[2], []).append(dof)
     units = "; ".join(f"{unit} on {', '.join(names)}" for unit, names in by_unit.items())
     return f"f_D (Eq. 42) in {units}: the unit of this entry's amplitudes, constant and noise std"
 
 
-NOTES: dict[type[BaseModel], dict[str, Callable[[Any], str]]] = {DisturbanceSpec: {"dofs": _force_units}}
+NOTES: dict[type[BaseModel], dict[str, Callable[[Any, Collection[str]], str]]] = {
+    DisturbanceSpec: {"dofs": _force_units}
+}
 """Meanings that follow from a field's value (the unit of a disturbance's terms from its DOFs)."""
 
 
 class _Lister:
-    def __init__(self) -> None:
+    def __init__(self, prismatic: Collection[str] = ()) -> None:
         self.rows: list[Setting] = []
+        self.prismatic = prismatic  # the robot's prismatic DOFs, for the notes that depend on a DOF's unit
 
     def value(self, path: str, value: Any, annotation: Any, meaning: str) -> None:
         """List ``value`` (at ``path``, of type ``annotation``) and everything in it."""
@@ -148,7 +153,7 @@ class _Lister:
             info = fields.get(key)
             about = _describe(info, meaning) if info is not None else ""
             if key in notes:
-                about = "; ".join(t for t in (about, notes[key](sub)) if t)
+                about = "; ".join(t for t in (about, notes[key](sub, self.prismatic)) if t)
             self.value(f"{path}.{key}", sub, info.annotation if info else None, about)
         for key, info in fields.items():
             if key in document or info.is_required() or issubclass(model, InertiaSpec):  # a link's too
@@ -192,11 +197,12 @@ def scenario_settings(document: Mapping[str, Any], dofs: list[str] | None = None
     every setting in it."""
     fields = {info.alias or name: info for name, info in ScenarioFile.model_fields.items()}
     sections = []
+    prismatic = _prismatic(document.get("robot"))
     for key, value in document.items():
         if key in NOT_LISTED:
             continue
         info = fields.get(key)
-        lister = _Lister()
+        lister = _Lister(prismatic)
         if key == "controllers" and isinstance(value, Mapping):
             _controllers(lister, value)
             about = "each controller's type, sampling period (s) and parameters"
@@ -209,6 +215,22 @@ def scenario_settings(document: Mapping[str, Any], dofs: list[str] | None = None
             about = (info.description if info else "") or _about(model)
         sections.append(Section(key, about, lister.rows))
     return sections
+
+
+def _prismatic(robot: Any) -> tuple[str, ...]:
+    """The prismatic DOFs of a resolved scenario's inline robot, from its joint types (none if it does not read)."""
+    if not isinstance(robot, Mapping):
+        return ()
+    try:
+        description = robot_description(RobotFile.model_validate(robot))
+    except ValueError:  # pydantic's ValidationError too
+        return ()
+    return tuple(
+        name
+        for arm in description.arms
+        for name, link in zip(arm.joint_names, arm.links, strict=True)
+        if link.joint == "prismatic"
+    )
 
 
 def _unit(model: type[BaseModel], name: str) -> str:
