@@ -16,7 +16,7 @@ from spacectl.cli import files as cli_files
 from spacectl.files.errors import SpacectlFileError, validate_model
 from spacectl.files.yamlio import MAX_NODES, parse_yaml
 from spacectl.formats.robot_yaml import load_robot_file
-from spacectl.schema.robot import RobotFile
+from spacectl.schema.robot import RobotFile, RobotFileOnDisk
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED_ROBOTS = sorted((REPO / "scenarios" / "robots").glob("*.yaml"))
@@ -275,7 +275,7 @@ def test_schema_prints_json_schema(cli: Cli, args: tuple[str, ...]) -> None:
     result = cli(*args)
     assert result.exit_code == 0, result.output
     schema = json.loads(result.stdout)
-    assert schema == RobotFile.model_json_schema()
+    assert schema == RobotFileOnDisk.model_json_schema()  # the robot file as written: arms from files too
     assert schema["additionalProperties"] is False
     assert {"name", "base", "arms"} <= set(schema["properties"])
 

@@ -168,7 +168,6 @@ def test_cli_refuses_a_report_over_the_limit_and_writes_nothing(cli: Cli, tmp_pa
 
 def test_a_disturbance_on_a_prismatic_dof_is_in_newtons() -> None:
     """The note on a disturbance's DOFs takes each DOF's force unit from the robot's joint types."""
-    from spacectl.scenario.chain import resolved_document
     from spacectl.views.report.settings import scenario_settings
 
     path = Path(__file__).parent / "data" / "branched_hold.yaml"
