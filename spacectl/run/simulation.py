@@ -49,6 +49,8 @@ def simulate(
         substeps=sim.substeps_for(law.period),
         max_error=sim.max_error,
         reference_latency=scenario.spec.trajectory.reference_latency,
+        sensors=scenario.sensors,
+        actuators=scenario.actuators,
         progress=progress,
         stop=stop,
     )

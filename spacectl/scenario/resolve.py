@@ -7,6 +7,7 @@ gain vectors of the wrong length, unreachable grasp targets, unknown controller 
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from collections.abc import Hashable
@@ -24,9 +25,11 @@ from ..model.payload import RigidBody
 from ..model.robot import Robot
 from ..model.spatial import rot_rpy, rot_to_quat
 from ..schema.robot import InertiaSpec, RobotFile
-from ..schema.scenario import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
+from ..schema.scenario import ActuatorSpec, DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile, SensorSpec
 from ..sim import disturbances as dist
+from ..sim.actuators import ActuatorModel, peak_at_rest
 from ..sim.limits import noise_problems, position_problems, run_problems
+from ..sim.sensors import SensorModel
 from ..sim.trajectory import QuinticReference
 
 __all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
@@ -52,6 +55,8 @@ class Scenario:
     documents: tuple[Path, ...] = field(default_factory=tuple)
     document: dict | None = None  # the resolved document (extends applied, robot inline)
     robot_file: Path | None = None  # the robot file the robot was read from (None: given inline)
+    sensors: SensorModel | None = None  # None: the controllers read the true state (no section, or neutral)
+    actuators: ActuatorModel | None = None  # None: the plant receives the law's F (no section, or neutral)
 
     @property
     def name(self) -> str:
@@ -86,9 +91,13 @@ def resolve(spec: ScenarioFile, robot: Robot, robot_file: RobotFile) -> tuple[Sc
     controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems, q0)
     if spec.simulation is not None and spec.trajectory is not None:
         problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
+    periods = {name: c.period for name, c in controllers.items()}
+    sensors = None if spec.sensors is None else _sensors(spec.sensors, robot, periods, problems)
+    actuators = None if spec.actuators is None else _actuators(spec, robot, periods, q0, disturbance, problems)
     if problems or _broken_sections(spec):
         return None, problems
     scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)
+    scenario = dataclasses.replace(scenario, sensors=sensors, actuators=actuators)
     return scenario, []
 
 
@@ -340,6 +349,109 @@ def _disturbance(spec: ScenarioFile, robot: Robot, problems: Problems):
             rows.extend(_disturbance_rows(i, d, index[name], j, duration, noise))
     terms = dist.link_shared_signals(np.array(rows, dtype=float).reshape(-1, dist.TERM_COLS))
     return terms, (np.concatenate(noise) if noise else np.zeros(0))
+
+
+def _per_dof(value, robot: Robot, loc: Loc, problems: Problems, neutral: float, applies=None) -> np.ndarray:
+    """A sensor or actuator setting per DOF: one value for every DOF it ``applies`` to (a predicate on the DOF's
+    index; default all), or ``{<DOF or arm>: value}`` (an arm: each of its joints, a DOF's own entry first);
+    the others at ``neutral``. A DOF named that the setting does not apply to is a problem."""
+    out = np.full(robot.nv, float(neutral))
+    applies = applies or (lambda i: True)
+    if not isinstance(value, dict):
+        for i in range(robot.nv):
+            if applies(i):
+                out[i] = value
+        return out
+    index = {name: i for i, name in enumerate(robot.dof_names)}
+    arms = [key for key in value if key in robot.arm_names and key not in index]
+    for key in [*arms, *(key for key in value if key not in arms)]:
+        if key in arms:
+            s = robot.arm_dofs(key)
+            dofs = [i for i in range(s.start, s.stop) if applies(i)]
+        elif key in index:
+            if not applies(index[key]):
+                problems.append(((*loc, key), f"does not apply to {key!r}"))
+                continue
+            dofs = [index[key]]
+        else:
+            msg = f"unknown DOF or arm {key!r} (DOFs: {', '.join(robot.dof_names)}; arms: {', '.join(robot.arm_names)})"
+            problems.append(((*loc, key), msg))
+            continue
+        out[dofs] = value[key]
+    return out
+
+
+def _whole_periods(delay: float, periods: dict[str, float], loc: Loc, problems: Problems) -> None:
+    """A delay must be k whole sampling periods of every controller."""
+    for name, period in periods.items():
+        k = delay / period
+        if abs(k - round(k)) > 1e-9 * max(1.0, k):
+            msg = f"{delay:g} s is not a whole number of controller {name!r}'s periods ({period:g} s): {k:.4g}"
+            problems.append((loc, msg))
+
+
+def _coordinate(robot: Robot, i: int) -> int | None:
+    """The configuration coordinate of velocity index i; None for a spatial base's attitude (a quaternion)."""
+    if robot.kind == "planar" or i < 3:
+        return i
+    return None if i < 6 else i + 1
+
+
+def _sensors(spec: SensorSpec, robot: Robot, periods: dict[str, float], problems: Problems) -> SensorModel | None:
+    """The resolved ``sensors:`` section; None at every neutral value (the loop then skips it)."""
+    loc = ("sensors",)
+    lengths = [robot.dof_units[d][0] == "m" for d in robot.dof_names]
+    q_std = _per_dof(spec.q_noise, robot, (*loc, "q_noise"), problems, 0.0)
+    dq_std = _per_dof(spec.dq_noise, robot, (*loc, "dq_noise"), problems, 0.0)
+    quantum = np.zeros(robot.nq)
+    if spec.counts_per_rev is not None:
+        counts = _per_dof(
+            spec.counts_per_rev, robot, (*loc, "counts_per_rev"), problems, 0.0,
+            lambda i: not lengths[i] and _coordinate(robot, i) is not None,
+        )  # fmt: skip
+        for i in np.flatnonzero(counts):
+            quantum[_coordinate(robot, i)] = 2.0 * math.pi / counts[i]
+    if spec.resolution is not None:
+        metres = _per_dof(spec.resolution, robot, (*loc, "resolution"), problems, 0.0, lambda i: lengths[i])
+        for i in np.flatnonzero(metres):
+            quantum[_coordinate(robot, i)] = metres[i]
+    _whole_periods(spec.delay, periods, (*loc, "delay"), problems)
+    neutral = not (q_std.any() or dq_std.any() or quantum.any() or spec.delay)
+    if neutral and spec.velocity == "measured" and spec.velocity_filter_hz is None:
+        return None
+    difference = spec.velocity == "difference"
+    return SensorModel(q_std, dq_std, spec.seed, quantum, difference, spec.velocity_filter_hz, spec.delay)
+
+
+def _actuators(
+    spec: ScenarioFile, robot: Robot, periods: dict[str, float], q0, disturbance, problems: Problems
+) -> ActuatorModel | None:
+    """The resolved ``actuators:`` section; None at every neutral value (the loop then skips it). A
+    saturation below the peak of f_D on its DOF at rest (:func:`~spacectl.sim.actuators.peak_at_rest`) is a
+    problem: no input within it holds the robot still."""
+    section: ActuatorSpec = spec.actuators
+    loc = ("actuators",)
+    f_max = _per_dof(section.f_max, robot, (*loc, "f_max"), problems, math.inf)
+    rate = _per_dof(section.rate, robot, (*loc, "rate"), problems, math.inf)
+    tau = _per_dof(section.tau, robot, (*loc, "tau"), problems, 0.0)
+    _whole_periods(section.delay, periods, (*loc, "delay"), problems)
+    if np.isfinite(f_max).any() and q0 is not None and disturbance is not None and spec.simulation is not None:
+        step = min([spec.simulation.max_step, *periods.values()])
+        peak = peak_at_rest(robot.model.kind, disturbance, q0, robot.nv, spec.simulation.duration, step)
+        for i in np.flatnonzero(f_max < peak):
+            name = robot.dof_names[i]
+            where = (
+                (*loc, "f_max", name) if isinstance(section.f_max, dict) and name in section.f_max else (*loc, "f_max")
+            )
+            unit = robot.dof_units[name][2]
+            msg = (
+                f"{f_max[i]:g} {unit} on {name} is below {peak[i]:.4g} {unit}, the peak of the disturbance on it "
+                "at rest, which holding the robot still needs"
+            )
+            problems.append((where, msg))
+    if np.isinf(f_max).all() and np.isinf(rate).all() and not tau.any() and not section.delay:
+        return None
+    return ActuatorModel(f_max, rate, tau, section.delay)
 
 
 def controller_problems(spec: ScenarioFile) -> Problems:

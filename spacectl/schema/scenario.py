@@ -30,6 +30,7 @@ from .robot import Finite, InertiaSpec, PositiveFinite, RobotFile, RunName, Stri
 from .units import per_dof, unit
 
 __all__ = [
+    "ActuatorSpec",
     "BaseState",
     "DisturbanceSpec",
     "GoalSpec",
@@ -41,6 +42,7 @@ __all__ = [
     "PayloadSpec",
     "PlantSpec",
     "ScenarioFile",
+    "SensorSpec",
     "SimulationSpec",
     "SineSpec",
     "StepSpec",
@@ -249,6 +251,91 @@ class SimulationSpec(Strict):
         return max(1, math.ceil(period / self.max_step - 1e-9))
 
 
+def _not_nan(v: float) -> float:
+    if math.isnan(v):
+        raise ValueError("must be a number, not NaN")
+    return v
+
+
+Limit = Annotated[float, Field(gt=0.0), AfterValidator(_not_nan)]
+"""A bound > 0, ``.inf`` for none (the neutral value)."""
+PerDofSetting = (
+    Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+    | dict[str, Annotated[float, Field(ge=0.0, allow_inf_nan=False)]]
+)
+"""A sensor or actuator setting: one value for every DOF it applies to, or ``{<DOF or arm>: value}`` (an arm's
+name: each of its joints; a DOF's own entry before its arm's), the DOFs not named at the neutral value."""
+PerDofLimit = Limit | dict[str, Limit]
+PerDofCount = Annotated[int, Field(ge=1)] | dict[str, Annotated[int, Field(ge=1)]]
+PerDofQuantum = PositiveFinite | dict[str, PositiveFinite]
+
+
+def _whole_delay() -> Any:
+    return Field(
+        default=0.0,
+        ge=0.0,
+        allow_inf_nan=False,
+        description="k whole sampling periods of each controller (refused otherwise); 0: none",
+        json_schema_extra=unit("s"),
+    )
+
+
+class SensorSpec(Strict):
+    """What the controllers read instead of the true state: noisy, quantised, delayed q and dq (the error
+    indicators stay against the true state). Noise (seeded, white, held over a sampling period), then
+    quantisation, then the velocity, then the delay."""
+
+    q_noise: PerDofSetting = Field(
+        default=0.0,
+        description="std of white noise on q (a spatial base's attitude: a rotation vector)",
+        json_schema_extra=per_dof("m", "rad"),
+    )
+    dq_noise: PerDofSetting = Field(
+        default=0.0, description="std of white noise on a measured dq", json_schema_extra=per_dof("m/s", "rad/s")
+    )
+    seed: Annotated[int, Field(ge=0)] = 0
+    counts_per_rev: PerDofCount | None = Field(
+        default=None, description="encoder counts per revolution of a revolute joint or a planar base's yaw"
+    )
+    resolution: PerDofQuantum | None = Field(
+        default=None,
+        description="metres per count of a length (the base's x, y, z, a prismatic joint)",
+        json_schema_extra=unit("m"),
+    )
+    velocity: Literal["measured", "difference"] = Field(
+        default="measured", description="dq measured, or the backward difference of the measured q over delta"
+    )
+    velocity_filter_hz: PositiveFinite | None = Field(
+        default=None,
+        description="first-order low-pass on the velocity, its corner frequency",
+        json_schema_extra=unit("Hz"),
+    )
+    delay: float = _whole_delay()
+
+    @model_validator(mode="after")
+    def _velocity_noise(self) -> SensorSpec:
+        if self.velocity == "difference" and self.dq_noise != 0.0:
+            raise ValueError("dq_noise is for velocity: measured; a difference takes its noise from q_noise")
+        return self
+
+
+class ActuatorSpec(Strict):
+    """What the plant receives of the law's F: delayed, lagged, rate-limited, saturated (in that order)."""
+
+    f_max: PerDofLimit = Field(
+        default=math.inf, description="saturation |F_i| <= f_max; .inf: none", json_schema_extra=_FORCE
+    )
+    rate: PerDofLimit = Field(
+        default=math.inf,
+        description="rate limit |dF_i/dt| <= rate; .inf: none",
+        json_schema_extra=per_dof("N/s", "N m/s"),
+    )
+    tau: PerDofSetting = Field(
+        default=0.0, description="first-order lag's time constant; 0: none", json_schema_extra=unit("s")
+    )
+    delay: float = _whole_delay()
+
+
 def _robot_kind(value: Any) -> str:
     return "inline" if isinstance(value, dict | RobotFile) else "path"
 
@@ -279,6 +366,10 @@ class ScenarioFile(Strict):
     trajectory: TrajectorySpec
     disturbances: list[DisturbanceSpec] = Field(default_factory=list)
     simulation: SimulationSpec
+    sensors: SensorSpec | None = Field(default=None, description="what the controllers read (default: the true state)")
+    actuators: ActuatorSpec | None = Field(
+        default=None, description="what the plant receives (default: the law's F, exactly)"
+    )
     controllers: dict[RunName, dict[str, Any]] = Field(
         min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
     )

@@ -70,6 +70,7 @@ def run_problems(spec: ScenarioFile, periods: Mapping[str, float], nq: int, nv: 
             worst[(loc, kind)] = (amount, message)
 
     row = 2 * nq + 5 * nv + 1
+    row += (nq + nv if spec.sensors is not None else 0) + (nv if spec.actuators is not None else 0)  # q_m, dq_m, F_cmd
     for name, period in periods.items():
         if period > sim.duration:
             message = f"period {period:g} s is longer than the simulation ({sim.duration:g} s)"

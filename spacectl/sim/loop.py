@@ -37,8 +37,10 @@ from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
 from ..model.tree import NOT_POSITIVE_DEFINITE, failed, make_data, make_workspace
+from .actuators import ActuatorModel, ActuatorState, actuate, no_actuators
 from .integrators import rk4_step_into
 from .result import RunResult, Status
+from .sensors import SensorModel, SensorState, measure, no_sensors
 from .trajectory import QuinticReference, quintic_sample
 
 __all__ = ["Interrupted", "Progress", "RunResult", "Status", "closed_loop", "sample_count"]
@@ -55,7 +57,7 @@ def _all_finite(x: np.ndarray) -> bool:
 @njit(nogil=True, inline="always")
 def _run(
     law, params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data, terms,
-    noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
+    noise, reference, hardware, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
 ):  # fmt: skip
     """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
     impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
@@ -65,7 +67,15 @@ def _run(
 
     The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
     before t = latency), and its e, de against it; the recorded e and q_d, dq_d stay against q_d(t) (Eq. 43).
+    With ``sensors.active`` it reads the measurements (:func:`~spacectl.sim.sensors.measure`, recorded in
+    QM, VM) instead of the true state; with ``actuators.active`` the plant receives, and FF records,
+    :func:`~spacectl.sim.actuators.actuate` of the law's F (recorded in FC). ``reference`` is (q_start,
+    q_goal, duration, latency), ``hardware`` (sensors, sensor_state, actuators, actuator_state, QM, VM, FC):
+    tuples, as a Python call of more than 30 arguments (the generated ``run``'s call of this function) is
+    compiled as ``f(*args)``, which numba cannot inline.
     """
+    q_start, q_goal, duration, latency = reference
+    sensors, sensor_state, actuators, actuator_state, QM, VM, FC = hardware
     kind = nominal.kind
     h = period / substeps
     qk, vk = q.copy(), v.copy()
@@ -80,7 +90,20 @@ def _run(
         if latency > 0.0:
             r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
             e_c = configuration_error(kind, r_d, qk)
-        F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
+        # sensors (sim/sensors.py): what the law reads, q_m and dq_m
+        q_c, v_c = qk, vk
+        if sensors.active:
+            q_c, v_c = measure(sensors, sensor_state, kind, k, period, qk, vk)
+            e_c = configuration_error(kind, r_d, q_c)
+            copy_into(QM[k], q_c)
+            copy_into(VM[k], v_c)
+        F = law(params, memory, nominal, nominal_data, t, period, q_c, v_c, r_d, dr_d, ddr_d, e_c, dr_d - v_c)
+        # actuators (sim/actuators.py): what the plant receives, F_applied (F_cmd recorded)
+        F_cmd = F
+        if actuators.active:
+            copy_into(FC[k], F_cmd)
+            if _all_finite(F_cmd):
+                F = actuate(actuators, actuator_state, k, F_cmd)
         T[k] = t
         for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
             copy_into(dst[k], src)
@@ -231,14 +254,19 @@ def closed_loop(
     substeps: int,
     max_error: float,
     reference_latency: float = 0.0,
+    sensors: SensorModel | None = None,
+    actuators: ActuatorModel | None = None,
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
 ) -> RunResult:
     """Simulate ``controller`` on ``plant`` for ``duration`` seconds (samples at 0, delta, ..., duration).
 
     ``reference_latency`` (s) delays the reference the controller receives, not the one e is measured
-    against. The compiled loop returns every :data:`STEPS_PER_CHUNK` RK4 steps: then ``progress`` is told
-    the simulated time and, if ``stop()`` is true, the run ends with :class:`Interrupted`.
+    against. ``sensors`` (:mod:`~spacectl.sim.sensors`): what the law reads instead of the true state, recorded
+    as ``q_m``, ``dq_m``; ``actuators`` (:mod:`~spacectl.sim.actuators`): what the plant receives of the law's
+    F, recorded as ``F`` with the law's as ``F_cmd``; None: neither. The compiled loop returns every
+    :data:`STEPS_PER_CHUNK` RK4 steps: then ``progress`` is told the simulated time and, if ``stop()`` is
+    true, the run ends with :class:`Interrupted`.
     """
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
@@ -255,13 +283,22 @@ def closed_loop(
     )
     series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
     series.append(np.empty((n_samples, v.size)))
+    sensing = no_sensors(q.size, v.size) if sensors is None else sensors.settings(controller.period, n_samples)
+    acting = no_actuators(v.size) if actuators is None else actuators.settings(controller.period)
+    rows = (n_samples if sensing.active else 0, n_samples if acting.active else 0)
+    measured = [np.empty((rows[0], q.size)), np.empty((rows[0], v.size)), np.empty((rows[1], v.size))]
     M0 = plant.momentum(q, v)
 
-    def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
+    def pipelines() -> tuple[SensorState, ActuatorState]:
+        return SensorState.new(sensing, q.size, v.size), ActuatorState.new(acting, v.size)
+
+    def run(k_begin: int, k_end: int, state: tuple):
         return loop(
             controller.params, state[0], controller.period, int(substeps), k_begin, k_end, n_samples,
-            nominal_model, nominal_data, plant_model, plant_data, terms, noise, reference.q_start, reference.q_goal,
-            reference.duration, float(reference_latency), state[1], state[2], state[3], float(max_error), *series,
+            nominal_model, nominal_data, plant_model, plant_data, terms, noise,
+            (reference.q_start, reference.q_goal, reference.duration, float(reference_latency)),
+            (sensing, state[4][0], acting, state[4][1], *measured), state[1], state[2], state[3], float(max_error),
+            *series,
         )  # fmt: skip
 
     start = time.perf_counter()
@@ -269,13 +306,14 @@ def closed_loop(
         phase = _announce_compile(loop)
         if progress is not None and phase is not None:
             progress(phase, 0.0)
-        run(0, 1, (controller.new_memory(), q.copy(), v.copy(), impulse.copy()))  # compiles, or loads
+        run(0, 1, (controller.new_memory(), q.copy(), v.copy(), impulse.copy(), pipelines()))  # compiles, or loads
         _mark_compiled(loop)
     compiled = time.perf_counter()
     chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
     count, diverged_at = 0, -1.0
+    state = (memory, q, v, impulse, pipelines())
     while count < n_samples and diverged_at < 0.0:
-        count, diverged_at = run(count, min(n_samples, count + chunk), (memory, q, v, impulse))
+        count, diverged_at = run(count, min(n_samples, count + chunk), state)
         if progress is not None:
             progress("running", min(count, n_samples - 1) * controller.period)
         if stop is not None and count < n_samples and stop():
@@ -283,6 +321,7 @@ def closed_loop(
     wall = time.perf_counter() - compiled
     residual = plant.momentum(q, v) - M0 - impulse
     t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
+    q_m, dq_m, F_cmd = (np.ascontiguousarray(a[:count]) if a.shape[0] else None for a in measured)
     diverged = diverged_at >= 0.0
     reason = None
     if diverged and plant_arrays["status"][0] == NOT_POSITIVE_DEFINITE:
@@ -304,6 +343,9 @@ def closed_loop(
         dq_d=dq_d,
         F=F,
         e=e,
+        q_m=q_m,
+        dq_m=dq_m,
+        F_cmd=F_cmd,
         momentum_residual=residual,
         wall_time=wall,
         compile_time=compiled - start,

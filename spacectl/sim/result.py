@@ -21,7 +21,9 @@ __all__ = ["SERIES", "RunResult", "Status", "series_columns"]
 
 SERIES = ("q_d", "q", "dq_d", "dq", "F", "e")
 """The time series of a run after ``t``, in the order of their columns: ``q_d.<c>``, ``q.<c>`` per
-configuration coordinate, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` per DOF."""
+configuration coordinate, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` per DOF; then, where the
+scenario has them, the measurements ``q_m.<c>``, ``dq_m.<d>`` (a ``sensors:`` section) and the law's input
+``F_cmd.<d>`` (an ``actuators:`` section; ``F`` is then what the plant received)."""
 
 
 class Status(str, Enum):
@@ -72,6 +74,9 @@ class RunResult:
     compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
     reason: str | None = None  # why a diverged run stopped, when the loop knows more than the time
     prismatic: tuple[str, ...] = ()  # the robot's prismatic DOFs (m, m/s, N); every other joint turns
+    q_m: np.ndarray | None = None  # what the controller read (a sensors: section), else None
+    dq_m: np.ndarray | None = None
+    F_cmd: np.ndarray | None = None  # what the law asked for (an actuators: section; F is what the plant got)
 
     def dof_unit(self, name: str) -> tuple[str, str, str]:
         """(position, velocity, force) units of a DOF, by the robot's joint types."""
@@ -116,5 +121,11 @@ def series_columns(run: RunResult, every: int = 1) -> dict[str, tuple[np.ndarray
             columns[f"{prefix}.{c}"] = (values[::every, j], coordinate_unit(c, joint_of(c, run.prismatic)))
     for prefix, values, unit in (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0)):
         for j, d in enumerate(run.dof_names):
+            columns[f"{prefix}.{d}"] = (values[::every, j], run.dof_unit(d)[unit])
+    if run.q_m is not None:
+        for j, c in enumerate(coordinates):
+            columns[f"q_m.{c}"] = (run.q_m[::every, j], coordinate_unit(c, joint_of(c, run.prismatic)))
+    for prefix, values, unit in (("dq_m", run.dq_m, 1), ("F_cmd", run.F_cmd, 2)):
+        for j, d in enumerate(run.dof_names if values is not None else ()):
             columns[f"{prefix}.{d}"] = (values[::every, j], run.dof_unit(d)[unit])
     return columns
