@@ -382,12 +382,13 @@ def _per_dof(value, robot: Robot, loc: Loc, problems: Problems, neutral: float, 
 
 
 def _whole_periods(delay: float, periods: dict[str, float], loc: Loc, problems: Problems) -> None:
-    """A delay must be k whole sampling periods of every controller."""
-    for name, period in periods.items():
-        k = delay / period
-        if abs(k - round(k)) > 1e-9 * max(1.0, k):
-            msg = f"{delay:g} s is not a whole number of controller {name!r}'s periods ({period:g} s): {k:.4g}"
-            problems.append((loc, msg))
+    """A delay must be k whole sampling periods of every controller: one problem naming those it is not."""
+    off = [(name, period, delay / period) for name, period in periods.items()]
+    off = [
+        f"{k:.4g} periods of {name} ({period:g} s)" for name, period, k in off if abs(k - round(k)) > 1e-9 * max(1.0, k)
+    ]
+    if off:
+        problems.append((loc, f"{delay:g} s is {', '.join(off)}: a delay is a whole number of sampling periods"))
 
 
 def _coordinate(robot: Robot, i: int) -> int | None:
@@ -438,17 +439,21 @@ def _actuators(
     if np.isfinite(f_max).any() and q0 is not None and disturbance is not None and spec.simulation is not None:
         step = min([spec.simulation.max_step, *periods.values()])
         peak = peak_at_rest(robot.model.kind, disturbance, q0, robot.nv, spec.simulation.duration, step)
+        below: dict[Loc, list[str]] = {}
         for i in np.flatnonzero(f_max < peak):
             name = robot.dof_names[i]
-            where = (
-                (*loc, "f_max", name) if isinstance(section.f_max, dict) and name in section.f_max else (*loc, "f_max")
-            )
+            named = isinstance(section.f_max, dict) and name in section.f_max
             unit = robot.dof_units[name][2]
-            msg = (
-                f"{f_max[i]:g} {unit} on {name} is below {peak[i]:.4g} {unit}, the peak of the disturbance on it "
-                "at rest, which holding the robot still needs"
+            below.setdefault((*loc, "f_max", name) if named else (*loc, "f_max"), []).append(
+                f"{f_max[i]:g} {unit} on {name} is below {peak[i]:.4g} {unit}"
             )
-            problems.append((where, msg))
+        problems.extend(
+            (
+                where,
+                f"{', '.join(found)}: the peak of the disturbance on it at rest, which holding the robot still needs",
+            )
+            for where, found in below.items()
+        )
     if np.isinf(f_max).all() and np.isinf(rate).all() and not tau.any() and not section.delay:
         return None
     return ActuatorModel(f_max, rate, tau, section.delay)
