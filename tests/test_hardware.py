@@ -17,10 +17,11 @@ from support.cli import Cli
 
 import spacectl
 from spacectl.control import Controller
+from spacectl.model.kinematics import configuration_error
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.actuators import ActuatorModel, peak_at_rest
 from spacectl.sim.metrics import metrics
-from spacectl.sim.sensors import SensorModel
+from spacectl.sim.sensors import SensorModel, noise_tables
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_C = REPO / "scenarios" / "paper" / "case_c.yaml"
@@ -246,3 +247,18 @@ def test_list_shows_the_sections(cli: Cli) -> None:
         assert line in done.output
     for field in ("counts_per_rev", "velocity_filter_hz", "f_max", "rate"):
         assert f"  {field} " in done.output
+
+
+def test_a_spatial_base_attitude_noise_is_a_rotation_vector() -> None:
+    """On a spatial base, q_noise on base_rx is the rotation vector of R_m R^T (inertial, as e is taken): the
+    quaternion stays a unit one and the other axes get no noise."""
+    path = REPO / "scenarios" / "spatial" / "three_arm_capture.yaml"
+    over = {"simulation.duration": 0.05, "sensors": {"q_noise": {"base_rx": 1e-3}, "seed": 3}}
+    scenario = load_scenario(path, overrides=over)
+    run = spacectl.simulate(scenario, "tde_smc")
+    kind = scenario.robot.model.kind
+    n = np.array([configuration_error(kind, q_m, q) for q_m, q in zip(run.q_m, run.q, strict=True)])
+    drawn = noise_tables(3, np.eye(scenario.robot.nv)[3] * 1e-3, np.zeros(scenario.robot.nv), len(run.t))[0]
+    np.testing.assert_allclose(n[:, 3], drawn[:, 3], rtol=0, atol=1e-11)  # acos near 1: 1e-16 / angle
+    assert np.abs(n[:, [0, 1, 2, 4, 5]]).max() < 1e-15
+    np.testing.assert_allclose(np.linalg.norm(run.q_m[:, 3:7], axis=1), 1.0, rtol=0, atol=1e-15)

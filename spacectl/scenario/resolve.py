@@ -439,21 +439,18 @@ def _actuators(
     if np.isfinite(f_max).any() and q0 is not None and disturbance is not None and spec.simulation is not None:
         step = min([spec.simulation.max_step, *periods.values()])
         peak = peak_at_rest(robot.model.kind, disturbance, q0, robot.nv, spec.simulation.duration, step)
+        given = section.f_max if isinstance(section.f_max, dict) else {}
+        arm_of = {i: arm for arm in robot.arm_names for i in range(robot.arm_dofs(arm).start, robot.arm_dofs(arm).stop)}
         below: dict[Loc, list[str]] = {}
         for i in np.flatnonzero(f_max < peak):
             name = robot.dof_names[i]
-            named = isinstance(section.f_max, dict) and name in section.f_max
+            key = name if name in given else arm_of.get(i) if arm_of.get(i) in given else None
             unit = robot.dof_units[name][2]
-            below.setdefault((*loc, "f_max", name) if named else (*loc, "f_max"), []).append(
+            below.setdefault((*loc, "f_max") + ((key,) if key else ()), []).append(
                 f"{f_max[i]:g} {unit} on {name} is below {peak[i]:.4g} {unit}"
             )
-        problems.extend(
-            (
-                where,
-                f"{', '.join(found)}: the peak of the disturbance on it at rest, which holding the robot still needs",
-            )
-            for where, found in below.items()
-        )
+        needs = "the peak of the disturbance on that DOF at rest, which holding the robot still needs"
+        problems.extend((where, f"{', '.join(found)}: {needs}") for where, found in below.items())
     if np.isinf(f_max).all() and np.isinf(rate).all() and not tau.any() and not section.delay:
         return None
     return ActuatorModel(f_max, rate, tau, section.delay)
