@@ -262,3 +262,18 @@ def test_a_spatial_base_attitude_noise_is_a_rotation_vector() -> None:
     np.testing.assert_allclose(n[:, 3], drawn[:, 3], rtol=0, atol=1e-11)  # acos near 1: 1e-16 / angle
     assert np.abs(n[:, [0, 1, 2, 4, 5]]).max() < 1e-15
     np.testing.assert_allclose(np.linalg.norm(run.q_m[:, 3:7], axis=1), 1.0, rtol=0, atol=1e-15)
+
+
+def test_the_store_keeps_what_the_law_read_and_asked_for(tmp_path: Path) -> None:
+    """timeseries.parquet holds q_m, dq_m, F_cmd beside F (the applied input), with units, and load_run reads
+    them back as they were."""
+    scenario = case_c(sensors={"counts_per_rev": 4096}, actuators={"f_max": 1.0})
+    made = spacectl.simulate(scenario, "ctc_smc")
+    (outcome,) = spacectl.run_scenarios(scenario, tmp_path, controllers=["ctc_smc"])
+    stored = spacectl.load_run(outcome.path)
+    for series in ("q_m", "dq_m", "F_cmd", "F"):
+        np.testing.assert_array_equal(getattr(stored, series), getattr(made, series))
+    units = stored.to_frame().attrs["spacectl"]["units"]
+    assert (units["F_cmd.base_x"], units["F_cmd.arm1_j1"], units["q_m.base_x"], units["dq_m.arm2_j3"]) == (
+        "N", "N m", "m", "rad/s",
+    )  # fmt: skip

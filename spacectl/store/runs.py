@@ -973,6 +973,9 @@ def load_run(path: str | os.PathLike[str]) -> LoadedRun:
             return np.column_stack([table.column(f"{prefix}.{n}").to_numpy() for n in names])
 
         arrays = {p: block(p, coordinates if p in ("q_d", "q") else dofs) for p in SERIES}
+        for p, names in (("q_m", coordinates), ("dq_m", dofs), ("F_cmd", dofs)):  # a sensors: / actuators: run's
+            if f"{p}.{names[0]}" in table.column_names:
+                arrays[p] = block(p, names)
         residual = np.array([np.nan if x is None else x for x in meta.get("momentum_residual", [None] * 6)], float)
     except (KeyError, TypeError, ValueError) as exc:
         why = f"its columns disagree with its metadata's names ({type(exc).__name__}: {exc})"
