@@ -277,3 +277,15 @@ def test_the_store_keeps_what_the_law_read_and_asked_for(tmp_path: Path) -> None
     assert (units["F_cmd.base_x"], units["F_cmd.arm1_j1"], units["q_m.base_x"], units["dq_m.arm2_j3"]) == (
         "N", "N m", "m", "rad/s",
     )  # fmt: skip
+
+
+def test_band_limited_noise_is_white_noise_through_a_first_order_low_pass() -> None:
+    f_n, std, period = 20.0, 1e-3, 0.001
+    run = spacectl.simulate(case_c(sensors={"q_noise": {"base_x": std}, "noise_bandwidth_hz": f_n}), "tde_smc")
+    white = noise_tables(0, np.eye(9)[0] * std, np.zeros(9), len(run.t))[0][:, 0]
+    b, x, expected = math.exp(-2 * math.pi * f_n * period), white[0], [white[0]]
+    for w in white[1:]:
+        x = b * x + math.sqrt(1 - b * b) * w
+        expected.append(x)
+    np.testing.assert_allclose(run.q_m[:, 0] - run.q[:, 0], expected, rtol=0, atol=1e-15)
+    assert not (run.q_m[:, 1:] - run.q[:, 1:]).any()

@@ -421,7 +421,8 @@ def _sensors(spec: SensorSpec, robot: Robot, periods: dict[str, float], problems
     if neutral and spec.velocity == "measured" and spec.velocity_filter_hz is None:
         return None
     difference = spec.velocity == "difference"
-    return SensorModel(q_std, dq_std, spec.seed, quantum, difference, spec.velocity_filter_hz, spec.delay)
+    filter_hz, bandwidth_hz = spec.velocity_filter_hz, spec.noise_bandwidth_hz
+    return SensorModel(q_std, dq_std, spec.seed, quantum, difference, filter_hz, spec.delay, bandwidth_hz)
 
 
 def _actuators(

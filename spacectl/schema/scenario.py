@@ -294,6 +294,12 @@ class SensorSpec(Strict):
         default=0.0, description="std of white noise on a measured dq", json_schema_extra=per_dof("m/s", "rad/s")
     )
     seed: Annotated[int, Field(ge=0)] = 0
+    noise_bandwidth_hz: PositiveFinite | None = Field(
+        default=None,
+        description="band-limited noise: white noise through a first-order low-pass of this corner, its std "
+        "kept; none: white",
+        json_schema_extra=unit("Hz"),
+    )
     counts_per_rev: PerDofCount | None = Field(
         default=None, description="encoder counts per revolution of a revolute joint or a planar base's yaw"
     )

@@ -1,7 +1,9 @@
 """What the controllers read: the true (q, dq) measured through noise, quantisation, a velocity estimate and a
 delay, at each sampling instant t_k (the scenario's ``sensors:`` section).
 
-At sample k, per configuration coordinate: q + n_q,k (white, std per DOF, drawn ahead of the run; on a spatial
+At sample k, per configuration coordinate: q + n_q,k (white, std per DOF, drawn ahead of the run, or
+band-limited: white noise through a first-order low-pass, n_k = b n_k-1 + sqrt(1 - b^2) w_k, b = exp(-2 pi
+f_n delta), the same std; on a spatial
 base's attitude a rotation vector n applied in the inertial frame, quat_m = exp(n) quat, so that the error the
 controller computes is e - n to first order), then quantised to the nearest multiple of its quantum (2 pi /
 counts_per_rev on a rotation, ``resolution`` on a length); dq measured (+ n_dq,k), or the backward difference
@@ -71,10 +73,15 @@ class SensorModel:
     difference: bool
     filter_hz: float | None
     delay: float  # s, a whole number of every controller's periods
+    bandwidth_hz: float | None = None  # band-limited noise's corner; None: white
 
     def settings(self, period: float, n_samples: int) -> Sensors:
         """The loop's settings at sampling period ``period``, the noise drawn for ``n_samples`` instants."""
         q_noise, dq_noise = noise_tables(self.seed, self.q_std, self.dq_std, n_samples)
+        if self.bandwidth_hz is not None:
+            b = math.exp(-2.0 * math.pi * self.bandwidth_hz * period)
+            for table in (q_noise, dq_noise):
+                _low_pass_into(table, b)
         a = -1.0 if self.filter_hz is None else math.exp(-2.0 * math.pi * self.filter_hz * period)
         delay = round(self.delay / period)
         return Sensors(True, q_noise, dq_noise, self.quantum.astype(float), self.difference, a, delay)
@@ -92,6 +99,16 @@ def noise_tables(seed: int, q_std: np.ndarray, dq_std: np.ndarray, n: int) -> tu
             table[:, i] = std[i] * rng.standard_normal(n)
         tables.append(table)
     return tables[0], tables[1]
+
+
+@jit
+def _low_pass_into(table: np.ndarray, b: float) -> None:
+    """Each column of white noise through x_k = b x_k-1 + sqrt(1 - b^2) w_k from x_0 = w_0, in place: a
+    first-order low-pass (the exact discretisation of one driven by white noise) of the same stationary std."""
+    gain = math.sqrt(1.0 - b * b)
+    for k in range(1, table.shape[0]):
+        for i in range(table.shape[1]):
+            table[k, i] = b * table[k - 1, i] + gain * table[k, i]
 
 
 @jit
