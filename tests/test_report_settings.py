@@ -63,16 +63,16 @@ def test_a_mismatched_payload_and_a_link_override_are_both_said() -> None:
 
 
 def test_a_section_the_schema_does_not_know_is_listed_as_it_comes() -> None:
-    """A new section (sensors, actuators) shows up without a change to the listing or the templates."""
+    """A new section (telemetry, say) shows up without a change to the listing or the templates."""
     doc = resolved_document(SHIPPED / "paper" / "case_a.yaml")
-    doc["sensors"] = {"imu": {"noise": [0.1, 0.2], "rate": 100}, "joints": [{"bias": 0.01}]}
+    doc["telemetry"] = {"imu": {"noise": [0.1, 0.2], "rate": 100}, "joints": [{"bias": 0.01}]}
     sections = {s.key: s for s in scenario_settings(doc)}
-    assert [(r.path, r.value) for r in sections["sensors"].settings] == [
-        ("sensors.imu.noise", "[0.1, 0.2]"),
-        ("sensors.imu.rate", "100"),
-        ("sensors.joints.0.bias", "0.01"),
+    assert [(r.path, r.value) for r in sections["telemetry"].settings] == [
+        ("telemetry.imu.noise", "[0.1, 0.2]"),
+        ("telemetry.imu.rate", "100"),
+        ("telemetry.joints.0.bias", "0.01"),
     ]
-    assert list(sections)[-1] == "sensors" and "robot" not in sections and "name" not in sections
+    assert list(sections)[-1] == "telemetry" and "robot" not in sections and "name" not in sections
 
 
 def test_differences_are_the_fields_that_differ_only() -> None:
