@@ -433,8 +433,8 @@ def _actuators(
     problem: no input within it holds the robot still."""
     section: ActuatorSpec = spec.actuators
     loc = ("actuators",)
-    f_max = _per_dof(section.f_max, robot, (*loc, "f_max"), problems, math.inf)
-    rate = _per_dof(section.rate, robot, (*loc, "rate"), problems, math.inf)
+    f_max = _per_dof(math.inf if section.f_max is None else section.f_max, robot, (*loc, "f_max"), problems, math.inf)
+    rate = _per_dof(math.inf if section.rate is None else section.rate, robot, (*loc, "rate"), problems, math.inf)
     tau = _per_dof(section.tau, robot, (*loc, "tau"), problems, 0.0)
     _whole_periods(section.delay, periods, (*loc, "delay"), problems)
     if np.isfinite(f_max).any() and q0 is not None and disturbance is not None and spec.simulation is not None:

@@ -328,12 +328,12 @@ class SensorSpec(Strict):
 class ActuatorSpec(Strict):
     """What the plant receives of the law's F: delayed, lagged, rate-limited, saturated (in that order)."""
 
-    f_max: PerDofLimit = Field(
-        default=math.inf, description="saturation |F_i| <= f_max; .inf: none", json_schema_extra=_FORCE
+    f_max: PerDofLimit | None = Field(
+        default=None, description="saturation |F_i| <= f_max; none or .inf: no limit", json_schema_extra=_FORCE
     )
-    rate: PerDofLimit = Field(
-        default=math.inf,
-        description="rate limit |dF_i/dt| <= rate; .inf: none",
+    rate: PerDofLimit | None = Field(
+        default=None,
+        description="rate limit |dF_i/dt| <= rate; none or .inf: no limit",
         json_schema_extra=per_dof("N/s", "N m/s"),
     )
     tau: PerDofSetting = Field(
