@@ -289,3 +289,15 @@ def test_band_limited_noise_is_white_noise_through_a_first_order_low_pass() -> N
         expected.append(x)
     np.testing.assert_allclose(run.q_m[:, 0] - run.q[:, 0], expected, rtol=0, atol=1e-15)
     assert not (run.q_m[:, 1:] - run.q[:, 1:]).any()
+
+
+def test_the_resolved_document_names_each_dof_of_an_actuator_setting() -> None:
+    """An arm's key in actuators: is stored as its joints (a DOF's own entry kept), so that the stored document
+    gives every DOF's bound without the robot; sensors: keep what was written."""
+    scenario = case_c(
+        actuators={"f_max": {"arm1": 2.0, "arm1_j2": 3.0, "base_x": 5.0}}, sensors={"q_noise": {"arm2": 1e-4}}
+    )
+    f_max = scenario.document["actuators"]["f_max"]
+    assert f_max == {"base_x": 5.0, "arm1_j1": 2.0, "arm1_j2": 3.0, "arm1_j3": 2.0}
+    np.testing.assert_array_equal(scenario.actuators.f_max, [5.0, math.inf, math.inf, 2.0, 3.0, 2.0, *[math.inf] * 3])
+    assert scenario.document["sensors"]["q_noise"] == {"arm2": 1e-4}

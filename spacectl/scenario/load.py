@@ -81,7 +81,7 @@ class ScenarioSource(ScenarioChain):
             scenario,
             source=self.path,
             documents=tuple(d.path for d in merged.docs),
-            document=_with_gains(self.resolved(merged), scenario),
+            document=_actuators_by_dof(_with_gains(self.resolved(merged), scenario), scenario),
             robot_file=None if robot_file is None else Path(os.path.abspath(robot_file)),
         )
 
@@ -95,6 +95,29 @@ def _with_gains(document: dict, scenario: Scenario) -> dict:
     for name, controller in scenario.controllers.items():
         controllers[name].update({key: controller.config[key] for key in controller.per_inertia})
     return {**document, "controllers": controllers}
+
+
+def _actuators_by_dof(document: dict, scenario: Scenario) -> dict:
+    """The resolved document with an arm's key in an ``actuators:`` mapping written as its joints' DOF names
+    (a DOF's own entry kept over its arm's), so that what reads the stored document (the indicators' F_max)
+    needs no robot to find a DOF's bound."""
+    section, robot = document.get("actuators"), scenario.robot
+    arms = [a for a in robot.arm_names if a not in robot.dof_names]
+    if not isinstance(section, dict) or not any(isinstance(v, dict) and set(v) & set(arms) for v in section.values()):
+        return document
+    fields = {}
+    for key, value in section.items():
+        if isinstance(value, dict):
+            found = {robot.dof_names[i]: x for a, x in value.items() if a in arms for i in range(*_span(robot, a))}
+            found.update({d: x for d, x in value.items() if d not in arms})
+            value = {d: found[d] for d in robot.dof_names if d in found}
+        fields[key] = value
+    return {**document, "actuators": fields}
+
+
+def _span(robot, arm: str) -> tuple[int, int]:
+    dofs = robot.arm_dofs(arm)
+    return dofs.start, dofs.stop
 
 
 def _resolve_problem(merged: Merged, loc: Loc, message: str) -> Problem:
