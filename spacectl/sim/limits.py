@@ -1,6 +1,7 @@
 """Bounds that keep every scenario that validates finite in time and memory, checked before anything runs.
 
-A run preallocates its time series (one row of ``2 nq + 5 nv + 1`` floats per sampling instant), takes
+A run preallocates its time series (one row of ``2 nq + 5 nv + 1`` floats per sampling instant; with a
+``sensors:`` section ``nq + 3 nv`` more, the measurements and their noise tables, with ``actuators:`` ``nv``), takes
 ``substeps`` RK4 steps per control period and tabulates its noise disturbances in advance; each is a
 product of scenario numbers that a typo makes astronomically large (``max_step: 1e-12``, ``duration: 1e5``,
 a noise ``dt: 1e-8``). The checks here compute what a scenario would need and report, at the field to
@@ -70,7 +71,8 @@ def run_problems(spec: ScenarioFile, periods: Mapping[str, float], nq: int, nv: 
             worst[(loc, kind)] = (amount, message)
 
     row = 2 * nq + 5 * nv + 1
-    row += (nq + nv if spec.sensors is not None else 0) + (nv if spec.actuators is not None else 0)  # q_m, dq_m, F_cmd
+    # q_m, dq_m and the sensors' noise tables on q and dq (drawn ahead, one row per sample); F_cmd
+    row += (nq + 3 * nv if spec.sensors is not None else 0) + (nv if spec.actuators is not None else 0)
     for name, period in periods.items():
         if period > sim.duration:
             message = f"period {period:g} s is longer than the simulation ({sim.duration:g} s)"
