@@ -13,6 +13,7 @@ import pytest
 from support.cli import Cli, Ran
 
 from spacectl.cli.progress import LOADING_NOTE
+from spacectl.sim.metrics import INDICATORS
 from spacectl.store.runs import RUN_FILES, iter_runs, read_metrics, read_run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -54,6 +55,9 @@ def test_run_writes_the_four_files(paper_store: tuple[Path, Ran, Ran]) -> None:
             "samples",
             "period",
             "substeps",
+            *(i.name for i in INDICATORS[4:] if not i.optional),
+            "chattering_hz",
+            "settled_after",
         ]
         assert (m["scenario"], m["controller"], m["status"], m["diverged_at"]) == (scenario, "tde_smc", "ok", None)
         assert m["samples"] == 10001 and m["period"] == 0.001

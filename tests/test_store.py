@@ -46,6 +46,14 @@ METRICS_KEYS = [
     "samples",
     "period",
     "substeps",
+    "rms_error_settled",
+    "peak_input",
+    "input_energy",
+    "input_tv",
+    "input_hf_power",
+    "saturated_time",
+    "chattering_hz",
+    "settled_after",
 ]
 
 

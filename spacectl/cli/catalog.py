@@ -1,6 +1,7 @@
 """``spacectl list``'s catalog: every section of a scenario file with its fields (type and bounds, default,
 unit, description), down to the robot inline and each disturbance's terms, then the controller types (from
-the registry) with theirs. Units come from the fields themselves (:func:`spacectl.schema.units.field_unit`)."""
+the registry) with theirs, then the per-DOF indicators of every run's ``metrics.json`` with their units.
+Units come from the fields themselves (:func:`spacectl.schema.units.field_unit`)."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from pydantic.fields import FieldInfo
 from ..control import controller_types
 from ..schema.scenario import ScenarioFile
 from ..schema.units import factor_unit, field_unit
+from ..sim.metrics import INDICATORS
 
 __all__ = ["catalog_lines", "section_paths"]
 
@@ -33,6 +35,24 @@ def catalog_lines() -> list[str]:
         lines += _table([_field_row(ctype.config, field) for field in ctype.config.model_fields])
     lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _PER_INERTIA_NOTE]
     lines += [_UNITS_NOTE]
+    lines += ["", "Indicators of every run (metrics.json, per DOF; spacectl compare --metric <name>):"]
+    lines += _indicator_lines()
+    return lines
+
+
+def _indicator_lines() -> list[str]:
+    """Each indicator's name, unit (on a length DOF | on a rotation) and what it is."""
+    rows = []
+    for ind in INDICATORS:
+        linear, rotational = ind.unit(True), ind.unit(False)
+        unit = linear if linear == rotational else f"{linear} | {rotational}"
+        rows.append([ind.name, unit, ind.title + (" (runs that record F_cmd)" if ind.optional else "")])
+    widths = [max(len(r[i]) for r in rows) for i in range(2)]
+    lines = [f"  {r[0].ljust(widths[0])}  {r[1].ljust(widths[1])}  {r[2]}" for r in rows]
+    lines.append(
+        "  chattering_hz and settled_after: the scenario's indicators section (above); saturated_time: |F_i| >="
+        " actuators.saturation, 0 s without it. spacectl.sim.metrics says exactly how each is computed."
+    )
     return lines
 
 

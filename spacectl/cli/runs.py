@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from ..run.exits import Exit, for_runs
-from ..sim.metrics import sci
+from ..sim.metrics import INDICATORS, sci
 from ..sim.result import Status
 from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
 from .app import app, console, guarded, usage_error
@@ -171,13 +171,8 @@ def _interrupted(outcomes: list[Outcome], stop: StopRequest) -> None:
 # == compare ==============================================================================================
 
 
-class Metric(str, Enum):
-    """Per-DOF indicators of ``metrics.json`` that compare can tabulate."""
-
-    rms_error = "rms_error"
-    rms_input = "rms_input"
-    peak_error = "peak_error"
-    final_error = "final_error"
+Metric = Enum("Metric", {i.name: i.name for i in INDICATORS}, type=str)  # type: ignore[misc]
+"""Per-DOF indicators of ``metrics.json`` that compare can tabulate (:data:`spacectl.sim.metrics.INDICATORS`)."""
 
 
 class Format(str, Enum):
@@ -211,8 +206,9 @@ _COMPARE_HELP = "\n\n".join(
         "Values have three significant digits (4.09e-04) in table and markdown, where the smallest value of each "
         "DOF among the runs of one scenario is marked (table: bold and a trailing *, markdown: bold): the best "
         "for an error, only the smallest for an input. csv and json give the exact numbers of metrics.json; json "
-        "also lists the marked runs per DOF (under best, or smallest for rms_input). A diverged run shows "
-        "'diverged at t = ...'. With --reference, a second table gives run / reference per DOF.",
+        "also lists the marked runs per DOF (under best, or smallest for an indicator of the input). A diverged "
+        "run shows 'diverged at t = ...', a run stored before an indicator existed 'not stored'. The indicators "
+        "and their units: spacectl list. With --reference, a second table gives run / reference per DOF.",
         BROKEN_HELP,
         "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
     ]

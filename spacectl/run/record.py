@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..sim.metrics import metrics
+from ..sim.metrics import indicator_settings, metrics
 from ..store.provenance import process_facts, provenance, utc_now
 from ..store.runs import import_writer, read_metrics, write_run
 from .simulation import simulate
@@ -58,9 +58,11 @@ def record_run(
         robot_file=scenario.robot_file,
     )
     prov.update(extra or {})
+    document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
+    found = metrics(result, indicator_settings(document))
     path = write_run(
         root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every,
-        document_yaml=scenario.document_yaml, found=metrics(result),
+        document_yaml=scenario.document_yaml, found=found,
     )  # fmt: skip
     return Recorded(path, read_metrics(path), result)
 

@@ -27,6 +27,7 @@ from ..schema.robot import InertiaSpec, RobotFile
 from ..schema.scenario import DisturbanceSpec, GoalSpec, PayloadBody, ScenarioFile
 from ..sim import disturbances as dist
 from ..sim.limits import noise_problems, position_problems, run_problems
+from ..sim.metrics import indicator_problems
 from ..sim.trajectory import QuinticReference
 
 __all__ = ["Scenario", "controller_problems", "resolve", "scenario_json_schema"]
@@ -86,6 +87,7 @@ def resolve(spec: ScenarioFile, robot: Robot, robot_file: RobotFile) -> tuple[Sc
     controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems, q0)
     if spec.simulation is not None and spec.trajectory is not None:
         problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
+        problems += indicator_problems(spec, {name: c.period for name, c in controllers.items()})
     if problems or _broken_sections(spec):
         return None, problems
     scenario = Scenario(spec, nominal, plant, q0, dq0, reference, disturbance, controllers)

@@ -26,13 +26,14 @@ from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Discriminator, Field, Tag, model_validator
 
-from .robot import Finite, InertiaSpec, PositiveFinite, RobotFile, RunName, Strict
+from .robot import Finite, InertiaSpec, NonNegativeFinite, PositiveFinite, RobotFile, RunName, Strict
 from .units import per_dof, unit
 
 __all__ = [
     "BaseState",
     "DisturbanceSpec",
     "GoalSpec",
+    "IndicatorsSpec",
     "InitialState",
     "LimitsSpec",
     "LinkOverride",
@@ -249,6 +250,24 @@ class SimulationSpec(Strict):
         return max(1, math.ceil(period / self.max_step - 1e-9))
 
 
+class IndicatorsSpec(Strict):
+    """How the indicators of a sliding-mode study are computed (spacectl.sim.metrics): the band of the
+    chattering indicator and the start of the window of the settled RMS error."""
+
+    chattering_hz: PositiveFinite | None = Field(
+        default=None,
+        description="f_c: input_hf_power is the fraction of the input's power above it, below every controller's "
+        "Nyquist rate 1/(2 delta); default 10 Hz",
+        json_schema_extra=unit("Hz"),
+    )
+    settled_after: NonNegativeFinite | None = Field(
+        default=None,
+        description="rms_error_settled is Eq. 43a over t >= settled_after, before simulation.duration; default "
+        "the end of the reference's motion if it ends within the first half of the run, else half the run",
+        json_schema_extra=unit("s"),
+    )
+
+
 def _robot_kind(value: Any) -> str:
     return "inline" if isinstance(value, dict | RobotFile) else "path"
 
@@ -282,3 +301,4 @@ class ScenarioFile(Strict):
     controllers: dict[RunName, dict[str, Any]] = Field(
         min_length=1, description="name -> {type: <registered type>, period: delta, ...}"
     )
+    indicators: IndicatorsSpec = Field(default_factory=IndicatorsSpec)

@@ -4,8 +4,11 @@ A run directory holds exactly four files:
 
 ``metrics.json``
     ``scenario, controller, status, diverged_at, rms_error, rms_input, peak_error, final_error,
-    momentum_drift, samples, period, substeps``; the per-DOF indicators are ``{dof: value}`` and all five
-    indicators are null for a diverged run.
+    momentum_drift, samples, period, substeps``, then ``rms_error_settled, peak_input, input_energy,
+    input_tv`` (``input_tv_cmd`` when the run records ``F_cmd``), ``input_hf_power, saturated_time`` and the
+    settings they were computed with, ``chattering_hz, settled_after`` (:mod:`spacectl.sim.metrics`); the
+    per-DOF indicators are ``{dof: value}`` and every indicator is null for a diverged run. A run stored
+    before the later indicators has none of them: readers take it as it is.
 ``timeseries.parquet``
     One row per sampling instant. Columns ``t``, then ``q_d.<c>``, ``q.<c>`` for every configuration
     coordinate ``c``, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` for every DOF ``d``. The
@@ -78,7 +81,8 @@ from ..files.fileio import write_synced as _write_text
 from ..files.names import is_plain_name
 from ..files.yamlio import MAX_FILE_BYTES, dump_yaml, parse_yaml_bytes
 from ..model.coordinates import configuration_names, dof_units
-from ..sim.metrics import Metrics, metrics
+from ..sim.metrics import INDICATORS as PER_DOF_INDICATORS
+from ..sim.metrics import Metrics, indicator_settings, metrics
 from ..sim.result import SERIES, RunResult, Status, series_columns
 
 if TYPE_CHECKING:
@@ -184,6 +188,9 @@ def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, 
     keys = ("scenario", "controller", "status", "diverged_at", "rms_error", "rms_input", "peak_error")
     keys += ("final_error", "momentum_drift", "samples")
     out = {**{k: m[k] for k in keys}, "period": float(run.period), "substeps": int(run.substeps)}
+    # the indicators of a sliding-mode study (spacectl.sim.metrics), with the settings they were computed with
+    out.update({i.name: m[i.name] for i in PER_DOF_INDICATORS[4:] if not (i.optional and m[i.name] is None)})
+    out.update(chattering_hz=m["chattering_hz"], settled_after=m["settled_after"])
     if run.prismatic:  # the DOFs that are lengths (their indicators in m and N); absent: every joint turns
         out["prismatic"] = list(run.prismatic)
     return out
@@ -371,7 +378,7 @@ def write_run(
     tmp = _new_dir(target.parent, "")
     try:
         doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
-        found = metrics(run) if found is None else found
+        found = metrics(run, indicator_settings(resolved_doc)) if found is None else found
         _write_files(tmp, scenario_name, controller_name, run, found, doc_yaml, provenance, timeseries_every)
         _move_into_place(tmp, target, force)
     except BaseException:
@@ -437,6 +444,9 @@ def _exchange(a: Path, b: Path) -> bool:
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error", "momentum_drift")
 PER_DOF = INDICATORS[:4]
 _METRICS_KEYS = ("scenario", "controller", "status", "diverged_at", *INDICATORS, "samples")
+LATER = tuple(i.name for i in PER_DOF_INDICATORS[4:])
+"""Per-DOF indicators added after the first stores (spacectl.sim.metrics): absent from a run stored before
+them, checked as the others where present."""
 _STATUSES = (Status.OK, Status.DIVERGED)  # what a stored run can be
 
 
@@ -701,7 +711,7 @@ def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
     if status == Status.DIVERGED:
         if not _number(at) or not math.isfinite(at) or at < 0:
             return f"diverged_at: a diverged run needs its finite divergence time (got {json.dumps(at)[:40]})"
-        with_numbers = [k for k in INDICATORS if doc[k] is not None]
+        with_numbers = [k for k in (*INDICATORS, *LATER) if doc.get(k) is not None]
         if with_numbers:
             return f"{with_numbers[0]}: status diverged disagrees with stored numbers (a diverged run has null)"
         return None
@@ -711,8 +721,17 @@ def metrics_problem(doc: object, scenario: str, controller: str) -> str | None:
         problem = _indicator_problem(key, doc[key])
         if problem:
             return problem
+    later = [k for k in LATER if k in doc]
+    for key in later:
+        problem = _indicator_problem(key, doc[key])
+        if problem:
+            return problem
+    for key in ("chattering_hz", "settled_after"):
+        value = doc.get(key, 0.0)
+        if not _number(value) or not math.isfinite(value) or value < 0:
+            return f"{key}: must be a finite non-negative number (got {json.dumps(value)[:40]})"
     dofs = list(doc["rms_error"])
-    for key in PER_DOF[1:]:
+    for key in (*PER_DOF[1:], *later):
         if list(doc[key]) != dofs:
             return f"{key}: DOFs {', '.join(doc[key])} disagree with rms_error's {', '.join(dofs)}"
     return None

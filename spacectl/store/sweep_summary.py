@@ -5,7 +5,10 @@ path), ``status`` (ok, diverged, error: not stored, with the reason in ``error``
 directory, :class:`spacectl.store.runs.BrokenRun`, its located reason in ``error``, or missing: not run yet),
 ``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad),
 ``rms_error.<dof>``, ``rms_input.<dof>``, ``peak_error.<dof>``, ``final_error.<dof>`` and ``wall_time``
-(s, the simulation). A diverged run has no indicator values (null), never NaN numbers standing for them.
+(s, the simulation); then for each indicator of a sliding-mode study (:data:`SWEPT`: the settled RMS error,
+peak input, control energy, chattering, time at saturation) ``max_<indicator>``, its largest value over
+the DOFs (in the DOFs' units, N or N m and so on, as max_rms_error is m or rad), and ``<indicator>.<dof>``
+(a run stored before them: null). A diverged run has no indicator values (null), never NaN numbers standing for them.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..files.fileio import replacing, write_text_atomic
+from ..sim.metrics import INDICATORS as ALL_INDICATORS
 from ..sim.metrics import sci
 from ..sim.result import Status
 from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest
@@ -24,12 +28,14 @@ from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["CONTROLLER_COLUMNS", "controller_table", "markdown", "summary_frame", "write_summary"]
+__all__ = ["CONTROLLER_COLUMNS", "SWEPT", "controller_table", "markdown", "summary_frame", "write_summary"]
 
 CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", "corrupt", "median", "p25", "p75")
 CONTROLLER_COLUMNS += ("min", "max")
 """The columns of :func:`controller_table`, in the order the summaries show them."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
+SWEPT = tuple(i.name for i in ALL_INDICATORS if i.name not in INDICATORS)
+"""The indicators of a sliding-mode study (:mod:`spacectl.sim.metrics`), each with its ``max_`` column."""
 
 
 def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
@@ -62,7 +68,7 @@ def _run_columns(
     path: Path, error: str | None, man: dict[str, Any], sample: dict[str, Any], prismatic: set[str]
 ) -> dict[str, Any]:
     """A run's row; ``prismatic`` collects the prismatic DOFs its metrics name."""
-    none = {"diverged_at": None, "max_rms_error": None}
+    none = {"diverged_at": None, "max_rms_error": None, **{f"max_{name}": None for name in SWEPT}}
     stored, problem = examine(path, man, sample)
     if problem is not None:
         return {"status": Status.CORRUPT.value, "error": problem, **none}
@@ -78,8 +84,11 @@ def _run_columns(
         "max_rms_error": max(errors.values()) if errors else None,
         "wall_time": prov.get("wall_time"),
     }
-    for indicator in INDICATORS:
-        for dof, value in (m[indicator] or {}).items():
+    for name in SWEPT:
+        values = m.get(name) or {}
+        row[f"max_{name}"] = max(values.values()) if values else None
+    for indicator in (*INDICATORS, *SWEPT):
+        for dof, value in (m.get(indicator) or {}).items():
             row[f"{indicator}.{dof}"] = value
     return row
 

@@ -1,11 +1,13 @@
 """Per-DOF comparison of stored runs: one row per run, one column per DOF, of one indicator of
-``metrics.json`` (RMS error and input of Eq. 43, peak and final error).
+``metrics.json`` (RMS error and input of Eq. 43, peak and final error, and the indicators of a sliding-mode
+study: :data:`spacectl.sim.metrics.INDICATORS`).
 
 Used by ``spacectl compare`` (text formats in :mod:`spacectl.views.compare_text`) and by the report. The
 smallest value of each DOF column is marked only among the runs of the same scenario (same name and same
 scenario hash): comparing controllers is meaningful, comparing scenarios is not. A column of a scenario is
 marked only when two or more of its runs have a value in it. For an error the smallest is the best; for an
-input it is only the smallest (:attr:`Comparison.mark_word`).
+input (its RMS, peak, energy, chattering, time at saturation) it is only the smallest
+(:attr:`Comparison.mark_word`). A run stored before an indicator existed shows ``not stored`` for it.
 """
 
 from __future__ import annotations
@@ -15,26 +17,22 @@ from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 
 from ..model.coordinates import dof_units, joint_of
-from ..sim.metrics import sci
+from ..sim.metrics import INDICATORS, indicator, sci
 from ..sim.result import Status
 from ..store.runs import StoredRun
 
 __all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]
 
-METRICS = ("rms_error", "rms_input", "peak_error", "final_error")
-TITLES = {
-    "rms_error": "RMS tracking error (Eq. 43a)",
-    "rms_input": "RMS input (Eq. 43b-c)",
-    "peak_error": "peak |tracking error|",
-    "final_error": "final |tracking error|",
-}
+METRICS = tuple(i.name for i in INDICATORS)
+TITLES = {i.name: i.title for i in INDICATORS}
 
 
 def metric_unit(metric: str, dof: str, prismatic: Collection[str] = ()) -> str:
-    """The unit of an indicator of a DOF: m or rad for the errors, N or N m for the input (``prismatic``: the
-    robot's prismatic DOFs, as a run's metrics name them)."""
-    position, _, force = dof_units(dof, joint_of(dof, prismatic))
-    return force if metric == "rms_input" else position
+    """The unit of an indicator of a DOF: m or rad for the errors, N or N m for the input, and so on
+    (:meth:`~spacectl.sim.metrics.Indicator.unit`; ``prismatic``: the robot's prismatic DOFs, as a run's
+    metrics name them)."""
+    position, _, _ = dof_units(dof, joint_of(dof, prismatic))
+    return indicator(metric).unit(linear=position == "m")
 
 
 def prismatic_dofs(runs: Iterable[StoredRun]) -> set[str]:
@@ -65,7 +63,11 @@ class Row:
         return f"{self.run.scenario}/{self.run.controller}"
 
     def status_text(self) -> str:
-        return Status.OK.value if self.values is not None else diverged_text(self.run.metrics.get("diverged_at"))
+        if self.values is not None:
+            return Status.OK.value
+        if self.run.metrics.get("status") == Status.OK:
+            return "not stored"  # an ok run stored before the indicator, or without what it needs (F_cmd)
+        return diverged_text(self.run.metrics.get("diverged_at"))
 
     def cell(self, dof: str) -> str:
         """The value of a DOF, three significant digits; empty when the run has no such DOF."""
@@ -88,7 +90,7 @@ class Comparison:
     @property
     def mark_word(self) -> str:
         """ "best" for an error, "smallest" for an input (a smaller input is not better by itself)."""
-        return "smallest" if self.metric == "rms_input" else "best"
+        return "best" if indicator(self.metric).kind == "position" else "smallest"
 
     @property
     def title(self) -> str:

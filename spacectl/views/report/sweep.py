@@ -3,7 +3,9 @@
 Figures (:mod:`spacectl.views.report.figures`' matplotlib style, SVG): box plots of the RMS error (Eq. 43) of each
 DOF per controller; the max RMS error over the DOFs against each swept parameter, per controller, the median
 as a line and the 25-75 % band as its spread (a grid axis: at each value; a drawn axis: in bins of equal
-counts); the divergence and failure rates per controller. Laid out by the templates ``sweep.html.j2`` and
+counts); the same for each indicator of a sliding-mode study (its max over the DOFs: settled RMS error,
+peak input, control energy, chattering, time at saturation; linear axes where a value is 0); the
+divergence and failure rates per controller. Laid out by the templates ``sweep.html.j2`` and
 ``sweep.md.j2`` with the paper report's table and figure macros and style (:mod:`spacectl.views.report.render`):
 one self-contained HTML file (inline SVG) or Markdown with the SVGs in a sibling folder ``<name>_figures/``.
 """
@@ -19,11 +21,11 @@ from ..._version import __version__
 from ...files.errors import SpacectlFileError
 from ...model.coordinates import dof_units, joint_of
 from ...scenario.units import path_unit
-from ...sim.metrics import sci
+from ...sim.metrics import indicator, sci
 from ...sim.result import Status
 from ...store.runs import CorruptRunError, read_run
 from ...store.sweep import read_manifest
-from ...store.sweep_summary import CONTROLLER_COLUMNS, controller_table, summary_frame
+from ...store.sweep_summary import CONTROLLER_COLUMNS, SWEPT, controller_table, summary_frame
 from .figures import (
     Figure,
     Style,
@@ -130,12 +132,32 @@ def _axis_figure(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, c
     return figure_of(f"rms_vs_{i}", caption, [(None, fig)], f"Max RMS error against {axis}")
 
 
+def _indicator_figures(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, controllers: list[str],
+                       styles: dict[str, Style], i: int) -> list[Figure]:  # fmt: skip
+    """Each indicator of a sliding-mode study (its max over the DOFs) against one swept field."""
+    how = "at each grid value" if grid else "in bins of equal counts (x: the bin's median)"
+    figures = []
+    for name in SWEPT:
+        ind = indicator(name)
+        units = ind.unit(True) if ind.unit(True) == ind.unit(False) else f"{ind.unit(True)} or {ind.unit(False)}"
+        what = f"max {name} over the DOFs [{units}]"
+        fig = axis_panel(frame, axis, unit, grid, controllers, styles, f"max_{name}", what, f"Max {name}")
+        if fig is not None:
+            caption = f"{ind.title}, its max over the DOFs, against {axis}: median per controller {how}, band 25-75 %."
+            figures.append(figure_of(f"{name}_vs_{i}", caption, [(None, fig)], f"Max {name} against {axis}"))
+    return figures
+
+
 def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, controllers: list[str],
-               styles: dict[str, Style]):  # fmt: skip
-    """The max RMS error against one swept field, one line per controller; the x label carries the field's
-    unit when the schema states one (:func:`spacectl.scenario.units.path_unit`), else none."""
+               styles: dict[str, Style], column: str = "max_rms_error",
+               what: str = "max RMS error over the DOFs [m or rad]", title: str = "Max RMS error"):  # fmt: skip
+    """The max RMS error (or another ``column`` of the summary, ``what`` on the y axis) against one swept
+    field, one line per controller; the x label carries the field's unit when the schema states one
+    (:func:`spacectl.scenario.units.path_unit`), else none. None without ok runs that have the column."""
     ok = frame[frame["status"] == Status.OK]
-    if ok.empty:
+    if column in ok:
+        ok = ok[ok[column].notna()]
+    if ok.empty or column not in ok:
         return None
     numeric = frame[axis].map(lambda v: isinstance(v, int | float)).all()
     drawn = [c for c in controllers if not ok[ok["controller"] == c].empty]
@@ -145,7 +167,7 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
         runs = ok[ok["controller"] == c]
         xs, med, lo, hi = [], [], [], []
         for pos, idx in _groups(runs[axis], bool(numeric), grid):
-            y = runs.loc[idx, "max_rms_error"].astype(float)
+            y = runs.loc[idx, column].astype(float)
             if numeric:
                 xs.append(pos)
             else:
@@ -159,10 +181,11 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
         ax.fill_between(xs, lo, hi, alpha=0.2, color=style.color, linewidth=0)
     if not numeric:
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
-    ax.set_yscale("log")
-    log_ticks(ax.yaxis)
-    title = f"Max RMS error against {axis.rsplit('.', 1)[-1]}"
-    return labelled(fig, ax, title, f"{axis} [{unit}]" if unit else axis, "max RMS error over the DOFs [m or rad]")
+    if (ok[column].astype(float) > 0.0).all():  # a log axis shows no 0 (no time at saturation, say)
+        ax.set_yscale("log")
+        log_ticks(ax.yaxis)
+    title = f"{title} against {axis.rsplit('.', 1)[-1]}"
+    return labelled(fig, ax, title, f"{axis} [{unit}]" if unit else axis, what)
 
 
 def _rate_figure(frame: pd.DataFrame, controllers: list[str]) -> Figure | str:
@@ -242,6 +265,8 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         fig = _axis_figure(frame, axis, path_unit(axis, document), axis in man["grid"], controllers, styles, i)
         if fig is not None:
             blocks.append(fig)
+        grid = axis in man["grid"]
+        blocks += _indicator_figures(frame, axis, path_unit(axis, document), grid, controllers, styles, i)
     blocks.append(_rate_figure(frame, controllers))
     bad = frame[frame["status"].isin([Status.DIVERGED.value, Status.ERROR.value, Status.CORRUPT.value])]
     if not bad.empty:

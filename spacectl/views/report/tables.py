@@ -1,7 +1,9 @@
 """The report's tables, as plain data the templates lay out: the Table-4/5-like indicator tables of any
 store (one row per scenario and controller, units in the header, three significant digits, the best per
-column marked among the runs of one scenario, a diverged run as ``diverged at t = ...``) and the paper's
-tables beside ours with the ratio ours / paper.
+column marked among the runs of one scenario, a diverged run as ``diverged at t = ...``), one table of the
+indicators of a sliding-mode study (a column per indicator and unit: its largest value over the DOFs of
+that unit, so that a reader sees at a glance which law chatters, spends energy or saturates; the per-DOF
+values are ``spacectl compare --metric``'s) and the paper's tables beside ours with the ratio ours / paper.
 
 A table never runs past the page: laid out (:meth:`Table.parts`) by ``spacectl compare``'s rule
 (:func:`spacectl.views.compare_text.table_width`, :func:`~spacectl.views.compare_text.split_columns`), it keeps
@@ -14,9 +16,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ...sim.metrics import sci
+from ...sim.metrics import indicator, sci
 from ...store.runs import StoredRun
-from ..compare import METRICS, Comparison, compare, diverged_text, metric_unit
+from ...store.sweep_summary import SWEPT
+from ..compare import METRICS, Comparison, compare, diverged_text, metric_unit, prismatic_dofs, smallest_per_group
 from ..compare_text import split_columns, table_width, text_width
 from ..paper import TABLE4_RMS_ERROR, TABLE5_RMS_INPUT
 from .collect import Collection, ScenarioGroup
@@ -136,7 +139,7 @@ def indicator_tables(collection: Collection) -> list[Table]:
     for group in collection.groups:
         by_dofs.setdefault(tuple(group.dofs), []).extend((group, run) for run in group.runs)
     tables = []
-    for metric in METRICS:
+    for metric in METRICS[:4]:  # Eq. 43 and the error's peak and end, as the paper's Tables 4-5
         for k, (dofs, members) in enumerate(by_dofs.items()):
             c = compare([run for _, run in members], metric)
             labels = {i: [scenario_label(g), run.controller] for i, (g, run) in enumerate(members)}
@@ -152,7 +155,64 @@ def indicator_tables(collection: Collection) -> list[Table]:
                     turned_label="DOF [unit]",
                 )
             )
+    for k, (dofs, members) in enumerate(by_dofs.items()):
+        robot = f" ({len(dofs)} DOFs: {dofs[0]} ... {dofs[-1]})" if len(by_dofs) > 1 else ""
+        tables.append(study_table([run for _, run in members], dofs, robot, k, [scenario_label(g) for g, _ in members]))
     return tables
+
+
+def study_table(runs: list[StoredRun], dofs: tuple[str, ...], robot: str, k: int, scenarios: list[str]) -> Table:
+    """The indicators of a sliding-mode study of ``runs``: per indicator and unit its max over the DOFs of that
+    unit (the DOFs of every unit listed under the table); the smallest per scenario bold, as elsewhere."""
+    prismatic = prismatic_dofs(runs)
+    columns: list[tuple[str, str, list[str]]] = []  # (indicator, unit, its DOFs)
+    for name in SWEPT:
+        by_unit: dict[str, list[str]] = {}
+        for d in dofs:
+            by_unit.setdefault(metric_unit(name, d, prismatic), []).append(d)
+        columns += [(name, unit, members) for unit, members in by_unit.items()]
+    columns = [c for c in columns if any(r.metrics.get(c[0]) for r in runs)]  # input_tv_cmd: runs with F_cmd
+    groups = [(scenarios[i], str(r.provenance.get("scenario_sha256") or "")) for i, r in enumerate(runs)]
+    table: list[list[float | None]] = []
+    for r in runs:
+        ok = r.metrics.get("status") == "ok"
+        table.append([_max_of(r.metrics.get(name), members) if ok else None for name, _, members in columns])
+    marked = [smallest_per_group([row[j] for row in table], groups) for j in range(len(columns))]
+    rows = []
+    for i, r in enumerate(runs):
+        labels = [scenarios[i], r.controller]
+        if r.metrics.get("status") != "ok":
+            rows.append(Row(labels, note=diverged_text(r.metrics.get("diverged_at"))))
+        else:
+            cells = [Cell(NO_VALUES if v is None else sci(v), i in marked[j]) for j, v in enumerate(table[i])]
+            rows.append(Row(labels, cells))
+    lengths = [d for d in dofs if metric_unit("rms_error", d, prismatic) == "m"]
+    turns = [d for d in dofs if d not in lengths]
+    where = "; ".join(
+        f"{what} {', '.join(members)}" for what, members in (("lengths:", lengths), ("rotations:", turns)) if members
+    )
+    settings = {(r.metrics.get("chattering_hz"), r.metrics.get("settled_after")) for r in runs} - {(None, None)}
+    chosen = "; ".join(f"f_c {hz:g} Hz, settled after {after:g} s" for hz, after in sorted(settings, key=str))
+    return Table(
+        title=f"Indicators of a sliding-mode study, max over the DOFs{robot}",
+        caption=(
+            "Each column is the largest value over the DOFs of its unit (the DOFs that are " + where + "; a unit"
+            " of 1 or s: every DOF); "
+            + "; ".join(f"{n}: {indicator(n).title}" for n in dict.fromkeys(c[0] for c in columns))
+            + f". Computed with {chosen or 'the defaults'}. "
+            "Bold: the smallest among the runs of one scenario; per DOF: spacectl compare --metric <name>."
+        ),
+        label_headers=["scenario", "controller"],
+        headers=[f"{name} [{unit}]" for name, unit, _ in columns],
+        rows=rows,
+        anchor=f"table-study-{k}",
+        turned_label="indicator [unit]",
+    )
+
+
+def _max_of(values: dict[str, float] | None, dofs: list[str]) -> float | None:
+    found = [values[d] for d in dofs if values and d in values]
+    return max(found) if found else None
 
 
 def beside_paper(collection: Collection, metric: str) -> Table | None:
