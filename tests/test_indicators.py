@@ -22,6 +22,7 @@ from spacectl.sim.metrics import (
     indicator_settings,
     metrics,
 )
+from spacectl.sim.result import RunResult
 from spacectl.store.runs import read_metrics, read_timeseries, write_run
 
 REPO = Path(__file__).resolve().parents[1]
@@ -85,6 +86,35 @@ def test_time_at_saturation_counts_the_held_values_at_the_bound() -> None:
     assert metrics(run_of(F)).saturated_time["arm1_j1"] == 0.0  # no actuator bound: never saturated
 
 
+@dataclasses.dataclass(frozen=True)
+class WithCommand(RunResult):
+    """A run that records what the law asked for apart from what the plant received (an actuators section)."""
+
+    F_cmd: np.ndarray | None = None
+
+
+def test_commanded_input_has_its_own_total_variation() -> None:
+    """A law that chatters (+-1 each period) behind an actuator that passes its mean (0): the commanded
+    input's TV is 2 per period, the applied input's 0; a run without F_cmd has no input_tv_cmd."""
+    applied = run_of(np.zeros_like(T_K))
+    command = (-1.0) ** np.arange(len(T_K))
+    m = metrics(WithCommand(**{f.name: getattr(applied, f.name) for f in dataclasses.fields(applied)},
+                            F_cmd=command.reshape(-1, 1)))  # fmt: skip
+    assert m.input_tv_cmd["arm1_j1"] == pytest.approx(2.0 / DELTA, rel=1e-12)
+    assert m.input_tv["arm1_j1"] == 0.0
+    assert metrics(applied).input_tv_cmd is None
+
+
+def test_saturation_is_read_from_the_stored_document(tmp_path: Path) -> None:
+    """actuators.f_max of the document stored with the run, one bound for every DOF."""
+    run = fake_run(n=120)
+    doc = {**DOC, "simulation": {"duration": 0.119}, "actuators": {"f_max": 1.0}}
+    m = read_metrics(write_run(tmp_path, "synthetic", "ctl", run, doc, prov()))
+    for j, d in enumerate(run.dof_names):
+        assert m["saturated_time"][d] == run.period * sum(1 for x in run.F[:-1, j] if abs(x) >= 1.0)
+    assert max(m["saturated_time"].values()) > 0.0
+
+
 def test_settled_rms_error_starts_at_settled_after() -> None:
     e = np.where(T_K < 0.5, 1.0, 0.1 * np.cos(2 * np.pi * 2.0 * T_K))
     m = metrics(run_of(np.zeros_like(T_K), e), IndicatorSettings(settled_after=0.5))
@@ -102,7 +132,7 @@ def test_defaults() -> None:
     assert indicator_settings(short) == IndicatorSettings(10.0, 3.0, None)
     paper = {"trajectory": {"duration": 10.0}, "simulation": {"duration": 10.0}}
     assert indicator_settings(paper).settled_after == 5.0
-    set_here = {**paper, "indicators": {"chattering_hz": 25.0, "settled_after": 2.0}, "actuators": {"saturation": 4}}
+    set_here = {**paper, "indicators": {"chattering_hz": 25.0, "settled_after": 2.0}, "actuators": {"f_max": 4}}
     assert indicator_settings(set_here) == IndicatorSettings(25.0, 2.0, 4)
     m = metrics(run_of(np.zeros_like(T_K)))  # no settings at all: the second half of the run
     assert (m.chattering_hz, m.settled_after) == (10.0, T / 2)
@@ -171,7 +201,7 @@ def test_stored_paper_run_matches_its_series(cli: Cli, tmp_path: Path) -> None:
     assert_stored_indicators(run_dir, list(m["rms_error"]))
     listed = cli("compare", run_dir, "--metric", "input_hf_power", "--format", "json")
     assert listed.exit_code == 0, listed.output
-    assert json.loads(listed.stdout)["rows"][0]["values"] == m["input_hf_power"]
+    assert json.loads(listed.stdout)["runs"][0]["values"] == m["input_hf_power"]
 
 
 @pytest.mark.parametrize(

@@ -51,7 +51,7 @@ def _indicator_lines() -> list[str]:
     lines = [f"  {r[0].ljust(widths[0])}  {r[1].ljust(widths[1])}  {r[2]}" for r in rows]
     lines.append(
         "  chattering_hz and settled_after: the scenario's indicators section (above); saturated_time: |F_i| >="
-        " actuators.saturation, 0 s without it. spacectl.sim.metrics says exactly how each is computed."
+        " actuators.f_max, 0 s without it. spacectl.sim.metrics says exactly how each is computed."
     )
     return lines
 

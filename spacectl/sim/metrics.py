@@ -16,7 +16,7 @@ exactly, and the indicators of the input are of that held signal:
 - ``input_energy``: E_i = int_0^T F_i^2 dt = delta sum_{k=0}^{N_S-2} F_i[k]^2 (N^2 s);
 - ``peak_input``: max_k |F_i[k]|;
 - ``saturated_time``: delta times the number of k <= N_S-2 with |F_i[k]| >= F_max,i (s): the time the
-  held input spent at the actuator's bound (``actuators.saturation``; none: 0 s);
+  held input spent at the actuator's bound (``actuators.f_max``; none: 0 s);
 - ``rms_error_settled``: Eq. 43a over the samples with t_k >= ``indicators.settled_after`` (the final sample
   alone if none is).
 
@@ -123,10 +123,11 @@ class IndicatorSettings:
 
 def indicator_settings(document: Mapping[str, Any]) -> IndicatorSettings:
     """The settings of a resolved scenario document: its ``indicators:`` section (``chattering_hz``,
-    ``settled_after``) and its actuators' bound (``actuators.saturation``). ``settled_after`` defaults to the
-    end of the reference's motion t_f when it ends within the first half of the run (the error then is the
-    steady state under the disturbances), else to half the run (the paper's t_f is its whole 10 s: the second
-    half, past the reaching phase of its laws, which lasts about 1/Lambda = 0.2 s)."""
+    ``settled_after``) and its actuators' bound (``actuators.f_max``, else ``actuators.saturation``).
+    ``settled_after`` defaults to the end of the reference's motion t_f when it ends within the first half of
+    the run (the error then is the steady state under the disturbances), else to half the run (the paper's t_f
+    is its whole 10 s: the second half, past the reaching phase of its laws, which lasts about 1/Lambda =
+    0.2 s)."""
     section = document.get("indicators") or {}
     settled = section.get("settled_after")
     if settled is None:
@@ -134,7 +135,8 @@ def indicator_settings(document: Mapping[str, Any]) -> IndicatorSettings:
         t_f = (document.get("trajectory") or {}).get("duration")
         if duration is not None:
             settled = 0.5 * float(duration) if t_f is None else min(float(t_f), 0.5 * float(duration))
-    saturation = (document.get("actuators") or {}).get("saturation")
+    actuators = document.get("actuators") or {}
+    saturation = actuators.get("f_max", actuators.get("saturation"))  # hw's name, the contract's
     hz = section.get("chattering_hz")
     return IndicatorSettings(
         chattering_hz=DEFAULT_CHATTERING_HZ if hz is None else float(hz),
@@ -217,7 +219,7 @@ def _bounds(saturation: object, names: Sequence[str]) -> np.ndarray:
         return np.full(len(names), float(saturation))
     values = [np.inf if v is None else float(v) for v in saturation]  # type: ignore[union-attr]
     if len(values) != len(names):
-        raise ValueError(f"actuators.saturation: {len(values)} values for {len(names)} DOFs")
+        raise ValueError(f"actuators.f_max: {len(values)} values for {len(names)} DOFs")
     return np.array(values)
 
 
@@ -311,7 +313,9 @@ def metrics(run: RunResult, settings: IndicatorSettings | None = None) -> Metric
     settled = run.t >= settled_after
     if not settled.any():
         settled[-1:] = True  # the final sample at least
-    F_cmd = getattr(run, "F_cmd", None)
+    F_cmd = getattr(run, "F_cmd", None)  # what the law asked for, where actuators stand between it and F
+    if F_cmd is not None and np.shape(F_cmd) != np.shape(run.F):
+        F_cmd = None
     return Metrics(
         scenario=run.scenario,
         controller=run.controller,
