@@ -5,6 +5,7 @@ independent computation on a synthetic series and on a stored run of the paper r
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import math
@@ -15,6 +16,7 @@ import pytest
 from support.cli import Cli
 from support.fake_runs import DOC, fake_run, prov
 
+from spacectl.files.errors import SpacectlFileError
 from spacectl.sim.metrics import (
     DEFAULT_CHATTERING_HZ,
     INDICATORS,
@@ -23,7 +25,9 @@ from spacectl.sim.metrics import (
     metrics,
 )
 from spacectl.sim.result import RunResult
-from spacectl.store.runs import read_metrics, read_timeseries, write_run
+from spacectl.store.runs import StoredRun, iter_runs, read_metrics, read_timeseries, write_run
+from spacectl.views.baseline import LATER, Tolerances, make_baseline, read_baseline, write_baseline
+from spacectl.views.check import check
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_A = REPO / "scenarios" / "paper" / "case_a.yaml"
@@ -223,3 +227,47 @@ def test_indicators_section_problems_are_located(
     line = result.stderr.strip()
     assert line.startswith(f"{path}:4:{column}: {message}"), line
     assert len(result.stderr.splitlines()) == 1
+
+
+def _stored_runs(root: Path) -> list:
+    """Two ok runs and a diverged one, stored with every indicator."""
+    write_run(root, "synthetic", "a", fake_run(n=120), DOC, prov())
+    write_run(root, "synthetic", "b", dataclasses.replace(fake_run(n=120), controller="b"), DOC, prov())
+    write_run(root, "synthetic", "c", fake_run(n=12, diverged_at=0.011), DOC, prov())
+    return list(iter_runs(root))
+
+
+def test_a_baseline_holds_the_indicators_and_check_compares_them(tmp_path: Path) -> None:
+    """Runs that have every indicator make a baseline with its later section, read back value for value; a
+    moved input_tv fails the check; a baseline without the section (as committed before it) checks Eq. 43's
+    values alone, so the new indicators cannot fail it."""
+    runs = _stored_runs(tmp_path / "store")
+    document = make_baseline(runs, Tolerances(), "test")
+    assert document["later"]["columns"] == list(LATER) and list(document)[-1] == "later"
+    path = tmp_path / "b.json"
+    write_baseline(path, document)
+    baseline = read_baseline(path)
+    stored = {f"{r.scenario}/{r.controller}": r.metrics for r in runs}
+    for label, run in baseline.runs.items():
+        for name in LATER:
+            assert (run.metrics or {}).get(name) == stored[label][name], (label, name)
+    assert check(baseline, runs).passed
+    moved = copy.deepcopy(runs[0].metrics)
+    moved["input_tv"]["arm1_j1"] *= 1.001
+    result = check(baseline, [StoredRun(runs[0].path, moved, runs[0].provenance), *runs[1:]])
+    assert [(d.metric, d.dof) for d in result.drifts] == [("input_tv", "arm1_j1")]
+    old = {k: v for k, v in document.items() if k != "later"}
+    old["size"] = {**old["size"], "values": document["size"]["values"] - 2 * len(LATER) * len(fake_run().dof_names)}
+    write_baseline(path, old)
+    assert check(read_baseline(path), [StoredRun(runs[0].path, moved, runs[0].provenance), *runs[1:]]).passed
+
+
+def test_a_later_section_that_disagrees_with_its_runs_is_located(tmp_path: Path) -> None:
+    document = make_baseline(_stored_runs(tmp_path / "store"), Tolerances(), "test")
+    document["later"]["runs"][0][3] = document["later"]["runs"][0][3][:2]  # input_tv of 2 DOFs for 5
+    path = tmp_path / "b.json"
+    write_baseline(path, document)
+    with pytest.raises(SpacectlFileError) as info:
+        read_baseline(path)
+    problems = str(info.value).splitlines()
+    assert any(": later.runs.0.3: run synthetic/a: input_tv needs 5 values (got 2)" in p for p in problems), problems

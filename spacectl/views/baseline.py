@@ -11,13 +11,18 @@ Format 2 (written now) is one JSON object, laid out so that 100,000 runs stay a 
      "provenance": [{"spacectl_version", "git_commit", "git_dirty", "robot_sha256"}, ...],   distinct ones
      "scenarios": {"base": <a resolved scenario document>,
                    "variants": [{"sha256": ..., "set": [[path, value], ...], "unset": [path, ...]}, ...]},
-     "runs": [["case_a/ctc", "ok", null, 40001, 0, 0, 2, [rms_error...], ..., [momentum_drift...]], ...]}
+     "runs": [["case_a/ctc", "ok", null, 40001, 0, 0, 2, [rms_error...], ..., [momentum_drift...]], ...],
+     "later": {"columns": [<LATER>], "runs": [[[rms_error_settled...], ...], ...]}}   optional, last
 
 one row per run (``columns``), its values in the order of its layout's keys (null for a diverged run); each
 distinct scenario is kept once, as the fields (paths of keys and list indices, as ``--set`` writes them)
 where its resolved document differs from the base's, so that ``spacectl check`` can say which field of a
-run's scenario changed since the baseline. The file may be at most :func:`byte_limit` of its declared size
-(bounded by :data:`MAX_RUNS`, :data:`MAX_BYTES`); the counts must be those declared.
+run's scenario changed since the baseline. ``later`` holds the indicators added after the format
+(:data:`LATER`: those of a sliding-mode study, :mod:`spacectl.sim.metrics`), one row per run in the order of
+``runs``, each value list in its run's layout's DOF order (null for a diverged run); a baseline written from
+runs that all have them has it, one without it (``baselines/paper.json`` as committed before them) checks
+Eq. 43's alone. The file may be at most :func:`byte_limit` of its declared size (bounded by
+:data:`MAX_RUNS`, :data:`MAX_BYTES`); the counts must be those declared.
 
 Format 1 (the first ``baselines/paper.json``: a mapping of runs, no scenario documents) is still read, from
 at most 1 MiB.
@@ -51,6 +56,7 @@ __all__ = [
     "DEFAULT_TIME_ATOL",
     "DEFAULT_WHY",
     "FORMAT",
+    "LATER",
     "MAX_BYTES",
     "MAX_RUNS",
     "METRICS",
@@ -74,10 +80,16 @@ __all__ = [
 ]
 
 FORMAT = 2
-MetricName = Literal["rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"]
-METRICS: tuple[str, ...] = get_args(MetricName)
-"""The per-DOF indicators of ``metrics.json`` a baseline holds (momentum_drift: ``linear``, ``angular``)."""
-COLUMNS = ("run", "status", "diverged_at", "samples", "layout", "provenance", "scenario", *METRICS)
+CoreName = Literal["rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"]
+LaterName = Literal["rms_error_settled", "peak_input", "input_energy", "input_tv", "input_hf_power", "saturated_time"]
+MetricName = CoreName | LaterName
+CORE: tuple[str, ...] = get_args(CoreName)
+"""The per-DOF indicators of ``metrics.json`` a baseline's rows hold (momentum_drift: ``linear``, ``angular``)."""
+LATER: tuple[str, ...] = get_args(LaterName)
+"""The indicators of a sliding-mode study a baseline holds in its ``later`` section (per DOF; input_tv_cmd,
+which only some runs have, is not kept)."""
+METRICS: tuple[str, ...] = (*CORE, *LATER)
+COLUMNS = ("run", "status", "diverged_at", "samples", "layout", "provenance", "scenario", *CORE)
 
 DEFAULT_RTOL = 1e-6
 DEFAULT_ATOL = 1e-12
@@ -300,6 +312,8 @@ def make_baseline(runs: Sequence[StoredRun], tolerances: Tolerances, why: str) -
     order: dict[str, int] = {}
     base: Any = None
     rows = []
+    later: list[Any] = []  # the later indicators of each run, kept if every ok run has them all
+    has_later = True
     values = 0
     for label in sorted(by_label):
         run = by_label[label]
@@ -310,15 +324,19 @@ def make_baseline(runs: Sequence[StoredRun], tolerances: Tolerances, why: str) -
             documents[sha], order[sha] = flatten(document), len(order)
             base = document if base is None else base
         ok = m["status"] == Status.OK
+        has_later = has_later and (not ok or all(list(m.get(name) or {}) == list(m["rms_error"]) for name in LATER))
         layout = {"dofs": list(m["rms_error"]), "momentum_drift": list(m["momentum_drift"])} if ok else None
         record = {k: prov.get(k) for k in ("spacectl_version", "git_commit", "git_dirty", "robot_sha256")}
         row: list[Any] = [label, m["status"], m["diverged_at"], m["samples"]]
         row += [None if layout is None else _intern(layouts, layout), _intern(provenances, record)]
         row.append(order[sha] if isinstance(sha, str) else None)
-        for metric in METRICS:
+        for metric in CORE:
             row.append(list(m[metric].values()) if ok else None)
             values += len(m[metric]) if ok else 0
         rows.append(row)
+        later.append([[m[name][d] for d in m["rms_error"]] for name in LATER] if ok and has_later else None)
+    if has_later:
+        values += sum(len(v) for r in later if r is not None for v in r)
     base_fields = flatten(base) if base is not None else {}
     variants = [_variant(sha, fields, base_fields) for sha, fields in documents.items()]
     document = {
@@ -336,6 +354,7 @@ def make_baseline(runs: Sequence[StoredRun], tolerances: Tolerances, why: str) -
         "provenance": [json.loads(k) for k in provenances],
         "scenarios": {"base": base, "variants": variants},
         "runs": rows,
+        **({"later": {"columns": list(LATER), "runs": later}} if has_later else {}),
     }
     baseline_from_document(document)  # what is written reads back
     return document
@@ -361,6 +380,9 @@ def dump_baseline(document: Mapping[str, Any]) -> str:
         comma = "," if i < len(items) - 1 else ""
         if key == "runs":
             body = _lines([_compact(row) for row in value], "  ")
+        elif key == "later":
+            rows = _lines([_compact(row) for row in value["runs"]], "    ")
+            body = "{\n" + f'    "columns": {_compact(value["columns"])},\n    "runs": {rows}\n  }}'
         elif key == "scenarios":
             variants = [_variant_text(v) for v in value["variants"]]
             base = json.dumps(value["base"], indent=2, allow_nan=False, ensure_ascii=False).replace("\n", "\n    ")
@@ -453,6 +475,13 @@ class ScenarioSection(Strict):
     variants: list[Variant] = Field(default_factory=list)
 
 
+class Later(Strict):
+    """The ``later`` section of a format-2 baseline: the indicators added after the format, a row per run."""
+
+    columns: list[LaterName]
+    runs: list[Annotated[list[Values | None], StrictType()] | None]
+
+
 class BaselineFile(Strict):
     """A format-2 baseline file (see the module docstring)."""
 
@@ -465,6 +494,7 @@ class BaselineFile(Strict):
     provenance: list[Provenance2] = Field(default_factory=list)
     scenarios: ScenarioSection = Field(default_factory=ScenarioSection)
     runs: Annotated[list[Row], Field(min_length=1)]
+    later: Later | None = None
 
     def semantic_problems(self) -> list[tuple[tuple[Hashable, ...], str]]:
         """Counts as declared; references in range; values as their layout says; tolerances of what exists."""
@@ -487,6 +517,10 @@ class BaselineFile(Strict):
                 shape = self.layouts[layout]  # type: ignore[index]
                 keys[label] = frozenset(shape.dofs) | frozenset(shape.momentum_drift)
             values += sum(len(v) for v in metrics if v is not None)
+        if self.later is not None:
+            later_problems, later_values = _later_problems(self)
+            problems += later_problems
+            values += later_values
         declared = self.size
         counts = {"runs": len(self.runs), "values": values, "scenarios": len(self.scenarios.variants)}
         counts["fields"] = sum(len(v.set) + len(v.unset) for v in self.scenarios.variants)
@@ -499,6 +533,38 @@ class BaselineFile(Strict):
                 problems.append((("scenarios", "variants", i, "sha256"), "a scenario given twice"))
         problems += [(("tolerances", *loc), m) for loc, m in tolerance_problems(self.tolerances, keys)]
         return problems
+
+
+def _later_problems(doc: BaselineFile) -> tuple[list[tuple[tuple[Hashable, ...], str]], int]:
+    """The ``later`` rows against the runs: one per run, a value list per column (each as long as its run's
+    DOFs) for an ok run, null for a diverged one; and how many values they hold."""
+    later = doc.later
+    assert later is not None
+    problems: list[tuple[tuple[Hashable, ...], str]] = []
+    if len(set(later.columns)) != len(later.columns):
+        problems.append((("later", "columns"), "a column given twice"))
+    if len(later.runs) != len(doc.runs):
+        problems.append((("later", "runs"), f"has {len(later.runs)} rows for the {len(doc.runs)} runs"))
+    values = 0
+    for i, (row, values_row) in enumerate(zip(doc.runs, later.runs, strict=False)):
+        label, status, _, _, layout, *_ = row
+        ok = status == Status.OK and layout is not None and layout < len(doc.layouts)
+        if not ok:
+            if values_row is not None and any(v is not None for v in values_row):
+                problems.append((("later", "runs", i), f"run {label}: a diverged run has no values (null)"))
+            continue
+        if values_row is None or len(values_row) != len(later.columns):
+            got = "null" if values_row is None else len(values_row)
+            problems.append((("later", "runs", i), f"run {label}: needs {len(later.columns)} columns (got {got})"))
+            continue
+        dofs = doc.layouts[layout].dofs  # type: ignore[index]
+        for j, (name, v) in enumerate(zip(later.columns, values_row, strict=True)):
+            if v is None or len(v) != len(dofs):
+                got = "null" if v is None else len(v)
+                problems.append((("later", "runs", i, j), f"run {label}: {name} needs {len(dofs)} values (got {got})"))
+            else:
+                values += len(v)
+    return problems, values
 
 
 def _row_problems(doc: BaselineFile, i: int, row: tuple) -> list[tuple[tuple[Hashable, ...], str]]:
@@ -521,7 +587,7 @@ def _row_problems(doc: BaselineFile, i: int, row: tuple) -> list[tuple[tuple[Has
     if layout is None or layout >= len(doc.layouts):
         return [*problems, (("runs", i, 4), f"run {label}: an ok run needs a layout of the {len(doc.layouts)}")]
     shape = doc.layouts[layout]
-    for j, (metric, values) in enumerate(zip(METRICS, metrics, strict=True)):
+    for j, (metric, values) in enumerate(zip(CORE, metrics, strict=True)):
         wanted = shape.momentum_drift if metric == "momentum_drift" else shape.dofs
         if values is None or len(values) != len(wanted):
             got = "null" if values is None else len(values)
@@ -595,14 +661,18 @@ def _from_file(doc: BaselineFile, located: JsonLocated, shown: str) -> Baseline:
     provenance = [p.model_dump() for p in doc.provenance]
     variants = doc.scenarios.variants
     runs: dict[str, BaselineRun] = {}
-    for label, status, at, samples, layout, prov, scenario, *metrics in doc.runs:
+    later = doc.later.runs if doc.later is not None else [None] * len(doc.runs)
+    columns = doc.later.columns if doc.later is not None else []
+    for (label, status, at, samples, layout, prov, scenario, *metrics), extra in zip(doc.runs, later, strict=True):
         values = None
         if status == Status.OK:
             shape = doc.layouts[layout]  # type: ignore[index]
             values = {
                 metric: dict(zip(shape.momentum_drift if metric == "momentum_drift" else shape.dofs, v, strict=True))
-                for metric, v in zip(METRICS, metrics, strict=True)
+                for metric, v in zip(CORE, metrics, strict=True)
             }
+            for name, v in zip(columns, extra or [], strict=True):
+                values[name] = dict(zip(shape.dofs, v, strict=True))
         sha = None if scenario is None else variants[scenario].sha256
         record = RunProvenance.model_construct(**provenance[prov], scenario_sha256=sha)
         runs[label] = BaselineRun(status, at, samples, values, record)

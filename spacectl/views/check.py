@@ -348,8 +348,8 @@ def _compare_values(
 ) -> tuple[list[Drift], int]:
     drifts: list[Drift] = []
     compared = 0
-    for metric in METRICS:
-        then_values = (base.metrics or {}).get(metric, {})
+    for metric in [m for m in METRICS if m in (base.metrics or {})]:  # what the baseline holds (LATER: maybe not)
+        then_values = (base.metrics or {})[metric]
         now_values = now.get(metric) or {}
         for dof in [*then_values, *(d for d in now_values if d not in then_values)]:
             key = (label if label in t.runs else None, metric, dof)  # most runs share their tolerances
