@@ -271,3 +271,32 @@ def test_a_later_section_that_disagrees_with_its_runs_is_located(tmp_path: Path)
         read_baseline(path)
     problems = str(info.value).splitlines()
     assert any(": later.runs.0.3: run synthetic/a: input_tv needs 5 values (got 2)" in p for p in problems), problems
+
+
+@pytest.mark.slow
+def test_a_sweep_summary_carries_the_indicators_and_its_report_plots_them(cli: Cli, tmp_path: Path) -> None:
+    """Case C for 0.3 s at two periods of the TDE-SMC: summary.parquet has every indicator per DOF and its max
+    over the DOFs, equal to the runs' metrics.json; the report draws each against the swept period."""
+    import pandas as pd
+
+    (tmp_path / "short.yaml").write_text(
+        f"extends: {REPO / 'scenarios' / 'paper' / 'case_c.yaml'}\nname: case_c_short\nsimulation: {{duration: 0.3}}\n"
+    )
+    (tmp_path / "sweep.yaml").write_text(
+        "name: delta\nscenario: short.yaml\ncontrollers: [tde_smc]\n"
+        "grid:\n  controllers.tde_smc.period: [0.001, 0.002]\n"
+    )
+    ran = cli("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out", "--workers", "1")
+    assert ran.exit_code == 0, ran.output
+    root = tmp_path / "out" / "delta"
+    frame = pd.read_parquet(root / "summary.parquet")
+    assert len(frame) == 2
+    for row in frame.to_dict("records"):
+        m = read_metrics(root / row["sample"] / row["controller"])
+        for name in ("rms_error_settled", "peak_input", "input_energy", "input_tv", "input_hf_power", "saturated_time"):
+            assert row[f"max_{name}"] == max(m[name].values())
+            assert all(row[f"{name}.{d}"] == v for d, v in m[name].items())
+    report = cli("report", root, "-o", tmp_path / "sweep.md")
+    assert report.exit_code == 0, report.output
+    figures = {p.name for p in (tmp_path / "sweep_figures").iterdir()}
+    assert {"input_tv_vs_0.svg", "input_hf_power_vs_0.svg", "saturated_time_vs_0.svg"} <= figures
