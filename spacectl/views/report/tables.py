@@ -157,7 +157,9 @@ def indicator_tables(collection: Collection) -> list[Table]:
             )
     for k, (dofs, members) in enumerate(by_dofs.items()):
         robot = f" ({len(dofs)} DOFs: {dofs[0]} ... {dofs[-1]})" if len(by_dofs) > 1 else ""
-        tables.append(study_table([run for _, run in members], dofs, robot, k, [scenario_label(g) for g, _ in members]))
+        table = study_table([run for _, run in members], dofs, robot, k, [scenario_label(g) for g, _ in members])
+        if table.headers:  # none for runs stored before these indicators
+            tables.append(table)
     return tables
 
 
