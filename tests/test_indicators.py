@@ -28,6 +28,7 @@ from spacectl.sim.result import RunResult
 from spacectl.store.runs import StoredRun, iter_runs, read_metrics, read_timeseries, write_run
 from spacectl.views.baseline import LATER, Tolerances, make_baseline, read_baseline, write_baseline
 from spacectl.views.check import check
+from spacectl.views.compare import compare
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_A = REPO / "scenarios" / "paper" / "case_a.yaml"
@@ -300,3 +301,17 @@ def test_a_sweep_summary_carries_the_indicators_and_its_report_plots_them(cli: C
     assert report.exit_code == 0, report.output
     figures = {p.name for p in (tmp_path / "sweep_figures").iterdir()}
     assert {"input_tv_vs_0.svg", "input_hf_power_vs_0.svg", "saturated_time_vs_0.svg"} <= figures
+
+
+def test_a_run_stored_before_the_indicators_reads_as_not_stored(tmp_path: Path) -> None:
+    """metrics.json without the later indicators (a store made before them) is still a sound run: compare
+    says its values are not stored, rather than calling it diverged."""
+    path = write_run(tmp_path, "synthetic", "ctl", fake_run(), DOC, prov())
+    doc = json.loads((path / "metrics.json").read_text())
+    old = {k: v for k, v in doc.items() if k not in (*LATER, "chattering_hz", "settled_after")}
+    (path / "metrics.json").write_text(json.dumps(old, indent=2) + "\n")
+    [run] = list(iter_runs(tmp_path))
+    assert run.metrics == old
+    [row] = compare([run], "input_tv").rows
+    assert row.values is None and row.status_text() == "not stored"
+    assert compare([run], "rms_error").rows[0].status_text() == "ok"
