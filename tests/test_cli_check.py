@@ -11,7 +11,7 @@ import pytest
 from support.cli import Cli
 
 from spacectl.scenario.load import dump_yaml, resolved_document
-from spacectl.views.baseline import COLUMNS, baseline_from_document
+from spacectl.views.baseline import COLUMNS, LATER, METRICS, baseline_from_document
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -81,13 +81,14 @@ def _edited(baseline: Path, tmp_path: Path, edit) -> Path:
 def test_the_baseline_holds_every_indicator_status_and_provenance(store: Path, baseline: Path) -> None:
     doc = _json(baseline)
     assert list(doc)[:2] == ["format", "size"] and doc["format"] == 2
-    assert doc["size"] == {"runs": 3, "values": 2 * (4 * 9 + 2), "scenarios": 2, "fields": doc["size"]["fields"]}
+    values = 2 * (4 * 9 + 2 + len(LATER) * 9)  # the later indicators too (its later section)
+    assert doc["size"] == {"runs": 3, "values": values, "scenarios": 2, "fields": doc["size"]["fields"]}
     runs = baseline_from_document(doc).runs
     assert list(runs) == ["case_a_ctc_1ms/ctc", "case_b/ctc", "case_b/tde_smc"]
     tde = runs["case_b/tde_smc"]
     stored = _json(store / "case_b" / "tde_smc" / "metrics.json")
     assert tde.metrics == {k: stored[k] for k in tde.metrics}
-    assert set(tde.metrics) == {"rms_error", "rms_input", "peak_error", "final_error", "momentum_drift"}
+    assert set(tde.metrics) == set(METRICS)
     prov = _json(store / "case_b" / "tde_smc" / "provenance.json")
     assert tde.provenance.scenario_sha256 == prov["scenario_sha256"]
     assert tde.provenance.git_commit == prov["git_commit"]
@@ -158,7 +159,8 @@ def test_status_change_missing_and_extra_runs_fail(cli: Cli, store: Path, baseli
         row = _row(doc, "case_b/ctc")
         row[1:5] = ["diverged", 0.01, 11, None]
         row[7:] = [None] * 5
-        doc["size"]["values"] -= 4 * 9 + 2
+        doc["later"]["runs"][doc["runs"].index(row)] = None
+        doc["size"]["values"] -= 4 * 9 + 2 + len(LATER) * 9
 
     result = cli("check", store, "--baseline", _edited(baseline, tmp_path, edit), "--format", "json")
     assert result.exit_code == 1
@@ -325,7 +327,7 @@ def test_a_hostile_dof_name_keeps_junit_valid(cli: Cli, store: Path, tmp_path: P
     shutil.copytree(store, copied)
     metrics = copied / "case_b" / "ctc" / "metrics.json"
     doc = _json(metrics)
-    for key in ("rms_error", "rms_input", "peak_error", "final_error"):
+    for key in (k for k in METRICS if k != "momentum_drift"):  # every per-DOF indicator names the same DOFs
         doc[key] = {(hostile if dof == "arm1_j1" else dof): v for dof, v in doc[key].items()}
     metrics.write_text(json.dumps(doc), encoding="utf-8")
     out = tmp_path / "hostile.json"
