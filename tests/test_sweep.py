@@ -24,6 +24,7 @@ from spacectl.sim.metrics import metrics
 from spacectl.store.provenance import utc_now
 from spacectl.store.runs import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries, tmp_prefix
 from spacectl.store.sweep import MANIFEST, read_manifest
+from spacectl.store.sweep_summary import SWEPT
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -161,15 +162,18 @@ def test_sweep_store_summary_and_report(cli: Cli, tmp_path: Path) -> None:
     report = tmp_path / "report.html"
     assert cli("report", root, "-o", report).exit_code == 0
     page = report.read_text()
-    assert page.count("<figure") == 3  # box plots, RMS vs the period, failure rates, inline: nothing external
-    assert page.count("<svg") == 4 + 1 + 1  # the box plots: a panel per DOF group
+    # box plots, RMS vs the period, each indicator of a sliding-mode study but input_tv_cmd (no actuators) vs the
+    # period, failure rates, inline: nothing external
+    assert page.count("<figure") == 3 + len(SWEPT) - 1
+    assert page.count("<svg") == 4 + 1 + len(SWEPT) - 1 + 1  # the box plots: a panel per DOF group
     assert "diverged" in page and "src=" not in page and 'href="http' not in page
     assert "No run diverged or failed" not in page
     md = tmp_path / "report.md"
     assert cli("report", root, "-o", md).exit_code == 0
     figures = tmp_path / "report_figures"
     boxes = {f"rms_box_{g}.svg" for g in ("base_position", "base_attitude", "arm1_joints", "arm2_joints")}
-    assert {p.name for p in figures.iterdir()} == {*boxes, "rms_vs_0.svg", "failure_rate.svg"}
+    indicators = {f"{name}_vs_0.svg" for name in SWEPT if name != "input_tv_cmd"}
+    assert {p.name for p in figures.iterdir()} == {*boxes, "rms_vs_0.svg", *indicators, "failure_rate.svg"}
     assert "](report_figures/rms_box_base_position.svg)" in md.read_text()
     assert ">controllers.ctc.period [s]<" in (figures / "rms_vs_0.svg").read_text()  # the schema's unit
     assert ">RMS error [m]<" in (figures / "rms_box_base_position.svg").read_text()
