@@ -29,6 +29,7 @@ from ..schema.scenario import ActuatorSpec, DisturbanceSpec, GoalSpec, PayloadBo
 from ..sim import disturbances as dist
 from ..sim.actuators import ActuatorModel, peak_at_rest
 from ..sim.limits import noise_problems, position_problems, run_problems
+from ..sim.metrics import indicator_problems
 from ..sim.sensors import SensorModel
 from ..sim.trajectory import QuinticReference
 
@@ -91,6 +92,7 @@ def resolve(spec: ScenarioFile, robot: Robot, robot_file: RobotFile) -> tuple[Sc
     controllers = {} if spec.controllers is None else _controllers(spec, nominal, problems, q0)
     if spec.simulation is not None and spec.trajectory is not None:
         problems += run_problems(spec, {name: c.period for name, c in controllers.items()}, robot.nq, robot.nv)
+        problems += indicator_problems(spec, {name: c.period for name, c in controllers.items()})
     periods = {name: c.period for name, c in controllers.items()}
     sensors = None if spec.sensors is None else _sensors(spec.sensors, robot, periods, problems)
     actuators = None if spec.actuators is None else _actuators(spec, robot, periods, q0, disturbance, problems)
