@@ -24,7 +24,6 @@ from spacectl.sim.metrics import (
     indicator_settings,
     metrics,
 )
-from spacectl.sim.result import RunResult
 from spacectl.store.runs import StoredRun, iter_runs, read_metrics, read_timeseries, write_run
 from spacectl.views.baseline import LATER, Tolerances, make_baseline, read_baseline, write_baseline
 from spacectl.views.check import check
@@ -91,20 +90,12 @@ def test_time_at_saturation_counts_the_held_values_at_the_bound() -> None:
     assert metrics(run_of(F)).saturated_time["arm1_j1"] == 0.0  # no actuator bound: never saturated
 
 
-@dataclasses.dataclass(frozen=True)
-class WithCommand(RunResult):
-    """A run that records what the law asked for apart from what the plant received (an actuators section)."""
-
-    F_cmd: np.ndarray | None = None
-
-
 def test_commanded_input_has_its_own_total_variation() -> None:
     """A law that chatters (+-1 each period) behind an actuator that passes its mean (0): the commanded
     input's TV is 2 per period, the applied input's 0; a run without F_cmd has no input_tv_cmd."""
     applied = run_of(np.zeros_like(T_K))
     command = (-1.0) ** np.arange(len(T_K))
-    m = metrics(WithCommand(**{f.name: getattr(applied, f.name) for f in dataclasses.fields(applied)},
-                            F_cmd=command.reshape(-1, 1)))  # fmt: skip
+    m = metrics(dataclasses.replace(applied, F_cmd=command.reshape(-1, 1)))  # RunResult.F_cmd: an actuators run
     assert m.input_tv_cmd["arm1_j1"] == pytest.approx(2.0 / DELTA, rel=1e-12)
     assert m.input_tv["arm1_j1"] == 0.0
     assert metrics(applied).input_tv_cmd is None
