@@ -27,7 +27,16 @@ from spacectl.schema.units import field_unit
 
 REPO = Path(__file__).resolve().parents[1]
 CASE_D = REPO / "scenarios" / "paper" / "case_d.yaml"
-WRITERS = ("show", "urdf", "mjcf", "baseline", "report", "run", "sweep")  # every command that writes a file or store
+WRITERS = (
+    "show",
+    "urdf",
+    "mjcf",
+    "baseline",
+    "report",
+    "run",
+    "sweep",
+    "bench-law",
+)  # every command that writes a file or store
 WIDTH = {"COLUMNS": "100"}  # the help as a 100-column terminal shows it
 
 

@@ -4,9 +4,9 @@
 (0 success, 1 a run failed or an unexpected internal error, 2 invalid input, 3 a run already stored, 128 +
 signal interrupted); each command module registers its commands on it: :mod:`~spacectl.cli.files`
 (validate, show, list, schema, urdf, mjcf, import), :mod:`~spacectl.cli.runs` (run, compare, report),
-:mod:`~spacectl.cli.sweep` (sweep), :mod:`~spacectl.cli.check` (baseline, check) and
-:mod:`~spacectl.cli.examples` (examples); :mod:`~spacectl.cli.shipped` lets every file argument be a shipped
-name (``paper:case_c``). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
+:mod:`~spacectl.cli.sweep` (sweep), :mod:`~spacectl.cli.check` (baseline, check), :mod:`~spacectl.cli.bench`
+(bench-law) and :mod:`~spacectl.cli.examples` (examples); :mod:`~spacectl.cli.shipped` lets every file
+argument be a shipped name (``paper:case_c``). ``SPACECTL_DEBUG=1`` shows tracebacks of internal errors.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from .app import app, show_file_warnings
 
 # Each module registers its commands on app; the order of the imports is their order in --help.
 # isort: off
-from . import files, runs, sweep, check, examples  # noqa: F401
+from . import files, runs, sweep, check, bench, examples  # noqa: F401
 # isort: on
 
 __all__ = ["app", "main"]
