@@ -76,6 +76,15 @@ def test_bench_law_json_fields(cli: Cli, tmp_path: Path) -> None:
     assert accuracy["ctc"] is None and accuracy["tde_smc"]["same_scenario"] is True
     stored = json.loads((store / "case_c" / "tde_smc" / "metrics.json").read_text())
     assert accuracy["tde_smc"]["max_rms_error"] == max(stored["rms_error"].values())
+    report = tmp_path / "report.md"
+    ran = cli.process("report", store, "-o", report, "--law-cost", out)
+    assert ran.exit_code == 0, ran.output
+    page = report.read_text()
+    assert "### Cost of each law: case_c" in page
+    row = next(line for line in page.splitlines() if line.startswith("| tde_smc | tde_smc | 1 ms |"))
+    assert (
+        f"{doc['controllers'][2]['law']['median_ns']:.0f}" in row and f"{max(stored['rms_error'].values()):.3e}" in row
+    )
     text = cli.process("bench-law", "paper:case_c", *SHORT, "-c", "tde_smc", env={"COLUMNS": "200"})
     assert text.exit_code == 0 and "tde_smc" in text.stdout and "ctc_smc" not in text.stdout, text.output
 
@@ -95,3 +104,17 @@ def test_bad_input_exits_2_with_one_line(cli: Cli, tmp_path: Path, args: tuple[s
     assert ran.exit_code == 2, ran.output
     assert says in ran.stderr and "Traceback" not in ran.stderr
     assert not (tmp_path / "cost.json").exists()
+
+
+@pytest.mark.slow
+def test_report_refuses_a_file_that_is_no_bench_law_json(cli: Cli, tmp_path: Path) -> None:
+    store = tmp_path / "runs"
+    assert cli("run", "paper:case_c", "-c", "tde_smc", "--set", "simulation.duration=0.01", "-o", store).exit_code == 0
+    other = tmp_path / "metrics.json"
+    other.write_text((store / "case_c" / "tde_smc" / "metrics.json").read_text())
+    broken = tmp_path / "broken.json"
+    broken.write_text('{"format": "spacectl-bench-law",\n "controllers": [}')
+    for path, says in ((other, "not a bench-law JSON file"), (broken, f"{broken}:2:")):
+        ran = cli.process("report", store, "-o", tmp_path / "r.md", "--law-cost", path)
+        assert ran.exit_code == 2 and says in ran.stderr and len(ran.stderr.splitlines()) == 1, ran.output
+        assert not (tmp_path / "r.md").exists()

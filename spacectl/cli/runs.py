@@ -291,6 +291,15 @@ def report(
             show_default=False,
         ),
     ] = None,
+    law_cost: Annotated[
+        list[Path] | None,
+        typer.Option(
+            "--law-cost",
+            metavar="FILE",
+            help="A spacectl bench-law JSON file (repeatable): a 'Cost of each law' table beside the accuracy.",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """`spacectl report`: :func:`spacectl.views.report.write_report`, or :mod:`spacectl.views.report.sweep` for a sweep
     store (help text: _REPORT_HELP)."""
@@ -309,8 +318,9 @@ def report(
                 raise ReportError(f"{path}: no such run or store")
         limit = {} if max_runs is None else {"max_runs": max_runs}
         written = write_report(
-            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True), **limit
-        )
+            runs, out, kind, title=title, skip_broken=skip_broken, skipped=lambda b: say_broken([b], True),
+            law_cost=law_cost or [], **limit,
+        )  # fmt: skip
     except BrokenRunsError as exc:
         say_broken(exc.broken, skip_broken=False)
         raise typer.Exit(Exit.BROKEN) from None

@@ -23,6 +23,7 @@ from ...files.fileio import replacing_dir, write_text_atomic
 from ...store.runs import BrokenRun
 from .collect import MAX_RUNS, Collection, ReportError, ScenarioGroup, collect
 from .figures import Figure, Style, controller_styles, scenario_figures
+from .lawcost import law_cost_tables, read_law_costs
 from .paper_section import DOC, paper_section
 from .settings import ABSENT, Section, differences, plant_against_model, scenario_settings
 from .tables import Cell, Row, Table, indicator_tables
@@ -246,16 +247,20 @@ def write_report(
     skip_broken: bool = False,
     skipped: Callable[[BrokenRun], None] = lambda _broken: None,
     max_runs: int = MAX_RUNS,
+    law_cost: Sequence[str | os.PathLike[str]] = (),
 ) -> list[Path]:
     """Collect the runs under ``paths`` and write the report to ``out``; returns the paths written. Broken
     runs raise :class:`~spacectl.views.report.collect.BrokenRunsError` before anything is written, unless
     ``skip_broken`` (then the report names them, and ``skipped`` is told each); more than ``max_runs`` runs
-    raise :class:`~spacectl.views.report.collect.TooManyRunsError`, before any time series is read."""
+    raise :class:`~spacectl.views.report.collect.TooManyRunsError`, before any time series is read. ``law_cost``:
+    bench-law JSON files, each a "Cost of each law" table beside the indicator tables."""
     out = Path(out)
     kind = kind or report_format(out)
+    costs = read_law_costs(law_cost)
     collection = collect(paths, scenarios_dir, skip_broken, max_runs)
     for broken in collection.broken:
         skipped(broken)
     context = build_context(collection, title)
+    context["tables"] = [*context["tables"], *law_cost_tables(costs, collection)]
     written = write_pages(out, kind, context)
     return written if kind == "html" else [out, out.with_name(f"{out.stem}_figures")]
