@@ -118,3 +118,18 @@ def test_report_refuses_a_file_that_is_no_bench_law_json(cli: Cli, tmp_path: Pat
         ran = cli.process("report", store, "-o", tmp_path / "r.md", "--law-cost", path)
         assert ran.exit_code == 2 and says in ran.stderr and len(ran.stderr.splitlines()) == 1, ran.output
         assert not (tmp_path / "r.md").exists()
+
+
+def _doc(**law_ns: float) -> dict:
+    rows = [
+        {"controller": name, "type": name, "law": {"median_ns": ns}, "law_share": 0.1} for name, ns in law_ns.items()
+    ]
+    return {"controllers": rows}
+
+
+def test_the_efficiency_claim_is_judged_on_the_file() -> None:
+    from spacectl.views.report.lawcost import efficiency
+
+    assert "): holds." in efficiency(_doc(tde_smc=900.0, ctc=2000.0, ctc_smc=2500.0))
+    assert "does not hold" in efficiency(_doc(tde_smc=2100.0, ctc=2000.0, ctc_smc=2500.0))
+    assert efficiency(_doc(ctc=2000.0, ctc_smc=2500.0)) is None

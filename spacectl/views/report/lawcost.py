@@ -52,7 +52,28 @@ def law_cost_tables(docs: Sequence[dict], collection: Collection) -> list[Table]
             c["accuracy"] = stored.get(c["controller"], c.get("accuracy"))
         rows = [Row([row[0]], [Cell(text) for text in row[1:]]) for row in cost_rows(doc)]
         title = f"Cost of each law: {doc['scenario']}"
-        tables.append(
-            Table(title, cost_note(doc), [COLUMNS[0]], list(COLUMNS[1:]), rows, anchor=f"cost-{doc['scenario']}")
-        )
+        caption = " ".join(filter(None, (cost_note(doc), efficiency(doc))))
+        tables.append(Table(title, caption, [COLUMNS[0]], list(COLUMNS[1:]), rows, anchor=f"cost-{doc['scenario']}"))
     return tables
+
+
+def efficiency(doc: dict) -> str | None:
+    """The paper's efficiency claim judged on a bench-law document: every TDE-SMC law cheaper per call (median)
+    than every CTC and CTC-SMC one; None without a TDE-SMC and a model-based law to weigh it against."""
+    tde = [c for c in doc["controllers"] if c["type"] == "tde_smc"]
+    model_based = [c for c in doc["controllers"] if c["type"] in ("ctc", "ctc_smc")]
+    if not tde or not model_based:
+        return None
+    holds = max(c["law"]["median_ns"] for c in tde) < min(c["law"]["median_ns"] for c in model_based)
+    figures = ", ".join(f"{c['controller']} {c['law']['median_ns']:.0f} ns" for c in [*tde, *model_based])
+    shares = ", ".join(f"{c['controller']} {100 * c['law_share']:.1f} %" for c in [*tde, *model_based])
+    plant = (
+        "The plant, not the law, takes most of a simulated step"
+        if all(c["law_share"] < 0.5 for c in [*tde, *model_based])
+        else "The law's share of a simulated step"
+    )
+    return (
+        f'The paper\'s claim that the TDE-SMC is "simpler and more efficient" than the model-based laws, on these '
+        f"figures (the law's median time per call: {figures}): {'holds' if holds else 'does not hold'}. {plant} "
+        f"(the law's share: {shares})."
+    )
