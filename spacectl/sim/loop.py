@@ -25,7 +25,6 @@ import threading
 import time
 from collections.abc import Callable
 from pathlib import Path
-from types import ModuleType
 
 import numba
 import numpy as np
@@ -131,31 +130,18 @@ def loop_for(law: Callable) -> Callable:
     with _LOOPS_LOCK:
         loop = _LOOPS.get(law)
         if loop is None:
+            where = import_path(law) if is_jitted(law) else None
             loop = functools.partial(_run if is_jitted(law) else _run.py_func, law)
-            generated = law_module(law, _run, _LOOP_SOURCE, "loop")
-            if generated is not None:
-                loop = generated.run
+            if where is not None:
+                module, name = where
+                params = ", ".join(list(inspect.signature(_run.py_func).parameters)[1:])
+                digest = _law_digest(law)
+                source = _LOOP_SOURCE.format(module=module, name=name, params=params, digest=digest)
+                stem = re.sub(r"\W", "_", f"loop_{module}_{name}_{digest}")
+                with contextlib.suppress(OSError):  # a cache folder that cannot be written: compiled per process
+                    loop = generated_module(stem, source).run
             _LOOPS[law] = loop
         return loop
-
-
-def law_module(law: Callable, kernel: Callable, template: str, prefix: str) -> ModuleType | None:
-    """The module generated from ``template`` for a compiled ``law`` importable by its name (formatted with
-    its ``module``, ``name``, the ``digest`` of its sources and the ``params`` of ``kernel`` after the law),
-    which numba caches on disk; None for a law that is not (a closure, plain Python) or when the cache folder
-    cannot be written (then compiled in each process)."""
-    where = import_path(law) if is_jitted(law) else None
-    if where is None:
-        return None
-    module, name = where
-    params = ", ".join(list(inspect.signature(kernel.py_func).parameters)[1:])
-    digest = _law_digest(law)
-    source = template.format(module=module, name=name, params=params, digest=digest)
-    stem = re.sub(r"\W", "_", f"{prefix}_{module}_{name}_{digest}")
-    try:
-        return generated_module(stem, source)
-    except OSError:
-        return None
 
 
 def _law_digest(law) -> str:
