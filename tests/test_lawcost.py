@@ -133,3 +133,18 @@ def test_the_efficiency_claim_is_judged_on_the_file() -> None:
     assert "): holds." in efficiency(_doc(tde_smc=900.0, ctc=2000.0, ctc_smc=2500.0))
     assert "does not hold" in efficiency(_doc(tde_smc=2100.0, ctc=2000.0, ctc_smc=2500.0))
     assert efficiency(_doc(ctc=2000.0, ctc_smc=2500.0)) is None
+
+
+def _plain_pd(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de):
+    return 100.0 * e + 10.0 * de
+
+
+def test_a_plain_python_law_is_measured_uncompiled() -> None:
+    """A law numba does not compile runs in the drivers' source, as in the loop's, and says so."""
+    import dataclasses
+
+    scenario = load_scenario(CASE_C, {"simulation.duration": 0.01})
+    scenario.controllers["tde_smc"] = dataclasses.replace(scenario.controllers["tde_smc"], law=_plain_pd)
+    (cost,) = bench_law(scenario, ["tde_smc"], calls=20, repeats=2)
+    assert not cost.compiled and cost.samples == sample_count(0.01, cost.period)
+    assert _positive(cost.law.median) and _positive(cost.plant.median)

@@ -59,9 +59,10 @@ def bench_law(
 ) -> list[LawCost]:
     """The cost of each of the scenario's controllers (or of ``controllers``, in that order); KeyError for a
     name the scenario does not have."""
+    from numba.extending import is_jitted
+
     from ..model.tree import make_data, make_workspace
     from ..sim.lawcost import law_states, time_law, time_plant
-    from ..sim.loop import _is_compiled, loop_for
     from .simulation import simulate
 
     names = list(controllers) or list(scenario.controllers)
@@ -75,7 +76,7 @@ def bench_law(
         controller = scenario.controllers[name]
         run = simulate(scenario, name)
         states = law_states(run, nominal.model.kind, scenario.reference, latency)
-        compiled = _is_compiled(loop_for(controller.law))
+        compiled = is_jitted(controller.law)  # else the loop and the drivers run it uncompiled
         model = nominal.kernel_model if compiled else nominal.model
         nominal_data = make_data(nominal.model, nominal.kernel_model)
         law = time_law(controller.law, controller.params, controller.new_memory(), model, nominal_data,

@@ -38,13 +38,6 @@ __all__ = ["LawStates", "Timing", "law_states", "time_law", "time_plant"]
 
 
 @njit(nogil=True, inline="always")
-def _call_law(law, params, memory, nominal, nominal_data, t, period, q, dq, r_d, dr_d, ddr_d, e, de):
-    """The law called as the closed loop calls it (:func:`spacectl.sim.loop._run`): the one place to adapt
-    when the law's signature changes."""
-    return law(params, memory, nominal, nominal_data, t, period, q, dq, r_d, dr_d, ddr_d, e, de)
-
-
-@njit(nogil=True, inline="always")
 def _law_calls(law, params, memory, nominal, nominal_data, period, calls, T, Q, V, RD, DRD, DDRD, EC, DEC):  # fmt: skip
     """``calls`` evaluations of the law over the states (row k = i mod samples); the sum of F[0] returned so
     that no call can be left out. With ``law`` None: the same loop over the states, without the law."""
@@ -55,8 +48,10 @@ def _law_calls(law, params, memory, nominal, nominal_data, period, calls, T, Q, 
         if law is None:
             total += Q[k, 0] + V[k, 0] + RD[k, 0] + DRD[k, 0] + DDRD[k, 0] + EC[k, 0] + DEC[k, 0] + T[k]
         else:
-            F = _call_law(law, params, memory, nominal, nominal_data, T[k], period, Q[k], V[k], RD[k], DRD[k],
-                          DDRD[k], EC[k], DEC[k])  # fmt: skip
+            # the law called as the closed loop calls it (spacectl.sim.loop._run): the line to adapt with its signature
+            F = law(
+                params, memory, nominal, nominal_data, T[k], period, Q[k], V[k], RD[k], DRD[k], DDRD[k], EC[k], DEC[k]
+            )
             total += F[0]
     return total
 
