@@ -15,7 +15,6 @@ import os
 import platform
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
@@ -149,16 +148,6 @@ def cost_document(
         "load_average": list(load) if load else None,
         "controllers": rows,
     }
-
-
-def read_cost_document(path: Path) -> dict:
-    """A bench-law JSON document read back (its format checked); ValueError for another file."""
-    import json
-
-    doc = json.loads(path.read_text(encoding="utf-8"))
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a bench-law JSON file (spacectl bench-law --format json)")
-    return doc
 
 
 COLUMNS = ("controller", "type", "period", "law ns/call", "spread", "calls/s", "plant ns/sample", "loop ns/sample",
