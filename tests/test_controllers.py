@@ -20,6 +20,7 @@ from spacectl.control.tde_smc import TDESMCConfig
 from spacectl.model.jitcache import CACHE_DIR
 
 PLUGIN = Path(__file__).parent / "plugin_pd"
+NONE = np.zeros((0, 9))  # the signals array of a call that asks for none
 
 
 def test_sat_is_eq_35():
@@ -40,7 +41,7 @@ def test_ctc_with_zero_error_is_the_feedforward(paper_robot):
     rng = np.random.default_rng(31)
     dq, ddq_d = rng.normal(size=9), rng.normal(size=9)
     model, data, zero = paper_robot.kernel_model, paper_robot.data, np.zeros(9)
-    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, zero, zero)
+    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, zero, zero, NONE)
     expected = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F, expected, rtol=1e-12)
 
@@ -56,9 +57,9 @@ def test_tde_estimates_n_from_the_last_period(paper_robot):
     q = PAPER_Q0
     dq0, dq1, ddq_d = rng.normal(size=9), rng.normal(size=9), rng.normal(size=9)
     zero = np.zeros(9)
-    F0 = tde.law(tde.params, memory, model, data, 0.0, 1e-3, q, dq0, q, dq0, ddq_d, zero, zero)
+    F0 = tde.law(tde.params, memory, model, data, 0.0, 1e-3, q, dq0, q, dq0, ddq_d, zero, zero, NONE)
     np.testing.assert_allclose(F0, np.array(h_bar) * ddq_d)  # N_hat = 0, e = e' = 0
-    F1 = tde.law(tde.params, memory, model, data, 1e-3, 1e-3, q, dq1, q, dq1, zero, zero, zero)
+    F1 = tde.law(tde.params, memory, model, data, 1e-3, 1e-3, q, dq1, q, dq1, zero, zero, zero, NONE)
     np.testing.assert_allclose(F1, F0 - np.array(h_bar) * (dq1 - dq0) / 1e-3, rtol=1e-12)
 
 

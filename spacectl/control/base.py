@@ -6,14 +6,15 @@ fields), a law and, if it keeps state, a memory. The law has the signature
 
     law(params, memory, model, data, t, delta, q, dq, q_d, dq_d, ddq_d, e, de) -> F
 
-``params`` is a named tuple generated from the config's fields (:func:`law_parameters`: a per-DOF gain
-becomes an array, a choice its code); ``memory`` the type's named tuple of arrays, updated in place;
-(model, data) the nominal model and its workspace; delta the sampling period; e = q_d - q and de = dq_d - dq
-computed once by the loop (the attitude part of e in the rotation-vector sense). q and dq are the loop's
-state, advanced in place by the integrator: a law reads them and returns a new F (never q or dq itself,
-and a copy where it keeps one, as the TDE keeps dq_{k-1}). F is held for one period
-(zero-order hold). The loop is compiled once per law and process, and cached on disk, when the law is a
-numba function; a plain-Python law runs in the same loop source, uncompiled.
+and a type that declares signals (:mod:`spacectl.control.signals`) takes one more argument, ``signals``, and
+writes them there. ``params`` is a named tuple generated from the config's fields (:func:`law_parameters`: a
+per-DOF gain becomes an array, a matrix gain an n x n array, a choice its code); ``memory`` the type's named
+tuple of arrays, updated in place; (model, data) the nominal model and its workspace; delta the sampling
+period; e = q_d - q and de = dq_d - dq computed once by the loop (the attitude part of e in the
+rotation-vector sense). q and dq are the loop's state, advanced in place by the integrator: a law reads them and
+returns a new F (never q or dq itself, and a copy where it keeps one, as the TDE keeps dq_{k-1}). F is held
+for one period (zero-order hold). The loop is compiled once per law and process, and cached on disk, when the
+law is a numba function; a plain-Python law runs in the same loop source, uncompiled.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Dis
 
 from ..model.robot import Robot
 from ..schema.units import unit
+from .signals import Signal
 
 __all__ = [
     "Controller",
@@ -42,6 +44,8 @@ __all__ = [
     "PerInertia",
     "PositivePerDof",
     "PositivePerDofOrInertia",
+    "SPDMatrix",
+    "law_matrix",
     "law_parameters",
     "per_dof",
 ]
@@ -88,6 +92,44 @@ NonNegativePerDof = Annotated[PerDof, AfterValidator(_bounded("ge"))]
 """A per-DOF gain whose every value is >= 0."""
 
 
+def _positive_definite(v: list[list[float]]) -> list[list[float]]:
+    """A matrix gain: square, finite, symmetric and positive definite."""
+    n = len(v)
+    if n == 0 or any(len(row) != n for row in v):
+        raise ValueError(f"a matrix must be square: {n} rows of {n} numbers each")
+    A = np.array(v, dtype=float)
+    if not np.all(np.isfinite(A)):
+        raise ValueError("must be finite")
+    if (bad := np.argwhere(A != A.T)).size:
+        i, j = bad[0]
+        raise ValueError(f"a matrix must be symmetric: entry [{i}][{j}] is {A[i, j]}, [{j}][{i}] is {A[j, i]}")
+    smallest = float(np.linalg.eigvalsh(A)[0])
+    if not smallest > 0.0:
+        raise ValueError(f"a matrix must be positive definite: its smallest eigenvalue is {smallest:.6g}")
+    return v
+
+
+class _MatrixGain:
+    """The mark, in a gain's annotation, of a gain that may be a matrix (:func:`admits_matrix`)."""
+
+
+SPDMatrix = Annotated[list[list[float]], AfterValidator(_positive_definite), _MatrixGain]
+"""A matrix gain, n rows of n numbers, symmetric positive definite (checked for n against the robot by
+:func:`law_matrix`)."""
+
+
+def _matrix_form(value: Any) -> str:
+    """Which form a gain that may be a matrix is written in: a list of lists is a matrix, else numbers."""
+    return "matrix" if isinstance(value, list) and any(isinstance(row, list) for row in value) else "numbers"
+
+
+NonNegativePerDofOrMatrix = Annotated[
+    Annotated[NonNegativePerDof, Tag("numbers")] | Annotated[SPDMatrix, Tag("matrix")], Discriminator(_matrix_form)
+]
+"""A gain once for every DOF, one per DOF (each >= 0: the diagonal of a matrix) or a full symmetric
+positive-definite n x n matrix (Lambda of Eq. 29)."""
+
+
 class PerInertia(BaseModel):
     """A force-level gain relative to the nominal model's inertia at the initial state: K_i = k_i H_ii(q0)."""
 
@@ -118,6 +160,11 @@ PositivePerDofOrInertia = Annotated[
 def admits_per_inertia(annotation: Any) -> bool:
     """Whether a field of this type may be given as ``{per_inertia: k}``."""
     return annotation is PerInertia or any(admits_per_inertia(a) for a in get_args(annotation))
+
+
+def admits_matrix(annotation: Any) -> bool:
+    """Whether a field of this type may be given as a matrix (:data:`SPDMatrix`)."""
+    return annotation is _MatrixGain or any(admits_matrix(a) for a in get_args(annotation))
 
 
 class ControllerConfig(BaseModel):
@@ -179,6 +226,16 @@ class FieldError(ValueError):
         self.message = message
 
 
+def law_matrix(value: list[list[float]], n: int, name: str) -> np.ndarray:
+    """A matrix gain as an n x n array."""
+    arr = np.array(value, dtype=float)
+    if arr.shape != (n, n):
+        raise FieldError(
+            name, f"needs a {n} x {n} matrix (a row and a column per DOF of the robot), got {len(value)} rows"
+        )
+    return arr
+
+
 def per_dof(value: float | list[float], n: int, name: str) -> np.ndarray:
     """A per-DOF gain as an array of length n."""
     arr = np.full(n, float(value)) if np.isscalar(value) else np.asarray(value, dtype=float)
@@ -211,7 +268,8 @@ def parameters_type(config: type[ControllerConfig]) -> type[tuple]:
 
 def law_parameters(config: ControllerConfig, n: int) -> tuple:
     """The law's parameters from a config, for a robot of n DOFs: a per-DOF gain as an array of n values,
-    a choice (a ``Literal`` of names) as its code in ``config.codes``, a number as a float."""
+    a matrix gain (a list of lists) as an n x n array, a choice (a ``Literal`` of names) as its code in
+    ``config.codes``, any other list as an array, a number as a float."""
     values = []
     for name, info in type(config).model_fields.items():
         if name in CONFIG_ONLY:
@@ -222,8 +280,12 @@ def law_parameters(config: ControllerConfig, n: int) -> tuple:
             raise FieldError(info.alias or name, message)
         if name in config.codes:
             values.append(config.codes[name][value])
-        elif info.annotation == _PER_DOF or admits_per_inertia(info.annotation):
+        elif _matrix_form(value) == "matrix":
+            values.append(law_matrix(value, n, info.alias or name))
+        elif info.annotation == _PER_DOF or admits_per_inertia(info.annotation) or admits_matrix(info.annotation):
             values.append(per_dof(value, n, info.alias or name))
+        elif isinstance(value, list | tuple):
+            values.append(np.asarray(value, dtype=float))
         else:
             values.append(float(value))
     return parameters_type(type(config))(*values)
@@ -242,6 +304,8 @@ class Controller:
     config: dict[str, Any] = field(default_factory=dict)
     per_inertia: dict[str, float | list[float]] = field(default_factory=dict)
     """The factor k of each gain given as ``{per_inertia: k}`` (``config`` holds its numbers, k H_ii(q0))."""
+    signals: tuple[Signal, ...] = ()
+    """What the law writes beside F (its type's declaration): the law then takes the ``signals`` argument."""
 
     def new_memory(self) -> tuple:
         """Fresh memory: the controller's state before its first sample."""
@@ -251,13 +315,20 @@ class Controller:
 @dataclass(frozen=True)
 class ControllerType:
     """A registry entry: the type name, its config model, its law and, if it keeps state, its memory
-    (``memory(n)``: a named tuple of arrays for n DOFs, zeros)."""
+    (``memory(n)``: a named tuple of arrays for n DOFs, zeros) and the signals its law writes (then its law
+    takes ``signals`` after ``de``: :mod:`spacectl.control.signals`)."""
 
     name: str
     config: type[ControllerConfig]
     law: Callable[..., np.ndarray]
     summary: str = ""
     memory: Callable[[int], tuple] | None = None
+    signals: tuple[Signal, ...] = ()
+
+    def __post_init__(self) -> None:
+        names = [s.name for s in self.signals]
+        if len(set(names)) != len(names):
+            raise ValueError(f"controller type {self.name!r} declares a signal twice: {', '.join(names)}")
 
     def build(self, name: str, config: ControllerConfig, robot: Robot, q0: np.ndarray | None = None) -> Controller:
         """The controller ``name`` of this type for a nominal robot (FieldError if a setting does not fit);
@@ -268,4 +339,4 @@ class ControllerType:
         params = config.law_parameters(robot.nv)
         memory = NoMemory if self.memory is None else (lambda: self.memory(robot.nv))
         settings = config.model_dump(by_alias=True)
-        return Controller(name, self.name, config.period, self.law, params, memory, settings, factors)
+        return Controller(name, self.name, config.period, self.law, params, memory, settings, factors, self.signals)

@@ -32,13 +32,14 @@ from numba import njit
 from numba.extending import is_jitted
 
 from ..control.base import Controller
+from ..control.signals import WITHOUT_SIGNALS_SOURCE, record_into, without_signals
 from ..model.jitcache import PACKAGE, generated_module, import_path, kernel_files, source_digest
 from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
 from ..model.tree import NOT_POSITIVE_DEFINITE, failed, make_data, make_workspace
 from .integrators import rk4_step_into
-from .result import RunResult, Status
+from .result import RunResult, SignalSeries, Status
 from .trajectory import QuinticReference, quintic_sample
 
 __all__ = ["Interrupted", "Progress", "RunResult", "Status", "closed_loop", "sample_count"]
@@ -55,7 +56,7 @@ def _all_finite(x: np.ndarray) -> bool:
 @njit(nogil=True, inline="always")
 def _run(
     law, params, memory, period, substeps, k_begin, k_end, n_samples, nominal, nominal_data, plant, plant_data, terms,
-    noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E,
+    noise, q_start, q_goal, duration, latency, q, v, impulse, max_error, T, Q, V, QD, DQD, FF, E, law_signals,
 ):  # fmt: skip
     """Samples k_begin <= k < k_end of the loop, into rows k of the series T..E; q, v, memory and the base
     impulse carry the state from one call to the next (updated in place). Returns (samples recorded so
@@ -65,7 +66,12 @@ def _run(
 
     The controller receives the reference ``latency`` seconds late, q_d(t - latency) (the reference at 0
     before t = latency), and its e, de against it; the recorded e and q_d, dq_d stay against q_d(t) (Eq. 43).
+    ``law_signals`` is (signals, SIG): the law writes its signals into ``signals`` (rows of n values, none
+    for a law that declares none), recorded into ``SIG[k]``; every law is called with them (:func:`loop_for`
+    adapts one that takes none). One tuple, not two arguments: a Python call of more than 30 arguments (the
+    generated ``run``'s call of this function) is compiled as ``f(*args)``, which numba cannot inline.
     """
+    signals, SIG = law_signals
     kind = nominal.kind
     h = period / substeps
     qk, vk = q.copy(), v.copy()
@@ -80,10 +86,11 @@ def _run(
         if latency > 0.0:
             r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
             e_c = configuration_error(kind, r_d, qk)
-        F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk)
+        F = law(params, memory, nominal, nominal_data, t, period, qk, vk, r_d, dr_d, ddr_d, e_c, dr_d - vk, signals)
         T[k] = t
         for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
             copy_into(dst[k], src)
+        record_into(SIG, k, signals)  # the law's signals (control/signals.py)
         if not _all_finite(F):
             return k + 1, t
         if k == n_samples - 1:
@@ -108,7 +115,8 @@ do not edit). The law's module and what its compiled code uses had the digest {d
 from numba import njit
 
 from spacectl.sim.loop import _run
-from {module} import {name} as law
+from {module} import {name} as {imported}
+{adapter}
 
 
 @njit(cache=True, nogil=True)
@@ -116,31 +124,39 @@ def run({params}):
     return _run(law, {params})
 '''
 
-_LOOPS: dict[Callable, Callable] = {}
+_LOOPS: dict[tuple[Callable, bool], Callable] = {}
 _LOOPS_LOCK = threading.Lock()  # runs on threads share the loops
 
 
-def loop_for(law: Callable) -> Callable:
+def loop_for(law: Callable, signals: bool = False) -> Callable:
     """The loop bound to ``law`` (``loop(params, memory, ...)``, :func:`_run` without its first argument),
-    made once per law and process. A numba-compiled law importable by its name gets a generated module
+    made once per law and process; ``signals``: whether the law takes the ``signals`` argument (its type
+    declares signals), else it is called through an adapter that drops it. A numba-compiled law importable
+    by its name gets a generated module
     (:func:`~spacectl.model.jitcache.generated_module`) whose loop numba caches on disk, under a name that
     carries a digest of the law's sources, so that an edited plugin is recompiled; another compiled law
     (a closure, say), or any when the cache folder cannot be written, a loop compiled in each process; a
     plain-Python law the loop's source, uncompiled."""
     with _LOOPS_LOCK:
-        loop = _LOOPS.get(law)
+        loop = _LOOPS.get((law, signals))
         if loop is None:
             where = import_path(law) if is_jitted(law) else None
-            loop = functools.partial(_run if is_jitted(law) else _run.py_func, law)
+            called = law if signals else without_signals(law)
+            loop = functools.partial(_run if is_jitted(law) else _run.py_func, called)
             if where is not None:
                 module, name = where
                 params = ", ".join(list(inspect.signature(_run.py_func).parameters)[1:])
                 digest = _law_digest(law)
-                source = _LOOP_SOURCE.format(module=module, name=name, params=params, digest=digest)
-                stem = re.sub(r"\W", "_", f"loop_{module}_{name}_{digest}")
+                imported, adapter = (
+                    ("law", "") if signals else ("_law", WITHOUT_SIGNALS_SOURCE.format(name="law", law="_law"))
+                )
+                source = _LOOP_SOURCE.format(
+                    module=module, name=name, params=params, digest=digest, imported=imported, adapter=adapter
+                )
+                stem = re.sub(r"\W", "_", f"loop_{module}_{name}_{digest}{'' if signals else '_nosig'}")
                 with contextlib.suppress(OSError):  # a cache folder that cannot be written: compiled per process
                     loop = generated_module(stem, source).run
-            _LOOPS[law] = loop
+            _LOOPS[(law, signals)] = loop
         return loop
 
 
@@ -243,7 +259,7 @@ def closed_loop(
     if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
         raise ValueError("the plant and the nominal model must have the same structure")
     n_samples = sample_count(duration, controller.period)
-    loop = loop_for(controller.law)
+    loop = loop_for(controller.law, bool(controller.signals))
     terms, noise = disturbance
     q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
     memory, impulse = controller.new_memory(), np.zeros(6)
@@ -255,6 +271,8 @@ def closed_loop(
     )
     series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
     series.append(np.empty((n_samples, v.size)))
+    signals = (np.zeros((len(controller.signals), v.size)), np.zeros((n_samples, len(controller.signals), v.size)))
+    series.append(signals)  # what the law writes, and its record (control/signals.py)
     M0 = plant.momentum(q, v)
 
     def run(k_begin: int, k_end: int, state: tuple[np.ndarray, ...]):
@@ -282,7 +300,13 @@ def closed_loop(
             raise Interrupted(f"{scenario}/{controller.name} stopped at t = {count * controller.period:g} s")
     wall = time.perf_counter() - compiled
     residual = plant.momentum(q, v) - M0 - impulse
-    t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series)
+    t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series[:7])
+    recorded = tuple(
+        SignalSeries(
+            s.name, np.ascontiguousarray(signals[1][:count, i, :] if s.per_dof else signals[1][:count, i, 0]), s.units
+        )
+        for i, s in enumerate(controller.signals)
+    )
     diverged = diverged_at >= 0.0
     reason = None
     if diverged and plant_arrays["status"][0] == NOT_POSITIVE_DEFINITE:
@@ -304,6 +328,7 @@ def closed_loop(
         dq_d=dq_d,
         F=F,
         e=e,
+        signals=recorded,
         momentum_residual=residual,
         wall_time=wall,
         compile_time=compiled - start,

@@ -6,7 +6,7 @@ neither numba nor the kernels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING
 
@@ -17,11 +17,39 @@ from ..model.coordinates import configuration_names, coordinate_unit, dof_units,
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SERIES", "RunResult", "Status", "series_columns"]
+__all__ = ["SERIES", "SIGNAL_PREFIX", "RunResult", "SignalSeries", "Status", "series_columns", "signal_unit"]
 
 SERIES = ("q_d", "q", "dq_d", "dq", "F", "e")
 """The time series of a run after ``t``, in the order of their columns: ``q_d.<c>``, ``q.<c>`` per
 configuration coordinate, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` per DOF."""
+
+
+SIGNAL_PREFIX = "sig."
+"""The columns of a law's signals: ``sig.<name>.<d>`` per DOF, ``sig.<name>`` for a scalar, after ``e.<d>``."""
+
+
+@dataclass(frozen=True)
+class SignalSeries:
+    """A signal the law wrote (:mod:`spacectl.control.signals`), one value per sampling instant: ``values`` of
+    shape (samples, DOFs) for a per-DOF signal, (samples,) for a scalar; ``unit`` one symbol, or
+    ``{"linear": .., "rotational": ..}`` for a per-DOF signal whose unit is that of its DOF."""
+
+    name: str
+    values: np.ndarray
+    unit: str | dict[str, str]
+
+    @property
+    def per_dof(self) -> bool:
+        return self.values.ndim == 2
+
+
+def signal_unit(unit: str | dict[str, str], dof: str | None, prismatic: tuple[str, ...] | list[str] = ()) -> str:
+    """The unit of a signal on a DOF (its length or rotation unit), or the signal's one unit."""
+    if isinstance(unit, str):
+        return unit
+    if dof is None:
+        return f"{unit['linear']} | {unit['rotational']}"
+    return unit["linear"] if dof_units(dof, joint_of(dof, prismatic))[0] == "m" else unit["rotational"]
 
 
 class Status(str, Enum):
@@ -72,6 +100,14 @@ class RunResult:
     compile_time: float = 0.0  # compiling or loading the loop from numba's cache, before it
     reason: str | None = None  # why a diverged run stopped, when the loop knows more than the time
     prismatic: tuple[str, ...] = ()  # the robot's prismatic DOFs (m, m/s, N); every other joint turns
+    signals: tuple[SignalSeries, ...] = field(default=(), repr=False)  # what the law showed of its insides
+
+    def signal(self, name: str) -> SignalSeries:
+        """The law's signal ``name`` (KeyError, naming those there are, if the law did not write it)."""
+        for s in self.signals:
+            if s.name == name:
+                return s
+        raise KeyError(f"no signal {name!r} (this run has: {', '.join(s.name for s in self.signals) or 'none'})")
 
     def dof_unit(self, name: str) -> tuple[str, str, str]:
         """(position, velocity, force) units of a DOF, by the robot's joint types."""
@@ -89,7 +125,8 @@ class RunResult:
     def to_frame(self) -> pd.DataFrame:
         """The time series as a pandas DataFrame, one row per sampling instant, its columns named as in the
         stored ``timeseries.parquet``: ``t``, then ``q_d.<c>``, ``q.<c>``, ``dq_d.<d>``, ``dq.<d>``,
-        ``F.<d>``, ``e.<d>``; ``attrs["spacectl"]`` holds the DOF and coordinate names and every column's unit."""
+        ``F.<d>``, ``e.<d>``, then the law's signals ``sig.<name>.<d>`` (``sig.<name>``); ``attrs["spacectl"]``
+        holds the DOF and coordinate names and every column's unit."""
         import pandas as pd
 
         columns = series_columns(self)
@@ -117,4 +154,13 @@ def series_columns(run: RunResult, every: int = 1) -> dict[str, tuple[np.ndarray
     for prefix, values, unit in (("dq_d", run.dq_d, 1), ("dq", run.dq, 1), ("F", run.F, 2), ("e", run.e, 0)):
         for j, d in enumerate(run.dof_names):
             columns[f"{prefix}.{d}"] = (values[::every, j], run.dof_unit(d)[unit])
+    for sig in run.signals:
+        if not sig.per_dof:
+            columns[f"{SIGNAL_PREFIX}{sig.name}"] = (sig.values[::every], signal_unit(sig.unit, None))
+            continue
+        for j, d in enumerate(run.dof_names):
+            columns[f"{SIGNAL_PREFIX}{sig.name}.{d}"] = (
+                sig.values[::every, j],
+                signal_unit(sig.unit, d, run.prismatic),
+            )
     return columns

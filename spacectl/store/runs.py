@@ -14,7 +14,10 @@ A run directory holds exactly four files:
     ``q.base_qw``. The schema metadata key ``spacectl`` holds JSON with the DOF and coordinate names, the
     unit of every column, the period, substeps, status, diverged_at, the write's ``run_id`` and the final
     ``momentum_residual`` (6 numbers, null where not finite); every field also carries its ``unit`` in its
-    own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components).
+    own metadata. Units: s, m, rad, m/s, rad/s, N, N m, 1 (quaternion components). A law that declares
+    signals (:mod:`spacectl.control.signals`) adds ``sig.<name>.<d>`` per DOF (``sig.<name>``, a scalar) after
+    ``e.<d>``, in the units it declares, and the metadata lists them (``signals``: name and unit); a law of
+    no signals adds neither.
 ``scenario.yaml``
     The resolved scenario document the run was made from (every ``extends:`` applied, the robot inline):
     ``spacectl run RUN_DIR/scenario.yaml`` redoes the run from this file alone, anywhere.
@@ -79,7 +82,7 @@ from ..files.names import is_plain_name
 from ..files.yamlio import MAX_FILE_BYTES, dump_yaml, parse_yaml_bytes
 from ..model.coordinates import configuration_names, dof_units
 from ..sim.metrics import Metrics, metrics
-from ..sim.result import SERIES, RunResult, Status, series_columns
+from ..sim.result import SERIES, SIGNAL_PREFIX, RunResult, SignalSeries, Status, series_columns
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -210,6 +213,7 @@ def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, 
         "diverged_at": run.diverged_at,
         "momentum_residual": [float(x) if math.isfinite(x) else None for x in residual],
         **({"every": every} if every != 1 else {}),
+        **({"signals": [{"name": sig.name, "unit": sig.unit} for sig in run.signals]} if run.signals else {}),
     }
     schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta, allow_nan=False).encode()})
     arrays = [_float64_array(pa, values) for values, _unit in columns.values()]
@@ -879,7 +883,7 @@ def _not_finite(table: Any, status: str) -> str | None:
             return f"{name}: a column of {column.type}, not of float64"
         values = column.to_numpy()
         bad = ~np.isfinite(values)
-        if status == Status.DIVERGED and name.startswith("F.") and len(bad):
+        if status == Status.DIVERGED and name.startswith(("F.", SIGNAL_PREFIX)) and len(bad):
             bad[-1] = False
         if bad.any():
             row = int(np.flatnonzero(bad)[0])
@@ -947,6 +951,16 @@ class LoadedRun(RunResult):
     every: int = 1  # the time series keeps every every-th sampling instant (a sweep's timeseries_every)
 
 
+def _signal_series(table: Any, sig: dict[str, Any], dofs: Sequence[str]) -> SignalSeries:
+    """A law's signal as stored: the columns ``sig.<name>.<d>`` of every DOF, or ``sig.<name>`` (a scalar)."""
+    column = f"{SIGNAL_PREFIX}{sig['name']}"
+    if column in table.column_names:
+        values = table.column(column).to_numpy()
+    else:
+        values = np.column_stack([table.column(f"{column}.{d}").to_numpy() for d in dofs])
+    return SignalSeries(sig["name"], values, sig["unit"])
+
+
 def load_run(path: str | os.PathLike[str]) -> LoadedRun:
     """A stored run as data: its time series as a :class:`~spacectl.sim.result.RunResult` (``to_frame()``
     gives the stored columns), with its metrics, status, provenance and resolved scenario, every file read in
@@ -973,6 +987,7 @@ def load_run(path: str | os.PathLike[str]) -> LoadedRun:
             return np.column_stack([table.column(f"{prefix}.{n}").to_numpy() for n in names])
 
         arrays = {p: block(p, coordinates if p in ("q_d", "q") else dofs) for p in SERIES}
+        signals = tuple(_signal_series(table, sig, dofs) for sig in meta.get("signals", ()))
         residual = np.array([np.nan if x is None else x for x in meta.get("momentum_residual", [None] * 6)], float)
     except (KeyError, TypeError, ValueError) as exc:
         why = f"its columns disagree with its metadata's names ({type(exc).__name__}: {exc})"
@@ -989,6 +1004,7 @@ def load_run(path: str | os.PathLike[str]) -> LoadedRun:
         diverged_at=m["diverged_at"],
         t=table.column("t").to_numpy(),
         **arrays,
+        signals=signals,
         momentum_residual=residual,
         wall_time=float(prov.get("wall_time") or 0.0),
         compile_time=float(prov.get("compile_time") or 0.0),
