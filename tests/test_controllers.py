@@ -41,7 +41,8 @@ def test_ctc_with_zero_error_is_the_feedforward(paper_robot):
     rng = np.random.default_rng(31)
     dq, ddq_d = rng.normal(size=9), rng.normal(size=9)
     model, data, zero = paper_robot.kernel_model, paper_robot.data, np.zeros(9)
-    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, zero, zero, NONE)
+    q = PAPER_Q0
+    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, q, dq, q, dq, ddq_d, zero, zero, NONE)
     expected = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F, expected, rtol=1e-12)
 

@@ -30,7 +30,8 @@ def test_ctc_gains_are_a_force_per_error(paper_robot) -> None:
     rng = np.random.default_rng(7)
     dq, ddq_d, e, de = (rng.normal(size=9) for _ in range(4))
     model, data = paper_robot.kernel_model, paper_robot.data
-    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, e, de, np.zeros((0, 9)))
+    none = np.zeros((0, 9))  # no signals asked for
+    F = ctc.law(ctc.params, ctc.new_memory(), model, data, 0.0, 1e-3, PAPER_Q0, dq, PAPER_Q0, dq, ddq_d, e, de, none)
     feedforward = paper_robot.mass_matrix(PAPER_Q0) @ ddq_d + paper_robot.bias_forces(PAPER_Q0, dq)
     np.testing.assert_allclose(F - feedforward, kp * e + kd * de, rtol=1e-9, atol=1e-9)
     for dof in paper_robot.dof_names:
