@@ -172,12 +172,25 @@ def _interrupted(outcomes: list[Outcome], stop: StopRequest) -> None:
 
 
 class Metric(str, Enum):
-    """Per-DOF indicators of ``metrics.json`` that compare can tabulate."""
+    """Per-DOF indicators of ``metrics.json`` that compare can tabulate (and ``sig.<name>``, a law's signal)."""
 
     rms_error = "rms_error"
     rms_input = "rms_input"
     peak_error = "peak_error"
     final_error = "final_error"
+
+
+def _metric(value: str) -> str:
+    """An indicator of ``metrics.json`` or ``sig.<name>``, a law's signal (its RMS over the time series)."""
+    from ..control.signals import SIGNAL_NAME
+    from ..sim.result import SIGNAL_PREFIX
+
+    if value in Metric.__members__ or (
+        value.startswith(SIGNAL_PREFIX) and SIGNAL_NAME.fullmatch(value.removeprefix(SIGNAL_PREFIX))
+    ):
+        return value
+    known = ", ".join(Metric.__members__)
+    raise typer.BadParameter(f"{value!r} is none of {known}, nor sig.<name> (a law's signal: sig.s, sig.N_hat)")
 
 
 class Format(str, Enum):
@@ -223,7 +236,15 @@ _COMPARE_HELP = "\n\n".join(
 @guarded
 def compare(
     runs: RunPaths,
-    metric: Annotated[Metric, typer.Option("--metric", help="Which indicator to tabulate.")] = Metric.rms_error,
+    metric: Annotated[
+        str,
+        typer.Option(
+            "--metric",
+            parser=_metric,
+            metavar="[rms_error|rms_input|peak_error|final_error|sig.NAME]",
+            help="Which indicator to tabulate; sig.NAME: the RMS of a law's signal over the stored series (sig.s).",
+        ),
+    ] = "rms_error",
     reference: Annotated[
         Path | None,
         typer.Option("--reference", metavar="RUN", help="Also show run / reference per DOF.", show_default=False),
@@ -232,12 +253,16 @@ def compare(
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl compare`: a per-DOF indicator of stored runs (help text: _COMPARE_HELP)."""
+    from ..views.compare import NoSignalError
     from ..views.compare import compare as tabulate
     from ..views.compare_text import render_csv, render_json, render_markdown, render_terminal
 
     ref = _reference_run(reference)
     stored, failed = collect_runs(runs, skip_broken)
-    comparison = tabulate(stored, metric.value, ref)
+    try:
+        comparison = tabulate(stored, metric, ref)
+    except NoSignalError as exc:
+        raise usage_error(str(exc)) from None
     if output is Format.table:
         render_terminal(comparison, console())
     elif output is Format.markdown:

@@ -1,5 +1,6 @@
 """Per-DOF comparison of stored runs: one row per run, one column per DOF, of one indicator of
-``metrics.json`` (RMS error and input of Eq. 43, peak and final error).
+``metrics.json`` (RMS error and input of Eq. 43, peak and final error), or the RMS of a law's signal
+``sig.<name>`` over its stored time series (the runs whose law wrote it).
 
 Used by ``spacectl compare`` (text formats in :mod:`spacectl.views.compare_text`) and by the report. The
 smallest value of each DOF column is marked only among the runs of the same scenario (same name and same
@@ -15,11 +16,21 @@ from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass
 
 from ..model.coordinates import dof_units, joint_of
-from ..sim.metrics import sci
-from ..sim.result import Status
+from ..sim.metrics import rms, sci
+from ..sim.result import SIGNAL_PREFIX, Status
 from ..store.runs import StoredRun
 
-__all__ = ["METRICS", "Comparison", "Row", "compare", "diverged_text", "metric_unit", "scenario_key"]
+__all__ = [
+    "METRICS",
+    "Comparison",
+    "NoSignalError",
+    "Row",
+    "compare",
+    "diverged_text",
+    "metric_unit",
+    "scenario_key",
+    "signal_rms",
+]
 
 METRICS = ("rms_error", "rms_input", "peak_error", "final_error")
 TITLES = {
@@ -81,6 +92,7 @@ class Comparison:
     rows: list[Row]
     reference: StoredRun | None
     best: dict[str, set[int]]  # DOF -> indices of the rows holding the smallest value within their scenario
+    units: dict[str, str] | None = None  # a signal's unit per DOF (column); None: the indicator's own
 
     def is_best(self, i: int, dof: str) -> bool:
         return i in self.best.get(dof, set())
@@ -88,14 +100,18 @@ class Comparison:
     @property
     def mark_word(self) -> str:
         """ "best" for an error, "smallest" for an input (a smaller input is not better by itself)."""
-        return "smallest" if self.metric == "rms_input" else "best"
+        return "smallest" if self.metric == "rms_input" or self.units is not None else "best"
 
     @property
     def title(self) -> str:
+        if self.units is not None:
+            return f"RMS of the law signal {self.metric.removeprefix(SIGNAL_PREFIX)} over the stored samples"
         return TITLES.get(self.metric, self.metric)
 
     def header(self, dof: str) -> str:
         """A DOF's column header with its unit: ``base_x [m]``."""
+        if self.units is not None:
+            return f"{dof} [{self.units.get(dof, '')}]"
         return f"{dof} [{metric_unit(self.metric, dof, prismatic_dofs(r.run for r in self.rows))}]"
 
     def best_labels(self) -> dict[str, list[str]]:
@@ -123,13 +139,64 @@ def smallest_per_group(values: Sequence[float | None], groups: Sequence[object])
     return marked
 
 
+class NoSignalError(ValueError):
+    """A signal to compare that no run (or the reference) has."""
+
+
+def signal_rms(run: StoredRun, metric: str) -> tuple[dict[str, float], dict[str, str]] | None:
+    """The RMS (Eq. 43's sqrt(1/N sum x^2)) over a stored run's time series of each column of the signal
+    ``sig.<name>`` (per DOF: ``{dof: value}``; a scalar: ``{"value": value}``), and each column's unit;
+    None for a run whose law did not write it or that was stored without its time series."""
+    if run.metrics.get("samples") is None or run.status != Status.OK:
+        return None
+    from ..store.runs import MetricsOnlyError
+
+    try:
+        frame = run.timeseries()
+    except MetricsOnlyError:
+        return None
+    units = frame.attrs["spacectl"]["units"]
+    if metric in frame.columns:
+        return {"value": float(rms(frame[metric].to_numpy()))}, {"value": units[metric]}
+    columns = [c for c in frame.columns if c.startswith(f"{metric}.")]
+    if not columns:
+        return None
+    found = {c.removeprefix(f"{metric}."): float(rms(frame[c].to_numpy())) for c in columns}
+    return found, {c.removeprefix(f"{metric}."): units[c] for c in columns}
+
+
+def _signal_rows(runs: Sequence[StoredRun], metric: str) -> tuple[list[tuple[StoredRun, dict | None]], dict]:
+    """The runs that have signal ``metric`` (a diverged one with no values) and its unit per column."""
+    found, units = [], {}
+    for stored in runs:
+        if stored.status != Status.OK:
+            found.append((stored, None))
+            continue
+        values = signal_rms(stored, metric)
+        if values is not None:
+            found.append((stored, values[0]))
+            units.update(values[1])
+    if not any(values for _, values in found):
+        raise NoSignalError(f"no run has the law signal {metric.removeprefix(SIGNAL_PREFIX)!r} ({metric}.<dof>)")
+    return found, units
+
+
 def compare(runs: Sequence[StoredRun], metric: str, reference: StoredRun | None = None) -> Comparison:
-    """The comparison of ``runs`` (in their order) on ``metric``, optionally relative to ``reference``."""
-    ref_values = reference.metrics[metric] if reference is not None else None
+    """The comparison of ``runs`` (in their order) on ``metric``, optionally relative to ``reference``;
+    ``sig.<name>``: the RMS of a law signal, over the runs that have it (:func:`signal_rms`)."""
+    units = None
+    if metric.startswith(SIGNAL_PREFIX):
+        found, units = _signal_rows(runs, metric)
+        ref_found = signal_rms(reference, metric) if reference is not None else None
+        if reference is not None and ref_found is None:
+            raise NoSignalError(f"the reference has no law signal {metric.removeprefix(SIGNAL_PREFIX)!r}")
+        ref_values = ref_found[0] if ref_found is not None else None
+    else:
+        found = [(stored, stored.metrics.get(metric)) for stored in runs]
+        ref_values = reference.metrics[metric] if reference is not None else None
     dofs: dict[str, None] = {}
     rows = []
-    for stored in runs:
-        values = stored.metrics.get(metric)
+    for stored, values in found:
         dofs.update(dict.fromkeys(values or {}))
         ratios = None
         if ref_values is not None and values is not None:
@@ -142,4 +209,4 @@ def compare(runs: Sequence[StoredRun], metric: str, reference: StoredRun | None 
         marked = smallest_per_group(column, groups)
         if marked:
             best[dof] = marked
-    return Comparison(metric, list(dofs), rows, reference, best)
+    return Comparison(metric, list(dofs), rows, reference, best, units)
