@@ -139,6 +139,7 @@ class RunResult:
             "substeps": int(self.substeps),
             "status": str(self.status),
             "diverged_at": self.diverged_at,
+            **({"signals": [{"name": s.name, "unit": s.unit} for s in self.signals]} if self.signals else {}),
         }
         return frame
 

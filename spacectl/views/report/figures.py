@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ...sim.result import Status
+from ...sim.result import SIGNAL_PREFIX, Status
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -366,9 +366,13 @@ def _run_label(run: StoredRun) -> str:
     return f"{run.controller}: diverged at {at:.3g} s"
 
 
-def _time_panels(group: ScenarioGroup, styles: dict[str, Style], prefix: str, what: str, log: bool) -> list:
-    """One panel per DOF group: the norm of ``prefix`` over the group's DOFs against time, a line per run."""
-    series = [(run, group.timeseries(run)) for run in group.runs]
+def _time_panels(
+    group: ScenarioGroup, styles: dict[str, Style], prefix: str, what: str, log: bool, runs: Sequence[StoredRun] = (),
+    mean: bool = False,
+) -> list:  # fmt: skip
+    """One panel per DOF group: the norm of ``prefix`` over the group's DOFs against time (``mean``: their
+    mean), a line per run (of ``runs``, default every run of the group)."""
+    series = [(run, group.timeseries(run)) for run in runs or group.runs]
     units = column_units(group, series[0][1])
     labels = [_run_label(run) for run, _ in series]
     panels = []
@@ -376,7 +380,8 @@ def _time_panels(group: ScenarioGroup, styles: dict[str, Style], prefix: str, wh
         fig, ax = new_panel(labels)
         for (run, df), label in zip(series, labels, strict=True):
             t = df["t"].to_numpy()
-            y = np.sqrt(sum(df[f"{prefix}.{d}"].to_numpy() ** 2 for d in g.names))
+            columns = [df[f"{prefix}.{d}"].to_numpy() for d in g.names]
+            y = sum(columns) / len(columns) if mean else np.sqrt(sum(c**2 for c in columns))
             if log:
                 y = np.where(y > 0.0, y, np.nan)
             style = styles[run.controller]
@@ -391,6 +396,36 @@ def _time_panels(group: ScenarioGroup, styles: dict[str, Style], prefix: str, wh
         ylabel = f"{what} [{_unit_label([f'{prefix}.{d}' for d in g.names], units)}]"
         panels.append((g, labelled(fig, ax, g.label, f"t [{units.get('t', 's')}]", ylabel)))
     return panels
+
+
+def signal_names(group: ScenarioGroup) -> dict[str, list[StoredRun]]:
+    """The law signals of the group's runs (:mod:`spacectl.control.signals`), each with the runs that have it,
+    in the order the runs declare them."""
+    found: dict[str, list[StoredRun]] = {}
+    for run in group.runs:
+        for sig in group.timeseries(run).attrs["spacectl"].get("signals", ()):
+            found.setdefault(sig["name"], []).append(run)
+    return found
+
+
+def _signal_panels(group: ScenarioGroup, styles: dict[str, Style], name: str, runs: list[StoredRun]) -> list:
+    """A law signal against time, the runs that have it overlaid: per DOF group the norm over its DOFs (a
+    dimensionless flag: their mean, the share of the group's DOFs where it is 1), a scalar in one panel."""
+    column = f"{SIGNAL_PREFIX}{name}"
+    first = group.timeseries(runs[0])
+    if column not in first.columns:
+        mean = all(first.attrs["spacectl"]["units"].get(c) == "1" for c in first.columns if c.startswith(f"{column}."))
+        return _time_panels(group, styles, column, f"mean {name}" if mean else f"|{name}|", False, runs, mean)
+    fig, ax = new_panel([_run_label(run) for run in runs])
+    for run in runs:
+        df = group.timeseries(run)
+        style = styles[run.controller]
+        t, y = df["t"].to_numpy(), df[column].to_numpy()
+        ax.plot(*decimate(t, y), color=style.color, linestyle=style.linestyle, label=_run_label(run))
+    unit = first.attrs["spacectl"]["units"].get(column, "?")
+    return [
+        (None, labelled(fig, ax, name, f"t [{first.attrs['spacectl']['units'].get('t', 's')}]", f"{name} [{unit}]"))
+    ]
 
 
 def _reference_panels(group: ScenarioGroup, run: StoredRun) -> list:
@@ -538,6 +573,10 @@ def scenario_panels(group: ScenarioGroup, styles: dict[str, Style]) -> Iterator[
            " line per controller.", _time_panels(group, styles, "e", "|e|", log=True))  # fmt: skip
     yield ("input", "Inputs |F| against time: the Euclidean norm over each group's DOFs, one line per controller.",
            _time_panels(group, styles, "F", "|F|", log=False))  # fmt: skip
+    for name, runs in signal_names(group).items():
+        caption = (f"The law signal {name} against time ({SIGNAL_PREFIX}{name} in the time series), the"
+                   f" controllers that write it overlaid: {', '.join(r.controller for r in runs)}.")  # fmt: skip
+        yield f"signal_{name}", caption, _signal_panels(group, styles, name, runs)
     yield "reference", "Reference trajectories q_d(t) (as Fig. 8).", _reference_panels(group, reference_run)
     snapshot = _snapshot_panel(group, reference_run)
     if snapshot is None:
