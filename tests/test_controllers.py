@@ -83,6 +83,7 @@ def pd_plugin_installed(tmp_path, monkeypatch):
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: spacectl-pd-plugin\nVersion: 0.1.0\n")
     (dist / "entry_points.txt").write_text(
         "[spacectl.controllers]\npd = spacectl_pd_plugin:TYPE\npd_jit = spacectl_pd_plugin:JIT_TYPE\n"
+        "pd_sig = spacectl_pd_plugin:SIG_TYPE\n"
     )
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.syspath_prepend(str(PLUGIN))
@@ -130,7 +131,7 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
     sim = case_a.spec.simulation.model_copy(update={"duration": 0.05})
     case_a = dataclasses.replace(case_a, spec=case_a.spec.model_copy(update={"simulation": sim}))
     types = controller_types()
-    assert {"ctc", "ctc_smc", "tde_smc", "pd", "pd_jit"} <= set(types)
+    assert {"ctc", "ctc_smc", "tde_smc", "pd", "pd_jit", "pd_sig"} <= set(types)
     for name, ctype in types.items():
         settings = case_a.spec.controllers.get(name, {**PLUGIN_SETTINGS, "type": name})
         config = ctype.config.model_validate(settings)
@@ -143,14 +144,49 @@ def test_every_registered_controller_runs_the_closed_loop(pd_plugin_installed):
         np.testing.assert_allclose(run.t, np.arange(n) * controller.period, rtol=1e-12, atol=1e-15)
         assert np.all(np.isfinite(run.F)) and np.abs(run.F).max() > 0.0, name
         np.testing.assert_allclose(run.e, run.q_d - run.q, atol=1e-15)
-        loop = loop_for(controller.law)
-        assert loop_for(controller.law) is loop  # once per law and process
+        loop = loop_for(controller.law, bool(controller.signals))
+        assert loop_for(controller.law, bool(controller.signals)) is loop  # once per law and process
         if name != "pd":
             generated = Path(sys.modules[loop.py_func.__module__].__file__)
             assert generated.parent == CACHE_DIR / "generated", name  # numba caches it there, as any module
             again = spacectl.simulate(scenario, name)
             np.testing.assert_array_equal(again.F, run.F)
             assert again.compile_time < 0.5, name  # the compiled loop is reused, not rebuilt
+
+
+def test_a_plugin_declares_signals_and_a_law_of_none_stores_todays_columns(pd_plugin_installed, tmp_path):
+    """pd_sig's declared signal is stored as sig.p_term.<dof> with its units, equal to K_P e from the stored
+    e; the 13-argument laws (pd, pd_jit) run unchanged and store no sig.* column nor signals metadata."""
+    import dataclasses
+
+    from spacectl.scenario.load import load_scenario
+    from spacectl.store.runs import load_run, read_timeseries
+
+    case_a = load_scenario(
+        Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml",
+        overrides={"simulation.duration": 0.05, "trajectory.duration": 0.05},
+    )
+    kp = np.linspace(50.0, 150.0, 9)
+    frames = {}
+    for name in ("pd", "pd_jit", "pd_sig"):
+        ctype = controller_types()[name]
+        config = ctype.config.model_validate({**PLUGIN_SETTINGS, "type": name, "kp": kp.tolist()})
+        scenario = dataclasses.replace(case_a, controllers={name: ctype.build(name, config, case_a.robot)})
+        (outcome,) = spacectl.run_scenarios(scenario, out=tmp_path / "runs", force=True)
+        assert outcome.status == "ok", outcome.error
+        frames[name] = read_timeseries(outcome.path)
+    for name in ("pd", "pd_jit"):
+        assert not [c for c in frames[name].columns if c.startswith("sig.")]
+        assert "signals" not in frames[name].attrs["spacectl"] and len(frames[name].columns) == 1 + 6 * 9
+    with_signal = frames["pd_sig"]
+    assert list(with_signal.columns[: 1 + 6 * 9]) == list(frames["pd_jit"].columns)
+    for series in ("q", "dq", "F", "e"):  # the same law: the same numbers
+        columns = [c for c in with_signal.columns if c.startswith(f"{series}.")]
+        np.testing.assert_array_equal(with_signal[columns].to_numpy(), frames["pd_jit"][columns].to_numpy())
+    run = load_run(tmp_path / "runs" / "case_a" / "pd_sig")
+    np.testing.assert_array_equal(run.signal("p_term").values, kp * run.e)
+    assert with_signal.attrs["spacectl"]["units"]["sig.p_term.base_x"] == "N"
+    assert with_signal.attrs["spacectl"]["units"]["sig.p_term.arm1_j1"] == "N m"
 
 
 def test_law_parameters_are_named_fields_of_the_config(paper_robot):
