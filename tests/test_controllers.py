@@ -164,7 +164,7 @@ def test_a_plugin_declares_signals_and_a_law_of_none_stores_todays_columns(pd_pl
 
     case_a = load_scenario(
         Path(__file__).parents[1] / "scenarios" / "paper" / "case_a.yaml",
-        overrides={"simulation.duration": 0.05, "trajectory.duration": 0.05},
+        overrides={"simulation.duration": 0.05},
     )
     kp = np.linspace(50.0, 150.0, 9)
     frames = {}
