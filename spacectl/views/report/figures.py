@@ -7,8 +7,8 @@ per DOF group (base position, base attitude, each arm's joints: one unit each) w
 (the Euclidean norm over the group's DOFs, one line per controller, a controller's colour the same in every
 figure of a report: :func:`controller_styles`); each law signal (``sig.<name>``) the same way, over the
 runs whose law writes it (a 0/1 flag as the mean over the group's DOFs); the reference joint trajectories
-(Fig. 8 style), one panel per group; snapshots of the robot from forward kinematics of the stored q(t) (Fig. 9 style, grasp targets
-marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base drawn as
+(Fig. 8 style), one panel per group; snapshots of the robot from forward kinematics of the stored q(t)
+(Fig. 9 style, grasp targets marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base drawn as
 a box). For the paper's Case D, RMS error against the sampling period, log-log (Fig. 13). Every axis
 carries its unit (the stored time series' units, which :mod:`spacectl.model.coordinates` names), legends
 sit above the axes, never over the curves, and a log axis has at least two labelled ticks
