@@ -2,18 +2,18 @@
 
 A :class:`Figure` is a caption over one or more panels, each its own small SVG (:data:`PANEL_WIDTH` inches
 wide), which the page lays out as many to a row as its width holds: one at a phone's width, three at 1280 px.
-Per scenario: the tracking error |e| against time on a log scale and the inputs F against time, one panel
-per DOF group (base position, base attitude, each arm's joints: one unit each) with the controllers overlaid
-(the Euclidean norm over the group's DOFs, one line per controller, a controller's colour the same in every
-figure of a report: :func:`controller_styles`); each law signal (``sig.<name>``) the same way, over the
-runs whose law writes it (a 0/1 flag as the mean over the group's DOFs); the reference joint trajectories
-(Fig. 8 style), one panel per group; snapshots of the robot from forward kinematics of the stored q(t)
-(Fig. 9 style, grasp targets marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base drawn as
-a box). For the paper's Case D, RMS error against the sampling period, log-log (Fig. 13). Every axis
-carries its unit (the stored time series' units, which :mod:`spacectl.model.coordinates` names), legends
-sit above the axes, never over the curves, and a log axis has at least two labelled ticks
-(:func:`log_ticks`). Long series are decimated (min/max per bucket, so peaks survive). The SVG is
-deterministic: fixed hash salt, no date, text kept as text.
+Per scenario: the tracking error |e| against time on a log scale and the inputs F against time, one panel per
+DOF group (base position, base attitude, each arm's joints: one unit each) with the controllers overlaid (the
+Euclidean norm over the group's DOFs, one line per controller, a controller's colour the same in every figure
+of a report: :func:`controller_styles`); each law signal (``sig.<name>``) the same way, over the runs whose
+law writes it (a 0/1 flag as the mean over the group's DOFs); the reference joint trajectories (Fig. 8 style),
+one panel per group; snapshots of the robot from forward kinematics of the stored q(t) (Fig. 9 style, grasp
+targets marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base
+drawn as a box). For the paper's Case D, RMS error against the sampling period, log-log (Fig. 13). Every axis
+carries its unit (the stored time series' units, which :mod:`spacectl.model.coordinates` names), legends sit
+above the axes, never over the curves, and a log axis has at least two labelled ticks (:func:`log_ticks`).
+Long series are decimated (min/max per bucket, so peaks survive). The SVG is deterministic: fixed hash salt,
+no date, text kept as text.
 """
 
 from __future__ import annotations
