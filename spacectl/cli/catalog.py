@@ -31,10 +31,22 @@ def catalog_lines() -> list[str]:
     for name, ctype in controller_types().items():
         lines += ["", f"{name}: {ctype.summary}" if ctype.summary else name]
         lines += _table([_field_row(ctype.config, field) for field in ctype.config.model_fields])
-    lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _PER_INERTIA_NOTE]
+        if ctype.signals:
+            lines += ["  signals (time series sig.<name>.<dof>; compare --metric sig.<name>):"]
+            lines += [f"    {sig.name} [{_signal_unit(sig.unit)}]: {sig.description}" for sig in ctype.signals]
+    lines += ["", "float | list[float]: one value for every DOF, or one value per DOF of the robot.", _MATRIX_NOTE]
+    lines += [_PER_INERTIA_NOTE]
     lines += [_UNITS_NOTE]
     return lines
 
+
+def _signal_unit(unit: str | tuple[str, str]) -> str:
+    return unit if isinstance(unit, str) else " | ".join(unit)
+
+
+_MATRIX_NOTE = (
+    "list[list[float]]: a matrix gain, n rows of n numbers (n the robot's DOFs), symmetric positive definite."
+)
 
 _PER_INERTIA_NOTE = (
     "PerInertia: {per_inertia: k}, a force-level gain relative to the inertia, K_i = k_i H_ii(q0) (k: one factor"
