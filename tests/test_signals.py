@@ -150,3 +150,33 @@ def test_a_bad_matrix_lambda_is_located_one_line_exit_2_in_a_real_process(cli: C
         assert said[0].startswith(f"{paths[case]}:5:") and "controllers.ctc_smc.lambda" in said[0], said
         assert message in said[0], said
     assert not (tmp_path / "runs").exists()
+
+
+def test_signals_read_back_from_the_store_as_simulated(tmp_path: Path):
+    run, scenario = stored(tmp_path, "tde_smc")
+    again = spacectl.simulate(scenario, "tde_smc")
+    assert [s.name for s in run.signals] == ["s", "in_layer", "N_hat"]
+    assert again.to_frame().equals(run.to_frame())
+    assert run.to_frame().attrs["spacectl"]["signals"][2] == {
+        "name": "N_hat",
+        "unit": {"linear": "N", "rotational": "N m"},
+    }
+
+
+def test_compare_tabulates_a_signals_rms_and_refuses_one_no_run_has(cli: Cli, tmp_path: Path):
+    """compare --metric sig.s: the RMS of the stored s per DOF, of the runs that have it (CTC has none)."""
+    for controller in ("ctc", "ctc_smc", "tde_smc"):
+        stored(tmp_path, controller)
+    result = cli("compare", tmp_path / "runs", "--metric", "sig.s", "--format", "json")
+    assert result.exit_code == 0, result.output
+    doc = json.loads(result.stdout)
+    rows = {row["controller"]: row for row in doc["runs"]}
+    assert doc["units"]["base_x"] == "m/s" and doc["units"]["arm1_j1"] == "rad/s"
+    assert set(rows) == {"ctc_smc", "tde_smc"}
+    for controller, row in rows.items():
+        s = load_run(tmp_path / "runs" / "case_c" / controller).signal("s").values
+        expected = np.sqrt(np.mean(s * s, axis=0))
+        np.testing.assert_allclose([row["values"][d] for d in doc["dofs"]], expected, rtol=1e-14)
+    bad = cli.process("compare", tmp_path / "runs", "--metric", "sig.nope")
+    assert bad.exit_code == 2 and bad.stdout == "" and "Traceback" not in bad.output
+    assert bad.stderr.strip() == "error: no run has the law signal 'nope' (sig.nope.<dof>)"

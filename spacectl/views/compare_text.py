@@ -193,5 +193,6 @@ def render_json(c: Comparison) -> str:
             for row in c.rows
         ],
         c.mark_word: c.best_labels(),
+        **({"units": c.units} if c.units is not None else {}),  # a law signal's unit per DOF
     }
     return json.dumps(doc, indent=2, allow_nan=False)  # strict JSON: the store holds finite numbers only
