@@ -60,6 +60,7 @@ def bench_law(
     name the scenario does not have."""
     from numba.extending import is_jitted
 
+    from ..control.signals import without_signals
     from ..model.tree import make_data, make_workspace
     from ..sim.lawcost import law_states, time_law, time_plant
     from .simulation import simulate
@@ -78,7 +79,8 @@ def bench_law(
         compiled = is_jitted(controller.law)  # else the loop and the drivers run it uncompiled
         model = nominal.kernel_model if compiled else nominal.model
         nominal_data = make_data(nominal.model, nominal.kernel_model)
-        law = time_law(controller.law, controller.params, controller.new_memory(), model, nominal_data,
+        called = controller.law if controller.signals else without_signals(controller.law)  # the loop's call
+        law = time_law(called, controller.params, controller.new_memory(), model, nominal_data,
                        controller.period, states, calls, repeats)  # fmt: skip
         plant_data = make_workspace(plant.model, plant.kernel_model)[0]
         substeps = sim.substeps_for(controller.period)

@@ -38,9 +38,13 @@ __all__ = ["LawStates", "Timing", "law_states", "time_law", "time_plant"]
 
 
 @njit(nogil=True, inline="always")
-def _law_calls(law, params, memory, nominal, nominal_data, period, calls, T, Q, V, RD, DRD, DDRD, EC, DEC):  # fmt: skip
+def _law_calls(
+    law, params, memory, nominal, nominal_data, period, calls, T, Q, V, RD, DRD, DDRD, EC, DEC, signals
+):  # fmt: skip
     """``calls`` evaluations of the law over the states (row k = i mod samples); the sum of F[0] returned so
-    that no call can be left out. With ``law`` None: the same loop over the states, without the law."""
+    that no call can be left out. With ``law`` None: the same loop over the states, without the law.
+    ``signals`` is the law's signals array, with no rows: none wanted, as a benchmark of the law alone asks
+    (control/signals.py); a law of no signals is passed through :func:`~spacectl.control.signals.without_signals`."""
     n = T.shape[0]
     total = 0.0
     for i in range(calls):
@@ -50,7 +54,20 @@ def _law_calls(law, params, memory, nominal, nominal_data, period, calls, T, Q, 
         else:
             # the law called as the closed loop calls it (spacectl.sim.loop._run): the line to adapt with its signature
             F = law(
-                params, memory, nominal, nominal_data, T[k], period, Q[k], V[k], RD[k], DRD[k], DDRD[k], EC[k], DEC[k]
+                params,
+                memory,
+                nominal,
+                nominal_data,
+                T[k],
+                period,
+                Q[k],
+                V[k],
+                RD[k],
+                DRD[k],
+                DDRD[k],
+                EC[k],
+                DEC[k],
+                signals,
             )
             total += F[0]
     return total
@@ -213,7 +230,7 @@ def time_law(law: Callable, params: tuple, memory: tuple, nominal, nominal_data,
     full, empty = _drivers(law)
     s = states
     args = (params, memory, nominal, nominal_data, float(period), int(calls), s.t, s.q, s.dq, s.r_d, s.dr_d, s.ddr_d,
-            s.e, s.de)  # fmt: skip
+            s.e, s.de, np.zeros((0, s.dq.shape[1])))  # fmt: skip
     return _timed(lambda: full(*args), lambda: empty(*args), calls, repeats)
 
 

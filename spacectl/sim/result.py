@@ -6,7 +6,7 @@ neither numba nor the kernels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import TYPE_CHECKING
 
@@ -17,13 +17,41 @@ from ..model.coordinates import configuration_names, coordinate_unit, dof_units,
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["SERIES", "RunResult", "Status", "series_columns"]
+__all__ = ["SERIES", "SIGNAL_PREFIX", "RunResult", "SignalSeries", "Status", "series_columns", "signal_unit"]
 
 SERIES = ("q_d", "q", "dq_d", "dq", "F", "e")
 """The time series of a run after ``t``, in the order of their columns: ``q_d.<c>``, ``q.<c>`` per
 configuration coordinate, then ``dq_d.<d>``, ``dq.<d>``, ``F.<d>``, ``e.<d>`` per DOF; then, where the
 scenario has them, the measurements ``q_m.<c>``, ``dq_m.<d>`` (a ``sensors:`` section) and the law's input
 ``F_cmd.<d>`` (an ``actuators:`` section; ``F`` is then what the plant received)."""
+
+
+SIGNAL_PREFIX = "sig."
+"""The columns of a law's signals: ``sig.<name>.<d>`` per DOF, ``sig.<name>`` for a scalar, after ``e.<d>``."""
+
+
+@dataclass(frozen=True)
+class SignalSeries:
+    """A signal the law wrote (:mod:`spacectl.control.signals`), one value per sampling instant: ``values`` of
+    shape (samples, DOFs) for a per-DOF signal, (samples,) for a scalar; ``unit`` one symbol, or
+    ``{"linear": .., "rotational": ..}`` for a per-DOF signal whose unit is that of its DOF."""
+
+    name: str
+    values: np.ndarray
+    unit: str | dict[str, str]
+
+    @property
+    def per_dof(self) -> bool:
+        return self.values.ndim == 2
+
+
+def signal_unit(unit: str | dict[str, str], dof: str | None, prismatic: tuple[str, ...] | list[str] = ()) -> str:
+    """The unit of a signal on a DOF (its length or rotation unit), or the signal's one unit."""
+    if isinstance(unit, str):
+        return unit
+    if dof is None:
+        return f"{unit['linear']} | {unit['rotational']}"
+    return unit["linear"] if dof_units(dof, joint_of(dof, prismatic))[0] == "m" else unit["rotational"]
 
 
 class Status(str, Enum):
@@ -77,6 +105,14 @@ class RunResult:
     q_m: np.ndarray | None = None  # what the controller read (a sensors: section), else None
     dq_m: np.ndarray | None = None
     F_cmd: np.ndarray | None = None  # what the law asked for (an actuators: section; F is what the plant got)
+    signals: tuple[SignalSeries, ...] = field(default=(), repr=False)  # what the law showed of its insides
+
+    def signal(self, name: str) -> SignalSeries:
+        """The law's signal ``name`` (KeyError, naming those there are, if the law did not write it)."""
+        for s in self.signals:
+            if s.name == name:
+                return s
+        raise KeyError(f"no signal {name!r} (this run has: {', '.join(s.name for s in self.signals) or 'none'})")
 
     def dof_unit(self, name: str) -> tuple[str, str, str]:
         """(position, velocity, force) units of a DOF, by the robot's joint types."""
@@ -94,7 +130,8 @@ class RunResult:
     def to_frame(self) -> pd.DataFrame:
         """The time series as a pandas DataFrame, one row per sampling instant, its columns named as in the
         stored ``timeseries.parquet``: ``t``, then ``q_d.<c>``, ``q.<c>``, ``dq_d.<d>``, ``dq.<d>``,
-        ``F.<d>``, ``e.<d>``; ``attrs["spacectl"]`` holds the DOF and coordinate names and every column's unit."""
+        ``F.<d>``, ``e.<d>``, then the law's signals ``sig.<name>.<d>`` (``sig.<name>``); ``attrs["spacectl"]``
+        holds the DOF and coordinate names and every column's unit."""
         import pandas as pd
 
         columns = series_columns(self)
@@ -107,6 +144,7 @@ class RunResult:
             "substeps": int(self.substeps),
             "status": str(self.status),
             "diverged_at": self.diverged_at,
+            **({"signals": [{"name": s.name, "unit": s.unit} for s in self.signals]} if self.signals else {}),
         }
         return frame
 
@@ -128,4 +166,13 @@ def series_columns(run: RunResult, every: int = 1) -> dict[str, tuple[np.ndarray
     for prefix, values, unit in (("dq_m", run.dq_m, 1), ("F_cmd", run.F_cmd, 2)):
         for j, d in enumerate(run.dof_names if values is not None else ()):
             columns[f"{prefix}.{d}"] = (values[::every, j], run.dof_unit(d)[unit])
+    for sig in run.signals:
+        if not sig.per_dof:
+            columns[f"{SIGNAL_PREFIX}{sig.name}"] = (sig.values[::every], signal_unit(sig.unit, None))
+            continue
+        for j, d in enumerate(run.dof_names):
+            columns[f"{SIGNAL_PREFIX}{sig.name}.{d}"] = (
+                sig.values[::every, j],
+                signal_unit(sig.unit, d, run.prismatic),
+            )
     return columns
