@@ -144,7 +144,8 @@ def test_a_plain_python_law_is_measured_uncompiled() -> None:
     import dataclasses
 
     scenario = load_scenario(CASE_C, {"simulation.duration": 0.01})
-    scenario.controllers["tde_smc"] = dataclasses.replace(scenario.controllers["tde_smc"], law=_plain_pd)
+    tde_smc = scenario.controllers["tde_smc"]
+    scenario.controllers["tde_smc"] = dataclasses.replace(tde_smc, law=_plain_pd, signals=())  # a law of no signals
     (cost,) = bench_law(scenario, ["tde_smc"], calls=20, repeats=2)
     assert not cost.compiled and cost.samples == sample_count(0.01, cost.period)
     assert _positive(cost.law.median) and _positive(cost.plant.median)
