@@ -19,7 +19,7 @@ from spacectl.files.shipped import paper_text
 from spacectl.scenario.load import resolved_document
 from spacectl.sim.metrics import sci
 from spacectl.store.provenance import scenario_digest
-from spacectl.store.runs import TIMESERIES_FILE, find_runs, iter_runs
+from spacectl.store.runs import TIMESERIES_FILE, find_runs, iter_runs, load_run
 from spacectl.views.paper import TABLE4_RMS_ERROR
 from spacectl.views.report import collect, write_report
 from spacectl.views.report.claims import claims
@@ -164,8 +164,12 @@ def test_non_paper_store_gives_a_full_report_without_paper_section(
     assert 'id="paper"' not in text and "Table 4" not in text
     run = next(iter_runs(store.study))
     assert sci(run.metrics["rms_error"]["arm1_j1"]) in text
-    assert text.count("<figure") == 4  # error, input, reference, snapshots
-    assert text.count("<svg") == 3 * 4 + 1  # a panel per DOF group (base position, attitude, two arms) each
+    figures = re.findall(r'<figure id="fig-([^"]+)">(.*?)</figure>', text, flags=re.S)
+    plain = [body for name, body in figures if "_signal_" not in name]
+    written = {sig.name for r in iter_runs(store.study) for sig in load_run(r.path).signals}
+    assert len(plain) == 4  # error, input, reference, snapshots
+    assert len(figures) - len(plain) == len(written) > 0  # a figure per law signal the runs wrote
+    assert sum(body.count("<svg") for body in plain) == 3 * 4 + 1  # a panel per DOF group each
     assert "controllers.tde_smc_fast.period" in text and "sampling period delta (s)" in text
     assert "link arm1.3: in the plant {mass: 16}; in the controllers&#39; model the robot file&#39;s." in text
     assert "payload of arm2 (at its end effector, folded into link arm2.3): in the plant 3 kg" in text
