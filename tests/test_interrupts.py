@@ -18,10 +18,12 @@ REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
 
 
-def start(cli: Cli, tmp_path: Path, *scenarios: Path, duration: float = 200.0) -> tuple[subprocess.Popen, Path]:
+def start(
+    cli: Cli, tmp_path: Path, *scenarios: Path, duration: float = 200.0, grace: float = 10.0
+) -> tuple[subprocess.Popen, Path]:
     """`spacectl run` of long versions of ``scenarios``: each run takes seconds, the signals come while they run."""
     out = tmp_path / "runs"
-    longer = ("--set", f"simulation.duration={duration}")
+    longer = ("--set", f"simulation.duration={duration}", "--grace", f"{grace:g}")
     proc = cli.popen("run", *scenarios, *longer, "--out", out, "-j", "2")
     first = proc.stderr.readline()  # the kernels' load (or compile) notice: the runs have started
     assert "kernels" in first, first
@@ -50,9 +52,10 @@ def test_two_quick_sigints_exit_130_cleanly(cli: Cli, tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_sigterm_lets_runs_in_progress_finish_and_exits_143(cli: Cli, tmp_path: Path) -> None:
-    proc, out = start(cli, tmp_path, PAPER / "case_d.yaml", duration=40.0)  # four TDE-SMC runs of about a second
+    # four TDE-SMC runs of about a second; a grace long enough for a loaded machine (the default is 10 s)
+    proc, out = start(cli, tmp_path, PAPER / "case_d.yaml", duration=40.0, grace=300.0)
     proc.send_signal(signal.SIGTERM)
-    _, stderr = proc.communicate(timeout=60)
+    _, stderr = proc.communicate(timeout=360)
     assert proc.returncode == 143, stderr
     stored = list(out.glob("*/*"))
     assert len(stored) == 2, stderr  # the two in progress finished and were stored; the others never started

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from ..run.exits import Exit, for_runs
+from ..run.interrupts import GRACE
 from ..sim.metrics import INDICATORS, sci
 from ..sim.result import Status
 from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
@@ -116,6 +117,16 @@ def run(
             show_default=False,
         ),
     ] = None,
+    grace: Annotated[
+        float,
+        typer.Option(
+            "--grace",
+            min=0.0,
+            metavar="SECONDS",
+            help="After SIGINT or SIGTERM, how long the runs in progress may go on before they are abandoned "
+            "(fit it to a batch scheduler's kill wait, e.g. Slurm's KillWait).",
+        ),
+    ] = GRACE,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if (problem := store_root_problem(out)) is not None:
@@ -129,7 +140,7 @@ def run(
             plan = plan_runs(list(loaded.values()), out, controller or [], force=force, command=sys.argv)
         except PlanError as exc:
             raise usage_error(str(exc)) from None
-        outcomes, stop = _run_planned(plan, jobs, quiet, notice)
+        outcomes, stop = _run_planned(plan, jobs, quiet, notice, grace)
     if not quiet:
         _summary(outcomes, console())
     if stop.signum is not None:
@@ -138,12 +149,15 @@ def run(
         raise typer.Exit(code)
 
 
-def _run_planned(plan: Plan, jobs: int, quiet: bool, notice: CompileNotice) -> tuple[list[Outcome], StopRequest]:
-    """The planned runs made on threads, their progress shown (not with ``quiet``); an error always said."""
+def _run_planned(
+    plan: Plan, jobs: int, quiet: bool, notice: CompileNotice, grace: float
+) -> tuple[list[Outcome], StopRequest]:
+    """The planned runs made on threads, their progress shown (not with ``quiet``); an error always said;
+    after a first signal the runs in progress have ``grace`` seconds."""
     from ..run.execute import run_threads
     from ..run.interrupts import trapped
 
-    with RunProgress(len(plan.todo), show=not quiet, notice=notice) as display, trapped() as stop:
+    with RunProgress(len(plan.todo), show=not quiet, notice=notice) as display, trapped(grace) as stop:
 
         def said(outcome: Outcome) -> None:
             if outcome.error:

@@ -209,9 +209,11 @@ class Timing:
 
 def _timed(run: Callable[[], float], empty: Callable[[], float], calls: int, repeats: int) -> Timing:
     """Each of ``repeats`` rounds times ``empty()`` then ``run()`` (perf_counter around each: one call of a
-    compiled driver); the per-call figure of a round is their difference over ``calls``."""
+    compiled driver); the per-call figure of a round is its run's time less the least empty time of all the
+    rounds (the empty loop undisturbed), over ``calls``. Taking a round's own empty time instead could give a
+    negative figure when that empty loop was preempted."""
     run(), empty()  # compiled, or loaded from numba's cache, and warm
-    costs, empties = [], []
+    runs, empties = [], []
     for _ in range(repeats):
         start = time.perf_counter()
         empty()
@@ -219,7 +221,9 @@ def _timed(run: Callable[[], float], empty: Callable[[], float], calls: int, rep
         run()
         end = time.perf_counter()
         empties.append((middle - start) * 1e9 / calls)
-        costs.append(((end - middle) - (middle - start)) * 1e9 / calls)
+        runs.append((end - middle) * 1e9 / calls)
+    least = min(empties)
+    costs = [r - least for r in runs]
     return Timing(statistics.median(costs), min(costs), max(costs), statistics.median(empties), calls, repeats)
 
 
