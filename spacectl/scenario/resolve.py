@@ -404,8 +404,11 @@ def _sensors(spec: SensorSpec, robot: Robot, periods: dict[str, float], problems
     """The resolved ``sensors:`` section; None at every neutral value (the loop then skips it)."""
     loc = ("sensors",)
     lengths = [robot.dof_units[d][0] == "m" for d in robot.dof_names]
-    q_std = _per_dof(spec.q_noise, robot, (*loc, "q_noise"), problems, 0.0)
-    dq_std = _per_dof(spec.dq_noise, robot, (*loc, "dq_noise"), problems, 0.0)
+    with np.errstate(over="ignore"):  # an overflow is the problem below
+        q_std = spec.noise_scale * _per_dof(spec.q_noise, robot, (*loc, "q_noise"), problems, 0.0)
+        dq_std = spec.noise_scale * _per_dof(spec.dq_noise, robot, (*loc, "dq_noise"), problems, 0.0)
+    if not (np.isfinite(q_std).all() and np.isfinite(dq_std).all()):
+        problems.append(((*loc, "noise_scale"), f"{spec.noise_scale:g} times a noise std is not a finite number"))
     quantum = np.zeros(robot.nq)
     if spec.counts_per_rev is not None:
         counts = _per_dof(

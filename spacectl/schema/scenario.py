@@ -294,6 +294,11 @@ class SensorSpec(Strict):
     dq_noise: PerDofSetting = Field(
         default=0.0, description="std of white noise on a measured dq", json_schema_extra=per_dof("m/s", "rad/s")
     )
+    noise_scale: NonNegativeFinite = Field(
+        default=1.0,
+        description="a factor on every noise std (q_noise, dq_noise), for a study over the noise level; 0: none",
+        json_schema_extra=unit("1"),
+    )
     seed: Annotated[int, Field(ge=0)] = 0
     noise_bandwidth_hz: PositiveFinite | None = Field(
         default=None,
