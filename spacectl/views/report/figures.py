@@ -49,6 +49,7 @@ __all__ = [
     "base_box",
     "column_units",
     "controller_styles",
+    "decades_axis",
     "decimate",
     "delta_figure",
     "delta_panels",
@@ -235,6 +236,19 @@ def log_ticks(axis: Axis) -> None:
     axis.set_major_locator(LogLocator(base=10.0, subs=subs))
     axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(np.inf, np.inf)))
     axis.set_minor_locator(NullLocator())
+
+
+def decades_axis(ax: Axes, x: Sequence[float]) -> None:
+    """A swept field of values >= 0 spanning two decades or more on a log x axis (symlog when it holds 0:
+    linear up to its smallest positive value, so that 0 is drawn); else the linear axis is kept."""
+    values = np.asarray(x, dtype=float)
+    positive = values[values > 0.0]
+    if (values < 0.0).any() or not positive.size or positive.max() < 100.0 * positive.min():
+        return
+    if (values == 0.0).any():
+        ax.set_xscale("symlog", linthresh=float(positive.min()), linscale=0.5)
+    else:
+        ax.set_xscale("log")
 
 
 def decimate(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,7 @@ from .figures import (
     Figure,
     Style,
     controller_styles,
+    decades_axis,
     dof_groups,
     figure_of,
     labelled,
@@ -37,6 +38,7 @@ from .figures import (
     new_panel,
     short_name,
 )
+from .noise import noise_blocks
 from .render import write_pages
 from .tables import Cell, Row, Table
 
@@ -181,6 +183,8 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
         ax.fill_between(xs, lo, hi, alpha=0.2, color=style.color, linewidth=0)
     if not numeric:
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
+    else:
+        decades_axis(ax, ok[axis].astype(float))
     if (ok[column].astype(float) > 0.0).all():  # a log axis shows no 0 (no time at saturation, say)
         ax.set_yscale("log")
         log_ticks(ax.yaxis)
@@ -257,10 +261,11 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         _table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")], 1, "controllers"),
     ]
     styles = controller_styles(controllers)
+    document = _scenario_document(root, frame)
+    blocks += noise_blocks(frame, man, document, styles)  # a sweep of the noise level: where each law breaks
     box = _box_figure(frame, controllers, styles)
     if box is not None:
         blocks.append(box)
-    document = _scenario_document(root, frame)
     for i, axis in enumerate(frame.attrs["axes"]):
         fig = _axis_figure(frame, axis, path_unit(axis, document), axis in man["grid"], controllers, styles, i)
         if fig is not None:
