@@ -1,5 +1,6 @@
 # spacectl: make report (install + run the paper's scenarios + write reports/paper.html and .md, and the
-# servicer study on imported URDF arms: reports/servicer_capture.html and .md), make test,
+# servicer study on imported URDF arms: reports/servicer_capture.html and .md, and the noise study:
+# reports/case_c_noise.html and .md), make test,
 # make test-fast, make bench, make check (the paper's scenarios against baselines/paper.json), make baseline.
 PY ?= python3
 VENV := .venv
@@ -63,6 +64,8 @@ DIAGNOSTIC_SCENARIOS := $(sort $(wildcard scenarios/diagnostics/latency_case_*.y
 REPORT_SCENARIOS := $(PAPER_SCENARIOS) $(DIAGNOSTIC_SCENARIOS)
 # beyond the paper: a UR5 and a Panda read from their vendored URDF files on a servicer (issue 18)
 STUDY_SCENARIOS := scenarios/studies/servicer_capture.yaml
+# the noise study (issue 19): Case C through realistic sensors, the noise scaled until every law diverges
+NOISE_STUDY := scenarios/studies/case_c_noise.yaml
 
 report: $(RUNTIME)
 	$(BIN)/spacectl run $(REPORT_SCENARIOS) --out runs/paper --force --jobs 2
@@ -75,6 +78,11 @@ report: $(RUNTIME)
 	$(BIN)/spacectl run $(STUDY_SCENARIOS) --out runs/servicer --force --jobs 2
 	$(BIN)/spacectl report runs/servicer -o reports/servicer_capture.html --title "spacectl: a UR5 and a Panda on a servicer"
 	$(BIN)/spacectl report runs/servicer -o reports/servicer_capture.md --title "spacectl: a UR5 and a Panda on a servicer"
+	rm -rf sweeps/case_c_noise
+	@# runs diverge at the largest noise levels, by design: spacectl sweep exits 1 for them, anything else is an error
+	$(BIN)/spacectl sweep $(NOISE_STUDY) -o sweeps --workers 2 -q; test $$? -eq 1
+	$(BIN)/spacectl report sweeps/case_c_noise -o reports/case_c_noise.html
+	$(BIN)/spacectl report sweeps/case_c_noise -o reports/case_c_noise.md
 
 # The paper's scenarios for the regression check; the 1 ms CTC case must diverge (its status is in the baseline).
 CHECK_OK := $(PAPER_SCENARIOS)
