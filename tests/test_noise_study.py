@@ -185,6 +185,8 @@ def test_the_docs_reading_of_the_committed_report_holds() -> None:
     assert all(r[2].endswith("(base_y)") for r in rows.values()), rows
     assert min(float(r[6]) for r in rows.values()) > 10.0
     # the CTC's noise-free error is the smallest, so the least noise doubles it
+    free = {c: float(r[4]) for c, r in rows.items()}
+    assert max(free["ctc"], free["ctc_0.125ms"]) < min(v for c, v in free.items() if "smc" in c)
     assert max(doubles["ctc"], doubles["ctc_0.125ms"]) < min(v for c, v in doubles.items() if "smc" in c)
     # the TDE-SMC's doubling level grows with its period (its estimate divides the noise's increments by delta)
     assert doubles["tde_smc_0.5ms"] < doubles["tde_smc"] < doubles["tde_smc_2ms"]
