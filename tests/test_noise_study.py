@@ -94,13 +94,14 @@ def test_the_section_tabulates_the_headline_and_the_chattering_at_0_and_1() -> N
     styles = {"tde": _style(), "smc": _style()}
     tables = [b for b in noise_blocks(frame, man, document, styles) if isinstance(b, Table)]
     where, chattering = tables
-    assert [r.labels for r in where.rows] == [["tde", "tde_smc", "2"], ["smc", "ctc_smc", ""]]
-    assert where.rows[0].cells[0].text == "1.00e+00 (base_x)"  # 1 + s = 2 at s = 1, every DOF alike
-    assert where.rows[0].cells[4].text == "2.00e+00"  # the ratio at level 1
-    assert where.rows[1].cells[0].text.startswith("not reached")
+    assert [r.labels for r in where.rows] == [["smc", "ctc_smc", ""], ["tde", "tde_smc", "2"]]  # by type
+    assert where.rows[1].cells[0].text == "1.00e+00 (base_x)"  # 1 + s = 2 at s = 1, every DOF alike
+    assert where.rows[1].cells[4].text == "2.00e+00"  # the ratio at level 1
+    assert where.rows[0].cells[0].text.startswith("not reached")
     by_level = frame[frame["controller"] == "tde"].set_index(NOISE_AXIS)
     expected = [by_level.loc[s, c] for c in ("max_input_tv", "max_input_hf_power") for s in (0.0, 1.0)]
-    assert [float(c.text) for c in chattering.rows[0].cells] == pytest.approx(expected, rel=5e-3)
+    assert chattering.rows[1].labels[0] == "tde"
+    assert [float(c.text) for c in chattering.rows[1].cells] == pytest.approx(expected, rel=5e-3)
     # not a sweep of the noise level from 0: no section
     assert noise_blocks(frame, {**man, "grid": {NOISE_AXIS: [0.1, 1.0]}}, document, styles) == []
     other = frame.copy()

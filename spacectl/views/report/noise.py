@@ -140,6 +140,13 @@ def _kind(document: Mapping[str, Any], controller: str) -> tuple[str, str]:
     return str(spec.get("type", "")), "" if period is None else f"{1e3 * float(period):g}"
 
 
+def _order(document: Mapping[str, Any], controller: str) -> tuple[str, float]:
+    """A controller's place in the tables: its type, then its period (unknown last)."""
+    spec = (document.get("controllers") or {}).get(controller) or {}
+    period = spec.get("period")
+    return str(spec.get("type", "")), math.inf if period is None else float(period)
+
+
 def _tables(frame: pd.DataFrame, found: list[Breakdown], document: Mapping[str, Any]) -> list[Table]:
     labels = ["controller", "type", "period [ms]"]
     rows = []
@@ -213,6 +220,7 @@ def noise_blocks(
     if list(frame.attrs.get("axes", ())) != [NOISE_AXIS] or not values or 0.0 not in values:
         return []  # the section is for a sweep of the noise level alone, from the noise-free run
     found = breakdowns(frame, list(man["controllers"]))
+    found.sort(key=lambda b: _order(document, b.controller))  # by type, then period: a law's periods together
     blocks: list[Table | Figure | str] = [
         "Noise: the swept field sensors.noise_scale multiplies every noise std of the scenario's sensors "
         "(quantisation and the velocity's difference and filter stay as they are); 0 is the noise-free run each "
