@@ -244,7 +244,7 @@ class Killed(BaseException):
 # The store's steps that touch the disk: every file written or fsynced, directory made, renamed, swapped or
 # removed. A kill lands between two of them (or inside one, which leaves a partial file in a .tmp-* directory,
 # as hidden as the state before it).
-STEPS = ("_write_json", "_write_text", "_write_parquet", "_fsync", "_new_dir", "_exchange")
+STEPS = ("_write_synced", "_write_parquet", "_fsync", "_new_dir", "_exchange")
 
 
 def kill_at(monkeypatch: pytest.MonkeyPatch, root: Path, step: int, left: Path) -> None:

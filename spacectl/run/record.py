@@ -1,5 +1,7 @@
 """One run made and kept: simulate a controller of a resolved scenario, then store the run with the
-provenance that says what produced it. ``spacectl run`` and the sweep workers both make runs this way."""
+provenance that says what produced it. ``spacectl run`` and the sweep workers both make runs this way; a
+worker that may not share the store's file system (Dask) makes the run's files and hands them back
+(``write=False``) for the client to write with the same writer (:func:`spacectl.store.runs.write_run_files`)."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..sim.metrics import indicator_settings, metrics
 from ..store.provenance import process_facts, provenance, utc_now
-from ..store.runs import import_writer, read_metrics, write_run
+from ..store.runs import RunFiles, import_writer, read_metrics, run_files, write_run_files
 from .simulation import simulate
 
 if TYPE_CHECKING:
@@ -24,11 +26,13 @@ __all__ = ["Recorded", "prepare_recording", "record_run"]
 
 @dataclass(frozen=True)
 class Recorded:
-    """A stored run: its directory, its metrics as stored, and the simulation's result."""
+    """A run kept: its directory (None: not written, ``files`` are), its metrics as stored, the simulation's
+    result, and (not written) the files its directory is to hold."""
 
-    path: Path
+    path: Path | None
     metrics: dict[str, Any]
     result: RunResult
+    files: RunFiles | None = None
 
 
 def record_run(
@@ -43,10 +47,12 @@ def record_run(
     extra: dict[str, Any] | None = None,
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
+    write: bool = True,
 ) -> Recorded:
     """Simulate ``controller`` of ``scenario`` and store it as ``root/name/controller`` (``extra``: more
-    provenance). Raises what the simulation (:class:`~spacectl.sim.loop.Interrupted`) and the store
-    (:class:`~spacectl.store.runs.RunExists`) raise."""
+    provenance); with ``write=False`` the run's files are made and returned, not written. Raises what the
+    simulation (:class:`~spacectl.sim.loop.Interrupted`) and the store (:class:`~spacectl.store.runs.RunExists`)
+    raise."""
     started = utc_now()
     result = simulate(scenario, controller, progress=progress, stop=stop)
     prov = provenance(
@@ -60,10 +66,13 @@ def record_run(
     prov.update(extra or {})
     document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
     found = metrics(result, indicator_settings(document))
-    path = write_run(
-        root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every,
+    made = run_files(
+        name, controller, result, document, prov, timeseries_every=timeseries_every,
         document_yaml=scenario.document_yaml, found=found,
     )  # fmt: skip
+    if not write:
+        return Recorded(None, made.metrics, result, made)
+    path = write_run_files(root, made, force=force)
     return Recorded(path, read_metrics(path), result)
 
 

@@ -80,7 +80,6 @@ from ..files.errors import SpacectlFileError, one_line
 from ..files.fileio import HOST as _HOST
 from ..files.fileio import TMP_PREFIX, folder_problem, tmp_prefix
 from ..files.fileio import fsync as _fsync
-from ..files.fileio import write_synced as _write_text
 from ..files.names import is_plain_name
 from ..files.yamlio import MAX_FILE_BYTES, dump_yaml, parse_yaml_bytes
 from ..model.coordinates import configuration_names, dof_units
@@ -107,6 +106,7 @@ __all__ = [
     "NotARunError",
     "RunChangedError",
     "RunExists",
+    "RunFiles",
     "StoreScan",
     "StoredRun",
     "check_timeseries",
@@ -127,11 +127,13 @@ __all__ = [
     "remove_stale_tmp",
     "run_dir",
     "run_dirs",
+    "run_files",
     "run_place",
     "scan_runs",
     "store_root_problem",
     "tmp_prefix",
     "write_run",
+    "write_run_files",
 ]
 
 METRICS_FILE = "metrics.json"
@@ -238,32 +240,104 @@ def _float64_array(pa, values: np.ndarray):
     return pa.Array.from_buffers(pa.float64(), len(data), [None, pa.py_buffer(data)])
 
 
-def _write_json(path: Path, doc: Any) -> None:
-    _write_text(path, json.dumps(doc, indent=2, allow_nan=False) + "\n")
+def _json_bytes(doc: Any) -> bytes:
+    return (json.dumps(doc, indent=2, allow_nan=False) + "\n").encode("utf-8")
 
 
-def _write_parquet(path: Path, table) -> None:
+_PARQUET = {"compression": "zstd", "use_dictionary": False, "use_byte_stream_split": True}
+"""How a time series is written. Dictionaries do not help floats; split into byte planes they compress by a
+quarter more and write and read faster (Case C's CTC, 40001 x 55: 13.3 -> 10.0 MB, write + fsync 49 -> 38 ms,
+read 15 -> 9 ms)."""
+
+
+def _parquet_bytes(table: Any) -> bytes:
+    import pyarrow as pa
     import pyarrow.parquet as pq
 
-    # Dictionaries do not help floats; split into byte planes they compress by a quarter more and write and
-    # read faster (Case C's CTC, 40001 x 55: 13.3 -> 10.0 MB, write + fsync 49 -> 38 ms, read 15 -> 9 ms).
-    pq.write_table(table, path, compression="zstd", use_dictionary=False, use_byte_stream_split=True)
+    sink = pa.BufferOutputStream()
+    pq.write_table(table, sink, **_PARQUET)
+    return sink.getvalue().to_pybytes()
+
+
+def _write_parquet(path: Path, series: Any) -> None:
+    """The time series into a new file, fsynced: a table written as it is encoded (no copy in memory), or the
+    Parquet bytes a worker elsewhere made of it."""
+    if isinstance(series, bytes):
+        _write_synced(path, series)
+        return
+    import pyarrow.parquet as pq
+
+    pq.write_table(series, path, **_PARQUET)
     _fsync(path)
 
 
-def _write_files(
-    tmp: Path, scenario_name: str, controller_name: str, run: RunResult, found: Metrics, doc_yaml: str, prov: dict,
-    every: int | None,
-) -> None:  # fmt: skip
+@dataclass(frozen=True)
+class RunFiles:
+    """A run directory's files, made where the run ran (:func:`run_files`) and written where the store is
+    (:func:`write_run_files`): ``files`` the small ones as bytes (metrics, resolved scenario, provenance),
+    ``series`` the time series (None: a metrics-only run), a pyarrow Table in the process that made it and
+    its Parquet bytes once pickled, so that a Dask worker on another machine sends back exactly the file."""
+
+    scenario: str
+    controller: str
+    files: dict[str, bytes]
+    series: Any = None
+
+    def __reduce__(self) -> tuple[Any, tuple[Any, ...]]:
+        series = self.series if self.series is None or isinstance(self.series, bytes) else _parquet_bytes(self.series)
+        return (RunFiles, (self.scenario, self.controller, self.files, series))
+
+    @property
+    def metrics(self) -> dict[str, Any]:
+        """``metrics.json``, as it will be stored."""
+        return json.loads(self.files[METRICS_FILE])
+
+
+def run_files(
+    scenario_name: str,
+    controller_name: str,
+    run: RunResult,
+    resolved_doc: dict,
+    provenance: dict,
+    timeseries_every: int | None = 1,
+    document_yaml: str | None = None,
+    found: Metrics | None = None,
+) -> RunFiles:
+    """What :func:`write_run` stores for a run (see it for the arguments), made in memory and stamped with
+    one new ``run_id``; nothing is written."""
+    run_dir(".", scenario_name, controller_name)  # both names checked before anything is made
+    doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
+    found = metrics(run, indicator_settings(resolved_doc)) if found is None else found
     # indicators that overflow make the run diverged, with the time (metrics.with_overflow)
     run = replace(run, status=found.status, diverged_at=found.diverged_at)
     run_id = secrets.token_hex(8)  # this write's stamp, in provenance.json and the time series (see Reading)
-    _write_json(tmp / METRICS_FILE, _metrics_document(scenario_name, controller_name, run, found))
-    if every is not None:
-        _write_parquet(tmp / TIMESERIES_FILE, _timeseries_table(scenario_name, controller_name, run, run_id, every))
     header = f"# Resolved scenario {scenario_name!r} (self-contained), as run by spacectl.\n"
-    _write_text(tmp / SCENARIO_FILE, header + doc_yaml)
-    _write_json(tmp / PROVENANCE_FILE, {**prov, RUN_ID: run_id})
+    files = {
+        METRICS_FILE: _json_bytes(_metrics_document(scenario_name, controller_name, run, found)),
+        SCENARIO_FILE: (header + doc_yaml).encode("utf-8"),
+        PROVENANCE_FILE: _json_bytes({**provenance, RUN_ID: run_id}),
+    }
+    series = None
+    if timeseries_every is not None:
+        series = _timeseries_table(scenario_name, controller_name, run, run_id, timeseries_every)
+    return RunFiles(scenario_name, controller_name, files, series)
+
+
+def _write_synced(path: Path, data: bytes) -> None:
+    with path.open("xb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _write_files(tmp: Path, made: RunFiles) -> None:
+    if sorted(made.files) != sorted(REQUIRED_FILES):
+        raise ValueError(f"not the files of a run: {', '.join(sorted(made.files))}")
+    _write_synced(tmp / METRICS_FILE, made.files[METRICS_FILE])
+    if made.series is not None:
+        _write_parquet(tmp / TIMESERIES_FILE, made.series)
+    for name in (SCENARIO_FILE, PROVENANCE_FILE):
+        _write_synced(tmp / name, made.files[name])
     _fsync(tmp)
 
 
@@ -374,16 +448,25 @@ def write_run(
     Raises :class:`RunExists` if the directory exists, unless ``force``: then the old run is renamed
     aside, the new one renamed in and the old one deleted. Never leaves a partial run directory.
     """
-    target = run_dir(root, scenario_name, controller_name)
+    if not force and os.path.lexists(run_dir(root, scenario_name, controller_name)):
+        raise RunExists(run_dir(root, scenario_name, controller_name))
+    made = run_files(
+        scenario_name, controller_name, run, resolved_doc, provenance, timeseries_every, document_yaml, found
+    )
+    return write_run_files(root, made, force)
+
+
+def write_run_files(root: str | os.PathLike[str], made: RunFiles, force: bool = False) -> Path:
+    """Store the files of a run (:func:`run_files`) as ``root/<scenario>/<controller>/``, atomically, as
+    :func:`write_run` does (:class:`RunExists` unless ``force``); returns the directory."""
+    target = run_dir(root, made.scenario, made.controller)
     if not force and os.path.lexists(target):
         raise RunExists(target)
     target.parent.mkdir(parents=True, exist_ok=True)
     remove_stale_tmp(root)
     tmp = _new_dir(target.parent, "")
     try:
-        doc_yaml = dump_yaml(resolved_doc) if document_yaml is None else document_yaml
-        found = metrics(run, indicator_settings(resolved_doc)) if found is None else found
-        _write_files(tmp, scenario_name, controller_name, run, found, doc_yaml, provenance, timeseries_every)
+        _write_files(tmp, made)
         _move_into_place(tmp, target, force)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
