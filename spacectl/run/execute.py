@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from .._version import __version__
 from ..files.errors import exception_line
 from ..sim.result import Status
 from ..store.runs import store_root_problem
@@ -50,7 +51,7 @@ from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
 from .interrupts import HARD_STOP, StopRequest, trapped
 from .plan import Plan, PlanError, load_scenarios, plan_runs, plan_sweep
 from .record import prepare_recording
-from .worker import Job, Outcome, Watcher, make_remote_run, make_run
+from .worker import Job, Outcome, Watcher, land, make_remote_run, make_run
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -93,7 +94,10 @@ def execute(
     carries the request out for it (:func:`_drive`). ``retrying(job, why)``: a run lost with its worker is
     made again."""
     work = functools.partial(make_run, stop=stop, watcher=watcher) if executor.in_process else make_remote_run
-    return plan.outcomes(_drive(executor, work, plan.todo, stop, done, retrying))
+    jobs = plan.todo
+    if not executor.in_process:  # a worker elsewhere runs this version; one without the store ships its runs
+        jobs = [dataclasses.replace(job, version=__version__, ship=executor.remote) for job in jobs]
+    return plan.outcomes(_drive(executor, work, jobs, stop, done, retrying))
 
 
 def _drive(
@@ -116,7 +120,7 @@ def _drive(
     ended = False
 
     def record(i: int, outcome: Outcome) -> None:
-        outcomes[i] = outcome
+        outcomes[i] = outcome = land(jobs[i], outcome)  # a shipped run written here, once
         done(outcome)
 
     try:

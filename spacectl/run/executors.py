@@ -6,7 +6,8 @@
 - :class:`ProcessExecutor`: a local pool of worker processes (sweeps; started by ``forkserver`` on Linux,
   ``spawn`` elsewhere: never a plain fork of a process that has numba's threads and caches loaded);
 - :class:`DaskExecutor`: a Dask cluster, by scheduler address or an in-process ``LocalCluster``
-  (``pip install 'spacectl[dask]'``, the ``distributed`` package).
+  (``pip install 'spacectl[dask]'``, the ``distributed`` package); its workers send the runs back
+  (:attr:`Executor.remote`) and this process stores them, so they need no shared file system.
 
 The process pool is spacectl's own, so that what happens to one worker costs its job only:
 
@@ -61,6 +62,7 @@ R = TypeVar("R")
 LOCAL = "local"  # DaskExecutor's address for a LocalCluster of its own, one process per worker
 PRELOAD = ("spacectl.run.worker",)  # imported once by the forkserver, so each worker starts warm
 CONNECT_TIMEOUT = 5.0  # s: a Dask scheduler that does not answer within this is refused
+RECOUNT = 2.0  # s: how often a Dask executor counts the cluster's workers again
 STOP_WAIT = 5.0  # s: a worker asked to exit (idle) that has not exited by then is killed
 
 
@@ -98,6 +100,7 @@ class Executor(ABC):
 
     workers: int
     in_process: bool = False  # whether the work runs in this process (and may share its objects)
+    remote: bool = False  # whether a worker may be on another machine: its runs come back to be written here
 
     @abstractmethod
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
@@ -413,7 +416,10 @@ class DaskExecutor(Executor):
     """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``, which must answer within
     ``timeout`` seconds), a cluster object (a ``distributed.LocalCluster``, say) that this executor uses but
     does not close, or ``"local"``: a LocalCluster of ``workers`` single-threaded processes (0: one per CPU)
-    that it starts and closes."""
+    that it starts and closes. Its workers need not share this machine's file system: they send each run's
+    files back and this process writes them (``remote``); a worker lost is Dask's to make its tasks again."""
+
+    remote = True
 
     def __init__(self, address: str | Any, workers: int = 0, timeout: float = CONNECT_TIMEOUT) -> None:
         try:
@@ -439,7 +445,17 @@ class DaskExecutor(Executor):
             if self.cluster is not None:
                 self.cluster.close()
             raise
-        self.workers = max(1, sum(self.client.nthreads().values()))
+        self._threads, self._counted = max(1, sum(self.client.nthreads().values())), time.monotonic()
+
+    @property  # type: ignore[override]
+    def workers(self) -> int:
+        """The cluster's worker threads now (at least 1), asked again every :data:`RECOUNT` seconds: workers
+        that join later (a batch queue's, an adaptive cluster's) get jobs too."""
+        if time.monotonic() - self._counted > RECOUNT:
+            with contextlib.suppress(Exception):  # a scheduler that does not answer: the last count
+                self._threads = max(1, sum(self.client.nthreads().values()))
+            self._counted = time.monotonic()
+        return self._threads
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
         return self.client.submit(fn, *args, pure=False)
@@ -455,7 +471,7 @@ class DaskExecutor(Executor):
         self.client.cancel(list(futures))
 
     def terminate(self, futures: Sequence[Any]) -> None:
-        """Cancel the running jobs (a task already running on a worker may still finish and store its run)."""
+        """Cancel the running jobs (a task already running on a worker may still finish; its run is dropped)."""
         self.client.cancel(list(futures))
 
     def close(self) -> None:

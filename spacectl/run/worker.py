@@ -4,10 +4,13 @@ their runs with :func:`make_run`.
 
 A job names its scenario either resolved (a :class:`~spacectl.scenario.resolve.Scenario`: threads of the
 process that loaded it) or as a :class:`ScenarioRecipe` (a sweep's checked document and the sample's
-overrides: a worker process or machine resolves it, never opening the scenario files). The worker writes
-the run directory itself and returns only the outcome (status and metrics), so nothing bigger than a
-metrics record crosses back between processes or machines. A Dask worker on another machine needs the
-store at the same path (a shared file system).
+overrides: a worker process or machine resolves it, never opening the scenario files). A worker of this
+machine (a thread, a pool process) writes the run directory itself and returns only the outcome (status
+and metrics). A job marked ``ship`` (a Dask worker, which may be on a machine without the store) writes
+nothing: its outcome carries the files the run directory is to hold (:class:`~spacectl.store.runs.RunFiles`),
+and the client writes them (:func:`land`) with the same atomic writer, so a run is stored once, by the
+client, whatever became of the workers. A job carries the client's spacectl version: a worker of another
+version fails the run, saying both.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
 
+from .. import _version
 from ..files.errors import SpacectlFileError, exception_line
 from ..files.yamlio import parse_yaml
 from ..model import jitcache as _jitcache  # noqa: F401  (numba's cache location, before any kernel module)
@@ -27,7 +31,7 @@ from ..scenario.load import ScenarioSource
 from ..scenario.overrides import Override
 from ..sim.loop import Interrupted
 from ..sim.result import Status
-from ..store.runs import RunExists
+from ..store.runs import RunExists, RunFiles, write_run_files
 from .executors import abandon_requested
 from .record import record_run
 
@@ -36,7 +40,17 @@ if TYPE_CHECKING:
     from ..sim.loop import Progress
     from .interrupts import StopRequest
 
-__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "exists_error", "make_remote_run", "make_run"]
+__all__ = [
+    "Job",
+    "Outcome",
+    "ScenarioRecipe",
+    "Watcher",
+    "exists_error",
+    "land",
+    "make_remote_run",
+    "make_run",
+    "version_error",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,6 +95,8 @@ class Job:
     timeseries_every: int | None = 1  # what the store keeps of the time series (None: nothing)
     provenance: dict[str, Any] | None = None  # more provenance (a sweep's record of the sample)
     command: tuple[str, ...] = ()  # the command line the run was asked for, for its provenance
+    ship: bool = False  # return the run's files in the outcome, write nothing (a worker without the store)
+    version: str | None = None  # the client's spacectl version, which the worker must run (None: not checked)
 
     @property
     def label(self) -> str:
@@ -102,6 +118,7 @@ class Outcome:
     compile_time: float | None = None  # compiling or loading the loop first (s)
     elapsed: float | None = None  # the whole job on the worker: load, simulate, store (s)
     error: str | None = None  # why it is not stored, in one line
+    files: RunFiles | None = None  # a shipped job's run, for the client to write (land); None once written
 
     @property
     def label(self) -> str:
@@ -144,6 +161,8 @@ def make_run(job: Job, stop: StopRequest | None = None, watcher: Watcher | None 
     def failed(status: Status, error: str | None = None, path: str | None = None) -> Outcome:
         return Outcome(job.name, job.controller, status, path=path, elapsed=time.perf_counter() - start, error=error)
 
+    if job.version is not None and job.version != _version.__version__:
+        return failed(Status.ERROR, version_error(job.version))
     tracker: Progress | None = None
     try:
         scenario = job.scenario.load() if isinstance(job.scenario, ScenarioRecipe) else job.scenario
@@ -169,17 +188,42 @@ def _record(
     recorded = record_run(
         scenario, job.controller, job.root, job.name, command=job.command, force=job.force,
         timeseries_every=job.timeseries_every, extra=job.provenance, progress=tracker, stop=stop,
+        write=not job.ship,
     )  # fmt: skip
     return Outcome(
         job.name,
         job.controller,
         Status(recorded.metrics["status"]),
-        path=os.fspath(recorded.path),
+        path=None if recorded.path is None else os.fspath(recorded.path),
         metrics=recorded.metrics,
         wall_time=recorded.result.wall_time,
         compile_time=recorded.result.compile_time,
         elapsed=time.perf_counter() - start,
+        files=recorded.files,
     )
+
+
+def version_error(client: str) -> str:
+    """Why a worker does not make a job of a client of version ``client``: both versions, in one line."""
+    mine = _version.__version__
+    return f"this worker runs spacectl {mine}, the client {client}: install spacectl=={client} on the workers"
+
+
+def land(job: Job, outcome: Outcome) -> Outcome:
+    """In the client: a shipped job's run (``outcome.files``) written into its store, as the worker would have
+    written it (:func:`~spacectl.store.runs.write_run_files`, atomic); the outcome with its ``path`` and
+    without its files. Any other outcome as it is. Never raises for a run that cannot be written."""
+    if outcome.files is None:
+        return outcome
+    bare = dataclasses.replace(outcome, files=None)
+    try:
+        path = write_run_files(job.root, outcome.files, force=job.force)
+    except RunExists as exc:
+        path, why = os.fspath(exc.path), exists_error(exc.path)
+        return dataclasses.replace(bare, status=Status.EXISTS, error=why, path=path, metrics=None)
+    except Exception as exc:
+        return dataclasses.replace(bare, status=Status.ERROR, error=f"not stored: {exception_line(exc)}", metrics=None)
+    return dataclasses.replace(bare, path=os.fspath(path))
 
 
 class _RemoteStop:
