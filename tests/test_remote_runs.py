@@ -16,7 +16,7 @@ import pytest
 from spacectl import _version
 from spacectl.run.expand import load_sweep
 from spacectl.run.plan import plan_sweep
-from spacectl.run.worker import Job, land, make_remote_run, make_run
+from spacectl.run.worker import Job, ScenarioRecipe, land, make_remote_run, make_run
 from spacectl.sim.result import Status
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, RUN_ID, SCENARIO_FILE, load_run
 from spacectl.store.sweep import StoreState
@@ -77,6 +77,30 @@ def test_a_shipped_run_needs_no_client_file_writes_nothing_and_lands_as_the_loca
         assert (first.to_frame() == second.to_frame()).all().all()
         stamps = [json.loads((p / PROVENANCE_FILE).read_text())[RUN_ID] for p in (a, b)]
         assert stamps[0] != stamps[1]
+
+
+def test_a_sweep_over_robot_files_reads_them_on_the_client(tmp_path: Path) -> None:
+    """A grid axis over ``robot:`` names files: the plan inlines each sample's robot, so the worker opens none,
+    and the run is the one the file gives."""
+    client = tmp_path / "client"
+    shutil.copytree(REPO / "scenarios" / "paper", client / "paper")
+    shutil.copytree(REPO / "scenarios" / "robots", client / "robots")
+    heavy = (client / "robots" / "paper_dual_arm.yaml").read_text().replace("mass: 400.0", "mass: 800.0", 1)
+    assert heavy != (client / "robots" / "paper_dual_arm.yaml").read_text()
+    (client / "robots" / "heavy.yaml").write_text(heavy)
+    (client / "base.yaml").write_text("name: short\nextends: paper/case_a.yaml\nsimulation: {duration: 0.02}\n")
+    path = client / "robots.yaml"
+    path.write_text("name: robots\nscenario: base.yaml\ncontrollers: [ctc]\ngrid:\n  robot: [robots/heavy.yaml]\n")
+    sweep, _ = load_sweep(path)
+    (job,) = plan_sweep(sweep, tmp_path / "store" / "robots", state=StoreState()).jobs
+    from_file = ScenarioRecipe(job.scenario.text, tuple(sweep.overrides(sweep.samples[0])), "from-file").load()
+    assert isinstance(job.scenario.overrides[0].value, dict)  # the robot inline
+    assert job.scenario.robot_file == os.fspath(client / "robots" / "heavy.yaml")
+    client.rename(tmp_path / "gone")
+    outcome = make_remote_run(shipped(job, tmp_path / "store" / "robots"))
+    assert outcome.status == Status.OK, outcome.error
+    assert job.scenario.load().document == from_file.document
+    assert from_file.document["robot"]["base"]["mass"] == 800.0
 
 
 def test_landing_keeps_the_store_contract_a_stored_run_is_not_replaced_unless_forced(tmp_path: Path) -> None:

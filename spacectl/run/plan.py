@@ -134,7 +134,7 @@ def plan_sweep(sweep: Sweep, root: Path, command: Sequence[str] = (), state: Sto
     for sample in sweep.samples:
         recipe = ScenarioRecipe(
             text, tuple(sweep.overrides(sample)), fingerprint, os.fspath(sweep.scenario_path), robot_file
-        )
+        ).inlined()  # a sample's robot file read here: a worker elsewhere opens no file
         record = {"name": sweep.name, "sample": sample.id, "values": sample.values, "fingerprint": fingerprint}
         for controller in sweep.controllers:
             job = Job(

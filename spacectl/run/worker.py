@@ -70,14 +70,30 @@ class ScenarioRecipe:
 
     def load(self) -> Scenario:
         """The resolved scenario; raises :class:`SpacectlFileError` as :func:`spacectl.load_scenario` does."""
+        scenario = self._parsed().load(self.overrides)
+        robot_file = None if self.robot_file is None else Path(self.robot_file)
+        return dataclasses.replace(scenario, documents=(Path(self.source),), robot_file=robot_file)
+
+    def inlined(self) -> ScenarioRecipe:
+        """The recipe with no file left to open: a ``robot:`` override naming a robot file (a sweep axis over
+        robots) replaced by that robot inline, read here (the client), as the base document's robot is."""
+        if not any(o.path == "robot" and isinstance(o.value, str) for o in self.overrides):
+            return self
+        source = self._parsed()
+        merged = source.merged(self.overrides)
+        robot = source.document(self.overrides)["robot"]
+        path = merged.robot_path()
+        overrides = tuple(dataclasses.replace(o, value=robot) if o.path == "robot" else o for o in self.overrides)
+        return dataclasses.replace(self, overrides=overrides, robot_file=None if path is None else os.fspath(path))
+
+    def _parsed(self) -> ScenarioSource:
+        """The document parsed, once per process and sweep (``key``)."""
         source = _SOURCES.get(self.key)
         if source is None:
             if len(_SOURCES) >= 8:  # a long-lived Dask worker serves sweep after sweep
                 _SOURCES.clear()
             source = _SOURCES[self.key] = ScenarioSource(self.source, located=parse_yaml(self.text, self.source))
-        scenario = source.load(self.overrides)
-        robot_file = None if self.robot_file is None else Path(self.robot_file)
-        return dataclasses.replace(scenario, documents=(Path(self.source),), robot_file=robot_file)
+        return source
 
 
 _SOURCES: dict[str, ScenarioSource] = {}  # per worker process: each sweep's document parsed once
