@@ -9,6 +9,7 @@ import json
 import os
 import pickle
 import shutil
+import time
 from pathlib import Path
 
 import pytest
@@ -151,3 +152,22 @@ def test_a_dask_worker_of_another_version_fails_every_run_in_one_line(tmp_path: 
     why = f"this worker runs spacectl 0.0.1, the client {_version.__version__}: install spacectl=="
     assert all(o.error.startswith(why) for o in result.outcomes)
     assert not list((tmp_path / "out" / "grasp").glob("s*/ctc"))
+
+
+@pytest.mark.slow
+def test_the_dask_executor_gives_jobs_to_workers_that_join_later() -> None:
+    """A cluster that grows (a batch queue starting its jobs, an adaptive cluster): the executor counts again."""
+    distributed = pytest.importorskip("distributed")
+    from spacectl.run.executors import RECOUNT, DaskExecutor
+
+    with (
+        distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        DaskExecutor(cluster) as executor,
+    ):
+        assert executor.workers == 1
+        cluster.scale(3)
+        executor.client.wait_for_workers(3, timeout=300)
+        deadline = time.monotonic() + 300
+        while executor.workers != 3:
+            assert time.monotonic() < deadline, "the executor never counted the new workers"
+            time.sleep(RECOUNT / 4)
