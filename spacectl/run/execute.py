@@ -92,7 +92,8 @@ def execute(
     outcome in the plan's order (those done before included). An executor in this process is given the
     ``stop`` request and the ``watcher``; a pool or a cluster gets the jobs alone (pickled), and the loop
     carries the request out for it (:func:`_drive`). ``retrying(job, why)``: a run lost with its worker is
-    made again."""
+    made again. The workers of a remote executor (Dask) write nothing: each run comes back and is written
+    here, before ``done`` (:func:`~spacectl.run.worker.land`)."""
     work = functools.partial(make_run, stop=stop, watcher=watcher) if executor.in_process else make_remote_run
     jobs = plan.todo
     if not executor.in_process:  # a worker elsewhere runs this version; one without the store ships its runs
