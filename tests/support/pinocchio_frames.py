@@ -18,7 +18,8 @@ import pinocchio as pin
 
 from spacectl import Robot, load_robot
 from spacectl.formats.urdf import robot_to_urdf
-from spacectl.model.spatial import quat_to_rot
+
+from .conventions import to_pinocchio
 
 ROBOTS = Path(__file__).resolve().parents[2] / "scenarios" / "robots"
 JOINT_ROBOTS = Path(__file__).resolve().parents[1] / "data" / "robots"  # prismatic joints, axes other than z
@@ -58,21 +59,18 @@ def states(robot: Robot, seed: int = 0):
 
 # -- coordinate maps -------------------------------------------------------------------------------------
 def velocity_map(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """J with v_pinocchio = J v_spacectl: blockdiag(R^T, R^T, I) for a spatial base, I for a planar one."""
-    J = np.eye(robot.nv)
-    if robot.kind == "spatial":
-        Rt = quat_to_rot(*q[3:7]).T
-        J[0:3, 0:3] = Rt
-        J[3:6, 3:6] = Rt
-    return J
+    """J with v_pinocchio = J v_spacectl: blockdiag(R^T, R^T, I) for a spatial base (conventions.to_pinocchio's
+    T at c = 0), I for a planar one."""
+    if robot.kind != "spatial":
+        return np.eye(robot.nv)
+    return to_pinocchio(q, np.zeros(robot.nv), np.zeros(3))[2]
 
 
 def jdot_v(robot: Robot, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
     """(dJ/dt) v = [-R^T (w0 x v0), 0, 0] (zero for a planar base)."""
-    out = np.zeros(robot.nv)
-    if robot.kind == "spatial":
-        out[0:3] = -quat_to_rot(*q[3:7]).T @ np.cross(dq[3:6], dq[0:3])
-    return out
+    if robot.kind != "spatial":
+        return np.zeros(robot.nv)
+    return to_pinocchio(q, dq, np.zeros(3))[3]
 
 
 def pin_mass_matrix(model: pin.Model, data: pin.Data, q: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ import pinocchio as pin
 from spacectl.model.robot import Robot
 from spacectl.model.spatial import quat_to_rot
 
+from .conventions import to_pinocchio
 from .pinocchio_frames import pin_mass_matrix
 
 
@@ -58,18 +59,11 @@ class PinImport:
         return out
 
     def J(self, q: np.ndarray) -> np.ndarray:
-        """v_p = J v."""
-        Rt = quat_to_rot(*q[3:7]).T
-        B = np.eye(self.robot.nv)
-        B[0:3, 0:3] = Rt
-        B[0:3, 3:6] = pin.skew(self.com) @ Rt
-        B[3:6, 3:6] = Rt
-        return self.P @ B
+        """v_p = J v: conventions.to_pinocchio's T at the base CoM offset, in Pinocchio's DOF order."""
+        return self.P @ to_pinocchio(q, np.zeros(self.robot.nv), self.com)[2]
 
     def jdot_v(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        out = np.zeros(self.robot.nv)
-        out[0:3] = -quat_to_rot(*q[3:7]).T @ np.cross(dq[3:6], dq[0:3])
-        return out
+        return to_pinocchio(q, dq, self.com)[3]
 
     def h_c(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pinocchio's H and C in spacectl's coordinates."""
