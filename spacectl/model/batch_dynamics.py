@@ -153,7 +153,7 @@ def put_sample(bmodel: BatchModel, k: int, model: Model) -> None:
 
 BATCH_DATA_FIELDS = (
     *("R", "o", "r", "I_w", "axis_w", "cos", "sin", "S", "I_h", "I_O", "Ic_m", "Ic_h", "Ic_O", "V", "A", "f"),
-    *("H_base", "H", "C", "L", "inv", "ddq", "ok", "status"),
+    *("F_i", "H_base", "H", "C", "L", "inv", "ddq", "ok", "status"),
 )
 _BATCH_NDIM = {"R": 4, "I_w": 4, "I_O": 4, "Ic_O": 4, "H_base": 3, "H": 3, "L": 3, "r": 3, "o": 3, "axis_w": 3}
 _BATCH_NDIM.update(S=3, I_h=3, Ic_h=3, V=3, A=3, f=3, inv=1, ok=1, status=1)
@@ -171,10 +171,11 @@ class BatchDataType(nbtypes.StructRef):
 class BatchData(structref.StructRefProxy):
     """The batched kernels' workspace (:func:`make_batch_data`), the arrays of :class:`~spacectl.model.tree.Data`
     with the sample index last: per body R, o, r, I_w, axis_w, cos and sin of its joint, S, I_h, I_O, the
-    composite inertias Ic_m, Ic_h, Ic_O, the RNEA's V, A, f; H_base (the base's 6 x 6 block on [v_0, omega_0]),
-    H and C on the robot's own velocity, L and inv (the Cholesky factor and its pivots' reciprocals), ddq,
-    ok (scratch: 1 while a sample's factorisation succeeds) and status (K,) (NOT_POSITIVE_DEFINITE once a
-    sample's factorisation failed). Python reads ``arrays`` (by field name, the kernels' own buffers)."""
+    composite inertias Ic_m, Ic_h, Ic_O, the RNEA's V, A, f; F_i (Ic_i S_i in the CRBA), H_base (the base's
+    6 x 6 block on [v_0, omega_0]), H and C on the robot's own velocity, L and inv (the Cholesky factor and
+    its pivots' reciprocals), ddq, ok (scratch: 1 while a sample's factorisation succeeds) and status (K,)
+    (NOT_POSITIVE_DEFINITE once a sample's factorisation failed). Python reads ``arrays`` (by field name,
+    the kernels' own buffers)."""
 
 
 structref.define_proxy(BatchData, BatchDataType, list(BATCH_DATA_FIELDS))
@@ -190,13 +191,13 @@ _BATCH_DATA_TYPE = BatchDataType(
 
 
 @jit
-def _new_batch_data(R, o, r, I_w, axis_w, cos, sin, S, I_h, I_O, Ic_m, Ic_h, Ic_O, V, A, f, H_base, H, C, L, inv,
+def _new_batch_data(R, o, r, I_w, axis_w, cos, sin, S, I_h, I_O, Ic_m, Ic_h, Ic_O, V, A, f, F_i, H_base, H, C, L, inv,
                     ddq, ok, status) -> BatchData:  # fmt: skip
     """A BatchData holding the given arrays (compiled and cached)."""
     d = structref.new(_BATCH_DATA_TYPE)
     d.R, d.o, d.r, d.I_w, d.axis_w, d.cos, d.sin, d.S = R, o, r, I_w, axis_w, cos, sin, S
     d.I_h, d.I_O, d.Ic_m, d.Ic_h, d.Ic_O, d.V, d.A, d.f = I_h, I_O, Ic_m, Ic_h, Ic_O, V, A, f
-    d.H_base, d.H, d.C, d.L, d.inv, d.ddq, d.ok, d.status = H_base, H, C, L, inv, ddq, ok, status
+    d.F_i, d.H_base, d.H, d.C, d.L, d.inv, d.ddq, d.ok, d.status = F_i, H_base, H, C, L, inv, ddq, ok, status
     return d
 
 
@@ -208,7 +209,9 @@ def make_batch_workspace(bmodel: BatchModel, K: int | None = None) -> tuple[Batc
     K, nb, n = n_samples, template.n_bodies, template.v_index.shape[0]
     shapes = {"R": (nb, 3, 3, K), "I_w": (nb, 3, 3, K), "I_O": (nb, 3, 3, K), "Ic_O": (nb, 3, 3, K)}
     shapes.update(cos=(nb, K), sin=(nb, K), Ic_m=(nb, K), S=(nb, 6, K), V=(nb, 6, K), A=(nb, 6, K), f=(nb, 6, K))
-    shapes.update(H_base=(6, 6, K), H=(n, n, K), C=(n, K), L=(n, n, K), inv=(K,), ddq=(n, K), ok=(K,), status=(K,))
+    shapes.update(
+        F_i=(6, K), H_base=(6, 6, K), H=(n, n, K), C=(n, K), L=(n, n, K), inv=(K,), ddq=(n, K), ok=(K,), status=(K,)
+    )
     arrays = {
         name: np.zeros(shapes.get(name, (nb, 3, K)), dtype=np.int64 if name in _BATCH_INTEGER else np.float64)
         for name in BATCH_DATA_FIELDS
@@ -309,8 +312,19 @@ def _base_pose(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
 
 
 @jit
+def _origins(R: np.ndarray, o: np.ndarray, b: int, p: int, p_fix: np.ndarray, K: int) -> None:
+    """o_b = o_p + R_p p_fix for every sample (the placement of body b's frame origin)."""
+    p0, p1, p2 = p_fix[b, 0], p_fix[b, 1], p_fix[b, 2]
+    for i in range(3):
+        for k in range(K):
+            o[b, i, k] = o[p, i, k] + R[p, i, 0, k] * p0 + R[p, i, 1, k] * p1 + R[p, i, 2, k] * p2
+
+
+@jit
 def frames_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
-    """kinematics.frames for every sample: R_b, o_b and z_b outward over the tree."""
+    """kinematics.frames for every sample: R_b, o_b and z_b outward over the tree. Each loop over the
+    samples writes one array (or two), so that LLVM needs few run-time checks that arrays do not overlap
+    (beyond eight, it does not vectorise the loop)."""
     R, o, z, R_fix, p_fix = bdata.R, bdata.o, bdata.axis_w, bmodel.R_fix, bmodel.p_fix
     parent, axis, joint_type, cs, sn = bmodel.parent, bmodel.axis, bmodel.joint_type, bdata.cos, bdata.sin
     K = q.shape[1]
@@ -325,7 +339,6 @@ def frames_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
         F00, F01, F02 = R_fix[b, 0, 0], R_fix[b, 0, 1], R_fix[b, 0, 2]
         F10, F11, F12 = R_fix[b, 1, 0], R_fix[b, 1, 1], R_fix[b, 1, 2]
         F20, F21, F22 = R_fix[b, 2, 0], R_fix[b, 2, 1], R_fix[b, 2, 2]
-        p0, p1, p2 = p_fix[b, 0], p_fix[b, 1], p_fix[b, 2]
         if revolute and ax == 0.0 and ay == 0.0 and az == 1.0:  # a DH joint: E = Rz(theta), z_b = R_b e_z
             for i in range(3):
                 for k in range(K):
@@ -333,10 +346,12 @@ def frames_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
                     Rp0, Rp1, Rp2 = R[p, i, 0, k], R[p, i, 1, k], R[p, i, 2, k]
                     a0 = Rp0 * F00 + Rp1 * F10 + Rp2 * F20
                     a1 = Rp0 * F01 + Rp1 * F11 + Rp2 * F21
-                    R[b, i, 2, k] = z[b, i, k] = Rp0 * F02 + Rp1 * F12 + Rp2 * F22
+                    R[b, i, 2, k] = Rp0 * F02 + Rp1 * F12 + Rp2 * F22
                     R[b, i, 0, k] = a0 * c + a1 * s
                     R[b, i, 1, k] = -a0 * s + a1 * c
-                    o[b, i, k] = o[p, i, k] + Rp0 * p0 + Rp1 * p1 + Rp2 * p2
+                for k in range(K):
+                    z[b, i, k] = R[b, i, 2, k]
+            _origins(R, o, b, p, p_fix, K)
             continue
         for i in range(3):
             for k in range(K):
@@ -353,18 +368,18 @@ def frames_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
                 R[b, i, 0, k] = a0 * E00 + a1 * E10 + a2 * E20
                 R[b, i, 1, k] = a0 * E01 + a1 * E11 + a2 * E21
                 R[b, i, 2, k] = a0 * E02 + a1 * E12 + a2 * E22
-                o[b, i, k] = o[p, i, k] + Rp0 * p0 + Rp1 * p1 + Rp2 * p2
+        _origins(R, o, b, p, p_fix, K)
         for k in range(K):
-            zb = _matvec_at(R, b, k, (ax, ay, az))
-            _put(z, b, k, zb)
-            if not revolute:
-                _put(o, b, k, add(_at(o, b, k), scale(q[row, k], zb)))
+            _put(z, b, k, _matvec_at(R, b, k, (ax, ay, az)))
+        if not revolute:
+            for k in range(K):
+                _put(o, b, k, add(_at(o, b, k), scale(q[row, k], _at(z, b, k))))
 
 
 @jit
 def body_state_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> None:
     """dynamics.body_state for every sample: frames, CoMs, I_w = R I R^T, the spatial inertias (I_h, I_O)
-    and the motion subspaces S."""
+    and the motion subspaces S (a loop over the samples per array written, as in :func:`frames_batch`)."""
     frames_batch(bmodel, bdata, q)
     R, I, Iw, o, r, z, Ih, IO, S = (
         bdata.R,
@@ -390,26 +405,30 @@ def body_state_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> Non
                 t2 = Ri0 * I[b, 0, 2, k] + Ri1 * I[b, 1, 2, k] + Ri2 * I[b, 2, 2, k]
                 for j in range(3):
                     Iw[b, i, j, k] = t0 * R[b, j, 0, k] + t1 * R[b, j, 1, k] + t2 * R[b, j, 2, k]
-        prismatic = b > 0 and joint_type[b] == PRISMATIC
+        for k in range(K):
+            _put(Ih, b, k, scale(mass[b, k], sub(_at(r, b, k), _at(o, 0, k))))
         for k in range(K):
             m = mass[b, k]
-            r0 = _at(o, 0, k)
-            c = sub(_at(r, b, k), r0)
-            _put(Ih, b, k, scale(m, c))
+            c = sub(_at(r, b, k), _at(o, 0, k))
             cc = dot(c, c)
             for i in range(3):
                 for j in range(3):
                     IO[b, i, j, k] = Iw[b, i, j, k] - m * c[i] * c[j]
                 IO[b, i, i, k] += m * cc
-            if b > 0:
-                zb = _at(z, b, k)
-                if prismatic:
-                    w, u = (0.0, 0.0, 0.0), zb
-                else:
-                    w, u = zb, cross(sub(_at(o, b, k), r0), zb)
-                for i in range(3):
-                    S[b, i, k] = w[i]
-                    S[b, 3 + i, k] = u[i]
+        if b == 0:
+            continue
+        if joint_type[b] == PRISMATIC:
+            for i in range(3):
+                for k in range(K):
+                    S[b, i, k] = 0.0
+                    S[b, 3 + i, k] = z[b, i, k]
+            continue
+        for k in range(K):
+            zb = _at(z, b, k)
+            u = cross(sub(_at(o, b, k), _at(o, 0, k)), zb)
+            for i in range(3):
+                S[b, i, k] = zb[i]
+                S[b, 3 + i, k] = u[i]
 
 
 @jit
@@ -444,7 +463,7 @@ def crba_batch(bmodel: BatchModel, bdata: BatchData) -> np.ndarray:
         bdata.I_h,
         bdata.I_O,
     )
-    mass = bmodel.mass
+    mass, Fi = bmodel.mass, bdata.F_i
     K = mass.shape[1]
     for b in range(nb):
         for k in range(K):
@@ -469,21 +488,24 @@ def crba_batch(bmodel: BatchModel, bdata: BatchData) -> np.ndarray:
     for i in range(1, nb):
         ci = base + i - 1
         for k in range(K):
-            w, u = _angular(S, i, k), _linear(S, i, k)
-            n, f = _inertia_times(Icm[i, k], _at(Ich, i, k), IcO, i, k, w, u)  # F = Ic_i S_i
-            H[ci, ci, k] = dot(w, n) + dot(u, f)
-            j = parent[i]
-            while j > 0:
-                wj, uj = _angular(S, j, k), _linear(S, j, k)
-                cj = base + j - 1
-                H[ci, cj, k] = H[cj, ci, k] = dot(wj, n) + dot(uj, f)
-                j = parent[j]
-            for a in range(3):  # S_0^T F: the base's velocity [v_0, omega_0] is its spatial velocity (omega_0; v_0)
-                ra, rn = _own(kind, a), _own(kind, 3 + a)
-                if ra >= 0:
-                    H[ra, ci, k] = H[ci, ra, k] = f[a]
-                if rn >= 0:
-                    H[rn, ci, k] = H[ci, rn, k] = n[a]
+            n, f = _inertia_times(Icm[i, k], _at(Ich, i, k), IcO, i, k, _angular(S, i, k), _linear(S, i, k))
+            for a in range(3):
+                Fi[a, k], Fi[3 + a, k] = n[a], f[a]  # F = Ic_i S_i
+        j = i
+        while j > 0:  # H_ii, then H_ij for every ancestor joint j
+            cj = base + j - 1
+            for k in range(K):
+                n, f = (Fi[0, k], Fi[1, k], Fi[2, k]), (Fi[3, k], Fi[4, k], Fi[5, k])
+                H[ci, cj, k] = H[cj, ci, k] = dot(_angular(S, j, k), n) + dot(_linear(S, j, k), f)
+            j = parent[j]
+        for a in range(3):  # S_0^T F: the base's velocity [v_0, omega_0] is its spatial velocity (omega_0; v_0)
+            ra, rn = _own(kind, a), _own(kind, 3 + a)
+            if ra >= 0:
+                for k in range(K):
+                    H[ra, ci, k] = H[ci, ra, k] = Fi[3 + a, k]
+            if rn >= 0:
+                for k in range(K):
+                    H[rn, ci, k] = H[ci, rn, k] = Fi[a, k]
     for k in range(K):  # Ic_0 in the base's coordinates: [[M 1, -h~], [h~, I_O]]
         M, h = Icm[0, k], _at(Ich, 0, k)
         for a in range(3):
@@ -516,24 +538,44 @@ def rnea_bias_batch(bmodel: BatchModel, bdata: BatchData, v: np.ndarray) -> np.n
     V, A, fs, C, S, Ih, IO, mass = bdata.V, bdata.A, bdata.f, bdata.C, bdata.S, bdata.I_h, bdata.I_O, bmodel.mass
     K = v.shape[1]
     nv0 = PLANAR_BASE_DOF if kind == PLANAR else BASE_DOF
-    zero = (0.0, 0.0, 0.0)
+    for k in range(K):  # the base: V_0 = (omega_0; v_0), A_0 = (0; -omega_0 x v_0) (kinematics.base_twist)
+        if kind == PLANAR:
+            V[0, 0, k], V[0, 1, k], V[0, 2, k], V[0, 3, k], V[0, 4, k], V[0, 5, k] = (
+                0.0,
+                0.0,
+                v[2, k],
+                v[0, k],
+                v[1, k],
+                0.0,
+            )
+        else:
+            V[0, 0, k], V[0, 1, k], V[0, 2, k], V[0, 3, k], V[0, 4, k], V[0, 5, k] = (
+                v[3, k],
+                v[4, k],
+                v[5, k],
+                v[0, k],
+                v[1, k],
+                v[2, k],
+            )
+    for k in range(K):
+        a0 = scale(-1.0, cross(_angular(V, 0, k), _linear(V, 0, k)))
+        A[0, 0, k], A[0, 1, k], A[0, 2, k], A[0, 3, k], A[0, 4, k], A[0, 5, k] = 0.0, 0.0, 0.0, a0[0], a0[1], a0[2]
     for b in range(nb):
-        p = parent[b]
-        for k in range(K):
-            if kind == PLANAR:  # kinematics.base_twist
-                v0, w0 = (v[0, k], v[1, k], 0.0), (0.0, 0.0, v[2, k])
-            else:
-                v0, w0 = (v[0, k], v[1, k], v[2, k]), (v[3, k], v[4, k], v[5, k])
-            if b == 0:
-                w, u, dw, du = w0, v0, zero, scale(-1.0, cross(w0, v0))
-            else:
-                sw, su = _angular(S, b, k), _linear(S, b, k)
-                dth = v[nv0 + b - 1, k]
-                sw, su = scale(dth, sw), scale(dth, su)
-                w = add(_angular(V, p, k), sw)
-                u = add(_linear(V, p, k), su)
-                dw = add(_angular(A, p, k), cross(w, sw))  # V_i x (S_i dtheta): (w x sw; w x su + u x sw)
+        if b > 0:
+            p = parent[b]
+            dof = nv0 + b - 1
+            for a in range(6):  # V_i = V_p + S_i dtheta_i
+                for k in range(K):
+                    V[b, a, k] = V[p, a, k] + v[dof, k] * S[b, a, k]
+            for k in range(K):  # A_i = A_p + V_i x S_i dtheta_i: (w x sw; w x su + u x sw)
+                sw, su = scale(v[dof, k], _angular(S, b, k)), scale(v[dof, k], _linear(S, b, k))
+                w, u = _angular(V, b, k), _linear(V, b, k)
+                dw = add(_angular(A, p, k), cross(w, sw))
                 du = add(_linear(A, p, k), add(cross(w, su), cross(u, sw)))
+                for a in range(3):
+                    A[b, a, k], A[b, 3 + a, k] = dw[a], du[a]
+        for k in range(K):
+            w, u, dw, du = _angular(V, b, k), _linear(V, b, k), _angular(A, b, k), _linear(A, b, k)
             h = _at(Ih, b, k)
             m = mass[b, k]
             na, fa = _inertia_times(m, h, IO, b, k, dw, du)  # I_i A_i
@@ -541,7 +583,6 @@ def rnea_bias_batch(bmodel: BatchModel, bdata: BatchData, v: np.ndarray) -> np.n
             n = add(na, add(cross(w, nv), cross(u, fv)))  # + V_i x* I_i V_i: (w x n + u x f; w x f)
             f = add(fa, cross(w, fv))
             for a in range(3):
-                V[b, a, k], V[b, 3 + a, k], A[b, a, k], A[b, 3 + a, k] = w[a], u[a], dw[a], du[a]
                 fs[b, a, k], fs[b, 3 + a, k] = n[a], f[a]
     for i in range(nb - 1, 0, -1):  # inward
         p = parent[i]
@@ -553,10 +594,11 @@ def rnea_bias_batch(bmodel: BatchModel, bdata: BatchData, v: np.ndarray) -> np.n
                 fs[p, a, k] += fs[i, a, k]
     for a in range(3):
         ra, rn = _own(kind, a), _own(kind, 3 + a)
-        for k in range(K):
-            if ra >= 0:
+        if ra >= 0:
+            for k in range(K):
                 C[ra, k] = fs[0, 3 + a, k]
-            if rn >= 0:
+        if rn >= 0:
+            for k in range(K):
                 C[rn, k] = fs[0, a, k]
     return C
 
