@@ -43,6 +43,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python bench/bench_dynamics.py
+	$(BIN)/python bench/bench_batch_kernels.py  # --rounds N --sizes K ...: batched H, C, forward dynamics per sample
 	$(BIN)/python bench/bench_closed_loop.py
 	$(BIN)/python bench/bench_law.py  # --rounds N: spacectl bench-law on Case C and the servicer capture (3)
 	$(BIN)/python bench/bench_ik.py  # --targets N: reachable goals per arm and spread (default 50)

@@ -6,19 +6,27 @@ of another structure refused."""
 
 from __future__ import annotations
 
+import re
+
+import llvmlite.binding as llvm
 import numpy as np
 import pytest
+from numba import njit
 from support.robots import ROBOTS, random_state
 from support.trees import gripper, random_tree
 
 from spacectl import Robot, load_robot
 from spacectl.model import dynamics
 from spacectl.model.batch_dynamics import (
+    body_state_batch,
+    cholesky_solve_batch,
+    crba_batch,
     forward_dynamics_batch,
     make_batch_data,
     make_batch_workspace,
     mass_matrix_and_bias_batch,
     put_sample,
+    rnea_bias_batch,
     stack,
 )
 from spacectl.model.tree import NOT_POSITIVE_DEFINITE, Model, make_workspace, model_ref
@@ -172,3 +180,27 @@ def test_a_batch_of_planar_and_spatial_or_of_nothing_is_refused():
         stack([])
     with pytest.raises(ValueError, match="a workspace of 3 samples for a batch of 2"):
         make_batch_data(stack([model, model]), 3)
+
+
+def _fresh_asm(kernel, *args) -> str:
+    """The machine code of ``kernel`` compiled anew (numba inspects no code loaded from its cache)."""
+    fresh = njit(error_model="numpy")(kernel.py_func)
+    fresh(*args)
+    return fresh.inspect_asm(fresh.signatures[0])
+
+
+@pytest.mark.skipif(not llvm.get_host_cpu_features().get("avx2", False), reason="the host has no AVX2")
+def test_the_sample_loops_are_vectorised_without_fused_multiply_adds():
+    """Four samples per instruction (ymm), and no FMA, which would round otherwise than the scalar kernels."""
+    robot = ROBOT_SET["paper_dual_arm"]
+    models, q, v, _ = batch_inputs(robot, 8, np.random.default_rng(7))
+    bmodel = stack(models)
+    bdata, arrays = make_batch_workspace(bmodel)
+    body_state_batch(bmodel, bdata, q)
+    H, C = crba_batch(bmodel, bdata), rnea_bias_batch(bmodel, bdata, v)
+    for asm in (
+        _fresh_asm(rnea_bias_batch, bmodel, bdata, v),
+        _fresh_asm(cholesky_solve_batch, H, C, arrays["L"], arrays["inv"], arrays["ok"], arrays["ddq"]),
+    ):
+        assert re.search(r"vmulpd\s+[^\n]*ymm", asm) and re.search(r"v(add|sub)pd\s+[^\n]*ymm", asm)
+        assert not re.search(r"vfn?m(add|sub)", asm)
