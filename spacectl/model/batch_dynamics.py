@@ -407,18 +407,14 @@ def body_state_batch(bmodel: BatchModel, bdata: BatchData, q: np.ndarray) -> Non
                     Iw[b, i, j, k] = t0 * R[b, j, 0, k] + t1 * R[b, j, 1, k] + t2 * R[b, j, 2, k]
         for k in range(K):
             _put(Ih, b, k, scale(mass[b, k], sub(_at(r, b, k), _at(o, 0, k))))
-        for i in range(3):  # I_O = I_w + m (|c|^2 1 - c c^T), an element per loop (see frames_batch)
-            for j in range(3):
-                if i != j:
-                    for k in range(K):
-                        m = mass[b, k]
-                        ci, cj = r[b, i, k] - o[0, i, k], r[b, j, k] - o[0, j, k]
-                        IO[b, i, j, k] = Iw[b, i, j, k] - m * ci * cj
-                    continue
-                for k in range(K):
-                    m = mass[b, k]
-                    c = sub(_at(r, b, k), _at(o, 0, k))
-                    IO[b, i, i, k] = (Iw[b, i, i, k] - m * c[i] * c[i]) + m * dot(c, c)
+        for k in range(K):
+            m = mass[b, k]
+            c = sub(_at(r, b, k), _at(o, 0, k))
+            cc = dot(c, c)
+            for i in range(3):
+                for j in range(3):
+                    IO[b, i, j, k] = Iw[b, i, j, k] - m * c[i] * c[j]
+                IO[b, i, i, k] += m * cc
         if b == 0:
             continue
         if joint_type[b] == PRISMATIC:
