@@ -21,10 +21,11 @@ from spacectl.run.expand import load_sweep
 from spacectl.run.simulation import simulate
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.metrics import metrics
-from spacectl.store.provenance import utc_now
+from spacectl.store import sweep_table
 from spacectl.store.runs import METRICS_FILE, TIMESERIES_FILE, is_run_dir, read_timeseries, tmp_prefix
 from spacectl.store.sweep import MANIFEST, read_manifest
-from spacectl.store.sweep_summary import SWEPT
+from spacectl.store.sweep_summary import SWEPT, summary_frame
+from spacectl.store.sweep_table import read_table
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -145,12 +146,13 @@ def test_sweep_store_summary_and_report(cli: Cli, tmp_path: Path) -> None:
     root = out / "tiny"
     man = read_manifest(root)
     assert [s["id"] for s in man["samples"]] == ["s0000", "s0001"]
-    for sample in ("s0000", "s0001"):
-        for controller in ("ctc", "tde_smc"):
-            run = root / sample / controller
-            assert is_run_dir(run)
-            assert not (run / TIMESERIES_FILE).exists()  # store: metrics (the default)
-    frame = pd.read_parquet(root / "summary.parquet")
+    assert not list(root.glob("s*"))  # store: metrics (the default): no run folder, a row per run
+    rows = read_table(root).to_pandas()
+    assert sorted(zip(rows["sample"], rows["controller"], strict=True)) == [
+        ("s0000", "ctc"), ("s0000", "tde_smc"), ("s0001", "ctc"), ("s0001", "tde_smc")]  # fmt: skip
+    assert rows["controllers.ctc.period"].tolist() == [0.00025, 0.00025, 0.001, 0.001]  # the swept field, by path
+    assert (root / "base_scenario.yaml").is_file() and (root / "sweep_provenance.json").is_file()  # once a sweep
+    frame = summary_frame(root)
     assert len(frame) == 4
     status = dict(zip(zip(frame["sample"], frame["controller"], strict=True), frame["status"], strict=True))
     assert status == {("s0000", "ctc"): "ok", ("s0000", "tde_smc"): "ok", ("s0001", "ctc"): "diverged",
@@ -211,15 +213,19 @@ def _dead_writer_prefix() -> str:
     return tmp_prefix().replace(f"-{os.getpid()}-", f"-{dead_pid()}-")
 
 
-def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> None:
-    """What a kill leaves, made on purpose: of six runs three stored, one half-written and one whole but not
-    yet renamed in (both in a dead writer's .tmp-* directory), one not started, a half-written manifest copy
-    and no summary. --resume runs exactly the three missing, keeps the stored ones, removes the leftovers."""
-    body = "controllers: [tde_smc]\nsamples: 6\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
-    path = sweep_file(tmp_path, body, duration=0.05)
+SIX = "controllers: [tde_smc]\nsamples: 6\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
+
+
+def test_resume_reads_a_store_of_run_folders_and_runs_exactly_what_a_kill_left_undone(tmp_path: Path) -> None:
+    """A store of the run-folder layout (every run a folder, no dataset: a store written before the dataset)
+    and what a kill leaves in it, made on purpose: of six runs three stored, one half-written and one whole but
+    not yet renamed in (both in a dead writer's .tmp-* directory), one not started, a half-written manifest
+    copy and no summary. --resume runs exactly the three missing, keeps the stored ones, removes the leftovers."""
+    path = sweep_file(tmp_path, SIX, duration=0.05)
     sweep, _ = load_sweep(path)
     with ThreadExecutor(1) as executor:
-        first = run_sweep(sweep, tmp_path / "first", executor).root
+        first = run_sweep(sweep, tmp_path / "first", executor, keep=lambda _s, _c: True).root
+    shutil.rmtree(first / "results")  # the folders alone
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"
     shutil.copytree(first, root)  # a store this process has not written to (its first write cleans up)
     dead = _dead_writer_prefix()
@@ -229,24 +235,57 @@ def test_resume_runs_exactly_what_a_killed_sweep_left_undone(tmp_path: Path) -> 
     (root / "s0004" / "tde_smc").rename(root / "s0004" / f"{dead}d4e5f6")
     shutil.rmtree(root / "s0005")
     (root / f"{dead}{MANIFEST}").write_text('{"name": "ti')
-    for name in ("summary.parquet", "summary.md"):
-        (root / name).unlink()
+    (root / "summary.md").unlink()
     kept = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
     assert sorted(kept) == ["s0000", "s0001", "s0002"]
-    resumed_at = utc_now()
     with ThreadExecutor(1) as executor:
         resumed = run_sweep(sweep, out, executor, resume=True)
     assert sorted(o.name for o in resumed.outcomes) == ["s0003", "s0004", "s0005"]
     after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
-    assert sorted(after) == [f"s000{i}" for i in range(6)]
-    assert {s: after[s] for s in kept} == kept  # the stored runs were not run again
-    started = {
-        p.parent.parent.name: json.loads(p.read_text())["started_at"] for p in root.glob("s*/tde_smc/provenance.json")
-    }
-    assert sorted(s for s, t in started.items() if t >= resumed_at) == ["s0003", "s0004", "s0005"]
+    assert after == kept  # the stored runs were not run again; the new ones are rows (store: metrics)
     assert not list(root.rglob(".tmp-*"))  # the dead writer's leftovers are gone
-    assert len(pd.read_parquet(root / "summary.parquet")) == 6
+    frame = summary_frame(root)
+    assert len(frame) == 6 and set(frame["status"]) == {"ok"}
+    assert sorted(read_table(root).to_pandas()["sample"]) == ["s0003", "s0004", "s0005"]  # the new runs' rows
     assert read_manifest(root)["samples"][5]["id"] == "s0005"
+
+
+def _raw_rows(root: Path) -> pd.DataFrame:
+    """Every row of every part of the dataset, as written (no run counted once)."""
+    return pd.concat([pd.read_parquet(p) for p in sorted((root / "results").glob("part-*.parquet"))])
+
+
+def test_resume_redoes_the_runs_of_a_torn_chunk_and_of_a_damaged_part_and_names_it(
+    cli: Cli, tmp_path: Path, monkeypatch
+) -> None:
+    """Six runs in parts of 1, 2, 2 and 1 runs (the first run alone); what a kill and a bad disk leave: the
+    last part torn while written (a dead writer's .tmp-* file), the second damaged in place. --resume names
+    the damaged part in one line, sets it aside and makes its two runs and the torn chunk's one again; each
+    run is then present once."""
+    monkeypatch.setattr(sweep_table, "CHUNK_RUNS", 2)
+    path = sweep_file(tmp_path, SIX, duration=0.05)
+    sweep, _ = load_sweep(path)
+    with ThreadExecutor(1) as executor:
+        root = run_sweep(sweep, tmp_path / "out", executor).root
+    parts = sorted((root / "results").glob("part-*.parquet"))
+    assert [len(pd.read_parquet(p)) for p in parts] == [1, 2, 2, 1]
+    second, third = parts[1], parts[3]
+    torn = root / "results" / f"{_dead_writer_prefix()}{third.name}"
+    torn.write_bytes(third.read_bytes()[:100])
+    third.unlink()
+    second.write_bytes(b"PAR1" + bytes(200) + b"PAR1")
+    compare = cli("compare", root)
+    assert compare.exit_code == 2 and compare.stderr.startswith(f"error: {second}: not a readable Parquet part")
+    resumed = cli.process("sweep", path, "--out", tmp_path / "out", "--resume", "-q")  # a process of its own
+    assert resumed.exit_code == 0, resumed.output
+    line = f"damaged: {second}: not a readable Parquet part of the sweep's dataset ("
+    assert resumed.stderr.startswith(line) and "set aside as .damaged-part-" in resumed.stderr, resumed.stderr
+    assert len(resumed.stderr.splitlines()) == 1
+    assert (root / "results" / f".damaged-{second.name}").is_file() and not torn.exists()
+    rows = _raw_rows(root)
+    assert sorted(rows["sample"]) == [f"s000{i}" for i in range(6)]  # each run once
+    assert set(rows["status"]) == {"ok"}
+    assert cli("compare", root).exit_code == 0
 
 
 @pytest.mark.slow
@@ -256,10 +295,11 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: P
     out = tmp_path / "out"
     root = out / "tiny"
     proc = cli.popen("sweep", path, "--out", out, "--workers", "1", "-q", start_new_session=True)
-    deadline = time.monotonic() + 120
+    deadline = time.monotonic() + 300
+    parts = root / "results"
     try:
         while time.monotonic() < deadline and proc.poll() is None:
-            if root.is_dir() and len([p for p in root.glob("s*/tde_smc") if is_run_dir(p)]) >= 3:
+            if parts.is_dir() and len(list(parts.glob("part-*.parquet"))) >= 2:  # the first run, then a chunk
                 break
             time.sleep(0.01)
         assert proc.poll() is None, "the sweep finished before it could be killed"
@@ -268,19 +308,18 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: P
         proc.wait(timeout=30)
         proc.stdout.close()
         proc.stderr.close()
-    before = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
-    assert 3 <= len(before) < 40
-    for sample in root.glob("s0*"):  # a kill leaves complete runs or hidden .tmp-* directories, nothing else
-        for entry in sample.iterdir():
-            assert entry.name.startswith(".tmp-") or is_run_dir(entry), entry
-    resumed_at = utc_now()
+    assert not list(root.glob("s*"))  # store: metrics: no run folders
+    for entry in parts.iterdir():  # a kill leaves whole parts, or a hidden .tmp-* file, nothing else
+        assert entry.name.startswith((".tmp-", "part-")), entry
+    before = {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*.parquet")}
+    done = set(_raw_rows(root)["sample"])
+    assert 2 <= len(done) < 40
     resumed = cli("sweep", path, "--out", out, "--resume", "-q")
     assert resumed.exit_code == 0, resumed.output
-    after = {p.parent.parent.name: p.stat().st_mtime_ns for p in root.glob("s*/tde_smc/metrics.json")}
-    assert len(after) == 40
-    assert {s: after[s] for s in before} == before  # the stored runs were not run again
-    started = [json.loads(p.read_text())["started_at"] for p in root.glob("s*/tde_smc/provenance.json")]
-    assert sum(t >= resumed_at for t in started) == 40 - len(before)
+    assert {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*.parquet") if p.name in before} == before
+    rows = _raw_rows(root)
+    assert sorted(rows["sample"]) == [f"s{i:04d}" for i in range(40)]  # every run present exactly once
+    assert set(rows["status"]) == {"ok"}
     assert json.loads((root / MANIFEST).read_text())["samples"][0]["id"] == "s0000"
 
 
@@ -298,13 +337,8 @@ def test_dask_gives_the_same_metrics_as_the_local_pool(tmp_path: Path) -> None:
         assert executor.workers == 2
         dask = run_sweep(sweep, tmp_path / "dask", executor)
     assert len(local.outcomes) == len(dask.outcomes) == 6
-    for sample in sweep.samples:
-        for controller in sweep.controllers:
-            a = json.loads((local.root / sample.id / controller / METRICS_FILE).read_text())
-            b = json.loads((dask.root / sample.id / controller / METRICS_FILE).read_text())
-            assert a == b
-            assert a["status"] == "ok"
-    columns = [c for c in local.frame.columns if c.startswith("rms_")]
+    assert set(local.frame["status"]) == {"ok"}
+    columns = [c for c in local.frame.columns if c.startswith(("rms_", "peak_", "final_", "max_"))]
     pd.testing.assert_frame_equal(local.frame[columns], dask.frame[columns])
 
 

@@ -14,7 +14,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import pandas as pd
 import pytest
 from support.cli import Cli
 
@@ -26,7 +25,8 @@ from spacectl.scenario.load import ScenarioSource
 from spacectl.sim.result import Status
 from spacectl.store.provenance import scenario_digest
 from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, is_run_dir, read_run
-from spacectl.store.sweep import LOCK, MANIFEST, MAX_MANIFEST_BYTES, read_manifest, sweep_fingerprint
+from spacectl.store.sweep import LOCK, MANIFEST, MAX_MANIFEST_BYTES, read_manifest, store_state, sweep_fingerprint
+from spacectl.store.sweep_summary import summary_frame
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "scenarios" / "paper"
@@ -34,7 +34,7 @@ MASS = "plant.links.arm1.3.mass"
 WAIT = 300.0  # s: a generous bound on anything a test waits for (a loaded machine)
 
 
-def sweep_file(tmp_path: Path, samples: int, duration: float, controllers: str = "[tde_smc]") -> Path:
+def sweep_file(tmp_path: Path, samples: int, duration: float, controllers: str = "[tde_smc]", extra: str = "") -> Path:
     """A sweep of ``samples`` draws of Case C's link mass, each run ``duration`` seconds of simulated time."""
     (tmp_path / "base.yaml").write_text(
         f"name: short\nextends: {PAPER / 'case_c.yaml'}\n"
@@ -43,12 +43,19 @@ def sweep_file(tmp_path: Path, samples: int, duration: float, controllers: str =
     path = tmp_path / "tiny.yaml"
     path.write_text(
         f"name: tiny\nscenario: base.yaml\ncontrollers: {controllers}\nsamples: {samples}\nseed: 3\n"
-        f"draws:\n  {MASS}: {{uniform: [10, 16]}}\n"
+        f"draws:\n  {MASS}: {{uniform: [10, 16]}}\n{extra}"
     )
     return path
 
 
-def stored(root: Path) -> list[Path]:
+def stored(root: Path) -> list[str]:
+    """``sample/controller`` of each run the store holds: a row of its dataset, or a run folder."""
+    if not (root / MANIFEST).is_file():
+        return []
+    return sorted(f"{s}/{c}" for s, c in store_state(root, read_manifest(root)).stored)
+
+
+def folders(root: Path) -> list[Path]:
     return sorted(p for p in root.glob("s*/*") if is_run_dir(p))
 
 
@@ -145,7 +152,8 @@ def test_sigterm_finishes_the_runs_in_progress_writes_the_summary_and_leaves_no_
     assert [p for p in tree if running(p)] == [], {p: tree[p] for p in tree if running(p)}  # forkserver, workers
     after = stored(root)
     assert at_signal < len(after) < 12  # the runs in progress finished; the rest never started
-    frame = pd.read_parquet(root / "summary.parquet")  # written on the way out
+    assert folders(root) == []  # store: metrics: the rows alone, the last chunk written on the way out
+    frame = summary_frame(root)
     assert len(frame) == 12
     assert (frame["status"] == "ok").sum() == len(after) and (frame["status"] == "missing").sum() == 12 - len(after)
     assert not list(root.rglob(".tmp-*"))
@@ -170,7 +178,7 @@ def test_a_second_signal_abandons_the_runs_in_progress_and_stores_nothing_of_the
     assert stderr.strip().splitlines()[-1].startswith("interrupted (SIGINT): 0 runs stored in this run, 4 not")
     assert [p for p in tree if running(p)] == []
     assert stored(root) == [] and not list(root.rglob(".tmp-*"))
-    assert set(pd.read_parquet(root / "summary.parquet")["status"]) == {"missing"}
+    assert set(summary_frame(root)["status"]) == {"missing"}
 
 
 @pytest.mark.slow
@@ -187,7 +195,7 @@ def test_a_killed_worker_costs_its_run_only_which_is_made_again(cli: Cli, tmp_pa
     assert len(retried) == 1 and f"pid {victim}" in retried[0] and "SIGKILL" in retried[0], stderr
     assert "BrokenProcessPool" not in stderr and "error" not in stderr
     assert len(stored(root)) == 6
-    assert set(pd.read_parquet(root / "summary.parquet")["status"]) == {"ok"}
+    assert set(summary_frame(root)["status"]) == {"ok"}
 
 
 @pytest.mark.slow
@@ -257,7 +265,7 @@ def test_the_runs_are_of_the_scenario_as_checked_not_as_edited_while_the_sweep_r
     source = ScenarioSource(tmp_path / "base.yaml")
     expected = {s.id: scenario_digest(source.load(sweep.overrides(s)).document) for s in sweep.samples}
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"
-    proc = cli.popen("sweep", path, "--out", out, "--workers", "2", "-q")
+    proc = cli.popen("sweep", path, "--out", out, "--workers", "2", "-q", "--keep", "s0000,s0003")
     wait_for(lambda: (root / MANIFEST).is_file(), proc, "the manifest")  # checked; no worker has started
     base = tmp_path / "base.yaml"
     base.write_text(base.read_text().replace("duration: 0.5}", "duration: 0.25}"))  # both durations
@@ -265,10 +273,14 @@ def test_the_runs_are_of_the_scenario_as_checked_not_as_edited_while_the_sweep_r
     assert proc.returncode == 0, stderr
     man = read_manifest(root)
     assert man["scenario_sha256"] == scenario_digest(sweep.document)
-    for run in map(read_run, stored(root)):
+    kept = folders(root)
+    assert [p.parent.name for p in kept] == ["s0000", "s0003"]  # --keep
+    for run in map(read_run, kept):
         assert run.provenance["scenario_sha256"] == expected[run.scenario]
         assert run.scenario_document()["simulation"]["duration"] == 0.5
         assert run.provenance["sweep"]["fingerprint"] == man["fingerprint"]
+    samples = summary_frame(root, columns=["samples"])["samples"]
+    assert samples.nunique() == 1 and samples.iloc[0] == read_run(kept[0]).metrics["samples"]  # 0.5 s, every run
     refused = cli("sweep", path, "--out", out, "--resume", "-q")
     assert refused.exit_code == 2 and "changed since the sweep was started" in refused.stderr
 
@@ -278,9 +290,10 @@ def test_the_runs_are_of_the_scenario_as_checked_not_as_edited_while_the_sweep_r
 
 @pytest.fixture(scope="module")
 def made(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A finished sweep of three samples (in a folder of its own, copied by each test)."""
+    """A finished sweep of three samples, their run folders kept (``store: full``), in a folder of its own,
+    copied by each test."""
     folder = tmp_path_factory.mktemp("made")
-    sweep, _ = load_sweep(sweep_file(folder, samples=3, duration=0.05))
+    sweep, _ = load_sweep(sweep_file(folder, samples=3, duration=0.05, extra="store: full\n"))
     with ThreadExecutor(1) as executor:
         run_sweep(sweep, folder / "out", executor, command=["test"])
     return folder
@@ -305,8 +318,8 @@ def test_resume_makes_damaged_runs_again_and_names_them(cli: Cli, store: tuple[P
     assert lines[1].startswith("  s0000/tde_smc: ") and "metrics.json:1:2: invalid JSON" in lines[1], lines
     assert lines[2].startswith("  s0001/tde_smc: ") and "provenance.json: missing" in lines[2], lines
     assert "force" not in result.output
-    assert len(stored(root)) == 3
-    assert set(pd.read_parquet(root / "summary.parquet")["status"]) == {"ok"}
+    assert len(folders(root)) == 3
+    assert set(summary_frame(root)["status"]) == {"ok"}
 
 
 def test_a_run_of_other_values_than_the_manifests_is_corrupt_and_made_again(cli: Cli, store: tuple[Path, Path]) -> None:
@@ -317,8 +330,6 @@ def test_a_run_of_other_values_than_the_manifests_is_corrupt_and_made_again(cli:
     prov_file.write_text(json.dumps(prov))
     report = cli("report", root, "-o", root.parent / "r.md")  # a broken run is named, never shown as numbers
     assert report.exit_code == 2 and "s0001/tde_smc/provenance.json: sweep.values disagree" in report.stderr
-    from spacectl.store.sweep_summary import summary_frame
-
     row = summary_frame(root).set_index("sample").loc["s0001"]
     assert row["status"] == "corrupt" and "sweep.values disagree with sweep.json" in row["error"]
     result = cli("sweep", path, "--out", root.parent, "--resume", "-q")
@@ -373,8 +384,6 @@ def test_a_manifest_tampered_with_its_fingerprint_made_again_is_caught_by_the_ru
     args = (man["sweep_sha256"], man["scenario_sha256"], man["robot_sha256"], man["controllers"], man["samples"])
     man["fingerprint"] = sweep_fingerprint(*args)
     (root / MANIFEST).write_text(json.dumps(man, indent=2))
-    from spacectl.store.sweep_summary import summary_frame
-
     frame = summary_frame(root)
     assert set(frame["status"]) == {"corrupt"}  # every run names the fingerprint it was made under
     assert all("sweep.fingerprint" in e for e in frame["error"])
@@ -476,13 +485,13 @@ def test_a_full_disk_then_a_read_only_one(cli: Cli, tmp_path: Path) -> None:
     done = _namespaced(
         f"mount -t tmpfs -o size=8k tmpfs disk && {spacectl}; echo rc=$?; ls -A disk/out; "
         f"mount -o remount,size=4m disk && {spacectl}; echo rc=$?; ls disk/out/tiny | wc -l; "
-        f"rm -r disk/out/tiny/s0001 && mount -o remount,ro disk && {spacectl} --resume; echo rc=$?",
+        f"rm -r disk/out/tiny/results && mount -o remount,ro disk && {spacectl} --resume; echo rc=$?",
         tmp_path,
     )
     lines = (done.stdout + done.stderr).splitlines()
     assert "error: disk/out/tiny: cannot write the sweep's manifest (the disk is full); nothing of it was kept" in lines
     full, roomy, read_only = (i for i, line in enumerate(lines) if line.startswith("rc="))
     assert lines[full] == "rc=2" and lines[full + 1] == "rc=0", lines  # nothing left in disk/out to block the rerun
-    assert lines[roomy] == "rc=0" and int(lines[roomy + 1]) >= 5, lines  # three samples, sweep.json, sweep.yaml, ...
+    assert lines[roomy] == "rc=0" and int(lines[roomy + 1]) >= 5, lines  # results/, sweep.json, sweep.yaml, ...
     assert lines[read_only] == "rc=2" and "error: --out disk/out: disk/out is not writable" in lines, lines
     assert "Traceback" not in done.stderr

@@ -10,9 +10,10 @@ the report by :mod:`spacectl.views.report`.
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from enum import Enum
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -223,6 +224,10 @@ _COMPARE_HELP = "\n\n".join(
         "also lists the marked runs per DOF (under best, or smallest for an indicator of the input). A diverged "
         "run shows 'diverged at t = ...', a run stored before an indicator existed 'not stored'. The indicators "
         "and their units: spacectl list. With --reference, a second table gives run / reference per DOF.",
+        "A sweep store (spacectl sweep's DIR/NAME) is compared on its own, per controller: the runs and what "
+        "became of them (ok, diverged, failed, missing, corrupt), then over the ok runs the indicator's largest "
+        "value over the DOFs as its median, 5/25/75/95 % quantiles, least and worst, and the worst run's sample "
+        "with its swept values.",
         BROKEN_HELP,
         "Example:  spacectl compare runs --metric rms_error --reference runs/case_a/ctc --format markdown",
     ]
@@ -250,25 +255,53 @@ def compare(
     skip_broken: SkipBroken = False,
 ) -> None:
     """`spacectl compare`: a per-DOF indicator of stored runs (help text: _COMPARE_HELP)."""
+    from ..store.sweep import is_sweep_store
     from ..views.compare import NoSignalError
     from ..views.compare import compare as tabulate
     from ..views.compare_text import render_csv, render_json, render_markdown, render_terminal
 
+    if any(is_sweep_store(path) for path in runs):
+        _compare_sweep(runs, metric, reference, output, skip_broken)
+        return
     ref = _reference_run(reference)
     stored, failed = collect_runs(runs, skip_broken)
     try:
         comparison = tabulate(stored, metric, ref)
     except NoSignalError as exc:
         raise usage_error(str(exc)) from None
-    if output is Format.table:
-        render_terminal(comparison, console())
-    elif output is Format.markdown:
-        typer.echo(render_markdown(comparison), nl=False)
-    elif output is Format.csv:
-        typer.echo(render_csv(comparison), nl=False)
-    else:
-        typer.echo(render_json(comparison))
+    _emit(output, comparison, render_terminal, (render_markdown, render_csv, render_json))
     if failed:
+        raise typer.Exit(Exit.BROKEN)
+
+
+def _emit(output: Format, comparison: Any, terminal: Callable, texts: tuple[Callable, Callable, Callable]) -> None:
+    """A comparison in the format asked for: ``terminal(comparison, console)``, else the text of ``texts``
+    (markdown, csv, json)."""
+    if output is Format.table:
+        terminal(comparison, console())
+        return
+    markdown, csv, json = texts
+    text = {Format.markdown: markdown, Format.csv: csv}.get(output, json)(comparison)
+    typer.echo(text, nl=output is Format.json)
+
+
+def _compare_sweep(runs: list[Path], metric: str, reference: Path | None, output: Format, skip_broken: bool) -> None:
+    """compare of a sweep store: the spread per controller (:mod:`spacectl.views.compare_sweep`)."""
+    from ..views.compare_sweep import compare_sweep, sweep_csv, sweep_json, sweep_markdown, sweep_terminal
+
+    if len(runs) != 1:
+        raise usage_error("a sweep store is compared on its own: spacectl compare SWEEP_DIR")
+    if reference is not None:
+        raise usage_error("--reference: a sweep store is compared per controller, not against one run")
+    if metric not in Metric.__members__:
+        raise usage_error(
+            f"--metric {metric}: a sweep's table holds the indicators, not the law's signals; "
+            "compare a run kept with spacectl sweep --keep"
+        )
+    comparison = compare_sweep(runs[0], metric)
+    say_broken(comparison.damaged, skip_broken)
+    _emit(output, comparison, sweep_terminal, (sweep_markdown, sweep_csv, sweep_json))
+    if comparison.damaged and not skip_broken:
         raise typer.Exit(Exit.BROKEN)
 
 

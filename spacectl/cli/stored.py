@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 
 from ..run.exits import Exit
-from ..store.runs import BrokenRun, NotARunError, StoredRun, scan_runs
+from ..store.runs import BrokenRun, NotARunError, StoredRun, StoreScan, scan_runs
 from .app import usage_error
 
 __all__ = ["BROKEN_HELP", "RunPaths", "SkipBroken", "collect_runs", "say_broken", "scan_stored"]
@@ -31,20 +31,28 @@ SkipBroken = Annotated[
 ]
 
 
-def scan_stored(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun]]:
-    """The sound runs named on the command line, each once, in the order given (a store's sorted), and the
-    broken ones."""
+def scan_stored(paths: Sequence[Path]) -> tuple[list[StoredRun], list[BrokenRun | str]]:
+    """The sound runs named on the command line, each once, in the order given (a store's sorted; a sweep
+    store's rows of its dataset too: :mod:`spacectl.store.sweep_rows`), and the broken ones (and a sweep
+    dataset's damaged parts, one line each)."""
+    from ..store.sweep import is_sweep_store
+    from ..store.sweep_rows import dataset_runs
+
     seen: dict[Path, StoredRun] = {}
-    broken: list[BrokenRun] = []
+    broken: list[BrokenRun | str] = []
     for path in paths:
+        rows, damaged = dataset_runs(path) if is_sweep_store(path) else ([], [])  # a sweep's rows without folders
+        broken += map(str, damaged)
         try:
             found = scan_runs(path)
         except NotARunError as exc:
-            raise usage_error(str(exc)) from None
-        if not found.runs and not found.broken:
+            if not rows:
+                raise usage_error(str(exc)) from None
+            found = StoreScan([], [])
+        if not found.runs and not found.broken and not rows:
             raise usage_error(f"{path}: no runs found")
         broken += found.broken
-        for stored in found.runs:
+        for stored in [*found.runs, *rows]:
             seen.setdefault(stored.path.resolve(), stored)
     return list(seen.values()), broken
 

@@ -8,7 +8,8 @@ from __future__ import annotations
 import contextlib
 import shlex
 import signal
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
+from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
@@ -101,6 +102,9 @@ class _Progress:
         for label, why in damaged.items():
             self.say(f"  {label}: {why}")
 
+    def damaged_part(self, line: str) -> None:
+        self.say(f"damaged: {line}")
+
     def done(self, outcome: Outcome) -> None:
         self.failed += outcome.status == Status.ERROR
         self.diverged += outcome.status == Status.DIVERGED
@@ -169,6 +173,16 @@ def sweep(
         bool, typer.Option("--resume", help="Finish an interrupted sweep: only the missing runs.")
     ] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar and no summary table.")] = False,
+    keep: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--keep",
+            metavar="SELECTION",
+            help="Also keep these runs' folders, with their time series (repeatable, or comma-separated): a "
+            "sample id (s0042), a controller (tde_smc), SAMPLE/CONTROLLER (s0042/ctc); shell patterns (s00*).",
+            show_default=False,
+        ),
+    ] = None,
 ) -> None:
     """`spacectl sweep` (help text: _SWEEP_HELP)."""
     from ..run.executors import scheduler_problem, stop_helpers
@@ -180,17 +194,41 @@ def sweep(
     if scheduler is not None and (problem := scheduler_problem(scheduler)) is not None:
         raise usage_error(f"--scheduler {scheduler}: {problem}")
     loaded, _ = load_sweep(sweep_file)
+    kept = _keep(loaded, keep or [])
     again = shlex.join(["spacectl", "sweep", str(sweep_file), "--out", str(out), "--resume"])
     progress = _Progress(show=not quiet)
     try:
-        _run(loaded, out, resume, _executor(workers, scheduler), progress, quiet, again)
+        _run(loaded, out, resume, _executor(workers, scheduler), progress, quiet, again, kept)
     finally:
         stop_helpers()  # the forkserver and the resource tracker: no process outlives the command
 
 
+def _keep(loaded: Sweep, selection: list[str]) -> Callable[[str, str], bool] | None:
+    """``--keep``'s runs as a test of (sample, controller); an item that selects no run is a usage error."""
+    items = [item.strip() for given in selection for item in given.split(",") if item.strip()]
+    if not items:
+        return None
+    runs = [(s, c) for s in loaded.sample_ids for c in loaded.controllers]
+    chosen: set[tuple[str, str]] = set()
+    for item in items:
+        sample, slash, controller = item.partition("/")
+        if slash:
+            found = {(s, c) for s, c in runs if fnmatchcase(s, sample) and fnmatchcase(c, controller)}
+        else:
+            found = {(s, c) for s, c in runs if fnmatchcase(s, item) or fnmatchcase(c, item)}
+        if not found:
+            raise usage_error(
+                f"--keep {item}: no run of the sweep (its samples are {loaded.sample_ids[0]}..."
+                f"{loaded.sample_ids[-1]}, its controllers {', '.join(loaded.controllers)})"
+            )
+        chosen |= found
+    return lambda sample, controller: (sample, controller) in chosen
+
+
 def _run(
-    loaded: Sweep, out: Path, resume: bool, executor: Executor, progress: _Progress, quiet: bool, again: str
-) -> None:
+    loaded: Sweep, out: Path, resume: bool, executor: Executor, progress: _Progress, quiet: bool, again: str,
+    keep: Callable[[str, str], bool] | None = None,
+) -> None:  # fmt: skip
     """The sweep on ``executor`` (already reached: before anything is written), then its summary and exit."""
     from ..run.execute import SweepInterrupted, run_prepared
     from ..store.sweep import SweepStoreError, open_sweep
@@ -200,7 +238,8 @@ def _run(
             with open_sweep(loaded, out, resume) as root, progress.running():
                 result = run_prepared(
                     loaded, root, executor, started=progress.started, done=progress.done,
-                    retrying=progress.retrying, redoing=progress.redoing,
+                    retrying=progress.retrying, redoing=progress.redoing, keep=keep,
+                    damaged_part=progress.damaged_part,
                 )  # fmt: skip
         except SweepStoreError as exc:
             raise usage_error(str(exc)) from None
@@ -225,4 +264,4 @@ def _finish(result: SweepResult, quiet: bool) -> None:
     """The summary table (unless ``quiet``) and where the summary files are."""
     if not quiet and result.frame is not None:
         _print_summary(result.frame, result.root)
-        typer.echo(f"wrote {result.root / 'summary.parquet'} and {result.root / 'summary.md'}")
+        typer.echo(f"wrote {result.root / 'results'} (a row per run) and {result.root / 'summary.md'}")

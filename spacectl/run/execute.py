@@ -46,6 +46,7 @@ from ..sim.result import Status
 from ..store.runs import store_root_problem
 from ..store.sweep import open_sweep, read_manifest, store_state
 from ..store.sweep_summary import write_summary
+from ..store.sweep_table import TableWriter, set_aside
 from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
 from .interrupts import HARD_STOP, StopRequest, trapped
 from .plan import Plan, PlanError, load_scenarios, plan_runs, plan_sweep
@@ -269,19 +270,22 @@ def run_sweep(
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
     redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
+    keep: Callable[[str, str], bool] | None = None,
 ) -> SweepResult:
     """Run the sweep's missing (and damaged) runs on ``executor`` and write its summary (also when interrupted).
 
     ``started(todo, stored)`` is called once the plan is known (after ``redoing({"sample/controller": why})``
     when damaged runs are to be made again), ``done(outcome)`` after each run, ``retrying(job, why)`` when a
-    run lost with its worker is made again. The store
+    run lost with its worker is made again; ``keep(sample, controller)``: runs whose folder is written too
+    (``--keep``). The store
     is locked while the sweep runs. Raises :class:`~spacectl.store.sweep.SweepStoreError` when ``out`` holds
     another or a changed sweep (or another process runs it), :class:`SweepInterrupted` after SIGINT or SIGTERM.
     """
     with open_sweep(sweep, out, resume) as root:
         return run_prepared(
-            sweep, root, executor, started=started, done=done, retrying=retrying, redoing=redoing, command=command
-        )
+            sweep, root, executor, started=started, done=done, retrying=retrying, redoing=redoing, command=command,
+            keep=keep,
+        )  # fmt: skip
 
 
 def run_prepared(
@@ -294,22 +298,36 @@ def run_prepared(
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
     redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
+    keep: Callable[[str, str], bool] | None = None,
+    damaged_part: Callable[[str], None] = lambda _line: None,
 ) -> SweepResult:
     """:func:`run_sweep` in a directory :func:`~spacectl.store.sweep.open_sweep` has made ready (and locks).
 
     SIGINT and SIGTERM are requests while it runs (:mod:`spacectl.run.interrupts`): the runs in progress
     finish (at most the grace period, then they are abandoned), none starts, the summary is written, then
-    :class:`SweepInterrupted` is raised."""
+    :class:`SweepInterrupted` is raised.
+
+    Each run's row goes to the sweep's dataset (:class:`~spacectl.store.sweep_table.TableWriter`, in chunks,
+    the last on every way out); a run folder is written only with ``store: full`` or where ``keep(sample,
+    controller)`` (``--keep``). A damaged part of the dataset is set aside, ``damaged_part(line)`` told, and
+    its runs made again."""
     with trapped(hard_stop=False) as stop:  # from the first look at the store: a signal while planning counts
-        state = store_state(root, read_manifest(root))
-        plan = plan_sweep(sweep, root, sys.argv if command is None else command, state)
+        man = read_manifest(root)
+        state = store_state(root, man)
+        for part in state.damaged_parts:  # its runs are missing: made again
+            aside = set_aside(part)
+            damaged_part(f"{part}; set aside as {aside.name}, its runs made again")
+        plan = plan_sweep(sweep, root, sys.argv if command is None else command, state, keep)
         damaged = {f"{s}/{c}": why for (s, c), why in state.damaged.items()}
         result = SweepResult(root, skipped=len(plan.done), damaged=damaged)
         if result.damaged:
             redoing(result.damaged)
         started(len(plan.todo), len(plan.done))
+        table = TableWriter(root, man)
 
         def finished(outcome: Outcome) -> None:
+            table.add(outcome.name, outcome.controller, outcome.status, outcome.metrics, outcome.error,
+                      outcome.wall_time, outcome.compile_time)  # fmt: skip
             result.outcomes.append(outcome)
             done(outcome)
 
@@ -319,9 +337,11 @@ def run_prepared(
         try:
             execute(plan, executor, stop=stop, done=finished, retrying=retrying)
         except BaseException:
-            with contextlib.suppress(Exception):  # the summary of what is stored; never hides what stopped us
+            with contextlib.suppress(Exception):  # the runs gathered and the summary; never hides what stopped us
+                table.close()
                 write_summary(root, errors())
             raise
+        table.close()
         result.frame = write_summary(root, errors())
     if stop.signum is not None:
         raise SweepInterrupted(result, stop.signum)

@@ -11,7 +11,7 @@ sweep makes exactly the missing runs). Both are executed by :mod:`spacectl.run.e
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -114,8 +114,16 @@ def plan_runs(
     return plan
 
 
-def plan_sweep(sweep: Sweep, root: Path, command: Sequence[str] = (), state: StoreState | None = None) -> Plan:
-    """Every (sample, controller) of the sweep, stored as ``root/sample/controller``; those with a sound run
+def plan_sweep(
+    sweep: Sweep,
+    root: Path,
+    command: Sequence[str] = (),
+    state: StoreState | None = None,
+    keep: Callable[[str, str], bool] | None = None,
+) -> Plan:
+    """Every (sample, controller) of the sweep, a row of its dataset (the parent writes it from the
+    outcome), and a run folder ``root/sample/controller`` with ``store: full`` or where ``keep(sample,
+    controller)`` (``--keep``: with its time series); those with a sound run
     (``state``, read from the store when not given) are done (``exists``), so that the plan makes exactly
     the missing and the damaged runs (replaced: a sweep's jobs are forced, since the sweep owns its store).
 
@@ -137,9 +145,11 @@ def plan_sweep(sweep: Sweep, root: Path, command: Sequence[str] = (), state: Sto
         )
         record = {"name": sweep.name, "sample": sample.id, "values": sample.values, "fingerprint": fingerprint}
         for controller in sweep.controllers:
+            kept = sweep.timeseries_every is not None or (keep is not None and keep(sample.id, controller))
             job = Job(
-                recipe, controller, os.fspath(root), sample.id, force=True, timeseries_every=sweep.timeseries_every,
-                provenance={"sweep": record}, command=tuple(command),
+                recipe, controller, os.fspath(root), sample.id, force=True,
+                timeseries_every=sweep.timeseries_every or 1, provenance={"sweep": record}, command=tuple(command),
+                keep=kept,
             )  # fmt: skip
             if (sample.id, controller) in state.stored:
                 path = str(root / sample.id / controller)

@@ -12,14 +12,14 @@ from typing import TYPE_CHECKING, Any
 
 from ..sim.metrics import indicator_settings, metrics
 from ..store.provenance import process_facts, provenance, utc_now
-from ..store.runs import import_writer, read_metrics, write_run
+from ..store.runs import import_writer, metrics_document, read_metrics, write_run
 from .simulation import simulate
 
 if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
     from ..sim.loop import Progress, RunResult
 
-__all__ = ["Recorded", "prepare_recording", "record_run"]
+__all__ = ["Recorded", "measure_run", "prepare_recording", "record_run"]
 
 
 @dataclass(frozen=True)
@@ -65,6 +65,22 @@ def record_run(
         document_yaml=scenario.document_yaml, found=found,
     )  # fmt: skip
     return Recorded(path, read_metrics(path), result)
+
+
+def measure_run(
+    scenario: Scenario,
+    controller: str,
+    name: str,
+    *,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> tuple[dict[str, Any], RunResult]:
+    """Simulate ``controller`` of ``scenario`` and measure it, storing nothing: its ``metrics.json`` document
+    (named ``name``) and the result, for a sweep's dataset, which the parent writes."""
+    result = simulate(scenario, controller, progress=progress, stop=stop)
+    document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
+    found = metrics(result, indicator_settings(document))
+    return metrics_document(name, controller, result, found), result
 
 
 def prepare_recording() -> threading.Thread:

@@ -29,7 +29,7 @@ from ..sim.loop import Interrupted
 from ..sim.result import Status
 from ..store.runs import RunExists
 from .executors import abandon_requested
-from .record import record_run
+from .record import measure_run, record_run
 
 if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
@@ -81,6 +81,7 @@ class Job:
     timeseries_every: int | None = 1  # what the store keeps of the time series (None: nothing)
     provenance: dict[str, Any] | None = None  # more provenance (a sweep's record of the sample)
     command: tuple[str, ...] = ()  # the command line the run was asked for, for its provenance
+    keep: bool = True  # write the run's folder; False: only measured, the outcome's metrics for a sweep's dataset
 
     @property
     def label(self) -> str:
@@ -166,6 +167,12 @@ def make_run(job: Job, stop: StopRequest | None = None, watcher: Watcher | None 
 def _record(
     job: Job, scenario: Scenario, tracker: Progress | None, stop: Callable[[], bool] | None, start: float
 ) -> Outcome:
+    if not job.keep:  # a sweep's run of its dataset alone: the parent writes its row
+        found, result = measure_run(scenario, job.controller, job.name, progress=tracker, stop=stop)
+        return Outcome(
+            job.name, job.controller, Status(found["status"]), metrics=found, wall_time=result.wall_time,
+            compile_time=result.compile_time, elapsed=time.perf_counter() - start,
+        )  # fmt: skip
     recorded = record_run(
         scenario, job.controller, job.root, job.name, command=job.command, force=job.force,
         timeseries_every=job.timeseries_every, extra=job.provenance, progress=tracker, stop=stop,

@@ -120,6 +120,7 @@ __all__ = [
     "iter_runs",
     "load_run",
     "load_strict_json",
+    "metrics_document",
     "metrics_problem",
     "read_metrics",
     "read_run",
@@ -197,6 +198,12 @@ def _metrics_document(scenario_name: str, controller_name: str, run: RunResult, 
     if run.prismatic:  # the DOFs that are lengths (their indicators in m and N); absent: every joint turns
         out["prismatic"] = list(run.prismatic)
     return out
+
+
+def metrics_document(scenario_name: str, controller_name: str, run: RunResult, found: Metrics) -> dict[str, Any]:
+    """The ``metrics.json`` document of a run, as :func:`read_metrics` reads it back once stored (what a
+    sweep's dataset takes of a run not kept in a folder)."""
+    return json.loads(json.dumps(_metrics_document(scenario_name, controller_name, run, found), allow_nan=False))
 
 
 def _timeseries_table(scenario_name: str, controller_name: str, run: RunResult, run_id: str, every: int = 1):

@@ -45,8 +45,17 @@ from .._version import __version__
 from ..files.errors import Problem, SpacectlFileError, validate_model
 from ..files.fileio import write_text_atomic
 from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
-from .provenance import canonical_json, utc_now
-from .runs import PROVENANCE_FILE, BrokenRun, CorruptRunError, StoredRun, check_timeseries, has_run_files, read_run
+from .provenance import canonical_json, provenance, utc_now
+from .runs import (
+    PROVENANCE_FILE,
+    BrokenRun,
+    CorruptRunError,
+    StoredRun,
+    check_timeseries,
+    has_run_files,
+    read_run,
+)
+from .sweep_table import DamagedPart, stored_runs
 
 __all__ = [
     "LOCK",
@@ -73,6 +82,9 @@ LOCK = ".lock"
 SUMMARY_PARQUET = "summary.parquet"
 SUMMARY_MARKDOWN = "summary.md"
 FORMAT_VERSION = 1
+BASE_SCENARIO = "base_scenario.yaml"
+SWEEP_PROVENANCE = "sweep_provenance.json"
+_BEFORE_MANIFEST = (SWEEP_COPY, BASE_SCENARIO, SWEEP_PROVENANCE)  # what a start killed before the manifest leaves
 MAX_MANIFEST_BYTES = 64 << 20
 """The largest manifest read or written (about 400,000 samples of two axes)."""
 
@@ -333,23 +345,49 @@ def manifest(sweep: SweepPlan) -> dict[str, Any]:
 
 @dataclass
 class StoreState:
-    """The sweep's runs as the store holds them: ``stored`` (sound), ``damaged`` (a run directory that is not
-    a sound run of this sweep, with the reason), the rest missing."""
+    """The sweep's runs as the store holds them: ``stored`` (sound: a row of its dataset, or a run
+    directory), ``damaged`` (a run directory that is not a sound run of this sweep, with the reason),
+    ``damaged_parts`` (parts of the dataset that cannot be read: their runs count as missing), the rest
+    missing."""
 
     stored: set[tuple[str, str]] = field(default_factory=set)
     damaged: dict[tuple[str, str], str] = field(default_factory=dict)
+    damaged_parts: list[DamagedPart] = field(default_factory=list)
+
+
+def run_folders(root: Path, man: dict[str, Any]) -> Iterator[tuple[dict[str, Any], str]]:
+    """The (sample, controller) of the manifest ``man`` that have a folder in the store (one listing of the
+    store, then of each sample folder found: a store of rows alone costs no look per run)."""
+    try:
+        present = {entry.name for entry in os.scandir(root) if entry.is_dir(follow_symlinks=False)}
+    except OSError:
+        return
+    controllers = set(man["controllers"])
+    for sample in man["samples"]:
+        if sample["id"] not in present:
+            continue
+        try:
+            inside = {entry.name for entry in os.scandir(root / sample["id"])}
+        except OSError:
+            continue
+        for controller in man["controllers"]:
+            if controller in inside and controller in controllers:
+                yield sample, controller
 
 
 def store_state(root: Path, man: dict[str, Any]) -> StoreState:
-    """Every (sample id, controller) of the manifest ``man``: a sound run of it, a damaged one, or none."""
+    """Every (sample id, controller) of the manifest ``man``: a sound run of it (a run directory, or with
+    ``store: metrics`` a row of the dataset), a damaged one (its run directory: made again), or none."""
     state = StoreState()
-    for sample in man["samples"]:
-        for controller in man["controllers"]:
-            run, problem = examine(root / sample["id"] / controller, man, sample)
-            if run is not None:
-                state.stored.add((sample["id"], controller))
-            elif problem is not None:
-                state.damaged[sample["id"], controller] = problem
+    rows = stored_runs(root, state.damaged_parts, man["fingerprint"])
+    for sample, controller in run_folders(root, man):
+        run, problem = examine(root / sample["id"] / controller, man, sample)
+        if run is not None:
+            state.stored.add((sample["id"], controller))
+        elif problem is not None:
+            state.damaged[sample["id"], controller] = problem
+    if man["store"] != "full":  # store: full needs each run's folder (its time series); metrics its row
+        state.stored |= rows - set(state.damaged)
     return state
 
 
@@ -416,7 +454,7 @@ def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path
         if not os.access(root, os.W_OK | os.X_OK):
             raise SweepStoreError(f"{root} is not writable")
         return root
-    if root.exists() and any(not p.name.startswith(".") and p.name != SWEEP_COPY for p in root.iterdir()):
+    if root.exists() and any(not p.name.startswith(".") and p.name not in _BEFORE_MANIFEST for p in root.iterdir()):
         raise SweepStoreError(f"{root} exists and is not a sweep store (no {MANIFEST}); choose another --out")
     text = json.dumps(manifest(sweep), indent=2, allow_nan=False) + "\n"
     if len(text.encode()) > MAX_MANIFEST_BYTES:
@@ -430,13 +468,33 @@ def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path
         if hashlib.sha256(copy).hexdigest() != sweep.file_sha256:
             raise SweepStoreError(f"{sweep.path} changed while it was checked: run the sweep again")
         write_text_atomic(root / SWEEP_COPY, copy.decode("utf-8"))
+        _write_once(root, sweep)
         write_text_atomic(root / MANIFEST, text)  # last: a folder without it holds no sweep
     except OSError as exc:
-        with contextlib.suppress(OSError):
-            (root / SWEEP_COPY).unlink()
+        for name in _BEFORE_MANIFEST:
+            with contextlib.suppress(OSError):
+                (root / name).unlink()
         why = "the disk is full" if exc.errno in (errno.ENOSPC, errno.EDQUOT) else (exc.strerror or str(exc))
         raise SweepStoreError(f"{root}: cannot write the sweep's manifest ({why}); nothing of it was kept") from None
     return root
+
+
+def _write_once(root: Path, sweep: SweepPlan) -> None:
+    """What every run of the sweep shares, stored once: the base scenario resolved (``base_scenario.yaml``:
+    each sample's is it with the sample's values of the manifest) and the provenance (``sweep_provenance.json``:
+    versions, git commit, command, the scenario's and robot's hashes, when it was started)."""
+    document = getattr(sweep, "document", None)
+    if document is None:
+        return
+    from ..files.yamlio import dump_yaml
+
+    header = f"# The base scenario of the sweep {sweep.name!r}, resolved (self-contained), as run by spacectl.\n"
+    write_text_atomic(root / BASE_SCENARIO, header + dump_yaml(document))
+    robot_file = getattr(sweep, "robot_file", None)
+    prov = provenance(document, wall_time=0.0, started_at=utc_now(), robot_file=robot_file)
+    for key in ("wall_time", "compile_time"):  # a run's, in its row of the dataset
+        prov.pop(key)
+    write_text_atomic(root / SWEEP_PROVENANCE, json.dumps(prov, indent=2, allow_nan=False) + "\n")
 
 
 def _what_changed(old: dict[str, Any], sweep: SweepPlan) -> str:

@@ -15,53 +15,106 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..files.fileio import replacing, write_text_atomic
+from ..files.fileio import write_text_atomic
 from ..sim.metrics import INDICATORS as ALL_INDICATORS
 from ..sim.metrics import sci
 from ..sim.result import Status
-from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest
+from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest, run_folders
+from .sweep_table import DamagedPart, read_table
+from .sweep_table import prismatic as sweep_table_prismatic
 
 if TYPE_CHECKING:
     import pandas as pd
 
-__all__ = ["CONTROLLER_COLUMNS", "SWEPT", "controller_table", "markdown", "summary_frame", "write_summary"]
+__all__ = [
+    "CONTROLLER_COLUMNS",
+    "SWEPT",
+    "controller_table",
+    "markdown",
+    "status_counts",
+    "summary_frame",
+    "write_summary",
+]
 
 CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", "corrupt", "median", "p25", "p75")
 CONTROLLER_COLUMNS += ("min", "max")
 """The columns of :func:`controller_table`, in the order the summaries show them."""
+MARKDOWN_SAMPLES = 1000
+"""The most samples ``summary.md`` lists one by one."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
 SWEPT = tuple(i.name for i in ALL_INDICATORS if i.name not in INDICATORS)
 """The indicators of a sliding-mode study (:mod:`spacectl.sim.metrics`), each with its ``max_`` column."""
 
 
-def summary_frame(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
-    """The sweep's table, from its manifest and run directories; ``errors``: runs that failed just now."""
+def summary_frame(
+    root: str | os.PathLike[str],
+    errors: Mapping[tuple[str, str], str] | None = None,
+    columns: Iterable[str] | None = None,
+) -> pd.DataFrame:
+    """The sweep's table, from its manifest, its dataset (:mod:`spacectl.store.sweep_table`) and its run
+    directories (a store written before the dataset, ``store: full``, ``--keep``); ``errors``: runs that
+    failed just now; ``columns``: only these of the runs' columns (besides the place, the axes, ``status``
+    and ``error``), all when None. ``attrs``: ``axes``, ``name``, ``prismatic`` and ``damaged_parts`` (one
+    located line per part of the dataset that cannot be read: its runs show as missing)."""
     import pandas as pd
 
     root = Path(root)
     man = read_manifest(root)
     axes = [*man["grid"], *man["draws"]]
-    rows, prismatic = [], set()
-    for sample in man["samples"]:
-        for controller in man["controllers"]:
-            row: dict[str, Any] = {"sample": sample["id"], "controller": controller}
-            row.update({axis: sample["values"].get(axis) for axis in axes})
-            error = (errors or {}).get((sample["id"], controller))
-            row.update(_run_columns(root / sample["id"] / controller, error, man, sample, prismatic))
-            rows.append(row)
-    frame = pd.DataFrame(rows)
+    controllers = list(man["controllers"])
+    samples = man["samples"]
+    skeleton: dict[str, list[Any]] = {
+        "sample": [s["id"] for s in samples for _ in controllers],
+        "controller": controllers * len(samples),
+    }
     for axis in axes:  # numbers as floats; anything else (a list of gains, a string) as its YAML text
-        values = frame[axis].tolist()
+        values = [s["values"].get(axis) for s in samples]
         if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
-            frame[axis] = [json.dumps(v) for v in values]
+            values = [json.dumps(v) for v in values]
+        skeleton[axis] = [v for v in values for _ in controllers]
+    frame = pd.DataFrame(skeleton)
+    wanted = None if columns is None else ["error", *columns]
+    damaged: list[DamagedPart] = []
+    rows = read_table(root, wanted, damaged=damaged, fingerprint=man["fingerprint"]).to_pandas()
+    rows = rows.drop(columns=[a for a in axes if a in rows])
+    prismatic = set(sweep_table_prismatic(root))
+    folders = []  # a run's folder, where there is one, says what it is (sound: the same numbers as its row)
+    for sample, controller in run_folders(root, man):
+        row = {"sample": sample["id"], "controller": controller}
+        row.update(_run_columns(root / sample["id"] / controller, None, man, sample, prismatic))
+        if row["status"] != Status.MISSING:
+            folders.append(row)
+    if folders:
+        found = pd.DataFrame(folders)
+        keys = set(zip(found["sample"], found["controller"], strict=True))
+        rows = rows[[k not in keys for k in zip(rows["sample"], rows["controller"], strict=True)]]
+        rows = pd.concat([rows, found], ignore_index=True) if len(rows) else found
+        if wanted is not None:
+            rows = rows[[c for c in rows.columns if c in {"sample", "controller", "status", *wanted}]]
+    frame = frame.merge(rows, on=["sample", "controller"], how="left", sort=False) if len(rows) else frame
+    for column in ("status", "error", "diverged_at", "max_rms_error"):
+        if column not in frame:
+            frame[column] = None
+    frame["status"] = frame["status"].astype(object).where(frame["status"].notna(), Status.MISSING.value)
+    frame["error"] = frame["error"].astype(object).where(frame["error"].notna(), None)
+    frame["diverged_at"] = frame["diverged_at"].astype(object).where(frame["diverged_at"].notna(), None)
+    if errors:  # failures not in the dataset (a caller's own)
+        said = (frame["sample"] + "/" + frame["controller"]).map({f"{s}/{c}": e for (s, c), e in errors.items()})
+        at = said.notna() & (frame["status"] == Status.MISSING)
+        frame.loc[at, "status"] = Status.ERROR.value
+        frame.loc[at, "error"] = said[at]
     frame.attrs["axes"] = axes
     frame.attrs["name"] = man["name"]
     frame.attrs["prismatic"] = sorted(prismatic)  # DOFs that are lengths (m, N), as the runs' metrics name them
+    frame.attrs["damaged_parts"] = [str(d) for d in damaged]
     return frame
+
+
+_STORED = (Status.OK.value, Status.DIVERGED.value)
 
 
 def _run_columns(
@@ -84,13 +137,23 @@ def _run_columns(
         "max_rms_error": max(errors.values()) if errors else None,
         "wall_time": prov.get("wall_time"),
     }
-    for name in SWEPT:
+    for name in (*INDICATORS[1:], *SWEPT):
         values = m.get(name) or {}
         row[f"max_{name}"] = max(values.values()) if values else None
     for indicator in (*INDICATORS, *SWEPT):
         for dof, value in (m.get(indicator) or {}).items():
             row[f"{indicator}.{dof}"] = value
     return row
+
+
+def status_counts(status: pd.Series) -> dict[str, int]:
+    """A controller's runs by what became of them: runs, ok, diverged, failed, missing, corrupt."""
+    counts = {"runs": len(status)}
+    for name, kind in (("ok", Status.OK), ("diverged", Status.DIVERGED), ("failed", Status.ERROR)):
+        counts[name] = int((status == kind).sum())
+    for kind in (Status.MISSING, Status.CORRUPT):
+        counts[kind.value] = int((status == kind).sum())
+    return counts
 
 
 def controller_table(frame: pd.DataFrame) -> pd.DataFrame:
@@ -104,12 +167,7 @@ def controller_table(frame: pd.DataFrame) -> pd.DataFrame:
         rows.append(
             {
                 "controller": controller,
-                "runs": len(runs),
-                "ok": int((status == Status.OK).sum()),
-                "diverged": int((status == Status.DIVERGED).sum()),
-                "failed": int((status == Status.ERROR).sum()),
-                "missing": int((status == Status.MISSING).sum()),
-                "corrupt": int((status == Status.CORRUPT).sum()),
+                **status_counts(status),
                 "median": ok.median() if len(ok) else None,
                 "p25": ok.quantile(0.25) if len(ok) else None,
                 "p75": ok.quantile(0.75) if len(ok) else None,
@@ -144,6 +202,13 @@ def markdown(frame: pd.DataFrame) -> str:
     ]
     axes = list(frame.attrs.get("axes", []))
     controllers = list(dict.fromkeys(frame["controller"]))
+    samples = frame["sample"].nunique()
+    if samples > MARKDOWN_SAMPLES:
+        text.append(
+            f"\n{samples} samples: more than the {MARKDOWN_SAMPLES} this page lists one by one; every run's row "
+            "is in the sweep's dataset (results/), and spacectl compare shows the worst sample per controller.\n"
+        )
+        return "\n".join(text)
     rows = []
     for sample, runs in frame.groupby("sample", sort=True):
         first = runs.iloc[0]
@@ -165,10 +230,11 @@ def markdown(frame: pd.DataFrame) -> str:
 
 
 def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
-    """Write ``summary.parquet`` and ``summary.md`` in the sweep directory (each atomically)."""
+    """Write ``summary.md`` in the sweep directory (atomically) and return the table; the runs' rows are the
+    dataset's (``results/``). A ``summary.parquet`` of a store written before the dataset is removed: it
+    would no longer hold the runs made since."""
     root = Path(root)
     frame = summary_frame(root, errors)
-    with replacing(root / SUMMARY_PARQUET) as tmp:
-        frame.to_parquet(tmp, index=False)
+    (root / SUMMARY_PARQUET).unlink(missing_ok=True)
     write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
     return frame

@@ -12,6 +12,7 @@ one self-contained HTML file (inline SVG) or Markdown with the SVGs in a sibling
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -23,8 +24,8 @@ from ...model.coordinates import dof_units, joint_of
 from ...scenario.units import path_unit
 from ...sim.metrics import indicator, sci
 from ...sim.result import Status
-from ...store.runs import CorruptRunError, read_run
-from ...store.sweep import read_manifest
+from ...store.runs import NotARunError, read_run
+from ...store.sweep import BASE_SCENARIO, read_manifest, run_folders
 from ...store.sweep_summary import CONTROLLER_COLUMNS, SWEPT, controller_table, summary_frame
 from .figures import (
     Figure,
@@ -55,6 +56,8 @@ class BrokenSweepError(ValueError):
 
 
 _TABLE_HEAD = list(CONTROLLER_COLUMNS)
+LISTED = 200
+"""The most runs that diverged, failed or are corrupt the report lists one by one."""
 
 
 def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str, wrap: bool = False) -> Table:
@@ -234,11 +237,17 @@ def _axes_text(man: dict[str, Any]) -> list[str]:
 
 
 def _scenario_document(root: Path, frame: pd.DataFrame) -> dict[str, Any]:
-    """A stored sample's resolved scenario (the types of its controllers name their fields' units), or {}."""
-    for row in frame[frame["status"].isin([Status.OK.value, Status.DIVERGED.value])].to_dict("records"):
+    """The sweep's base scenario resolved (``base_scenario.yaml``, stored once), else a stored sample's (a store
+    written before it was kept once): the types of its controllers name their fields' units; or {}."""
+    from ...files.yamlio import load_yaml
+
+    with contextlib.suppress(SpacectlFileError, OSError):
+        document = load_yaml(root / BASE_SCENARIO).data
+        return document if isinstance(document, dict) else {}
+    for sample, controller in run_folders(root, read_manifest(root)):
         try:
-            document = read_run(root / row["sample"] / row["controller"]).scenario_document()
-        except (CorruptRunError, SpacectlFileError, OSError):
+            document = read_run(root / sample["id"] / controller).scenario_document()
+        except (NotARunError, SpacectlFileError, OSError):
             continue
         return document if isinstance(document, dict) else {}
     return {}
@@ -270,6 +279,8 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
     blocks.append(_rate_figure(frame, controllers))
     bad = frame[frame["status"].isin([Status.DIVERGED.value, Status.ERROR.value, Status.CORRUPT.value])]
     if not bad.empty:
+        more = len(bad) - LISTED
+        bad = bad.head(LISTED)
         rows = [
             [
                 r["sample"],
@@ -285,6 +296,8 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
             "Runs that diverged, failed or are corrupt (not counted):",
             _table(head, rows, 2, "not-counted", wrap=True),
         ]
+        if more > 0:
+            blocks.append(f"... and {more} more, not listed here (the sweep's dataset, results/, has every run).")
     return blocks
 
 
@@ -301,7 +314,7 @@ def write_report(
     each, and the report lists them)."""
     out = Path(out)
     frame = summary_frame(Path(root))
-    broken = [str(e) for e in frame.loc[frame["status"] == Status.CORRUPT, "error"]]
+    broken = [*frame.attrs.get("damaged_parts", []), *map(str, frame.loc[frame["status"] == Status.CORRUPT, "error"])]
     if broken and not skip_broken:
         raise BrokenSweepError(broken)
     for line in broken:
