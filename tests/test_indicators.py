@@ -267,9 +267,10 @@ def test_a_later_section_that_disagrees_with_its_runs_is_located(tmp_path: Path)
 
 @pytest.mark.slow
 def test_a_sweep_summary_carries_the_indicators_and_its_report_plots_them(cli: Cli, tmp_path: Path) -> None:
-    """Case C for 0.3 s at two periods of the TDE-SMC: summary.parquet has every indicator per DOF and its max
-    over the DOFs, equal to the runs' metrics.json; the report draws each against the swept period."""
-    import pandas as pd
+    """Case C for 0.3 s at two periods of the TDE-SMC: the sweep's dataset has every indicator per DOF and its
+    max over the DOFs, equal to the runs' metrics.json (kept with --keep); the report draws each against the
+    swept period."""
+    from spacectl.store.sweep_table import column_units, read_table
 
     (tmp_path / "short.yaml").write_text(
         f"extends: {REPO / 'scenarios' / 'paper' / 'case_c.yaml'}\nname: case_c_short\nsimulation: {{duration: 0.3}}\n"
@@ -278,11 +279,14 @@ def test_a_sweep_summary_carries_the_indicators_and_its_report_plots_them(cli: C
         "name: delta\nscenario: short.yaml\ncontrollers: [tde_smc]\n"
         "grid:\n  controllers.tde_smc.period: [0.001, 0.002]\n"
     )
-    ran = cli("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out", "--workers", "1")
+    ran = cli("sweep", tmp_path / "sweep.yaml", "-o", tmp_path / "out", "--workers", "1", "--keep", "tde_smc")
     assert ran.exit_code == 0, ran.output
     root = tmp_path / "out" / "delta"
-    frame = pd.read_parquet(root / "summary.parquet")
+    frame = read_table(root).to_pandas()
     assert len(frame) == 2
+    units = column_units(root)
+    assert units["rms_error.base_x"] == "m" and units["rms_error.arm1_j1"] == "rad"
+    assert units["input_energy.arm1_j1"] == "N^2 m^2 s" and units["max_rms_error"] == "m or rad"
     for row in frame.to_dict("records"):
         m = read_metrics(root / row["sample"] / row["controller"])
         for name in ("rms_error_settled", "peak_input", "input_energy", "input_tv", "input_hf_power", "saturated_time"):
