@@ -31,15 +31,19 @@ __all__ = ["sweep"]
 _SWEEP_HELP = "\n\n".join(
     [
         "Run a sweep file: every sample of its grid axes and seeded draws, for each of its controllers, stored in "
-        "DIR/NAME/<sample>/<controller>/ with a manifest (sweep.json) and a summary (summary.parquet, summary.md).",
+        "DIR/NAME/ as a row per run (results/, Parquet: the swept values and every metric) with a manifest "
+        "(sweep.json) and a summary (summary.md); a folder per run (with its time series) only with store: full, "
+        "or for the runs --keep names.",
         "Everything is checked before anything runs (exit 2, nothing written). Runs go to a local process pool "
         "(--workers, one per CPU by default) or, with --scheduler tcp://host:8786, to a Dask cluster "
         "(pip install 'spacectl\\[dask]'; --scheduler local starts a LocalCluster of --workers processes). "
         "Ctrl-C or SIGTERM lets the runs in progress finish (10 s at most; again to abandon them), writes the "
         "summary and exits 130 (143). A run whose worker dies is made once more. --resume runs exactly the "
-        "runs not stored, and the damaged ones again, and refuses a sweep file or scenario changed since; one "
+        "runs not stored, and the damaged ones again (a damaged part of results/ is named and set aside), "
+        "and refuses a sweep file or scenario changed since; one "
         "sweep store is run by one spacectl at a time. Exits 0 when every run is ok, 1 when any diverged or "
-        "failed. spacectl report DIR/NAME draws its figures.",
+        "failed. spacectl compare DIR/NAME gives the spread per controller, spacectl report DIR/NAME draws its "
+        "figures.",
         "Example:  spacectl sweep scenarios/sweeps/payload_mc.yaml --out sweeps --workers 2",
     ]
 )

@@ -43,6 +43,7 @@ from ..scenario.resolve import Scenario
 from ..schema.scenario import ScenarioFile
 from ..schema.sweep import SweepFile
 from ..sim.loop import sample_count
+from ..sim.metrics import INDICATORS
 from ..store.provenance import scenario_digest
 from ..store.sweep import sweep_fingerprint
 
@@ -109,14 +110,19 @@ class Sweep:
         return len(self.samples) * len(self.controllers)
 
     def store_bytes(self, scenario: Scenario) -> int:
-        """About the bytes the sweep's store holds once every run is made, from one sample's ``scenario``:
-        each run's scenario document, metrics (about 180 bytes a DOF) and provenance (about 1.4 kB) and, with
-        ``store: full``, its time series at 8 bytes a value (uncompressed: Parquet holds about 2/3 of it),
-        for each sample's ``simulation.duration`` and controller ``period`` where the sample sets them."""
+        """About the bytes the sweep's store holds once every run is made, from one sample's ``scenario``: the
+        base scenario and provenance once, each sample in the manifest, each run's row of the dataset (8 bytes
+        a value: every indicator per DOF and the scalars, uncompressed) and, with ``store: full``, each run's
+        folder (its scenario document, metrics at about 180 bytes a DOF, provenance at about 1.4 kB) and its
+        time series at 8 bytes a value (uncompressed: Parquet holds about 2/3 of it), for each sample's
+        ``simulation.duration`` and controller ``period`` where the sample sets them."""
         robot, duration = scenario.robot, scenario.spec.simulation.duration
-        fixed = (len(scenario.document_yaml.encode()) + 180 * robot.nv + 1400) * len(self.controllers)
+        document = len(scenario.document_yaml.encode())
+        row = 8 * ((len(INDICATORS) + 1) * robot.nv + 16)
+        axes = len(self.spec.grid) + len(self.spec.draws)
+        fixed = document + 2000 + len(self.samples) * (40 + 40 * axes + row * len(self.controllers))
         if self.timeseries_every is None:
-            return fixed * len(self.samples)
+            return fixed
         row = 8 * (2 * robot.nq + 5 * robot.nv + 1)  # the recorded floats of one sampling instant
         total = 0
         for sample in self.samples:
@@ -124,7 +130,8 @@ class Sweep:
             for name in self.controllers:
                 period = sample.values.get(f"controllers.{name}.period", scenario.controllers[name].period)
                 total += -(-sample_count(t, period) // self.timeseries_every) * row
-        return fixed * len(self.samples) + total
+        folders = (document + 180 * robot.nv + 1400) * len(self.controllers) * len(self.samples)
+        return fixed + folders + total
 
     def describe(self) -> dict[str, Any]:
         """What the sweep store's manifest records of this sweep (:func:`spacectl.store.sweep.manifest`)."""
