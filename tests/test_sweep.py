@@ -146,7 +146,7 @@ def test_sweep_store_summary_and_report(cli: Cli, tmp_path: Path) -> None:
     root = out / "tiny"
     man = read_manifest(root)
     assert [s["id"] for s in man["samples"]] == ["s0000", "s0001"]
-    assert not list(root.glob("s*"))  # store: metrics (the default): no run folder, a row per run
+    assert not list(root.glob("s[0-9]*"))  # store: metrics (the default): no run folder, a row per run
     rows = read_table(root).to_pandas()
     assert sorted(zip(rows["sample"], rows["controller"], strict=True)) == [
         ("s0000", "ctc"), ("s0000", "tde_smc"), ("s0001", "ctc"), ("s0001", "tde_smc")]  # fmt: skip
@@ -308,7 +308,7 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: P
         proc.wait(timeout=30)
         proc.stdout.close()
         proc.stderr.close()
-    assert not list(root.glob("s*"))  # store: metrics: no run folders
+    assert not list(root.glob("s[0-9]*"))  # store: metrics: no run folders
     for entry in parts.iterdir():  # a kill leaves whole parts, or a hidden .tmp-* file, nothing else
         assert entry.name.startswith((".tmp-", "part-")), entry
     before = {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*.parquet")}

@@ -24,7 +24,7 @@ from ..sim.metrics import INDICATORS as ALL_INDICATORS
 from ..sim.metrics import sci
 from ..sim.result import Status
 from .sweep import SUMMARY_MARKDOWN, SUMMARY_PARQUET, examine, read_manifest, run_folders
-from .sweep_table import DamagedPart, read_table
+from .sweep_table import DamagedPart, read_table, run_row
 from .sweep_table import prismatic as sweep_table_prismatic
 
 if TYPE_CHECKING:
@@ -129,21 +129,10 @@ def _run_columns(
         return {"status": (Status.ERROR if error else Status.MISSING).value, "error": error, **none}
     m, prov = stored.metrics, stored.provenance
     prismatic.update(m.get("prismatic", ()))
-    errors = m["rms_error"] or {}
-    row: dict[str, Any] = {
-        "status": m["status"],
-        "error": None,
-        "diverged_at": m["diverged_at"],
-        "max_rms_error": max(errors.values()) if errors else None,
-        "wall_time": prov.get("wall_time"),
-    }
-    for name in (*INDICATORS[1:], *SWEPT):
-        values = m.get(name) or {}
-        row[f"max_{name}"] = max(values.values()) if values else None
-    for indicator in (*INDICATORS, *SWEPT):
-        for dof, value in (m.get(indicator) or {}).items():
-            row[f"{indicator}.{dof}"] = value
-    return row
+    row = run_row(
+        sample["id"], path.name, {}, {}, m["status"], m, None, prov.get("wall_time"), prov.get("compile_time")
+    )
+    return {**none, **{k: v for k, v in row.items() if k not in ("sample", "controller")}}  # the dataset's columns
 
 
 def status_counts(status: pd.Series) -> dict[str, int]:

@@ -59,6 +59,7 @@ __all__ = [
     "axis_kinds",
     "has_table",
     "read_table",
+    "run_row",
     "set_aside",
     "stored_runs",
 ]
@@ -147,7 +148,7 @@ def _units(columns: Iterable[str], prismatic: frozenset[str]) -> dict[str, str]:
     return units
 
 
-def _row(
+def run_row(
     sample: str,
     controller: str,
     values: Mapping[str, Any],
@@ -158,7 +159,8 @@ def _row(
     wall_time: float | None,
     compile_time: float | None,
 ) -> dict[str, Any]:
-    """A run's row: its place, its swept values, what became of it and its metrics flattened."""
+    """A run's row: its place, its swept values (``numeric``: which axes are numbers), what became of it and
+    its metrics flattened (a run folder's are read into the same columns: :mod:`.sweep_summary`)."""
     row: dict[str, Any] = {"sample": sample, "controller": controller}
     for axis, is_number in numeric.items():
         value = values.get(axis)
@@ -229,7 +231,7 @@ class TableWriter:
         self.prismatic.update((metrics or {}).get("prismatic", ()))
         values = self.values[sample]
         self.rows.append(
-            _row(sample, controller, values, self.numeric, status, metrics, error, wall_time, compile_time)
+            run_row(sample, controller, values, self.numeric, status, metrics, error, wall_time, compile_time)
         )
         if not self.written or len(self.rows) >= self.every or time.monotonic() - self.since >= self.seconds:
             self.flush()  # the first run at once: the sweep's first result (and a writable store) shown early
