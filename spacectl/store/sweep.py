@@ -182,7 +182,7 @@ class Manifest(_Strict):
                 return problems
         if problems:
             return problems
-        samples = [s.model_dump() for s in self.samples]
+        samples = [{"id": s.id, "values": s.values} for s in self.samples]  # as dumped, without pydantic's walk
         found = sweep_fingerprint(self.sweep_sha256, self.scenario_sha256, self.robot_sha256, self.controllers, samples)
         if found != self.fingerprint:
             why = f"does not match what it covers (sha256 {found[:12]}): edited since it was written?"
@@ -436,6 +436,16 @@ def open_sweep(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> I
                 root.rmdir()
 
 
+def manifest_text(doc: dict[str, Any]) -> str:
+    """The manifest as written: indented, each sample on a line of its own (about 110 bytes a sample of two
+    axes, where one value a line took 170)."""
+    samples = doc["samples"]
+    head = json.dumps({**doc, "samples": []}, indent=2, allow_nan=False)
+    lines = ",\n".join("    " + json.dumps(sample, allow_nan=False) for sample in samples)
+    head, tail = head.rsplit('"samples": []', 1)
+    return f'{head}"samples": [\n{lines}\n  ]{tail}\n'
+
+
 def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path:
     """The sweep's directory, with its manifest: new, or (``resume``) the same sweep's, checked unchanged.
     Callers that run the sweep hold its lock (:func:`open_sweep`)."""
@@ -456,7 +466,7 @@ def prepare(sweep: SweepPlan, out: str | os.PathLike[str], resume: bool) -> Path
         return root
     if root.exists() and any(not p.name.startswith(".") and p.name not in _BEFORE_MANIFEST for p in root.iterdir()):
         raise SweepStoreError(f"{root} exists and is not a sweep store (no {MANIFEST}); choose another --out")
-    text = json.dumps(manifest(sweep), indent=2, allow_nan=False) + "\n"
+    text = manifest_text(manifest(sweep))
     if len(text.encode()) > MAX_MANIFEST_BYTES:
         raise SweepStoreError(
             f"the sweep's manifest would be {len(text.encode()) >> 20} MiB, more than the "
