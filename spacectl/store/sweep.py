@@ -1,24 +1,28 @@
-"""The sweep store: ``<out>/<sweep name>/``, a manifest, and one run directory per sample and controller.
+"""The sweep store: ``<out>/<sweep name>/``, a manifest, a row per run, and run directories where asked.
 
 ```
 <out>/<sweep name>/
     sweep.json                  the manifest: the sweep file's sha256 and copy, the base scenario's and
                                 robot's sha256, the controllers, the store mode, the axes, every sample
-                                (id and axis values) and the fingerprint of all that
+                                (id and axis values, a sample a line) and the fingerprint of all that
     sweep.yaml                  the sweep file as it was run
+    base_scenario.yaml          the base scenario resolved (a sample's: it with the sample's values)
+    sweep_provenance.json       versions, git commit, command, hashes: once for every run
     .lock                       held (flock) by the spacectl sweep running in it
-    <sample id>/<controller>/   a run directory (spacectl.store.runs): metrics.json, scenario.yaml (the
-                                sample's resolved scenario), provenance.json (with a "sweep" record:
-                                name, sample, values, fingerprint), timeseries.parquet with store: full
-    summary.parquet             one row per sample and controller: axis values, status, metrics
-    summary.md                  the same, aggregated per controller, and per sample
+    results/part-*.parquet      a row per run (spacectl.store.sweep_table), written by the parent in chunks
+    <sample id>/<controller>/   a run directory (spacectl.store.runs), only with store: full (with its time
+                                series) or for the runs --keep names: metrics.json, scenario.yaml,
+                                provenance.json (with a "sweep" record: name, sample, values, fingerprint)
+    summary.md                  the statistics per controller, and per sample up to 1,000 samples
 ```
 
-Run directories appear atomically (:func:`spacectl.store.runs.write_run`), so an interrupted sweep leaves only
-complete runs; a resumed sweep runs exactly the (sample, controller) pairs without a sound run (missing, or
-damaged: :class:`~spacectl.store.runs.BrokenRun`), after checking that the sweep's fingerprint is the
-manifest's. The manifest is written last and atomically: a folder where it is missing holds nothing that
-blocks a new start (at most the copy of the sweep file).
+Rows are written atomically per part and run directories atomically (:func:`spacectl.store.runs.write_run`),
+so an interrupted sweep leaves only complete runs; a resumed sweep runs exactly the (sample, controller)
+pairs without a sound run (no row, with ``store: full`` no sound folder, or a damaged folder:
+:class:`~spacectl.store.runs.BrokenRun`), after checking that the sweep's fingerprint is the manifest's.
+The manifest is written last and atomically: a folder where it is missing holds nothing that blocks a new
+start (at most the copies written before it). A store of the older layout (a run directory per run, a
+``summary.parquet``) is read the same way.
 
 The manifest is read like every input file (:func:`read_manifest`): at most :data:`MAX_MANIFEST_BYTES`,
 strict JSON, the shape checked by a pydantic model, every problem as ``sweep.json:line:column: field:

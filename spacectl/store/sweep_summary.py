@@ -1,14 +1,13 @@
-"""The metrics of a sweep by sample: a table read from the store, written as Parquet and Markdown.
+"""The table of a sweep by sample: its manifest's runs, each from the sweep's dataset
+(:mod:`spacectl.store.sweep_table`) or its run folder, and the Markdown summary.
 
 One row per (sample, controller) of the manifest: ``sample``, ``controller``, one column per axis (its
 path), ``status`` (ok, diverged, error: not stored, with the reason in ``error``, corrupt: a broken run
 directory, :class:`spacectl.store.runs.BrokenRun`, its located reason in ``error``, or missing: not run yet),
-``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad),
-``rms_error.<dof>``, ``rms_input.<dof>``, ``peak_error.<dof>``, ``final_error.<dof>`` and ``wall_time``
-(s, the simulation); then for each indicator of a sliding-mode study (:data:`SWEPT`: the settled RMS error,
-peak input, control energy, chattering, time at saturation) ``max_<indicator>``, its largest value over
-the DOFs (in the DOFs' units, N or N m and so on, as max_rms_error is m or rad), and ``<indicator>.<dof>``
-(a run stored before them: null). A diverged run has no indicator values (null), never NaN numbers standing for them.
+``diverged_at`` (s), ``max_rms_error`` (the largest of the DOFs' RMS errors, Eq. 43, m or rad), and the
+dataset's other columns: ``<indicator>.<dof>`` for every indicator, ``max_<indicator>`` (its largest value
+over the DOFs), ``wall_time`` (s, the simulation), the scalars (a run stored before an indicator: null). A
+diverged run has no indicator values (null), never NaN numbers standing for them.
 """
 
 from __future__ import annotations
