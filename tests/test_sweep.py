@@ -290,8 +290,8 @@ def test_resume_redoes_the_runs_of_a_torn_chunk_and_of_a_damaged_part_and_names_
 
 @pytest.mark.slow
 def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: Path) -> None:
-    body = "controllers: [tde_smc]\nsamples: 40\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
-    path = sweep_file(tmp_path, body, duration=20.0)  # 40 runs of 0.3-1 s: still going 10 s in
+    body = "controllers: [tde_smc]\nsamples: 20\nseed: 3\ndraws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
+    path = sweep_file(tmp_path, body, duration=60.0)  # 20 runs of a second or more: still going 10 s in
     out = tmp_path / "out"
     root = out / "tiny"
     proc = cli.popen("sweep", path, "--out", out, "--workers", "1", "-q", start_new_session=True)
@@ -299,7 +299,8 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: P
     parts = root / "results"
     try:
         while time.monotonic() < deadline and proc.poll() is None:
-            if parts.is_dir() and len(list(parts.glob("part-*.parquet"))) >= 2:  # the first run, then 10 s of runs
+            if parts.is_dir() and list(parts.glob("part-*.parquet")):  # the first run's part, written at once
+                time.sleep(1.0)  # a run or two more, not yet written: a kill loses them, --resume makes them
                 break
             time.sleep(0.01)
         assert proc.poll() is None, "the sweep finished before it could be killed"
@@ -313,12 +314,12 @@ def test_resume_after_a_kill_runs_exactly_the_missing_runs(cli: Cli, tmp_path: P
         assert entry.name.startswith((".tmp-", "part-")), entry
     before = {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*.parquet")}
     done = set(_raw_rows(root)["sample"])
-    assert 2 <= len(done) < 40
+    assert 1 <= len(done) < 20
     resumed = cli("sweep", path, "--out", out, "--resume", "-q")
     assert resumed.exit_code == 0, resumed.output
     assert {p.name: p.stat().st_mtime_ns for p in parts.glob("part-*.parquet") if p.name in before} == before
     rows = _raw_rows(root)
-    assert sorted(rows["sample"]) == [f"s{i:04d}" for i in range(40)]  # every run present exactly once
+    assert sorted(rows["sample"]) == [f"s{i:04d}" for i in range(20)]  # every run present exactly once
     assert set(rows["status"]) == {"ok"}
     assert json.loads((root / MANIFEST).read_text())["samples"][0]["id"] == "s0000"
 
