@@ -18,10 +18,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pandas as pd
 import pytest
 from support.cli import Cli
 
-from spacectl.store.runs import METRICS_FILE, PROVENANCE_FILE, RUN_FILES, is_run_dir
+from spacectl.store import sweep_table
+from spacectl.store.runs import PROVENANCE_FILE, RUN_FILES, is_run_dir
 from spacectl.store.sweep import MANIFEST, read_manifest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -33,9 +35,10 @@ SAMPLES, CONTROLLERS = 8, ("ctc_smc", "tde_smc")
 pytestmark = pytest.mark.slow
 
 
-def client_files(folder: Path, duration: float = 0.5) -> Path:
+def client_files(folder: Path, store: str, duration: float = 0.5) -> Path:
     """The client's files, in ``folder`` alone: the paper's scenarios and robot copied, a shortened Case C
-    over them and a sweep of link-3 mass draws; returns the sweep file."""
+    over them and a sweep of link-3 mass draws stored as ``store`` (full: a folder per run, shipped back
+    from the workers; metrics: the sweep's rows); returns the sweep file."""
     shutil.copytree(REPO / "scenarios" / "paper", folder / "paper")
     shutil.copytree(REPO / "scenarios" / "robots", folder / "robots")
     (folder / "base.yaml").write_text(
@@ -45,6 +48,7 @@ def client_files(folder: Path, duration: float = 0.5) -> Path:
     path = folder / "mc.yaml"
     path.write_text(
         f"name: mc\nscenario: base.yaml\ncontrollers: [{', '.join(CONTROLLERS)}]\nsamples: {SAMPLES}\nseed: 7\n"
+        f"store: {store}\n"
         "draws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
     )
     return path
@@ -136,27 +140,43 @@ def cluster(tmp_path: Path) -> Iterator[Cluster]:
             proc.wait(timeout=60)
 
 
-def stored(root: Path) -> list[Path]:
+def folders(root: Path) -> list[Path]:
     return sorted(p for p in root.glob("s*/*") if is_run_dir(p))
 
 
-def local_metrics(cli: Cli, sweep: Path, out: Path) -> dict[str, dict]:
-    """Every run's metrics.json of the sweep made on the local process pool."""
+def stored(root: Path) -> int:
+    """Runs stored so far: the rows written (a chunk at a time) and, with store: full, the folders."""
+    rows = len(sweep_table.frame(root, ["sample"])) if sweep_table.has_table(root) else 0
+    return max(rows, len(folders(root)))
+
+
+def local_runs(cli: Cli, sweep: Path, out: Path) -> pd.DataFrame:
+    """The sweep made on the local process pool: its rows, by place."""
     ran = cli.process("sweep", sweep, "--out", out, "--workers", "2", "-q")
     assert ran.exit_code == 0, ran.output
-    return {f"{p.parent.name}/{p.name}": json.loads((p / METRICS_FILE).read_text()) for p in stored(out / "mc")}
+    return rows(out / "mc")
 
 
-def check_store(root: Path, expected: dict[str, dict]) -> None:
-    """Every run of the manifest stored once, sound, with the local run's metrics, and nothing else."""
+def rows(root: Path) -> pd.DataFrame:
+    """The sweep's rows by sample/controller, without what depends on the machine (times)."""
+    frame = sweep_table.frame(root)
+    frame.index = frame["sample"] + "/" + frame["controller"]
+    return frame.drop(columns=[c for c in frame.columns if c.endswith("_time")]).sort_index()
+
+
+def check_store(root: Path, expected: pd.DataFrame, full: bool) -> None:
+    """Every run of the manifest stored once, with the local run's metrics, and nothing else; with ``full``
+    a sound folder per run (the time series included), each written once."""
     manifest = read_manifest(root)
     places = {f"{s['id']}/{c}" for s in manifest["samples"] for c in manifest["controllers"]}
     assert len(places) == SAMPLES * len(CONTROLLERS) == len(expected)
-    runs = {f"{p.parent.name}/{p.name}": p for p in stored(root)}
-    assert set(runs) == places == set(expected)
-    for place, path in runs.items():
-        assert json.loads((path / METRICS_FILE).read_text()) == expected[place], place
-        assert sorted(os.listdir(path)) == sorted(set(RUN_FILES) - {"timeseries.parquet"})
+    found = rows(root)
+    assert list(found.index) == sorted(places)  # each run once
+    pd.testing.assert_frame_equal(found, expected)
+    runs = {f"{p.parent.name}/{p.name}": p for p in folders(root)}
+    assert set(runs) == (places if full else set())
+    for path in runs.values():
+        assert sorted(os.listdir(path)) == sorted(RUN_FILES)
     run_ids = [json.loads((p / PROVENANCE_FILE).read_text())["run_id"] for p in runs.values()]
     assert len(set(run_ids)) == len(run_ids)
     leftovers = [p for p in root.rglob(".tmp-*")]
@@ -180,8 +200,8 @@ def test_a_worker_killed_mid_sweep_costs_only_its_task_and_every_run_is_stored_o
 ) -> None:
     client = tmp_path / "client"
     client.mkdir()
-    sweep = client_files(client)
-    expected = local_metrics(cli, sweep, tmp_path / "local")
+    sweep = client_files(client, "full")  # each run's folder, the time series included, shipped back
+    expected = local_runs(cli, sweep, tmp_path / "local")
     log = tmp_path / "client-store.jsonl"
     env = audited(client / "out", log, tmp_path / "client-tmp")
     proc = subprocess.Popen(
@@ -190,17 +210,17 @@ def test_a_worker_killed_mid_sweep_costs_only_its_task_and_every_run_is_stored_o
     )  # fmt: skip
     try:
         root = client / "out" / "mc"
-        wait_for(lambda: len(stored(root)) >= 2 and cluster.processing().get("a", 0) > 0, "a run on worker a", proc)
+        wait_for(lambda: len(folders(root)) >= 2 and cluster.processing().get("a", 0) > 0, "a run on worker a", proc)
         cluster.workers["a"].send_signal(signal.SIGKILL)
         cluster.workers["a"].wait(timeout=60)
-        assert len(stored(root)) < SAMPLES * len(CONTROLLERS)  # killed mid-sweep
+        assert len(folders(root)) < SAMPLES * len(CONTROLLERS)  # killed mid-sweep
         out, err = proc.communicate(timeout=WAIT)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
     assert proc.returncode == 0, (out, err)
-    check_store(root, expected)
+    check_store(root, expected, full=True)
     check_workers(cluster)
     # each run written once, by the client: one temporary folder made per run in the whole sweep
     writes = [e for e in touched(log) if e["event"] == "os.mkdir" and Path(e["path"]).name.startswith(".tmp-")]
@@ -210,8 +230,8 @@ def test_a_worker_killed_mid_sweep_costs_only_its_task_and_every_run_is_stored_o
 def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path: Path, cluster: Cluster) -> None:
     client = tmp_path / "client"
     client.mkdir()
-    sweep = client_files(client)
-    expected = local_metrics(cli, sweep, tmp_path / "local")
+    sweep = client_files(client, "metrics", duration=60.0)  # rows alone, by the client; still running 10 s in (a chunk)
+    expected = local_runs(cli, sweep, tmp_path / "local")
     env = {**os.environ, "TMPDIR": str(tmp_path / "client-tmp")}
     (tmp_path / "client-tmp").mkdir()
     proc = subprocess.Popen(
@@ -220,20 +240,20 @@ def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path:
     )  # fmt: skip
     root = client / "out" / "mc"
     try:
-        wait_for(lambda: len(stored(root)) >= 3, "three runs stored", proc)
+        wait_for(lambda: stored(root) >= 3, "three runs stored", proc)
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    before = {p: (p / PROVENANCE_FILE).read_text() for p in stored(root)}
+    before = rows(root)
     assert 3 <= len(before) < SAMPLES * len(CONTROLLERS)
     resumed = subprocess.run(
         sweep_command(cli, sweep, cluster, "--resume"), cwd=client, env=env, capture_output=True, text=True,
         timeout=WAIT,
     )  # fmt: skip
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
-    check_store(root, expected)
-    assert {p: (p / PROVENANCE_FILE).read_text() for p in before} == before  # the stored runs were kept
+    check_store(root, expected, full=False)
+    pd.testing.assert_frame_equal(rows(root).loc[before.index], before)  # the stored runs were kept
     check_workers(cluster)

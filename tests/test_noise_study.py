@@ -19,6 +19,7 @@ from support.cli import Cli
 from spacectl.run.expand import load_sweep
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.result import Status
+from spacectl.store import sweep_table
 from spacectl.views.report.noise import NOISE_AXIS, breakdowns, noise_blocks
 from spacectl.views.report.tables import Table
 
@@ -224,7 +225,7 @@ def test_a_short_variant_runs_end_to_end(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "short_noise.md"
     reported = cli.process("report", store, "-o", out)
     assert reported.exit_code == 0, reported.output
-    summary = pd.read_parquet(store / "summary.parquet")
+    summary = sweep_table.frame(store)  # the sweep's rows (results/)
     rows = _headline(out.read_text())
     assert set(rows) == {"tde_smc", "ctc_smc"}
     for controller, row in rows.items():
