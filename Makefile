@@ -48,6 +48,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_ik.py  # --targets N: reachable goals per arm and spread (default 50)
 	$(BIN)/python bench/bench_sweep.py   # --samples N: payload_mc's first N draws (default 20 of 200)
 	$(BIN)/python bench/bench_sweep_validate.py  # --samples N ...: payload_mc's validation at N draws
+	$(BIN)/python bench/bench_batch_mc.py  # --samples N ...: payload_mc beside the MuJoCo batch script (300)
 	$(BIN)/python bench/bench_report.py
 	$(BIN)/python bench/bench_baseline.py  # --runs N: a baseline of N runs made, written, read, checked (100,000)
 	$(BIN)/python bench/bench_startup.py  # --repeats N fresh processes per figure (default 5)
