@@ -217,7 +217,7 @@ def run_controller(study: dict[str, Any], name: str, threads: int) -> dict[str, 
     """One controller over every sample, in one batch: per-sample RMS errors (Eq. 43), final q and dq, the
     time each diverged (NaN: it did not), and the wall seconds of the loop."""
     import mujoco
-    from mujoco.batch import Batch
+    from mujoco.batch import Batch, SimulationError
 
     law = study["controllers"][name]
     kind, period, p = law["type"], law["period"], {k: np.asarray(v) for k, v in law["params"].items()}
@@ -310,7 +310,14 @@ def run_controller(study: dict[str, Any], name: str, threads: int) -> dict[str, 
             applied[:, 1] -= sn * fx + c * fy
             applied[:, 2] -= tz
         qfrc[:] = applied
-        batch.step(ids, nstep=substeps)
+        try:
+            batch.step(ids, nstep=substeps)
+        except SimulationError as exc:  # MuJoCo refused those simulations' state: diverged here
+            diverged_at[exc.ids] = t
+            alive[exc.ids] = False
+            ids = np.flatnonzero(alive)
+            if ids.size == 0:
+                break
     wall = time.perf_counter() - start
     rms = np.sqrt(sum_e2 / n)
     rms[~alive] = np.nan

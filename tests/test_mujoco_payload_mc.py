@@ -85,3 +85,19 @@ def test_mujoco_script_agrees_with_spacectl(studies, controller: str, disturbanc
         differences.append(relative.max())
     if disturbance:  # the hold of f_D is a real difference, not round-off: the test would see a wrong f_D
         assert max(differences) > 1e-8
+
+
+@pytest.mark.slow
+def test_mujoco_script_stops_a_diverging_sample_where_spacectl_does(studies) -> None:
+    """The CTC at 1 ms diverges (case_a_ctc_1ms.yaml): the script marks it at spacectl's sampling instant."""
+    mc, sweep, source, by_disturbance = studies
+    study = dict(by_disturbance[False])
+    study["controllers"] = {"ctc": {**study["controllers"]["ctc"], "period": 0.001}}
+    ours = mc.run_controller(study, "ctc", threads=1)
+    for i, sample in enumerate(sweep.samples):
+        overrides = [*sweep.overrides(sample), Override("disturbances", None, "test")]
+        overrides += [Override("simulation.duration", DURATION, "test"), Override("controllers.ctc.period", 0.001, "t")]
+        run = spacectl.simulate(source.load(overrides), "ctc")
+        assert run.status == spacectl.Status.DIVERGED
+        assert ours["diverged_at"][i] == pytest.approx(run.diverged_at, abs=1e-12)
+        assert np.isnan(ours["rms"][i]).all()
