@@ -101,3 +101,22 @@ def test_mujoco_script_stops_a_diverging_sample_where_spacectl_does(studies) -> 
         assert run.status == spacectl.Status.DIVERGED
         assert ours["diverged_at"][i] == pytest.approx(run.diverged_at, abs=1e-12)
         assert np.isnan(ours["rms"][i]).all()
+
+
+@pytest.mark.slow
+def test_bench_batch_mc_writes_both_sides(tmp_path: Path) -> None:
+    """bench/bench_batch_mc.py end to end on two samples: both sides ran and were measured, as JSON."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "batch_mc.json"
+    cmd = [sys.executable, str(ROOT / "bench" / "bench_batch_mc.py"), "--samples", "2", "--controllers", "tde_smc"]
+    subprocess.run([*cmd, "--workers", "1", "--json", str(out)], check=True, capture_output=True, timeout=900)
+    (entry,) = json.loads(out.read_text())["table"]
+    assert (entry["samples"], entry["runs"], entry["workers"]) == (2, 2, 1)
+    for side in ("spacectl", "mujoco"):
+        assert entry[side]["exit"] == [0]
+        assert entry[side]["wall"] > 0 and entry[side]["peak_rss_mb"] > 10
+    assert entry["spacectl"]["disk_per_run"] > 0
+    assert entry["ratio"] == pytest.approx(entry["spacectl"]["wall"] / entry["mujoco"]["wall"])
