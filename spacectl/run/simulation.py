@@ -7,36 +7,30 @@ the reference, f_D and the controllers); running it is this layer's. ``spacectl.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import dataclasses
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
-    from ..sim.loop import Progress
+    from ..sim.loop import LoopInputs, Progress
     from ..sim.result import RunResult
 
-__all__ = ["simulate"]
+__all__ = ["loop_inputs", "simulate", "simulate_batch"]
 
 
-def simulate(
-    scenario: Scenario,
-    controller: str,
-    *,
-    progress: Progress | None = None,
-    stop: Callable[[], bool] | None = None,
-) -> RunResult:
-    """Run the scenario's controller ``controller`` in closed loop on the true plant (the sampled-data loop
-    of :func:`~spacectl.sim.loop.closed_loop`: the law at its period, Eqs. 25-40, the plant Eqs. 1-23 under
-    f_D, Eq. 42). ``progress`` and ``stop``: see :func:`~spacectl.sim.loop.closed_loop`. Raises
-    :class:`KeyError` for a controller the scenario does not have."""
-    from ..sim.loop import closed_loop  # numba and the kernels: only where a run is made
+def loop_inputs(scenario: Scenario, controller: str) -> LoopInputs:
+    """What the closed loop of the scenario's controller ``controller`` on its true plant is made of (the law
+    at its period, Eqs. 25-40, the plant Eqs. 1-23 under f_D, Eq. 42). Raises :class:`KeyError` for a
+    controller the scenario does not have."""
+    from ..sim.loop import LoopInputs  # numba and the kernels: only where a run is made
 
     if controller not in scenario.controllers:
         known = ", ".join(scenario.controllers)
         raise KeyError(f"scenario {scenario.name!r} has no controller {controller!r} (it has: {known})")
     law = scenario.controllers[controller]
     sim = scenario.spec.simulation
-    return closed_loop(
+    return LoopInputs(
         scenario=scenario.name,
         controller=law,
         nominal=scenario.robot,
@@ -51,6 +45,37 @@ def simulate(
         reference_latency=scenario.spec.trajectory.reference_latency,
         sensors=scenario.sensors,
         actuators=scenario.actuators,
-        progress=progress,
-        stop=stop,
     )
+
+
+def simulate(
+    scenario: Scenario,
+    controller: str,
+    *,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> RunResult:
+    """Run the scenario's controller ``controller`` in closed loop on the true plant (the sampled-data loop
+    of :func:`~spacectl.sim.loop.closed_loop`: the law at its period, Eqs. 25-40, the plant Eqs. 1-23 under
+    f_D, Eq. 42). ``progress`` and ``stop``: see :func:`~spacectl.sim.loop.closed_loop`. Raises
+    :class:`KeyError` for a controller the scenario does not have."""
+    from ..sim.loop import closed_loop
+
+    inputs = loop_inputs(scenario, controller)
+    return closed_loop(
+        **{f.name: getattr(inputs, f.name) for f in dataclasses.fields(inputs)}, progress=progress, stop=stop
+    )
+
+
+def simulate_batch(
+    runs: Sequence[tuple[Scenario, str]],
+    *,
+    progress: Progress | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> list[RunResult]:
+    """:func:`simulate` of each (scenario, controller) of ``runs``, in lockstep in one compiled loop
+    (:func:`~spacectl.sim.batch_loop.closed_loop_batch`: the same result for each, bit for bit); the runs
+    must share :func:`~spacectl.sim.batch_loop.batch_key` ."""
+    from ..sim.batch_loop import closed_loop_batch
+
+    return closed_loop_batch([loop_inputs(s, c) for s, c in runs], progress=progress, stop=stop)

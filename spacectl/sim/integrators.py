@@ -20,7 +20,16 @@ from . import disturbances
 if TYPE_CHECKING:
     from ..model.robot import Robot
 
-__all__ = ["reference_solution", "rk4_step", "rk4_step_into", "state_rate"]
+__all__ = [
+    "reference_solution",
+    "rk4_combine_into",
+    "rk4_stage_state_into",
+    "rk4_step",
+    "rk4_step_into",
+    "stage_input_into",
+    "stage_output_into",
+    "state_rate",
+]
 
 
 @jit
@@ -43,12 +52,27 @@ def state_rate_into(
 ) -> None:  # fmt: skip
     """:func:`state_rate` writing into dq, dv and dp, the disturbance's signals at the stage's time given
     (``values``, :func:`spacectl.sim.disturbances.signals_into`); data.F_net receives F - f_D(t, q)."""
+    stage_input_into(model, data, terms, values, q, v, F, dq)
+    stage_output_into(model.kind, q, forward_dynamics(model, data, q, v, data.F_net), data.F_net, dv, dp)
+
+
+@jit
+def stage_input_into(
+    model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
+    dq: np.ndarray,
+) -> None:  # fmt: skip
+    """What a stage computes before the plant's forward dynamics: data.F_net = F - f_D(t, q) (Eq. 42) and the
+    configuration rate q' into dq."""
     kind, F_net = model.kind, data.F_net
     disturbances.apply_into(kind, terms, values, q, F_net, data.w_B, data.R_B, data.r_B)
     for i in range(F_net.shape[0]):
         F_net[i] = F[i] - F_net[i]
     configuration_rate_into(kind, q, v, dq)
-    ddq = forward_dynamics(model, data, q, v, F_net)
+
+
+@jit
+def stage_output_into(kind: int, q: np.ndarray, ddq: np.ndarray, F_net: np.ndarray, dv: np.ndarray, dp: np.ndarray):
+    """What a stage computes after the forward dynamics: v' = ddq into dv, the base wrench's momentum rate into dp."""
     for i in range(dv.shape[0]):
         dv[i] = ddq[i]
     base_wrench_into(kind, q, F_net, dp)
@@ -76,27 +100,43 @@ def rk4_step_into(
 ) -> None:  # fmt: skip
     """:func:`rk4_step` in place, allocating nothing: (q, v) advanced to t + dt, the step's momentum impulse
     added to ``impulse``; the stages in data's scratch, ``values`` (one per disturbance term) too."""
-    nq, nv = q.shape[0], v.shape[0]
-    kq, kv, kp, qs, vs = data.k_q, data.k_v, data.k_p, data.q_s, data.v_s  # the stage rates k1 .. k4
+    kq, kv, kp = data.k_q, data.k_v, data.k_p  # the stage rates k1 .. k4
     disturbances.signals_into(terms, noise, t, values)
     state_rate_into(model, data, terms, values, q, v, F, kq[0], kv[0], kp[0])
     for s in range(1, 4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
-        c = 0.5 * dt if s < 3 else dt
-        for i in range(nq):
-            qs[i] = q[i] + c * kq[s - 1, i]
-        for i in range(nv):
-            vs[i] = v[i] + c * kv[s - 1, i]
+        c = rk4_stage_state_into(data, s, dt, q, v)
         if s != 2:  # stage 3 is at stage 2's time: the same signals
             disturbances.signals_into(terms, noise, t + c, values)
-        state_rate_into(model, data, terms, values, qs, vs, F, kq[s], kv[s], kp[s])
+        state_rate_into(model, data, terms, values, data.q_s, data.v_s, F, kq[s], kv[s], kp[s])
+    rk4_combine_into(model.kind, data, dt, q, v, impulse)
+
+
+@jit
+def rk4_stage_state_into(data: Data, s: int, dt: float, q: np.ndarray, v: np.ndarray) -> float:
+    """Stage s's state (s = 1, 2, 3) into data.q_s, data.v_s from stage s - 1's rates; returns its time offset c
+    (dt/2 for stages 2 and 3, dt for stage 4)."""
+    kq, kv, qs, vs = data.k_q, data.k_v, data.q_s, data.v_s
+    c = 0.5 * dt if s < 3 else dt
+    for i in range(q.shape[0]):
+        qs[i] = q[i] + c * kq[s - 1, i]
+    for i in range(v.shape[0]):
+        vs[i] = v[i] + c * kv[s - 1, i]
+    return c
+
+
+@jit
+def rk4_combine_into(kind: int, data: Data, dt: float, q: np.ndarray, v: np.ndarray, impulse: np.ndarray) -> None:
+    """The RK4 combination of the four stage rates in data: (q, v) advanced by dt (the quaternion normalised),
+    the step's momentum impulse added to ``impulse``."""
+    kq, kv, kp = data.k_q, data.k_v, data.k_p
     w = dt / 6.0
-    for i in range(nq):
+    for i in range(q.shape[0]):
         q[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])
-    for i in range(nv):
+    for i in range(v.shape[0]):
         v[i] = v[i] + w * (kv[0, i] + 2.0 * kv[1, i] + 2.0 * kv[2, i] + kv[3, i])
     for i in range(6):
         impulse[i] += w * (kp[0, i] + 2.0 * kp[1, i] + 2.0 * kp[2, i] + kp[3, i])
-    normalize_configuration(model.kind, q)
+    normalize_configuration(kind, q)
 
 
 def reference_solution(

@@ -13,24 +13,20 @@ that the law folds away and numba caches the result; a plain-Python law runs the
 from __future__ import annotations
 
 import functools
-import inspect
-import re
 import statistics
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from types import ModuleType
 
 import numpy as np
 from numba import njit
 from numba.extending import is_jitted
 
-from ..model.jitcache import generated_module, import_path
 from ..model.kinematics import configuration_error
 from ..model.spatial import copy_into
 from .integrators import rk4_step_into
-from .loop import _law_digest
+from .lawbind import law_module
 from .result import RunResult
 from .trajectory import QuinticReference, quintic_sample
 
@@ -110,26 +106,6 @@ def calls({params}):
 def empty({params}):
     return _law_calls(None, {params})
 '''
-
-
-def law_module(law: Callable, kernel: Callable, template: str, prefix: str) -> ModuleType | None:
-    """The module generated from ``template`` for a compiled ``law`` importable by its name (formatted with
-    its ``module``, ``name``, the ``digest`` of its sources and the ``params`` of ``kernel`` after the law),
-    which numba caches on disk; None for a law that is not (a closure, plain Python) or when the cache folder
-    cannot be written (then compiled in each process). What :func:`spacectl.sim.loop.loop_for` does for the
-    loop, which could be made with it."""
-    where = import_path(law) if is_jitted(law) else None
-    if where is None:
-        return None
-    module, name = where
-    params = ", ".join(list(inspect.signature(kernel.py_func).parameters)[1:])
-    digest = _law_digest(law)
-    source = template.format(module=module, name=name, params=params, digest=digest)
-    stem = re.sub(r"\W", "_", f"{prefix}_{module}_{name}_{digest}")
-    try:
-        return generated_module(stem, source)
-    except OSError:
-        return None
 
 
 _DRIVERS: dict[Callable, tuple[Callable, Callable]] = {}

@@ -14,16 +14,12 @@ from __future__ import annotations
 
 import contextlib
 import functools
-import hashlib
-import inspect
 import logging
 import math
-import os
-import re
 import sys
-import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numba
@@ -32,19 +28,29 @@ from numba import njit
 from numba.extending import is_jitted
 
 from ..control.base import Controller
-from ..control.signals import WITHOUT_SIGNALS_SOURCE, record_into, without_signals
-from ..model.jitcache import PACKAGE, generated_module, import_path, kernel_files, source_digest
+from ..control.signals import record_into
 from ..model.kinematics import configuration_error
 from ..model.robot import Robot
 from ..model.spatial import copy_into, jit
 from ..model.tree import NOT_POSITIVE_DEFINITE, failed, make_data, make_workspace
 from .actuators import ActuatorModel, ActuatorState, actuate, no_actuators
 from .integrators import rk4_step_into
+from .lawbind import bound
 from .result import RunResult, SignalSeries, Status
 from .sensors import SensorModel, SensorState, measure, no_sensors
 from .trajectory import QuinticReference, quintic_sample
 
-__all__ = ["Interrupted", "Progress", "RunResult", "Status", "closed_loop", "sample_count"]
+__all__ = [
+    "Interrupted",
+    "LoopInputs",
+    "Prepared",
+    "Progress",
+    "RunResult",
+    "Status",
+    "closed_loop",
+    "loop_for",
+    "sample_count",
+]
 
 
 @jit
@@ -77,42 +83,21 @@ def _run(
     one that takes none). Tuples, as a Python call of more than 30 arguments (the generated ``run``'s call of
     this function) is compiled as ``f(*args)``, which numba cannot inline.
     """
-    q_start, q_goal, duration, latency = reference
-    sensors, sensor_state, actuators, actuator_state, QM, VM, FC = hardware
-    signals, SIG = law_signals
     kind = nominal.kind
     h = period / substeps
     qk, vk = q.copy(), v.copy()
     values = np.empty(terms.shape[0])  # the disturbance's signals at a stage's time
+    series, signals = (T, Q, V, QD, DQD, FF, E), law_signals[0]
     for k in range(k_begin, k_end):
         t = k * period
-        q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
-        e = configuration_error(kind, q_d, qk)
-        if not (_all_finite(qk) and _all_finite(vk)) or np.max(np.abs(e)) > max_error:
+        diverged, r_d, dr_d, ddr_d, e_c, q_c, v_c, q_d, dq_d, e = sample_inputs(
+            kind, k, period, reference, hardware, qk, vk, max_error
+        )
+        if diverged:
             return k, t
-        r_d, dr_d, ddr_d, e_c = q_d, dq_d, ddq_d, e  # what the controller receives
-        if latency > 0.0:
-            r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
-            e_c = configuration_error(kind, r_d, qk)
-        # sensors (sim/sensors.py): what the law reads, q_m and dq_m
-        q_c, v_c = qk, vk
-        if sensors.active:
-            q_c, v_c = measure(sensors, sensor_state, kind, k, period, qk, vk)
-            e_c = configuration_error(kind, r_d, q_c)
-            copy_into(QM[k], q_c)
-            copy_into(VM[k], v_c)
         F = law(params, memory, nominal, nominal_data, t, period, q_c, v_c, r_d, dr_d, ddr_d, e_c, dr_d - v_c, signals)
-        # actuators (sim/actuators.py): what the plant receives, F_applied (F_cmd recorded)
-        F_cmd = F
-        if actuators.active:
-            copy_into(FC[k], F_cmd)
-            if _all_finite(F_cmd):
-                F = actuate(actuators, actuator_state, k, F_cmd)
-        T[k] = t
-        for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
-            copy_into(dst[k], src)
-        record_into(SIG, k, signals)  # the law's signals (control/signals.py)
-        if not _all_finite(F):
+        finite, F = sample_outputs(k, t, hardware, F, qk, vk, q_d, dq_d, e, series, law_signals)
+        if not finite:
             return k + 1, t
         if k == n_samples - 1:
             break
@@ -123,6 +108,51 @@ def _run(
     copy_into(q, qk)
     copy_into(v, vk)
     return k_end, -1.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def sample_inputs(kind, k, period, reference, hardware, qk, vk, max_error):
+    """What the law of sample k receives: (diverged, r_d, dr_d, ddr_d, e_c, q_c, v_c) and the recorded q_d, dq_d,
+    e against q_d(t); diverged (and nothing else meaningful) when the state is not finite or |e| > max_error."""
+    q_start, q_goal, duration, latency = reference
+    sensors, sensor_state, _actuators, _actuator_state, QM, VM, _FC = hardware
+    t = k * period
+    q_d, dq_d, ddq_d = quintic_sample(kind, q_start, q_goal, duration, t)
+    e = configuration_error(kind, q_d, qk)
+    if not (_all_finite(qk) and _all_finite(vk)) or np.max(np.abs(e)) > max_error:
+        return True, q_d, dq_d, ddq_d, e, qk, vk, q_d, dq_d, e
+    r_d, dr_d, ddr_d, e_c = q_d, dq_d, ddq_d, e  # what the controller receives
+    if latency > 0.0:
+        r_d, dr_d, ddr_d = quintic_sample(kind, q_start, q_goal, duration, t - latency)
+        e_c = configuration_error(kind, r_d, qk)
+    # sensors (sim/sensors.py): what the law reads, q_m and dq_m
+    q_c, v_c = qk, vk
+    if sensors.active:
+        q_c, v_c = measure(sensors, sensor_state, kind, k, period, qk, vk)
+        e_c = configuration_error(kind, r_d, q_c)
+        copy_into(QM[k], q_c)
+        copy_into(VM[k], v_c)
+    return False, r_d, dr_d, ddr_d, e_c, q_c, v_c, q_d, dq_d, e
+
+
+@njit(cache=True, nogil=True, inline="always")
+def sample_outputs(k, t, hardware, F, qk, vk, q_d, dq_d, e, series, law_signals):
+    """After the law of sample k: the actuators (the F the plant receives; F_cmd recorded), the record into row k
+    of ``series`` (T, Q, V, QD, DQD, FF, E) and of the signals; (whether F is finite, the F the plant receives)."""
+    _sensors, _sensor_state, actuators, actuator_state, _QM, _VM, FC = hardware
+    signals, SIG = law_signals
+    T, Q, V, QD, DQD, FF, E = series
+    # actuators (sim/actuators.py): what the plant receives, F_applied (F_cmd recorded)
+    F_cmd = F
+    if actuators.active:
+        copy_into(FC[k], F_cmd)
+        if _all_finite(F_cmd):
+            F = actuate(actuators, actuator_state, k, F_cmd)
+    T[k] = t
+    for dst, src in ((Q, qk), (QD, q_d), (V, vk), (DQD, dq_d), (FF, F), (E, e)):
+        copy_into(dst[k], src)
+    record_into(SIG, k, signals)  # the law's signals (control/signals.py)
+    return _all_finite(F), F
 
 
 def sample_count(duration: float, period: float) -> int:
@@ -145,54 +175,13 @@ def run({params}):
     return _run(law, {params})
 '''
 
-_LOOPS: dict[tuple[Callable, bool], Callable] = {}
-_LOOPS_LOCK = threading.Lock()  # runs on threads share the loops
-
 
 def loop_for(law: Callable, signals: bool = False) -> Callable:
     """The loop bound to ``law`` (``loop(params, memory, ...)``, :func:`_run` without its first argument),
-    made once per law and process; ``signals``: whether the law takes the ``signals`` argument (its type
-    declares signals), else it is called through an adapter that drops it. A numba-compiled law importable
-    by its name gets a generated module
-    (:func:`~spacectl.model.jitcache.generated_module`) whose loop numba caches on disk, under a name that
-    carries a digest of the law's sources, so that an edited plugin is recompiled; another compiled law
-    (a closure, say), or any when the cache folder cannot be written, a loop compiled in each process; a
-    plain-Python law the loop's source, uncompiled."""
-    with _LOOPS_LOCK:
-        loop = _LOOPS.get((law, signals))
-        if loop is None:
-            where = import_path(law) if is_jitted(law) else None
-            called = law if signals else without_signals(law)
-            loop = functools.partial(_run if is_jitted(law) else _run.py_func, called)
-            if where is not None:
-                module, name = where
-                params = ", ".join(list(inspect.signature(_run.py_func).parameters)[1:])
-                digest = _law_digest(law)
-                imported, adapter = (
-                    ("law", "") if signals else ("_law", WITHOUT_SIGNALS_SOURCE.format(name="law", law="_law"))
-                )
-                source = _LOOP_SOURCE.format(
-                    module=module, name=name, params=params, digest=digest, imported=imported, adapter=adapter
-                )
-                stem = re.sub(r"\W", "_", f"loop_{module}_{name}_{digest}{'' if signals else '_nosig'}")
-                with contextlib.suppress(OSError):  # a cache folder that cannot be written: compiled per process
-                    loop = generated_module(stem, source).run
-            _LOOPS[(law, signals)] = loop
-        return loop
-
-
-def _law_digest(law) -> str:
-    """A digest of the sources a compiled law's machine code comes from: its module and the modules its
-    compiled functions take names from (:func:`~spacectl.model.jitcache.kernel_files`); "spacectl" for a
-    built-in law, whose sources already key the cache folder."""
-    module = sys.modules.get(law.py_func.__module__)
-    path = getattr(module, "__file__", None)
-    if path is None or not os.path.isfile(path):
-        return hashlib.sha256(law.py_func.__code__.co_code).hexdigest()[:12]
-    path = Path(path).resolve()
-    if path.is_relative_to(PACKAGE):
-        return "spacectl"
-    return source_digest(kernel_files([path]))[:12]
+    made once per law and process (:func:`~spacectl.sim.lawbind.bound`: a generated module that numba caches
+    on disk for a compiled law importable by its name); ``signals``: whether the law takes the ``signals``
+    argument (its type declares signals), else it is called through an adapter that drops it."""
+    return bound(_run, law, signals, _LOOP_SOURCE, "loop")
 
 
 class Interrupted(Exception):  # noqa: N818  (what happened, not an error of the run)
@@ -254,6 +243,143 @@ def _mark_compiled(loop) -> None:
             marker.touch()
 
 
+@dataclass(frozen=True)
+class LoopInputs:
+    """What one run of the closed loop is made of (:func:`closed_loop`'s arguments, which see)."""
+
+    scenario: str
+    controller: Controller
+    nominal: Robot
+    plant: Robot
+    reference: QuinticReference
+    disturbance: tuple[np.ndarray, np.ndarray]
+    q0: np.ndarray
+    dq0: np.ndarray
+    duration: float
+    substeps: int
+    max_error: float
+    reference_latency: float = 0.0
+    sensors: SensorModel | None = None
+    actuators: ActuatorModel | None = None
+
+
+class Prepared:
+    """One run's arrays, made ready for the compiled loop: its state, memory, workspaces, hardware pipelines and
+    series (allocated for every sample); :meth:`arguments` the loop's arguments after ``k_begin, k_end``,
+    :meth:`result` the :class:`RunResult` of the samples recorded."""
+
+    def __init__(self, inputs: LoopInputs, compiled: bool) -> None:
+        x = inputs
+        nominal, plant, controller = x.nominal, x.plant, x.controller
+        if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
+            raise ValueError("the plant and the nominal model must have the same structure")
+        self.inputs = x
+        self.n_samples = n_samples = sample_count(x.duration, controller.period)
+        self.q, self.v = np.array(x.q0, dtype=float), np.array(x.dq0, dtype=float)
+        q, v = self.q, self.v
+        self.memory, self.impulse = controller.new_memory(), np.zeros(6)
+        self.nominal_data = make_data(nominal.model, nominal.kernel_model)
+        self.plant_data, self.plant_arrays = make_workspace(plant.model, plant.kernel_model)
+        # the compiled loop takes the models as the kernels do; a plain-Python law gets the named tuples it can read
+        self.models = (nominal.kernel_model, plant.kernel_model) if compiled else (nominal.model, plant.model)
+        series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
+        series.append(np.empty((n_samples, v.size)))
+        self.series = series
+        self.sensing = (
+            no_sensors(q.size, v.size) if x.sensors is None else x.sensors.settings(controller.period, n_samples)
+        )
+        self.acting = no_actuators(v.size) if x.actuators is None else x.actuators.settings(controller.period)
+        rows = (n_samples if self.sensing.active else 0, n_samples if self.acting.active else 0)
+        self.measured = [np.empty((rows[0], q.size)), np.empty((rows[0], v.size)), np.empty((rows[1], v.size))]
+        n_signals = len(controller.signals)
+        self.signals = (np.zeros((n_signals, v.size)), np.zeros((n_samples, n_signals, v.size)))
+        self.pipelines = (SensorState.new(self.sensing, q.size, v.size), ActuatorState.new(self.acting, v.size))
+        self.M0 = plant.momentum(q, v)
+
+    def reference(self) -> tuple:
+        """(q_start, q_goal, duration, latency), as the loop takes the reference."""
+        r = self.inputs.reference
+        return (r.q_start, r.q_goal, r.duration, float(self.inputs.reference_latency))
+
+    def arguments(self, state: tuple | None = None) -> tuple:
+        """The loop's arguments of this run after k_begin and k_end; ``state`` (memory, q, v, impulse,
+        pipelines) instead of the run's own: copies, for a call that must change nothing of the run."""
+        memory, q, v, impulse, pipelines = state or (self.memory, self.q, self.v, self.impulse, self.pipelines)
+        x = self.inputs
+        terms, noise = x.disturbance
+        hardware = (self.sensing, pipelines[0], self.acting, pipelines[1], *self.measured)
+        head = (x.controller.params, memory, x.controller.period, int(x.substeps))
+        models = (self.models[0], self.nominal_data, self.models[1], self.plant_data, terms, noise)
+        return head, models, (self.reference(), hardware, q, v, impulse, float(x.max_error), *self.series, self.signals)
+
+    def copies(self) -> tuple:
+        """A fresh state (memory, q, v, impulse, pipelines) for a call that must change nothing of the run."""
+        q, v = self.q.copy(), self.v.copy()
+        pipelines = (SensorState.new(self.sensing, q.size, v.size), ActuatorState.new(self.acting, v.size))
+        return (self.inputs.controller.new_memory(), q, v, self.impulse.copy(), pipelines)
+
+    def result(self, count: int, diverged_at: float, wall: float, compile_time: float) -> RunResult:
+        """The run's result once the loop has recorded ``count`` samples (diverged at ``diverged_at`` >= 0)."""
+        x = self.inputs
+        controller, nominal, series, signals = x.controller, x.nominal, self.series, self.signals
+        residual = x.plant.momentum(self.q, self.v) - self.M0 - self.impulse
+        t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series[:7])
+        q_m, dq_m, F_cmd = (np.ascontiguousarray(a[:count]) if a.shape[0] else None for a in self.measured)
+        recorded = tuple(
+            SignalSeries(
+                s.name,
+                np.ascontiguousarray(signals[1][:count, i, :] if s.per_dof else signals[1][:count, i, 0]),
+                s.units,
+            )
+            for i, s in enumerate(controller.signals)
+        )
+        diverged = diverged_at >= 0.0
+        reason = None
+        if diverged and self.plant_arrays["status"][0] == NOT_POSITIVE_DEFINITE:
+            reason = f"mass matrix not positive definite at t={diverged_at:g} s"
+        return RunResult(
+            scenario=x.scenario,
+            controller=controller.name,
+            dof_names=nominal.dof_names,
+            prismatic=nominal.prismatic_dofs,
+            period=controller.period,
+            substeps=int(x.substeps),
+            status=Status.DIVERGED if diverged else Status.OK,
+            diverged_at=float(diverged_at) if diverged else None,
+            reason=reason,
+            t=t,
+            q=q_,
+            dq=dq,
+            q_d=q_d,
+            dq_d=dq_d,
+            F=F,
+            e=e,
+            q_m=q_m,
+            dq_m=dq_m,
+            F_cmd=F_cmd,
+            signals=recorded,
+            momentum_residual=residual,
+            wall_time=wall,
+            compile_time=compile_time,
+        )
+
+
+def chunk_samples(substeps: int) -> int:
+    """Samples per call of the compiled loop: :data:`STEPS_PER_CHUNK` RK4 steps (chunks start at multiples)."""
+    return max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
+
+
+def warm_up(loop, progress: Progress | None, call: Callable[[], object]) -> None:
+    """Before a loop's first call in this process: say whether it compiles or loads (``progress``), make
+    ``call()`` (one that changes nothing of the run), and mark it compiled on disk."""
+    if _is_compiled(loop):
+        phase = _announce_compile(loop)
+        if progress is not None and phase is not None:
+            progress(phase, 0.0)
+        call()
+        _mark_compiled(loop)
+
+
 def closed_loop(
     *,
     scenario: str,
@@ -282,94 +408,27 @@ def closed_loop(
     :data:`STEPS_PER_CHUNK` RK4 steps: then ``progress`` is told the simulated time and, if ``stop()`` is
     true, the run ends with :class:`Interrupted`.
     """
-    if nominal.model.kind != plant.model.kind or nominal.nv != plant.nv:
-        raise ValueError("the plant and the nominal model must have the same structure")
-    n_samples = sample_count(duration, controller.period)
+    inputs = LoopInputs(
+        scenario, controller, nominal, plant, reference, disturbance, q0, dq0, duration, substeps, max_error,
+        reference_latency, sensors, actuators,
+    )  # fmt: skip
     loop = loop_for(controller.law, bool(controller.signals))
-    terms, noise = disturbance
-    q, v = np.array(q0, dtype=float), np.array(dq0, dtype=float)
-    memory, impulse = controller.new_memory(), np.zeros(6)
-    nominal_data = make_data(nominal.model, nominal.kernel_model)
-    plant_data, plant_arrays = make_workspace(plant.model, plant.kernel_model)
-    # the compiled loop takes the models as the kernels do; a plain-Python law gets the named tuples it can read
-    nominal_model, plant_model = (
-        (nominal.kernel_model, plant.kernel_model) if _is_compiled(loop) else (nominal.model, plant.model)
-    )
-    series = [np.empty(n_samples), *(np.empty((n_samples, n)) for n in (q.size, v.size, q.size, v.size, v.size))]
-    series.append(np.empty((n_samples, v.size)))
-    sensing = no_sensors(q.size, v.size) if sensors is None else sensors.settings(controller.period, n_samples)
-    acting = no_actuators(v.size) if actuators is None else actuators.settings(controller.period)
-    rows = (n_samples if sensing.active else 0, n_samples if acting.active else 0)
-    measured = [np.empty((rows[0], q.size)), np.empty((rows[0], v.size)), np.empty((rows[1], v.size))]
-    signals = (np.zeros((len(controller.signals), v.size)), np.zeros((n_samples, len(controller.signals), v.size)))
-    series.append(signals)  # what the law writes, and its record (control/signals.py)
-    M0 = plant.momentum(q, v)
+    run = Prepared(inputs, _is_compiled(loop))
+    n_samples = run.n_samples
 
-    def pipelines() -> tuple[SensorState, ActuatorState]:
-        return SensorState.new(sensing, q.size, v.size), ActuatorState.new(acting, v.size)
-
-    def run(k_begin: int, k_end: int, state: tuple):
-        return loop(
-            controller.params, state[0], controller.period, int(substeps), k_begin, k_end, n_samples,
-            nominal_model, nominal_data, plant_model, plant_data, terms, noise,
-            (reference.q_start, reference.q_goal, reference.duration, float(reference_latency)),
-            (sensing, state[4][0], acting, state[4][1], *measured), state[1], state[2], state[3], float(max_error),
-            *series,
-        )  # fmt: skip
+    def call(k_begin: int, k_end: int, state: tuple | None = None):
+        head, models, rest = run.arguments(state)
+        return loop(*head, k_begin, k_end, n_samples, *models, *rest)
 
     start = time.perf_counter()
-    if _is_compiled(loop):
-        phase = _announce_compile(loop)
-        if progress is not None and phase is not None:
-            progress(phase, 0.0)
-        run(0, 1, (controller.new_memory(), q.copy(), v.copy(), impulse.copy(), pipelines()))  # compiles, or loads
-        _mark_compiled(loop)
+    warm_up(loop, progress, lambda: call(0, 1, run.copies()))  # compiles, or loads
     compiled = time.perf_counter()
-    chunk = max(1, STEPS_PER_CHUNK // max(1, int(substeps)))
+    chunk = chunk_samples(substeps)
     count, diverged_at = 0, -1.0
-    state = (memory, q, v, impulse, pipelines())
     while count < n_samples and diverged_at < 0.0:
-        count, diverged_at = run(count, min(n_samples, count + chunk), state)
+        count, diverged_at = call(count, min(n_samples, count + chunk))
         if progress is not None:
             progress("running", min(count, n_samples - 1) * controller.period)
         if stop is not None and count < n_samples and stop():
             raise Interrupted(f"{scenario}/{controller.name} stopped at t = {count * controller.period:g} s")
-    wall = time.perf_counter() - compiled
-    residual = plant.momentum(q, v) - M0 - impulse
-    t, q_, dq, q_d, dq_d, F, e = (np.ascontiguousarray(a[:count]) for a in series[:7])
-    q_m, dq_m, F_cmd = (np.ascontiguousarray(a[:count]) if a.shape[0] else None for a in measured)
-    recorded = tuple(
-        SignalSeries(
-            s.name, np.ascontiguousarray(signals[1][:count, i, :] if s.per_dof else signals[1][:count, i, 0]), s.units
-        )
-        for i, s in enumerate(controller.signals)
-    )
-    diverged = diverged_at >= 0.0
-    reason = None
-    if diverged and plant_arrays["status"][0] == NOT_POSITIVE_DEFINITE:
-        reason = f"mass matrix not positive definite at t={diverged_at:g} s"
-    return RunResult(
-        scenario=scenario,
-        controller=controller.name,
-        dof_names=nominal.dof_names,
-        prismatic=nominal.prismatic_dofs,
-        period=controller.period,
-        substeps=int(substeps),
-        status=Status.DIVERGED if diverged else Status.OK,
-        diverged_at=float(diverged_at) if diverged else None,
-        reason=reason,
-        t=t,
-        q=q_,
-        dq=dq,
-        q_d=q_d,
-        dq_d=dq_d,
-        F=F,
-        e=e,
-        q_m=q_m,
-        dq_m=dq_m,
-        F_cmd=F_cmd,
-        signals=recorded,
-        momentum_residual=residual,
-        wall_time=wall,
-        compile_time=compiled - start,
-    )
+    return run.result(count, diverged_at, time.perf_counter() - compiled, compiled - start)
