@@ -14,6 +14,7 @@ of :func:`~spacectl.sim.loop.closed_loop` on its own (``tests/test_batch_loop.py
 
 from __future__ import annotations
 
+import sys
 import time
 from collections.abc import Callable, Sequence
 
@@ -43,15 +44,18 @@ from .loop import (
     warm_up,
 )
 
+try:  # the batched kernels (structure of arrays, the sample index innermost)
+    from ..model.batch_dynamics import forward_dynamics_batch, make_batch_data, stack
+except ImportError:  # not installed: each run's own forward dynamics
+    forward_dynamics_batch = make_batch_data = stack = None
+
 __all__ = ["batch_key", "batch_loop_for", "batchable", "closed_loop_batch", "plant_dynamics"]
 
 
 @jit
-def plant_dynamics(plants, datas, qk, vk, going, stage: int) -> None:
-    """The plant's forward dynamics q'' = H^-1 (F_net - C) (Eq. 4) of every run still going (``going[i]``) at
-    RK4 stage ``stage``, into each run's data.ddq (and data.status when H has no Cholesky factor): the state
-    (qk[i], vk[i]) at stage 0, else the stage's (data.q_s, data.v_s), and data.F_net. Each run's
-    forward_dynamics of :mod:`spacectl.model.dynamics`, one after the other: where a batched kernel takes over."""
+def _dynamics_each(plants, datas, qk, vk, going, stage: int, batch) -> None:
+    """:func:`plant_dynamics` without the batched kernels: each run's forward_dynamics of
+    :mod:`spacectl.model.dynamics`, one after the other (``batch`` unused)."""
     for i in range(len(plants)):
         if going[i]:
             data = datas[i]
@@ -62,9 +66,55 @@ def plant_dynamics(plants, datas, qk, vk, going, stage: int) -> None:
 
 
 @jit
+def _dynamics_batched(plants, datas, qk, vk, going, stage: int, batch) -> None:
+    """:func:`plant_dynamics` by :func:`~spacectl.model.batch_dynamics.forward_dynamics_batch`: the runs'
+    stage states gathered into its structure-of-arrays layout (sample index last), its accelerations and
+    failures scattered back into each run's data."""
+    bmodel, bdata, Q, V, F = batch
+    for i in range(len(plants)):
+        if going[i]:
+            data = datas[i]
+            q, v = (qk[i], vk[i]) if stage == 0 else (data.q_s, data.v_s)
+            for a in range(q.shape[0]):
+                Q[a, i] = q[a]
+            for a in range(v.shape[0]):
+                V[a, i] = v[a]
+                F[a, i] = data.F_net[a]
+    ddq = forward_dynamics_batch(bmodel, bdata, Q, V, F, going)
+    status = bdata.status
+    for i in range(len(plants)):
+        if going[i]:
+            data = datas[i]
+            for a in range(ddq.shape[0]):
+                data.ddq[a] = ddq[a, i]
+            if status[i] != 0:
+                data.status[0] = status[i]
+
+
+plant_dynamics = _dynamics_each if forward_dynamics_batch is None else _dynamics_batched
+"""The plant's forward dynamics q'' = H^-1 (F_net - C) (Eq. 4) of every run still going (``going[i]``) at
+RK4 stage ``stage``, into each run's data.ddq (and data.status when H has no Cholesky factor): the state
+(qk[i], vk[i]) at stage 0, else the stage's (data.q_s, data.v_s), and data.F_net: one call for all runs,
+the batched kernels of :mod:`spacectl.model.batch_dynamics` where they are installed."""
+
+
+def _batch(prepared: list[Prepared]) -> tuple:
+    """What :func:`plant_dynamics` takes besides the runs: the stacked plants, their workspace and the
+    structure-of-arrays buffers (q, v, F_net), or (0,) without the batched kernels."""
+    if forward_dynamics_batch is None:
+        return (0,)
+    K = len(prepared)
+    bmodel = stack([run.inputs.plant.model for run in prepared])
+    nq, nv = prepared[0].q.size, prepared[0].v.size
+    return (bmodel, make_batch_data(bmodel, K), np.zeros((nq, K)), np.zeros((nv, K)), np.zeros((nv, K)))
+
+
+@njit(nogil=True, inline="always")
 def _columns(samples):
     """The runs' entries as one typed list per field (reading a field of one run then touches that field
-    alone, where taking a run's whole entry counts a reference to each of its arrays)."""
+    alone, where taking a run's whole entry counts a reference to each of its arrays). Inlined: a cached
+    function of its own would keep every law's parameter types in one cache index, which a process that
+    has not built those types cannot read."""
     params = List()
     memory = List()
     nominal = List()
@@ -112,7 +162,9 @@ def _columns(samples):
 
 
 @njit(nogil=True, inline="always")
-def _rk4_step_batch(plants, datas, terms, noise, values, impulse, qk, vk, going, F_hold, t: float, dt: float) -> None:
+def _rk4_step_batch(
+    plants, datas, terms, noise, values, impulse, qk, vk, going, F_hold, t: float, dt: float, batch
+) -> None:
     """One RK4 step of length dt from t of every run still going, F_hold[i] held: per run exactly
     :func:`~spacectl.sim.integrators.rk4_step_into`'s arithmetic, each stage's dynamics in one
     :func:`plant_dynamics` call."""
@@ -130,7 +182,7 @@ def _rk4_step_batch(plants, datas, terms, noise, values, impulse, qk, vk, going,
                 if stage != 2:  # stage 3 is at stage 2's time: the same signals
                     signals_into(terms_i, noise_i, t + c, values_i)
                 stage_input_into(plant, data, terms_i, values_i, data.q_s, data.v_s, F_hold[i], data.k_q[stage])
-        plant_dynamics(plants, datas, qk, vk, going, stage)
+        plant_dynamics(plants, datas, qk, vk, going, stage, batch)
         for i in range(n):
             if not going[i]:
                 continue
@@ -143,7 +195,7 @@ def _rk4_step_batch(plants, datas, terms, noise, values, impulse, qk, vk, going,
 
 
 @njit(nogil=True, inline="always")
-def _run_batch(law, samples, period, substeps, k_begin, k_end, n_samples, count, diverged_at, F_hold):
+def _run_batch(law, samples, period, substeps, k_begin, k_end, n_samples, count, diverged_at, F_hold, batch):
     """Samples k_begin <= k < k_end of every run of ``samples`` still going (count[i] == k_begin and
     diverged_at[i] < 0), into rows k of its series; each run's q, v, memory and impulse carry its state from
     one call to the next, as :func:`~spacectl.sim.loop._run`'s do (q and v left at the chunk's start for a run
@@ -152,7 +204,8 @@ def _run_batch(law, samples, period, substeps, k_begin, k_end, n_samples, count,
     ``samples[i]``: (params, memory, nominal, nominal_data, plant, plant_data, terms, noise, reference,
     hardware, q, v, impulse, max_error, series, law_signals, qk, vk, values), :func:`~spacectl.sim.loop._run`'s
     arguments of run i with its working state qk, vk and the disturbance's scratch; F_hold (K, nv): the input
-    each run holds over the period. Inlined into the law's generated module, as :func:`_run` is."""
+    each run holds over the period; ``batch``: :func:`plant_dynamics`'s (:func:`_batch`). Inlined into the law's
+    generated module, as :func:`_run` is."""
     columns = _columns(samples)
     params, memory, nominal, nominal_data, plants, datas, terms, noise, reference, hardware = columns[:10]
     q, v, impulse, max_error, series, law_signals, qk, vk, values = columns[10:]
@@ -196,7 +249,7 @@ def _run_batch(law, samples, period, substeps, k_begin, k_end, n_samples, count,
         if not stepping:
             continue
         for j in range(substeps):
-            _rk4_step_batch(plants, datas, terms, noise, values, impulse, qk, vk, going, F_hold, t + j * h, h)
+            _rk4_step_batch(plants, datas, terms, noise, values, impulse, qk, vk, going, F_hold, t + j * h, h, batch)
             for i in range(n):
                 if going[i] and failed(datas[i]):  # H had no Cholesky factor in this step
                     going[i], count[i], diverged_at[i] = False, k + 1, t + j * h
@@ -211,6 +264,7 @@ _BATCH_SOURCE = '''"""spacectl's batched closed loop compiled with the law {modu
 spacectl.sim.batch_loop; do not edit). The law's module and what its compiled code uses had the digest {digest}."""
 
 from numba import njit
+from numba.typed import List
 
 from spacectl.sim.batch_loop import _run_batch
 from {module} import {name} as {imported}
@@ -220,6 +274,18 @@ from {module} import {name} as {imported}
 @njit(cache=True, nogil=True)
 def run({params}):
     return _run_batch(law, {params})
+
+
+@njit(cache=True, nogil=True)
+def new_list(item):
+    items = List()
+    items.append(item)
+    return items
+
+
+@njit(cache=True, nogil=True)
+def append(items, item):
+    items.append(item)
 '''
 
 
@@ -229,23 +295,37 @@ def batch_loop_for(law: Callable, signals: bool = False) -> Callable:
     return bound(_run_batch, law, signals, _BATCH_SOURCE, "batch")
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _new_list(item):
-    """A typed list of one item (compiled and cached: a typed list built from Python compiles its methods
-    anew in every process)."""
+    """A typed list of one item (compiled: a typed list built from Python compiles its methods anew in every
+    process; cached in the law's generated module, whose cache holds that law's types alone)."""
     items = List()
     items.append(item)
     return items
 
 
-@njit(cache=True, nogil=True)
+@njit(nogil=True)
 def _append(items, item) -> None:
     items.append(item)
+
+
+def _list_makers(loop) -> tuple[Callable, Callable]:
+    """(new_list, append) for the runs' entries: the cached ones of the loop's generated module, else
+    compiled in this process."""
+    module = sys.modules.get(getattr(getattr(loop, "py_func", None), "__module__", ""))
+    if module is not None and hasattr(module, "new_list"):
+        return module.new_list, module.append
+    return _new_list, _append
 
 
 def batchable(inputs: LoopInputs) -> bool:
     """Whether a run can be made in a batch: its law is compiled (a plain-Python law runs alone)."""
     return is_jitted(inputs.controller.law)
+
+
+STRUCTURE = ("parent", "joint_type", "axis", "R_fix", "p_fix", "v_index")
+"""The plant's Model fields the runs of a batch share (the batched kernels stack the rest: masses, CoMs,
+inertias)."""
 
 
 def batch_key(inputs: LoopInputs) -> tuple:
@@ -255,7 +335,7 @@ def batch_key(inputs: LoopInputs) -> tuple:
     form, a matrix or per-DOF gain, say). Sensors, actuators, disturbances, payloads and gains may differ."""
     c, model = inputs.controller, inputs.plant.model
     n_samples = sample_count(inputs.duration, c.period)
-    structure = (model.kind, model.parent.tobytes(), model.joint_type.tobytes(), model.v_index.tobytes())
+    structure = (model.kind, *(getattr(model, f).tobytes() for f in STRUCTURE))
     types = (numba.typeof(c.params), numba.typeof(c.new_memory()))
     return (c.law, bool(c.signals), c.period, int(inputs.substeps), n_samples, structure, types)
 
@@ -296,16 +376,19 @@ def closed_loop_batch(
     if not _is_compiled(loop):
         raise ValueError(f"the law of {controller.name!r} is not compiled: run it alone (closed_loop)")
     prepared = [Prepared(x, True) for x in runs]
-    samples = _new_list(_item(prepared[0]))
+    new_list, append = _list_makers(loop)
+    samples = new_list(_item(prepared[0]))
     for run in prepared[1:]:
-        _append(samples, _item(run))
+        append(samples, _item(run))
     K, n_samples, period = len(prepared), prepared[0].n_samples, controller.period
     nv = prepared[0].v.size
     count, diverged_at, F_hold = np.zeros(K, dtype=np.int64), np.full(K, -1.0), np.zeros((K, nv))
     substeps = int(first.substeps)
 
+    batch = _batch(prepared)
+
     def call(k_begin: int, k_end: int) -> None:
-        loop(samples, period, substeps, k_begin, k_end, n_samples, count, diverged_at, F_hold)
+        loop(samples, period, substeps, k_begin, k_end, n_samples, count, diverged_at, F_hold, batch)
 
     start = time.perf_counter()
     warm_up(loop, progress, lambda: call(0, 0))  # compiles, or loads; an empty range changes nothing
