@@ -32,10 +32,11 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import functools
+import math
 import os
 import sys
 import time
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -50,7 +51,7 @@ from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
 from .interrupts import HARD_STOP, StopRequest, trapped
 from .plan import Plan, PlanError, load_scenarios, plan_runs, plan_sweep
 from .record import prepare_recording
-from .worker import Job, Outcome, Watcher, make_remote_run, make_run
+from .worker import Job, Outcome, ScenarioRecipe, Watcher, make_remote_run, make_remote_runs, make_run, make_runs
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -78,6 +79,12 @@ POLL = 0.1  # s: how often the loop looks at the stop request while runs are in 
 RETRIES = 1  # a run whose worker died is made again this many times, then left for --resume
 
 
+BATCH = 16
+"""Runs of one sweep made in one compiled loop at most (:func:`~spacectl.run.worker.make_runs`): a sweep's
+jobs of one controller, consecutive samples, are given to a worker this many at a time (``make bench``:
+bench/bench_batch_loop.py)."""
+
+
 def execute(
     plan: Plan,
     executor: Executor,
@@ -86,14 +93,55 @@ def execute(
     watcher: Watcher | None = None,
     done: Callable[[Outcome], None] = _nothing,
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
+    batch: int = 1,
 ) -> list[Outcome]:
     """Make the plan's runs to do on ``executor``, ``done(outcome)`` as each finishes; returns every job's
     outcome in the plan's order (those done before included). An executor in this process is given the
     ``stop`` request and the ``watcher``; a pool or a cluster gets the jobs alone (pickled), and the loop
     carries the request out for it (:func:`_drive`). ``retrying(job, why)``: a run lost with its worker is
-    made again."""
-    work = functools.partial(make_run, stop=stop, watcher=watcher) if executor.in_process else make_remote_run
-    return plan.outcomes(_drive(executor, work, plan.todo, stop, done, retrying))
+    made again. ``batch`` > 1: a sweep's runs of one controller are given to a worker up to that many at
+    a time, made in lockstep where they share a compiled loop (:func:`~spacectl.run.worker.make_runs`)."""
+    if executor.in_process:
+        work = functools.partial(make_run, stop=stop, watcher=watcher)
+        works = functools.partial(make_runs, stop=stop, watcher=watcher)
+    else:
+        work, works = make_remote_run, make_remote_runs
+    todo = plan.todo
+    return plan.outcomes(
+        _drive(executor, work, todo, stop, done, retrying, works=works, units=_units(todo, batch, executor.workers))
+    )
+
+
+UNITS_PER_WORKER = 4
+"""A group of runs is cut into at least this many units per worker (then into :data:`BATCH` at most), so that
+every worker has work until the end, and a stop request or a lost worker costs a few runs."""
+
+
+def _units(jobs: list[Job], batch: int, workers: int = 1) -> list[tuple[int, ...]]:
+    """The jobs as units of work, by index: a sweep's jobs (a recipe) of one controller and one sweep, in the
+    plan's order, up to ``batch`` at a time and at least :data:`UNITS_PER_WORKER` units per worker; every
+    other job alone."""
+
+    def key(job: Job) -> tuple[str, str] | None:
+        if batch <= 1 or not isinstance(job.scenario, ScenarioRecipe):
+            return None
+        return (job.scenario.key, job.controller)
+
+    sizes = Counter(k for k in map(key, jobs) if k is not None)
+    units: list[list[int]] = []  # in the order of each unit's first job, filled as its jobs come
+    last: dict[tuple[str, str], list[int]] = {}
+    for i, job in enumerate(jobs):
+        k = key(job)
+        if k is None:
+            units.append([i])
+            continue
+        size = max(1, min(batch, math.ceil(sizes[k] / (UNITS_PER_WORKER * max(1, workers)))))
+        unit = last.get(k)
+        if unit is None or len(unit) >= size:
+            unit = last[k] = []
+            units.append(unit)
+        unit.append(i)
+    return [tuple(unit) for unit in units]
 
 
 def _drive(
@@ -103,15 +151,20 @@ def _drive(
     stop: StopRequest | None,
     done: Callable[[Outcome], None],
     retrying: Callable[[Job, str], None],
+    *,
+    works: Callable[[tuple[Job, ...]], list[Outcome]] | None = None,
+    units: list[tuple[int, ...]] | None = None,
 ) -> list[Outcome]:
-    """``work(job)`` of every job on ``executor``, as many at once as it has workers (so that a job
-    submitted is a job started). After a first signal no job is submitted (``not run``); once the runs in
-    progress are to be abandoned (a second signal, or the grace period over) the executor asks them to stop
-    between chunks, and after :data:`~spacectl.run.interrupts.HARD_STOP` more seconds ends them. A job whose
-    worker died is made again (:data:`RETRIES`), then fails with the reason; a job never raises here."""
+    """Every unit of jobs (``units``, by index; each job alone by default) on ``executor`` (``work(job)`` for
+    one job, ``works(jobs)`` for several), as many at
+    once as it has workers (so that a unit submitted is a unit started). After a first signal no unit is
+    submitted (``not run``); once the runs in progress are to be abandoned (a second signal, or the grace
+    period over) the executor asks them to stop between chunks, and after
+    :data:`~spacectl.run.interrupts.HARD_STOP` more seconds ends them. A unit whose worker died is made again
+    (:data:`RETRIES`), then each of its jobs fails with the reason; a job never raises here."""
     outcomes: dict[int, Outcome] = {}
-    waiting = deque(range(len(jobs)))
-    running: dict[Any, tuple[int, int]] = {}  # future -> (job index, tries)
+    waiting = deque(units if units is not None else [(i,) for i in range(len(jobs))])
+    running: dict[Any, tuple[tuple[int, ...], int]] = {}  # future -> (job indices, tries)
     abandoned_at: float | None = None
     ended = False
 
@@ -119,15 +172,20 @@ def _drive(
         outcomes[i] = outcome
         done(outcome)
 
+    def submit(unit: tuple[int, ...]) -> Any:
+        if len(unit) == 1 or works is None:
+            return executor.submit(work, jobs[unit[0]])
+        return executor.submit(works, tuple(jobs[i] for i in unit))
+
     try:
         while waiting or running:
             if stop is not None and stop.no_new_runs():
                 while waiting:
-                    i = waiting.popleft()
-                    record(i, Outcome(jobs[i].name, jobs[i].controller, Status.NOT_RUN))
+                    for i in waiting.popleft():
+                        record(i, Outcome(jobs[i].name, jobs[i].controller, Status.NOT_RUN))
             while waiting and len(running) < executor.workers:
-                i = waiting.popleft()
-                running[executor.submit(work, jobs[i])] = (i, 0)
+                unit = waiting.popleft()
+                running[submit(unit)] = (unit, 0)
             if stop is not None and stop.abandon():
                 if abandoned_at is None:
                     abandoned_at = time.monotonic()
@@ -138,19 +196,36 @@ def _drive(
             if not running:
                 continue
             for future in executor.finished(list(running), POLL):
-                i, tries = running.pop(future)
-                outcome, lost = _outcome(future, jobs[i], abandoned_at is not None)
+                unit, tries = running.pop(future)
+                made, lost = _outcomes(future, [jobs[i] for i in unit], abandoned_at is not None)
                 if lost is not None and tries < RETRIES and not (stop is not None and stop.no_new_runs()):
-                    retrying(jobs[i], lost)
-                    running[executor.submit(work, jobs[i])] = (i, tries + 1)
+                    for i in unit:
+                        retrying(jobs[i], lost)
+                    running[submit(unit)] = (unit, tries + 1)
                     continue
-                if lost is not None and tries:
-                    outcome = dataclasses.replace(outcome, error=f"{lost}, on each of {tries + 1} tries")
-                record(i, outcome)
+                for i, outcome in zip(unit, made, strict=True):
+                    if lost is not None and tries:
+                        outcome = dataclasses.replace(outcome, error=f"{lost}, on each of {tries + 1} tries")
+                    record(i, outcome)
     except BaseException:
         executor.terminate(list(running))
         raise
     return [outcomes[i] for i in range(len(jobs))]
+
+
+def _outcomes(future: Any, unit: list[Job], abandoning: bool) -> tuple[list[Outcome], str | None]:
+    """The outcomes of a finished future's jobs (one, or a batch's), and why its worker was lost (None: it
+    was not)."""
+    if len(unit) == 1:
+        outcome, lost = _outcome(future, unit[0], abandoning)
+        return [outcome], lost
+    if not future.cancelled():
+        try:
+            return list(future.result()), None
+        except Exception:
+            pass  # said per job below
+    made = [_outcome(future, job, abandoning) for job in unit]
+    return [m[0] for m in made], made[0][1]
 
 
 def _outcome(future: Any, job: Job, abandoning: bool) -> tuple[Outcome, str | None]:
@@ -269,6 +344,7 @@ def run_sweep(
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
     redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
+    batch: int = BATCH,
 ) -> SweepResult:
     """Run the sweep's missing (and damaged) runs on ``executor`` and write its summary (also when interrupted).
 
@@ -277,10 +353,20 @@ def run_sweep(
     run lost with its worker is made again. The store
     is locked while the sweep runs. Raises :class:`~spacectl.store.sweep.SweepStoreError` when ``out`` holds
     another or a changed sweep (or another process runs it), :class:`SweepInterrupted` after SIGINT or SIGTERM.
+    ``batch``: runs of one controller given to a worker at a time, made in lockstep where they share a
+    compiled loop (1: each alone; the results are the same, bit for bit).
     """
     with open_sweep(sweep, out, resume) as root:
         return run_prepared(
-            sweep, root, executor, started=started, done=done, retrying=retrying, redoing=redoing, command=command
+            sweep,
+            root,
+            executor,
+            started=started,
+            done=done,
+            retrying=retrying,
+            redoing=redoing,
+            command=command,
+            batch=batch,
         )
 
 
@@ -294,6 +380,7 @@ def run_prepared(
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
     redoing: Callable[[dict[str, str]], None] = lambda _damaged: None,
     command: Sequence[str] | None = None,
+    batch: int = BATCH,
 ) -> SweepResult:
     """:func:`run_sweep` in a directory :func:`~spacectl.store.sweep.open_sweep` has made ready (and locks).
 
@@ -317,7 +404,7 @@ def run_prepared(
             return {(o.name, o.controller): o.error for o in result.outcomes if o.error}
 
         try:
-            execute(plan, executor, stop=stop, done=finished, retrying=retrying)
+            execute(plan, executor, stop=stop, done=finished, retrying=retrying, batch=batch)
         except BaseException:
             with contextlib.suppress(Exception):  # the summary of what is stored; never hides what stopped us
                 write_summary(root, errors())

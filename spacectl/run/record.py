@@ -19,7 +19,7 @@ if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
     from ..sim.loop import Progress, RunResult
 
-__all__ = ["Recorded", "prepare_recording", "record_run"]
+__all__ = ["Recorded", "prepare_recording", "record_run", "store_run"]
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,29 @@ def record_run(
     (:class:`~spacectl.store.runs.RunExists`) raise."""
     started = utc_now()
     result = simulate(scenario, controller, progress=progress, stop=stop)
+    return store_run(
+        scenario, controller, result, root, name, started=started, command=command, force=force,
+        timeseries_every=timeseries_every, extra=extra,
+    )  # fmt: skip
+
+
+def store_run(
+    scenario: Scenario,
+    controller: str,
+    result: RunResult,
+    root: str | os.PathLike[str],
+    name: str,
+    *,
+    started: str,
+    command: tuple[str, ...] | list[str],
+    force: bool = False,
+    timeseries_every: int | None = 1,
+    extra: dict[str, Any] | None = None,
+) -> Recorded:
+    """A simulated run (``result``, of ``scenario``'s ``controller``, begun at ``started``)
+    measured and stored as ``root/name/controller`` with its provenance: what :func:`record_run` does after
+    the simulation, and a batch of runs (:func:`~spacectl.run.simulation.simulate_batch`) for each of its runs.
+    Raises :class:`~spacectl.store.runs.RunExists`."""
     prov = provenance(
         scenario.document,
         wall_time=result.wall_time,
@@ -61,8 +84,8 @@ def record_run(
     document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
     found = metrics(result, indicator_settings(document))
     path = write_run(
-        root, name, controller, result, scenario.document, prov, force=force, timeseries_every=timeseries_every,
-        document_yaml=scenario.document_yaml, found=found,
+        root, name, controller, result, scenario.document, prov, force=force,
+        timeseries_every=timeseries_every, document_yaml=scenario.document_yaml, found=found,
     )  # fmt: skip
     return Recorded(path, read_metrics(path), result)
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Protocol
@@ -29,14 +29,24 @@ from ..sim.loop import Interrupted
 from ..sim.result import Status
 from ..store.runs import RunExists
 from .executors import abandon_requested
-from .record import record_run
+from .record import Recorded, record_run, store_run
 
 if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
     from ..sim.loop import Progress
     from .interrupts import StopRequest
 
-__all__ = ["Job", "Outcome", "ScenarioRecipe", "Watcher", "exists_error", "make_remote_run", "make_run"]
+__all__ = [
+    "Job",
+    "Outcome",
+    "ScenarioRecipe",
+    "Watcher",
+    "exists_error",
+    "make_remote_run",
+    "make_remote_runs",
+    "make_run",
+    "make_runs",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,27 +150,32 @@ def make_run(job: Job, stop: StopRequest | None = None, watcher: Watcher | None 
     if stop is not None and stop.no_new_runs():
         return Outcome(job.name, job.controller, Status.NOT_RUN)
     start = time.perf_counter()
-
-    def failed(status: Status, error: str | None = None, path: str | None = None) -> Outcome:
-        return Outcome(job.name, job.controller, status, path=path, elapsed=time.perf_counter() - start, error=error)
-
     tracker: Progress | None = None
     try:
         scenario = job.scenario.load() if isinstance(job.scenario, ScenarioRecipe) else job.scenario
         if watcher is not None:
             tracker = watcher.tracker(job.label, scenario.spec.simulation.duration)
         outcome = _record(job, scenario, tracker, None if stop is None else stop.abandon, start)
-    except Interrupted:
-        outcome = failed(Status.ABANDONED)
-    except RunExists as exc:
-        outcome = failed(Status.EXISTS, exists_error(exc.path), os.fspath(exc.path))
-    except SpacectlFileError as exc:
-        outcome = failed(Status.ERROR, str(exc.problems[0]) if exc.problems else "invalid scenario")
     except Exception as exc:
-        outcome = failed(Status.ERROR, exception_line(exc))
+        outcome = _failed(job, exc, start)
     if watcher is not None and tracker is not None:
         watcher.finished(tracker, outcome)
     return outcome
+
+
+def _failed(job: Job, exc: BaseException, start: float) -> Outcome:
+    """The outcome of a job that raised ``exc`` (its run not stored): abandoned, exists, a bad scenario, an error."""
+
+    def failed(status: Status, error: str | None = None, path: str | None = None) -> Outcome:
+        return Outcome(job.name, job.controller, status, path=path, elapsed=time.perf_counter() - start, error=error)
+
+    if isinstance(exc, Interrupted):
+        return failed(Status.ABANDONED)
+    if isinstance(exc, RunExists):
+        return failed(Status.EXISTS, exists_error(exc.path), os.fspath(exc.path))
+    if isinstance(exc, SpacectlFileError):
+        return failed(Status.ERROR, str(exc.problems[0]) if exc.problems else "invalid scenario")
+    return failed(Status.ERROR, exception_line(exc))
 
 
 def _record(
@@ -170,6 +185,11 @@ def _record(
         scenario, job.controller, job.root, job.name, command=job.command, force=job.force,
         timeseries_every=job.timeseries_every, extra=job.provenance, progress=tracker, stop=stop,
     )  # fmt: skip
+    return _stored(job, recorded, start)
+
+
+def _stored(job: Job, recorded: Recorded, start: float) -> Outcome:
+    """The outcome of a job whose run is stored (``start``: when the job began on the worker)."""
     return Outcome(
         job.name,
         job.controller,
@@ -180,6 +200,65 @@ def _record(
         compile_time=recorded.result.compile_time,
         elapsed=time.perf_counter() - start,
     )
+
+
+def make_runs(jobs: Sequence[Job], stop: StopRequest | None = None, watcher: Watcher | None = None) -> list[Outcome]:
+    """Make and store several runs, one outcome per job in order, as :func:`make_run` would make each: the
+    runs that can share one compiled loop (:func:`~spacectl.sim.batch_loop.batch_key`: the same law, period,
+    duration and structure; a compiled law) in lockstep (:func:`~spacectl.run.simulation.simulate_batch`, bit
+    for bit the single loop's results), each other alone. A job whose scenario cannot be loaded fails alone;
+    abandoned while they run, the runs of the batch in progress are all abandoned (none of them stored)."""
+    if stop is not None and stop.no_new_runs():
+        return [Outcome(job.name, job.controller, Status.NOT_RUN) for job in jobs]
+    from ..sim.batch_loop import batch_key, batchable
+    from .simulation import loop_inputs
+
+    start = time.perf_counter()
+    outcomes: dict[int, Outcome] = {}
+    groups: dict[Any, list[tuple[int, Scenario]]] = {}
+    alone: list[int] = []
+    for i, job in enumerate(jobs):
+        try:
+            scenario = job.scenario.load() if isinstance(job.scenario, ScenarioRecipe) else job.scenario
+            inputs = loop_inputs(scenario, job.controller)
+        except Exception as exc:
+            outcomes[i] = _failed(job, exc, start)
+            continue
+        if watcher is not None or not batchable(inputs):
+            alone.append(i)
+        else:
+            groups.setdefault(batch_key(inputs), []).append((i, scenario))
+    for group in groups.values():
+        if len(group) == 1:
+            alone.append(group[0][0])
+            continue
+        outcomes.update(_make_batch([(jobs[i], scenario) for i, scenario in group], [i for i, _ in group], stop))
+    for i in alone:
+        outcomes[i] = make_run(jobs[i], stop, watcher)
+    return [outcomes[i] for i in range(len(jobs))]
+
+
+def _make_batch(batch: list[tuple[Job, Scenario]], where: list[int], stop: StopRequest | None) -> dict[int, Outcome]:
+    """The runs of ``batch`` simulated in lockstep, then each stored as :func:`make_run` stores it; by index."""
+    from ..store.provenance import utc_now
+    from .simulation import simulate_batch
+
+    start, started = time.perf_counter(), utc_now()
+    try:
+        results = simulate_batch([(s, job.controller) for job, s in batch], stop=None if stop is None else stop.abandon)
+    except Exception as exc:
+        return {i: _failed(job, exc, start) for i, (job, _s) in zip(where, batch, strict=True)}
+    outcomes = {}
+    for i, (job, scenario), result in zip(where, batch, results, strict=True):
+        try:
+            recorded = store_run(
+                scenario, job.controller, result, job.root, job.name, started=started, command=job.command,
+                force=job.force, timeseries_every=job.timeseries_every, extra=job.provenance,
+            )  # fmt: skip
+            outcomes[i] = _stored(job, recorded, start)
+        except Exception as exc:
+            outcomes[i] = _failed(job, exc, start)
+    return outcomes
 
 
 class _RemoteStop:
@@ -198,3 +277,8 @@ class _RemoteStop:
 def make_remote_run(job: Job) -> Outcome:
     """:func:`make_run` in a worker process or on a Dask worker: abandoned when the pool asks."""
     return make_run(job, stop=_RemoteStop())  # type: ignore[arg-type]
+
+
+def make_remote_runs(jobs: Sequence[Job]) -> list[Outcome]:
+    """:func:`make_runs` in a worker process or on a Dask worker: abandoned when the pool asks."""
+    return make_runs(jobs, stop=_RemoteStop())  # type: ignore[arg-type]
