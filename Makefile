@@ -46,6 +46,7 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_closed_loop.py
 	$(BIN)/python bench/bench_law.py  # --rounds N: spacectl bench-law on Case C and the servicer capture (3)
 	$(BIN)/python bench/bench_ik.py  # --targets N: reachable goals per arm and spread (default 50)
+	$(BIN)/python bench/bench_batch_loop.py  # --rounds N --sizes K,.. --samples N: batched vs single loop, payload_mc batched vs not
 	$(BIN)/python bench/bench_sweep.py   # --samples N: payload_mc's first N draws (default 20 of 200)
 	$(BIN)/python bench/bench_sweep_validate.py  # --samples N ...: payload_mc's validation at N draws
 	$(BIN)/python bench/bench_report.py
