@@ -230,7 +230,7 @@ def test_a_worker_killed_mid_sweep_costs_only_its_task_and_every_run_is_stored_o
 def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path: Path, cluster: Cluster) -> None:
     client = tmp_path / "client"
     client.mkdir()
-    sweep = client_files(client, "metrics", duration=60.0)  # rows alone, by the client; still running 10 s in (a chunk)
+    sweep = client_files(client, "metrics", duration=60.0)  # rows alone, written by the client
     expected = local_runs(cli, sweep, tmp_path / "local")
     env = {**os.environ, "TMPDIR": str(tmp_path / "client-tmp")}
     (tmp_path / "client-tmp").mkdir()
@@ -240,7 +240,7 @@ def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path:
     )  # fmt: skip
     root = client / "out" / "mc"
     try:
-        wait_for(lambda: stored(root) >= 3, "three runs stored", proc)
+        wait_for(lambda: stored(root) >= 1, "a run stored (the first row is written at once)", proc)
         proc.send_signal(signal.SIGKILL)
         proc.communicate(timeout=60)
     finally:
@@ -248,7 +248,7 @@ def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path:
             proc.kill()
             proc.communicate()
     before = rows(root)
-    assert 3 <= len(before) < SAMPLES * len(CONTROLLERS)
+    assert 1 <= len(before) < SAMPLES * len(CONTROLLERS)
     resumed = subprocess.run(
         sweep_command(cli, sweep, cluster, "--resume"), cwd=client, env=env, capture_output=True, text=True,
         timeout=WAIT,

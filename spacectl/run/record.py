@@ -1,7 +1,9 @@
 """One run made and kept: simulate a controller of a resolved scenario, then store the run with the
-provenance that says what produced it. ``spacectl run`` and the sweep workers both make runs this way; a
-worker that may not share the store's file system (Dask) makes the run's files and hands them back
-(``write=False``) for the client to write with the same writer (:func:`spacectl.store.runs.write_run_files`)."""
+provenance that says what produced it. ``spacectl run`` and the sweep workers both make runs this way
+(:func:`record_run`; a batch of runs simulated together stores each with :func:`store_run`); a worker that
+may not share the store's file system (Dask) makes the run's files and hands them back (``write=False``)
+for the client to write with the same writer (:func:`spacectl.store.runs.write_run_files`); a sweep's run
+that keeps no folder is only measured (:func:`measure_run`, :func:`measured`): the parent writes its row."""
 
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ if TYPE_CHECKING:
     from ..scenario.resolve import Scenario
     from ..sim.loop import Progress, RunResult
 
-__all__ = ["Recorded", "measure_run", "prepare_recording", "record_run"]
+__all__ = ["Recorded", "measure_run", "measured", "prepare_recording", "record_run", "store_run"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +57,36 @@ def record_run(
     raise."""
     started = utc_now()
     result = simulate(scenario, controller, progress=progress, stop=stop)
+    return store_run(
+        scenario, controller, result, root, name, started=started, command=command, force=force,
+        timeseries_every=timeseries_every, extra=extra, write=write,
+    )  # fmt: skip
+
+
+def _found(scenario: Scenario, result: RunResult) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The scenario's document and the run's indicators (Eq. 43 and the sliding-mode ones)."""
+    document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
+    return document, metrics(result, indicator_settings(document))
+
+
+def store_run(
+    scenario: Scenario,
+    controller: str,
+    result: RunResult,
+    root: str | os.PathLike[str],
+    name: str,
+    *,
+    started: str,
+    command: tuple[str, ...] | list[str],
+    force: bool = False,
+    timeseries_every: int | None = 1,
+    extra: dict[str, Any] | None = None,
+    write: bool = True,
+) -> Recorded:
+    """A simulated run (``result``, of ``scenario``'s ``controller``, begun at ``started``) measured and
+    stored as ``root/name/controller`` with its provenance: what :func:`record_run` does after the
+    simulation, and a batch of runs (:func:`~spacectl.run.simulation.simulate_batch`) for each of its runs;
+    ``write=False``: the files made and returned, not written. Raises :class:`~spacectl.store.runs.RunExists`."""
     prov = provenance(
         scenario.document,
         wall_time=result.wall_time,
@@ -64,8 +96,7 @@ def record_run(
         robot_file=scenario.robot_file,
     )
     prov.update(extra or {})
-    document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
-    found = metrics(result, indicator_settings(document))
+    document, found = _found(scenario, result)
     made = run_files(
         name, controller, result, document, prov, timeseries_every=timeseries_every,
         document_yaml=scenario.document_yaml, found=found,
@@ -87,9 +118,14 @@ def measure_run(
     """Simulate ``controller`` of ``scenario`` and measure it, storing nothing: its ``metrics.json`` document
     (named ``name``) and the result, for a sweep's dataset, which the parent writes."""
     result = simulate(scenario, controller, progress=progress, stop=stop)
-    document = scenario.document if scenario.document is not None else scenario.spec.model_dump()
-    found = metrics(result, indicator_settings(document))
-    return metrics_document(name, controller, result, found), result
+    return measured(scenario, controller, name, result), result
+
+
+def measured(scenario: Scenario, controller: str, name: str, result: RunResult) -> dict[str, Any]:
+    """A simulated run's ``metrics.json`` document (named ``name``), nothing stored: :func:`measure_run`
+    after the simulation, and a batch's for each of its runs."""
+    _, found = _found(scenario, result)
+    return metrics_document(name, controller, result, found)
 
 
 def prepare_recording() -> threading.Thread:
