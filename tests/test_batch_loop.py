@@ -143,12 +143,12 @@ def plan_jobs(sweep, tmp_path: Path) -> list:
 
 
 def test_a_sweep_run_batched_stores_what_it_stores_run_alone(tmp_path: Path) -> None:
-    """The same sweep with its runs in batches and each alone: the same metrics.json of every run and the same
-    summary (every indicator of every run), a run that diverged among them."""
+    """The same sweep with its runs in batches and each alone: the same row of every run in the sweep's
+    dataset (every indicator, all but the times) and the same summary, a run that diverged among them."""
     from spacectl.run.execute import run_sweep
     from spacectl.run.executors import ThreadExecutor
     from spacectl.run.expand import load_sweep
-    from spacectl.store.runs import METRICS_FILE
+    from spacectl.store import sweep_table
 
     sweep, _ = load_sweep(sweep_file(tmp_path))
     results = {}
@@ -158,12 +158,11 @@ def test_a_sweep_run_batched_stores_what_it_stores_run_alone(tmp_path: Path) -> 
     alone, batched = results[1], results[4]
     assert len(alone.outcomes) == len(batched.outcomes) == 12
     assert {o.status for o in batched.outcomes} == {"ok", "diverged"}
-    for sample in sweep.samples:
-        for controller in sweep.controllers:
-            a = (alone.root / sample.id / controller / METRICS_FILE).read_text()
-            b = (batched.root / sample.id / controller / METRICS_FILE).read_text()
-            assert a == b, (sample.id, controller)
-    columns = [c for c in alone.frame.columns if c not in ("wall_time", "elapsed")]
+    a, b = (sweep_table.frame(r.root) for r in (alone, batched))
+    assert len(a) == 12
+    untimed = [c for c in a.columns if not c.endswith("_time")]
+    pd.testing.assert_frame_equal(a[untimed], b[untimed])
+    columns = [c for c in alone.frame.columns if c not in ("wall_time", "compile_time", "elapsed")]
     pd.testing.assert_frame_equal(alone.frame[columns], batched.frame[columns])
 
 
@@ -182,7 +181,7 @@ def test_a_sweep_batched_on_a_process_pool_stores_what_threads_store_run_alone(t
     assert execute._units(plan_jobs(sweep, tmp_path), execute.BATCH, 2)[0] == (0, 2, 4)
     with ProcessExecutor(2) as executor:
         pooled = run_sweep(sweep, tmp_path / "pooled", executor)
-    columns = [c for c in alone.frame.columns if c not in ("wall_time", "elapsed")]
+    columns = [c for c in alone.frame.columns if c not in ("wall_time", "compile_time", "elapsed")]
     pd.testing.assert_frame_equal(alone.frame[columns], pooled.frame[columns])
 
 

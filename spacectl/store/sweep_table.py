@@ -365,7 +365,9 @@ def _empty(columns: list[str] | None) -> pa.Table:
 
 
 def _one_per_run(table: pa.Table) -> pa.Table:
-    """The last stored row of each run, else its last failure (rows are in the order they were written)."""
+    """The last stored row of each run, else its last failure (rows are in the order they were written), in
+    the order of the runs (sample id, then controller), whatever order the runs finished in: the same
+    sweep reads the same, made in batches or alone, on any number of workers."""
     import numpy as np
     import pyarrow as pa
     import pyarrow.compute as pc
@@ -381,8 +383,7 @@ def _one_per_run(table: pa.Table) -> pa.Table:
     last = np.ones(n, dtype=bool)
     ordered = key[order]
     last[:-1] = ordered[:-1] != ordered[1:]
-    keep = np.sort(order[last])
-    return table if len(keep) == n else table.take(pa.array(keep))
+    return table.take(pa.array(order[last]))  # by run: order sorts by key first
 
 
 def stored_runs(
