@@ -268,7 +268,8 @@ def test_a_sweep_axis_over_the_factor_resolves_each_sample(tmp_path: Path) -> No
 @pytest.mark.slow
 def test_a_swept_factor_is_stored_as_each_samples_numbers(cli: Cli, tmp_path: Path) -> None:
     path = sweep_over_the_factor(tmp_path)
-    result = cli.process("sweep", path, "--out", tmp_path / "out", "--workers", "1")
+    # the samples' folders kept (a metrics sweep stores rows alone): each holds its resolved scenario
+    result = cli.process("sweep", path, "--out", tmp_path / "out", "--workers", "1", "--keep", "s0000,s0001")
     assert result.exit_code == 0, result.output
     stored = [load_yaml(tmp_path / "out" / "factor" / s / "ctc" / "scenario.yaml").data for s in ("s0000", "s0001")]
     kp = [np.array(doc["controllers"]["ctc"]["kp"]) for doc in stored]
