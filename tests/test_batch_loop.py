@@ -178,9 +178,9 @@ def test_a_sweep_batched_on_a_process_pool_stores_what_threads_store_run_alone(t
     with ThreadExecutor(1) as executor:
         alone = run_sweep(sweep, tmp_path / "alone", executor, batch=1)
     monkeypatch.setattr(execute, "UNITS_PER_WORKER", 1)  # six runs per controller: batches of three
-    assert execute._units(plan_jobs(sweep, tmp_path), execute.BATCH, 2)[0] == (0, 2, 4)
+    assert execute._units(plan_jobs(sweep, tmp_path), 16, 2)[0] == (0, 2, 4)
     with ProcessExecutor(2) as executor:
-        pooled = run_sweep(sweep, tmp_path / "pooled", executor)
+        pooled = run_sweep(sweep, tmp_path / "pooled", executor, batch=16)
     columns = [c for c in alone.frame.columns if c not in ("wall_time", "compile_time", "elapsed")]
     pd.testing.assert_frame_equal(alone.frame[columns], pooled.frame[columns])
 

@@ -81,10 +81,12 @@ POLL = 0.1  # s: how often the loop looks at the stop request while runs are in 
 RETRIES = 1  # a run whose worker died is made again this many times, then left for --resume
 
 
-BATCH = 16
+BATCH = 1
 """Runs of one sweep made in one compiled loop at most (:func:`~spacectl.run.worker.make_runs`): a sweep's
-jobs of one controller, consecutive samples, are given to a worker this many at a time (``make bench``:
-bench/bench_batch_loop.py)."""
+jobs of one controller, consecutive samples, are given to a worker this many at a time. One, each run in
+its own loop, until the batched loop is the faster: measured by ``make bench`` (bench/bench_batch_loop.py)
+on a quiet 2-core machine, payload_mc's 144 runs took 30.8 s alone and 35.1 s in batches of 16, with the
+same results bit for bit; ``run_sweep(..., batch=16)`` asks for batches."""
 
 
 def execute(
