@@ -182,6 +182,33 @@ def test_a_second_signal_abandons_the_runs_in_progress_and_stores_nothing_of_the
 
 
 @pytest.mark.slow
+def test_grace_is_how_long_the_runs_in_progress_may_go_on_then_they_are_abandoned_and_resume_completes(
+    cli: Cli, tmp_path: Path
+) -> None:
+    path = sweep_file(tmp_path, samples=4, duration=60.0)  # runs of several seconds, far more than the grace
+    out, root = tmp_path / "out", tmp_path / "out" / "tiny"
+    proc = cli.popen("sweep", path, "--out", out, "--workers", "2", "-q", "--grace", "0.5")
+    wait_for(lambda: len(workers_of(proc.pid)) == 2, proc, "two workers")
+    busy_worker(proc.pid)  # a run in progress: a worker computing
+    tree = descendants(proc.pid)
+    at_signal = stored(root)
+    proc.send_signal(signal.SIGTERM)  # one signal: only the grace abandons the runs in progress
+    _, stderr = close(proc)
+    assert proc.returncode == 143, stderr
+    assert "SIGTERM: no new run starts; the runs in progress finish (at most 0.5 s)" in stderr
+    assert "SIGTERM again" not in stderr and "Traceback" not in stderr
+    last = stderr.strip().splitlines()[-1]
+    assert last.startswith(f"interrupted (SIGTERM): 0 runs stored in this run, {4 - len(at_signal)} not"), last
+    assert [p for p in tree if running(p)] == [], {p: tree[p] for p in tree if running(p)}
+    assert stored(root) == at_signal and not list(root.rglob(".tmp-*"))  # nothing of the abandoned runs
+    frame = summary_frame(root)
+    assert len(frame) == 4 and (frame["status"] == "missing").sum() == 4 - len(at_signal)
+    resumed = cli("sweep", path, "--out", out, "--resume", "-q")
+    assert resumed.exit_code == 0, resumed.output
+    assert len(stored(root)) == 4 and set(summary_frame(root)["status"]) == {"ok"}
+
+
+@pytest.mark.slow
 def test_a_killed_worker_costs_its_run_only_which_is_made_again(cli: Cli, tmp_path: Path) -> None:
     path = sweep_file(tmp_path, samples=6, duration=60.0)  # runs of a second or more, even on an idle machine
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"

@@ -1,6 +1,6 @@
 """The one typer app every command module registers on, and what the commands share: input problems as exit 2,
 interrupts as 130, an unexpected error as one ``error:`` line and exit 1 (:func:`guarded`), usage errors,
-the console for tables.
+the console for tables, the ``--grace`` option of ``run`` and ``sweep`` (:data:`Grace`).
 
 Exit codes: the table of :mod:`spacectl.run.exits` (0 success, 1 a run diverged or failed or an unexpected
 internal error, 2 invalid input, every problem printed as ``file:line:column: field: message``, 3 a run
@@ -26,7 +26,7 @@ from ..run.exits import Exit, help_text, interrupted
 if TYPE_CHECKING:
     from rich.console import Console
 
-__all__ = ["app", "console", "debug", "guarded", "print_problems", "show_file_warnings", "usage_error"]
+__all__ = ["Grace", "app", "console", "debug", "guarded", "print_problems", "show_file_warnings", "usage_error"]
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -38,6 +38,18 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
+
+Grace = Annotated[
+    float,
+    typer.Option(
+        "--grace",
+        min=0.0,
+        metavar="SECONDS",
+        help="After SIGINT or SIGTERM, how long the runs in progress may go on before they are abandoned "
+        "(fit it to a batch scheduler's kill wait, e.g. Slurm's KillWait).",
+    ),
+]
+"""``--grace SECONDS`` (default :data:`~spacectl.run.interrupts.GRACE`), as ``run`` and ``sweep`` take it."""
 
 
 def _flags_as_flags() -> None:

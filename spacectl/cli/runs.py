@@ -22,7 +22,7 @@ from ..run.interrupts import GRACE
 from ..sim.metrics import INDICATORS, sci
 from ..sim.result import Status
 from ..store.runs import NotARunError, StoredRun, find_runs, store_root_problem
-from .app import app, console, guarded, usage_error
+from .app import Grace, app, console, guarded, usage_error
 from .progress import CompileNotice, RunProgress
 from .shipped import FILE_HELP, shipped_paths
 from .stored import BROKEN_HELP, RunPaths, SkipBroken, collect_runs, say_broken
@@ -118,16 +118,7 @@ def run(
             show_default=False,
         ),
     ] = None,
-    grace: Annotated[
-        float,
-        typer.Option(
-            "--grace",
-            min=0.0,
-            metavar="SECONDS",
-            help="After SIGINT or SIGTERM, how long the runs in progress may go on before they are abandoned "
-            "(fit it to a batch scheduler's kill wait, e.g. Slurm's KillWait).",
-        ),
-    ] = GRACE,
+    grace: Grace = GRACE,
 ) -> None:
     """`spacectl run`: scenarios into the run store (help text: _RUN_HELP)."""
     if (problem := store_root_problem(out)) is not None:

@@ -16,8 +16,9 @@ from typing import TYPE_CHECKING, Annotated
 import typer
 
 from ..run.exits import Exit, interrupted
+from ..run.interrupts import GRACE
 from ..sim.result import Status
-from .app import app, guarded, usage_error
+from .app import Grace, app, guarded, usage_error
 from .shipped import FILE_HELP, shipped_path
 
 if TYPE_CHECKING:
@@ -37,11 +38,11 @@ _SWEEP_HELP = "\n\n".join(
         "Everything is checked before anything runs (exit 2, nothing written). Runs go to a local process pool "
         "(--workers, one per CPU by default) or, with --scheduler tcp://host:8786, to a Dask cluster "
         "(pip install 'spacectl\\[dask]'; --scheduler local starts a LocalCluster of --workers processes). "
-        "Ctrl-C or SIGTERM lets the runs in progress finish (10 s at most; again to abandon them), writes the "
-        "summary and exits 130 (143). A run whose worker dies is made once more. --resume runs exactly the "
-        "runs not stored, and the damaged ones again (a damaged part of results/ is named and set aside), "
-        "and refuses a sweep file or scenario changed since; one "
-        "sweep store is run by one spacectl at a time. Exits 0 when every run is ok, 1 when any diverged or "
+        "Ctrl-C or SIGTERM lets the runs in progress finish (--grace seconds at most, then they are abandoned; "
+        "again to abandon them at once), writes the summary and exits 130 (143). A run whose worker dies is "
+        "made once more. --resume runs exactly the runs not stored, and the damaged ones again (a damaged part "
+        "of results/ is named and set aside), and refuses a sweep file or scenario changed since; one sweep "
+        "store is run by one spacectl at a time. Exits 0 when every run is ok, 1 when any diverged or "
         "failed. spacectl compare DIR/NAME gives the spread per controller, spacectl report DIR/NAME draws its "
         "figures.",
         "Example:  spacectl sweep scenarios/sweeps/payload_mc.yaml --out sweeps --workers 2",
@@ -187,6 +188,7 @@ def sweep(
             show_default=False,
         ),
     ] = None,
+    grace: Grace = GRACE,
 ) -> None:
     """`spacectl sweep` (help text: _SWEEP_HELP)."""
     from ..run.executors import scheduler_problem, stop_helpers
@@ -202,7 +204,7 @@ def sweep(
     again = shlex.join(["spacectl", "sweep", str(sweep_file), "--out", str(out), "--resume"])
     progress = _Progress(show=not quiet)
     try:
-        _run(loaded, out, resume, _executor(workers, scheduler), progress, quiet, again, kept)
+        _run(loaded, out, resume, _executor(workers, scheduler), progress, quiet, again, kept, grace)
     finally:
         stop_helpers()  # the forkserver and the resource tracker: no process outlives the command
 
@@ -231,9 +233,10 @@ def _keep(loaded: Sweep, selection: list[str]) -> Callable[[str, str], bool] | N
 
 def _run(
     loaded: Sweep, out: Path, resume: bool, executor: Executor, progress: _Progress, quiet: bool, again: str,
-    keep: Callable[[str, str], bool] | None = None,
+    keep: Callable[[str, str], bool] | None = None, grace: float = GRACE,
 ) -> None:  # fmt: skip
-    """The sweep on ``executor`` (already reached: before anything is written), then its summary and exit."""
+    """The sweep on ``executor`` (already reached: before anything is written), then its summary and exit;
+    after a first signal the runs in progress have ``grace`` seconds."""
     from ..run.execute import SweepInterrupted, run_prepared
     from ..store.sweep import SweepStoreError, open_sweep
 
@@ -243,7 +246,7 @@ def _run(
                 result = run_prepared(
                     loaded, root, executor, started=progress.started, done=progress.done,
                     retrying=progress.retrying, redoing=progress.redoing, keep=keep,
-                    damaged_part=progress.damaged_part,
+                    damaged_part=progress.damaged_part, grace=grace,
                 )  # fmt: skip
         except SweepStoreError as exc:
             raise usage_error(str(exc)) from None

@@ -50,7 +50,7 @@ from ..store.sweep import open_sweep, read_manifest, store_state
 from ..store.sweep_summary import write_summary
 from ..store.sweep_table import TableWriter, set_aside
 from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
-from .interrupts import HARD_STOP, StopRequest, trapped
+from .interrupts import GRACE, HARD_STOP, StopRequest, trapped
 from .plan import Plan, PlanError, load_scenarios, plan_runs, plan_sweep
 from .record import prepare_recording
 from .worker import Job, Outcome, ScenarioRecipe, Watcher, land, make_remote_run, make_remote_runs, make_run, make_runs
@@ -354,6 +354,7 @@ def run_sweep(
     command: Sequence[str] | None = None,
     keep: Callable[[str, str], bool] | None = None,
     batch: int = BATCH,
+    grace: float = GRACE,
 ) -> SweepResult:
     """Run the sweep's missing (and damaged) runs on ``executor`` and write its summary (also when interrupted).
 
@@ -364,12 +365,13 @@ def run_sweep(
     is locked while the sweep runs. Raises :class:`~spacectl.store.sweep.SweepStoreError` when ``out`` holds
     another or a changed sweep (or another process runs it), :class:`SweepInterrupted` after SIGINT or SIGTERM.
     ``batch``: runs of one controller given to a worker at a time, made in lockstep where they share a
-    compiled loop (1: each alone; the results are the same, bit for bit).
+    compiled loop (1: each alone; the results are the same, bit for bit). ``grace``: seconds the runs in
+    progress may go on after a first SIGINT or SIGTERM before they are abandoned.
     """
     with open_sweep(sweep, out, resume) as root:
         return run_prepared(
             sweep, root, executor, started=started, done=done, retrying=retrying, redoing=redoing, command=command,
-            keep=keep, batch=batch,
+            keep=keep, batch=batch, grace=grace,
         )  # fmt: skip
 
 
@@ -386,18 +388,19 @@ def run_prepared(
     keep: Callable[[str, str], bool] | None = None,
     damaged_part: Callable[[str], None] = lambda _line: None,
     batch: int = BATCH,
+    grace: float = GRACE,
 ) -> SweepResult:
     """:func:`run_sweep` in a directory :func:`~spacectl.store.sweep.open_sweep` has made ready (and locks).
 
     SIGINT and SIGTERM are requests while it runs (:mod:`spacectl.run.interrupts`): the runs in progress
-    finish (at most the grace period, then they are abandoned), none starts, the summary is written, then
+    finish (at most ``grace`` seconds, then they are abandoned), none starts, the summary is written, then
     :class:`SweepInterrupted` is raised.
 
     Each run's row goes to the sweep's dataset (:class:`~spacectl.store.sweep_table.TableWriter`, in chunks,
     the last on every way out); a run folder is written only with ``store: full`` or where ``keep(sample,
     controller)`` (``--keep``). A damaged part of the dataset is set aside, ``damaged_part(line)`` told, and
     its runs made again."""
-    with trapped(hard_stop=False) as stop:  # from the first look at the store: a signal while planning counts
+    with trapped(grace, hard_stop=False) as stop:  # from the first look at the store: a signal while planning counts
         man = read_manifest(root)
         state = store_state(root, man)
         for part in state.damaged_parts:  # its runs are missing: made again
