@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from support.cli import Cli
 from support.fake_runs import DOC, fake_run, prov
+from support.refusals import refused
 
 from spacectl.files.errors import Problem, one_line
 from spacectl.sim.metrics import metrics, overflow_time
@@ -32,9 +33,8 @@ def test_a_key_with_a_newline_or_nul_is_reported_on_one_line(cli: Cli, tmp_path:
     path = tmp_path / "robot.yaml"
     path.write_text(text)
     out = tmp_path / "robot.xml"
-    result = cli(command, path, *(["-o", out] if command != "validate" else []))
-    assert result.exit_code == 2 and not out.exists()
-    assert result.stderr.splitlines() == [f"{path}:11:3: base.bad\\nkey\\x00: unknown field"]
+    problem = refused(cli(command, path, *(["-o", out] if command != "validate" else [])), path, out)
+    assert problem.text == f"{path}:11:3: base.bad\\nkey\\x00: unknown field"
 
 
 @pytest.mark.parametrize("name", ["paper\\x01arm", "paper\\narm", "a<b>&c"])
@@ -43,10 +43,8 @@ def test_robot_names_that_are_not_xml_safe_are_refused(cli: Cli, tmp_path: Path,
     path.write_text(ROBOT.read_text().replace("name: paper_dual_arm", f'name: "{name}"'))
     for command in ("urdf", "mjcf"):
         out = tmp_path / f"{command}.xml"
-        result = cli(command, path, "-o", out)
-        assert result.exit_code == 2 and not out.exists()
-        (line,) = result.stderr.splitlines()
-        assert line.startswith(f"{path}:6:7: name: must match the pattern")
+        problem = refused(cli(command, path, "-o", out), path, out)
+        assert problem.text.startswith(f"{path}:6:7: name: must match the pattern")
 
 
 def test_overflowing_indicators_are_a_divergence_with_its_time() -> None:

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 from spacectl.scenario.load import dump_yaml, resolved_document
 from spacectl.views.baseline import COLUMNS, LATER, METRICS, baseline_from_document
@@ -192,11 +193,10 @@ def test_a_bad_baseline_is_an_input_error(cli: Cli, store: Path, baseline: Path,
 
     bad = _edited(baseline, tmp_path, edit)
     line = next(i for i, text in enumerate(bad.read_text().splitlines(), 1) if '"rtol": -1.0' in text)
-    result = cli("check", store, "--baseline", bad)
-    assert result.exit_code == 2
-    assert result.stderr == f"{bad}:{line}:13: tolerances.rtol: must be at least 0 (got -1.0)\n"
-    missing = cli("check", store, "--baseline", tmp_path / "nope.json")
-    assert (missing.exit_code, missing.stderr) == (2, f"{tmp_path / 'nope.json'}:1:1: <root>: file not found\n")
+    problem = refused(cli("check", store, "--baseline", bad), bad)
+    assert problem.text == f"{bad}:{line}:13: tolerances.rtol: must be at least 0 (got -1.0)"
+    missing = refused(cli("check", store, "--baseline", tmp_path / "nope.json"), tmp_path / "nope.json")
+    assert (missing.place, missing.field, missing.message) == ("1:1", "<root>", "file not found")
 
 
 @pytest.mark.slow

@@ -157,3 +157,27 @@ def test_a_reader_that_leaves_stops_the_command_quietly(cli: Cli) -> None:
         os.close(write)
     assert done.returncode == 128 + signal.SIGPIPE
     assert done.stderr == ""
+
+
+def test_the_refusal_helper_fails_on_each_breach_of_the_bad_input_contract(tmp_path: Path) -> None:
+    """support.refusals.refused, the contract many tests assert: each breach of it fails, the kept one passes."""
+    from support.cli import Ran
+    from support.refusals import refused
+
+    path, line = tmp_path / "bad.yaml", f"{tmp_path / 'bad.yaml'}:4:16: sensors.noise_scale: must be at least 0"
+    kept = refused(Ran(2, "", line + "\n", line + "\n"), path)
+    assert (kept.place, kept.field, kept.message) == ("4:16", "sensors.noise_scale", "must be at least 0")
+    (tmp_path / "written").write_text("")
+    breaches = {
+        "exit 1": (Ran(1, "", line + "\n", ""), ()),
+        "a traceback": (Ran(2, "", "Traceback (most recent call last):\n", ""), ()),
+        "stdout": (Ran(2, "ok\n", line + "\n", ""), ()),
+        "two lines": (Ran(2, "", f"{line}\n{line}\n", ""), ()),
+        "not located": (Ran(2, "", "error: something\n", ""), ()),
+        "another file": (Ran(2, "", line.replace("bad.yaml", "other.yaml") + "\n", ""), ()),
+        "a file written": (Ran(2, "", line + "\n", ""), (tmp_path / "written",)),
+    }
+    for what, (ran, unwritten) in breaches.items():
+        with pytest.raises(AssertionError):
+            refused(ran, path, *unwritten)
+            pytest.fail(f"refused() let {what} through")

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 from spacectl import load_scenario
 
@@ -85,15 +86,12 @@ def test_a_point_in_space_on_two_joints_is_refused_by_run_without_a_run(cli: Cli
     own; the store is not made."""
     path = scenario(tmp_path, text=TWO_JOINTS)
     out = tmp_path / "runs"
-    result = cli.process("run", path, "--out", out)
-    assert result.exit_code == 2, result.output
-    assert "Traceback" not in result.output and result.stdout == ""
-    assert result.stderr.splitlines() == [
+    problem = refused(cli.process("run", path, "--out", out), path, out)
+    assert problem.text == (
         f"{path}:16:10: trajectory.goals.two: the path to two has 2 free joints (two_j1, two_j2) and the goal asks "
         "for 3 task coordinates (a position in space): 2 joints cannot reach an arbitrary point in space; give "
         "joints_deg"
-    ]
-    assert not out.exists()
+    )
 
 
 def test_a_pose_on_four_joints_is_refused_with_the_position_only_alternative(cli: Cli, tmp_path: Path) -> None:

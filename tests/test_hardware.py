@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 import spacectl
 from spacectl.control import Controller
@@ -233,11 +234,8 @@ def write(tmp_path: Path, text: str) -> Path:
 )
 def test_bad_settings_are_one_located_line(cli: Cli, tmp_path: Path, text: str, located: str) -> None:
     path = write(tmp_path, text)
-    done = cli("validate", path)
-    assert done.exit_code == 2, done.output
-    lines = done.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"{path}:{located}"), done.output
-    assert "Traceback" not in done.output
+    problem = refused(cli("validate", path), path)
+    assert problem.text.startswith(f"{path}:{located}"), problem
 
 
 def test_list_shows_the_sections(cli: Cli) -> None:

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from support.cli import Cli
 from support.fake_runs import DOC, fake_run, prov
+from support.refusals import refused
 
 from spacectl.files.errors import SpacectlFileError
 from spacectl.sim.metrics import (
@@ -214,11 +215,8 @@ def test_indicators_section_problems_are_located(
 ) -> None:
     path = tmp_path / "ind.yaml"
     path.write_text(f"extends: {CASE_A}\nname: ind\nindicators:\n  {section}\n")
-    result = cli("validate", path)
-    assert result.exit_code == 2, result.output
-    line = result.stderr.strip()
-    assert line.startswith(f"{path}:4:{column}: {message}"), line
-    assert len(result.stderr.splitlines()) == 1
+    problem = refused(cli("validate", path), path)
+    assert problem.text.startswith(f"{path}:4:{column}: {message}"), problem
 
 
 def _stored_runs(root: Path) -> list:

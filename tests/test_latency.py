@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from support.cli import Cli
 from support.golden import assert_matches_recorded, recorded
+from support.refusals import refused
 
 import spacectl
 from spacectl.control import Controller
@@ -85,11 +86,8 @@ def test_controller_receives_the_delayed_reference_and_the_error_stays_against_t
 def test_reference_latency_is_validated_with_its_location(cli: Cli, tmp_path: Path, value: str) -> None:
     path = tmp_path / "lat.yaml"
     path.write_text(f"extends: {PAPER / 'case_a.yaml'}\nname: lat\ntrajectory:\n  reference_latency: {value}\n")
-    result = cli("validate", path)
-    assert result.exit_code == 2, result.output
-    line = result.stderr.strip()
-    assert line.startswith(f"{path}:4:22: trajectory.reference_latency: "), line
-    assert len(result.stderr.splitlines()) == 1
+    problem = refused(cli("validate", path), path)
+    assert (problem.place, problem.field) == ("4:22", "trajectory.reference_latency"), problem
 
 
 ARMS = slice(3, 9)  # the arm joints of the paper robot

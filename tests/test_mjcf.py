@@ -17,6 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 from support.robots import ROBOTS, random_state
 
 from spacectl import Robot, load_robot
@@ -205,11 +206,9 @@ def test_names_that_xml_cannot_hold_are_refused(cli: Cli, tmp_path: Path, comman
     path.write_text(text)
     row = next(i for i, row in enumerate(text.splitlines(), 1) if row.startswith("name:"))
     out = tmp_path / "out.xml"
-    result = cli(command, path, "-o", out)
-    assert result.exit_code == 2, result.output
+    problem = refused(cli(command, path, "-o", out), path, out)
     pattern = "'^[A-Za-z0-9][A-Za-z0-9_.-]*$'"
-    assert result.stderr.splitlines() == [f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"]
-    assert not out.exists()
+    assert problem.text == f"{path}:{row}:7: name: must match the pattern {pattern} (got {shown})"
 
 
 @pytest.mark.parametrize("name", ["spatial_joints", "planar_prismatic"])
@@ -276,11 +275,11 @@ def test_a_tiny_link_is_written_exactly_when_mujoco_loads_it(
         model = mujoco.MjModel.from_xml_path(str(out))
         assert model.body("arm1_link3").mass[0] == mass  # written as given, not bounded
         return
-    assert result.exit_code == 2 and not out.exists(), result.output
+    problem = refused(result, path, out)
     row = next(i for i, line in enumerate(path.read_text().splitlines(), 1) if f"mass: {mass!r}," in line)
-    (line,) = result.stderr.splitlines()
     field = "mass" if mass < MJMINVAL else "inertia"
-    assert line.startswith(f"{path}:{row}:") and f": arms.arm1.links.2.{field}: MuJoCo refuses" in line, line
-    assert "'arm1_link3'" in line and "mjMINVAL = 1e-15" in line, line
+    assert (problem.line, problem.field) == (row, f"arms.arm1.links.2.{field}"), problem
+    assert problem.message.startswith("MuJoCo refuses"), problem
+    assert "'arm1_link3'" in problem.message and "mjMINVAL = 1e-15" in problem.message, problem
     with pytest.raises(MujocoLimitError, match="arm1_link3"):
         robot_to_mjcf(load_robot_file(path))

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 from spacectl.files.errors import SpacectlFileError
 from spacectl.formats.file_tree import FileTree, RobotFileWarning
@@ -454,21 +455,16 @@ def test_bad_file_refused_by_the_cli_located_nothing_written(cli: Cli, tmp_path:
     line, field, message = EXPECTED[path.stem]
     out = tmp_path / "robot.yaml"
     for args in (("import", path, "-o", out), ("validate", path)):
-        ran = cli.process(*args)
-        assert ran.exit_code == 2, ran.output
-        (problem,) = ran.stderr.splitlines()
-        assert problem.startswith(f"{path}:{line}:") and f": {field}: " in problem and message in problem
-        assert "Traceback" not in ran.output and not out.exists()
+        problem = refused(cli.process(*args), path, out)
+        assert (problem.line, problem.field) == (line, field) and message in problem.message, problem
 
 
 def test_bad_files_through_the_cli_in_process(cli: Cli, tmp_path: Path) -> None:
     out = tmp_path / "robot.yaml"
     for path in BAD:
         line, field, _ = EXPECTED[path.stem]
-        ran = cli("import", path, "-o", out)
-        assert ran.exit_code == 2, ran.output
-        assert ran.stderr.startswith(f"{path}:{line}:") and f": {field}: " in ran.stderr
-    assert not out.exists()
+        problem = refused(cli("import", path, "-o", out), path, out)
+        assert (problem.line, problem.field) == (line, field), problem
 
 
 @pytest.mark.slow
@@ -499,10 +495,8 @@ def test_without_mujoco_one_located_line(cli: Cli, tmp_path: Path) -> None:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(shim.parent), os.environ.get("PYTHONPATH", "")])}
     path, out = GYM / "swimmer.xml", tmp_path / "swimmer.yaml"
     for args in (("import", path, "-o", out), ("validate", path)):
-        ran = cli.process(*args, env=env)
-        assert ran.exit_code == 2, ran.output
-        assert ran.stderr == f"{path}:1:1: <root>: {MJCF_NEEDS_MUJOCO}\n"
-        assert not out.exists()
+        problem = refused(cli.process(*args, env=env), path, out)
+        assert problem.text == f"{path}:1:1: <root>: {MJCF_NEEDS_MUJOCO}"
 
 
 # --- the round trip -----------------------------------------------------------------------------------------

@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 from spacectl.run.expand import load_sweep
 from spacectl.scenario.load import load_scenario
@@ -156,10 +157,8 @@ def test_noise_scale_scales_every_noise_std_and_leaves_the_rest() -> None:
 def test_a_bad_noise_scale_is_one_located_line(cli: Cli, tmp_path: Path, text: str, located: str) -> None:
     path = tmp_path / "bad.yaml"
     path.write_text(f"extends: {REPO / 'scenarios' / 'paper' / 'case_c.yaml'}\nname: bad\n{text}")
-    done = cli("validate", path)
-    assert done.exit_code == 2, done.output
-    lines = done.output.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"{path}:{located}"), done.output
+    problem = refused(cli("validate", path), path)
+    assert problem.text.startswith(f"{path}:{located}"), problem
 
 
 def _headline(text: str, title: str = "Where each controller breaks down") -> dict[str, list[str]]:

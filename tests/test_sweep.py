@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 from support.cli import Cli
 from support.fake_runs import dead_pid
+from support.refusals import refused
 
 from spacectl.files.errors import SpacectlFileError
 from spacectl.run.execute import run_sweep
@@ -379,9 +380,8 @@ def test_validate_and_schema_know_sweep_files(cli: Cli, tmp_path: Path) -> None:
     assert result.exit_code == 0, result.output
     assert result.stdout.count(": ok") == 3
     bad = sweep_file(tmp_path, "controllers: [tde_smc]\ngrid:\n  controllers.tde_smc.period: [-1.0]\n", name="bad")
-    result = cli("validate", bad)
-    assert result.exit_code == 2
-    assert result.stderr.startswith(f"{bad}:5:32: controllers.tde_smc.period: must be greater than 0")
+    problem = refused(cli("validate", bad), bad)
+    assert problem.text.startswith(f"{bad}:5:32: controllers.tde_smc.period: must be greater than 0"), problem
     schema = json.loads(cli("schema", "sweep").stdout)
     assert set(schema["properties"]) >= {"scenario", "grid", "draws", "samples", "seed", "store"}
 

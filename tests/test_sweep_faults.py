@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 from spacectl.run.execute import _drive, run_sweep
 from spacectl.run.executors import ProcessExecutor, ThreadExecutor, WorkerLost, scheduler_problem
@@ -396,9 +397,9 @@ def test_a_huge_manifest_is_refused_unread(cli: Cli, store: tuple[Path, Path]) -
     path, root = store
     with (root / MANIFEST).open("r+b") as fh:
         fh.truncate(100 << 20)  # sparse: 100 MB that were never written
-    result = cli("sweep", path, "--out", root.parent, "--resume")
-    assert result.exit_code == 2
-    assert result.stderr.startswith(f"{root / MANIFEST}:1:1: <root>: 104857600 bytes, more than the")
+    problem = refused(cli("sweep", path, "--out", root.parent, "--resume"), root / MANIFEST)
+    assert (problem.place, problem.field) == ("1:1", "<root>"), problem
+    assert problem.message.startswith("104857600 bytes, more than the"), problem
     assert MAX_MANIFEST_BYTES < 100 << 20
 
 

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from support.cli import Cli
 from support.pinocchio_frames import assert_close
+from support.refusals import refused
 
 from spacectl import load_robot
 from spacectl.files.errors import Problem
@@ -56,21 +57,15 @@ def test_bad_file_refused_located_nothing_written(cli: Cli, tmp_path: Path, name
     line, field, words = BAD_FILES[name]
     out = tmp_path / "robot.yaml"
     for args in (("import", BAD / name, "-o", out), ("validate", BAD / name)):
-        ran = cli.process(*args)
-        assert ran.exit_code == 2, ran.output
-        (problem,) = ran.stderr.splitlines()
-        assert problem.startswith(f"{BAD / name}:{line}:") and f": {field}: " in problem and words in problem
-        assert "Traceback" not in ran.output and not out.exists()
+        problem = refused(cli.process(*args), BAD / name, out)
+        assert (problem.line, problem.field) == (line, field) and words in problem.message, problem
 
 
 def test_bad_files_in_process(cli: Cli, tmp_path: Path) -> None:
     """The same corpus through the command in this process (fast): exit 2, one located line each."""
     for name, (line, field, _) in BAD_FILES.items():
-        ran = cli("import", BAD / name, "-o", tmp_path / "robot.yaml")
-        assert ran.exit_code == 2 and re.match(
-            rf"{re.escape(str(BAD / name))}:{line}:\d+: {re.escape(field)}: ", ran.stderr
-        )
-    assert not (tmp_path / "robot.yaml").exists()
+        problem = refused(cli("import", BAD / name, "-o", tmp_path / "robot.yaml"), BAD / name, tmp_path / "robot.yaml")
+        assert (problem.line, problem.field) == (line, field), problem
 
 
 def test_import_writes_the_robot_file_with_its_source(cli: Cli, tmp_path: Path) -> None:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import pytest
 from support.cli import Cli
+from support.refusals import refused
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -175,27 +176,23 @@ def test_robot_file_unknown_field_and_semantic_problem_in_one_pass(cli: Cli, tmp
 
 
 def test_a_robot_file_given_to_run_is_said_to_be_one(cli: Cli, tmp_path: Path, robot: Path) -> None:
-    result = cli("run", robot, "--out", tmp_path / "runs")
-    assert result.exit_code == 2
+    problem = refused(cli("run", robot, "--out", tmp_path / "runs"), robot, tmp_path / "runs")
     line = next(i for i, row in enumerate(robot.read_text().splitlines(), 1) if row.startswith("name:"))
-    assert result.stderr.splitlines() == [
+    assert problem.text == (
         f"{robot}:{line}:1: <root>: this is a robot file (it has arms, base), not a scenario file: a scenario "
         "names its robot file in 'robot:'"
-    ]
-    assert not (tmp_path / "runs").exists()
+    )
 
 
 @pytest.mark.parametrize("command", ["urdf", "mjcf"])
 def test_a_scenario_given_as_a_robot_is_said_to_be_one(cli: Cli, tmp_path: Path, robot: Path, command: str) -> None:
     path = tmp_path / "probe.yaml"
     path.write_text(SCENARIO)
-    result = cli(command, path, "-o", tmp_path / "out.xml")
-    assert result.exit_code == 2
-    assert result.stderr.splitlines() == [
+    problem = refused(cli(command, path, "-o", tmp_path / "out.xml"), path, tmp_path / "out.xml")
+    assert problem.text == (
         f"{path}:1:1: <root>: this is a scenario file (it has controllers, trajectory), not a robot file: its robot "
         "file is 'robot.yaml'"
-    ]
-    assert not (tmp_path / "out.xml").exists()
+    )
 
 
 def test_extending_a_robot_file_is_said_to_be_wrong(cli: Cli, tmp_path: Path, robot: Path) -> None:
@@ -299,10 +296,7 @@ def test_robot_values_refused_with_their_location(
     robot.write_text(edit(text, (old, new)))
     out = tmp_path / "out.xml"
     for args in (["validate", robot], ["mjcf", robot, "-o", out]):
-        result = cli(*args)
-        assert result.exit_code == 2, result.output
-        assert result.stderr.splitlines() == [f"{robot}:{row}:{column}: {expected}"]
-        assert not out.exists()
+        assert refused(cli(*args), robot, out).text == f"{robot}:{row}:{column}: {expected}"
 
 
 def test_integers_stay_accepted_where_floats_are_expected(cli: Cli, tmp_path: Path, robot: Path) -> None:

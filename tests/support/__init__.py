@@ -4,6 +4,8 @@ other nor conftest.
 
 - :mod:`support.cli`: running ``spacectl ARGS`` in-process or as a real process (the ``cli`` fixture's
   machinery), the list of commands.
+- :mod:`support.refusals`: ``refused(result, file, *unwritten)``, the contract of bad input (exit 2, one
+  located line ``file:line:column: field: message``, no traceback, nothing written), its line in parts.
 - :mod:`support.robots`: the shipped robots, the paper's initial configuration, random states, a Model's
   per-body table.
 - :mod:`support.golden`: the paper's recorded metrics (baselines/paper.json, ``make baseline``) and the
