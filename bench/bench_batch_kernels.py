@@ -24,7 +24,7 @@ from numba import njit
 
 from spacectl import Robot, load_robot
 from spacectl.model import batch_dynamics, dynamics
-from spacectl.model.tree import Model
+from spacectl.model.draws import drawn
 
 HERE = Path(__file__).resolve().parent
 ROBOTS = [HERE.parent / "scenarios" / "robots" / name for name in ("paper_dual_arm.yaml", "servicer_ur5_panda.yaml")]
@@ -64,16 +64,6 @@ def _batched(fd: bool, bmodel, bdata, q, v, F, active, reps: int) -> float:
             H, C = batch_dynamics.mass_matrix_and_bias_batch(bmodel, bdata, q, v, active)
             acc += H[0, 0, 0] + C[0, 0]
     return acc
-
-
-def drawn(model: Model, rng: np.random.Generator) -> Model:
-    """The model with its bodies' masses, CoMs and inertias drawn around the nominal ones."""
-    nb = model.n_bodies
-    return model._replace(
-        mass=model.mass * rng.uniform(0.8, 1.2, nb),
-        com=model.com + rng.normal(scale=0.01, size=(nb, 3)),
-        inertia=model.inertia * rng.uniform(0.8, 1.2, (nb, 1, 1)),
-    )
 
 
 def states(robot: Robot, K: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from support.robots import ROBOTS, random_state
 from support.trees import gripper, random_tree
 
 from spacectl import Robot, load_robot
-from spacectl.model import dynamics
+from spacectl.model import draws, dynamics
 from spacectl.model.batch_dynamics import (
     body_state_batch,
     cholesky_solve_batch,
@@ -47,13 +47,8 @@ ROBOT_SET = _robots()
 
 
 def drawn(model: Model, rng: np.random.Generator) -> Model:
-    """The model with every body's mass, CoM and inertia drawn anew (a payload draw, and more)."""
-    nb = model.n_bodies
-    return model._replace(
-        mass=model.mass * rng.uniform(0.5, 1.5, nb),
-        com=model.com + rng.normal(scale=0.05, size=(nb, 3)),
-        inertia=model.inertia * rng.uniform(0.8, 1.2, (nb, 1, 1)),
-    )
+    """The model with every body's mass, CoM and inertia drawn anew, wider than a payload draw."""
+    return draws.drawn(model, rng, mass=0.5, com=0.05, inertia=0.2)
 
 
 def batch_inputs(robot: Robot, K: int, rng: np.random.Generator):
