@@ -21,6 +21,7 @@ from spacectl.run.expand import load_sweep
 from spacectl.scenario.load import load_scenario
 from spacectl.sim.result import Status
 from spacectl.store import sweep_table
+from spacectl.views.report.figures import Figure, law_styles
 from spacectl.views.report.noise import NOISE_AXIS, breakdowns, noise_blocks
 from spacectl.views.report.tables import Table
 
@@ -107,8 +108,72 @@ def test_the_section_tabulates_the_headline_and_the_chattering_at_0_and_1() -> N
     # not a sweep of the noise level from 0: no section
     assert noise_blocks(frame, {**man, "grid": {NOISE_AXIS: [0.1, 1.0]}}, document, styles) == []
     other = frame.copy()
-    other.attrs["axes"] = [NOISE_AXIS, "controllers.tde.period"]
-    assert noise_blocks(other, man, document, styles) == []
+    other.attrs["axes"] = ["plant.links.arm1.3.mass"]
+    assert noise_blocks(other, {**man, "grid": {"plant.links.arm1.3.mass": [12.0]}}, document, styles) == []
+
+
+MASS = "plant.links.arm1.3.mass"
+
+
+def test_with_another_axis_each_of_its_values_is_a_group_compared_with_its_own_noise_free_run() -> None:
+    """The noise level beside a swept mass (its draws or grid values): per mass value, each controller's ratio
+    against its own noise-free run at that mass, a row per controller and value, a panel per value."""
+    a = np.array([1e-5, 3e-6, 2e-4])
+    slope = {("tde", 10.0): 1.0, ("tde", 16.0): 4.0, ("smc", 10.0): 0.25, ("smc", 16.0): 2.0}  # r = 1 + k s
+    parts = []
+    for mass in (16.0, 10.0):  # the runs' order: the groups' order
+        by = {c: {s: list(a * (3.0 if mass == 16.0 else 1.0) * (1.0 + slope[c, mass] * s)) for s in LEVELS}
+              for c in ("tde", "smc")}  # fmt: skip
+        part = _frame(by)
+        part[MASS] = mass
+        parts.append(part)
+    frame = pd.concat(parts, ignore_index=True).sample(frac=1.0, random_state=5).reset_index(drop=True)
+    frame.attrs["axes"] = [MASS, NOISE_AXIS]
+    frame = frame.sort_values([MASS], ascending=False, kind="stable")  # the groups in the order of the runs
+    man = {"grid": {MASS: [16.0, 10.0], NOISE_AXIS: list(LEVELS)}, "controllers": ["tde", "smc"]}
+    document = {"controllers": {"tde": {"type": "tde_smc", "period": 0.002}, "smc": {"type": "ctc_smc"}}}
+    styles = law_styles(["tde", "smc"], document)
+    blocks = noise_blocks(frame, man, document, styles)
+    where, chattering = [b for b in blocks if isinstance(b, Table)]
+    assert where.label_headers[-1] == MASS and chattering.label_headers == where.label_headers
+    assert [r.labels for r in where.rows] == [
+        ["smc", "ctc_smc", "", "16"], ["tde", "tde_smc", "2", "16"], ["smc", "ctc_smc", "", "10"],
+        ["tde", "tde_smc", "2", "10"],
+    ]  # fmt: skip
+    for row in where.rows:  # 1 + k s = 2 at s = 1 / k, every DOF alike (base_x, the first, is named)
+        k = slope[row.labels[0], float(row.labels[3])]
+        level, _ = _independent(list(LEVELS), np.array([a * (1.0 + k * s) for s in LEVELS]))
+        if 1.0 / k <= LEVELS[-1]:
+            assert float(row.cells[0].text.split()[0]) == pytest.approx(level, rel=5e-3), row
+        assert row.cells[4].text == f"{1.0 + k:.2e}"  # the ratio at level 1, against the group's own level 0
+    tv = {(r.labels[0], r.labels[3]): r.cells[0].text for r in chattering.rows}
+    assert len(tv) == 4
+    (figure,) = [b for b in blocks if isinstance(b, Figure)]
+    assert [p.name for p in figure.panels] == ["noise_ratio_g0", "noise_ratio_g1"]
+    assert f"{MASS} = 16" in figure.panels[0].title and f"{MASS} = 10" in figure.panels[1].title
+    for panel in figure.panels:  # each controller in its own colour and marker, in every panel
+        for style in styles.values():
+            assert style.color in panel.svg
+    # the noise level alone: a row per controller, as before
+    alone = frame[frame[MASS] == 10.0].drop(columns=[MASS])
+    alone.attrs["axes"] = [NOISE_AXIS]
+    single = [b for b in noise_blocks(alone, {**man, "grid": {NOISE_AXIS: list(LEVELS)}}, document, styles)]
+    assert [r.labels for r in single[1].rows] == [["smc", "ctc_smc", ""], ["tde", "tde_smc", "2"]]
+    assert [p.name for p in single[-1].panels] == ["noise_ratio"]
+
+
+def test_every_law_and_period_has_its_own_colour_and_marker() -> None:
+    """The study's eight controllers: a hue per law, its periods in shades (the shortest darkest), a marker
+    each; a controller the document does not type is a law of its own."""
+    periods = {"ctc": [0.00025, 0.000125], "ctc_smc": [0.001, 0.0005, 0.002], "tde_smc": [0.001, 0.0005, 0.002]}
+    specs = {f"{law}_{p * 1e3:g}ms": {"type": law, "period": p} for law, ps in periods.items() for p in ps}
+    styles = law_styles([*specs, "mine"], {"controllers": specs})
+    assert len({s.color for s in styles.values()}) == len({s.marker for s in styles.values()}) == len(specs) + 1
+    for law, ps in periods.items():
+        shades = [styles[f"{law}_{p * 1e3:g}ms"].color for p in sorted(ps)]
+        lightness = [sum(int(c[i : i + 2], 16) for i in (1, 3, 5)) for c in shades]
+        assert lightness == sorted(lightness), (law, shades)  # darkest first: the shortest period
+    assert law_styles(["a", "b"], {}) == law_styles(["b", "a"], {"controllers": {}})
 
 
 def _style():

@@ -5,7 +5,8 @@ wide), which the page lays out as many to a row as its width holds: one at a pho
 Per scenario: the tracking error |e| against time on a log scale and the inputs F against time, one panel per
 DOF group (base position, base attitude, each arm's joints: one unit each) with the controllers overlaid (the
 Euclidean norm over the group's DOFs, one line per controller, a controller's colour the same in every figure
-of a report: :func:`controller_styles`); each law signal (``sig.<name>``) the same way, over the runs whose
+of a report: :func:`controller_styles`; a sweep's report, :func:`law_styles`: a hue per law, its periods in
+shades, a marker per controller); each law signal (``sig.<name>``) the same way, over the runs whose
 law writes it (a 0/1 flag as the mean over the group's DOFs); the reference joint trajectories (Fig. 8 style),
 one panel per group; snapshots of the robot from forward kinematics of the stored q(t) (Fig. 9 style, grasp
 targets marked; planar robots in the plane, spatial ones in a 3-D projection with equal axes and the base
@@ -23,7 +24,7 @@ import math
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -57,6 +58,8 @@ __all__ = [
     "figure_of",
     "joint_arms",
     "labelled",
+    "law_of",
+    "law_styles",
     "legend_above",
     "log_ticks",
     "new_panel",
@@ -92,6 +95,17 @@ _STYLE = {
 _COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22")
 _COLOURS += ("#17becf",)
 _DASHES = ("-", "--", ":", "-.")
+# a law type's hue, its periods in shades from dark (the shortest) to light: blues, oranges, greens, reds,
+# purples, greys (ColorBrewer's sequential palettes, a step apart)
+_FAMILIES = (
+    ("#08519c", "#4292c6", "#9ecae1"),
+    ("#a63603", "#f16913", "#fdae6b"),
+    ("#006d2c", "#41ab5d", "#a1d99b"),
+    ("#a50f15", "#ef3b2c", "#fc9272"),
+    ("#54278f", "#807dba", "#bcbddc"),
+    ("#252525", "#737373", "#bdbdbd"),
+)
+_MARKERS = ("o", "s", "^", "D", "v", "P", "X", "*", "<", ">", "h", "p")
 
 
 @dataclass(frozen=True)
@@ -123,6 +137,7 @@ class Style:
 
     color: str
     linestyle: str = "-"
+    marker: str = "o"
 
 
 def controller_styles(names: Iterable[str]) -> dict[str, Style]:
@@ -132,6 +147,32 @@ def controller_styles(names: Iterable[str]) -> dict[str, Style]:
         n: Style(_COLOURS[i % len(_COLOURS)], _DASHES[(i // len(_COLOURS)) % len(_DASHES)])
         for i, n in enumerate(ordered)
     }
+
+
+def law_of(document: Mapping[str, Any], controller: str) -> tuple[str, float]:
+    """A controller's law type and sampling period (s) in a resolved scenario ``document``: its name and
+    infinity where the document does not say."""
+    spec = (document.get("controllers") or {}).get(controller) or {}
+    period = spec.get("period")
+    return str(spec.get("type") or controller), math.inf if period is None else float(period)
+
+
+def law_styles(names: Iterable[str], document: Mapping[str, Any]) -> dict[str, Style]:
+    """One style per controller of a resolved scenario ``document``, by its law and period: each law type
+    (sorted) a hue, its controllers (by period, shortest first, then name) that hue's shades, and every
+    controller its own marker; past the shades of a hue, or the markers, the same again dashed. A
+    controller the document does not type is a law of its own. Every (law, period) is thus told apart by
+    its colour and its marker, in every figure given these styles."""
+    ordered = sorted(set(names), key=lambda n: (*law_of(document, n), n))
+    types = sorted({law_of(document, n)[0] for n in ordered})
+    styles, shade = {}, dict.fromkeys(types, 0)
+    for i, n in enumerate(ordered):
+        t = law_of(document, n)[0]
+        family = _FAMILIES[types.index(t) % len(_FAMILIES)]
+        k, shade[t] = shade[t], shade[t] + 1
+        again = k // len(family) + i // len(_MARKERS) + types.index(t) // len(_FAMILIES)
+        styles[n] = Style(family[k % len(family)], _DASHES[again % len(_DASHES)], _MARKERS[i % len(_MARKERS)])
+    return styles
 
 
 def pyplot():

@@ -30,11 +30,11 @@ from ...store.sweep_summary import CONTROLLER_COLUMNS, SWEPT, controller_table, 
 from .figures import (
     Figure,
     Style,
-    controller_styles,
     decades_axis,
     dof_groups,
     figure_of,
     labelled,
+    law_styles,
     log_ticks,
     new_panel,
     short_name,
@@ -182,7 +182,7 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
             lo.append(y.quantile(0.25))
             hi.append(y.quantile(0.75))
         style = styles[c]
-        ax.plot(xs, med, marker="o", markersize=3, color=style.color, linestyle=style.linestyle, label=c)
+        ax.plot(xs, med, marker=style.marker, markersize=3.5, color=style.color, linestyle=style.linestyle, label=c)
         ax.fill_between(xs, lo, hi, alpha=0.2, color=style.color, linewidth=0)
     if not numeric:
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
@@ -269,8 +269,8 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         "Max RMS error: the largest RMS tracking error (Eq. 43) over the DOFs (m or rad), over the ok runs.",
         _table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")], 1, "controllers"),
     ]
-    styles = controller_styles(controllers)
     document = _scenario_document(root, frame)
+    styles = law_styles(controllers, document)  # a (law, period) its colour and marker in every figure
     blocks += noise_blocks(frame, man, document, styles)  # a sweep of the noise level: where each law breaks
     box = _box_figure(frame, controllers, styles)
     if box is not None:
