@@ -193,7 +193,7 @@ Metric = Enum("Metric", {i.name: i.name for i in INDICATORS}, type=str)  # type:
 
 def _metric(value: str) -> str:
     """An indicator of ``metrics.json`` or ``sig.<name>``, a law's signal (its RMS over the time series)."""
-    from ..control.signals import SIGNAL_NAME
+    from ..files.names import SIGNAL_NAME  # not control's: compare never imports numba
     from ..sim.result import SIGNAL_PREFIX
 
     if value in Metric.__members__ or (

@@ -10,18 +10,15 @@ skip computing what only its signals need. A law that declares no signals keeps 
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
 from numba.extending import overload
 
+from ..files.names import SIGNAL_NAME
 from ..model.spatial import jit, matvec_n
 
 __all__ = ["SIGNAL_NAME", "Signal", "gain_times", "in_layer_into", "record_into", "row_into", "without_signals"]
-
-SIGNAL_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
-"""A signal's name: a word, as it becomes a column ``sig.<name>.<dof>`` and ``compare --metric sig.<name>``."""
 
 
 @dataclass(frozen=True)

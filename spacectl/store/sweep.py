@@ -48,7 +48,7 @@ from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 from .._version import __version__
 from ..files.errors import Problem, SpacectlFileError, validate_model
 from ..files.fileio import write_text_atomic
-from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN
+from ..files.names import MAX_NAME_LENGTH, NAME_PATTERN, is_plain_name
 from .provenance import canonical_json, provenance, utc_now
 from .runs import (
     PROVENANCE_FILE,
@@ -164,6 +164,10 @@ class Manifest(_Strict):
     created_at: str
     spacectl_version: str
 
+    def sample_items(self) -> list[dict[str, Any]]:
+        """The samples as the manifest dumps them (``{"id", "values"}``), without pydantic's walk."""
+        return [{"id": s.id, "values": s.values} for s in self.samples]
+
     def semantic_problems(self) -> list[tuple[tuple[Hashable, ...], str]]:
         """The values against each other: unique sample ids and controllers, each sample's values over
         the axes, and the fingerprint of what it covers."""
@@ -173,25 +177,50 @@ class Manifest(_Strict):
         axes = [*self.grid, *self.draws]
         if set(self.grid) & set(self.draws):
             problems.append((("draws",), "an axis is both a grid axis and a draw"))
+        samples = self.sample_items()
+        expected = sorted(axes)
         seen: set[str] = set()
-        for i, sample in enumerate(self.samples):
-            if sample.id in seen:
-                problems.append((("samples", i, "id"), f"sample id {sample.id!r} repeats an earlier one"))
-            seen.add(sample.id)
-            if sorted(sample.values) != sorted(axes):
+        for i, sample in enumerate(samples):
+            values = sample["values"]
+            if sample["id"] in seen:
+                problems.append((("samples", i, "id"), f"sample id {sample['id']!r} repeats an earlier one"))
+            seen.add(sample["id"])
+            if sorted(values) != expected:
                 problems.append((("samples", i, "values"), f"the values must be those of the axes ({', '.join(axes)})"))
-            elif any(sample.values[a] not in self.grid[a] for a in self.grid):
+            elif any(values[a] not in self.grid[a] for a in self.grid):
                 problems.append((("samples", i, "values"), "a grid value is not among the grid's"))
             if len(problems) >= 20:
                 return problems
         if problems:
             return problems
-        samples = [{"id": s.id, "values": s.values} for s in self.samples]  # as dumped, without pydantic's walk
         found = sweep_fingerprint(self.sweep_sha256, self.scenario_sha256, self.robot_sha256, self.controllers, samples)
         if found != self.fingerprint:
             why = f"does not match what it covers (sha256 {found[:12]}): edited since it was written?"
             problems.append((("fingerprint",), why))
         return problems
+
+
+def _plain_sample(sample: Any) -> bool:
+    """Whether a sample of the JSON data is what :class:`ManifestSample` accepts (an ``id`` that is a name,
+    ``values`` an object, nothing else): checked at C speed where the model would build an object per
+    sample."""
+    return (
+        type(sample) is dict
+        and len(sample) == 2
+        and type(sample.get("id")) is str
+        and type(sample.get("values")) is dict
+        and is_plain_name(sample["id"])
+    )
+
+
+class _PlainSamples(Manifest):
+    """The manifest whose samples :func:`_plain_sample` has found sound: the rest validated by the model, the
+    samples kept as the JSON data has them (the same problems, without 100,000 model objects)."""
+
+    samples: Annotated[list[Any], Field(min_length=1)]  # type: ignore[assignment]
+
+    def sample_items(self) -> list[dict[str, Any]]:
+        return self.samples
 
 
 class _JsonText:
@@ -283,7 +312,9 @@ def read_manifest(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise fail("invalid JSON: nested too deeply") from None
     if isinstance(data, dict) and not {"format", "fingerprint", "samples"} & set(data):
         raise fail("not a sweep manifest (it has none of format, fingerprint, samples)")
-    validate_model(Manifest, _JsonText(text, data), shown)
+    samples = data.get("samples") if isinstance(data, dict) else None
+    plain = isinstance(samples, list) and all(map(_plain_sample, samples))
+    validate_model(_PlainSamples if plain else Manifest, _JsonText(text, data), shown)
     return data
 
 

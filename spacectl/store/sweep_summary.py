@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -53,16 +53,21 @@ def summary_frame(
     root: str | os.PathLike[str],
     errors: Mapping[tuple[str, str], str] | None = None,
     columns: Iterable[str] | None = None,
+    *,
+    prefixes: Sequence[str] = (),
+    manifest: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
     """The sweep's table, from its manifest, its dataset (:mod:`spacectl.store.sweep_table`) and its run
     directories (a store written before the dataset, ``store: full``, ``--keep``); ``errors``: runs that
     failed just now; ``columns``: only these of the runs' columns (besides the place, the axes, ``status``
-    and ``error``), all when None. ``attrs``: ``axes``, ``name``, ``prismatic`` and ``damaged_parts`` (one
-    located line per part of the dataset that cannot be read: its runs show as missing)."""
+    and ``error``) and those that start with one of ``prefixes`` (``"rms_error."``: every DOF's), all when
+    None; ``manifest``: the store's, when the caller has read it (:func:`~spacectl.store.sweep.read_manifest`).
+    ``attrs``: ``axes``, ``name``, ``prismatic`` and ``damaged_parts`` (one located line per part of the
+    dataset that cannot be read: its runs show as missing)."""
     import pandas as pd
 
     root = Path(root)
-    man = read_manifest(root)
+    man = read_manifest(root) if manifest is None else manifest
     axes = [*man["grid"], *man["draws"]]
     controllers = list(man["controllers"])
     samples = man["samples"]
@@ -78,7 +83,7 @@ def summary_frame(
     frame = pd.DataFrame(skeleton)
     wanted = None if columns is None else ["error", *columns]
     damaged: list[DamagedPart] = []
-    rows = read_table(root, wanted, damaged=damaged, fingerprint=man["fingerprint"]).to_pandas()
+    rows = read_table(root, wanted, damaged=damaged, fingerprint=man["fingerprint"], prefixes=prefixes).to_pandas()
     rows = rows.drop(columns=[a for a in axes if a in rows])
     prismatic = set(sweep_table_prismatic(root))
     folders = []  # a run's folder, where there is one, says what it is (sound: the same numbers as its row)
@@ -93,7 +98,8 @@ def summary_frame(
         rows = rows[[k not in keys for k in zip(rows["sample"], rows["controller"], strict=True)]]
         rows = pd.concat([rows, found], ignore_index=True) if len(rows) else found
         if wanted is not None:
-            rows = rows[[c for c in rows.columns if c in {"sample", "controller", "status", *wanted}]]
+            kept = {"sample", "controller", "status", *wanted}
+            rows = rows[[c for c in rows.columns if c in kept or (prefixes and c.startswith(tuple(prefixes)))]]
     frame = frame.merge(rows, on=["sample", "controller"], how="left", sort=False) if len(rows) else frame
     for column in ("status", "error", "diverged_at", "max_rms_error"):
         if column not in frame:

@@ -312,25 +312,32 @@ def read_table(
     *,
     damaged: list[DamagedPart] | None = None,
     fingerprint: str | None = None,
+    prefixes: Sequence[str] = (),
 ) -> pa.Table:
-    """The dataset's rows (only ``columns``, besides ``sample``, ``controller`` and ``status``, when given),
-    one per run (see the module's docstring), every part's columns (a part without one: null). A part that
-    cannot be read, or (``fingerprint``: the manifest's) was written for another sweep, is added to
-    ``damaged`` when given (its rows left out), else raises :class:`DamagedTableError`."""
+    """The dataset's rows (only ``columns``, besides ``sample``, ``controller`` and ``status``, and those whose
+    name starts with one of ``prefixes``, when given), one per run (see the module's docstring), every part's
+    columns (a part without one: null). A part that cannot be read, or (``fingerprint``: the manifest's) was
+    written for another sweep, is added to ``damaged`` when given (its rows left out), else raises
+    :class:`DamagedTableError`."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     found: list[DamagedPart] = []
     tables = []
     wanted = None if columns is None else list(dict.fromkeys([*KEY, "status", *columns]))
+    starts = tuple(prefixes)
     for path in parts(root):
         try:
-            schema = _schema(path)
-            if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
-                found.append(DamagedPart(path, problem))
-                continue
-            names = [c for c in wanted if c in schema.names] if wanted is not None else None
-            table = pq.read_table(path, columns=names)
+            with pq.ParquetFile(path) as part:  # its footer read once: the schema, then the columns asked for
+                schema = part.schema_arrow
+                if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
+                    found.append(DamagedPart(path, problem))
+                    continue
+                names = None
+                if wanted is not None:
+                    names = [c for c in wanted if c in schema.names]
+                    names += [c for c in schema.names if starts and c.startswith(starts) and c not in names]
+                table = part.read(columns=names)
         except (OSError, pa.ArrowException, ValueError) as exc:
             found.append(DamagedPart(path, _why(exc)))
             continue

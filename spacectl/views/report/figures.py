@@ -60,6 +60,8 @@ __all__ = [
     "legend_above",
     "log_ticks",
     "new_panel",
+    "plain_log_labels",
+    "power_label",
     "pyplot",
     "scenario_figures",
     "scenario_panels",
@@ -214,16 +216,44 @@ def labelled(fig: MplFigure, ax: Axes, title: str, xlabel: str, ylabel: str, **l
     return fig
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
+
+
+def power_label(x: float, _pos: int | None = None) -> str:
+    """A tick at ``x`` as matplotlib's scientific log labels read (``10⁻³``, ``2×10⁻³``, ``0``), in plain text
+    with Unicode superscripts: no mathtext to parse and lay out per label (the cost of a report's figures)."""
+    if x == 0.0 or not math.isfinite(x):
+        return "0" if x == 0.0 else ""
+    sign, x = ("\u2212", -x) if x < 0.0 else ("", x)
+    exponent = math.floor(math.log10(x) + 1e-9)
+    coefficient = round(x / 10.0**exponent)
+    if coefficient >= 10:
+        exponent, coefficient = exponent + 1, 1
+    power = "10" + str(exponent).translate(_SUPERSCRIPT)
+    return sign + (power if coefficient == 1 else f"{coefficient}\u00d7{power}")
+
+
+def plain_log_labels(axis: Axis) -> None:
+    """A log (or symlog) ``axis`` labelled by :func:`power_label`, its minor ticks unlabelled (as matplotlib
+    leaves them over a decade or more)."""
+    from matplotlib.ticker import FuncFormatter, NullFormatter
+
+    axis.set_major_formatter(FuncFormatter(power_label))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def log_ticks(axis: Axis) -> None:
     """At least two labelled ticks on a log ``axis``: decades when its view holds two or more; else
-    1-2-5 (or 1..9) times the decades; else the view widened to the ticks around it."""
-    from matplotlib.ticker import LogFormatterSciNotation, LogLocator, NullLocator
+    1-2-5 (or 1..9) times the decades; else the view widened to the ticks around it. Labelled in plain text
+    (:func:`power_label`)."""
+    from matplotlib.ticker import LogLocator, NullLocator
 
     lo, hi = sorted(axis.get_view_interval())
     if not (lo > 0.0 and np.isfinite(hi)):
         return
+    plain_log_labels(axis)
     if math.floor(math.log10(hi)) - math.ceil(math.log10(lo)) >= 1:
-        return  # two decades or more: matplotlib's own locator labels them
+        return  # two decades or more: matplotlib's own locator places them
     subs = (1.0, 2.0, 5.0) if hi / lo >= 5.0 else tuple(float(s) for s in range(1, 10))
     ticks = [s * 10.0**k for k in range(math.floor(math.log10(lo)) - 1, math.ceil(math.log10(hi)) + 2) for s in subs]
     inside = [t for t in ticks if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
@@ -234,7 +264,6 @@ def log_ticks(axis: Axis) -> None:
             below, above = (below, hi) if lo / below < above / hi else (lo, above)
         getattr(axis.axes, f"set_{axis.axis_name}lim")(below, above)
     axis.set_major_locator(LogLocator(base=10.0, subs=subs))
-    axis.set_major_formatter(LogFormatterSciNotation(labelOnlyBase=False, minor_thresholds=(np.inf, np.inf)))
     axis.set_minor_locator(NullLocator())
 
 
@@ -249,6 +278,7 @@ def decades_axis(ax: Axes, x: Sequence[float]) -> None:
         ax.set_xscale("symlog", linthresh=float(positive.min()), linscale=0.5)
     else:
         ax.set_xscale("log")
+    plain_log_labels(ax.xaxis)
 
 
 def decimate(t: np.ndarray, y: np.ndarray, buckets: int = BUCKETS) -> tuple[np.ndarray, np.ndarray]:

@@ -13,10 +13,13 @@ one self-contained HTML file (inline SVG) or Markdown with the SVGs in a sibling
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from ..._version import __version__
 from ...files.errors import SpacectlFileError
@@ -27,6 +30,7 @@ from ...sim.result import Status
 from ...store.runs import NotARunError, read_run
 from ...store.sweep import BASE_SCENARIO, read_manifest, run_folders
 from ...store.sweep_summary import CONTROLLER_COLUMNS, SWEPT, controller_table, summary_frame
+from ...store.sweep_table import has_table
 from .figures import (
     Figure,
     Style,
@@ -60,6 +64,9 @@ class BrokenSweepError(ValueError):
 _TABLE_HEAD = list(CONTROLLER_COLUMNS)
 LISTED = 200
 """The most runs that diverged, failed or are corrupt the report lists one by one."""
+REPORTED = ("diverged_at", "max_rms_error", *(f"max_{name}" for name in SWEPT))
+"""The columns of the sweep's dataset the report reads (and every DOF's ``rms_error.<dof>``): its figures
+and tables draw on these alone, so that the rest of a 100,000-run dataset is never read."""
 
 
 def _table(header: list[str], rows: list[list[str]], labels: int, anchor: str, wrap: bool = False) -> Table:
@@ -82,11 +89,15 @@ def _box_figure(frame: pd.DataFrame, controllers: list[str], styles: dict[str, S
 
 def box_panels(frame: pd.DataFrame, controllers: list[str], styles: dict[str, Style]) -> list:
     """Box plots of the RMS error of each DOF over the ok runs, one panel per DOF group (one unit each), the
-    controllers side by side at each DOF in their report colours; none without ok runs."""
+    controllers side by side at each DOF in their report colours; none without ok runs. The boxes' numbers
+    are matplotlib's own (:func:`matplotlib.cbook.boxplot_stats`: quartiles, whiskers at 1.5 IQR); of the
+    outliers, one marker per :data:`FLIER_STEPS`-th of the axis' decades (:func:`_thinned`), so that the
+    figure costs the same whatever the number of runs."""
+    from matplotlib.cbook import boxplot_stats
     from matplotlib.patches import Patch
 
     dofs = [c.removeprefix("rms_error.") for c in frame.columns if c.startswith("rms_error.")]
-    ok = frame[frame["status"] == Status.OK]
+    ok = frame.loc[frame["status"] == Status.OK, ["controller", *(f"rms_error.{d}" for d in dofs)]]
     if not dofs or ok.empty:
         return []
     width = 0.8 / len(controllers)
@@ -95,18 +106,21 @@ def box_panels(frame: pd.DataFrame, controllers: list[str], styles: dict[str, St
     lengths = frame.attrs.get("prismatic", ())
     for g in dof_groups(dofs, lambda d: dof_units(d, joint_of(d, lengths))[0]):
         fig, ax = new_panel(controllers)
+        stats: list[tuple[str, list[float], list[dict[str, Any]]]] = []
         for k, c in enumerate(controllers):
-            rows = ok[ok["controller"] == c]
-            data = [rows[f"rms_error.{d}"].dropna().astype(float).to_numpy() for d in g.names]
+            rows = ok.loc[ok["controller"] == c, [f"rms_error.{d}" for d in g.names]].to_numpy(dtype=float)
             at = [j + (k - (len(controllers) - 1) / 2) * width for j in range(len(g.names))]
-            kept = [(x, v) for x, v in zip(at, data, strict=True) if len(v)]
-            if not kept:
-                continue
+            data = [rows[:, j][~np.isnan(rows[:, j])] for j in range(len(g.names))]
+            kept = [(x, boxplot_stats(v)[0]) for x, v in zip(at, data, strict=True) if len(v)]
+            if kept:
+                stats.append((c, [x for x, _ in kept], [b for _, b in kept]))
+        _thinned([b for _, _, boxes in stats for b in boxes])
+        for c, positions, boxes in stats:
             colour = styles[c].color
-            ax.boxplot([v for _, v in kept], positions=[x for x, _ in kept], widths=0.85 * width, patch_artist=True,
-                       boxprops={"facecolor": colour, "alpha": 0.45, "edgecolor": colour},
-                       medianprops={"color": colour}, whiskerprops={"color": colour}, capprops={"color": colour},
-                       flierprops={"markeredgecolor": colour, "markersize": 2.5}, manage_ticks=False)  # fmt: skip
+            ax.bxp(boxes, positions=positions, widths=0.85 * width, patch_artist=True,
+                   boxprops={"facecolor": colour, "alpha": 0.45, "edgecolor": colour},
+                   medianprops={"color": colour}, whiskerprops={"color": colour}, capprops={"color": colour},
+                   flierprops={"markeredgecolor": colour, "markersize": 2.5}, manage_ticks=False)  # fmt: skip
         ax.set_xticks(range(len(g.names)), [short_name(d) for d in g.names])
         ax.set_xlim(-0.5, len(g.names) - 0.5)
         ax.set_yscale("log")
@@ -116,15 +130,44 @@ def box_panels(frame: pd.DataFrame, controllers: list[str], styles: dict[str, St
     return panels
 
 
-def _groups(x: pd.Series, numeric: bool, grid: bool) -> list[tuple[Any, Any]]:
-    """(position, index of the rows in it) for each value of a grid axis or each bin of a drawn one."""
-    import numpy as np
+FLIER_STEPS = 1000
+"""The outliers of a box plot drawn one marker per this fraction of the panel's log span (a 2.5 pt marker is
+about 1/60 of the axes' height): markers closer than that would cover each other."""
 
-    if grid or not numeric or x.nunique() <= 8:
-        return [(v, x.index[x == v]) for v in sorted(x.unique(), key=lambda v: (str(type(v)), v))]
-    edges = np.unique(np.quantile(x.astype(float), np.linspace(0, 1, min(10, max(2, len(x) // 10)) + 1)))
-    bins = np.clip(np.searchsorted(edges, x.astype(float), side="right") - 1, 0, len(edges) - 2)
-    return [(float(x[bins == b].median()), x.index[bins == b]) for b in range(len(edges) - 1) if (bins == b).any()]
+
+def _thinned(boxes: list[dict[str, Any]]) -> None:
+    """Each box's outliers (``fliers``) thinned in place to one per :data:`FLIER_STEPS`-th of the log span of
+    every box's values (the panel's y axis), the least and the largest always kept: what is drawn is the same
+    to the eye, and bounded whatever the number of runs."""
+    lows = [b["whislo"] for b in boxes] + [float(b["fliers"].min()) for b in boxes if len(b["fliers"])]
+    highs = [b["whishi"] for b in boxes] + [float(b["fliers"].max()) for b in boxes if len(b["fliers"])]
+    positive = [v for v in lows if v > 0.0]
+    if not positive or not highs:
+        return
+    lo, hi = math.log10(min(positive)), math.log10(max(highs))
+    step = max(hi - lo, 1e-12) / FLIER_STEPS
+    for b in boxes:
+        fliers = np.asarray(b["fliers"], dtype=float)
+        shown = fliers[fliers > 0.0]
+        if len(shown) <= 2:
+            continue
+        cells = np.floor((np.log10(shown) - lo) / step)
+        _, first = np.unique(cells, return_index=True)
+        b["fliers"] = np.unique(np.concatenate([shown[first], [shown.min(), shown.max()]]))
+
+
+def _groups(x: np.ndarray, numeric: bool, grid: bool) -> list[tuple[Any, np.ndarray]]:
+    """(position, mask of the rows in it) for each value of a grid axis or each bin of a drawn one."""
+    import pandas as pd
+
+    values = pd.unique(pd.Series(x))  # a hash table: a drawn axis has as many values as runs
+    if grid or not numeric or len(values) <= 8:
+        plain = [v.item() if hasattr(v, "item") else v for v in values]
+        return [(v, x == v) for v in sorted(plain, key=lambda v: (str(type(v)), v))]
+    x = x.astype(float)
+    edges = np.unique(np.quantile(x, np.linspace(0, 1, min(10, max(2, len(x) // 10)) + 1)))
+    bins = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, len(edges) - 2)
+    return [(float(np.median(x[bins == b])), bins == b) for b in range(len(edges) - 1) if (bins == b).any()]
 
 
 def _axis_figure(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, controllers: list[str],
@@ -159,28 +202,32 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
     """The max RMS error (or another ``column`` of the summary, ``what`` on the y axis) against one swept
     field, one line per controller; the x label carries the field's unit when the schema states one
     (:func:`spacectl.scenario.units.path_unit`), else none. None without ok runs that have the column."""
-    ok = frame[frame["status"] == Status.OK]
-    if column in ok:
-        ok = ok[ok[column].notna()]
-    if ok.empty or column not in ok:
+    from pandas.api.types import is_bool_dtype, is_numeric_dtype
+
+    if column not in frame:
         return None
-    numeric = frame[axis].map(lambda v: isinstance(v, int | float)).all()
-    drawn = [c for c in controllers if not ok[ok["controller"] == c].empty]
+    ok = frame.loc[(frame["status"] == Status.OK) & frame[column].notna(), [axis, "controller", column]]
+    if ok.empty:
+        return None
+    numeric = is_numeric_dtype(frame[axis]) and not is_bool_dtype(frame[axis])  # else JSON text (a list, a word)
+    drawn = [c for c in controllers if (ok["controller"] == c).any()]
     fig, ax = new_panel(drawn)
     labels: list[Any] = []
     for c in drawn:
         runs = ok[ok["controller"] == c]
+        x, values = runs[axis].to_numpy(), runs[column].to_numpy(dtype=float)
         xs, med, lo, hi = [], [], [], []
-        for pos, idx in _groups(runs[axis], bool(numeric), grid):
-            y = runs.loc[idx, column].astype(float)
+        for pos, inside in _groups(x, bool(numeric), grid):
+            y = values[inside]
             if numeric:
                 xs.append(pos)
             else:
-                labels = labels or [p for p, _ in _groups(ok[axis], False, True)]
+                labels = labels or [p for p, _ in _groups(ok[axis].to_numpy(), False, True)]
                 xs.append(labels.index(pos))
-            med.append(y.median())
-            lo.append(y.quantile(0.25))
-            hi.append(y.quantile(0.75))
+            q25, q75 = np.quantile(y, (0.25, 0.75))  # linear, as pandas' quantile
+            med.append(np.median(y))
+            lo.append(q25)
+            hi.append(q75)
         style = styles[c]
         ax.plot(xs, med, marker="o", markersize=3, color=style.color, linestyle=style.linestyle, label=c)
         ax.fill_between(xs, lo, hi, alpha=0.2, color=style.color, linewidth=0)
@@ -188,7 +235,7 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
     else:
         decades_axis(ax, ok[axis].astype(float))
-    if (ok[column].astype(float) > 0.0).all():  # a log axis shows no 0 (no time at saturation, say)
+    if (ok[column].to_numpy(dtype=float) > 0.0).all():  # a log axis shows no 0 (no time at saturation, say)
         ax.set_yscale("log")
         log_ticks(ax.yaxis)
     title = f"{title} against {axis.rsplit('.', 1)[-1]}"
@@ -240,7 +287,7 @@ def _axes_text(man: dict[str, Any]) -> list[str]:
     return lines
 
 
-def _scenario_document(root: Path, frame: pd.DataFrame) -> dict[str, Any]:
+def _scenario_document(root: Path, man: dict[str, Any]) -> dict[str, Any]:
     """The sweep's base scenario resolved (``base_scenario.yaml``, stored once), else a stored sample's (a store
     written before it was kept once): the types of its controllers name their fields' units; or {}."""
     from ...files.yamlio import load_yaml
@@ -248,7 +295,7 @@ def _scenario_document(root: Path, frame: pd.DataFrame) -> dict[str, Any]:
     with contextlib.suppress(SpacectlFileError, OSError):
         document = load_yaml(root / BASE_SCENARIO).data
         return document if isinstance(document, dict) else {}
-    for sample, controller in run_folders(root, read_manifest(root)):
+    for sample, controller in run_folders(root, man):
         try:
             document = read_run(root / sample["id"] / controller).scenario_document()
         except (NotARunError, SpacectlFileError, OSError):
@@ -257,8 +304,7 @@ def _scenario_document(root: Path, frame: pd.DataFrame) -> dict[str, Any]:
     return {}
 
 
-def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
-    man = read_manifest(root)
+def _blocks(root: Path, frame: pd.DataFrame, man: dict[str, Any]) -> list[Block]:
     controllers = list(man["controllers"])
     per = controller_table(frame)
     n = len(man["samples"])
@@ -270,7 +316,7 @@ def _blocks(root: Path, frame: pd.DataFrame) -> list[Block]:
         _table(_TABLE_HEAD, [[_cell(r[h]) for h in _TABLE_HEAD] for r in per.to_dict("records")], 1, "controllers"),
     ]
     styles = controller_styles(controllers)
-    document = _scenario_document(root, frame)
+    document = _scenario_document(root, man)
     blocks += noise_blocks(frame, man, document, styles)  # a sweep of the noise level: where each law breaks
     box = _box_figure(frame, controllers, styles)
     if box is not None:
@@ -317,14 +363,16 @@ def write_report(
     ``<out stem>_figures/``. Returns the files written (each atomically). Corrupt run directories raise
     :class:`BrokenSweepError` before anything is written, unless ``skip_broken`` (then ``skipped`` is told
     each, and the report lists them)."""
-    out = Path(out)
-    frame = summary_frame(Path(root))
+    out, root = Path(out), Path(root)
+    man = read_manifest(root)
+    columns = REPORTED if has_table(root) else None  # a store of run folders alone (older): every column
+    frame = summary_frame(root, columns=columns, prefixes=("rms_error.",), manifest=man)
     broken = [*frame.attrs.get("damaged_parts", []), *map(str, frame.loc[frame["status"] == Status.CORRUPT, "error"])]
     if broken and not skip_broken:
         raise BrokenSweepError(broken)
     for line in broken:
         skipped(line)
-    blocks = _blocks(Path(root), frame)
+    blocks = _blocks(root, frame, man)
     title, *rest = blocks
     context = {"title": title, "blocks": rest, "figures": [b for b in rest if isinstance(b, Figure)]}
     kind = "html" if out.suffix.lower() in (".html", ".htm") else "md"
