@@ -260,12 +260,12 @@ def _run(
     _finish(result, quiet)
     if result.unstored:
         typer.echo(f"{len(result.unstored)} runs not stored: {again} makes them again", err=True)
-    if result.frame is not None and (result.frame["status"] != Status.OK).any():
+    if result.summary is not None and (result.summary["status"] != Status.OK).any():
         raise typer.Exit(Exit.FAILED)
 
 
 def _finish(result: SweepResult, quiet: bool) -> None:
     """The summary table (unless ``quiet``) and where the summary files are."""
-    if not quiet and result.frame is not None:
-        _print_summary(result.frame, result.root)
+    if not quiet and result.summary is not None:
+        _print_summary(result.summary, result.root)
         typer.echo(f"wrote {result.root / 'results'} (a row per run) and {result.root / 'summary.md'}")

@@ -47,7 +47,7 @@ from ..files.errors import exception_line
 from ..sim.result import Status
 from ..store.runs import store_root_problem
 from ..store.sweep import open_sweep, read_manifest, store_state
-from ..store.sweep_summary import write_summary
+from ..store.sweep_summary import summary_frame, write_summary
 from ..store.sweep_table import TableWriter, set_aside
 from .executors import Executor, ThreadExecutor, WorkerLost, cpu_workers
 from .interrupts import HARD_STOP, StopRequest, trapped
@@ -98,9 +98,11 @@ def execute(
     done: Callable[[Outcome], None] = _nothing,
     retrying: Callable[[Job, str], None] = lambda _job, _why: None,
     batch: int = 1,
+    kept: Callable[[Outcome], Outcome] = lambda outcome: outcome,
 ) -> list[Outcome]:
     """Make the plan's runs to do on ``executor``, ``done(outcome)`` as each finishes; returns every job's
-    outcome in the plan's order (those done before included). An executor in this process is given the
+    outcome in the plan's order (those done before included), each as ``kept(outcome)`` (a sweep keeps no
+    metrics: its rows hold them). An executor in this process is given the
     ``stop`` request and the ``watcher``; a pool or a cluster gets the jobs alone (pickled), and the loop
     carries the request out for it (:func:`_drive`). ``retrying(job, why)``: a run lost with its worker is
     made again. ``batch`` > 1: a sweep's runs of one controller are given to a worker up to that many at
@@ -116,8 +118,11 @@ def execute(
     if not executor.in_process:  # a worker elsewhere runs this version; one without the store ships its runs
         todo = [dataclasses.replace(job, version=__version__, ship=executor.remote) for job in todo]
     return plan.outcomes(
-        _drive(executor, work, todo, stop, done, retrying, works=works, units=_units(todo, batch, executor.workers))
-    )
+        _drive(
+            executor, work, todo, stop, done, retrying, works=works, units=_units(todo, batch, executor.workers),
+            kept=kept,
+        )
+    )  # fmt: skip
 
 
 UNITS_PER_WORKER = 4
@@ -162,6 +167,7 @@ def _drive(
     *,
     works: Callable[[tuple[Job, ...]], list[Outcome]] | None = None,
     units: list[tuple[int, ...]] | None = None,
+    kept: Callable[[Outcome], Outcome] = lambda outcome: outcome,
 ) -> list[Outcome]:
     """Every unit of jobs (``units``, by index; each job alone by default) on ``executor`` (``work(job)`` for
     one job, ``works(jobs)`` for several), as many at
@@ -169,7 +175,8 @@ def _drive(
     submitted (``not run``); once the runs in progress are to be abandoned (a second signal, or the grace
     period over) the executor asks them to stop between chunks, and after
     :data:`~spacectl.run.interrupts.HARD_STOP` more seconds ends them. A unit whose worker died is made again
-    (:data:`RETRIES`), then each of its jobs fails with the reason; a job never raises here."""
+    (:data:`RETRIES`), then each of its jobs fails with the reason; a job never raises here. What is kept of
+    each outcome once ``done`` has seen it: ``kept(outcome)``."""
     outcomes: dict[int, Outcome] = {}
     waiting = deque(units if units is not None else [(i,) for i in range(len(jobs))])
     running: dict[Any, tuple[tuple[int, ...], int]] = {}  # future -> (job indices, tries)
@@ -177,8 +184,9 @@ def _drive(
     ended = False
 
     def record(i: int, outcome: Outcome) -> None:
-        outcomes[i] = outcome = land(jobs[i], outcome)  # a shipped run written here, once
+        outcome = land(jobs[i], outcome)  # a shipped run written here, once
         done(outcome)
+        outcomes[i] = kept(outcome)
 
     def submit(unit: tuple[int, ...]) -> Any:
         if len(unit) == 1 or works is None:
@@ -317,14 +325,24 @@ def run_scenarios(
 
 @dataclass
 class SweepResult:
-    """A sweep's directory, what this invocation ran, how many runs were already stored, the damaged runs it
-    made again (``{"sample/controller": why}``), and the summary."""
+    """A sweep's directory, what this invocation ran (each outcome without its metrics: the dataset has
+    them), how many runs were already stored, the damaged runs it made again (``{"sample/controller":
+    why}``), the summary ``summary.md`` was written from (:data:`~spacectl.store.sweep_summary.SUMMARY_COLUMNS`
+    of each run) and, read when asked, :attr:`frame`."""
 
     root: Path
     outcomes: list[Outcome] = field(default_factory=list)
     skipped: int = 0
     damaged: dict[str, str] = field(default_factory=dict)
-    frame: pd.DataFrame | None = None
+    summary: pd.DataFrame | None = None
+
+    @functools.cached_property
+    def frame(self) -> pd.DataFrame | None:
+        """The sweep's table with every column (:func:`~spacectl.store.sweep_summary.summary_frame`), read from
+        the store on first use (None before its summary is written): the parent never holds it while it runs."""
+        if self.summary is None:
+            return None
+        return summary_frame(self.root, {(o.name, o.controller): o.error for o in self.outcomes if o.error})
 
     @property
     def unstored(self) -> list[Outcome]:
@@ -373,6 +391,11 @@ def run_sweep(
         )  # fmt: skip
 
 
+def _bare(outcome: Outcome) -> Outcome:
+    """An outcome without its metrics (its row of the dataset has them): what a sweep keeps of each run."""
+    return outcome if outcome.metrics is None else dataclasses.replace(outcome, metrics=None)
+
+
 def run_prepared(
     sweep: Sweep,
     root: Path,
@@ -409,26 +432,27 @@ def run_prepared(
         if result.damaged:
             redoing(result.damaged)
         started(len(plan.todo), len(plan.done))
-        table = TableWriter(root, man)
+        table = TableWriter(root, man, values={s.id: s.values for s in sweep.samples})
+        del man, state  # what the parent holds while the runs go: the sweep, its plan, an outcome per run
+        failed: dict[tuple[str, str], str] = {}
 
         def finished(outcome: Outcome) -> None:
             table.add(outcome.name, outcome.controller, outcome.status, outcome.metrics, outcome.error,
                       outcome.wall_time, outcome.compile_time)  # fmt: skip
-            result.outcomes.append(outcome)
+            if outcome.error:
+                failed[outcome.name, outcome.controller] = outcome.error
             done(outcome)
 
-        def errors() -> dict[tuple[str, str], str]:
-            return {(o.name, o.controller): o.error for o in result.outcomes if o.error}
-
         try:
-            execute(plan, executor, stop=stop, done=finished, retrying=retrying, batch=batch)
+            made = execute(plan, executor, stop=stop, done=finished, retrying=retrying, batch=batch, kept=_bare)
         except BaseException:
             with contextlib.suppress(Exception):  # the runs gathered and the summary; never hides what stopped us
                 table.close()
-                write_summary(root, errors())
+                write_summary(root, failed)
             raise
         table.close()
-        result.frame = write_summary(root, errors())
+        result.outcomes = [o for i, o in enumerate(made) if i not in plan.done]
+        result.summary = write_summary(root, failed)
     if stop.signum is not None:
         raise SweepInterrupted(result, stop.signum)
     return result

@@ -22,6 +22,7 @@ run. The first 20 distinct problems are reported.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -53,7 +54,7 @@ FULL_CHECK = 1000
 """Samples up to which every sample's scenario is resolved before any run (a few seconds at most)."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: 100,000 of them held by a sweep's parent
 class Sample:
     """One point of the sweep: its id (a run-store folder name) and the value of every axis."""
 
@@ -89,16 +90,23 @@ class Sweep:
 
     def overrides(self, sample: Sample) -> list[Override]:
         """The sample's axis values as overrides placed in the sweep file, then the controllers left out."""
+        origin, base_dir = self._origin
         out = []
         for path, value in sample.values.items():
             if path in self.spec.grid:
                 where = self.positions[("grid", path, _value_key(value))]
             else:
                 where = self.positions[("draws", path)]
-            out.append(Override(path, value, str(self.path), *where, base_dir=self.path.parent))
+            out.append(Override(path, value, origin, *where, base_dir=base_dir))
         where = self.positions[("controllers",)]
-        out.extend(Override(f"controllers.{c}", None, str(self.path), *where) for c in self.dropped)
+        out.extend(Override(f"controllers.{c}", None, origin, *where) for c in self.dropped)
         return out
+
+    @functools.cached_property
+    def _origin(self) -> tuple[str, Path]:
+        """The sweep file's name and folder, one of each shared by every sample's overrides (a sweep's plan
+        holds them all)."""
+        return str(self.path), self.path.parent
 
     @property
     def sample_ids(self) -> tuple[str, ...]:

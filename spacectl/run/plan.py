@@ -138,21 +138,22 @@ def plan_sweep(
     fingerprint = sweep.fingerprint()
     text = dump_yaml(sweep.document)
     robot_file = None if sweep.robot_file is None else os.path.abspath(sweep.robot_file)
+    source, place, command = os.fspath(sweep.scenario_path), os.fspath(root), tuple(command)  # one each, shared
     plan = Plan([])
     for sample in sweep.samples:
-        recipe = ScenarioRecipe(
-            text, tuple(sweep.overrides(sample)), fingerprint, os.fspath(sweep.scenario_path), robot_file
-        ).inlined()  # a sample's robot file read here: a worker elsewhere opens no file
-        record = {"name": sweep.name, "sample": sample.id, "values": sample.values, "fingerprint": fingerprint}
+        recipe = ScenarioRecipe(text, tuple(sweep.overrides(sample)), fingerprint, source, robot_file).inlined()
+        # (a sample's robot file read here: a worker elsewhere opens no file)
+        record = {
+            "sweep": {"name": sweep.name, "sample": sample.id, "values": sample.values, "fingerprint": fingerprint}
+        }
         for controller in sweep.controllers:
             kept = sweep.timeseries_every is not None or (keep is not None and keep(sample.id, controller))
             job = Job(
-                recipe, controller, os.fspath(root), sample.id, force=True,
-                timeseries_every=sweep.timeseries_every or 1, provenance={"sweep": record}, command=tuple(command),
-                keep=kept,
+                recipe, controller, place, sample.id, force=True, timeseries_every=sweep.timeseries_every or 1,
+                provenance=record, command=command, keep=kept,
             )  # fmt: skip
             if (sample.id, controller) in state.stored:
-                path = str(root / sample.id / controller)
+                path = os.path.join(place, sample.id, controller)
                 plan.done[len(plan.jobs)] = Outcome(sample.id, controller, Status.EXISTS, path=path)
             plan.jobs.append(job)
     return plan

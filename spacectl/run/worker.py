@@ -56,7 +56,7 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, slots=True)  # slots: a sweep's parent holds one per sample
 class ScenarioRecipe:
     """A scenario as a worker elsewhere gets it: the base scenario's resolved document as the sweep checked
     it (``text``: every ``extends:`` applied, the robot inline, as YAML), the sample's overrides, and ``key``
@@ -102,7 +102,7 @@ class ScenarioRecipe:
 _SOURCES: dict[str, ScenarioSource] = {}  # per worker process: each sweep's document parsed once
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, slots=True)  # slots: a sweep's parent holds one per run
 class Job:
     """One run to make: a scenario, a controller, and its place in a store, ``root/name/controller``."""
 
@@ -124,7 +124,7 @@ class Job:
         return f"{self.name}/{self.controller}"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Outcome:
     """What became of a job: its status, and the stored run's place and metrics (``metrics.json``), or the
     reason it is not stored (``error``)."""

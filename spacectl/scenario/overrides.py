@@ -39,7 +39,7 @@ __all__ = [
 Loc = tuple[Hashable, ...]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)  # slots: a sweep's plan holds one per sample and axis
 class Override:
     """One field to set: ``path`` as written, its value, and where it was given.
 

@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONTROLLER_COLUMNS",
+    "SUMMARY_COLUMNS",
     "SWEPT",
     "controller_table",
     "markdown",
@@ -42,6 +43,9 @@ __all__ = [
 CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", "corrupt", "median", "p25", "p75")
 CONTROLLER_COLUMNS += ("min", "max")
 """The columns of :func:`controller_table`, in the order the summaries show them."""
+SUMMARY_COLUMNS = ("diverged_at", "max_rms_error")
+"""The runs' columns the summary (``summary.md``, the table per controller) reads, besides the place, the
+axes, ``status`` and ``error``."""
 MARKDOWN_SAMPLES = 1000
 """The most samples ``summary.md`` lists one by one."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
@@ -224,11 +228,12 @@ def markdown(frame: pd.DataFrame) -> str:
 
 
 def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
-    """Write ``summary.md`` in the sweep directory (atomically) and return the table; the runs' rows are the
-    dataset's (``results/``). A ``summary.parquet`` of a store written before the dataset is removed: it
-    would no longer hold the runs made since."""
+    """Write ``summary.md`` in the sweep directory (atomically) and return the table it is written from (the
+    runs' :data:`SUMMARY_COLUMNS` alone, whatever the number of runs); the runs' rows are the dataset's
+    (``results/``). A ``summary.parquet`` of a store written before the dataset is removed: it would no
+    longer hold the runs made since."""
     root = Path(root)
-    frame = summary_frame(root, errors)
+    frame = summary_frame(root, errors, SUMMARY_COLUMNS)
     (root / SUMMARY_PARQUET).unlink(missing_ok=True)
     write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
     return frame

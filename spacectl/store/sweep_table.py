@@ -182,7 +182,8 @@ def run_row(
 class TableWriter:
     """The parent's writer of a sweep's dataset: :meth:`add` a run as it finishes, :meth:`close` (or the
     ``with`` block's end, whatever ends it) writes what is gathered. ``every``/``seconds``: a part per so
-    many runs, or so many seconds."""
+    many runs, or so many seconds; ``values``: each sample's swept values by id, when the caller holds them
+    (else the manifest's, which the writer then keeps)."""
 
     def __init__(
         self,
@@ -191,11 +192,12 @@ class TableWriter:
         *,
         every: int | None = None,
         seconds: float | None = None,
+        values: Mapping[str, Mapping[str, Any]] | None = None,
     ) -> None:
         self.folder = Path(root) / RESULTS
         self.folder.mkdir(exist_ok=True)
         self.numeric = axis_kinds(manifest)
-        self.values = {s["id"]: s["values"] for s in manifest["samples"]}
+        self.values = {s["id"]: s["values"] for s in manifest["samples"]} if values is None else values
         self.meta = {"sweep": manifest["name"], "fingerprint": manifest["fingerprint"], "axes": list(self.numeric)}
         self.every = CHUNK_RUNS if every is None else every
         self.seconds = CHUNK_SECONDS if seconds is None else seconds
