@@ -8,6 +8,10 @@ peak input, control energy, chattering, time at saturation; linear axes where a 
 divergence and failure rates per controller. Laid out by the templates ``sweep.html.j2`` and
 ``sweep.md.j2`` with the paper report's table and figure macros and style (:mod:`spacectl.views.report.render`):
 one self-contained HTML file (inline SVG) or Markdown with the SVGs in a sibling folder ``<name>_figures/``.
+
+It reads only the dataset's columns it draws on (:data:`REPORTED`, each DOF's RMS error), computes every
+statistic from them in numpy, and draws what does not grow with the runs (a box plot's outliers thinned to
+what the eye can tell apart: :func:`_thinned`), so that a 100,000-run store is reported in seconds.
 """
 
 from __future__ import annotations
