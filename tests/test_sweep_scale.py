@@ -150,3 +150,15 @@ def test_the_report_reads_the_columns_it_draws_and_no_other(swept) -> None:
     assert sorted(frame.columns) == sorted(expected)
     assert len(full.columns) > 2 * len(frame.columns)  # what it leaves unread
     pd.testing.assert_frame_equal(frame, full[frame.columns])
+
+
+def test_a_drawn_axis_on_a_log_scale_has_two_labelled_ticks_or_more() -> None:
+    """A payload drawn in [0, 6] kg spans decades (log x), while its bins' medians span one: 1-2-5 ticks."""
+    frame = many_runs(2_000, seed=2)
+    frame[MASS] = np.repeat(np.random.default_rng(3).uniform(0.0, 6.0, 2_000), 2)
+    fig = sweep_report.axis_panel(frame, MASS, "kg", False, CONTROLLERS, controller_styles(CONTROLLERS))
+    (ax,) = axes_of(fig)
+    fig.canvas.draw()
+    assert ax.get_xscale() == "log"
+    assert len(labelled_ticks(ax.xaxis)) >= 2, labelled_ticks(ax.xaxis)
+    pyplot().close(fig)

@@ -239,6 +239,8 @@ def axis_panel(frame: pd.DataFrame, axis: str, unit: str | None, grid: bool, con
         ax.set_xticks(range(len(labels)), [str(v) for v in labels], rotation=30, fontsize=7)
     else:
         decades_axis(ax, ok[axis].astype(float))
+        if ax.get_xscale() == "log":  # two labelled ticks or more, however narrow the bins' span
+            log_ticks(ax.xaxis)
     if (ok[column].to_numpy(dtype=float) > 0.0).all():  # a log axis shows no 0 (no time at saturation, say)
         ax.set_yscale("log")
         log_ticks(ax.yaxis)
