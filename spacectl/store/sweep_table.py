@@ -297,10 +297,29 @@ def parts(root: str | os.PathLike[str]) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.name.startswith(PART_PREFIX) and p.suffix == ".parquet")
 
 
-def _schema(path: Path) -> pa.Schema:
+_FOOTERS: dict[tuple[str, int, int, int], tuple[Any, pa.Schema]] = {}
+"""Each part's footer (``pyarrow.parquet.FileMetaData``) and its schema, read once per process: by its path
+and what ``stat`` says of it (a part is written once, under a name of its own, and never changed)."""
+
+
+def _footer(path: Path) -> tuple[Any, pa.Schema]:
+    """The part's Parquet footer and its Arrow schema, read from the file the first time they are asked for
+    (a store of 100,000 runs has 200 parts: compare and report would read each footer three times)."""
     import pyarrow.parquet as pq
 
-    return pq.read_schema(path)
+    st = path.stat()
+    key = (str(path), st.st_ino, st.st_size, st.st_mtime_ns)
+    found = _FOOTERS.get(key)
+    if found is None:
+        if len(_FOOTERS) >= 4096:  # a long-lived process that reads sweep after sweep
+            _FOOTERS.clear()
+        metadata = pq.read_metadata(path)
+        found = _FOOTERS[key] = (metadata, metadata.schema.to_arrow_schema())
+    return found
+
+
+def _schema(path: Path) -> pa.Schema:
+    return _footer(path)[1]
 
 
 def _why(exc: BaseException) -> str:
@@ -330,8 +349,8 @@ def read_table(
     starts = tuple(prefixes)
     for path in parts(root):
         try:
-            with pq.ParquetFile(path) as part:  # its footer read once: the schema, then the columns asked for
-                schema = part.schema_arrow
+            metadata, schema = _footer(path)
+            with pq.ParquetFile(path, metadata=metadata) as part:  # the footer read once per process
                 if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
                     found.append(DamagedPart(path, problem))
                     continue
