@@ -5,11 +5,11 @@ every indicator, drawn at random), then read as ``--resume`` reads it, compared 
 
 Run by ``make bench``; ``--runs N ...`` sets the sizes (default 10000 100000). For each size: the time to
 expand the sweep and write its manifest, to write the rows, to read the store's state (what --resume does
-first) and to plan every run, with the memory the sweep's parent holds per run for the expanded samples and
-for the plan (resident memory grown by each, bytes per run); the bytes on disk (the dataset, and per run what is beside
-it: the manifest, the sweep's own files); then ``spacectl compare`` and ``spacectl report`` of the store,
-each in a fresh process (numba never imported), with its wall time and peak memory (max RSS). The load
-average is printed first: the times are of a machine shared with whatever else runs.
+first) and to plan every run, with the bytes per run the sweep's parent holds for the plan (traced); the
+bytes on disk (the dataset, and per run what is beside it: the manifest, the sweep's own files); then
+``spacectl compare`` and ``spacectl report`` of the store, each in a fresh process (numba never imported),
+with its wall time and peak memory (max RSS). The load average is printed first: the times are of a
+machine shared with whatever else runs.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 
 from spacectl.run.expand import load_sweep
@@ -74,11 +75,6 @@ def metrics(rng: random.Random, sample: str) -> dict:
     return doc
 
 
-def resident() -> int:
-    """This process's resident memory now (bytes)."""
-    return int(Path("/proc/self/statm").read_text().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-
-
 def size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file()) if path.is_dir() else path.stat().st_size
 
@@ -92,12 +88,8 @@ def measured(*args: str) -> tuple[float, float, int]:
 
 def bench(folder: Path, runs: int) -> None:
     print(f"{runs} runs (TDE-SMC, Case C, payload_mc's draws):")
-    gc.collect()
-    before = resident()
     start = time.perf_counter()
     sweep, _ = load_sweep(sweep_file(folder, runs))
-    gc.collect()
-    expanded = resident() - before
     with open_sweep(sweep, folder / "out", resume=False) as root:
         print(f"  expand, check and write the manifest   {time.perf_counter() - start:7.1f} s")
         man = read_manifest(root)
@@ -113,13 +105,14 @@ def bench(folder: Path, runs: int) -> None:
     assert len(state.stored) == runs
     print(f"  read the store's state (--resume)      {time.perf_counter() - start:7.1f} s")
     gc.collect()
-    before, start = resident(), time.perf_counter()
+    tracemalloc.start()  # the bytes the plan holds, exactly (resident memory would count freed arenas)
+    start = time.perf_counter()
     plan = plan_sweep(sweep, root, ["spacectl", "sweep"], StoreState())  # every run to make
     gc.collect()
-    planned = resident() - before
+    planned, _ = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
     print(f"  plan every run                         {time.perf_counter() - start:7.1f} s")
-    print(f"  held by the sweep's parent (resident memory grown): the expanded samples {expanded / runs:.0f} B/run,")
-    print(f"        the plan {planned / len(plan.jobs):.0f} B/run")
+    print(f"  the plan held by the sweep's parent: {planned / len(plan.jobs):.0f} B/run")
     del plan
     dataset, manifest = size(root / RESULTS), size(root / "sweep.json")
     beside = size(root) - dataset
