@@ -297,29 +297,32 @@ def parts(root: str | os.PathLike[str]) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.name.startswith(PART_PREFIX) and p.suffix == ".parquet")
 
 
-_FOOTERS: dict[tuple[str, int, int, int], tuple[Any, pa.Schema]] = {}
-"""Each part's footer (``pyarrow.parquet.FileMetaData``) and its schema, read once per process: by its path
-and what ``stat`` says of it (a part is written once, under a name of its own, and never changed)."""
+_SCHEMAS: dict[tuple[str, int, int, int], pa.Schema] = {}
+"""Each part's schema (its columns, their units, the sweep's metadata), read once per process: by its path
+and what ``stat`` says of it (a part is written once, under a name of its own, and never changed). The
+schema alone: a footer's row-group statistics would hold 300 kB a part."""
 
 
-def _footer(path: Path) -> tuple[Any, pa.Schema]:
-    """The part's Parquet footer and its Arrow schema, read from the file the first time they are asked for
-    (a store of 100,000 runs has 200 parts: compare and report would read each footer three times)."""
-    import pyarrow.parquet as pq
-
+def _key(path: Path) -> tuple[str, int, int, int]:
     st = path.stat()
-    key = (str(path), st.st_ino, st.st_size, st.st_mtime_ns)
-    found = _FOOTERS.get(key)
-    if found is None:
-        if len(_FOOTERS) >= 4096:  # a long-lived process that reads sweep after sweep
-            _FOOTERS.clear()
-        metadata = pq.read_metadata(path)
-        found = _FOOTERS[key] = (metadata, metadata.schema.to_arrow_schema())
-    return found
+    return str(path), st.st_ino, st.st_size, st.st_mtime_ns
+
+
+def _remember(key: tuple[str, int, int, int], schema: pa.Schema) -> pa.Schema:
+    if len(_SCHEMAS) >= 4096:  # a long-lived process that reads sweep after sweep
+        _SCHEMAS.clear()
+    _SCHEMAS[key] = schema
+    return schema
 
 
 def _schema(path: Path) -> pa.Schema:
-    return _footer(path)[1]
+    """The part's Arrow schema, from its footer the first time it is asked for (a store of 100,000 runs
+    has 200 parts, whose footers compare and report would otherwise read three times)."""
+    import pyarrow.parquet as pq
+
+    key = _key(path)
+    found = _SCHEMAS.get(key)
+    return found if found is not None else _remember(key, pq.read_schema(path))
 
 
 def _why(exc: BaseException) -> str:
@@ -349,8 +352,9 @@ def read_table(
     starts = tuple(prefixes)
     for path in parts(root):
         try:
-            metadata, schema = _footer(path)
-            with pq.ParquetFile(path, metadata=metadata) as part:  # the footer read once per process
+            key = _key(path)
+            with pq.ParquetFile(path) as part:  # its footer read once: the schema, then the columns asked for
+                schema = _remember(key, part.schema_arrow)
                 if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
                     found.append(DamagedPart(path, problem))
                     continue
