@@ -5,24 +5,30 @@ every indicator, drawn at random), then read as ``--resume`` reads it, compared 
 
 Run by ``make bench``; ``--runs N ...`` sets the sizes (default 10000 100000). For each size: the time to
 expand the sweep and write its manifest, to write the rows, to read the store's state (what --resume does
-first); the bytes on disk (the dataset, and per run what is beside it: the manifest, the sweep's own files);
-then ``spacectl compare`` and ``spacectl report`` of the store, each in a fresh process (numba never
-imported), with its wall time and peak memory (max RSS).
+first) and to plan every run, with the bytes per run the sweep's parent holds for the plan (traced); the
+bytes on disk (the dataset, and per run what is beside it: the manifest, the sweep's own files); then
+``spacectl compare`` and ``spacectl report`` of the store, each in a fresh process (numba never imported),
+with its wall time and peak memory (max RSS). The load average is printed first: the times are of a
+machine shared with whatever else runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
+import os
 import random
 import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 
 from spacectl.run.expand import load_sweep
+from spacectl.run.plan import plan_sweep
 from spacectl.sim.metrics import INDICATORS
-from spacectl.store.sweep import open_sweep, read_manifest, store_state
+from spacectl.store.sweep import StoreState, open_sweep, read_manifest, store_state
 from spacectl.store.sweep_table import RESULTS, TableWriter
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,6 +104,16 @@ def bench(folder: Path, runs: int) -> None:
     state = store_state(root, read_manifest(root))
     assert len(state.stored) == runs
     print(f"  read the store's state (--resume)      {time.perf_counter() - start:7.1f} s")
+    gc.collect()
+    tracemalloc.start()  # the bytes the plan holds, exactly (resident memory would count freed arenas)
+    start = time.perf_counter()
+    plan = plan_sweep(sweep, root, ["spacectl", "sweep"], StoreState())  # every run to make
+    gc.collect()
+    planned, _ = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(f"  plan every run                         {time.perf_counter() - start:7.1f} s")
+    print(f"  the plan held by the sweep's parent: {planned / len(plan.jobs):.0f} B/run")
+    del plan
     dataset, manifest = size(root / RESULTS), size(root / "sweep.json")
     beside = size(root) - dataset
     print(
@@ -117,6 +133,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--runs", type=int, nargs="+", default=[10_000, 100_000])
     args = parser.parse_args()
+    print("load average " + " ".join(f"{x:.2f}" for x in os.getloadavg()))
     for runs in args.runs:
         with tempfile.TemporaryDirectory() as tmp:
             bench(Path(tmp), runs)

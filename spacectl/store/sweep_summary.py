@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -31,6 +31,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CONTROLLER_COLUMNS",
+    "SUMMARY_COLUMNS",
     "SWEPT",
     "controller_table",
     "markdown",
@@ -42,6 +43,9 @@ __all__ = [
 CONTROLLER_COLUMNS = ("controller", "runs", "ok", "diverged", "failed", "missing", "corrupt", "median", "p25", "p75")
 CONTROLLER_COLUMNS += ("min", "max")
 """The columns of :func:`controller_table`, in the order the summaries show them."""
+SUMMARY_COLUMNS = ("diverged_at", "max_rms_error")
+"""The runs' columns the summary (``summary.md``, the table per controller) reads, besides the place, the
+axes, ``status`` and ``error``."""
 MARKDOWN_SAMPLES = 1000
 """The most samples ``summary.md`` lists one by one."""
 INDICATORS = ("rms_error", "rms_input", "peak_error", "final_error")
@@ -53,16 +57,21 @@ def summary_frame(
     root: str | os.PathLike[str],
     errors: Mapping[tuple[str, str], str] | None = None,
     columns: Iterable[str] | None = None,
+    *,
+    prefixes: Sequence[str] = (),
+    manifest: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
     """The sweep's table, from its manifest, its dataset (:mod:`spacectl.store.sweep_table`) and its run
     directories (a store written before the dataset, ``store: full``, ``--keep``); ``errors``: runs that
     failed just now; ``columns``: only these of the runs' columns (besides the place, the axes, ``status``
-    and ``error``), all when None. ``attrs``: ``axes``, ``name``, ``prismatic`` and ``damaged_parts`` (one
-    located line per part of the dataset that cannot be read: its runs show as missing)."""
+    and ``error``) and those that start with one of ``prefixes`` (``"rms_error."``: every DOF's), all when
+    None; ``manifest``: the store's, when the caller has read it (:func:`~spacectl.store.sweep.read_manifest`).
+    ``attrs``: ``axes``, ``name``, ``prismatic`` and ``damaged_parts`` (one located line per part of the
+    dataset that cannot be read: its runs show as missing)."""
     import pandas as pd
 
     root = Path(root)
-    man = read_manifest(root)
+    man = read_manifest(root) if manifest is None else manifest
     axes = [*man["grid"], *man["draws"]]
     controllers = list(man["controllers"])
     samples = man["samples"]
@@ -78,7 +87,7 @@ def summary_frame(
     frame = pd.DataFrame(skeleton)
     wanted = None if columns is None else ["error", *columns]
     damaged: list[DamagedPart] = []
-    rows = read_table(root, wanted, damaged=damaged, fingerprint=man["fingerprint"]).to_pandas()
+    rows = read_table(root, wanted, damaged=damaged, fingerprint=man["fingerprint"], prefixes=prefixes).to_pandas()
     rows = rows.drop(columns=[a for a in axes if a in rows])
     prismatic = set(sweep_table_prismatic(root))
     folders = []  # a run's folder, where there is one, says what it is (sound: the same numbers as its row)
@@ -93,7 +102,8 @@ def summary_frame(
         rows = rows[[k not in keys for k in zip(rows["sample"], rows["controller"], strict=True)]]
         rows = pd.concat([rows, found], ignore_index=True) if len(rows) else found
         if wanted is not None:
-            rows = rows[[c for c in rows.columns if c in {"sample", "controller", "status", *wanted}]]
+            kept = {"sample", "controller", "status", *wanted}
+            rows = rows[[c for c in rows.columns if c in kept or (prefixes and c.startswith(tuple(prefixes)))]]
     frame = frame.merge(rows, on=["sample", "controller"], how="left", sort=False) if len(rows) else frame
     for column in ("status", "error", "diverged_at", "max_rms_error"):
         if column not in frame:
@@ -218,11 +228,12 @@ def markdown(frame: pd.DataFrame) -> str:
 
 
 def write_summary(root: str | os.PathLike[str], errors: Mapping[tuple[str, str], str] | None = None) -> pd.DataFrame:
-    """Write ``summary.md`` in the sweep directory (atomically) and return the table; the runs' rows are the
-    dataset's (``results/``). A ``summary.parquet`` of a store written before the dataset is removed: it
-    would no longer hold the runs made since."""
+    """Write ``summary.md`` in the sweep directory (atomically) and return the table it is written from (the
+    runs' :data:`SUMMARY_COLUMNS` alone, whatever the number of runs); the runs' rows are the dataset's
+    (``results/``). A ``summary.parquet`` of a store written before the dataset is removed: it would no
+    longer hold the runs made since."""
     root = Path(root)
-    frame = summary_frame(root, errors)
+    frame = summary_frame(root, errors, SUMMARY_COLUMNS)
     (root / SUMMARY_PARQUET).unlink(missing_ok=True)
     write_text_atomic(root / SUMMARY_MARKDOWN, markdown(frame))
     return frame

@@ -182,7 +182,8 @@ def run_row(
 class TableWriter:
     """The parent's writer of a sweep's dataset: :meth:`add` a run as it finishes, :meth:`close` (or the
     ``with`` block's end, whatever ends it) writes what is gathered. ``every``/``seconds``: a part per so
-    many runs, or so many seconds."""
+    many runs, or so many seconds; ``values``: each sample's swept values by id, when the caller holds them
+    (else the manifest's, which the writer then keeps)."""
 
     def __init__(
         self,
@@ -191,11 +192,12 @@ class TableWriter:
         *,
         every: int | None = None,
         seconds: float | None = None,
+        values: Mapping[str, Mapping[str, Any]] | None = None,
     ) -> None:
         self.folder = Path(root) / RESULTS
         self.folder.mkdir(exist_ok=True)
         self.numeric = axis_kinds(manifest)
-        self.values = {s["id"]: s["values"] for s in manifest["samples"]}
+        self.values = {s["id"]: s["values"] for s in manifest["samples"]} if values is None else values
         self.meta = {"sweep": manifest["name"], "fingerprint": manifest["fingerprint"], "axes": list(self.numeric)}
         self.every = CHUNK_RUNS if every is None else every
         self.seconds = CHUNK_SECONDS if seconds is None else seconds
@@ -295,10 +297,32 @@ def parts(root: str | os.PathLike[str]) -> list[Path]:
     return sorted(p for p in folder.iterdir() if p.name.startswith(PART_PREFIX) and p.suffix == ".parquet")
 
 
+_SCHEMAS: dict[tuple[str, int, int, int], pa.Schema] = {}
+"""Each part's schema (its columns, their units, the sweep's metadata), read once per process: by its path
+and what ``stat`` says of it (a part is written once, under a name of its own, and never changed). The
+schema alone: a footer's row-group statistics would hold 300 kB a part."""
+
+
+def _key(path: Path) -> tuple[str, int, int, int]:
+    st = path.stat()
+    return str(path), st.st_ino, st.st_size, st.st_mtime_ns
+
+
+def _remember(key: tuple[str, int, int, int], schema: pa.Schema) -> pa.Schema:
+    if len(_SCHEMAS) >= 4096:  # a long-lived process that reads sweep after sweep
+        _SCHEMAS.clear()
+    _SCHEMAS[key] = schema
+    return schema
+
+
 def _schema(path: Path) -> pa.Schema:
+    """The part's Arrow schema, from its footer the first time it is asked for (a store of 100,000 runs
+    has 200 parts, whose footers compare and report would otherwise read three times)."""
     import pyarrow.parquet as pq
 
-    return pq.read_schema(path)
+    key = _key(path)
+    found = _SCHEMAS.get(key)
+    return found if found is not None else _remember(key, pq.read_schema(path))
 
 
 def _why(exc: BaseException) -> str:
@@ -312,25 +336,33 @@ def read_table(
     *,
     damaged: list[DamagedPart] | None = None,
     fingerprint: str | None = None,
+    prefixes: Sequence[str] = (),
 ) -> pa.Table:
-    """The dataset's rows (only ``columns``, besides ``sample``, ``controller`` and ``status``, when given),
-    one per run (see the module's docstring), every part's columns (a part without one: null). A part that
-    cannot be read, or (``fingerprint``: the manifest's) was written for another sweep, is added to
-    ``damaged`` when given (its rows left out), else raises :class:`DamagedTableError`."""
+    """The dataset's rows (only ``columns``, besides ``sample``, ``controller`` and ``status``, and those whose
+    name starts with one of ``prefixes``, when given), one per run (see the module's docstring), every part's
+    columns (a part without one: null). A part that cannot be read, or (``fingerprint``: the manifest's) was
+    written for another sweep, is added to ``damaged`` when given (its rows left out), else raises
+    :class:`DamagedTableError`."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     found: list[DamagedPart] = []
     tables = []
     wanted = None if columns is None else list(dict.fromkeys([*KEY, "status", *columns]))
+    starts = tuple(prefixes)
     for path in parts(root):
         try:
-            schema = _schema(path)
-            if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
-                found.append(DamagedPart(path, problem))
-                continue
-            names = [c for c in wanted if c in schema.names] if wanted is not None else None
-            table = pq.read_table(path, columns=names)
+            key = _key(path)
+            with pq.ParquetFile(path) as part:  # its footer read once: the schema, then the columns asked for
+                schema = _remember(key, part.schema_arrow)
+                if fingerprint is not None and (problem := _foreign(schema, fingerprint)) is not None:
+                    found.append(DamagedPart(path, problem))
+                    continue
+                names = None
+                if wanted is not None:
+                    names = [c for c in wanted if c in schema.names]
+                    names += [c for c in schema.names if starts and c.startswith(starts) and c not in names]
+                table = part.read(columns=names)
         except (OSError, pa.ArrowException, ValueError) as exc:
             found.append(DamagedPart(path, _why(exc)))
             continue
