@@ -22,10 +22,12 @@ from __future__ import annotations
 import numpy as np
 
 from .kinematics import base_twist, body_coms, frames, velocities
-from .spatial import add, at, cross, dot, jit, matvec_at, put, scale, sub
+from .planar_dynamics import planar_terms
+from .spatial import add, at, cross, dot, inlined, jit, matvec_at, put, scale, sub
 from .tree import BASE_DOF, NOT_POSITIVE_DEFINITE, PLANAR, PLANAR_BASE_DOF, PRISMATIC, Data, ModelRef, full_column
 
 __all__ = [
+    "accelerations_into",
     "base_wrench_into",
     "bias_forces",
     "body_state",
@@ -226,26 +228,37 @@ def rnea_bias(model: ModelRef, data: Data, v: np.ndarray) -> np.ndarray:
 
 @jit
 def mass_matrix(model: ModelRef, data: Data, q: np.ndarray) -> np.ndarray:
-    """The inertia matrix H(q) of Eqs. 6-9 by the CRBA (data.H)."""
+    """The inertia matrix H(q) of Eqs. 6-9 by the CRBA (data.H); a planar robot's in planar algebra
+    where its frames keep the plane (:mod:`.planar_dynamics`: the same numbers)."""
+    if model.plane_aligned:
+        planar_terms(model, data, q, q, False)
+        return data.H
     body_state(model, data, q)
     return crba(model, data)
 
 
 @jit
 def bias_forces(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C(q, v) = f_NE(q'' = 0), Eqs. 10-23, by the RNEA (data.C)."""
+    """C(q, v) = f_NE(q'' = 0), Eqs. 10-23, by the RNEA (data.C); a planar robot's in planar algebra."""
+    if model.plane_aligned:
+        planar_terms(model, data, q, v, True)
+        return data.C
     body_state(model, data, q)
     return rnea_bias(model, data, v)
 
 
 @jit
 def mass_matrix_and_bias(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample."""
+    """(H, C) at (q, v) from one pass of the kinematics: what a model-based controller needs each sample; a
+    planar robot's in planar algebra (:mod:`.planar_dynamics`, the same numbers)."""
+    if model.plane_aligned:
+        planar_terms(model, data, q, v, True)
+        return data.H, data.C
     body_state(model, data, q)
     return crba(model, data), rnea_bias(model, data, v)
 
 
-@jit
+@inlined
 def cholesky_solve_into(A: np.ndarray, b: np.ndarray, L: np.ndarray, x: np.ndarray) -> bool:
     """x = A^-1 b for a symmetric positive-definite A, the Cholesky factor L and the solution x in given
     arrays. False, and x NaN, if A is not positive definite (a pivot not positive); True otherwise."""
@@ -284,15 +297,28 @@ def forward_dynamics(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray, 
     """q'' = H^-1 (F - C), Eq. 4 solved for the acceleration (F already net of any f_D, Eq. 28): data.ddq.
 
     If H is not positive definite, ddq is NaN and data.status[0] is set to NOT_POSITIVE_DEFINITE (it stays
-    set until the caller clears it)."""
-    body_state(model, data, q)
-    H = crba(model, data)
-    C = rnea_bias(model, data, v)
+    set until the caller clears it). A planar robot whose frames keep the plane in planar algebra
+    (:mod:`.planar_dynamics`: the same numbers)."""
+    if model.plane_aligned:
+        planar_terms(model, data, q, v, True)
+        H, C = data.H, data.C
+    else:
+        body_state(model, data, q)
+        H, C = crba(model, data), rnea_bias(model, data, v)
+    return accelerations_into(H, C, F, data.L, data.ddq, data.status)
+
+
+@inlined
+def accelerations_into(
+    H: np.ndarray, C: np.ndarray, F: np.ndarray, L: np.ndarray, ddq: np.ndarray, status: np.ndarray
+) -> np.ndarray:
+    """ddq = H^-1 (F - C), C overwritten by F - C and L by H's Cholesky factor; status[0] set to
+    NOT_POSITIVE_DEFINITE (ddq NaN) if H has none."""
     for i in range(C.shape[0]):
         C[i] = F[i] - C[i]
-    if not cholesky_solve_into(H, C, data.L, data.ddq):
-        data.status[0] = NOT_POSITIVE_DEFINITE
-    return data.ddq
+    if not cholesky_solve_into(H, C, L, ddq):
+        status[0] = NOT_POSITIVE_DEFINITE
+    return ddq
 
 
 @jit
@@ -323,9 +349,10 @@ def kinetic_energy(model: ModelRef, data: Data, q: np.ndarray, v: np.ndarray) ->
     return T
 
 
-@jit
-def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray) -> None:
-    """The rate of [P, L] caused by the base part of a generalised force F, [f, r_0 x f + n], into out.
+@inlined
+def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray, row: int) -> None:
+    """The rate of [P, L] caused by the base part of a generalised force F, [f, r_0 x f + n], into row ``row``
+    of the matrix out.
 
     Joint torques are internal to the robot and change no momentum.
     """
@@ -339,5 +366,5 @@ def base_wrench_into(kind: int, q: np.ndarray, F: np.ndarray, out: np.ndarray) -
         r0 = (q[0], q[1], q[2])
     m = add(cross(r0, f), n)
     for a in range(3):
-        out[a] = f[a]
-        out[3 + a] = m[a]
+        out[row, a] = f[a]
+        out[row, 3 + a] = m[a]

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .spatial import add, at, cross, jit, matvec_at, put, quat_to_rot, rot_mul_T, rotation_vector, scale, sub
+from .spatial import add, at, cross, inlined, jit, matvec_at, put, quat_to_rot, rot_mul_T, rotation_vector, scale, sub
 from .tree import (
     BASE_DOF,
     PLANAR,
@@ -43,19 +43,19 @@ __all__ = [
 ]
 
 
-@jit
+@inlined
 def n_base_q(kind: int) -> int:
     """The base's configuration coordinates in q."""
     return PLANAR_BASE_NQ if kind == PLANAR else SPATIAL_BASE_NQ
 
 
-@jit
+@inlined
 def n_base_v(kind: int) -> int:
     """The base's velocity coordinates in the robot's own velocity."""
     return PLANAR_BASE_DOF if kind == PLANAR else BASE_DOF
 
 
-@jit
+@inlined
 def base_pose(kind: int, q: np.ndarray, R0: np.ndarray, r0: np.ndarray) -> None:
     """Write the base rotation R_0 and CoM position r_0 of configuration q into R0 and r0."""
     if kind == PLANAR:
@@ -258,31 +258,32 @@ def body_jacobians(model: ModelRef, data: Data, q: np.ndarray):
 def configuration_rate(kind: int, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """dq/dt of the configuration from the velocity: the identity for a planar base; for a spatial one
     r_0' = v_0 and quat' = 1/2 [omega_0, 0] (x) quat, omega_0 in the inertial frame."""
-    qd = np.empty(q.shape[0])
-    configuration_rate_into(kind, q, v, qd)
-    return qd
+    qd = np.empty((1, q.shape[0]))
+    configuration_rate_into(kind, q, v, qd, 0)
+    return qd[0]
 
 
-@jit
-def configuration_rate_into(kind: int, q: np.ndarray, v: np.ndarray, qd: np.ndarray) -> None:
-    """:func:`configuration_rate` writing into qd."""
+@inlined
+def configuration_rate_into(kind: int, q: np.ndarray, v: np.ndarray, qd: np.ndarray, row: int) -> None:
+    """:func:`configuration_rate` into row ``row`` of the matrix qd (a row given, not a row view: in a compiled
+    loop a view takes and drops a reference count)."""
     if kind == PLANAR:
         for i in range(v.shape[0]):
-            qd[i] = v[i]
+            qd[row, i] = v[i]
         return
     for i in range(3):
-        qd[i] = v[i]
+        qd[row, i] = v[i]
     x, y, z, w = q[3], q[4], q[5], q[6]
     wx, wy, wz = v[3], v[4], v[5]
-    qd[3] = 0.5 * (wx * w + wy * z - wz * y)
-    qd[4] = 0.5 * (-wx * z + wy * w + wz * x)
-    qd[5] = 0.5 * (wx * y - wy * x + wz * w)
-    qd[6] = 0.5 * (-wx * x - wy * y - wz * z)
+    qd[row, 3] = 0.5 * (wx * w + wy * z - wz * y)
+    qd[row, 4] = 0.5 * (-wx * z + wy * w + wz * x)
+    qd[row, 5] = 0.5 * (wx * y - wy * x + wz * w)
+    qd[row, 6] = 0.5 * (-wx * x - wy * y - wz * z)
     for i in range(6, v.shape[0]):
-        qd[i + 1] = v[i]
+        qd[row, i + 1] = v[i]
 
 
-@jit
+@inlined
 def normalize_configuration(kind: int, q: np.ndarray) -> None:
     """Project a spatial base quaternion back to unit length (in place) after an integration step."""
     if kind != PLANAR:

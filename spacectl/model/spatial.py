@@ -24,6 +24,7 @@ __all__ = [
     "copy_into",
     "cross",
     "dot",
+    "inlined",
     "matvec",
     "matvec_at",
     "matvec_n",
@@ -39,6 +40,9 @@ __all__ = [
 ]
 
 jit = njit(cache=True, nogil=True)
+inlined = njit(cache=True, nogil=True, inline="always")
+"""A kernel compiled into each caller (numba's own inlining): no call, so none of the reference counts that a
+call between compiled functions takes of each array and structure it passes (tens of ns per call)."""
 
 
 @jit

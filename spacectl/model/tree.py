@@ -41,6 +41,7 @@ __all__ = [
     "make_workspace",
     "model_ref",
     "pack",
+    "plane_aligned",
     "velocity_index",
 ]
 
@@ -123,10 +124,11 @@ class ModelRef(structref.StructRefProxy):
     kernel to another, which cost 13 % of a forward dynamics; read the fields from the Model in Python."""
 
 
-structref.define_proxy(ModelRef, ModelRefType, list(Model._fields))
+structref.define_proxy(ModelRef, ModelRefType, [*Model._fields, "plane_aligned"])
 MODEL_REF_TYPE = ModelRefType(
     [("kind", nbtypes.int64)]
     + [(name, nbtypes.Array(dtype, ndim, "C")) for name, (dtype, ndim) in _MODEL_ARRAYS.items()]
+    + [("plane_aligned", nbtypes.boolean)]
 )
 
 
@@ -138,10 +140,11 @@ def full_column(b: int) -> int:
 
 @jit
 def _new_model_ref(
-    kind, parent, R_fix, p_fix, joint_type, axis, mass, com, inertia, tip_body, tip_R, tip_p, v_index
+    kind, parent, R_fix, p_fix, joint_type, axis, mass, com, inertia, tip_body, tip_R, tip_p, v_index, aligned
 ) -> ModelRef:
     """A ModelRef holding the given arrays (compiled and cached, as :func:`_new_data`)."""
     m = structref.new(MODEL_REF_TYPE)
+    m.plane_aligned = aligned
     m.kind, m.parent, m.R_fix, m.p_fix, m.mass, m.com = kind, parent, R_fix, p_fix, mass, com
     m.joint_type, m.axis = joint_type, axis
     m.inertia, m.tip_body, m.tip_R, m.tip_p, m.v_index = inertia, tip_body, tip_R, tip_p, v_index
@@ -149,8 +152,21 @@ def _new_model_ref(
 
 
 def model_ref(model: Model) -> ModelRef:
-    """The kernels' handle on ``model`` (its arrays shared, not copied)."""
-    return _new_model_ref(*model)
+    """The kernels' handle on ``model`` (its arrays shared, not copied), with :func:`plane_aligned` of it."""
+    return _new_model_ref(*model, plane_aligned(model))
+
+
+def plane_aligned(model: Model) -> bool:
+    """Whether ``model`` is planar with every frame keeping the plane's axes: each fixed rotation about z only
+    (R_fix = [[P, 0], [0, +-1]]), each revolute axis (0, 0, 1) and each prismatic axis in the plane, in its
+    body's frame. Such a robot's kernels run in planar algebra (:mod:`spacectl.model.planar_dynamics`)."""
+    if model.kind != PLANAR:
+        return False
+    R, axis, links = model.R_fix[1:], model.axis[1:], slice(1, None)
+    out_of_plane = np.concatenate([R[:, 0:2, 2], R[:, 2, 0:2]], axis=1)
+    revolute = model.joint_type[links] != PRISMATIC
+    along_z = (axis[:, 0] == 0.0) & (axis[:, 1] == 0.0) & (axis[:, 2] == 1.0)
+    return bool(np.all(out_of_plane == 0.0) and np.all(np.where(revolute, along_z, axis[:, 2] == 0.0)))
 
 
 DATA_FIELDS = (

@@ -176,19 +176,19 @@ def _rk4_step_batch(
             plant, data, terms_i, noise_i, values_i = plants[i], datas[i], terms[i], noise[i], values[i]
             if stage == 0:
                 signals_into(terms_i, noise_i, t, values_i)
-                stage_input_into(plant, data, terms_i, values_i, qk[i], vk[i], F_hold[i], data.k_q[0])
+                stage_input_into(plant, data, terms_i, values_i, qk[i], vk[i], F_hold[i], data.k_q, 0)
             else:
                 c = rk4_stage_state_into(data, stage, dt, qk[i], vk[i])
                 if stage != 2:  # stage 3 is at stage 2's time: the same signals
                     signals_into(terms_i, noise_i, t + c, values_i)
-                stage_input_into(plant, data, terms_i, values_i, data.q_s, data.v_s, F_hold[i], data.k_q[stage])
+                stage_input_into(plant, data, terms_i, values_i, data.q_s, data.v_s, F_hold[i], data.k_q, stage)
         plant_dynamics(plants, datas, qk, vk, going, stage, batch)
         for i in range(n):
             if not going[i]:
                 continue
             data = datas[i]
             q = qk[i] if stage == 0 else data.q_s
-            stage_output_into(plants[i].kind, q, data.ddq, data.F_net, data.k_v[stage], data.k_p[stage])
+            stage_output_into(plants[i].kind, q, data.ddq, data.F_net, data.k_v, data.k_p, stage)
     for i in range(n):
         if going[i]:
             rk4_combine_into(plants[i].kind, datas[i], dt, qk[i], vk[i], impulse[i])

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..model.kinematics import base_pose, n_base_v
-from ..model.spatial import jit
+from ..model.spatial import inlined, jit
 from ..model.tree import PLANAR
 
 __all__ = ["CONSTANT", "NOISE", "SINE", "STEP", "TERM_COLS", "apply_into", "evaluate", "no_disturbance", "signals_into"]
@@ -44,7 +44,7 @@ def link_shared_signals(terms: np.ndarray) -> np.ndarray:
     return out
 
 
-@jit
+@inlined
 def _signal(terms: np.ndarray, i: int, noise: np.ndarray, t: float) -> float:
     """The signal of term row i at time t (the table indexed in place: a row view per term costs more than
     its sine)."""
@@ -68,7 +68,7 @@ def evaluate(kind: int, terms: np.ndarray, noise: np.ndarray, t: float, q: np.nd
     return f
 
 
-@jit
+@inlined
 def signals_into(terms: np.ndarray, noise: np.ndarray, t: float, values: np.ndarray) -> None:
     """Each term's signal at time t into values (a signal shared by several rows evaluated once): the
     part of f_D that depends on t alone, so that RK4's two mid-step stages evaluate it once."""
@@ -77,7 +77,7 @@ def signals_into(terms: np.ndarray, noise: np.ndarray, t: float, values: np.ndar
         values[i] = values[same] if 0 <= same < i else _signal(terms, i, noise, t)
 
 
-@jit
+@inlined
 def apply_into(
     kind: int, terms: np.ndarray, values: np.ndarray, q: np.ndarray, f: np.ndarray, wb: np.ndarray,
     R0: np.ndarray, r0: np.ndarray,

@@ -11,9 +11,10 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..model.dynamics import base_wrench_into, forward_dynamics
+from ..model.dynamics import accelerations_into, base_wrench_into, forward_dynamics
 from ..model.kinematics import configuration_rate_into, normalize_configuration
-from ..model.spatial import jit
+from ..model.planar_dynamics import planar_terms_into
+from ..model.spatial import inlined, jit
 from ..model.tree import Data, ModelRef, make_data
 from . import disturbances
 
@@ -21,6 +22,7 @@ if TYPE_CHECKING:
     from ..model.robot import Robot
 
 __all__ = [
+    "planar_rk4_step_into",
     "reference_solution",
     "rk4_combine_into",
     "rk4_stage_state_into",
@@ -39,43 +41,39 @@ def state_rate(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # fmt: skip
     """(q', v', [P, L]') with v' = H^-1 (F - f_D(t, q) - C) and the momentum rate of the base wrench."""
     nv = v.shape[0]
-    dq, dv, dp, values = np.empty(q.shape[0]), np.empty(nv), np.empty(6), np.empty(terms.shape[0])
+    dq, dv, dp, values = np.empty((1, q.shape[0])), np.empty((1, nv)), np.empty((1, 6)), np.empty(terms.shape[0])
     disturbances.signals_into(terms, noise, t, values)
-    state_rate_into(model, data, terms, values, q, v, F, dq, dv, dp)
-    return dq, dv, dp
+    stage_input_into(model, data, terms, values, q, v, F, dq, 0)
+    stage_output_into(model.kind, q, forward_dynamics(model, data, q, v, data.F_net), data.F_net, dv, dp, 0)
+    return dq[0], dv[0], dp[0]
 
 
-@jit
-def state_rate_into(
-    model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
-    dq: np.ndarray, dv: np.ndarray, dp: np.ndarray,
-) -> None:  # fmt: skip
-    """:func:`state_rate` writing into dq, dv and dp, the disturbance's signals at the stage's time given
-    (``values``, :func:`spacectl.sim.disturbances.signals_into`); data.F_net receives F - f_D(t, q)."""
-    stage_input_into(model, data, terms, values, q, v, F, dq)
-    stage_output_into(model.kind, q, forward_dynamics(model, data, q, v, data.F_net), data.F_net, dv, dp)
-
-
-@jit
+@inlined
 def stage_input_into(
     model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
-    dq: np.ndarray,
+    kq: np.ndarray, s: int,
 ) -> None:  # fmt: skip
-    """What a stage computes before the plant's forward dynamics: data.F_net = F - f_D(t, q) (Eq. 42) and the
-    configuration rate q' into dq."""
-    kind, F_net = model.kind, data.F_net
-    disturbances.apply_into(kind, terms, values, q, F_net, data.w_B, data.R_B, data.r_B)
+    """What stage s computes before the plant's forward dynamics: data.F_net = F - f_D(t, q) (Eq. 42) and the
+    configuration rate q' into row s of kq (:func:`_stage_input` on data's scratch)."""
+    _stage_input(model.kind, terms, values, q, v, F, data.F_net, data.w_B, data.R_B, data.r_B, kq, s)
+
+
+@inlined
+def _stage_input(kind: int, terms, values, q, v, F, F_net, w_B, R_B, r_B, kq, s: int) -> None:
+    """:func:`stage_input_into` on the arrays (F_net receiving F - f_D; w_B, R_B, r_B scratch)."""
+    disturbances.apply_into(kind, terms, values, q, F_net, w_B, R_B, r_B)
     for i in range(F_net.shape[0]):
         F_net[i] = F[i] - F_net[i]
-    configuration_rate_into(kind, q, v, dq)
+    configuration_rate_into(kind, q, v, kq, s)
 
 
-@jit
-def stage_output_into(kind: int, q: np.ndarray, ddq: np.ndarray, F_net: np.ndarray, dv: np.ndarray, dp: np.ndarray):
-    """What a stage computes after the forward dynamics: v' = ddq into dv, the base wrench's momentum rate into dp."""
-    for i in range(dv.shape[0]):
-        dv[i] = ddq[i]
-    base_wrench_into(kind, q, F_net, dp)
+@inlined
+def stage_output_into(kind: int, q, ddq, F_net, kv: np.ndarray, kp: np.ndarray, s: int) -> None:
+    """What stage s computes after the forward dynamics: v' = ddq into row s of kv, the base wrench's momentum
+    rate into row s of kp."""
+    for i in range(ddq.shape[0]):
+        kv[s, i] = ddq[i]
+    base_wrench_into(kind, q, F_net, kp, s)
 
 
 @jit
@@ -99,23 +97,72 @@ def rk4_step_into(
     q: np.ndarray, v: np.ndarray, F: np.ndarray, impulse: np.ndarray,
 ) -> None:  # fmt: skip
     """:func:`rk4_step` in place, allocating nothing: (q, v) advanced to t + dt, the step's momentum impulse
-    added to ``impulse``; the stages in data's scratch, ``values`` (one per disturbance term) too."""
-    kq, kv, kp = data.k_q, data.k_v, data.k_p  # the stage rates k1 .. k4
+    added to ``impulse``; the stages in data's scratch, ``values`` (one per disturbance term) too. A planar
+    robot whose frames keep the plane (``model.plane_aligned``): :func:`planar_rk4_step_into`."""
+    if model.plane_aligned:
+        planar_rk4_step_into(model, data, terms, noise, values, t, dt, q, v, F, impulse)
+        return
+    kind, kq, kv, kp, qs, vs, F_net = model.kind, data.k_q, data.k_v, data.k_p, data.q_s, data.v_s, data.F_net
+    w_B, R_B, r_B = data.w_B, data.R_B, data.r_B
     disturbances.signals_into(terms, noise, t, values)
-    state_rate_into(model, data, terms, values, q, v, F, kq[0], kv[0], kp[0])
-    for s in range(1, 4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
-        c = rk4_stage_state_into(data, s, dt, q, v)
-        if s != 2:  # stage 3 is at stage 2's time: the same signals
-            disturbances.signals_into(terms, noise, t + c, values)
-        state_rate_into(model, data, terms, values, data.q_s, data.v_s, F, kq[s], kv[s], kp[s])
-    rk4_combine_into(model.kind, data, dt, q, v, impulse)
+    for s in range(4):  # stages 2 and 3 at t + dt/2 from k1 and k2, stage 4 at t + dt from k3
+        qx, vx = q, v
+        if s > 0:
+            c = _stage_state(kq, kv, qs, vs, s, dt, q, v)
+            qx, vx = qs, vs
+            if s != 2:  # stage 3 is at stage 2's time: the same signals
+                disturbances.signals_into(terms, noise, t + c, values)
+        _stage_input(kind, terms, values, qx, vx, F, F_net, w_B, R_B, r_B, kq, s)
+        stage_output_into(kind, qx, forward_dynamics(model, data, qx, vx, F_net), F_net, kv, kp, s)
+    _combine(kind, kq, kv, kp, dt, q, v, impulse)
 
 
 @jit
+def planar_rk4_step_into(
+    model: ModelRef, data: Data, terms: np.ndarray, noise: np.ndarray, values: np.ndarray, t: float, dt: float,
+    q: np.ndarray, v: np.ndarray, F: np.ndarray, impulse: np.ndarray,
+) -> None:  # fmt: skip
+    """:func:`rk4_step_into` of a planar robot whose frames keep the plane: its forward dynamics in planar
+    algebra (:func:`~spacectl.model.planar_dynamics.planar_terms_into`), the same numbers as the 6-vector
+    kernels' step in two thirds of its time. Each array of model and data is read once for the four stages,
+    and rows are passed by index, not as views: in compiled code each array read from a structure, passed
+    to a function or sliced takes and drops a reference count (tens of ns)."""
+    m, d = model, data
+    kind, parent, R_fix, p_fix, joint_type, axis, mass, com, inertia = (
+        m.kind, m.parent, m.R_fix, m.p_fix, m.joint_type, m.axis, m.mass, m.com, m.inertia,
+    )  # fmt: skip
+    R, o, r, z, Ih, IO, S, Icm, Ich, IcO, V, A, f, H, C = (
+        d.R, d.o, d.r, d.axis_w, d.I_h, d.I_O, d.S, d.Ic_m, d.Ic_h, d.Ic_O, d.V, d.A, d.f, d.H, d.C,
+    )  # fmt: skip
+    kq, kv, kp, qs, vs, F_net, w_B, R_B, r_B = d.k_q, d.k_v, d.k_p, d.q_s, d.v_s, d.F_net, d.w_B, d.R_B, d.r_B
+    L, ddq, status = d.L, d.ddq, d.status
+    disturbances.signals_into(terms, noise, t, values)
+    for s in range(4):  # as rk4_step_into's
+        qx, vx = q, v
+        if s > 0:
+            c = _stage_state(kq, kv, qs, vs, s, dt, q, v)
+            qx, vx = qs, vs
+            if s != 2:
+                disturbances.signals_into(terms, noise, t + c, values)
+        _stage_input(kind, terms, values, qx, vx, F, F_net, w_B, R_B, r_B, kq, s)
+        planar_terms_into(
+            parent, R_fix, p_fix, joint_type, axis, mass, com, inertia, R, o, r, z, Ih, IO, S, Icm, Ich, IcO, V, A, f,
+            H, C, qx, vx, True,
+        )  # fmt: skip
+        stage_output_into(kind, qx, accelerations_into(H, C, F_net, L, ddq, status), F_net, kv, kp, s)
+    _combine(kind, kq, kv, kp, dt, q, v, impulse)
+
+
+@inlined
 def rk4_stage_state_into(data: Data, s: int, dt: float, q: np.ndarray, v: np.ndarray) -> float:
     """Stage s's state (s = 1, 2, 3) into data.q_s, data.v_s from stage s - 1's rates; returns its time offset c
     (dt/2 for stages 2 and 3, dt for stage 4)."""
-    kq, kv, qs, vs = data.k_q, data.k_v, data.q_s, data.v_s
+    return _stage_state(data.k_q, data.k_v, data.q_s, data.v_s, s, dt, q, v)
+
+
+@inlined
+def _stage_state(kq, kv, qs, vs, s: int, dt: float, q, v) -> float:
+    """:func:`rk4_stage_state_into` on the arrays."""
     c = 0.5 * dt if s < 3 else dt
     for i in range(q.shape[0]):
         qs[i] = q[i] + c * kq[s - 1, i]
@@ -124,11 +171,16 @@ def rk4_stage_state_into(data: Data, s: int, dt: float, q: np.ndarray, v: np.nda
     return c
 
 
-@jit
+@inlined
 def rk4_combine_into(kind: int, data: Data, dt: float, q: np.ndarray, v: np.ndarray, impulse: np.ndarray) -> None:
     """The RK4 combination of the four stage rates in data: (q, v) advanced by dt (the quaternion normalised),
     the step's momentum impulse added to ``impulse``."""
-    kq, kv, kp = data.k_q, data.k_v, data.k_p
+    _combine(kind, data.k_q, data.k_v, data.k_p, dt, q, v, impulse)
+
+
+@inlined
+def _combine(kind: int, kq, kv, kp, dt: float, q, v, impulse) -> None:
+    """:func:`rk4_combine_into` on the arrays."""
     w = dt / 6.0
     for i in range(q.shape[0]):
         q[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])

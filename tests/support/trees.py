@@ -72,3 +72,42 @@ def gripper(kind: str = "spatial") -> RobotDescription:
         ArmDescription("other", np.eye(4), serial, np.eye(4)),
     )
     return RobotDescription("gripper", kind, Inertial(100.0, np.zeros(3), np.diag([10.0, 12.0, 14.0])), arms)
+
+
+def random_planar_tree(rng: np.random.Generator, arms: int = 2, links: int = 5) -> RobotDescription:
+    """A planar robot whose frames keep the plane (``spacectl.model.tree.plane_aligned``): random branched arms,
+    every placement a rotation about z (half of them composed with a half turn about x, which flips the
+    joint's z) and an offset with a height, revolute joints about their z, a third prismatic along an axis in
+    the plane, bodies with full inertia tensors and CoMs off the plane."""
+
+    def placement(reach: float) -> np.ndarray:
+        T = np.eye(4)
+        T[:3, :3] = rot_rpy(np.pi if rng.uniform() < 0.5 else 0.0, 0.0, rng.uniform(-np.pi, np.pi))
+        T[:3, :3][np.abs(T[:3, :3]) < 1e-15] = 0.0  # rot_rpy's cos(pi) terms: exact zeros off the plane
+        T[:3, 3] = rng.uniform(-reach, reach, 3)
+        return T
+
+    out = []
+    for a in range(arms):
+        parents = [-1] + [int(rng.integers(-1, i)) for i in range(1, links)]
+        arm_links = []
+        for i, p in enumerate(parents):
+            prismatic = rng.uniform() < 1 / 3
+            axis = np.array([*rng.normal(size=2), 0.0]) if prismatic else np.array([0.0, 0.0, 1.0])
+            joint = "prismatic" if prismatic else "revolute"
+            arm_links.append(
+                LinkDescription(
+                    placement(0.5), random_inertial(rng), joint, axis / np.linalg.norm(axis), parent=p,
+                    name=f"a{a}_{joint[0]}{i}",
+                )
+            )  # fmt: skip
+        leaves = [i for i in range(links) if i not in parents]
+        tips = tuple(TipDescription(f"a{a}_tip{i}", i, placement(0.3)) for i in leaves)
+        out.append(ArmDescription(f"arm{a}", placement(1.0), tuple(arm_links), tips))
+    base = random_inertial(rng)
+    return RobotDescription(
+        "random_planar_tree",
+        "planar",
+        Inertial(rng.uniform(50.0, 200.0), np.zeros(3), base.inertia * 100.0),
+        tuple(out),
+    )
