@@ -48,13 +48,14 @@ def state_rate(
     return dq[0], dv[0], dp[0]
 
 
-@inlined
+@jit
 def stage_input_into(
     model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
     kq: np.ndarray, s: int,
 ) -> None:  # fmt: skip
     """What stage s computes before the plant's forward dynamics: data.F_net = F - f_D(t, q) (Eq. 42) and the
-    configuration rate q' into row s of kq (:func:`_stage_input` on data's scratch)."""
+    configuration rate q' into row s of kq (:func:`_stage_input` on data's scratch). Compiled on its own, for
+    the batched loop: a call, where the integrator's own steps compile the stage into themselves."""
     _stage_input(model.kind, terms, values, q, v, F, data.F_net, data.w_B, data.R_B, data.r_B, kq, s)
 
 
@@ -67,10 +68,16 @@ def _stage_input(kind: int, terms, values, q, v, F, F_net, w_B, R_B, r_B, kq, s:
     configuration_rate_into(kind, q, v, kq, s)
 
 
-@inlined
+@jit
 def stage_output_into(kind: int, q, ddq, F_net, kv: np.ndarray, kp: np.ndarray, s: int) -> None:
     """What stage s computes after the forward dynamics: v' = ddq into row s of kv, the base wrench's momentum
-    rate into row s of kp."""
+    rate into row s of kp (:func:`_stage_output`, compiled on its own as :func:`stage_input_into`)."""
+    _stage_output(kind, q, ddq, F_net, kv, kp, s)
+
+
+@inlined
+def _stage_output(kind: int, q, ddq, F_net, kv: np.ndarray, kp: np.ndarray, s: int) -> None:
+    """:func:`stage_output_into`, compiled into the integrator's steps."""
     for i in range(ddq.shape[0]):
         kv[s, i] = ddq[i]
     base_wrench_into(kind, q, F_net, kp, s)
@@ -113,7 +120,7 @@ def rk4_step_into(
             if s != 2:  # stage 3 is at stage 2's time: the same signals
                 disturbances.signals_into(terms, noise, t + c, values)
         _stage_input(kind, terms, values, qx, vx, F, F_net, w_B, R_B, r_B, kq, s)
-        stage_output_into(kind, qx, forward_dynamics(model, data, qx, vx, F_net), F_net, kv, kp, s)
+        _stage_output(kind, qx, forward_dynamics(model, data, qx, vx, F_net), F_net, kv, kp, s)
     _combine(kind, kq, kv, kp, dt, q, v, impulse)
 
 
@@ -149,11 +156,11 @@ def planar_rk4_step_into(
             parent, R_fix, p_fix, joint_type, axis, mass, com, inertia, R, o, r, z, Ih, IO, S, Icm, Ich, IcO, V, A, f,
             H, C, qx, vx, True,
         )  # fmt: skip
-        stage_output_into(kind, qx, accelerations_into(H, C, F_net, L, ddq, status), F_net, kv, kp, s)
+        _stage_output(kind, qx, accelerations_into(H, C, F_net, L, ddq, status), F_net, kv, kp, s)
     _combine(kind, kq, kv, kp, dt, q, v, impulse)
 
 
-@inlined
+@jit
 def rk4_stage_state_into(data: Data, s: int, dt: float, q: np.ndarray, v: np.ndarray) -> float:
     """Stage s's state (s = 1, 2, 3) into data.q_s, data.v_s from stage s - 1's rates; returns its time offset c
     (dt/2 for stages 2 and 3, dt for stage 4)."""
@@ -171,7 +178,7 @@ def _stage_state(kq, kv, qs, vs, s: int, dt: float, q, v) -> float:
     return c
 
 
-@inlined
+@jit
 def rk4_combine_into(kind: int, data: Data, dt: float, q: np.ndarray, v: np.ndarray, impulse: np.ndarray) -> None:
     """The RK4 combination of the four stage rates in data: (q, v) advanced by dt (the quaternion normalised),
     the step's momentum impulse added to ``impulse``."""
