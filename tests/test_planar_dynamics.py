@@ -28,11 +28,11 @@ PLANAR_ROBOTS = {
 
 def six_vector(robot: Robot):
     """The robot's ModelRef with the planar kernels switched off: the 6-vector kernels' answer."""
-    return _new_model_ref(*robot.model, False)
+    return _new_model_ref(*robot.model._replace(plane_aligned=False))
 
 
 def test_which_robots_take_the_planar_kernels():
-    assert all(plane_aligned(r.model) for r in PLANAR_ROBOTS.values())
+    assert all(plane_aligned(r.model) and r.model.plane_aligned for r in PLANAR_ROBOTS.values())
     assert not plane_aligned(load_robot(ROBOTS / "spatial_three_arm.yaml").model)
     tilted = Robot(random_tree(np.random.default_rng(2), kind="planar", arms=2, links=4))  # axes in any direction
     assert not plane_aligned(tilted.model)

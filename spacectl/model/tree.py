@@ -82,6 +82,7 @@ class Model(NamedTuple):
     tip_R: np.ndarray  # noqa: N815  (N, 3, 3): end-effector frame in that body's frame
     tip_p: np.ndarray  # (N, 3)
     v_index: np.ndarray  # (nv,) int64: the robot's velocity coordinates in [v_0 (3), omega_0 (3), dtheta]
+    plane_aligned: bool = False  # planar with frames keeping the plane (:func:`plane_aligned`, set by pack)
 
     @property
     def n_bodies(self) -> int:
@@ -107,7 +108,7 @@ _MODEL_ARRAYS = {"parent": (nbtypes.int64, 1), "R_fix": (nbtypes.float64, 3), "p
                  "mass": (nbtypes.float64, 1), "com": (nbtypes.float64, 2), "inertia": (nbtypes.float64, 3),
                  "tip_body": (nbtypes.int64, 1), "tip_R": (nbtypes.float64, 3), "tip_p": (nbtypes.float64, 2),
                  "v_index": (nbtypes.int64, 1)}  # fmt: skip
-assert tuple(_MODEL_ARRAYS) == Model._fields[1:]
+assert tuple(_MODEL_ARRAYS) == Model._fields[1:-1]
 
 
 @structref.register
@@ -124,7 +125,7 @@ class ModelRef(structref.StructRefProxy):
     kernel to another, which cost 13 % of a forward dynamics; read the fields from the Model in Python."""
 
 
-structref.define_proxy(ModelRef, ModelRefType, [*Model._fields, "plane_aligned"])
+structref.define_proxy(ModelRef, ModelRefType, list(Model._fields))
 MODEL_REF_TYPE = ModelRefType(
     [("kind", nbtypes.int64)]
     + [(name, nbtypes.Array(dtype, ndim, "C")) for name, (dtype, ndim) in _MODEL_ARRAYS.items()]
@@ -152,8 +153,8 @@ def _new_model_ref(
 
 
 def model_ref(model: Model) -> ModelRef:
-    """The kernels' handle on ``model`` (its arrays shared, not copied), with :func:`plane_aligned` of it."""
-    return _new_model_ref(*model, plane_aligned(model))
+    """The kernels' handle on ``model`` (its arrays shared, not copied)."""
+    return _new_model_ref(*model)
 
 
 def plane_aligned(model: Model) -> bool:
@@ -295,7 +296,7 @@ def pack(description: RobotDescription, overrides: Overrides | None = None) -> M
             tip_T.append(tip.pose)
     T_fix, tip_T = np.array(T_fix), np.array(tip_T).reshape(-1, 4, 4)
     kind = PLANAR if description.kind == "planar" else SPATIAL
-    return Model(
+    model = Model(
         kind=kind,
         parent=np.array(parent, dtype=np.int64),
         R_fix=np.ascontiguousarray(T_fix[:, :3, :3]),
@@ -310,3 +311,4 @@ def pack(description: RobotDescription, overrides: Overrides | None = None) -> M
         tip_p=np.ascontiguousarray(tip_T[:, :3, 3]),
         v_index=velocity_index(kind, len(parent) - 1),
     )
+    return model._replace(plane_aligned=plane_aligned(model))
