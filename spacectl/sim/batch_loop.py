@@ -43,6 +43,7 @@ from .loop import (
     sample_outputs,
     warm_up,
 )
+from .planar_batch_loop import SoaBatch, soa_group, soa_inputs, soa_loop
 
 try:  # the batched kernels (structure of arrays, the sample index innermost)
     from ..model.batch_dynamics import forward_dynamics_batch, make_batch_data, stack
@@ -319,8 +320,11 @@ def _list_makers(loop) -> tuple[Callable, Callable]:
 
 
 def batchable(inputs: LoopInputs) -> bool:
-    """Whether a run can be made in a batch: its law is compiled (a plain-Python law runs alone)."""
-    return is_jitted(inputs.controller.law)
+    """Whether a sweep makes this run in a batch: the structure-of-arrays loop takes it
+    (:func:`~spacectl.sim.planar_batch_loop.soa_inputs`). Any other run is made alone: the lockstep loop of
+    runs each in its own layout, which :func:`closed_loop_batch` keeps for them, is no faster than the single
+    loop (payload_mc's 144 runs: 30.8 s alone, 35.1 s in batches of 16)."""
+    return is_jitted(inputs.controller.law) and soa_inputs(inputs)
 
 
 STRUCTURE = ("parent", "joint_type", "axis", "R_fix", "p_fix", "v_index")
@@ -372,10 +376,12 @@ def closed_loop_batch(
         raise ValueError("the runs of a batch must share their law, period, substeps, duration and structure")
     first = runs[0]
     controller = first.controller
+    prepared = [Prepared(x, True) for x in runs]
+    if soa_group(prepared):
+        return _closed_loop_soa(prepared, progress, stop)
     loop = batch_loop_for(controller.law, bool(controller.signals))
     if not _is_compiled(loop):
         raise ValueError(f"the law of {controller.name!r} is not compiled: run it alone (closed_loop)")
-    prepared = [Prepared(x, True) for x in runs]
     new_list, append = _list_makers(loop)
     samples = new_list(_item(prepared[0]))
     for run in prepared[1:]:
@@ -393,15 +399,45 @@ def closed_loop_batch(
     start = time.perf_counter()
     warm_up(loop, progress, lambda: call(0, 0))  # compiles, or loads; an empty range changes nothing
     compiled = time.perf_counter()
+    _chunks(call, lambda k: bool(np.any((count == k) & (diverged_at < 0.0))), prepared, progress, stop)
+    wall = (time.perf_counter() - compiled) / K
+    return [run.result(int(count[i]), float(diverged_at[i]), wall, compiled - start) for i, run in enumerate(prepared)]
+
+
+def _chunks(call, going, prepared: list[Prepared], progress: Progress | None, stop) -> None:
+    """``call(k_begin, k_end)`` chunk after chunk while ``going(k)`` (a run is still going at sample k), telling
+    ``progress`` and asking ``stop()`` between chunks (:class:`~spacectl.sim.loop.Interrupted`)."""
+    first = prepared[0]
+    n_samples, period, substeps = first.n_samples, first.inputs.controller.period, int(first.inputs.substeps)
     chunk = chunk_samples(substeps)
     k = 0
-    while k < n_samples and np.any((count == k) & (diverged_at < 0.0)):
+    while k < n_samples and going(k):
         k_end = min(n_samples, k + chunk)
         call(k, k_end)
         k = k_end
         if progress is not None:
             progress("running", min(k, n_samples - 1) * period)
         if stop is not None and k < n_samples and stop():
-            raise Interrupted(f"a batch of {K} runs of {controller.name} stopped at t = {k * period:g} s")
-    wall = (time.perf_counter() - compiled) / K
-    return [run.result(int(count[i]), float(diverged_at[i]), wall, compiled - start) for i, run in enumerate(prepared)]
+            name = first.inputs.controller.name
+            raise Interrupted(f"a batch of {len(prepared)} runs of {name} stopped at t = {k * period:g} s")
+
+
+def _closed_loop_soa(prepared: list[Prepared], progress: Progress | None, stop) -> list[RunResult]:
+    """:func:`closed_loop_batch` by the structure-of-arrays loop (:mod:`.planar_batch_loop`)."""
+    first = prepared[0]
+    n_samples, period, substeps = first.n_samples, first.inputs.controller.period, int(first.inputs.substeps)
+    soa = SoaBatch(prepared)
+
+    def call(k_begin: int, k_end: int) -> None:
+        soa.advance(k_begin, k_end, period, substeps, n_samples)
+
+    start = time.perf_counter()
+    warm_up(soa_loop, progress, lambda: call(0, 0))  # an empty range changes nothing
+    compiled = time.perf_counter()
+    _chunks(call, soa.going, prepared, progress, stop)
+    soa.finish()
+    wall = (time.perf_counter() - compiled) / len(prepared)
+    return [
+        run.result(int(soa.count[i]), float(soa.diverged_at[i]), wall, compiled - start)
+        for i, run in enumerate(prepared)
+    ]

@@ -214,8 +214,13 @@ def _compiled_marker(loop) -> Path | None:
     loop that numba does not cache."""
     if isinstance(loop, functools.partial):
         return None
-    path = getattr(sys.modules.get(loop.py_func.__module__), "__file__", None)
-    return Path(path).with_suffix(".compiled") if path else None
+    module = loop.py_func.__module__
+    path = getattr(sys.modules.get(module), "__file__", None)
+    if path is None:
+        return None
+    if module.startswith("spacectl."):  # a kernel of the package: in the cache folder, which its sources name
+        return Path(numba.config.CACHE_DIR) / f"{module}.{loop.py_func.__qualname__}.compiled"
+    return Path(path).with_suffix(".compiled")
 
 
 def _announce_compile(loop) -> str | None:
