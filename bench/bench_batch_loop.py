@@ -50,7 +50,7 @@ def loop_times(duration: float | None, sizes: list[int], rounds: int) -> None:
         print(f"{controller:<10}" + "".join(f"{m:>10.1f}" for m in medians))
 
 
-def sweep_times(samples: int, workers: int, rounds: int) -> None:
+def sweep_times(samples: int, workers: int, rounds: int, batches: list[int]) -> None:
     from spacectl.run.execute import BATCH, run_sweep
     from spacectl.run.executors import ProcessExecutor
     from spacectl.run.expand import load_sweep
@@ -61,7 +61,7 @@ def sweep_times(samples: int, workers: int, rounds: int) -> None:
         path = Path(folder) / "payload_mc.yaml"
         path.write_text(text)
         sweep, _ = load_sweep(path)
-        times: dict[int, list[float]] = {1: [], BATCH: []}
+        times: dict[int, list[float]] = {k: [] for k in dict.fromkeys([1, BATCH, *batches])}
         with ProcessExecutor(workers) as executor:
             run_sweep(sweep, Path(folder) / "warm", executor, batch=BATCH)  # every worker's loops loaded
             for r in range(rounds):
@@ -82,9 +82,11 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--samples", type=int, default=8, help="payload_mc's first N draws for the sweep")
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--sweep-batches", default="", help="batch sizes of the sweep besides 1 and BATCH")
     args = parser.parse_args()
     loop_times(args.duration, [int(k) for k in args.sizes.split(",")], args.rounds)
-    sweep_times(args.samples, args.workers, args.rounds)
+    batches = [int(k) for k in args.sweep_batches.split(",") if k]
+    sweep_times(args.samples, args.workers, args.rounds, batches)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,9 @@
-"""The batched loop (spacectl.sim.batch_loop): K runs in lockstep in one compiled loop give each run what the
-single loop (spacectl.sim.loop.closed_loop) gives it, bit for bit: np.array_equal on every series (t, q, dq,
-q_d, dq_d, F, e, q_m, dq_m, F_cmd, the law's signals), the status, diverged_at, the reason and the momentum
-residual. Every built-in law and the compiled plugin laws (tests/plugin_pd), on short runs of Case C with its
-Eq. 42 disturbances, drawn payloads (a plant per run), seeded sensor noise, actuators, and a run that
-diverges mid-batch beside runs that do not.
+"""Runs simulated together (spacectl.sim.batch_loop.closed_loop_batch) give each run what the single loop
+(spacectl.sim.loop.closed_loop) gives it, bit for bit: np.array_equal on every series (t, q, dq, q_d, dq_d, F,
+e, q_m, dq_m, F_cmd, the law's signals), the status, diverged_at, the reason and the momentum residual. A
+batch mixes the runs the structure-of-arrays loop takes (Case C with its Eq. 42 disturbances and drawn
+payloads, a run that diverges mid-batch) and runs it leaves to the single loop (seeded sensor noise,
+actuators, the compiled plugin laws of tests/plugin_pd); a sweep's runs batched store what they store alone.
 """
 
 from __future__ import annotations
@@ -81,7 +81,7 @@ def plugin(monkeypatch):
 
 @pytest.mark.parametrize("name", ["pd_jit", "pd_sig"])
 def test_a_compiled_plugin_law_batched_is_the_single_loop_bit_for_bit(plugin, name: str) -> None:
-    """A law with no batched form of its own (a plugin's): run per run inside the batched loop, the same."""
+    """A law with no structure-of-arrays form (a plugin's): its runs made by the single loop, the same."""
     ctype = {"pd_jit": plugin.JIT_TYPE, "pd_sig": plugin.SIG_TYPE}[name]
     config = plugin.PDConfig(type=name, period=0.002, kp=np.linspace(50.0, 150.0, 9).tolist(), kd=10.0)
     scenarios = []

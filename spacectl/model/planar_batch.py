@@ -18,8 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .batch_dynamics import BatchModel
-from .batch_dynamics import jit as batch_jit
+from .batch_dynamics import BatchModel, jit
 from .tree import PLANAR_BASE_DOF, PRISMATIC
 
 __all__ = ["PlanarBatchWork", "planar_batch_work", "planar_terms_batch"]
@@ -62,7 +61,7 @@ def planar_batch_work(nb: int, K: int) -> PlanarBatchWork:
     )  # fmt: skip
 
 
-@batch_jit
+@jit
 def planar_terms_batch(bmodel: BatchModel, w: PlanarBatchWork, q: np.ndarray, v: np.ndarray, bias: bool) -> None:
     """H(q) into w.H and, if ``bias``, C(q, v) into w.C for every sample (q, v: (nv, K)) of a robot of
     ``plane_aligned`` models: planar_terms_into's statements, sample k of each in column k."""
@@ -133,7 +132,7 @@ def planar_terms_batch(bmodel: BatchModel, w: PlanarBatchWork, q: np.ndarray, v:
         _rnea_bias(parent, mass, S, Ih, IO, V, A, f, v, C)
 
 
-@batch_jit
+@jit
 def _crba(parent, S, Icm, Ich, IcO, F_i, H) -> None:
     """H by the CRBA on (n_z; f_x, f_y), planar_terms_into's, per sample."""
     nb, nv, K = parent.shape[0], H.shape[0], H.shape[2]
@@ -175,7 +174,7 @@ def _crba(parent, S, Icm, Ich, IcO, F_i, H) -> None:
         H[2, 2, k] = IcO[0, k]
 
 
-@batch_jit
+@jit
 def _rnea_bias(parent, mass, S, Ih, IO, V, A, f, v, C) -> None:
     """C by the RNEA with zero acceleration on (omega_z; v_x, v_y) and (n_z; f_x, f_y), planar_terms_into's,
     per sample."""

@@ -24,12 +24,8 @@ if TYPE_CHECKING:
 __all__ = [
     "planar_rk4_step_into",
     "reference_solution",
-    "rk4_combine_into",
-    "rk4_stage_state_into",
     "rk4_step",
     "rk4_step_into",
-    "stage_input_into",
-    "stage_output_into",
     "state_rate",
 ]
 
@@ -43,41 +39,25 @@ def state_rate(
     nv = v.shape[0]
     dq, dv, dp, values = np.empty((1, q.shape[0])), np.empty((1, nv)), np.empty((1, 6)), np.empty(terms.shape[0])
     disturbances.signals_into(terms, noise, t, values)
-    stage_input_into(model, data, terms, values, q, v, F, dq, 0)
-    stage_output_into(model.kind, q, forward_dynamics(model, data, q, v, data.F_net), data.F_net, dv, dp, 0)
+    _stage_input(model.kind, terms, values, q, v, F, data.F_net, data.w_B, data.R_B, data.r_B, dq, 0)
+    _stage_output(model.kind, q, forward_dynamics(model, data, q, v, data.F_net), data.F_net, dv, dp, 0)
     return dq[0], dv[0], dp[0]
-
-
-@jit
-def stage_input_into(
-    model: ModelRef, data: Data, terms: np.ndarray, values: np.ndarray, q: np.ndarray, v: np.ndarray, F: np.ndarray,
-    kq: np.ndarray, s: int,
-) -> None:  # fmt: skip
-    """What stage s computes before the plant's forward dynamics: data.F_net = F - f_D(t, q) (Eq. 42) and the
-    configuration rate q' into row s of kq (:func:`_stage_input` on data's scratch). Compiled on its own, for
-    the batched loop: a call, where the integrator's own steps compile the stage into themselves."""
-    _stage_input(model.kind, terms, values, q, v, F, data.F_net, data.w_B, data.R_B, data.r_B, kq, s)
 
 
 @inlined
 def _stage_input(kind: int, terms, values, q, v, F, F_net, w_B, R_B, r_B, kq, s: int) -> None:
-    """:func:`stage_input_into` on the arrays (F_net receiving F - f_D; w_B, R_B, r_B scratch)."""
+    """What stage s computes before the plant's forward dynamics: F_net = F - f_D(t, q) (Eq. 42) and the
+    configuration rate q' into row s of kq (w_B, R_B, r_B scratch)."""
     disturbances.apply_into(kind, terms, values, q, F_net, w_B, R_B, r_B)
     for i in range(F_net.shape[0]):
         F_net[i] = F[i] - F_net[i]
     configuration_rate_into(kind, q, v, kq, s)
 
 
-@jit
-def stage_output_into(kind: int, q, ddq, F_net, kv: np.ndarray, kp: np.ndarray, s: int) -> None:
-    """What stage s computes after the forward dynamics: v' = ddq into row s of kv, the base wrench's momentum
-    rate into row s of kp (:func:`_stage_output`, compiled on its own as :func:`stage_input_into`)."""
-    _stage_output(kind, q, ddq, F_net, kv, kp, s)
-
-
 @inlined
 def _stage_output(kind: int, q, ddq, F_net, kv: np.ndarray, kp: np.ndarray, s: int) -> None:
-    """:func:`stage_output_into`, compiled into the integrator's steps."""
+    """What stage s computes after the forward dynamics: v' = ddq into row s of kv, the base wrench's momentum
+    rate into row s of kp."""
     for i in range(ddq.shape[0]):
         kv[s, i] = ddq[i]
     base_wrench_into(kind, q, F_net, kp, s)
@@ -160,16 +140,10 @@ def planar_rk4_step_into(
     _combine(kind, kq, kv, kp, dt, q, v, impulse)
 
 
-@jit
-def rk4_stage_state_into(data: Data, s: int, dt: float, q: np.ndarray, v: np.ndarray) -> float:
-    """Stage s's state (s = 1, 2, 3) into data.q_s, data.v_s from stage s - 1's rates; returns its time offset c
-    (dt/2 for stages 2 and 3, dt for stage 4)."""
-    return _stage_state(data.k_q, data.k_v, data.q_s, data.v_s, s, dt, q, v)
-
-
 @inlined
 def _stage_state(kq, kv, qs, vs, s: int, dt: float, q, v) -> float:
-    """:func:`rk4_stage_state_into` on the arrays."""
+    """Stage s's state (s = 1, 2, 3) into qs, vs from stage s - 1's rates; returns its time offset c (dt/2 for
+    stages 2 and 3, dt for stage 4)."""
     c = 0.5 * dt if s < 3 else dt
     for i in range(q.shape[0]):
         qs[i] = q[i] + c * kq[s - 1, i]
@@ -178,16 +152,10 @@ def _stage_state(kq, kv, qs, vs, s: int, dt: float, q, v) -> float:
     return c
 
 
-@jit
-def rk4_combine_into(kind: int, data: Data, dt: float, q: np.ndarray, v: np.ndarray, impulse: np.ndarray) -> None:
-    """The RK4 combination of the four stage rates in data: (q, v) advanced by dt (the quaternion normalised),
-    the step's momentum impulse added to ``impulse``."""
-    _combine(kind, data.k_q, data.k_v, data.k_p, dt, q, v, impulse)
-
-
 @inlined
 def _combine(kind: int, kq, kv, kp, dt: float, q, v, impulse) -> None:
-    """:func:`rk4_combine_into` on the arrays."""
+    """The RK4 combination of the four stage rates: (q, v) advanced by dt (the quaternion normalised), the
+    step's momentum impulse added to ``impulse``."""
     w = dt / 6.0
     for i in range(q.shape[0]):
         q[i] = q[i] + w * (kq[0, i] + 2.0 * kq[1, i] + 2.0 * kq[2, i] + kq[3, i])

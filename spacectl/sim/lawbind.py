@@ -1,5 +1,5 @@
-"""A compiled kernel bound to a control law: the closed loop (:mod:`spacectl.sim.loop`), the batched loop
-(:mod:`spacectl.sim.batch_loop`) and the law-cost drivers (:mod:`spacectl.sim.lawcost`) each take the law as
+"""A compiled kernel bound to a control law: the closed loop (:mod:`spacectl.sim.loop`) and the law-cost
+drivers (:mod:`spacectl.sim.lawcost`) each take the law as
 their first argument and are made once per law and process as a small generated module
 (:func:`~spacectl.model.jitcache.generated_module`) that imports both by name, so that numba inlines the law
 and caches the pair on disk, under a name that carries a digest of the law's sources (an edited plugin is

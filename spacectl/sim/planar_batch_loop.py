@@ -23,8 +23,7 @@ import numpy as np
 
 from ..control import ctc, ctc_smc, tde_smc
 from ..control.switching import SAT
-from ..model.batch_dynamics import cholesky_solve_batch, stack
-from ..model.batch_dynamics import jit as batch_jit
+from ..model.batch_dynamics import cholesky_solve_batch, jit, stack
 from ..model.planar_batch import planar_batch_work, planar_terms_batch
 from ..model.tree import NOT_POSITIVE_DEFINITE, PLANAR
 from . import disturbances as dist
@@ -32,7 +31,7 @@ from .disturbances import signals_into
 from .loop import LoopInputs, Prepared
 from .trajectory import quintic
 
-__all__ = ["CTC", "CTC_SMC", "TDE_SMC", "SoaBatch", "soa_group", "soa_inputs", "soa_loop"]
+__all__ = ["CTC", "CTC_SMC", "TDE_SMC", "SoaBatch", "disturbance_structure", "soa_group", "soa_inputs", "soa_loop"]
 
 CTC, CTC_SMC, TDE_SMC = 0, 1, 2
 _LAWS = {ctc.ctc_law: CTC, ctc_smc.ctc_smc_law: CTC_SMC, tde_smc.tde_smc_law: TDE_SMC}
@@ -58,7 +57,7 @@ def soa_inputs(x: LoopInputs) -> bool:
     )
 
 
-def _disturbance_structure(terms: np.ndarray) -> bytes:
+def disturbance_structure(terms: np.ndarray) -> bytes:
     """What the runs' disturbance tables must share: each row's DOF, frame and shared signal."""
     return np.ascontiguousarray(terms[:, [dist.DOF, dist.FRAME, dist.SAME_AS]]).tobytes()
 
@@ -67,7 +66,7 @@ def soa_group(runs: Sequence[Prepared]) -> bool:
     """Whether the runs (of one :func:`~spacectl.sim.batch_loop.batch_key`) can be made together here."""
     if not all(soa_inputs(r.inputs) for r in runs):
         return False
-    return len({_disturbance_structure(r.inputs.disturbance[0]) for r in runs}) == 1
+    return len({disturbance_structure(r.inputs.disturbance[0]) for r in runs}) == 1
 
 
 def _column(values: Sequence[np.ndarray], dtype=np.float64) -> np.ndarray:
@@ -154,7 +153,7 @@ class SoaBatch:
             run.plant_arrays["status"][0] = self.status[i]
 
 
-@batch_jit
+@jit
 def _signals(disturbance, t: float) -> None:
     """Each run's Eq. 42 signals at time t into values (n_terms, K): once for all when the runs share them."""
     shared, _dof, _base, _any_base, terms, noise, values = disturbance
@@ -172,7 +171,7 @@ def _signals(disturbance, t: float) -> None:
                 values[i, k] = values[i, 0]
 
 
-@batch_jit
+@jit
 def _net_input(disturbance, q, F, F_net, wb) -> None:
     """F_net = F - f_D(t, q) for every run (disturbances.apply_into's statements, planar; wb (6, K) scratch)."""
     _shared, dof, base, any_base, _terms, _noise, values = disturbance
@@ -205,7 +204,7 @@ def _net_input(disturbance, q, F, F_net, wb) -> None:
             F_net[i, k] = F[i, k] - F_net[i, k]
 
 
-@batch_jit
+@jit
 def _rk4_step(plant, work, solve, status, going, disturbance, t, dt, q, v, F, impulse, rk) -> None:
     """integrators.rk4_step_into for every run (planar): (q, v) advanced by dt from t with F held, the base
     wrench's impulse added; status[k] = NOT_POSITIVE_DEFINITE for a going run whose H had no Cholesky factor."""
@@ -256,7 +255,7 @@ def _rk4_step(plant, work, solve, status, going, disturbance, t, dt, q, v, F, im
             impulse[i, k] += w * (kp[0, i, k] + 2.0 * kp[1, i, k] + 2.0 * kp[2, i, k] + kp[3, i, k])
 
 
-@batch_jit
+@jit
 def _reference(reference, t: float, q_d, dq_d, ddq_d, r_d, dr_d, ddr_d) -> None:
     """trajectory.quintic_sample (planar) of every run at t into (q_d, dq_d, ddq_d), and at t - latency, what
     the law receives, into (r_d, dr_d, ddr_d)."""
@@ -278,7 +277,7 @@ def _reference(reference, t: float, q_d, dq_d, ddq_d, r_d, dr_d, ddr_d) -> None:
                 ddx[i, k] = dds[k] * delta
 
 
-@batch_jit
+@jit
 def _switch(s: float, psi: float, mode: int) -> float:
     """switching.switch of one element: sat(s, psi) (Eq. 35), sgn(s) (Eq. 32) when mode is SGN."""
     if mode == SAT and abs(s) <= psi:
@@ -290,7 +289,7 @@ def _switch(s: float, psi: float, mode: int) -> float:
     return 0.0
 
 
-@batch_jit
+@jit
 def _law(law, gains, mode, memory, nominal, work, solve, delta, q, dq, q_d, dq_d, ddq_d, e, F, SIGk, alive) -> None:
     """The built-in law of code ``law`` for every run into F (nv, K) and its signals into SIGk (n_signals,
     nv, K) (ctc_law, ctc_smc_law, tde_smc_law's statements per run); de = dq_d - dq. The TDE memory of an
@@ -348,7 +347,7 @@ def _law(law, gains, mode, memory, nominal, work, solve, delta, q, dq, q_d, dq_d
                 SIGk[0, i, k] = ddq[i, k]
 
 
-@batch_jit
+@jit
 def _finite(x, k: int) -> bool:
     for i in range(x.shape[0]):
         if not np.isfinite(x[i, k]):
@@ -356,12 +355,12 @@ def _finite(x, k: int) -> bool:
     return True
 
 
-@batch_jit
+@jit
 def _blocks(nv: int, K: int) -> np.ndarray:
     return np.empty((nv, K))
 
 
-@batch_jit
+@jit
 def _run_soa(
     law, gains, mode, memory, period, substeps, k_begin, k_end, n_samples, models, solve, status, disturbance,
     reference, state, max_error, series, count, diverged_at,
