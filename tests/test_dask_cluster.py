@@ -2,7 +2,8 @@
 scheduler``, ``dask worker``), each process in a folder of its own with its own TMPDIR, and ``spacectl sweep
 --scheduler tcp://...`` as a user types it. The workers write nothing of the store and open no file of the
 client (an audit hook in each, tests/support/audit); a worker killed by SIGKILL mid-sweep, or the client
-killed and the sweep resumed, still gives every run once, with the metrics of a local run of the sweep."""
+killed and the sweep resumed, still gives every run once, with the metrics of a local run of the sweep; a
+SIGTERM to the client stops the runs on the workers between two chunks, and --resume makes them."""
 
 from __future__ import annotations
 
@@ -30,24 +31,28 @@ REPO = Path(__file__).resolve().parents[1]
 AUDIT = Path(__file__).resolve().parent / "support" / "audit"
 DASK = Path(sys.executable).parent / "dask"
 WAIT = 300.0  # s: a generous bound on anything a test waits for (a loaded machine)
+STOPPED = 10.0  # s: a task asked to stop ends within this (in well under a second on a quiet machine)
 SAMPLES, CONTROLLERS = 8, ("ctc_smc", "tde_smc")
 
 pytestmark = pytest.mark.slow
 
 
-def client_files(folder: Path, store: str, duration: float = 0.5) -> Path:
+def client_files(
+    folder: Path, store: str, duration: float = 0.5, samples: int = SAMPLES, controllers: tuple[str, ...] = CONTROLLERS,
+    max_step: float = 1e-3,
+) -> Path:  # fmt: skip
     """The client's files, in ``folder`` alone: the paper's scenarios and robot copied, a shortened Case C
-    over them and a sweep of link-3 mass draws stored as ``store`` (full: a folder per run, shipped back
-    from the workers; metrics: the sweep's rows); returns the sweep file."""
+    over them (RK4 steps of ``max_step``) and a sweep of link-3 mass draws stored as ``store`` (full: a
+    folder per run, shipped back from the workers; metrics: the sweep's rows); returns the sweep file."""
     shutil.copytree(REPO / "scenarios" / "paper", folder / "paper")
     shutil.copytree(REPO / "scenarios" / "robots", folder / "robots")
     (folder / "base.yaml").write_text(
-        f"name: short\nextends: paper/case_c.yaml\nsimulation: {{duration: {duration}}}\n"
+        f"name: short\nextends: paper/case_c.yaml\nsimulation: {{duration: {duration}, max_step: {max_step:.1e}}}\n"
         f"trajectory: {{duration: {duration}}}\n"
     )
     path = folder / "mc.yaml"
     path.write_text(
-        f"name: mc\nscenario: base.yaml\ncontrollers: [{', '.join(CONTROLLERS)}]\nsamples: {SAMPLES}\nseed: 7\n"
+        f"name: mc\nscenario: base.yaml\ncontrollers: [{', '.join(controllers)}]\nsamples: {samples}\nseed: 7\n"
         f"store: {store}\n"
         "draws:\n  plant.links.arm1.3.mass: {uniform: [10, 16]}\n"
     )
@@ -79,6 +84,13 @@ class Cluster:
     client: Any = None  # the test's own Dask client, to ask the scheduler
     workers: dict[str, subprocess.Popen] = field(default_factory=dict)
     homes: dict[str, Path] = field(default_factory=dict)  # each worker's working directory
+
+    def running(self) -> dict[str, list[str]]:
+        """The call stack of each task the workers' threads are running now, by worker name, innermost frame
+        last (Dask's call_stack: the threads themselves, which go on with a task the scheduler has dropped)."""
+        names = {addr: info["name"] for addr, info in self.client.scheduler_info()["workers"].items()}
+        stacks = self.client.call_stack()
+        return {names[addr]: ["".join(frames) for frames in tasks.values()] for addr, tasks in stacks.items() if tasks}
 
     def processing(self) -> dict[str, int]:
         """How many tasks each worker (by name) is processing now, as the scheduler says."""
@@ -256,4 +268,54 @@ def test_a_client_killed_mid_sweep_is_resumed_on_the_cluster(cli: Cli, tmp_path:
     assert resumed.returncode == 0, resumed.stdout + resumed.stderr
     check_store(root, expected, full=False)
     pd.testing.assert_frame_equal(rows(root).loc[before.index], before)  # the stored runs were kept
+    check_workers(cluster)
+
+
+def simulating(stack: str) -> bool:
+    """Whether a task's call stack is a run in its compiled loop (past loading or compiling its law)."""
+    return ", in closed_loop\n" in stack and ", in warm_up\n" not in stack
+
+
+def test_sigterm_stops_the_runs_on_the_workers_between_chunks_and_resume_makes_them(
+    cli: Cli, tmp_path: Path, cluster: Cluster
+) -> None:
+    client = tmp_path / "client"
+    client.mkdir()
+    # two runs of 100 RK4 steps per control period: about 20 s each on a quiet machine, twice STOPPED
+    sweep = client_files(client, "metrics", duration=20.0, samples=2, controllers=("tde_smc",), max_step=1e-5)
+    env = {**os.environ, "TMPDIR": str(tmp_path / "client-tmp")}
+    (tmp_path / "client-tmp").mkdir()
+    proc = subprocess.Popen(
+        sweep_command(cli, sweep, cluster, "--grace", "0"), cwd=client, env=env, stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    root = client / "out" / "mc"
+    try:
+        wait_for(
+            lambda: sorted(w for w, stacks in cluster.running().items() if any(map(simulating, stacks))) == ["a", "b"],
+            "a run simulating on each worker",
+            proc,
+        )
+        proc.send_signal(signal.SIGTERM)  # --grace 0: the runs in progress are abandoned at once
+        signalled = time.monotonic()
+        wait_for(lambda: not cluster.running(), "the workers' tasks to end")
+        ended = time.monotonic() - signalled
+        _, err = proc.communicate(timeout=WAIT)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert ended < STOPPED, f"the workers went on {ended:.1f} s after the SIGTERM"
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err
+    assert err.strip().splitlines()[-1].startswith("interrupted (SIGTERM): 0 runs stored in this run, 2 not"), err
+    assert stored(root) == 0 and not list(root.rglob(".tmp-*"))  # nothing of the stopped runs
+    resumed = subprocess.run(
+        sweep_command(cli, sweep, cluster, "--resume"), cwd=client, env=env, capture_output=True, text=True,
+        timeout=WAIT,
+    )  # fmt: skip
+    assert resumed.returncode == 0, resumed.stdout + resumed.stderr
+    found = rows(root)
+    assert list(found.index) == ["s0000/tde_smc", "s0001/tde_smc"]  # each run once
+    assert set(found["status"]) == {"ok"}
     check_workers(cluster)

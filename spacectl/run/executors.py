@@ -7,7 +7,9 @@
   ``spawn`` elsewhere: never a plain fork of a process that has numba's threads and caches loaded);
 - :class:`DaskExecutor`: a Dask cluster, by scheduler address or an in-process ``LocalCluster``
   (``pip install 'spacectl[dask]'``, the ``distributed`` package); its workers send the runs back
-  (:attr:`Executor.remote`) and this process stores them, so they need no shared file system.
+  (:attr:`Executor.remote`) and this process stores them, so they need no shared file system; asked to
+  stop (:meth:`~Executor.abandon`), it sets a ``distributed.Event`` named for it, which each of its tasks
+  asks the scheduler about between two chunks of samples, every :data:`ASK_EVERY` seconds at most.
 
 The process pool is spacectl's own, so that what happens to one worker costs its job only:
 
@@ -29,6 +31,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import logging
+import math
 import multiprocessing
 import multiprocessing.connection
 import os
@@ -38,6 +41,7 @@ import signal
 import sys
 import threading
 import time
+import uuid
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -63,6 +67,7 @@ LOCAL = "local"  # DaskExecutor's address for a LocalCluster of its own, one pro
 PRELOAD = ("spacectl.run.worker",)  # imported once by the forkserver, so each worker starts warm
 CONNECT_TIMEOUT = 5.0  # s: a Dask scheduler that does not answer within this is refused
 RECOUNT = 2.0  # s: how often a Dask executor counts the cluster's workers again
+ASK_EVERY = 0.25  # s: how often a task on a Dask worker asks the scheduler whether its sweep is abandoned
 STOP_WAIT = 5.0  # s: a worker asked to exit (idle) that has not exited by then is killed
 
 
@@ -155,11 +160,16 @@ class ThreadExecutor(Executor):
 
 
 _ABANDON: Any = None  # in a worker process: the pool's shared flag (abandon_requested)
+_TASK = threading.local()  # in a Dask worker's thread: the stop request of the task it runs (_dask_task)
 
 
 def abandon_requested() -> bool:
-    """In a worker of a :class:`ProcessExecutor`: whether the parent asked the job in progress to stop."""
-    return _ABANDON is not None and bool(_ABANDON.value)
+    """In a worker of a :class:`ProcessExecutor` or a task of a :class:`DaskExecutor`: whether the parent (the
+    client) asked the job in progress to stop."""
+    if _ABANDON is not None and bool(_ABANDON.value):
+        return True
+    stop = getattr(_TASK, "stop", None)
+    return stop is not None and stop()
 
 
 def _serve(conn: multiprocessing.connection.Connection, parent: int, abandon: Any) -> None:
@@ -412,12 +422,41 @@ def scheduler_problem(address: str) -> str | None:
     return None
 
 
+class _Abandoned:
+    """On a Dask worker: whether the client set the Event ``name`` (:meth:`DaskExecutor.abandon`), asked of
+    the scheduler (a round trip) at most every :data:`ASK_EVERY` seconds, however often it is polled; a
+    scheduler that does not answer counts as not asking."""
+
+    def __init__(self, name: str) -> None:
+        self.name, self.asked, self.answer = name, -math.inf, False
+
+    def __call__(self) -> bool:
+        if not self.answer and time.monotonic() - self.asked >= ASK_EVERY:
+            from distributed import Event
+
+            with contextlib.suppress(Exception):
+                self.answer = bool(Event(self.name).is_set())
+            self.asked = time.monotonic()
+        return self.answer
+
+
+def _dask_task(event: str, fn: Callable[..., R], /, *args: Any) -> R:
+    """A task on a Dask worker: ``fn(*args)``, its runs abandoned between two chunks once the Event ``event``
+    is set (:func:`abandon_requested`, in this thread only: a worker of several threads runs several tasks)."""
+    _TASK.stop = _Abandoned(event)
+    try:
+        return fn(*args)
+    finally:
+        _TASK.stop = None
+
+
 class DaskExecutor(Executor):
     """A Dask cluster: ``address`` of a running scheduler (``tcp://host:8786``, which must answer within
     ``timeout`` seconds), a cluster object (a ``distributed.LocalCluster``, say) that this executor uses but
     does not close, or ``"local"``: a LocalCluster of ``workers`` single-threaded processes (0: one per CPU)
     that it starts and closes. Its workers need not share this machine's file system: they send each run's
-    files back and this process writes them (``remote``); a worker lost is Dask's to make its tasks again."""
+    files back and this process writes them (``remote``); a worker lost is Dask's to make its tasks again;
+    :meth:`abandon` stops the tasks in progress between two chunks, as in the process pool."""
 
     remote = True
 
@@ -446,6 +485,7 @@ class DaskExecutor(Executor):
                 self.cluster.close()
             raise
         self._threads, self._counted = max(1, sum(self.client.nthreads().values())), time.monotonic()
+        self._event = f"spacectl-abandon-{uuid.uuid4().hex}"  # set by abandon(), read by this executor's tasks
 
     @property  # type: ignore[override]
     def workers(self) -> int:
@@ -458,7 +498,17 @@ class DaskExecutor(Executor):
         return self._threads
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
-        return self.client.submit(fn, *args, pure=False)
+        """``fn(*args)`` as a task (keyed by ``fn``'s name, as Dask keys it), abandoned when :meth:`abandon` asks."""
+        key = f"{getattr(fn, '__name__', 'task')}-{uuid.uuid4().hex}"
+        return self.client.submit(_dask_task, self._event, fn, *args, key=key)
+
+    def abandon(self) -> None:
+        """Ask the tasks in progress to stop between two chunks: the Event they poll (:class:`_Abandoned`),
+        set in the scheduler; it stays set (a few bytes there) so that a task still loading its law stops too."""
+        from distributed import Event
+
+        with contextlib.suppress(Exception):  # a scheduler gone: terminate() and the client's exit end the rest
+            Event(self._event, client=self.client).set()
 
     def finished(self, futures: Sequence[Any], timeout: float) -> list[Any]:
         from distributed import wait
@@ -471,7 +521,8 @@ class DaskExecutor(Executor):
         self.client.cancel(list(futures))
 
     def terminate(self, futures: Sequence[Any]) -> None:
-        """Cancel the running jobs (a task already running on a worker may still finish; its run is dropped)."""
+        """Cancel the running jobs (a task still running on a worker, loading its law say, goes on until its
+        first chunk, where it sees :meth:`abandon`'s Event; its run is dropped)."""
         self.client.cancel(list(futures))
 
     def close(self) -> None:

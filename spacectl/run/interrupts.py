@@ -16,7 +16,8 @@ second signal (numba compiling), the process exits at once. The exit status is 1
 A sweep's worker processes ignore both signals (:mod:`spacectl.run.executors`): the parent's request is
 carried out for them by the execute loop (:func:`spacectl.run.execute.execute`), which stops submitting,
 asks the runs in progress to stop once they are to be abandoned (a flag the workers' runs poll between
-chunks) and kills the workers still busy :data:`HARD_STOP` seconds later; then the summary is written.
+chunks; on Dask, an Event in the scheduler that its tasks ask about) and kills the workers still busy
+(cancels the Dask tasks) :data:`HARD_STOP` seconds later; then the summary is written.
 """
 
 from __future__ import annotations

@@ -335,8 +335,8 @@ def _make_batch(batch: list[tuple[Job, Scenario]], where: list[int], stop: StopR
 
 
 class _RemoteStop:
-    """The stop request of a pool worker: never before a run (the parent submits no more), the job in
-    progress abandoned when the parent asks (:func:`spacectl.run.executors.abandon_requested`)."""
+    """The stop request of a pool worker or a Dask task: never before a run (the parent submits no more), the
+    job in progress abandoned when the parent asks (:func:`spacectl.run.executors.abandon_requested`)."""
 
     @staticmethod
     def no_new_runs() -> bool:
