@@ -4,6 +4,7 @@ resumes at once."""
 
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import resource
@@ -35,11 +36,16 @@ MASS = "plant.links.arm1.3.mass"
 WAIT = 300.0  # s: a generous bound on anything a test waits for (a loaded machine)
 
 
-def sweep_file(tmp_path: Path, samples: int, duration: float, controllers: str = "[tde_smc]", extra: str = "") -> Path:
-    """A sweep of ``samples`` draws of Case C's link mass, each run ``duration`` seconds of simulated time."""
+def sweep_file(
+    tmp_path: Path, samples: int, duration: float, controllers: str = "[tde_smc]", extra: str = "",
+    max_step: float = 1e-3,
+) -> Path:  # fmt: skip
+    """A sweep of ``samples`` draws of Case C's link mass, each run ``duration`` seconds of simulated time in
+    RK4 steps of ``max_step`` (Case C's 1 ms; 1e-5: a hundred steps per control period, a run a hundred times
+    as long)."""
     (tmp_path / "base.yaml").write_text(
         f"name: short\nextends: {PAPER / 'case_c.yaml'}\n"
-        f"simulation: {{duration: {duration}}}\ntrajectory: {{duration: {duration}}}\n"
+        f"simulation: {{duration: {duration}, max_step: {max_step:.1e}}}\ntrajectory: {{duration: {duration}}}\n"
     )
     path = tmp_path / "tiny.yaml"
     path.write_text(
@@ -473,23 +479,28 @@ def test_a_manifest_that_cannot_be_written_leaves_nothing_that_blocks_a_rerun(cl
 def test_a_second_sweep_of_a_running_store_is_refused_at_once_and_the_lock_dies_with_its_holder(
     cli: Cli, tmp_path: Path
 ) -> None:
-    path = sweep_file(tmp_path, samples=6, duration=10.0)
+    path = sweep_file(tmp_path, samples=2, duration=60.0, max_step=1e-5)  # about a minute a run: it outlasts the test
     out, root = tmp_path / "out", tmp_path / "out" / "tiny"
     first = cli.popen("sweep", path, "--out", out, "--workers", "1", "-q", start_new_session=True)
     try:
-        wait_for(lambda: (root / MANIFEST).is_file(), first, "the manifest")
+        # the lock's evidence: its holder writes its pid there once the flock is taken, and keeps it to the end
+        wait_for(
+            lambda: (root / LOCK).is_file() and (root / LOCK).read_text().strip() == str(first.pid), first, "the lock"
+        )
         second = cli.process("sweep", path, "--out", out, "--resume", "-q")
         assert second.exit_code == 2, second.output
         expected = f"error: {root} is being run by another spacectl sweep (pid {first.pid}): wait for it to end"
         assert second.stderr.startswith(expected), second.stderr
         assert first.poll() is None
     finally:
-        os.killpg(first.pid, signal.SIGKILL)  # the lock goes with its holder
+        os.killpg(first.pid, signal.SIGKILL)  # the lock goes with its holder (and the minutes of runs it had left)
         close(first)
-    assert (root / LOCK).exists()
-    resumed = cli.process("sweep", path, "--out", out, "--resume", "-q")
-    assert resumed.exit_code == 0, resumed.output
-    assert len(stored(root)) == 6
+    assert (root / LOCK).exists()  # the file stays, and blocks nobody: the next sweep takes its flock at once
+    fd = os.open(root / LOCK, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    finally:
+        os.close(fd)
 
 
 def _namespaced(script: str, cwd: Path) -> subprocess.CompletedProcess[str]:
