@@ -8,7 +8,7 @@ BIN := $(VENV)/bin
 RUNTIME := $(VENV)/.installed-runtime
 STAMP := $(VENV)/.installed
 
-.PHONY: install install-runtime test test-fast lint format bench report check baseline clean
+.PHONY: install install-runtime test test-fast lint format bench bench-study report check baseline clean
 
 # What running and reporting need (make report): the package and its dependencies only.
 $(RUNTIME): pyproject.toml
@@ -57,6 +57,11 @@ bench: $(STAMP)
 	$(BIN)/python bench/bench_baseline.py  # --runs N: a baseline of N runs made, written, read, checked (100,000)
 	$(BIN)/python bench/bench_startup.py  # --repeats N fresh processes per figure (default 5)
 	$(BIN)/python bench/bench_cold_start.py
+
+# a study made for real at scale (issue 20): 100,000 TDE-SMC runs of Case C, killed, resumed, compared and
+# reported (about an hour on 2 cores); --samples N for a smaller one
+bench-study: $(STAMP)
+	$(BIN)/python bench/bench_study.py
 
 # The scenarios the paper report is made from; a run of each goes to runs/paper. Scenarios that must
 # diverge (spacectl run exits 1 for them, anything else is an error) are listed apart.

@@ -124,3 +124,19 @@ def test_what_the_soa_loop_takes_and_what_it_leaves() -> None:
         strict=True,
     ):
         assert_same(b, s)
+
+
+def test_runs_measured_and_not_kept_record_t_e_and_f_alone_the_same_numbers() -> None:
+    """states=False (a sweep's runs of its dataset alone): t, e, F, the status and the indicators are the full
+    record's, bit for bit; q, dq, q_d, dq_d and the signals have no rows."""
+    from spacectl.sim.metrics import metrics
+
+    scenarios = variants()
+    full = simulate_batch([(s, "ctc_smc") for s in scenarios])
+    lean = simulate_batch([(s, "ctc_smc") for s in scenarios], states=False)
+    for a, b in zip(lean, full, strict=True):
+        for name in ("t", "e", "F", "momentum_residual"):
+            assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+        assert (a.status, a.diverged_at, a.reason) == (b.status, b.diverged_at, b.reason)
+        assert a.q.shape == (0, b.q.shape[1]) and all(s.values.shape[0] == 0 for s in a.signals)
+        assert metrics(a) == metrics(b)

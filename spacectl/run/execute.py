@@ -81,12 +81,15 @@ POLL = 0.1  # s: how often the loop looks at the stop request while runs are in 
 RETRIES = 1  # a run whose worker died is made again this many times, then left for --resume
 
 
-BATCH = 1
+BATCH = 32
 """Runs of one sweep made in one compiled loop at most (:func:`~spacectl.run.worker.make_runs`): a sweep's
-jobs of one controller, consecutive samples, are given to a worker this many at a time. One, each run in
-its own loop, until the batched loop is the faster: measured by ``make bench`` (bench/bench_batch_loop.py)
-on a quiet 2-core machine, payload_mc's 144 runs took 30.8 s alone and 35.1 s in batches of 16, with the
-same results bit for bit; ``run_sweep(..., batch=16)`` asks for batches."""
+jobs of one controller, consecutive samples, are given to a worker this many at a time, and the runs of a
+planar robot under a built-in law step in lockstep in the structure-of-arrays loop
+(:mod:`~spacectl.sim.planar_batch_loop`), bit for bit what each gives alone. Chosen by ``make bench``
+(bench/bench_batch_loop.py, Case C's 10 s runs, ms per run alone and in lockstep at K = 16, 32, 64 on a
+quiet 2-core machine: CTC 511, 260, 210, 206; CTC-SMC 128, 72, 53, 49; TDE-SMC 124, 52, 41, 40): the gain
+levels off past 32, while each run's series are held until its batch ends (a worker cuts a batch to
+:data:`~spacectl.sim.batch_loop.BATCH_BYTES` of them: 13 of Case C's CTC runs)."""
 
 
 def execute(

@@ -72,10 +72,12 @@ def simulate_batch(
     *,
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
+    states: bool = True,
 ) -> list[RunResult]:
     """:func:`simulate` of each (scenario, controller) of ``runs``, in lockstep in one compiled loop
     (:func:`~spacectl.sim.batch_loop.closed_loop_batch`: the same result for each, bit for bit); the runs
-    must share :func:`~spacectl.sim.batch_loop.batch_key` ."""
+    must share :func:`~spacectl.sim.batch_loop.batch_key`. ``states=False``: the lockstep runs record t, e
+    and F alone (what their indicators need), their q, dq, q_d, dq_d and signals left with no rows."""
     from ..sim.batch_loop import closed_loop_batch
 
-    return closed_loop_batch([loop_inputs(s, c) for s, c in runs], progress=progress, stop=stop)
+    return closed_loop_batch([loop_inputs(s, c) for s, c in runs], progress=progress, stop=stop, states=states)

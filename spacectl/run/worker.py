@@ -274,18 +274,20 @@ def make_runs(jobs: Sequence[Job], stop: StopRequest | None = None, watcher: Wat
     """Make and store several runs, one outcome per job in order, as :func:`make_run` would make each: the
     runs that can share one compiled loop (:func:`~spacectl.sim.batch_loop.batch_key`: the same law, period,
     duration and structure; a compiled law) in lockstep (:func:`~spacectl.run.simulation.simulate_batch`, bit
-    for bit the single loop's results), each other alone. A job whose scenario cannot be loaded fails alone;
+    for bit the single loop's results), as many at once as :func:`~spacectl.sim.batch_loop.runs_in_memory`
+    allows, each other alone. A job whose scenario cannot be loaded fails alone;
     abandoned while they run, the runs of the batch in progress are all abandoned (none of them stored)."""
     if stop is not None and stop.no_new_runs():
         return [Outcome(job.name, job.controller, Status.NOT_RUN) for job in jobs]
     if any(job.version is not None and job.version != _version.__version__ for job in jobs):
         return [make_run(job, stop, watcher) for job in jobs]  # each fails with both versions said
-    from ..sim.batch_loop import batch_key, batchable
+    from ..sim.batch_loop import batch_key, batchable, runs_in_memory
     from .simulation import loop_inputs
 
     start = time.perf_counter()
     outcomes: dict[int, Outcome] = {}
     groups: dict[Any, list[tuple[int, Scenario]]] = {}
+    largest: dict[Any, int] = {}
     alone: list[int] = []
     for i, job in enumerate(jobs):
         try:
@@ -297,12 +299,15 @@ def make_runs(jobs: Sequence[Job], stop: StopRequest | None = None, watcher: Wat
         if watcher is not None or not batchable(inputs):
             alone.append(i)
         else:
-            groups.setdefault(batch_key(inputs), []).append((i, scenario))
-    for group in groups.values():
-        if len(group) == 1:
-            alone.append(group[0][0])
-            continue
-        outcomes.update(_make_batch([(jobs[i], scenario) for i, scenario in group], [i for i, _ in group], stop))
+            key = batch_key(inputs)
+            groups.setdefault(key, []).append((i, scenario))
+            largest[key] = min(largest.get(key, len(jobs)), runs_in_memory(inputs, job.keep))
+    for key, group in groups.items():
+        for part in (group[j : j + largest[key]] for j in range(0, len(group), largest[key])):
+            if len(part) == 1:
+                alone.append(part[0][0])
+                continue
+            outcomes.update(_make_batch([(jobs[i], scenario) for i, scenario in part], [i for i, _ in part], stop))
     for i in alone:
         outcomes[i] = make_run(jobs[i], stop, watcher)
     return [outcomes[i] for i in range(len(jobs))]
@@ -315,7 +320,9 @@ def _make_batch(batch: list[tuple[Job, Scenario]], where: list[int], stop: StopR
 
     start, started = time.perf_counter(), utc_now()
     try:
-        results = simulate_batch([(s, job.controller) for job, s in batch], stop=None if stop is None else stop.abandon)
+        runs = [(s, job.controller) for job, s in batch]
+        kept = any(job.keep for job, _s in batch)  # else t, e and F alone: the indicators' series
+        results = simulate_batch(runs, stop=None if stop is None else stop.abandon, states=kept)
     except Exception as exc:
         return {i: _failed(job, exc, start) for i, (job, _s) in zip(where, batch, strict=True)}
     outcomes = {}

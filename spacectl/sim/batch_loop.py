@@ -33,7 +33,7 @@ from .loop import (
 )
 from .planar_batch_loop import SoaBatch, disturbance_structure, soa_group, soa_inputs, soa_loop
 
-__all__ = ["batch_key", "batchable", "closed_loop_batch"]
+__all__ = ["BATCH_BYTES", "batch_key", "batchable", "closed_loop_batch", "runs_in_memory"]
 
 
 def batchable(inputs: LoopInputs) -> bool:
@@ -59,11 +59,27 @@ def batch_key(inputs: LoopInputs) -> tuple:
     return (c.law, bool(c.signals), c.period, int(inputs.substeps), n_samples, structure, types)
 
 
+BATCH_BYTES = 256 * 2**20
+"""The recorded series one batch holds at most (every run's, until the batch ends): t, e and F of a sweep's
+runs measured and not kept, 6.1 MB for a 10 s CTC run of the paper's robot at 0.25 ms (a batch of 42 at most),
+1.5 MB at 1 ms."""
+
+
+def runs_in_memory(inputs: LoopInputs, states: bool = False) -> int:
+    """How many runs like ``inputs`` one batch may hold (:data:`BATCH_BYTES` of their series: t, e and F, and
+    with ``states`` q, dq, q_d, dq_d and the law's signals too), at least 1."""
+    nq, nv = inputs.q0.size, inputs.dq0.size
+    n = sample_count(inputs.duration, inputs.controller.period)
+    per_sample = 1 + 2 * nv + (2 * nq + 2 * nv + len(inputs.controller.signals) * nv if states else 0)
+    return max(1, BATCH_BYTES // (8 * n * per_sample))
+
+
 def closed_loop_batch(
     runs: Sequence[LoopInputs],
     *,
     progress: Progress | None = None,
     stop: Callable[[], bool] | None = None,
+    states: bool = True,
 ) -> list[RunResult]:
     """Simulate the runs, each :class:`RunResult` bit for bit :func:`~spacectl.sim.loop.closed_loop`'s for it:
     the runs the structure-of-arrays loop takes in lockstep (one call per group whose disturbance tables
@@ -71,7 +87,9 @@ def closed_loop_batch(
     (ValueError otherwise). The loops return to Python every :data:`~spacectl.sim.loop.STEPS_PER_CHUNK` RK4
     steps of a run: ``progress`` is told the simulated time reached and, if ``stop()`` is true, the batch ends
     with :class:`~spacectl.sim.loop.Interrupted` (nothing of it kept). A lockstep result's wall_time is its
-    share of its group's (the group's over K), its compile_time the group's."""
+    share of its group's (the group's over K), its compile_time the group's. ``states=False``: the lockstep
+    runs record t, e and F alone (a sweep's run measured and not kept), their q, dq, q_d, dq_d and signals
+    with no rows; the same t, e and F, bit for bit."""
     if not runs:
         return []
     if len({batch_key(x) for x in runs}) > 1:
@@ -84,7 +102,7 @@ def closed_loop_batch(
     for where in groups.values():
         prepared = [Prepared(runs[i], True) for i in where]
         if len(prepared) > 1 and soa_group(prepared):
-            for i, result in zip(where, _closed_loop_soa(prepared, progress, stop), strict=True):
+            for i, result in zip(where, _closed_loop_soa(prepared, progress, stop, states), strict=True):
                 results[i] = result
     for i, x in enumerate(runs):
         if results[i] is None:
@@ -93,11 +111,11 @@ def closed_loop_batch(
     return [r for r in results if r is not None]
 
 
-def _closed_loop_soa(prepared: list[Prepared], progress: Progress | None, stop) -> list[RunResult]:
+def _closed_loop_soa(prepared: list[Prepared], progress: Progress | None, stop, states: bool) -> list[RunResult]:
     """The runs by the structure-of-arrays loop (:class:`~spacectl.sim.planar_batch_loop.SoaBatch`)."""
     first = prepared[0]
     n_samples, period, substeps = first.n_samples, first.inputs.controller.period, int(first.inputs.substeps)
-    soa = SoaBatch(prepared)
+    soa = SoaBatch(prepared, states)
 
     def call(k_begin: int, k_end: int) -> None:
         soa.advance(k_begin, k_end, period, substeps, n_samples)

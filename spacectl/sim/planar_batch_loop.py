@@ -79,7 +79,7 @@ class SoaBatch:
     each run's own arrays (final state, impulse, status) given back (:meth:`finish`), its series written in
     place all along (views of one stacked array per series)."""
 
-    def __init__(self, runs: Sequence[Prepared]) -> None:
+    def __init__(self, runs: Sequence[Prepared], states: bool = True) -> None:
         self.runs = runs = list(runs)
         K, first = len(runs), runs[0]
         x0 = first.inputs
@@ -105,9 +105,11 @@ class SoaBatch:
         self.state = (q, v, np.zeros((6, K)), q.copy(), v.copy(), np.zeros((6, K)))
         self.max_error = np.array([float(r.inputs.max_error) for r in runs])
         n_signals = first.signals[1].shape[1]
-        self.series = (
-            np.empty((K, n)), *(np.empty((K, n, nv)) for _ in range(6)), np.zeros((K, n, n_signals, nv)),
-        )  # fmt: skip
+        self.states = bool(states)
+        m = n if states else 0  # t, F and e always; q, dq, q_d, dq_d and the signals when asked
+        Q, V, QD, DQD = (np.empty((K, m, nv)) for _ in range(4))
+        self.series = (np.empty((K, n)), Q, V, QD, DQD, np.empty((K, n, nv)), np.empty((K, n, nv)))
+        self.series = (*self.series, np.zeros((K, m, n_signals, nv)))
         for i, run in enumerate(runs):  # each run's series are its rows of the stacked ones
             run.series = [s[i] for s in self.series[:7]]
             run.signals = (run.signals[0], self.series[7][i])
@@ -136,7 +138,7 @@ class SoaBatch:
         _run_soa(
             self.law, self.gains, self.mode, self.memory, period, substeps, k_begin, k_end, n_samples, self.models,
             self.solve, self.status, self.disturbance, self.reference, self.state, self.max_error, self.series,
-            self.count, self.diverged_at,
+            self.states, self.count, self.diverged_at,
         )  # fmt: skip
 
     def going(self, k: int) -> bool:
@@ -363,13 +365,14 @@ def _blocks(nv: int, K: int) -> np.ndarray:
 @jit
 def _run_soa(
     law, gains, mode, memory, period, substeps, k_begin, k_end, n_samples, models, solve, status, disturbance,
-    reference, state, max_error, series, count, diverged_at,
+    reference, state, max_error, series, states, count, diverged_at,
 ) -> None:  # fmt: skip
     """Samples k_begin <= k < k_end of every run still going (count[k] == k_begin, diverged_at[k] < 0), as
     loop._run makes them for one run: the reference, e and the divergence test, the law, the record into row
     k of the run's series, then ``substeps`` RK4 steps of the plant with F held. A run that ends (its last
     sample, a divergence, a non-finite F, an H with no Cholesky factor) gets its count and diverged_at as
-    _run returns them, and its state (q_out, v_out: as _run leaves q and v) and impulse copied out."""
+    _run returns them, and its state (q_out, v_out: as _run leaves q and v) and impulse copied out. ``states``:
+    q, dq, q_d, dq_d and the signals recorded too (t, F and e always)."""
     nominal, nominal_work, plant, plant_work = models
     q, v, impulse, q_out, v_out, impulse_out = state
     T, Q, V, QD, DQD, FF, E, SIG = series
@@ -420,11 +423,13 @@ def _run_soa(
                 continue
             T[k, ks] = t
             for i in range(nv):
-                Q[k, ks, i], QD[k, ks, i], V[k, ks, i] = q[i, k], q_d[i, k], v[i, k]
-                DQD[k, ks, i], FF[k, ks, i], E[k, ks, i] = dq_d[i, k], F[i, k], e[i, k]
-            for a in range(n_sig):
+                FF[k, ks, i], E[k, ks, i] = F[i, k], e[i, k]
+            if states:
                 for i in range(nv):
-                    SIG[k, ks, a, i] = SIGk[a, i, k]
+                    Q[k, ks, i], QD[k, ks, i], V[k, ks, i], DQD[k, ks, i] = q[i, k], q_d[i, k], v[i, k], dq_d[i, k]
+                for a in range(n_sig):
+                    for i in range(nv):
+                        SIG[k, ks, a, i] = SIGk[a, i, k]
             if not _finite(F, k):
                 going[k], count[k], diverged_at[k] = False, ks + 1, t
             elif ks == n_samples - 1:
