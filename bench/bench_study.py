@@ -5,7 +5,7 @@ Each step is a fresh ``spacectl`` process on ``--workers`` workers: the sweep, w
 whole process group, workers included: no grace, no clean-up) once ``--kill-at`` of the runs are in its
 dataset; ``--resume``, which must make exactly the runs that are missing; ``compare`` and ``report`` of
 the store. Reported for each: wall time, the peak of the process tree's proportional memory (PSS: a page
-shared by the sweep's processes counted once) and resident memory (sampled every 0.2 s from /proc), and
+shared by the sweep's processes counted once) and resident memory (sampled every second from /proc), and
 the process's own high-water mark (wait4); then the dataset's rows (every run once,
 each sample's id unique), the bytes on disk of the dataset and, per run, of what lies beside it. numba's
 cache is warmed first. Not run by ``make bench`` by default (an hour of CPU at 100,000 runs): ``make
@@ -73,10 +73,10 @@ def watched(cmd: list[str], kill_at_rows: int | None = None, store: Path | None 
 
     def sample() -> None:
         last = 0.0
-        while not done.wait(0.2):
+        while not done.wait(1.0):
             peak[0] = max(peak[0], bmc._tree_rss(process.pid))
             pss[0] = max(pss[0], tree_pss(process.pid))
-            if kill_at_rows is not None and killed[0] is None and time.perf_counter() - last > 2.0:
+            if kill_at_rows is not None and killed[0] is None and time.perf_counter() - last > 5.0:
                 last = time.perf_counter()
                 if rows(store) >= kill_at_rows:
                     killed[0] = rows(store)
@@ -102,9 +102,10 @@ def watched(cmd: list[str], kill_at_rows: int | None = None, store: Path | None 
 def study(samples: int, workers: int, kill_at: float, folder: Path) -> dict[str, Any]:
     bmc.warm_caches(folder / "warm")
     sweep = mc.sweep_file(folder, samples, ("tde_smc",))
-    store = folder / "store"
+    out = folder / "out"
+    store = out / "payload_mc"  # the sweep's folder in --out, by its name
     spacectl = str(bmc.SPACECTL)
-    base = [spacectl, "sweep", str(sweep), "--out", str(store), "-q", "--workers", str(workers)]
+    base = [spacectl, "sweep", str(sweep), "--out", str(out), "-q", "--workers", str(workers)]
     result: dict[str, Any] = {"samples": samples, "workers": workers, "load_before": os.getloadavg()[0]}
     result["sweep"] = watched(base, kill_at_rows=int(kill_at * samples), store=store)
     print(
