@@ -15,6 +15,7 @@ version fails the run, saying both.
 
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import os
 import time
@@ -308,9 +309,21 @@ def make_runs(jobs: Sequence[Job], stop: StopRequest | None = None, watcher: Wat
                 alone.append(part[0][0])
                 continue
             outcomes.update(_make_batch([(jobs[i], scenario) for i, scenario in part], [i for i, _ in part], stop))
+            give_back_freed_memory()
     for i in alone:
         outcomes[i] = make_run(jobs[i], stop, watcher)
     return [outcomes[i] for i in range(len(jobs))]
+
+
+def give_back_freed_memory() -> None:
+    """Return to the system the heap a batch has freed (glibc's ``malloc_trim(0)``; nothing where there is no
+    glibc). glibc keeps freed memory in its arenas: a worker making batch after batch of 32 TDE-SMC runs grew
+    from 203 to 363 MB of proportional memory over 20 batches, and stayed at 203 MB with this after each."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        libc.malloc_trim(0)
+    except (OSError, AttributeError):
+        return
 
 
 def _make_batch(batch: list[tuple[Job, Scenario]], where: list[int], stop: StopRequest | None) -> dict[int, Outcome]:
