@@ -31,7 +31,7 @@ from .loop import (
     sample_count,
     warm_up,
 )
-from .planar_batch_loop import SoaBatch, disturbance_structure, soa_group, soa_inputs, soa_loop
+from .planar_batch_loop import SoaBatch, disturbance_structure, soa_inputs, soa_loop
 
 __all__ = ["BATCH_BYTES", "batch_key", "batchable", "closed_loop_batch", "runs_in_memory"]
 
@@ -97,13 +97,12 @@ def closed_loop_batch(
     results: list[RunResult | None] = [None] * len(runs)
     groups: dict[bytes, list[int]] = {}
     for i, x in enumerate(runs):
-        if is_jitted(x.controller.law) and soa_inputs(x):
+        if batchable(x):  # a group shares its disturbance's structure: soa_group holds for it
             groups.setdefault(disturbance_structure(x.disturbance[0]), []).append(i)
-    for where in groups.values():
+    for where in (w for w in groups.values() if len(w) > 1):
         prepared = [Prepared(runs[i], True) for i in where]
-        if len(prepared) > 1 and soa_group(prepared):
-            for i, result in zip(where, _closed_loop_soa(prepared, progress, stop, states), strict=True):
-                results[i] = result
+        for i, result in zip(where, _closed_loop_soa(prepared, progress, stop, states), strict=True):
+            results[i] = result
     for i, x in enumerate(runs):
         if results[i] is None:
             fields = {name: getattr(x, name) for name in x.__dataclass_fields__}
